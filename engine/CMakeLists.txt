@@ -1,0 +1,3 @@
+cellar_library(cellar_engine
+  SOURCES status.cc record.cc env.cc
+  DEPS PkgConfig::LMDB PkgConfig::LZ4 PkgConfig::XXHASH)

@@ -1,0 +1,487 @@
+#include "engine/env.h"
+
+#include <lmdb.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+namespace cellar {
+namespace {
+
+const char* LmdbCodeName(int rc) {
+  switch (rc) {
+    case MDB_KEYEXIST: return "MDB_KEYEXIST";
+    case MDB_NOTFOUND: return "MDB_NOTFOUND";
+    case MDB_PAGE_NOTFOUND: return "MDB_PAGE_NOTFOUND";
+    case MDB_CORRUPTED: return "MDB_CORRUPTED";
+    case MDB_PANIC: return "MDB_PANIC";
+    case MDB_VERSION_MISMATCH: return "MDB_VERSION_MISMATCH";
+    case MDB_INVALID: return "MDB_INVALID";
+    case MDB_MAP_FULL: return "MDB_MAP_FULL";
+    case MDB_DBS_FULL: return "MDB_DBS_FULL";
+    case MDB_READERS_FULL: return "MDB_READERS_FULL";
+    case MDB_TXN_FULL: return "MDB_TXN_FULL";
+    case MDB_CURSOR_FULL: return "MDB_CURSOR_FULL";
+    case MDB_PAGE_FULL: return "MDB_PAGE_FULL";
+    case MDB_MAP_RESIZED: return "MDB_MAP_RESIZED";
+    case MDB_INCOMPATIBLE: return "MDB_INCOMPATIBLE";
+    case MDB_BAD_RSLOT: return "MDB_BAD_RSLOT";
+    case MDB_BAD_TXN: return "MDB_BAD_TXN";
+    case MDB_BAD_VALSIZE: return "MDB_BAD_VALSIZE";
+    case MDB_BAD_DBI: return "MDB_BAD_DBI";
+    default: return nullptr;
+  }
+}
+
+// Maps an LMDB return code to our status codes; the message keeps the failing call.
+Status FromLmdb(const char* call, int rc, const std::string& where) {
+  std::string msg = LmdbError(call, rc);
+  if (!where.empty()) msg = where + ": " + msg;
+  switch (rc) {
+    case MDB_NOTFOUND: return Status::NotFound(msg);
+    case MDB_CORRUPTED:
+    case MDB_PAGE_NOTFOUND:
+    case MDB_INVALID:
+    case MDB_PANIC: return Status::Corruption(msg);
+    case MDB_VERSION_MISMATCH:
+    case MDB_INCOMPATIBLE: return Status::VersionMismatch(msg);
+    case MDB_MAP_FULL:
+    case ENOSPC:
+    case EDQUOT: return Status::NoSpace(msg);
+    case EAGAIN:
+    case EBUSY: return Status::Busy(msg);
+    case MDB_BAD_VALSIZE:
+    case EINVAL: return Status::InvalidArgument(msg);
+    default: return Status::IOError(msg);
+  }
+}
+
+MDB_val ToVal(ByteView b) { return MDB_val{b.size(), const_cast<uint8_t*>(b.data())}; }
+ByteView FromVal(const MDB_val& v) { return ByteView(v.mv_data, v.mv_size); }
+
+uint64_t RoundUpToMiB(uint64_t n) {
+  const uint64_t mib = uint64_t(1) << 20;
+  return (n + mib - 1) / mib * mib;
+}
+
+}  // namespace
+
+std::string LmdbError(const char* call, int rc) {
+  std::string msg = call;
+  msg += ": ";
+  if (const char* name = LmdbCodeName(rc)) {
+    msg += name;
+  } else {
+    msg += mdb_strerror(rc);
+  }
+  return msg;
+}
+
+std::string HexString(ByteView bytes, size_t group) {
+  static const char kDigits[] = "0123456789abcdef";
+  std::string s;
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    if (group && i && i % group == 0) s.push_back('.');
+    s.push_back(kDigits[bytes[i] >> 4]);
+    s.push_back(kDigits[bytes[i] & 15]);
+  }
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Transaction
+
+Transaction::Transaction(Transaction&& other) noexcept
+    : env_(other.env_), txn_(other.txn_), live_cursors_(other.live_cursors_) {
+  other.txn_ = nullptr;
+  other.env_ = nullptr;
+  other.live_cursors_ = 0;
+}
+
+Transaction::~Transaction() { End(false); }
+
+void Transaction::MoveFrom(Transaction&& other) noexcept {
+  if (this == &other) return;
+  End(false);
+  env_ = other.env_;
+  txn_ = other.txn_;
+  live_cursors_ = other.live_cursors_;
+  other.txn_ = nullptr;
+  other.env_ = nullptr;
+  other.live_cursors_ = 0;
+}
+
+void Transaction::CheckNoCursors(const char* what) const {
+  if (live_cursors_ != 0) {
+    std::fprintf(stderr, "cellar: internal error: %s with %d open cursor(s)\n", what,
+                 live_cursors_);
+    std::abort();
+  }
+}
+
+void Transaction::End(bool /*commit_failed_already*/) {
+  if (!txn_) return;
+  CheckNoCursors("transaction ended");
+  mdb_txn_abort(txn_);
+  txn_ = nullptr;
+  env_->open_txns_--;
+}
+
+std::string Transaction::Where(const Table& table, ByteView key) {
+  std::string s = table.valid() ? table.name() : std::string("?");
+  s += " key ";
+  // Keys are either text (meta, run) or big-endian numbers (room, room + sequence).
+  bool printable = !key.empty();
+  for (size_t i = 0; i < key.size(); ++i) printable &= key[i] >= 0x20 && key[i] < 0x7f;
+  if (printable) {
+    s.push_back('\'');
+    s.append(reinterpret_cast<const char*>(key.data()), key.size());
+    s.push_back('\'');
+  } else {
+    s += HexString(key, 4);
+  }
+  return s;
+}
+
+Status Transaction::Get(const Table& table, ByteView key, MappedBytes* value) const {
+  MDB_val k = ToVal(key), v{};
+  int rc = mdb_get(txn_, table.dbi_, &k, &v);
+  if (rc == MDB_NOTFOUND) return Status::NotFound(Where(table, key));
+  if (rc != 0) return FromLmdb("mdb_get", rc, Where(table, key));
+  *value = MappedBytes(FromVal(v));
+  return Status::OK();
+}
+
+Status Transaction::GetRecord(const Table& table, ByteView key, const RecordExpectation& expect,
+                              std::vector<uint8_t>* scratch, ByteView* payload,
+                              uint16_t* version) const {
+  MappedBytes raw;
+  CELLAR_RETURN_IF_ERROR(Get(table, key, &raw));
+  return DecodeRecord(raw.bytes(), expect, Where(table, key), scratch, payload, version);
+}
+
+Status Transaction::OpenCursor(const Table& table, Cursor* cursor) const {
+  cursor->Close();
+  MDB_cursor* c = nullptr;
+  int rc = mdb_cursor_open(txn_, table.dbi_, &c);
+  if (rc != 0) return FromLmdb("mdb_cursor_open", rc, table.name());
+  cursor->txn_ = this;
+  cursor->table_ = table;
+  cursor->cursor_ = c;
+  cursor->valid_ = false;
+  live_cursors_++;
+  return Status::OK();
+}
+
+Status Transaction::Count(const Table& table, uint64_t* entries) const {
+  MDB_stat st;
+  int rc = mdb_stat(txn_, table.dbi_, &st);
+  if (rc != 0) return FromLmdb("mdb_stat", rc, table.name());
+  *entries = st.ms_entries;
+  return Status::OK();
+}
+
+Status Transaction::ForEachWithPrefix(
+    const Table& table, ByteView prefix,
+    const std::function<Status(ByteView key, MappedBytes value, bool* stop)>& fn) const {
+  Cursor c;
+  CELLAR_RETURN_IF_ERROR(OpenCursor(table, &c));
+  CELLAR_RETURN_IF_ERROR(c.Seek(prefix));
+  for (; c.Valid(); ) {
+    ByteView k = c.key();
+    if (k.size() < prefix.size() || !(k.substr(0, prefix.size()) == prefix)) break;
+    bool stop = false;
+    CELLAR_RETURN_IF_ERROR(fn(k, c.value(), &stop));
+    if (stop) break;
+    CELLAR_RETURN_IF_ERROR(c.Next());
+  }
+  return Status::OK();
+}
+
+// ---------------------------------------------------------------------------------------------
+// WriteTransaction
+
+Status WriteTransaction::Fail(const char* call, int rc, const Table* table, ByteView key) {
+  if (rc == MDB_MAP_FULL) map_full_ = true;
+  return FromLmdb(call, rc, table ? Where(*table, key) : env_->path());
+}
+
+Status WriteTransaction::Put(const Table& table, ByteView key, ByteView value) {
+  MDB_val k = ToVal(key), v = ToVal(value);
+  int rc = mdb_put(txn_, table.dbi_, &k, &v, 0);
+  if (rc != 0) return Fail("mdb_put", rc, &table, key);
+  return Status::OK();
+}
+
+Status WriteTransaction::PutRecord(const Table& table, ByteView key, uint16_t type,
+                                   uint16_t version, Codec codec, ByteView payload) {
+  std::string framed;
+  EncodeRecord(type, version, codec, payload, &framed);
+  return Put(table, key, framed);
+}
+
+Status WriteTransaction::Delete(const Table& table, ByteView key) {
+  MDB_val k = ToVal(key);
+  int rc = mdb_del(txn_, table.dbi_, &k, nullptr);
+  if (rc == MDB_NOTFOUND) return Status::NotFound(Where(table, key));
+  if (rc != 0) return Fail("mdb_del", rc, &table, key);
+  return Status::OK();
+}
+
+Status WriteTransaction::Clear(const Table& table) {
+  int rc = mdb_drop(txn_, table.dbi_, 0);
+  if (rc != 0) return Fail("mdb_drop", rc, &table, ByteView());
+  return Status::OK();
+}
+
+Status WriteTransaction::Commit() {
+  if (!txn_) return Status::InvalidArgument("commit of a transaction that is not active");
+  CheckNoCursors("transaction committed");
+  int rc = mdb_txn_commit(txn_);  // frees the transaction, success or not
+  txn_ = nullptr;
+  env_->open_txns_--;
+  if (rc != 0) {
+    if (rc == MDB_MAP_FULL) map_full_ = true;
+    return FromLmdb("mdb_txn_commit", rc, env_->path());
+  }
+  return Status::OK();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cursor
+
+Cursor::Cursor(Cursor&& other) noexcept { *this = std::move(other); }
+
+Cursor& Cursor::operator=(Cursor&& other) noexcept {
+  if (this == &other) return *this;
+  Close();
+  txn_ = other.txn_;
+  table_ = other.table_;
+  cursor_ = other.cursor_;
+  valid_ = other.valid_;
+  key_ = other.key_;
+  value_ = other.value_;
+  other.cursor_ = nullptr;
+  other.txn_ = nullptr;
+  other.valid_ = false;
+  return *this;
+}
+
+void Cursor::Close() {
+  if (!cursor_) return;
+  mdb_cursor_close(cursor_);
+  cursor_ = nullptr;
+  valid_ = false;
+  txn_->live_cursors_--;
+  txn_ = nullptr;
+}
+
+Status Cursor::Step(int op, ByteView key) {
+  MDB_val k = ToVal(key), v{};
+  int rc = mdb_cursor_get(cursor_, &k, &v, MDB_cursor_op(op));
+  if (rc == MDB_NOTFOUND) {
+    valid_ = false;
+    return Status::OK();
+  }
+  if (rc != 0) {
+    valid_ = false;
+    return FromLmdb("mdb_cursor_get", rc, table_.name());
+  }
+  valid_ = true;
+  key_ = FromVal(k);
+  value_ = FromVal(v);
+  return Status::OK();
+}
+
+Status Cursor::Seek(ByteView key) {
+  if (key.empty()) return SeekToFirst();
+  return Step(MDB_SET_RANGE, key);
+}
+Status Cursor::SeekToFirst() { return Step(MDB_FIRST, ByteView()); }
+Status Cursor::SeekToLast() { return Step(MDB_LAST, ByteView()); }
+Status Cursor::Next() { return Step(MDB_NEXT, ByteView()); }
+Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
+
+// ---------------------------------------------------------------------------------------------
+// Environment
+
+Environment::~Environment() {
+  if (env_) mdb_env_close(env_);
+}
+
+Status Environment::Open(const std::string& dir, const EnvOptions& options,
+                         std::unique_ptr<Environment>* out) {
+  struct stat st;
+  if (::stat(dir.c_str(), &st) != 0) {
+    if (!options.create_if_missing) {
+      return Status::IOError(dir + ": no such database directory");
+    }
+    if (::mkdir(dir.c_str(), 0775) != 0) {
+      return Status::IOError(dir + ": cannot create directory: " + std::strerror(errno));
+    }
+  } else if (!S_ISDIR(st.st_mode)) {
+    return Status::IOError(dir + ": not a directory (a database is a directory)");
+  }
+  const std::string data_file = dir + "/data.mdb";
+  struct stat dst;
+  const bool exists = ::stat(data_file.c_str(), &dst) == 0;
+  if (!exists && !options.create_if_missing) {
+    return Status::IOError(dir + ": not a Cellar database (no data.mdb)");
+  }
+
+  std::unique_ptr<Environment> env(new Environment());
+  env->path_ = dir;
+  env->options_ = options;
+  int rc = mdb_env_create(&env->env_);
+  if (rc != 0) return FromLmdb("mdb_env_create", rc, dir);
+  rc = mdb_env_set_maxdbs(env->env_, MDB_dbi(std::max<size_t>(options.tables.size(), 1)));
+  if (rc != 0) return FromLmdb("mdb_env_set_maxdbs", rc, dir);
+  rc = mdb_env_set_maxreaders(env->env_, 254);
+  if (rc != 0) return FromLmdb("mdb_env_set_maxreaders", rc, dir);
+
+  uint64_t file_bytes = exists ? uint64_t(dst.st_size) : 0;
+  uint64_t map = std::max(options.initial_map_bytes, RoundUpToMiB(file_bytes + file_bytes / 2));
+  map = std::min(map, std::max(options.max_map_bytes, RoundUpToMiB(file_bytes)));
+  if (!options.read_only) {
+    rc = mdb_env_set_mapsize(env->env_, size_t(map));
+    if (rc != 0) return FromLmdb("mdb_env_set_mapsize", rc, dir);
+  }
+
+  unsigned flags = MDB_NOTLS;  // read transactions are not tied to threads
+  if (options.read_only) flags |= MDB_RDONLY;
+  if (options.sync == SyncMode::kNone) flags |= MDB_NOSYNC;
+  rc = mdb_env_open(env->env_, dir.c_str(), flags, 0664);
+  if (rc != 0) {
+    if (rc == MDB_INVALID || rc == MDB_VERSION_MISMATCH) {
+      return Status::Corruption(dir + ": not a Cellar database (" + LmdbError("mdb_env_open", rc) +
+                                ")");
+    }
+    return FromLmdb("mdb_env_open", rc, dir);
+  }
+  MDB_envinfo info;
+  mdb_env_info(env->env_, &info);
+  env->map_bytes_ = info.me_mapsize;
+
+  // A process killed inside a read transaction leaves its reader slot behind; clearing it keeps
+  // the pages it pinned reusable.
+  int dead = 0;
+  mdb_reader_check(env->env_, &dead);
+
+  // Open (or create) the named tables in one transaction.
+  MDB_txn* txn = nullptr;
+  rc = mdb_txn_begin(env->env_, nullptr, options.read_only ? MDB_RDONLY : 0, &txn);
+  if (rc != 0) return FromLmdb("mdb_txn_begin", rc, dir);
+  for (const std::string& name : options.tables) {
+    MDB_dbi dbi;
+    rc = mdb_dbi_open(txn, name.c_str(), options.read_only ? 0 : MDB_CREATE, &dbi);
+    if (rc != 0) {
+      mdb_txn_abort(txn);
+      if (rc == MDB_NOTFOUND) {
+        return Status::Corruption(dir + ": not a Cellar database (table '" + name +
+                                  "' is missing)");
+      }
+      return FromLmdb("mdb_dbi_open", rc, dir + " table " + name);
+    }
+    env->table_names_.push_back(std::make_unique<std::string>(name));
+    Table t;
+    t.dbi_ = dbi;
+    t.name_ = env->table_names_.back().get();
+    env->tables_.push_back(t);
+  }
+  rc = options.read_only ? (mdb_txn_abort(txn), 0) : mdb_txn_commit(txn);
+  if (rc != 0) return FromLmdb("mdb_txn_commit", rc, dir);
+  *out = std::move(env);
+  return Status::OK();
+}
+
+Status Environment::GetTable(std::string_view name, Table* table) const {
+  for (const Table& t : tables_) {
+    if (t.name() == name) {
+      *table = t;
+      return Status::OK();
+    }
+  }
+  return Status::NotFound("no table named " + std::string(name));
+}
+
+Status Environment::Begin(unsigned flags, MDB_txn** txn) {
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    int rc = mdb_txn_begin(env_, nullptr, flags, txn);
+    if (rc == MDB_MAP_RESIZED) {
+      // Another process grew the map: adopt its size and try again.
+      rc = mdb_env_set_mapsize(env_, 0);
+      if (rc != 0) return FromLmdb("mdb_env_set_mapsize", rc, path_);
+      MDB_envinfo info;
+      mdb_env_info(env_, &info);
+      map_bytes_ = info.me_mapsize;
+      continue;
+    }
+    if (rc != 0) return FromLmdb("mdb_txn_begin", rc, path_);
+    open_txns_++;
+    return Status::OK();
+  }
+  return Status::IOError(path_ + ": mdb_txn_begin: the map kept being resized");
+}
+
+Status Environment::BeginRead(ReadTransaction* txn) {
+  MDB_txn* t = nullptr;
+  CELLAR_RETURN_IF_ERROR(Begin(MDB_RDONLY, &t));
+  *txn = ReadTransaction(this, t);
+  return Status::OK();
+}
+
+Status Environment::BeginWrite(WriteTransaction* txn) {
+  if (options_.read_only) return Status::InvalidArgument(path_ + ": opened read-only");
+  MDB_txn* t = nullptr;
+  CELLAR_RETURN_IF_ERROR(Begin(0, &t));
+  *txn = WriteTransaction(this, t);
+  return Status::OK();
+}
+
+Status Environment::Grow() {
+  if (open_txns_ != 0) {
+    return Status::InvalidArgument(path_ + ": cannot grow the map while " +
+                                   std::to_string(open_txns_.load()) +
+                                   " transaction(s) of this process are open");
+  }
+  if (map_bytes_ >= options_.max_map_bytes) {
+    return Status::NoSpace(path_ + ": the database needs more than its size limit of " +
+                           std::to_string(options_.max_map_bytes >> 20) + " MiB");
+  }
+  uint64_t next = std::min(options_.max_map_bytes, std::max(map_bytes_ * 2, uint64_t(1) << 26));
+  int rc = mdb_env_set_mapsize(env_, size_t(next));
+  if (rc != 0) return FromLmdb("mdb_env_set_mapsize", rc, path_);
+  MDB_envinfo info;
+  mdb_env_info(env_, &info);
+  map_bytes_ = info.me_mapsize;
+  growths_++;
+  return Status::OK();
+}
+
+Status Environment::Update(const std::function<Status(WriteTransaction&)>& body) {
+  for (;;) {
+    WriteTransaction txn;
+    CELLAR_RETURN_IF_ERROR(BeginWrite(&txn));
+    Status s = body(txn);
+    if (s.ok()) {
+      if (!txn.active()) return Status::InvalidArgument("Update body ended its transaction");
+      s = txn.Commit();
+      if (s.ok()) return s;
+    }
+    if (!txn.map_full()) return s;  // txn's destructor aborts
+    txn.Abort();
+    CELLAR_RETURN_IF_ERROR(Grow());
+  }
+}
+
+uint64_t Environment::FileBytes() const {
+  struct stat st;
+  if (::stat((path_ + "/data.mdb").c_str(), &st) != 0) return 0;
+  return uint64_t(st.st_size);
+}
+
+}  // namespace cellar

@@ -1,0 +1,259 @@
+// Environment: one LMDB database directory with a fixed set of named tables.
+//
+// The environment sizes LMDB's memory map itself: it starts small, and when a write transaction
+// runs out of map (MDB_MAP_FULL) Update() aborts it, grows the map and runs the transaction again,
+// so nobody ever chooses a map size. The only ceiling is EnvOptions::max_map_bytes.
+//
+// Transactions are move-only handles. A write transaction that is never committed is aborted by
+// its destructor. A cursor cannot outlive its transaction: committing, aborting or destroying a
+// transaction that still has open cursors is a programming error and stops the process.
+//
+// Thread safety: an Environment may be shared by threads. A transaction and its cursors belong to
+// one thread at a time. At most one write transaction exists at a time (LMDB's rule); read
+// transactions may run beside it, in this process or in others.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/bytes.h"
+#include "engine/record.h"
+#include "engine/status.h"
+
+struct MDB_env;
+struct MDB_txn;
+struct MDB_cursor;
+
+namespace cellar {
+
+enum class SyncMode : uint8_t {
+  kFull,  // every commit is flushed to disk before Commit() returns (fsync)
+  kNone,  // commits are written, the operating system decides when they reach the disk
+};
+
+struct EnvOptions {
+  bool create_if_missing = false;
+  bool read_only = false;
+  // Named tables to open (created when the environment is created or opened writable).
+  std::vector<std::string> tables;
+  uint64_t initial_map_bytes = uint64_t(64) << 20;
+  // The map never grows past this; a write that needs more fails with a kNoSpace status.
+  uint64_t max_map_bytes = uint64_t(1) << 40;
+  SyncMode sync = SyncMode::kFull;
+};
+
+// A handle to one named table; cheap to copy, valid as long as its Environment.
+class Table {
+ public:
+  Table() = default;
+  const std::string& name() const { return *name_; }
+  bool valid() const { return name_ != nullptr; }
+
+ private:
+  friend class Environment;
+  friend class Transaction;
+  friend class WriteTransaction;
+  friend class Cursor;
+  unsigned int dbi_ = 0;
+  const std::string* name_ = nullptr;
+};
+
+class Environment;
+class Cursor;
+
+// What both kinds of transaction can do: read.
+class Transaction {
+ public:
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+
+  bool active() const { return txn_ != nullptr; }
+
+  // Looks `key` up. Returns NotFound when absent. *value is a view into the map (see bytes.h).
+  Status Get(const Table& table, ByteView key, MappedBytes* value) const;
+
+  // Get() followed by DecodeRecord(): checks framing and checksum and names table and key on
+  // failure. For raw records *payload points into the map, for LZ4 records into *scratch.
+  Status GetRecord(const Table& table, ByteView key, const RecordExpectation& expect,
+                   std::vector<uint8_t>* scratch, ByteView* payload,
+                   uint16_t* version = nullptr) const;
+
+  // Opens a cursor on `table` inside this transaction.
+  Status OpenCursor(const Table& table, Cursor* cursor) const;
+
+  // Number of entries in `table`.
+  Status Count(const Table& table, uint64_t* entries) const;
+
+  // Calls fn(key, value) for every entry whose key starts with `prefix`, in key order, until fn
+  // returns a non-OK status (returned) or sets *stop.
+  Status ForEachWithPrefix(
+      const Table& table, ByteView prefix,
+      const std::function<Status(ByteView key, MappedBytes value, bool* stop)>& fn) const;
+
+  // "impacts key 00000003.0000000000000001": how messages name a record.
+  static std::string Where(const Table& table, ByteView key);
+
+ protected:
+  Transaction() = default;
+  Transaction(Environment* env, MDB_txn* txn) : env_(env), txn_(txn) {}
+  Transaction(Transaction&& other) noexcept;
+  ~Transaction();
+  void MoveFrom(Transaction&& other) noexcept;
+  void End(bool commit_failed_already);  // aborts when active
+  void CheckNoCursors(const char* what) const;
+
+  friend class Cursor;
+  friend class Environment;
+  Environment* env_ = nullptr;
+  MDB_txn* txn_ = nullptr;
+  mutable int live_cursors_ = 0;
+};
+
+class ReadTransaction : public Transaction {
+ public:
+  ReadTransaction() = default;
+  ReadTransaction(ReadTransaction&& other) noexcept : Transaction(std::move(other)) {}
+  ReadTransaction& operator=(ReadTransaction&& other) noexcept {
+    MoveFrom(std::move(other));
+    return *this;
+  }
+  ~ReadTransaction() = default;
+  // Ends the snapshot; every view obtained from it becomes invalid.
+  void Close() { End(false); }
+
+ private:
+  friend class Environment;
+  ReadTransaction(Environment* env, MDB_txn* txn) : Transaction(env, txn) {}
+};
+
+class WriteTransaction : public Transaction {
+ public:
+  WriteTransaction() = default;
+  WriteTransaction(WriteTransaction&& other) noexcept
+      : Transaction(std::move(other)), map_full_(other.map_full_) {}
+  WriteTransaction& operator=(WriteTransaction&& other) noexcept {
+    MoveFrom(std::move(other));
+    map_full_ = other.map_full_;
+    return *this;
+  }
+  ~WriteTransaction() = default;  // aborts when not committed
+
+  // Stores value under key, replacing what was there. Views obtained earlier in this transaction
+  // may be invalid afterwards (LMDB's rule).
+  Status Put(const Table& table, ByteView key, ByteView value);
+  // Frames `payload` (EncodeRecord) and stores it.
+  Status PutRecord(const Table& table, ByteView key, uint16_t type, uint16_t version, Codec codec,
+                   ByteView payload);
+  // Removes key. Returns NotFound when it was absent.
+  Status Delete(const Table& table, ByteView key);
+  // Removes every entry of the table.
+  Status Clear(const Table& table);
+
+  // Makes every write of this transaction durable (per the SyncMode) and ends it. On failure
+  // nothing of the transaction is in the database.
+  Status Commit();
+  void Abort() { End(false); }
+
+  // True once a write failed because the map was full: Environment::Update then retries.
+  bool map_full() const { return map_full_; }
+
+ private:
+  friend class Environment;
+  WriteTransaction(Environment* env, MDB_txn* txn) : Transaction(env, txn) {}
+  Status Fail(const char* call, int rc, const Table* table, ByteView key);
+  bool map_full_ = false;
+};
+
+// A position in one table. Views it returns follow the transaction's lifetime rule.
+class Cursor {
+ public:
+  Cursor() = default;
+  Cursor(Cursor&& other) noexcept;
+  Cursor& operator=(Cursor&& other) noexcept;
+  Cursor(const Cursor&) = delete;
+  Cursor& operator=(const Cursor&) = delete;
+  ~Cursor() { Close(); }
+
+  // Positions on the first entry whose key is >= key.
+  Status Seek(ByteView key);
+  Status SeekToFirst();
+  Status SeekToLast();
+  Status Next();
+  Status Prev();
+  // False when the cursor ran past the last entry (or was never positioned).
+  bool Valid() const { return valid_; }
+  ByteView key() const { return key_; }
+  MappedBytes value() const { return MappedBytes(value_); }
+  void Close();
+
+ private:
+  friend class Transaction;
+  Status Step(int op, ByteView key);
+  const Transaction* txn_ = nullptr;
+  Table table_;
+  MDB_cursor* cursor_ = nullptr;
+  bool valid_ = false;
+  ByteView key_, value_;
+};
+
+class Environment {
+ public:
+  Environment(const Environment&) = delete;
+  Environment& operator=(const Environment&) = delete;
+  ~Environment();
+
+  // Opens (or with create_if_missing, creates) the database directory `dir`. Clears reader slots
+  // left by killed processes. Fails with kIOError and a message naming `dir` when it does not
+  // exist or is not an LMDB environment.
+  static Status Open(const std::string& dir, const EnvOptions& options,
+                     std::unique_ptr<Environment>* env);
+
+  // Returns the handle of a table named in EnvOptions::tables; NotFound otherwise.
+  Status GetTable(std::string_view name, Table* table) const;
+
+  Status BeginRead(ReadTransaction* txn);
+
+  // A write transaction without automatic map growth: a write that overflows the map fails with
+  // kNoSpace. Prefer Update().
+  Status BeginWrite(WriteTransaction* txn);
+
+  // Runs body in a write transaction and commits it. When the map fills up (during body or at
+  // commit), the transaction is aborted, the map grown and body run again from the start.
+  // REQUIRES: body derives its writes only from its inputs and the transaction (it may run more
+  // than once), and this process holds no other transaction on this environment.
+  Status Update(const std::function<Status(WriteTransaction&)>& body);
+
+  const std::string& path() const { return path_; }
+  uint64_t map_bytes() const { return map_bytes_; }
+  // Bytes of the data file on disk.
+  uint64_t FileBytes() const;
+  // Number of map growths done by this handle (for tests and statistics).
+  int growths() const { return growths_; }
+  bool read_only() const { return options_.read_only; }
+
+ private:
+  friend class Transaction;
+  friend class WriteTransaction;
+  Environment() = default;
+  Status Grow();
+  Status Begin(unsigned flags, MDB_txn** txn);
+
+  MDB_env* env_ = nullptr;
+  std::string path_;
+  EnvOptions options_;
+  std::vector<std::unique_ptr<std::string>> table_names_;
+  std::vector<Table> tables_;
+  uint64_t map_bytes_ = 0;
+  int growths_ = 0;
+  std::atomic<int> open_txns_{0};
+};
+
+// "mdb_put: MDB_MAP_FULL: Environment mapsize limit reached": names the LMDB call and its error.
+std::string LmdbError(const char* call, int rc);
+
+}  // namespace cellar

@@ -1,0 +1,66 @@
+// Record framing: the header in front of every value Cellar stores.
+//
+//   offset size field
+//        0    2 record type       (what the payload is; the numbers belong to schema/)
+//        2    2 format version    (of that record type's payload layout)
+//        4    1 codec             (0 raw, 1 LZ4 block)
+//        5    3 reserved, zero
+//        8    4 raw size          (payload bytes after decoding)
+//       12    4 stored size       (payload bytes as stored, after the header)
+//       16    8 checksum          (XXH3-64 of bytes 0..15 and of the stored payload)
+//       24      stored payload
+//
+// The header is 24 bytes, a multiple of 8, so a raw payload inside an 8-byte aligned LMDB overflow
+// page is itself 8-byte aligned and can be read in place. Decoding checks every field and names
+// the table and key of the record in its message.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/bytes.h"
+#include "engine/status.h"
+
+namespace cellar {
+
+enum class Codec : uint8_t { kRaw = 0, kLz4 = 1 };
+
+inline constexpr size_t kRecordHeaderSize = 24;
+// No record is allowed to decode to more than this; LZ4's block API is limited to ~2 GB anyway.
+inline constexpr uint32_t kMaxRecordRawSize = 1u << 30;
+
+struct RecordHeader {
+  uint16_t type = 0;
+  uint16_t version = 0;
+  Codec codec = Codec::kRaw;
+  uint32_t raw_size = 0;
+  uint32_t stored_size = 0;
+  uint64_t checksum = 0;
+};
+
+// What a reader accepts: one record type, versions in [min_version, max_version].
+struct RecordExpectation {
+  uint16_t type;
+  uint16_t min_version;
+  uint16_t max_version;
+  const char* type_name;  // for messages, e.g. "room"
+};
+
+// Appends header + (possibly compressed) payload to *out. LZ4 output that would not be smaller
+// than the input is stored raw instead; the header says which.
+void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload, std::string* out);
+
+// Reads and checks only the header (type, version, sizes, codec; not the checksum).
+// `where` names the record in messages ("impacts key 00000003.0000000000000001").
+Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,
+                          RecordHeader* header);
+
+// Checks the header and checksum and returns the payload in *payload. A raw payload is a view into
+// `value` (zero copy: same lifetime as `value`); an LZ4 payload is decompressed into *scratch and
+// the view points there. *version receives the stored format version when not null.
+Status DecodeRecord(ByteView value, const RecordExpectation& expect, std::string_view where,
+                    std::vector<uint8_t>* scratch, ByteView* payload, uint16_t* version = nullptr);
+
+}  // namespace cellar

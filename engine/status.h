@@ -1,0 +1,73 @@
+// Status: the result of every call that crosses the engine/ or schema/ boundary.
+//
+// A Status is either OK or carries a code and a one-line message that names what failed (the LMDB
+// call, the table, the key). "Not found" is an ordinary result, tested with IsNotFound(), not an
+// error to report. Nothing below this boundary throws.
+//
+// Thread safety: a Status is a value; distinct objects may be used from distinct threads.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <utility>
+
+namespace cellar {
+
+enum class StatusCode : unsigned char {
+  kOk = 0,
+  kNotFound,
+  kCorruption,       // a record failed its framing, checksum or codec checks
+  kInvalidArgument,  // the caller asked for something impossible
+  kIOError,          // the operating system refused (permissions, missing directory, ...)
+  kNoSpace,          // the disk or the configured size limit is full
+  kBusy,             // another process holds what we need (for example the tracer lock)
+  kVersionMismatch,  // written by a newer format than this build reads
+};
+
+class [[nodiscard]] Status {
+ public:
+  Status() = default;  // OK
+  static Status OK() { return Status(); }
+  static Status NotFound(std::string msg) { return Status(StatusCode::kNotFound, std::move(msg)); }
+  static Status Corruption(std::string msg) {
+    return Status(StatusCode::kCorruption, std::move(msg));
+  }
+  static Status InvalidArgument(std::string msg) {
+    return Status(StatusCode::kInvalidArgument, std::move(msg));
+  }
+  static Status IOError(std::string msg) { return Status(StatusCode::kIOError, std::move(msg)); }
+  static Status NoSpace(std::string msg) { return Status(StatusCode::kNoSpace, std::move(msg)); }
+  static Status Busy(std::string msg) { return Status(StatusCode::kBusy, std::move(msg)); }
+  static Status VersionMismatch(std::string msg) {
+    return Status(StatusCode::kVersionMismatch, std::move(msg));
+  }
+
+  bool ok() const { return code_ == StatusCode::kOk; }
+  bool IsNotFound() const { return code_ == StatusCode::kNotFound; }
+  bool IsCorruption() const { return code_ == StatusCode::kCorruption; }
+  bool IsNoSpace() const { return code_ == StatusCode::kNoSpace; }
+  StatusCode code() const { return code_; }
+  const std::string& message() const { return message_; }
+
+  // "corruption: impacts key 00000003.0000000000000001: checksum mismatch".
+  std::string ToString() const;
+
+  // Returns a copy whose message is prefixed by `context` and ": ".
+  Status WithContext(std::string_view context) const;
+
+ private:
+  Status(StatusCode code, std::string msg) : code_(code), message_(std::move(msg)) {}
+  StatusCode code_ = StatusCode::kOk;
+  std::string message_;
+};
+
+const char* StatusCodeName(StatusCode code);
+
+}  // namespace cellar
+
+// Returns early from the enclosing function when `expr` is not OK.
+#define CELLAR_RETURN_IF_ERROR(expr)         \
+  do {                                       \
+    ::cellar::Status _cellar_st = (expr);    \
+    if (!_cellar_st.ok()) return _cellar_st; \
+  } while (0)

@@ -1,0 +1,3 @@
+cellar_library(cellar_schema
+  SOURCES records.cc building_db.cc
+  DEPS cellar_engine)

@@ -1,0 +1,277 @@
+#include "schema/building_db.h"
+
+#include <sys/stat.h>
+
+namespace cellar {
+namespace {
+
+const std::vector<std::string>& TableNames() {
+  static const std::vector<std::string> names = {"meta",  "rooms",    "grids", "pending", "impacts",
+                                                 "maps",  "rays",     "lightvis", "stats", "run"};
+  return names;
+}
+
+Status PutFormatted(WriteTransaction& txn, const Table& table, ByteView key,
+                    const RecordFormat& f, const std::string& payload) {
+  return txn.PutRecord(table, key, uint16_t(f.type), f.version, f.codec, payload);
+}
+
+template <typename T>
+Status WriteBlock(WriteTransaction& txn, const Table& table, const RecordFormat& f, uint32_t room,
+                  uint64_t seq, const T* items, size_t count) {
+  return txn.PutRecord(table, RoomSeqKey(room, seq), uint16_t(f.type), f.version, f.codec,
+                       ByteView(items, count * sizeof(T)));
+}
+
+// Reads a framed record and hands its payload to decode; NotFound passes through.
+template <typename Decode>
+Status ReadFormatted(const Transaction& txn, const Table& table, const std::string& key,
+                     const RecordFormat& f, Decode decode) {
+  std::vector<uint8_t> scratch;
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(txn.GetRecord(table, key, f.expect, &scratch, &payload));
+  Status s = decode(payload);
+  if (!s.ok()) return s.WithContext(Transaction::Where(table, key));
+  return s;
+}
+
+}  // namespace
+
+Status BuildingDb::OpenEnv(const std::string& dir, const BuildingOpenOptions& options, bool create,
+                           std::unique_ptr<BuildingDb>* out) {
+  EnvOptions eo;
+  eo.create_if_missing = create;
+  eo.read_only = options.read_only;
+  eo.tables = TableNames();
+  eo.sync = options.sync;
+  eo.max_map_bytes = options.max_map_bytes;
+  eo.initial_map_bytes = options.initial_map_bytes;
+  std::unique_ptr<BuildingDb> db(new BuildingDb());
+  CELLAR_RETURN_IF_ERROR(Environment::Open(dir, eo, &db->env_));
+  BuildingTables& t = db->tables_;
+  Table* slots[] = {&t.meta, &t.impacts, &t.rooms, &t.grids, &t.pending,
+                    &t.maps, &t.rays,    &t.lightvis, &t.stats, &t.run};
+  const char* names[] = {"meta", "impacts", "rooms", "grids", "pending",
+                         "maps", "rays",    "lightvis", "stats", "run"};
+  for (size_t i = 0; i < std::size(slots); ++i) {
+    CELLAR_RETURN_IF_ERROR(db->env_->GetTable(names[i], slots[i]));
+  }
+  *out = std::move(db);
+  return Status::OK();
+}
+
+Status BuildingDb::Open(const std::string& dir, const BuildingOpenOptions& options,
+                        std::unique_ptr<BuildingDb>* out) {
+  // A read-only open must not create anything, and a writable one must not turn a stray
+  // directory into a database: both check for the data file first.
+  struct stat st;
+  if (::stat(dir.c_str(), &st) != 0) return Status::IOError(dir + ": no such database directory");
+  if (::stat((dir + "/data.mdb").c_str(), &st) != 0) {
+    return Status::IOError(dir + ": not a Cellar database (no data.mdb)");
+  }
+  // Open read-only first: a database of a newer version or of another program is refused before
+  // anything (not even a table) is created in it.
+  {
+    BuildingOpenOptions ro = options;
+    ro.read_only = true;
+    std::unique_ptr<BuildingDb> probe;
+    Status s = OpenEnv(dir, ro, false, &probe);
+    if (!s.ok()) return s;
+    ReadTransaction txn;
+    CELLAR_RETURN_IF_ERROR(probe->env_->BeginRead(&txn));
+    s = ReadBuildingMeta(txn, probe->tables_, &probe->meta_);
+    if (s.IsNotFound()) return Status::Corruption(dir + ": not a Cellar database (no building meta)");
+    if (!s.ok()) return s;
+    if (probe->meta_.format_version > kBuildingFormatVersion) {
+      return Status::VersionMismatch(dir + ": building format version " +
+                                     std::to_string(probe->meta_.format_version) +
+                                     " is newer than this build reads (" +
+                                     std::to_string(kBuildingFormatVersion) + "); upgrade Cellar");
+    }
+    if (options.read_only) {
+      txn.Close();
+      *out = std::move(probe);
+      return Status::OK();
+    }
+  }
+  std::unique_ptr<BuildingDb> db;
+  CELLAR_RETURN_IF_ERROR(OpenEnv(dir, options, false, &db));
+  ReadTransaction txn;
+  CELLAR_RETURN_IF_ERROR(db->env_->BeginRead(&txn));
+  CELLAR_RETURN_IF_ERROR(ReadBuildingMeta(txn, db->tables_, &db->meta_));
+  txn.Close();
+  *out = std::move(db);
+  return Status::OK();
+}
+
+Status BuildingDb::Create(const std::string& dir, const BuildingOpenOptions& options,
+                          std::unique_ptr<BuildingDb>* out) {
+  struct stat st;
+  if (::stat((dir + "/data.mdb").c_str(), &st) == 0) {
+    return Status::InvalidArgument(dir + ": already holds a database (remove it first)");
+  }
+  return OpenEnv(dir, options, true, out);
+}
+
+Status ReadBuildingMeta(const Transaction& txn, const BuildingTables& t, BuildingMeta* meta) {
+  return ReadFormatted(txn, t.meta, kBuildingMetaKey, kBuildingMetaFormat,
+                       [&](ByteView p) { return DecodeBuildingMeta(p, meta); });
+}
+
+Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const BuildingMeta& meta) {
+  std::string payload;
+  EncodeBuildingMeta(meta, &payload);
+  return PutFormatted(txn, t.meta, std::string(kBuildingMetaKey), kBuildingMetaFormat, payload);
+}
+
+Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out) {
+  Status s = ReadFormatted(txn, t.rooms, RoomKey(room), kRoomFormat,
+                           [&](ByteView p) { return DecodeRoom(p, out); });
+  if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(room) + " does not exist");
+  return s;
+}
+
+Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
+                 uint64_t* raw_bytes, uint64_t* stored_bytes) {
+  std::string payload;
+  EncodeRoom(room, &payload);
+  std::string framed;
+  EncodeRecord(uint16_t(kRoomFormat.type), kRoomFormat.version, kRoomFormat.codec, payload,
+               &framed);
+  if (raw_bytes) *raw_bytes = payload.size();
+  if (stored_bytes) *stored_bytes = framed.size() - kRecordHeaderSize;
+  return txn.Put(t.rooms, RoomKey(room.id), framed);
+}
+
+Status ReadRoomStats(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     RoomStats* out) {
+  *out = RoomStats();
+  Status s = ReadFormatted(txn, t.stats, RoomKey(room), kRoomStatsFormat,
+                           [&](ByteView p) { return DecodeRoomStats(p, out); });
+  return s.IsNotFound() ? Status::OK() : s;
+}
+
+Status WriteRoomStats(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                      const RoomStats& stats) {
+  std::string payload;
+  EncodeRoomStats(stats, &payload);
+  return PutFormatted(txn, t.stats, RoomKey(room), kRoomStatsFormat, payload);
+}
+
+Status ReadLightVisibility(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                           std::vector<VisibleLight>* out) {
+  out->clear();
+  Status s = ReadFormatted(txn, t.lightvis, RoomKey(room), kLightVisibilityFormat,
+                           [&](ByteView p) { return DecodeLightVisibility(p, out); });
+  return s.IsNotFound() ? Status::OK() : s;
+}
+
+Status WriteLightVisibility(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                            const std::vector<VisibleLight>& lights) {
+  std::string payload;
+  EncodeLightVisibility(lights, &payload);
+  return PutFormatted(txn, t.lightvis, RoomKey(room), kLightVisibilityFormat, payload);
+}
+
+Status ReadTraceConfig(const Transaction& txn, const BuildingTables& t, TraceConfig* out) {
+  return ReadFormatted(txn, t.run, std::string(kRunConfigKey), kTraceConfigFormat,
+                       [&](ByteView p) { return DecodeTraceConfig(p, out); });
+}
+
+Status WriteTraceConfig(WriteTransaction& txn, const BuildingTables& t, const TraceConfig& c) {
+  std::string payload;
+  EncodeTraceConfig(c, &payload);
+  return PutFormatted(txn, t.run, std::string(kRunConfigKey), kTraceConfigFormat, payload);
+}
+
+Status ReadEmissionProgress(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                            EmissionProgress* out) {
+  out->emitted.clear();
+  Status s = ReadFormatted(txn, t.run, EmissionKey(room), kEmissionProgressFormat,
+                           [&](ByteView p) { return DecodeEmissionProgress(p, out); });
+  return s.IsNotFound() ? Status::OK() : s;
+}
+
+Status WriteEmissionProgress(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                             const EmissionProgress& e) {
+  std::string payload;
+  EncodeEmissionProgress(e, &payload);
+  return PutFormatted(txn, t.run, EmissionKey(room), kEmissionProgressFormat, payload);
+}
+
+Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                         uint64_t seq, const PendingPhoton* items, size_t count) {
+  return WriteBlock(txn, t.pending, kPendingBlockFormat, room, seq, items, count);
+}
+Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                        uint64_t seq, const PhotonImpact* items, size_t count) {
+  return WriteBlock(txn, t.impacts, kImpactBlockFormat, room, seq, items, count);
+}
+Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
+                     const QueuedRay* items, size_t count) {
+  return WriteBlock(txn, t.rays, kRayBlockFormat, room, seq, items, count);
+}
+
+Status ForEachRoomBlock(
+    const Transaction& txn, const Table& table, uint32_t room,
+    const std::function<Status(uint64_t seq, ByteView value, const std::string& where)>& fn) {
+  return txn.ForEachWithPrefix(
+      table, RoomKey(room), [&](ByteView key, MappedBytes value, bool*) -> Status {
+        uint32_t r;
+        uint64_t seq;
+        if (!ParseRoomSeqKey(key, &r, &seq)) {
+          return Status::Corruption(Transaction::Where(table, key) + ": not a room+sequence key");
+        }
+        return fn(seq, value.bytes(), Transaction::Where(table, key));
+      });
+}
+
+Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t room,
+                         uint64_t* next) {
+  *next = 0;
+  Cursor c;
+  CELLAR_RETURN_IF_ERROR(txn.OpenCursor(table, &c));
+  if (room == UINT32_MAX) {
+    CELLAR_RETURN_IF_ERROR(c.SeekToLast());
+  } else {
+    CELLAR_RETURN_IF_ERROR(c.Seek(RoomKey(room + 1)));
+    CELLAR_RETURN_IF_ERROR(c.Valid() ? c.Prev() : c.SeekToLast());
+  }
+  uint32_t r;
+  uint64_t seq;
+  if (c.Valid() && ParseRoomSeqKey(c.key(), &r, &seq) && r == room) *next = seq + 1;
+  return Status::OK();
+}
+
+Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                      const PhotonMapHeader& header, const PhotonImpact* nodes) {
+  std::string payload;
+  EncodePhotonMap(header, nodes, &payload);
+  return PutFormatted(txn, t.maps, RoomKey(room), kPhotonMapFormat, payload);
+}
+
+Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
+  const std::string key = RoomKey(room);
+  std::vector<uint8_t> unused;
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(txn.GetRecord(t.maps, key, kPhotonMapFormat.expect, &unused, &payload));
+  const std::string where = Transaction::Where(t.maps, key);
+  if (payload.size() < sizeof(PhotonMapHeader)) {
+    return Status::Corruption(where + ": photon map shorter than its header");
+  }
+  std::memcpy(&view->header, payload.data(), sizeof(PhotonMapHeader));
+  ByteView nodes = payload.substr(sizeof(PhotonMapHeader));
+  if (nodes.size() != view->header.count * sizeof(PhotonImpact)) {
+    return Status::Corruption(where + ": photon map header says " +
+                              std::to_string(view->header.count) + " photons, record holds " +
+                              std::to_string(nodes.size() / sizeof(PhotonImpact)));
+  }
+  if (MappedArray<PhotonImpact>::FromBytes(nodes, &view->nodes)) return Status::OK();
+  fallback->resize(view->header.count);
+  if (!nodes.empty()) std::memcpy(fallback->data(), nodes.data(), nodes.size());
+  MappedArray<PhotonImpact>::FromBytes(ByteView(fallback->data(), nodes.size()), &view->nodes);
+  return Status::OK();
+}
+
+}  // namespace cellar

@@ -1,0 +1,148 @@
+// BuildingDb: a building database (one LMDB environment) and typed access to its tables.
+//
+// Every function here returns a Status; "not found" comes back as IsNotFound() with a message that
+// names the missing thing ("room 41 does not exist"). Reads that return views (photon maps, blocks)
+// follow the transaction lifetime rule of engine/bytes.h.
+//
+// Thread safety: as Environment.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/env.h"
+#include "schema/keys.h"
+#include "schema/records.h"
+
+namespace cellar {
+
+struct BuildingTables {
+  Table meta, rooms, grids, pending, impacts, maps, rays, lightvis, stats, run;
+};
+
+struct BuildingOpenOptions {
+  bool read_only = false;
+  SyncMode sync = SyncMode::kFull;
+  uint64_t max_map_bytes = uint64_t(1) << 40;
+  uint64_t initial_map_bytes = uint64_t(64) << 20;
+};
+
+class BuildingDb {
+ public:
+  // Opens an existing building database and reads its meta. Refuses a directory that is not a
+  // Cellar database and a database of a newer format version, without writing anything.
+  static Status Open(const std::string& dir, const BuildingOpenOptions& options,
+                     std::unique_ptr<BuildingDb>* db);
+
+  // Creates a new, empty building database in `dir` (created if missing). Refuses a directory
+  // that already holds a database.
+  static Status Create(const std::string& dir, const BuildingOpenOptions& options,
+                       std::unique_ptr<BuildingDb>* db);
+
+  Environment& env() { return *env_; }
+  const BuildingTables& tables() const { return tables_; }
+  // The meta read at Open (empty for a database just created).
+  const BuildingMeta& meta() const { return meta_; }
+  const std::string& path() const { return env_->path(); }
+
+ private:
+  static Status OpenEnv(const std::string& dir, const BuildingOpenOptions& options, bool create,
+                        std::unique_ptr<BuildingDb>* db);
+  std::unique_ptr<Environment> env_;
+  BuildingTables tables_;
+  BuildingMeta meta_;
+};
+
+// --- Whole records -----------------------------------------------------------------------------
+
+Status ReadBuildingMeta(const Transaction& txn, const BuildingTables& t, BuildingMeta* meta);
+Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const BuildingMeta& meta);
+
+// NotFound: "room N does not exist".
+Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out);
+// *raw_bytes and *stored_bytes (when not null) receive the payload size before and after LZ4.
+Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
+                 uint64_t* raw_bytes = nullptr, uint64_t* stored_bytes = nullptr);
+
+// Absent statistics read as all zeros (a room never visited), not as an error.
+Status ReadRoomStats(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     RoomStats* out);
+Status WriteRoomStats(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                      const RoomStats& stats);
+
+// Absent visibility reads as an empty list.
+Status ReadLightVisibility(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                           std::vector<VisibleLight>* out);
+Status WriteLightVisibility(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                            const std::vector<VisibleLight>& lights);
+
+// NotFound when no trace has been configured.
+Status ReadTraceConfig(const Transaction& txn, const BuildingTables& t, TraceConfig* out);
+Status WriteTraceConfig(WriteTransaction& txn, const BuildingTables& t, const TraceConfig& c);
+
+// Absent progress reads as an empty list (nothing emitted).
+Status ReadEmissionProgress(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                            EmissionProgress* out);
+Status WriteEmissionProgress(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                             const EmissionProgress& e);
+
+// --- Blocks of plain structs: pending, impacts, rays -------------------------------------------
+
+// Stores `count` items as one raw record under (room, seq).
+Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                         uint64_t seq, const PendingPhoton* items, size_t count);
+Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                        uint64_t seq, const PhotonImpact* items, size_t count);
+Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
+                     const QueuedRay* items, size_t count);
+
+// Checks a block record and returns its items in *items: in place in the map when the payload is
+// aligned for T, otherwise copied into *fallback (small values live inline in LMDB pages, which
+// only guarantees 2-byte alignment).
+template <typename T>
+Status DecodeBlock(ByteView value, const RecordFormat& format, const std::string& where,
+                   std::vector<T>* fallback, MappedArray<T>* items) {
+  std::vector<uint8_t> unused;  // blocks are raw; DecodeRecord only fills this for LZ4
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(DecodeRecord(value, format.expect, where, &unused, &payload));
+  if (!unused.empty() || payload.size() % sizeof(T) != 0) {
+    return Status::Corruption(where + ": " + format.expect.type_name + " of " +
+                              std::to_string(payload.size()) + " bytes is not a whole number of " +
+                              std::to_string(sizeof(T)) + "-byte items");
+  }
+  if (MappedArray<T>::FromBytes(payload, items)) return Status::OK();
+  fallback->resize(payload.size() / sizeof(T));
+  if (!payload.empty()) std::memcpy(fallback->data(), payload.data(), payload.size());
+  MappedArray<T>::FromBytes(ByteView(fallback->data(), payload.size()), items);
+  return Status::OK();
+}
+
+// Visits every block of `room` in `table` in sequence order: fn(seq, raw value, where).
+Status ForEachRoomBlock(const Transaction& txn, const Table& table, uint32_t room,
+                        const std::function<Status(uint64_t seq, ByteView value,
+                                                   const std::string& where)>& fn);
+
+// The sequence number after the last block of `room` in `table` (0 when it has none).
+Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t room,
+                         uint64_t* next);
+
+// --- Photon maps ---------------------------------------------------------------------------------
+
+// A room's photon map in place in the memory map: its nodes are read without copying. Valid while
+// the transaction that produced it lives (see engine/bytes.h).
+struct PhotonMapView {
+  PhotonMapHeader header;
+  MappedArray<PhotonImpact> nodes;
+};
+
+Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                      const PhotonMapHeader& header, const PhotonImpact* nodes);
+// NotFound when the room has no map. *fallback is used only if the record is misaligned.
+Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     std::vector<PhotonImpact>* fallback, PhotonMapView* view);
+
+}  // namespace cellar

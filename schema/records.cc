@@ -1,0 +1,447 @@
+#include "schema/records.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/coding.h"
+
+namespace cellar {
+namespace {
+
+constexpr RecordFormat MakeFormat(RecordType type, uint16_t version, Codec codec,
+                                  const char* name) {
+  return RecordFormat{type, version, codec,
+                      RecordExpectation{uint16_t(type), 1, version, name}};
+}
+
+Status Malformed(const char* what) {
+  return Status::Corruption(std::string(what) + " record payload is malformed or truncated");
+}
+
+void PutVec3f(ByteWriter& w, Vec3f v) {
+  w.F32(v.x);
+  w.F32(v.y);
+  w.F32(v.z);
+}
+Vec3f GetVec3f(ByteReader& r) {
+  Vec3f v;
+  v.x = r.F32();
+  v.y = r.F32();
+  v.z = r.F32();
+  return v;
+}
+void PutVec3d(ByteWriter& w, Vec3d v) {
+  w.F64(v.x);
+  w.F64(v.y);
+  w.F64(v.z);
+}
+Vec3d GetVec3d(ByteReader& r) {
+  Vec3d v;
+  v.x = r.F64();
+  v.y = r.F64();
+  v.z = r.F64();
+  return v;
+}
+
+void PutLight(ByteWriter& w, const Light& l) {
+  w.U32(l.id);
+  w.U8(uint8_t(l.kind));
+  PutVec3f(w, l.position);
+  PutVec3f(w, l.edge_u);
+  PutVec3f(w, l.edge_v);
+  PutVec3f(w, l.power);
+}
+bool GetLight(ByteReader& r, Light* l) {
+  l->id = r.U32();
+  uint8_t kind = r.U8();
+  l->kind = LightKind(kind);
+  l->position = GetVec3f(r);
+  l->edge_u = GetVec3f(r);
+  l->edge_v = GetVec3f(r);
+  l->power = GetVec3f(r);
+  return kind <= uint8_t(LightKind::kRect);
+}
+
+}  // namespace
+
+const RecordFormat kBuildingMetaFormat =
+    MakeFormat(RecordType::kBuildingMeta, 1, Codec::kRaw, "building meta");
+const RecordFormat kRoomFormat = MakeFormat(RecordType::kRoom, 1, Codec::kLz4, "room");
+const RecordFormat kPendingBlockFormat =
+    MakeFormat(RecordType::kPendingBlock, 1, Codec::kRaw, "pending photon block");
+const RecordFormat kImpactBlockFormat =
+    MakeFormat(RecordType::kImpactBlock, 1, Codec::kRaw, "impact block");
+const RecordFormat kPhotonMapFormat =
+    MakeFormat(RecordType::kPhotonMap, 1, Codec::kRaw, "photon map");
+const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec::kRaw, "ray block");
+const RecordFormat kLightVisibilityFormat =
+    MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");
+const RecordFormat kRoomStatsFormat =
+    MakeFormat(RecordType::kRoomStats, 1, Codec::kRaw, "room statistics");
+const RecordFormat kTraceConfigFormat =
+    MakeFormat(RecordType::kTraceConfig, 1, Codec::kRaw, "trace configuration");
+const RecordFormat kEmissionProgressFormat =
+    MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
+
+// ---------------------------------------------------------------------------------------------
+// Photon packing
+
+void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
+  float m = std::max(rgb.x, std::max(rgb.y, rgb.z));
+  if (!(m > 1e-38f)) {
+    out[0] = out[1] = out[2] = out[3] = 0;
+    return;
+  }
+  int e;
+  std::frexp(m, &e);  // m = f * 2^e, f in [0.5, 1)
+  // Mantissas are value / 2^e * 256, rounded; a component that rounds up to 256 bumps the
+  // exponent.
+  float scale = std::ldexp(256.0f, -e);
+  float rm = std::floor(m * scale + 0.5f);
+  if (rm >= 256.0f) {
+    e += 1;
+    scale *= 0.5f;
+  }
+  auto q = [&](float c) {
+    float v = std::floor(std::max(c, 0.0f) * scale + 0.5f);
+    return uint8_t(std::min(v, 255.0f));
+  };
+  out[0] = q(rgb.x);
+  out[1] = q(rgb.y);
+  out[2] = q(rgb.z);
+  out[3] = uint8_t(std::clamp(e + 128, 0, 255));
+}
+
+Vec3f DecodeRgbe(const uint8_t in[4]) {
+  if (in[3] == 0) return {0, 0, 0};
+  float f = std::ldexp(1.0f, int(in[3]) - (128 + 8));
+  return {in[0] * f, in[1] * f, in[2] * f};
+}
+
+void EncodeDirection(Vec3f d, uint8_t* theta, uint8_t* phi) {
+  float t = std::acos(std::clamp(d.z, -1.0f, 1.0f)) * (256.0f / float(M_PI));
+  float p = (std::atan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
+  *theta = uint8_t(std::min(255.0f, std::max(0.0f, t)));
+  *phi = uint8_t(int(p) & 255);
+}
+
+Vec3f DecodeDirection(uint8_t theta, uint8_t phi) {
+  float t = (theta + 0.5f) * (float(M_PI) / 256.0f);
+  float p = (phi + 0.5f) * (2.0f * float(M_PI) / 256.0f) - float(M_PI);
+  return {std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)};
+}
+
+void EncodeOctahedral(Vec3f n, int16_t out[2]) {
+  float s = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
+  float u = n.x / s, v = n.y / s;
+  if (n.z < 0) {
+    float pu = (1 - std::abs(v)) * (u >= 0 ? 1.0f : -1.0f);
+    float pv = (1 - std::abs(u)) * (v >= 0 ? 1.0f : -1.0f);
+    u = pu;
+    v = pv;
+  }
+  out[0] = int16_t(std::lround(std::clamp(u, -1.0f, 1.0f) * 32767.0f));
+  out[1] = int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f));
+}
+
+Vec3f DecodeOctahedral(const int16_t in[2]) {
+  float u = in[0] / 32767.0f, v = in[1] / 32767.0f;
+  Vec3f n{u, v, 1.0f - std::abs(u) - std::abs(v)};
+  if (n.z < 0) {
+    float nx = (1 - std::abs(v)) * (u >= 0 ? 1.0f : -1.0f);
+    float ny = (1 - std::abs(u)) * (v >= 0 ? 1.0f : -1.0f);
+    n.x = nx;
+    n.y = ny;
+  }
+  return Normalize(n);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Room helpers
+
+uint64_t Room::SurfaceTriangleCount() const {
+  uint64_t n = 0;
+  for (uint16_t m : triangle_material) n += m != kPortalMaterial;
+  return n;
+}
+
+int Room::PortalOfTriangle(uint32_t triangle) const {
+  for (size_t i = 0; i < portals.size(); ++i) {
+    const Portal& p = portals[i];
+    if (triangle >= p.first_triangle && triangle - p.first_triangle < p.triangle_count) {
+      return int(i);
+    }
+  }
+  return -1;
+}
+
+Status Room::Validate() const {
+  const std::string who = "room " + std::to_string(id) + " (" + name + ")";
+  if (triangle_material.size() != triangles.size()) {
+    return Status::Corruption(who + ": " + std::to_string(triangle_material.size()) +
+                              " triangle materials for " + std::to_string(triangles.size()) +
+                              " triangles");
+  }
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    for (uint32_t v : triangles[i].v) {
+      if (v >= vertices.size()) {
+        return Status::Corruption(who + ": triangle " + std::to_string(i) + " uses vertex " +
+                                  std::to_string(v) + " of " + std::to_string(vertices.size()));
+      }
+    }
+    uint16_t m = triangle_material[i];
+    if (m != kPortalMaterial && m >= materials.size()) {
+      return Status::Corruption(who + ": triangle " + std::to_string(i) + " uses material " +
+                                std::to_string(m) + " of " + std::to_string(materials.size()));
+    }
+  }
+  uint64_t portal_triangles = 0;
+  for (const Portal& p : portals) {
+    if (uint64_t(p.first_triangle) + p.triangle_count > triangles.size()) {
+      return Status::Corruption(who + ": portal to room " + std::to_string(p.neighbour) +
+                                " runs past the last triangle");
+    }
+    for (uint32_t t = p.first_triangle; t < p.first_triangle + p.triangle_count; ++t) {
+      if (triangle_material[t] != kPortalMaterial) {
+        return Status::Corruption(who + ": portal triangle " + std::to_string(t) +
+                                  " is not marked as a portal");
+      }
+    }
+    portal_triangles += p.triangle_count;
+  }
+  if (portal_triangles != triangles.size() - SurfaceTriangleCount()) {
+    return Status::Corruption(who + ": a portal triangle belongs to no portal");
+  }
+  for (const Material& m : materials) {
+    for (int c = 0; c < 3; ++c) {
+      if (!(m.albedo[c] >= 0.0f && m.albedo[c] < 1.0f)) {
+        return Status::Corruption(who + ": material '" + m.name + "' has albedo outside [0, 1)");
+      }
+    }
+  }
+  return Status::OK();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stats helpers
+
+NeighbourFlow& RoomStats::Neighbour(uint32_t room) {
+  auto it = std::lower_bound(neighbours.begin(), neighbours.end(), room,
+                             [](const NeighbourFlow& f, uint32_t r) { return f.room < r; });
+  if (it == neighbours.end() || it->room != room) {
+    it = neighbours.insert(it, NeighbourFlow{room, 0, 0});
+  }
+  return *it;
+}
+
+void RoomStats::Add(const RoomStats& o) {
+  loads += o.loads;
+  emitted_paths += o.emitted_paths;
+  photons_in += o.photons_in;
+  photons_out += o.photons_out;
+  impacts += o.impacts;
+  absorbed_paths += o.absorbed_paths;
+  escaped_paths += o.escaped_paths;
+  capped_paths += o.capped_paths;
+  for (int c = 0; c < 3; ++c) stored_power[c] += o.stored_power[c];
+  for (int i = 0; i < kBounceHistogramSize; ++i) bounce_histogram[i] += o.bounce_histogram[i];
+  for (const NeighbourFlow& f : o.neighbours) {
+    NeighbourFlow& mine = Neighbour(f.room);
+    mine.photons_in += f.photons_in;
+    mine.photons_out += f.photons_out;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Encoders and decoders
+
+void EncodeBuildingMeta(const BuildingMeta& m, std::string* out) {
+  ByteWriter w(out);
+  w.U32(m.format_version);
+  w.String(m.units);
+  PutVec3d(w, m.bounds_lo);
+  PutVec3d(w, m.bounds_hi);
+  w.U32(m.room_count);
+  w.U32(m.light_count);
+  w.U32(m.floor_count);
+  w.U64(m.triangle_count);
+  w.U64(m.largest_room_triangles);
+  w.U32(m.largest_room);
+  w.U64(m.uncompressed_room_bytes);
+  w.U64(m.compressed_room_bytes);
+  w.String(m.generator);
+  w.String(m.generator_params);
+  w.U64(m.seed);
+}
+
+Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m) {
+  ByteReader r(payload);
+  m->format_version = r.U32();
+  m->units = r.String();
+  m->bounds_lo = GetVec3d(r);
+  m->bounds_hi = GetVec3d(r);
+  m->room_count = r.U32();
+  m->light_count = r.U32();
+  m->floor_count = r.U32();
+  m->triangle_count = r.U64();
+  m->largest_room_triangles = r.U64();
+  m->largest_room = r.U32();
+  m->uncompressed_room_bytes = r.U64();
+  m->compressed_room_bytes = r.U64();
+  m->generator = r.String();
+  m->generator_params = r.String();
+  m->seed = r.U64();
+  if (!r.Done()) return Malformed("building meta");
+  return Status::OK();
+}
+
+void EncodeRoom(const Room& room, std::string* out) {
+  ByteWriter w(out);
+  w.U32(room.id);
+  w.String(room.name);
+  w.U32(room.floor);
+  PutVec3d(w, room.origin);
+  w.Array(room.vertices);
+  w.Array(room.triangles);
+  w.Array(room.triangle_material);
+  w.U32(uint32_t(room.materials.size()));
+  for (const Material& m : room.materials) {
+    w.U8(uint8_t(m.kind));
+    PutVec3f(w, m.albedo);
+    PutVec3f(w, m.emission);
+    w.String(m.name);
+  }
+  w.Array(room.portals);
+  w.U32(uint32_t(room.lights.size()));
+  for (const Light& l : room.lights) PutLight(w, l);
+}
+
+Status DecodeRoom(ByteView payload, Room* room) {
+  ByteReader r(payload);
+  room->id = r.U32();
+  room->name = r.String();
+  room->floor = r.U32();
+  room->origin = GetVec3d(r);
+  r.Array(&room->vertices);
+  r.Array(&room->triangles);
+  r.Array(&room->triangle_material);
+  uint32_t materials = r.U32();
+  if (!r.ok() || materials > r.remaining()) return Malformed("room");
+  room->materials.resize(materials);
+  bool kinds_ok = true;
+  for (Material& m : room->materials) {
+    uint8_t kind = r.U8();
+    kinds_ok &= kind <= uint8_t(MaterialKind::kMirror);
+    m.kind = MaterialKind(kind);
+    m.albedo = GetVec3f(r);
+    m.emission = GetVec3f(r);
+    m.name = r.String();
+  }
+  r.Array(&room->portals);
+  uint32_t lights = r.U32();
+  if (!r.ok() || lights > r.remaining()) return Malformed("room");
+  room->lights.resize(lights);
+  for (Light& l : room->lights) kinds_ok &= GetLight(r, &l);
+  if (!r.Done() || !kinds_ok) return Malformed("room");
+  return room->Validate();
+}
+
+void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out) {
+  ByteWriter w(out);
+  w.U32(uint32_t(v.size()));
+  for (const VisibleLight& l : v) {
+    w.U32(l.room);
+    PutVec3d(w, l.room_origin);
+    PutLight(w, l.light);
+  }
+}
+
+Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v) {
+  ByteReader r(payload);
+  uint32_t n = r.U32();
+  if (!r.ok() || n > r.remaining()) return Malformed("light visibility");
+  v->resize(n);
+  bool ok = true;
+  for (VisibleLight& l : *v) {
+    l.room = r.U32();
+    l.room_origin = GetVec3d(r);
+    ok &= GetLight(r, &l.light);
+  }
+  if (!r.Done() || !ok) return Malformed("light visibility");
+  return Status::OK();
+}
+
+void EncodeRoomStats(const RoomStats& s, std::string* out) {
+  ByteWriter w(out);
+  w.U64(s.loads);
+  w.U64(s.emitted_paths);
+  w.U64(s.photons_in);
+  w.U64(s.photons_out);
+  w.U64(s.impacts);
+  w.U64(s.absorbed_paths);
+  w.U64(s.escaped_paths);
+  w.U64(s.capped_paths);
+  for (double p : s.stored_power) w.F64(p);
+  w.U32(kBounceHistogramSize);
+  for (uint64_t b : s.bounce_histogram) w.U64(b);
+  w.Array(s.neighbours);
+}
+
+Status DecodeRoomStats(ByteView payload, RoomStats* s) {
+  ByteReader r(payload);
+  s->loads = r.U64();
+  s->emitted_paths = r.U64();
+  s->photons_in = r.U64();
+  s->photons_out = r.U64();
+  s->impacts = r.U64();
+  s->absorbed_paths = r.U64();
+  s->escaped_paths = r.U64();
+  s->capped_paths = r.U64();
+  for (double& p : s->stored_power) p = r.F64();
+  if (r.U32() != kBounceHistogramSize) return Malformed("room statistics");
+  for (uint64_t& b : s->bounce_histogram) b = r.U64();
+  r.Array(&s->neighbours);
+  if (!r.Done()) return Malformed("room statistics");
+  return Status::OK();
+}
+
+void EncodeTraceConfig(const TraceConfig& c, std::string* out) {
+  ByteWriter w(out);
+  w.U64(c.seed);
+  w.U32(c.photons_per_light);
+  w.U32(c.max_bounces);
+  w.U32(c.pending_block_photons);
+  w.U32(c.portal_rows);
+  w.U64(c.next_sequence);
+}
+
+Status DecodeTraceConfig(ByteView payload, TraceConfig* c) {
+  ByteReader r(payload);
+  c->seed = r.U64();
+  c->photons_per_light = r.U32();
+  c->max_bounces = r.U32();
+  c->pending_block_photons = r.U32();
+  c->portal_rows = r.U32();
+  c->next_sequence = r.U64();
+  if (!r.Done()) return Malformed("trace configuration");
+  return Status::OK();
+}
+
+void EncodeEmissionProgress(const EmissionProgress& e, std::string* out) {
+  ByteWriter(out).Array(e.emitted);
+}
+
+Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e) {
+  ByteReader r(payload);
+  r.Array(&e->emitted);
+  if (!r.Done()) return Malformed("emission progress");
+  return Status::OK();
+}
+
+void EncodePhotonMap(const PhotonMapHeader& h, const PhotonImpact* nodes, std::string* out) {
+  ByteWriter w(out);
+  w.Raw(&h, sizeof(h));
+  w.Raw(nodes, size_t(h.count) * sizeof(PhotonImpact));
+}
+
+}  // namespace cellar

@@ -1,0 +1,291 @@
+// Cellar's data model: the records stored in a building database, their versions and codecs.
+//
+// Each record type has a plain C++ form here and an encoder/decoder pair in records.cc; the byte
+// layouts are drawn in docs/record-format.md. Hot records (photon impacts, pending photons, queued
+// rays) are fixed-size plain structs stored as arrays and read in place through MappedArray; the
+// static_asserts below pin their layout. Coordinates inside a room are float, relative to the
+// room's double-precision origin; pending photons and queued rays carry world coordinates in
+// double so that crossing a portal loses no precision.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/bytes.h"
+#include "engine/record.h"
+#include "engine/status.h"
+#include "schema/vec.h"
+
+namespace cellar {
+
+// Record type numbers (the header's first field). Never reuse a number.
+enum class RecordType : uint16_t {
+  kBuildingMeta = 1,
+  kRoom = 2,
+  kGrid = 3,
+  kPendingBlock = 4,
+  kImpactBlock = 5,
+  kPhotonMap = 6,
+  kRayBlock = 7,
+  kLightVisibility = 8,
+  kRoomStats = 9,
+  kTraceConfig = 10,
+  kEmissionProgress = 11,
+};
+
+// The building format this build writes and reads. A database whose meta says more is refused.
+inline constexpr uint32_t kBuildingFormatVersion = 1;
+
+// ---------------------------------------------------------------------------------------------
+// meta: "building"
+
+struct BuildingMeta {
+  uint32_t format_version = kBuildingFormatVersion;
+  std::string units = "metres";
+  Vec3d bounds_lo, bounds_hi;  // world coordinates
+  uint32_t room_count = 0;
+  uint32_t light_count = 0;
+  uint32_t floor_count = 0;
+  uint64_t triangle_count = 0;          // portal triangles excluded
+  uint64_t largest_room_triangles = 0;  // portal triangles excluded
+  uint32_t largest_room = 0;
+  uint64_t uncompressed_room_bytes = 0;  // sum of room payloads before LZ4
+  uint64_t compressed_room_bytes = 0;    // and after
+  std::string generator;                 // preset name, e.g. "lshape"
+  std::string generator_params;          // JSON object, e.g. {"seed":1,"floors":2}
+  uint64_t seed = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+// rooms: one per room
+
+enum class MaterialKind : uint8_t {
+  kDiffuse = 0,  // Lambertian with albedo
+  kMirror = 1,   // perfect specular with reflectance `albedo`
+};
+
+struct Material {
+  MaterialKind kind = MaterialKind::kDiffuse;
+  Vec3f albedo{0.5f, 0.5f, 0.5f};  // diffuse albedo or mirror reflectance, each in [0, 1)
+  Vec3f emission{0, 0, 0};         // emitted radiance (W / m^2 / sr) of a light's visible panel
+  std::string name;
+};
+
+enum class LightKind : uint8_t {
+  kPoint = 0,  // isotropic point at `position`
+  kRect = 1,   // one-sided rectangle: corner `position`, edges `edge_u`, `edge_v`; it emits
+               // towards Cross(edge_u, edge_v) with a cosine (Lambertian) distribution
+};
+
+struct Light {
+  uint32_t id = 0;  // building-wide light number, 0..light_count-1
+  LightKind kind = LightKind::kPoint;
+  Vec3f position;  // room-local
+  Vec3f edge_u, edge_v;
+  Vec3f power;  // RGB watts emitted in all
+};
+
+struct Triangle {
+  uint32_t v[3];
+};
+static_assert(sizeof(Triangle) == 12);
+
+// Portal triangles carry this material number; Room::portals says where they lead.
+inline constexpr uint16_t kPortalMaterial = 0xFFFF;
+
+// A door or opening: triangles [first_triangle, first_triangle + triangle_count) lead to
+// `neighbour`. The building's adjacency graph exists only through these.
+struct Portal {
+  uint32_t neighbour = 0;
+  uint32_t first_triangle = 0;
+  uint32_t triangle_count = 0;
+};
+static_assert(sizeof(Portal) == 12);
+
+struct Room {
+  uint32_t id = 0;
+  std::string name;
+  uint32_t floor = 0;
+  Vec3d origin;                           // world position of the local frame's origin
+  std::vector<Vec3f> vertices;            // room-local
+  std::vector<Triangle> triangles;
+  std::vector<uint16_t> triangle_material;  // index into materials, or kPortalMaterial
+  std::vector<Material> materials;
+  std::vector<Portal> portals;
+  std::vector<Light> lights;
+
+  // Triangles that are not portals.
+  uint64_t SurfaceTriangleCount() const;
+  // The portal a triangle belongs to, or -1.
+  int PortalOfTriangle(uint32_t triangle) const;
+  // Checks indices, materials and portal ranges; names the first problem.
+  Status Validate() const;
+};
+
+// ---------------------------------------------------------------------------------------------
+// impacts and maps: photon impacts, 24 bytes each (Jensen's compact photon plus what the renderer
+// needs). Positions are room-local.
+
+struct PhotonImpact {
+  float position[3];
+  uint8_t power[4];  // RGBE (shared exponent), watts
+  uint8_t theta;     // incoming direction, polar angle: theta * 256 / pi
+  uint8_t phi;       // azimuth: (phi + pi) * 256 / (2 pi)
+  uint8_t kd_axis;   // split axis of this node in a photon map (0, 1, 2), 3 for a leaf
+  uint8_t bounce;    // reflections before this impact: 0 = straight from the light (saturates)
+  int16_t normal[2];  // surface normal, octahedral, signed 16-bit
+};
+static_assert(sizeof(PhotonImpact) == 24 && alignof(PhotonImpact) == 4);
+
+// RGBE after Ward: three 8-bit mantissas sharing one exponent. Rounds to nearest, so the relative
+// error of the largest component is below 2^-9.
+void EncodeRgbe(Vec3f rgb, uint8_t out[4]);
+Vec3f DecodeRgbe(const uint8_t in[4]);
+
+// Incoming direction quantized to (theta, phi) bytes, and back.
+void EncodeDirection(Vec3f dir, uint8_t* theta, uint8_t* phi);
+Vec3f DecodeDirection(uint8_t theta, uint8_t phi);
+
+// Unit normal in two signed 16-bit octahedral coordinates (Cigolle et al. 2014), and back.
+void EncodeOctahedral(Vec3f n, int16_t out[2]);
+Vec3f DecodeOctahedral(const int16_t in[2]);
+
+inline constexpr uint8_t kKdLeaf = 3;
+
+// The header of a photon map record; the left-balanced kd-tree of `count` PhotonImpact follows,
+// in heap order (node i has children 2i+1 and 2i+2).
+struct PhotonMapHeader {
+  uint64_t count = 0;
+  float bounds_lo[3] = {0, 0, 0};
+  float bounds_hi[3] = {0, 0, 0};
+};
+static_assert(sizeof(PhotonMapHeader) == 32);
+
+// ---------------------------------------------------------------------------------------------
+// pending: photons waiting to enter a room through a portal, 64 bytes each
+
+struct PendingPhoton {
+  double position[3];  // world coordinates, on the portal
+  float direction[3];  // unit
+  float power[3];      // RGB watts
+  uint64_t path_id;    // (light id << 32) | photon index: the path's random stream
+  uint16_t bounce;     // reflections so far
+  uint16_t flags;      // kPendingPrimary when the photon has not been reflected yet
+  uint32_t from_room;
+};
+static_assert(sizeof(PendingPhoton) == 64 && alignof(PendingPhoton) == 8);
+inline constexpr uint16_t kPendingPrimary = 1;
+
+inline uint64_t MakePathId(uint32_t light, uint32_t photon) {
+  return (uint64_t(light) << 32) | photon;
+}
+
+// ---------------------------------------------------------------------------------------------
+// rays: camera and shadow rays waiting to enter a room (rendering), 64 bytes each
+
+enum class RayKind : uint16_t { kCamera = 0, kShadow = 1 };
+
+struct QueuedRay {
+  double origin[3];    // world coordinates
+  float direction[3];  // unit
+  float weight[3];     // camera: path throughput; shadow: radiance to add when unoccluded
+  uint32_t pixel;      // y * width + x
+  float t_max;         // distance still to cover (shadow rays); infinity for camera rays
+  uint16_t kind;       // RayKind
+  uint16_t depth;      // portal crossings and mirror bounces so far
+  uint32_t from_room;
+};
+static_assert(sizeof(QueuedRay) == 64 && alignof(QueuedRay) == 8);
+
+// ---------------------------------------------------------------------------------------------
+// lightvis: the lights of other rooms whose photons reached this room without a reflection
+
+struct VisibleLight {
+  uint32_t room = 0;  // the light's own room
+  Vec3d room_origin;  // so the light can be placed in world coordinates without loading its room
+  Light light;
+};
+
+// ---------------------------------------------------------------------------------------------
+// stats: per-room counters, accumulated over every visit
+
+inline constexpr int kBounceHistogramSize = 32;  // the last bin counts that many and more
+
+struct NeighbourFlow {
+  uint32_t room = 0;
+  uint64_t photons_in = 0;   // photons that entered this room from `room`
+  uint64_t photons_out = 0;  // photons that left this room for `room`
+};
+
+struct RoomStats {
+  uint64_t loads = 0;             // room visits of the tracer
+  uint64_t emitted_paths = 0;     // photons emitted by this room's lights
+  uint64_t photons_in = 0;        // entered through portals
+  uint64_t photons_out = 0;       // left through portals
+  uint64_t impacts = 0;           // impacts stored in this room
+  uint64_t absorbed_paths = 0;    // paths ended here by Russian roulette
+  uint64_t escaped_paths = 0;     // paths that left the geometry (hit nothing)
+  uint64_t capped_paths = 0;      // paths ended here by the reflection limit
+  double stored_power[3] = {0, 0, 0};  // sum of the stored impacts' power (before RGBE), watts
+  uint64_t bounce_histogram[kBounceHistogramSize] = {};  // impacts by reflection count
+  std::vector<NeighbourFlow> neighbours;                 // sorted by room
+
+  NeighbourFlow& Neighbour(uint32_t room);  // finds or inserts, keeping the order
+  void Add(const RoomStats& other);         // sums every counter (loads included)
+};
+
+// ---------------------------------------------------------------------------------------------
+// run: the trace's configuration and per-room emission progress
+
+struct TraceConfig {
+  uint64_t seed = 1;
+  uint32_t photons_per_light = 0;
+  uint32_t max_bounces = 0;
+  uint32_t pending_block_photons = 0;  // MAX_TMP_PHOTONS
+  uint32_t portal_rows = 0;            // rows of the write-combining table
+  uint64_t next_sequence = 0;          // unused by v1 readers; kept for layout stability
+};
+
+struct EmissionProgress {
+  std::vector<uint32_t> emitted;  // photons emitted so far, one entry per light of the room
+};
+
+// ---------------------------------------------------------------------------------------------
+// Encoders append the payload (no record header) to *out; decoders check that every byte was
+// consumed and name the record type on failure. Record headers are added by the engine.
+
+struct RecordFormat {
+  RecordType type;
+  uint16_t version;
+  Codec codec;
+  RecordExpectation expect;  // what readers of this build accept
+};
+extern const RecordFormat kBuildingMetaFormat;
+extern const RecordFormat kRoomFormat;
+extern const RecordFormat kPendingBlockFormat;
+extern const RecordFormat kImpactBlockFormat;
+extern const RecordFormat kPhotonMapFormat;
+extern const RecordFormat kRayBlockFormat;
+extern const RecordFormat kLightVisibilityFormat;
+extern const RecordFormat kRoomStatsFormat;
+extern const RecordFormat kTraceConfigFormat;
+extern const RecordFormat kEmissionProgressFormat;
+
+void EncodeBuildingMeta(const BuildingMeta& m, std::string* out);
+Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m);
+void EncodeRoom(const Room& r, std::string* out);
+Status DecodeRoom(ByteView payload, Room* r);
+void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
+Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
+void EncodeRoomStats(const RoomStats& s, std::string* out);
+Status DecodeRoomStats(ByteView payload, RoomStats* s);
+void EncodeTraceConfig(const TraceConfig& c, std::string* out);
+Status DecodeTraceConfig(ByteView payload, TraceConfig* c);
+void EncodeEmissionProgress(const EmissionProgress& e, std::string* out);
+Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e);
+
+// Photon map payload: header, padding to 8 bytes, nodes.
+void EncodePhotonMap(const PhotonMapHeader& h, const PhotonImpact* nodes, std::string* out);
+
+}  // namespace cellar
