@@ -199,6 +199,29 @@ Status WriteEmissionProgress(WriteTransaction& txn, const BuildingTables& t, uin
   return PutFormatted(txn, t.run, EmissionKey(room), kEmissionProgressFormat, payload);
 }
 
+Status ReadView(const Transaction& txn, const BuildingTables& t, const std::string& name,
+                View* v) {
+  Status s = ReadFormatted(txn, t.meta, ViewKey(name), kViewFormat,
+                           [&](ByteView p) { return DecodeView(p, v); });
+  if (s.IsNotFound()) return Status::NotFound("no view named '" + name + "'");
+  return s;
+}
+
+Status WriteView(WriteTransaction& txn, const BuildingTables& t, const View& v) {
+  std::string payload;
+  EncodeView(v, &payload);
+  return PutFormatted(txn, t.meta, ViewKey(v.name), kViewFormat, payload);
+}
+
+Status ListViews(const Transaction& txn, const BuildingTables& t, std::vector<std::string>* names) {
+  names->clear();
+  const std::string prefix = ViewKey("");
+  return txn.ForEachWithPrefix(t.meta, prefix, [&](ByteView key, MappedBytes, bool*) {
+    names->push_back(key.substr(prefix.size()).ToString());
+    return Status::OK();
+  });
+}
+
 Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                          uint64_t seq, const PendingPhoton* items, size_t count) {
   return WriteBlock(txn, t.pending, kPendingBlockFormat, room, seq, items, count);

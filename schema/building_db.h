@@ -90,6 +90,12 @@ Status ReadEmissionProgress(const Transaction& txn, const BuildingTables& t, uin
 Status WriteEmissionProgress(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                              const EmissionProgress& e);
 
+// NotFound: "no view named NAME".
+Status ReadView(const Transaction& txn, const BuildingTables& t, const std::string& name, View* v);
+Status WriteView(WriteTransaction& txn, const BuildingTables& t, const View& v);
+// Names of every stored view, in key order.
+Status ListViews(const Transaction& txn, const BuildingTables& t, std::vector<std::string>* names);
+
 // --- Blocks of plain structs: pending, impacts, rays -------------------------------------------
 
 // Stores `count` items as one raw record under (room, seq).

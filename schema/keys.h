@@ -44,6 +44,8 @@ inline bool ParseRoomSeqKey(ByteView key, uint32_t* room, uint64_t* seq) {
 inline constexpr const char* kBuildingMetaKey = "building";
 inline constexpr const char* kRunConfigKey = "trace-config";
 // run: emission progress of one room's lights is under "emit/" + RoomKey(room).
+// meta: named camera views under "view/" + name.
+inline std::string ViewKey(const std::string& name) { return "view/" + name; }
 inline std::string EmissionKey(uint32_t room) { return "emit/" + RoomKey(room); }
 
 }  // namespace cellar

@@ -82,6 +82,7 @@ const RecordFormat kTraceConfigFormat =
     MakeFormat(RecordType::kTraceConfig, 1, Codec::kRaw, "trace configuration");
 const RecordFormat kEmissionProgressFormat =
     MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
+const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
 
 // ---------------------------------------------------------------------------------------------
 // Photon packing
@@ -435,6 +436,28 @@ Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e) {
   ByteReader r(payload);
   r.Array(&e->emitted);
   if (!r.Done()) return Malformed("emission progress");
+  return Status::OK();
+}
+
+void EncodeView(const View& v, std::string* out) {
+  ByteWriter w(out);
+  w.String(v.name);
+  w.U32(v.room);
+  PutVec3d(w, v.eye);
+  PutVec3d(w, v.target);
+  PutVec3f(w, v.up);
+  w.F32(v.vertical_fov_degrees);
+}
+
+Status DecodeView(ByteView payload, View* v) {
+  ByteReader r(payload);
+  v->name = r.String();
+  v->room = r.U32();
+  v->eye = GetVec3d(r);
+  v->target = GetVec3d(r);
+  v->up = GetVec3f(r);
+  v->vertical_fov_degrees = r.F32();
+  if (!r.Done()) return Malformed("view");
   return Status::OK();
 }
 

@@ -32,6 +32,7 @@ enum class RecordType : uint16_t {
   kRoomStats = 9,
   kTraceConfig = 10,
   kEmissionProgress = 11,
+  kView = 12,
 };
 
 // The building format this build writes and reads. A database whose meta says more is refused.
@@ -252,6 +253,17 @@ struct EmissionProgress {
 };
 
 // ---------------------------------------------------------------------------------------------
+// meta: "view/" + name: a named camera placed by the building's generator
+
+struct View {
+  std::string name;
+  uint32_t room = 0;   // the room the eye is in
+  Vec3d eye, target;   // world coordinates
+  Vec3f up{0, 0, 1};
+  float vertical_fov_degrees = 60.0f;
+};
+
+// ---------------------------------------------------------------------------------------------
 // Encoders append the payload (no record header) to *out; decoders check that every byte was
 // consumed and name the record type on failure. Record headers are added by the engine.
 
@@ -271,6 +283,7 @@ extern const RecordFormat kLightVisibilityFormat;
 extern const RecordFormat kRoomStatsFormat;
 extern const RecordFormat kTraceConfigFormat;
 extern const RecordFormat kEmissionProgressFormat;
+extern const RecordFormat kViewFormat;
 
 void EncodeBuildingMeta(const BuildingMeta& m, std::string* out);
 Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m);
@@ -284,6 +297,9 @@ void EncodeTraceConfig(const TraceConfig& c, std::string* out);
 Status DecodeTraceConfig(ByteView payload, TraceConfig* c);
 void EncodeEmissionProgress(const EmissionProgress& e, std::string* out);
 Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e);
+
+void EncodeView(const View& v, std::string* out);
+Status DecodeView(ByteView payload, View* v);
 
 // Photon map payload: header, padding to 8 bytes, nodes.
 void EncodePhotonMap(const PhotonMapHeader& h, const PhotonImpact* nodes, std::string* out);
