@@ -1,0 +1,77 @@
+// Ray casting inside one loaded room.
+//
+// RoomAccel is the one interface the tracer and the renderer cast rays through; an implementation
+// owns the acceleration structure of one room. EmbreeRoomAccel builds Embree 3's BVH when the room
+// is loaded (robust traversal, so rays do not slip between the triangles of a wall).
+//
+// Thread safety: after construction, Intersect and Occluded may be called from any number of
+// threads at once. RayDevice is shared by every RoomAccel of the process.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "engine/status.h"
+#include "schema/records.h"
+#include "schema/vec.h"
+
+typedef struct RTCDeviceTy* RTCDevice;
+typedef struct RTCSceneTy* RTCScene;
+
+namespace cellar {
+
+struct RayHit {
+  float t;             // distance along the (unit) direction
+  uint32_t triangle;   // index into Room::triangles
+  Vec3f normal;        // unit geometric normal (Cross(v1 - v0, v2 - v0) normalized)
+};
+
+class RoomAccel {
+ public:
+  virtual ~RoomAccel() = default;
+  // The nearest triangle hit with t in [t_near, t_far], or nothing. `dir` must be unit length.
+  virtual std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
+                                          float t_far) const = 0;
+  // True when any triangle lies along the segment [t_near, t_far].
+  virtual bool Occluded(Vec3f origin, Vec3f dir, float t_near, float t_far) const = 0;
+  // Bytes held by the structure (not counting the Room it was built from).
+  virtual size_t MemoryBytes() const = 0;
+};
+
+// The process's Embree device. Embree errors are routed to stderr once, through its callback.
+class RayDevice {
+ public:
+  ~RayDevice();
+  static Status Create(std::unique_ptr<RayDevice>* out);
+  RTCDevice handle() const { return device_; }
+  // Bytes Embree holds now, as reported to its memory monitor.
+  int64_t EmbreeBytes() const { return bytes_.load(); }
+
+ private:
+  RayDevice() = default;
+  static bool MonitorMemory(void* user, ssize_t bytes, bool post);
+  RTCDevice device_ = nullptr;
+  std::atomic<int64_t> bytes_{0};
+};
+
+class EmbreeRoomAccel final : public RoomAccel {
+ public:
+  // Builds the BVH of every triangle of `room` (portal triangles included: a ray that reaches a
+  // portal reports it like any other triangle).
+  static Status Build(RayDevice& device, const Room& room, std::unique_ptr<RoomAccel>* out);
+  ~EmbreeRoomAccel() override;
+
+  std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
+                                  float t_far) const override;
+  bool Occluded(Vec3f origin, Vec3f dir, float t_near, float t_far) const override;
+  size_t MemoryBytes() const override { return bytes_; }
+
+ private:
+  EmbreeRoomAccel() = default;
+  RTCScene scene_ = nullptr;
+  size_t bytes_ = 0;
+};
+
+}  // namespace cellar
