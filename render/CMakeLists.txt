@@ -1,0 +1,3 @@
+cellar_library(cellar_render
+  SOURCES photon_map.cc map_builder.cc renderer.cc png_image.cc
+  DEPS cellar_accel cellar_schema TBB::tbb PkgConfig::PNG)

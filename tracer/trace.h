@@ -1,0 +1,47 @@
+// The photon tracer: the paper's room-by-room propagation, one LMDB write transaction per room
+// visit.
+//
+// TraceBuilding repeatedly picks the room with the most photons waiting (not yet emitted from its
+// lights, plus pending photons that entered through portals), loads it, traces those photons in
+// it on several threads, and commits in one transaction: the impact blocks stored in the room,
+// the pending blocks for its neighbours, the consumed pending blocks deleted, the room's
+// statistics and its lights' emission progress. A crash leaves the database at the last commit;
+// running TraceBuilding again continues from there.
+//
+// Thread safety: one TraceBuilding per database at a time.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "engine/status.h"
+#include "schema/building_db.h"
+
+namespace cellar {
+
+struct TraceOptions {
+  uint32_t photons_per_light = 50000;
+  int threads = 0;             // 0: every core
+  uint32_t max_bounces = 64;   // a path reflected this many times stops (counted as capped)
+  uint64_t seed = 1;
+  uint32_t pending_block_photons = 16384;  // MAX_TMP_PHOTONS: photons per pending record
+  uint32_t portal_rows = 32;               // rows of the write-combining table TP
+  uint64_t max_photons_per_visit = 4u << 20;  // bounds one transaction's memory
+  bool restart = false;        // discard an earlier trace and start over
+  bool progress = false;       // progress line on stderr
+};
+
+struct TraceSummary {
+  double seconds = 0;
+  uint64_t room_visits = 0;
+  uint64_t emitted_paths = 0;   // in this run
+  uint64_t impacts = 0;         // stored in this run
+  uint64_t portal_crossings = 0;
+  uint64_t peak_anon_bytes = 0;  // RssAnon high-water mark seen while tracing
+  uint64_t peak_file_bytes = 0;  // RssFile high-water mark (mapped database pages)
+  bool already_complete = false;  // nothing was left to trace
+};
+
+Status TraceBuilding(BuildingDb& db, const TraceOptions& options, TraceSummary* summary);
+
+}  // namespace cellar
