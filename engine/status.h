@@ -65,9 +65,14 @@ const char* StatusCodeName(StatusCode code);
 
 }  // namespace cellar
 
-// Returns early from the enclosing function when `expr` is not OK.
-#define CELLAR_RETURN_IF_ERROR(expr)         \
-  do {                                       \
-    ::cellar::Status _cellar_st = (expr);    \
-    if (!_cellar_st.ok()) return _cellar_st; \
+// Returns early from the enclosing function when `expr` is not OK. The status variable's name is
+// unique per use, so the macro nests (a lambda body inside a call wrapped in the macro).
+#define CELLAR_STATUS_CONCAT_INNER(a, b) a##b
+#define CELLAR_STATUS_CONCAT(a, b) CELLAR_STATUS_CONCAT_INNER(a, b)
+#define CELLAR_RETURN_IF_ERROR(expr) \
+  CELLAR_RETURN_IF_ERROR_IMPL(CELLAR_STATUS_CONCAT(_cellar_status_, __COUNTER__), expr)
+#define CELLAR_RETURN_IF_ERROR_IMPL(var, expr) \
+  do {                                         \
+    ::cellar::Status var = (expr);             \
+    if (!var.ok()) return var;                 \
   } while (0)

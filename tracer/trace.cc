@@ -1,1 +1,444 @@
 #include "tracer/trace.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <thread>
+
+#include "accel/room_accel.h"
+#include "engine/process_memory.h"
+#include "tracer/portal_queue.h"
+#include "tracer/propagate.h"
+
+namespace cellar {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Photons per parallel work item. Fixed (not derived from the thread count) so that the merged
+// output is the same for any number of threads.
+constexpr uint32_t kChunkPhotons = 2048;
+// Impacts per impact record: 1.5 MB, well inside LMDB's overflow pages (8-byte aligned).
+constexpr size_t kImpactBlockPhotons = 65536;
+
+// One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
+struct WorkChunk {
+  bool emission;
+  uint32_t light_index;  // emission
+  uint32_t first, count;  // emission
+  const PendingPhoton* pending;  // pending: points into the map (valid while the read txn lives)
+  size_t pending_count;
+};
+
+class Tracer {
+ public:
+  Tracer(BuildingDb& db, const TraceOptions& options, TraceSummary* summary)
+      : db_(db), t_(db.tables()), options_(options), summary_(summary),
+        queue_(options.portal_rows, options.pending_block_photons) {}
+
+  Status Run();
+
+ private:
+  Status PrepareRun();
+  Status LoadWork();
+  Status VisitRoom(uint32_t room);
+  int PickRoom() const;
+  void ReportProgress(bool final_line);
+
+  BuildingDb& db_;
+  const BuildingTables& t_;
+  TraceOptions options_;
+  TraceSummary* summary_;
+  TraceConfig config_;
+  std::unique_ptr<RayDevice> device_;
+  PortalQueue queue_;
+  uint32_t room_count_ = 0;
+  std::vector<uint64_t> pending_;    // photons waiting in pending blocks, per room
+  std::vector<uint64_t> unemitted_;  // photons not yet emitted by the room's lights
+  uint64_t total_paths_ = 0;         // photons_per_light * lights
+  uint64_t done_paths_at_start_ = 0;
+  std::vector<ChunkResult> results_;  // reused across visits
+  Room room_;                         // reused across visits
+  PeakMemory peak_;
+  Clock::time_point start_;
+  Clock::time_point last_progress_;
+  bool tty_ = false;
+};
+
+Status Tracer::PrepareRun() {
+  if (options_.photons_per_light == 0) {
+    return Status::InvalidArgument("--photons-per-light must be at least 1");
+  }
+  if (options_.pending_block_photons == 0 || options_.portal_rows == 0) {
+    return Status::InvalidArgument("pending block size and portal rows must be at least 1");
+  }
+  const BuildingMeta& meta = db_.meta();
+  room_count_ = meta.room_count;
+
+  TraceConfig wanted;
+  wanted.seed = options_.seed;
+  wanted.photons_per_light = options_.photons_per_light;
+  wanted.max_bounces = options_.max_bounces;
+  wanted.pending_block_photons = options_.pending_block_photons;
+  wanted.portal_rows = options_.portal_rows;
+
+  TraceConfig existing;
+  bool has_config = false;
+  {
+    ReadTransaction rt;
+    CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+    Status s = ReadTraceConfig(rt, t_, &existing);
+    if (s.ok()) {
+      has_config = true;
+    } else if (!s.IsNotFound()) {
+      return s;
+    }
+  }
+  if (has_config && !options_.restart) {
+    if (existing.seed != wanted.seed || existing.photons_per_light != wanted.photons_per_light ||
+        existing.max_bounces != wanted.max_bounces) {
+      return Status::InvalidArgument(
+          db_.path() + " holds a trace with other settings (" +
+          std::to_string(existing.photons_per_light) + " photons per light, seed " +
+          std::to_string(existing.seed) + ", max bounces " + std::to_string(existing.max_bounces) +
+          "); resume it with those settings or start over with --restart");
+    }
+    config_ = existing;
+    return Status::OK();
+  }
+
+  // A new trace: forget every result of an earlier one, then record each lit room's light count
+  // as emission progress so that resuming never needs to open every room again.
+  config_ = wanted;
+  std::vector<std::pair<uint32_t, uint32_t>> lit_rooms;  // (room, lights)
+  {
+    ReadTransaction rt;
+    CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+    for (uint32_t r = 0; r < room_count_; ++r) {
+      CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, r, &room_));
+      for (const Portal& p : room_.portals) {
+        if (p.neighbour >= room_count_ || p.neighbour == r) {
+          return Status::Corruption("room " + std::to_string(r) + " has a portal to room " +
+                                    std::to_string(p.neighbour) + ", which is not another room");
+        }
+      }
+      if (!room_.lights.empty()) lit_rooms.emplace_back(r, uint32_t(room_.lights.size()));
+    }
+  }
+  return db_.env().Update([&](WriteTransaction& txn) -> Status {
+    for (const Table* table : {&t_.pending, &t_.impacts, &t_.maps, &t_.rays, &t_.lightvis,
+                               &t_.stats, &t_.run}) {
+      CELLAR_RETURN_IF_ERROR(txn.Clear(*table));
+    }
+    CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, t_, config_));
+    for (auto [room, lights] : lit_rooms) {
+      EmissionProgress e;
+      e.emitted.assign(lights, 0);
+      CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, room, e));
+    }
+    return Status::OK();
+  });
+}
+
+Status Tracer::LoadWork() {
+  pending_.assign(room_count_, 0);
+  unemitted_.assign(room_count_, 0);
+  total_paths_ = 0;
+  ReadTransaction rt;
+  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+  for (uint32_t r = 0; r < room_count_; ++r) {
+    EmissionProgress e;
+    CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, r, &e));
+    for (uint32_t emitted : e.emitted) {
+      unemitted_[r] += config_.photons_per_light - std::min(emitted, config_.photons_per_light);
+      total_paths_ += config_.photons_per_light;
+    }
+  }
+  // Pending blocks: only their headers are read (the photon count is the payload size / 64).
+  Cursor c;
+  CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.pending, &c));
+  CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
+  for (; c.Valid();) {
+    uint32_t room;
+    uint64_t seq;
+    const std::string where = Transaction::Where(t_.pending, c.key());
+    if (!ParseRoomSeqKey(c.key(), &room, &seq) || room >= room_count_) {
+      return Status::Corruption(where + ": not a pending block of a room of this building");
+    }
+    RecordHeader h;
+    CELLAR_RETURN_IF_ERROR(
+        DecodeRecordHeader(c.value().bytes(), kPendingBlockFormat.expect, where, &h));
+    pending_[room] += h.raw_size / sizeof(PendingPhoton);
+    CELLAR_RETURN_IF_ERROR(c.Next());
+  }
+  c.Close();
+  uint64_t left = 0;
+  for (uint32_t r = 0; r < room_count_; ++r) left += unemitted_[r];
+  done_paths_at_start_ = total_paths_ - left;
+  return Status::OK();
+}
+
+int Tracer::PickRoom() const {
+  int best = -1;
+  uint64_t best_work = 0;
+  for (uint32_t r = 0; r < room_count_; ++r) {
+    uint64_t w = pending_[r] + unemitted_[r];
+    if (w > best_work) {
+      best_work = w;
+      best = int(r);
+    }
+  }
+  return best;
+}
+
+Status Tracer::VisitRoom(uint32_t id) {
+  ReadTransaction rt;
+  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+  CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &room_));
+  std::unique_ptr<RoomAccel> accel;
+  CELLAR_RETURN_IF_ERROR(EmbreeRoomAccel::Build(*device_, room_, &accel));
+
+  EmissionProgress progress;
+  CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, id, &progress));
+  if (progress.emitted.size() != room_.lights.size()) {
+    return Status::Corruption("run key emit/" + std::to_string(id) + ": emission progress for " +
+                              std::to_string(progress.emitted.size()) + " lights, room has " +
+                              std::to_string(room_.lights.size()));
+  }
+  std::vector<VisibleLight> visible;
+  CELLAR_RETURN_IF_ERROR(ReadLightVisibility(rt, t_, id, &visible));
+
+  // Plan: this visit's photons, bounded by max_photons_per_visit. Lights first, then pending
+  // blocks in key order.
+  uint64_t budget = std::max<uint64_t>(options_.max_photons_per_visit, 1);
+  std::vector<WorkChunk> chunks;
+  uint64_t emitted_now = 0;
+  for (uint32_t l = 0; l < room_.lights.size() && budget > 0; ++l) {
+    uint32_t done = progress.emitted[l];
+    uint32_t take = uint32_t(std::min<uint64_t>(config_.photons_per_light - done, budget));
+    for (uint32_t first = done; first < done + take; first += kChunkPhotons) {
+      uint32_t n = std::min(kChunkPhotons, done + take - first);
+      chunks.push_back(WorkChunk{true, l, first, n, nullptr, 0});
+    }
+    progress.emitted[l] = done + take;
+    budget -= take;
+    emitted_now += take;
+  }
+  std::vector<std::string> consumed_keys;
+  std::deque<std::vector<PendingPhoton>> misaligned;  // copies of blocks that were not aligned
+  RoomStats delta;
+  uint64_t consumed_photons = 0;
+  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
+      rt, t_.pending, id, [&](uint64_t seq, ByteView value, const std::string& where) -> Status {
+        if (budget == 0) return Status::OK();
+        misaligned.emplace_back();
+        MappedArray<PendingPhoton> block;
+        CELLAR_RETURN_IF_ERROR(
+            DecodeBlock(value, kPendingBlockFormat, where, &misaligned.back(), &block));
+        consumed_keys.push_back(RoomSeqKey(id, seq));
+        for (size_t first = 0; first < block.size(); first += kChunkPhotons) {
+          size_t n = std::min<size_t>(kChunkPhotons, block.size() - first);
+          chunks.push_back(WorkChunk{false, 0, 0, 0, block.data() + first, n});
+        }
+        for (const PendingPhoton& p : block) delta.Neighbour(p.from_room).photons_in++;
+        consumed_photons += block.size();
+        budget -= std::min<uint64_t>(budget, block.size());
+        return Status::OK();
+      }));
+
+  // Trace.
+  RoomContext ctx;
+  ctx.room = &room_;
+  ctx.accel = accel.get();
+  ctx.seed = config_.seed;
+  ctx.max_bounces = config_.max_bounces;
+  if (results_.size() < chunks.size()) results_.resize(chunks.size());
+  const uint32_t ppl = config_.photons_per_light;
+  tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
+      ChunkResult& out = results_[i];
+      out.Clear();
+      const WorkChunk& w = chunks[i];
+      if (w.emission) {
+        EmitAndPropagate(ctx, w.light_index, w.first, w.count, ppl, &out);
+      } else {
+        PropagatePending(ctx, w.pending, w.pending_count, &out);
+      }
+    });
+  });
+  peak_.Sample();
+  rt.Close();  // the pending views die here; everything needed was copied into results_
+  accel.reset();
+
+  // Merge in chunk order.
+  delta.loads = 1;
+  std::vector<std::vector<PhotonImpact>> impact_blocks(1);
+  std::map<uint32_t, std::vector<uint32_t>> new_visibility;  // neighbour -> light ids
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    const ChunkResult& r = results_[i];
+    const ChunkCounters& c = r.counters;
+    delta.emitted_paths += c.emitted;
+    delta.photons_in += c.entered;
+    delta.photons_out += c.portal_out;
+    delta.impacts += c.impacts;
+    delta.absorbed_paths += c.absorbed;
+    delta.escaped_paths += c.escaped;
+    delta.capped_paths += c.capped;
+    for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
+    for (int k = 0; k < kBounceHistogramSize; ++k) delta.bounce_histogram[k] += c.bounce_histogram[k];
+    for (const PhotonImpact& imp : r.impacts) {
+      if (impact_blocks.back().size() == kImpactBlockPhotons) impact_blocks.emplace_back();
+      if (impact_blocks.back().capacity() == 0) {
+        impact_blocks.back().reserve(std::min(kImpactBlockPhotons, r.impacts.size() * chunks.size()));
+      }
+      impact_blocks.back().push_back(imp);
+    }
+    for (const OutgoingPhoton& o : r.outgoing) {
+      queue_.Add(o.to_room, o.photon);
+      delta.Neighbour(o.to_room).photons_out++;
+      if (o.photon.flags & kPendingPrimary) new_visibility[o.to_room].push_back(o.light_id);
+    }
+  }
+  queue_.FlushAll();
+  std::vector<PendingPhotonBlock> blocks = std::move(queue_.finished());
+  queue_.finished().clear();
+
+  // The lights of this room or of rooms seen through it, as records for the neighbours.
+  auto find_light = [&](uint32_t light_id, VisibleLight* out) {
+    for (const Light& l : room_.lights) {
+      if (l.id == light_id) {
+        *out = VisibleLight{id, room_.origin, l};
+        return true;
+      }
+    }
+    for (const VisibleLight& v : visible) {
+      if (v.light.id == light_id) {
+        *out = v;
+        return true;
+      }
+    }
+    return false;
+  };
+  for (auto& [room, ids] : new_visibility) {
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  }
+
+  // Commit the visit.
+  CELLAR_RETURN_IF_ERROR(db_.env().Update([&](WriteTransaction& txn) -> Status {
+    for (const std::string& key : consumed_keys) {
+      CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, key));
+    }
+    uint64_t seq;
+    CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.impacts, id, &seq));
+    for (const auto& b : impact_blocks) {
+      if (b.empty()) continue;
+      CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, b.data(), b.size()));
+    }
+    std::map<uint32_t, uint64_t> next_seq;
+    for (const PendingPhotonBlock& b : blocks) {
+      auto it = next_seq.find(b.room);
+      if (it == next_seq.end()) {
+        uint64_t s;
+        CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.pending, b.room, &s));
+        it = next_seq.emplace(b.room, s).first;
+      }
+      CELLAR_RETURN_IF_ERROR(
+          WritePendingBlock(txn, t_, b.room, it->second++, b.photons.data(), b.photons.size()));
+    }
+    RoomStats stats;
+    CELLAR_RETURN_IF_ERROR(ReadRoomStats(txn, t_, id, &stats));
+    stats.Add(delta);
+    CELLAR_RETURN_IF_ERROR(WriteRoomStats(txn, t_, id, stats));
+    if (!room_.lights.empty()) CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, progress));
+    for (const auto& [room, ids] : new_visibility) {
+      std::vector<VisibleLight> list;
+      CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, room, &list));
+      size_t before = list.size();
+      for (uint32_t light_id : ids) {
+        bool known = std::any_of(list.begin(), list.end(),
+                                 [&](const VisibleLight& v) { return v.light.id == light_id; });
+        VisibleLight v;
+        if (!known && find_light(light_id, &v)) list.push_back(v);
+      }
+      if (list.size() != before) {
+        std::sort(list.begin(), list.end(), [](const VisibleLight& a, const VisibleLight& b) {
+          return a.light.id < b.light.id;
+        });
+        CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, t_, room, list));
+      }
+    }
+    return Status::OK();
+  }));
+
+  // The commit is durable: update the scheduler's view.
+  unemitted_[id] -= emitted_now;
+  pending_[id] -= consumed_photons;
+  for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
+  summary_->room_visits++;
+  summary_->emitted_paths += delta.emitted_paths;
+  summary_->impacts += delta.impacts;
+  summary_->portal_crossings += delta.photons_out;
+  return Status::OK();
+}
+
+void Tracer::ReportProgress(bool final_line) {
+  if (!tty_) return;
+  auto now = Clock::now();
+  if (!final_line && now - last_progress_ < std::chrono::milliseconds(250)) return;
+  last_progress_ = now;
+  uint64_t left = 0;
+  uint32_t rooms_with_work = 0;
+  for (uint32_t r = 0; r < room_count_; ++r) {
+    left += unemitted_[r];
+    rooms_with_work += (unemitted_[r] + pending_[r]) > 0;
+  }
+  double secs = std::chrono::duration<double>(now - start_).count();
+  uint64_t done = total_paths_ - left - done_paths_at_start_;
+  double rate = secs > 0 ? double(summary_->impacts) / secs : 0;
+  double eta = done > 0 ? secs * double(left) / double(done) : 0;
+  std::fprintf(stderr,
+               "\rtrace: %llu visits, %u/%u rooms with work, %.1f%% emitted, %.2fM impacts/s, "
+               "~%.0fs left   ",
+               (unsigned long long)summary_->room_visits, rooms_with_work, room_count_,
+               total_paths_ ? 100.0 * double(total_paths_ - left) / double(total_paths_) : 100.0,
+               rate / 1e6, eta);
+  if (final_line) std::fputc('\n', stderr);
+}
+
+Status Tracer::Run() {
+  start_ = last_progress_ = Clock::now();
+  tty_ = options_.progress && isatty(STDERR_FILENO);
+  CELLAR_RETURN_IF_ERROR(PrepareRun());
+  CELLAR_RETURN_IF_ERROR(RayDevice::Create(&device_));
+  CELLAR_RETURN_IF_ERROR(LoadWork());
+  summary_->already_complete = PickRoom() < 0;
+  for (int room; (room = PickRoom()) >= 0;) {
+    CELLAR_RETURN_IF_ERROR(VisitRoom(uint32_t(room)));
+    peak_.Sample();
+    ReportProgress(false);
+  }
+  ReportProgress(true);
+  summary_->seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+  summary_->peak_anon_bytes = peak_.anon_bytes;
+  summary_->peak_file_bytes = peak_.file_bytes;
+  return Status::OK();
+}
+
+}  // namespace
+
+Status TraceBuilding(BuildingDb& db, const TraceOptions& options, TraceSummary* summary) {
+  *summary = TraceSummary();
+  if (db.env().read_only()) return Status::InvalidArgument(db.path() + ": opened read-only");
+  Tracer tracer(db, options, summary);
+  return tracer.Run();
+}
+
+}  // namespace cellar

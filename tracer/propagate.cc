@@ -1,0 +1,184 @@
+#include "tracer/propagate.h"
+
+#include <cmath>
+
+#include "tracer/random.h"
+
+namespace cellar {
+namespace {
+
+constexpr float kPi = 3.14159265358979323846f;
+
+// A photon in flight, in room-local coordinates.
+struct Photon {
+  Vec3f origin, dir, power;
+  uint64_t path_id;
+  uint32_t bounce;
+  bool primary;        // not reflected yet
+  bool entering;       // just came through a portal, still on it
+  uint32_t from_room;  // where an entering photon came from
+};
+
+Vec3f UniformSphere(float u1, float u2) {
+  float z = 1.0f - 2.0f * u1;
+  float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+  float phi = 2.0f * kPi * u2;
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+// Cosine-weighted direction about unit normal n.
+Vec3f CosineHemisphere(Vec3f n, float u1, float u2) {
+  float r = std::sqrt(u1);
+  float phi = 2.0f * kPi * u2;
+  Vec3f t, b;
+  OrthonormalBasis(n, &t, &b);
+  float z = std::sqrt(std::max(0.0f, 1.0f - u1));
+  return Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + n * z);
+}
+
+void StoreImpact(const Photon& p, Vec3f position, Vec3f normal, ChunkResult* out) {
+  PhotonImpact imp;
+  imp.position[0] = position.x;
+  imp.position[1] = position.y;
+  imp.position[2] = position.z;
+  EncodeRgbe(p.power, imp.power);
+  EncodeDirection(p.dir, &imp.theta, &imp.phi);
+  imp.kd_axis = kKdLeaf;
+  imp.bounce = uint8_t(std::min<uint32_t>(p.bounce, 255));
+  EncodeOctahedral(normal, imp.normal);
+  out->impacts.push_back(imp);
+  ChunkCounters& c = out->counters;
+  c.impacts++;
+  c.stored_power[0] += p.power.x;
+  c.stored_power[1] += p.power.y;
+  c.stored_power[2] += p.power.z;
+  c.bounce_histogram[std::min<uint32_t>(p.bounce, kBounceHistogramSize - 1)]++;
+}
+
+// Follows one photon until its path ends in this room or leaves it.
+void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
+  const Room& room = *ctx.room;
+  ChunkCounters& c = out->counters;
+  float t_near = 0.0f;
+  for (;;) {
+    c.ray_casts++;
+    std::optional<RayHit> hit = ctx.accel->Intersect(p.origin, p.dir, t_near, INFINITY);
+    if (!hit) {
+      c.escaped++;
+      return;
+    }
+    const uint16_t material = room.triangle_material[hit->triangle];
+    if (material == kPortalMaterial) {
+      const int portal = room.PortalOfTriangle(hit->triangle);
+      const uint32_t to = portal >= 0 ? room.portals[size_t(portal)].neighbour : room.id;
+      // A photon that just came through a portal starts on the coincident portal back to where it
+      // came from; floating-point noise can report that triangle again at t ~ 0. Skip it.
+      if (p.entering && to == p.from_room && hit->t < 1e-3f) {
+        t_near = hit->t + 1e-5f;
+        continue;
+      }
+      Vec3f local = p.origin + p.dir * hit->t;
+      OutgoingPhoton o;
+      o.to_room = to;
+      o.light_id = uint32_t(p.path_id >> 32);
+      o.photon.position[0] = room.origin.x + double(local.x);
+      o.photon.position[1] = room.origin.y + double(local.y);
+      o.photon.position[2] = room.origin.z + double(local.z);
+      o.photon.direction[0] = p.dir.x;
+      o.photon.direction[1] = p.dir.y;
+      o.photon.direction[2] = p.dir.z;
+      o.photon.power[0] = p.power.x;
+      o.photon.power[1] = p.power.y;
+      o.photon.power[2] = p.power.z;
+      o.photon.path_id = p.path_id;
+      o.photon.bounce = uint16_t(std::min<uint32_t>(p.bounce, 0xFFFF));
+      o.photon.flags = p.primary ? kPendingPrimary : 0;
+      o.photon.from_room = room.id;
+      out->outgoing.push_back(o);
+      c.portal_out++;
+      return;
+    }
+    p.entering = false;
+    const Material& m = room.materials[material];
+    const Vec3f position = p.origin + p.dir * hit->t;
+    // Orient the normal towards the side the photon arrived from.
+    const Vec3f n = Dot(hit->normal, p.dir) < 0.0f ? hit->normal : -hit->normal;
+    if (m.kind == MaterialKind::kDiffuse) StoreImpact(p, position, n, out);
+    if (p.bounce >= ctx.max_bounces) {
+      c.capped++;
+      return;
+    }
+    PathRandom rng(ctx.seed, p.path_id, p.bounce);
+    // Russian roulette on the largest reflectance: survivors are reweighted by albedo / q, so the
+    // expected flux is unchanged and no channel's weight grows.
+    const float q = MaxComponent(m.albedo);
+    if (!(rng.Uniform() < q)) {
+      c.absorbed++;
+      return;
+    }
+    p.power = p.power * (m.albedo / q);
+    if (m.kind == MaterialKind::kMirror) {
+      p.dir = Normalize(p.dir - n * (2.0f * Dot(p.dir, n)));
+    } else {
+      const float u1 = rng.Uniform(), u2 = rng.Uniform();
+      p.dir = CosineHemisphere(n, u1, u2);
+    }
+    p.origin = position + n * ctx.surface_offset;
+    p.bounce++;
+    p.primary = false;
+    t_near = 0.0f;
+  }
+}
+
+}  // namespace
+
+void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t first, uint32_t count,
+                      uint32_t photons_per_light, ChunkResult* out) {
+  const Light& light = ctx.room->lights[light_index];
+  const Vec3f power = light.power / float(photons_per_light);
+  Vec3f normal{0, 0, 1};
+  if (light.kind == LightKind::kRect) normal = Normalize(Cross(light.edge_u, light.edge_v));
+  for (uint32_t i = first; i < first + count; ++i) {
+    Photon p;
+    p.path_id = MakePathId(light.id, i);
+    PathRandom rng(ctx.seed, p.path_id, PathRandom::kEmission);
+    const float u1 = rng.Uniform(), u2 = rng.Uniform();
+    if (light.kind == LightKind::kPoint) {
+      p.origin = light.position;
+      p.dir = UniformSphere(u1, u2);
+    } else {
+      const float u3 = rng.Uniform(), u4 = rng.Uniform();
+      p.origin = light.position + light.edge_u * u1 + light.edge_v * u2 + normal * ctx.surface_offset;
+      p.dir = CosineHemisphere(normal, u3, u4);
+    }
+    p.power = power;
+    p.bounce = 0;
+    p.primary = true;
+    p.entering = false;
+    p.from_room = ctx.room->id;
+    out->counters.emitted++;
+    Trace(ctx, p, out);
+  }
+}
+
+void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size_t count,
+                      ChunkResult* out) {
+  const Vec3d origin = ctx.room->origin;
+  for (size_t i = 0; i < count; ++i) {
+    const PendingPhoton& in = photons[i];
+    Photon p;
+    p.origin = Vec3f(float(in.position[0] - origin.x), float(in.position[1] - origin.y),
+                     float(in.position[2] - origin.z));
+    p.dir = {in.direction[0], in.direction[1], in.direction[2]};
+    p.power = {in.power[0], in.power[1], in.power[2]};
+    p.path_id = in.path_id;
+    p.bounce = in.bounce;
+    p.primary = (in.flags & kPendingPrimary) != 0;
+    p.entering = true;
+    p.from_room = in.from_room;
+    out->counters.entered++;
+    Trace(ctx, p, out);
+  }
+}
+
+}  // namespace cellar

@@ -1,0 +1,65 @@
+// In-room photon propagation: the tracer's hot loop.
+//
+// PropagateChunk traces a run of photons through one loaded room until each one is absorbed,
+// escapes, reaches the reflection limit or reaches a portal. Diffuse hits store an impact and
+// continue by Russian roulette; mirrors reflect; a portal stops the photon and hands it to the
+// adjacent room (the caller queues it). Everything a chunk produces goes into its ChunkResult, so
+// chunks can run on any thread and their results are merged in chunk order: the output does not
+// depend on the number of threads.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "accel/room_accel.h"
+#include "schema/records.h"
+
+namespace cellar {
+
+// Everything a chunk reads; immutable during a visit.
+struct RoomContext {
+  const Room* room = nullptr;
+  const RoomAccel* accel = nullptr;
+  uint64_t seed = 1;
+  uint32_t max_bounces = 64;
+  // Offsets used to leave a surface: metres. Rooms are at most a few hundred metres across, where
+  // a float's spacing is below 3e-5 m.
+  float surface_offset = 1e-4f;
+};
+
+// A photon leaving the room through a portal.
+struct OutgoingPhoton {
+  uint32_t to_room;
+  uint32_t light_id;  // for light-to-room visibility of unreflected photons
+  PendingPhoton photon;
+};
+
+// Counters of one chunk (plain integers; summed into RoomStats by the caller).
+struct ChunkCounters {
+  uint64_t emitted = 0, entered = 0, impacts = 0, absorbed = 0, escaped = 0, capped = 0,
+           portal_out = 0, ray_casts = 0;
+  double stored_power[3] = {0, 0, 0};
+  uint64_t bounce_histogram[kBounceHistogramSize] = {};
+};
+
+struct ChunkResult {
+  std::vector<PhotonImpact> impacts;
+  std::vector<OutgoingPhoton> outgoing;
+  ChunkCounters counters;
+  void Clear() {
+    impacts.clear();
+    outgoing.clear();
+    counters = ChunkCounters();
+  }
+};
+
+// Emits photons [first, first + count) of `light` (index into ctx.room->lights), each carrying
+// power / photons_per_light, and traces them.
+void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t first, uint32_t count,
+                      uint32_t photons_per_light, ChunkResult* out);
+
+// Traces photons that entered the room through a portal (world coordinates in the records).
+void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size_t count,
+                      ChunkResult* out);
+
+}  // namespace cellar

@@ -1,0 +1,40 @@
+// Counter-based random numbers for photon paths.
+//
+// Every random number a photon uses is a pure function of (seed, path id, event), where the path
+// id names the light and the photon's index and the event is the reflection count (or kEmission).
+// So the photons stored never depend on the order rooms are visited, on the number of threads or
+// on where a run was interrupted and resumed: a pending photon carries its path id and bounce, and
+// continues with exactly the numbers it would have drawn without the interruption.
+#pragma once
+
+#include <cstdint>
+
+namespace cellar {
+
+// SplitMix64's finalizer: a bijective 64-bit mix with full avalanche.
+inline uint64_t Mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+class PathRandom {
+ public:
+  static constexpr uint32_t kEmission = 0xFFFFFFFFu;
+
+  PathRandom(uint64_t seed, uint64_t path_id, uint32_t event)
+      : state_(Mix64(Mix64(seed ^ 0x5851f42d4c957f2dull) ^ Mix64(path_id) ^
+                     (uint64_t(event) * 0x9e3779b97f4a7c15ull))) {}
+
+  uint64_t NextU64() {
+    state_ += 0x9e3779b97f4a7c15ull;
+    return Mix64(state_);
+  }
+  // Uniform in [0, 1), 24 random bits (every float in the range is exactly representable).
+  float Uniform() { return float(NextU64() >> 40) * (1.0f / 16777216.0f); }
+
+ private:
+  uint64_t state_;
+};
+
+}  // namespace cellar
