@@ -2,9 +2,13 @@
 //
 // The tree is stored implicitly in heap order (node i has children 2i+1 and 2i+2) in an array of
 // PhotonImpact, each node's split axis in PhotonImpact::kd_axis, so a map record is read in place
-// from the memory map (PhotonMapView) and queried without any copy or pointer fix-up.
+// from the memory map (PhotonMapView) and queried without any copy or pointer fix-up. A
+// left-balanced tree is a complete binary tree: nodes 0..count-1 all exist, a node is a leaf
+// (kd_axis == kKdLeaf) exactly when 2i+1 >= count, and for an inner node on axis a every photon of
+// its left subtree has position[a] <= its own and every photon of its right subtree >= its own.
 //
 // Thread safety: a PhotonMap is immutable; queries may run on any number of threads at once.
+// BuildLeftBalancedKdTree is reentrant.
 #pragma once
 
 #include <cstddef>
@@ -16,26 +20,38 @@
 
 namespace cellar {
 
+enum class KdTreeBuild : uint8_t {
+  kSerial,    // on the calling thread only
+  kParallel,  // large subtrees are built as TBB tasks in the caller's task arena
+};
+
 // Reorders *photons into a left-balanced kd-tree (heap order) and sets every kd_axis; fills
-// *header (count, bounds). The result depends only on the multiset of photons, not on their
-// input order: photons are first put in a canonical order.
-void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header);
+// *header (count, bounds). Each node splits along the axis of largest extent of its subset's
+// bounds (ties: the lower axis). The result depends only on the multiset of photons (their bytes
+// with kd_axis ignored), not on their input order nor on `mode`: every selection uses one total
+// order (coordinate on the split axis, then the other coordinates, then the photon's bytes), so
+// the same photons always give the same bytes.
+// REQUIRES: photons->size() < 2^32. Positions should be finite: a NaN photon still lands in a valid
+// place of the array but queries may miss photons near it (the map builder refuses them).
+void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
+                             KdTreeBuild mode = KdTreeBuild::kSerial);
 
 // What a density estimate asks for.
 struct PhotonQuery {
-  Vec3f position;           // room-local
-  Vec3f normal{0, 0, 1};    // unit surface normal at `position`
+  Vec3f position;            // room-local
+  Vec3f normal{0, 0, 1};     // unit surface normal at `position`
   float max_radius = 0.25f;  // metres
   uint32_t k = 64;           // at most this many photons
   uint8_t min_bounce = 0;    // only photons with bounce >= this (1: indirect light only)
   // Photons whose surface normal makes a cosine below this with `normal` are rejected: they lie
   // on a surface facing another way (the other side of a thin wall, a table's underside).
+  // A value <= -1 disables the test.
   float min_normal_cos = 0.5f;
 };
 
 struct FoundPhoton {
-  uint32_t index;    // node index in the map
-  float distance2;   // squared distance to the query position
+  uint32_t index;   // node index in the map
+  float distance2;  // squared distance to the query position
 };
 
 class PhotonMap {
@@ -48,6 +64,13 @@ class PhotonMap {
   // Finds the (at most q.k) nearest accepted photons within q.max_radius. Writes them to
   // found[0..n) in no particular order and returns n; *radius2 receives the squared distance of
   // the farthest one (q.max_radius^2 when fewer than k were found).
+  //
+  // A photon p is accepted when all of these hold:
+  //   p.bounce >= q.min_bounce;
+  //   d2 <= q.max_radius^2, with d2 = dx*dx + dy*dy + dz*dz in float, d = p.position - q.position;
+  //   q.min_normal_cos <= -1, or Dot(DecodeOctahedral(p.normal), q.normal) >= q.min_normal_cos.
+  // The result is exactly the k accepted photons that come first in the order (d2, index), so it
+  // is unique even among photons at equal distances, and equals what a brute-force scan returns.
   // REQUIRES: found has room for q.k entries. No allocation.
   size_t FindNearest(const PhotonQuery& q, FoundPhoton* found, float* radius2) const;
 

@@ -1,0 +1,413 @@
+// Tests of the left-balanced kd-tree: structure, order independence, and k-nearest queries
+// against a brute-force scan that applies the contract of PhotonMap::FindNearest literally.
+#include "render/photon_map.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace cellar {
+namespace {
+
+// A few normals so that the normal filter both accepts and rejects.
+const Vec3f kNormals[] = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0.6f, 0, 0.8f}};
+
+PhotonImpact MakePhoton(Vec3f p, std::mt19937_64& rng) {
+  PhotonImpact ph{};
+  ph.position[0] = p.x;
+  ph.position[1] = p.y;
+  ph.position[2] = p.z;
+  for (uint8_t& c : ph.power) c = uint8_t(rng());
+  ph.theta = uint8_t(rng());
+  ph.phi = uint8_t(rng());
+  ph.kd_axis = uint8_t(rng() % 4);  // garbage: the builder must ignore and overwrite it
+  ph.bounce = uint8_t(rng() % 4);
+  EncodeOctahedral(kNormals[rng() % std::size(kNormals)], ph.normal);
+  return ph;
+}
+
+enum class Shape { kCube, kAllEqual, kPlaneZ, kPlaneX, kLine, kDuplicates };
+
+const char* ShapeName(Shape s) {
+  switch (s) {
+    case Shape::kCube:
+      return "cube";
+    case Shape::kAllEqual:
+      return "all-equal";
+    case Shape::kPlaneZ:
+      return "plane-z";
+    case Shape::kPlaneX:
+      return "plane-x";
+    case Shape::kLine:
+      return "line";
+    case Shape::kDuplicates:
+      return "duplicates";
+  }
+  return "?";
+}
+
+std::vector<PhotonImpact> MakePhotons(size_t n, Shape shape, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  std::vector<Vec3f> few;
+  for (int i = 0; i < 5; ++i) few.push_back({u(rng), u(rng), u(rng)});
+  std::vector<PhotonImpact> out;
+  out.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    Vec3f p;
+    switch (shape) {
+      case Shape::kCube:
+        p = {u(rng), u(rng), u(rng)};
+        break;
+      case Shape::kAllEqual:
+        p = {0.5f, -0.25f, 1.0f};
+        break;
+      case Shape::kPlaneZ:
+        p = {u(rng), u(rng), 1.5f};
+        break;
+      case Shape::kPlaneX:
+        p = {-0.75f, u(rng), u(rng)};
+        break;
+      case Shape::kLine: {
+        const float t = u(rng);
+        p = {0.1f + t, 0.2f - 0.5f * t, 0.3f + 2.0f * t};
+        break;
+      }
+      case Shape::kDuplicates:
+        p = few[rng() % few.size()];
+        break;
+    }
+    out.push_back(MakePhoton(p, rng));
+  }
+  return out;
+}
+
+// Photon bytes with kd_axis cleared: what the build must preserve.
+std::vector<std::string> Multiset(const PhotonImpact* p, size_t n) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < n; ++i) {
+    PhotonImpact c = p[i];
+    c.kd_axis = 0;
+    out.emplace_back(reinterpret_cast<const char*>(&c), sizeof(c));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Checks heap-order kd-tree invariants of nodes[0..n); returns "" when valid.
+std::string CheckKdTree(const PhotonImpact* nodes, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    const bool has_children = 2 * i + 1 < n;
+    const uint8_t axis = nodes[i].kd_axis;
+    if (!has_children) {
+      if (axis != kKdLeaf) return "node " + std::to_string(i) + " has no children but is no leaf";
+      continue;
+    }
+    if (axis > 2) return "inner node " + std::to_string(i) + " has axis " + std::to_string(axis);
+    const float split = nodes[i].position[axis];
+    // Walk both subtrees.
+    for (int side = 1; side <= 2; ++side) {
+      std::vector<size_t> todo = {2 * i + side};
+      while (!todo.empty()) {
+        const size_t j = todo.back();
+        todo.pop_back();
+        if (j >= n) continue;
+        const float c = nodes[j].position[axis];
+        if (side == 1 ? !(c <= split) : !(c >= split)) {
+          return "node " + std::to_string(j) + " is on the wrong side of node " + std::to_string(i);
+        }
+        todo.push_back(2 * j + 1);
+        todo.push_back(2 * j + 2);
+      }
+    }
+  }
+  return "";
+}
+
+// The contract of FindNearest, literally: filter everything, sort by (d2, index), keep k.
+std::vector<FoundPhoton> BruteForce(const PhotonImpact* nodes, size_t n, const PhotonQuery& q,
+                                    float* radius2) {
+  const float max_r2 = q.max_radius * q.max_radius;
+  std::vector<FoundPhoton> all;
+  for (size_t i = 0; i < n; ++i) {
+    const PhotonImpact& p = nodes[i];
+    if (p.bounce < q.min_bounce) continue;
+    const float dx = p.position[0] - q.position.x;
+    const float dy = p.position[1] - q.position.y;
+    const float dz = p.position[2] - q.position.z;
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    if (!(d2 <= max_r2)) continue;
+    if (q.min_normal_cos > -1.0f && Dot(DecodeOctahedral(p.normal), q.normal) < q.min_normal_cos) {
+      continue;
+    }
+    all.push_back({uint32_t(i), d2});
+  }
+  std::sort(all.begin(), all.end(), [](const FoundPhoton& a, const FoundPhoton& b) {
+    return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.index < b.index);
+  });
+  if (all.size() > q.k) all.resize(q.k);
+  *radius2 = (q.k > 0 && all.size() == q.k) ? all.back().distance2 : max_r2;
+  return all;
+}
+
+// Runs q on the tree and by brute force; returns "" when they agree.
+std::string CompareQuery(const std::vector<PhotonImpact>& tree, const PhotonQuery& q) {
+  PhotonMap map(tree.data(), tree.size());
+  std::vector<FoundPhoton> found(q.k + 1);
+  found[q.k] = {0xdeadbeef, -1.0f};  // guard: must stay untouched
+  float r2 = -1;
+  const size_t n = map.FindNearest(q, found.data(), &r2);
+  if (found[q.k].index != 0xdeadbeef) return "wrote past found[k)";
+  found.resize(n);
+  std::sort(found.begin(), found.end(), [](const FoundPhoton& a, const FoundPhoton& b) {
+    return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.index < b.index);
+  });
+  float expect_r2;
+  const std::vector<FoundPhoton> expect = BruteForce(tree.data(), tree.size(), q, &expect_r2);
+  if (found.size() != expect.size()) {
+    return "found " + std::to_string(found.size()) + " photons, brute force " +
+           std::to_string(expect.size());
+  }
+  for (size_t i = 0; i < found.size(); ++i) {
+    if (found[i].index != expect[i].index || found[i].distance2 != expect[i].distance2) {
+      return "result " + std::to_string(i) + ": node " + std::to_string(found[i].index) + " d2 " +
+             std::to_string(found[i].distance2) + ", brute force node " +
+             std::to_string(expect[i].index) + " d2 " + std::to_string(expect[i].distance2);
+    }
+  }
+  if (r2 != expect_r2) {
+    return "radius2 " + std::to_string(r2) + ", brute force " + std::to_string(expect_r2);
+  }
+  return "";
+}
+
+std::vector<PhotonImpact> Built(std::vector<PhotonImpact> photons,
+                                KdTreeBuild mode = KdTreeBuild::kSerial) {
+  PhotonMapHeader header;
+  BuildLeftBalancedKdTree(&photons, &header, mode);
+  return photons;
+}
+
+// Many queries of every kind against one photon set: positions at photons and at random places,
+// radii from 0 up to the whole set, k from 1 to more than the set, all filter combinations.
+void CheckQueries(const std::vector<PhotonImpact>& tree, uint64_t seed, int queries_per_setting) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(-2.5f, 2.5f);
+  const float radii[] = {0.0f, 1e-6f, 0.05f, 0.3f, 1.0f, 100.0f};
+  const uint32_t ks[] = {1, 2, 7, 64, 200, uint32_t(tree.size() + 3)};
+  const uint8_t bounces[] = {0, 1, 3};
+  const float cosines[] = {-1.0f, 0.5f, 0.95f};
+  for (float radius : radii) {
+    for (uint32_t k : ks) {
+      for (uint8_t min_bounce : bounces) {
+        for (float min_cos : cosines) {
+          for (int i = 0; i < queries_per_setting; ++i) {
+            PhotonQuery q;
+            if (i % 2 == 0 && !tree.empty()) {
+              const PhotonImpact& p = tree[rng() % tree.size()];
+              q.position = {p.position[0], p.position[1], p.position[2]};
+            } else {
+              q.position = {u(rng), u(rng), u(rng)};
+            }
+            q.normal = kNormals[rng() % std::size(kNormals)];
+            q.max_radius = radius;
+            q.k = k;
+            q.min_bounce = min_bounce;
+            q.min_normal_cos = min_cos;
+            const std::string error = CompareQuery(tree, q);
+            ASSERT_EQ(error, "") << "n=" << tree.size() << " radius=" << radius << " k=" << k
+                                 << " min_bounce=" << int(min_bounce) << " min_cos=" << min_cos
+                                 << " query " << i;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(PhotonMap, EmptySet) {
+  std::vector<PhotonImpact> photons;
+  PhotonMapHeader header;
+  header.count = 99;
+  BuildLeftBalancedKdTree(&photons, &header);
+  EXPECT_EQ(header.count, 0u);
+  PhotonMap map(photons.data(), 0);
+  FoundPhoton found[4];
+  float r2 = -1;
+  PhotonQuery q;
+  q.k = 4;
+  q.max_radius = 2;
+  EXPECT_EQ(map.FindNearest(q, found, &r2), 0u);
+  EXPECT_EQ(r2, 4.0f);
+}
+
+TEST(PhotonMap, LeftBalancedAndValidForEverySize) {
+  for (size_t n = 1; n <= 300; ++n) {
+    const std::vector<PhotonImpact> photons = MakePhotons(n, Shape::kCube, n);
+    std::vector<PhotonImpact> tree = photons;
+    PhotonMapHeader header;
+    BuildLeftBalancedKdTree(&tree, &header);
+    ASSERT_EQ(header.count, n);
+    ASSERT_EQ(tree.size(), n);
+    ASSERT_EQ(CheckKdTree(tree.data(), n), "") << "n=" << n;
+    ASSERT_EQ(Multiset(tree.data(), n), Multiset(photons.data(), n)) << "n=" << n;
+  }
+}
+
+TEST(PhotonMap, ValidOnDegenerateSets) {
+  for (Shape shape : {Shape::kCube, Shape::kAllEqual, Shape::kPlaneZ, Shape::kPlaneX, Shape::kLine,
+                      Shape::kDuplicates}) {
+    for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(7), size_t(1000), size_t(100000)}) {
+      const std::vector<PhotonImpact> photons = MakePhotons(n, shape, 7 * n + 1);
+      std::vector<PhotonImpact> tree = Built(photons);
+      ASSERT_EQ(tree.size(), n);
+      ASSERT_EQ(CheckKdTree(tree.data(), n), "") << ShapeName(shape) << " n=" << n;
+      ASSERT_EQ(Multiset(tree.data(), n), Multiset(photons.data(), n))
+          << ShapeName(shape) << " n=" << n;
+    }
+  }
+}
+
+TEST(PhotonMap, HeaderHoldsCountAndBounds) {
+  const std::vector<PhotonImpact> photons = MakePhotons(1000, Shape::kCube, 3);
+  std::vector<PhotonImpact> tree = photons;
+  PhotonMapHeader header;
+  BuildLeftBalancedKdTree(&tree, &header);
+  EXPECT_EQ(header.count, 1000u);
+  for (int a = 0; a < 3; ++a) {
+    float lo = INFINITY, hi = -INFINITY;
+    for (const PhotonImpact& p : photons) {
+      lo = std::min(lo, p.position[a]);
+      hi = std::max(hi, p.position[a]);
+    }
+    EXPECT_EQ(header.bounds_lo[a], lo) << "axis " << a;
+    EXPECT_EQ(header.bounds_hi[a], hi) << "axis " << a;
+  }
+}
+
+TEST(PhotonMap, SplitsAlongTheLargestExtent) {
+  // The root of a set stretched along y splits on y; a set on the plane x = const never splits
+  // on x while another axis has extent.
+  std::mt19937_64 rng(5);
+  std::vector<PhotonImpact> photons;
+  for (int i = 0; i < 100; ++i) {
+    photons.push_back(MakePhoton({float(i % 3) * 0.01f, float(i), float(i % 5) * 0.1f}, rng));
+  }
+  EXPECT_EQ(Built(photons)[0].kd_axis, 1);
+  const std::vector<PhotonImpact> plane = Built(MakePhotons(1000, Shape::kPlaneX, 9));
+  for (size_t i = 0; 2 * i + 1 < plane.size(); ++i) {
+    // A subset may shrink to points equal in y and z too; only then may x be chosen.
+    if (plane[i].kd_axis == 0) {
+      ASSERT_EQ(plane[2 * i + 1].position[1], plane[i].position[1]) << "node " << i;
+    }
+  }
+}
+
+TEST(PhotonMap, IndependentOfInputOrder) {
+  for (Shape shape : {Shape::kCube, Shape::kAllEqual, Shape::kPlaneZ, Shape::kDuplicates}) {
+    for (size_t n : {size_t(2), size_t(7), size_t(1000), size_t(100000)}) {
+      std::vector<PhotonImpact> photons = MakePhotons(n, shape, n + 11);
+      PhotonMapHeader h1, h2;
+      std::vector<PhotonImpact> a = photons;
+      BuildLeftBalancedKdTree(&a, &h1);
+      std::mt19937_64 rng(n);
+      std::shuffle(photons.begin(), photons.end(), rng);
+      for (PhotonImpact& p : photons) p.kd_axis = uint8_t(rng() % 4);
+      std::vector<PhotonImpact> b = photons;
+      BuildLeftBalancedKdTree(&b, &h2);
+      ASSERT_EQ(std::memcmp(&h1, &h2, sizeof(h1)), 0) << ShapeName(shape) << " n=" << n;
+      ASSERT_EQ(std::memcmp(a.data(), b.data(), n * sizeof(PhotonImpact)), 0)
+          << ShapeName(shape) << " n=" << n;
+      // Building an already built tree again changes nothing either.
+      std::vector<PhotonImpact> c = a;
+      PhotonMapHeader h3;
+      BuildLeftBalancedKdTree(&c, &h3);
+      ASSERT_EQ(std::memcmp(a.data(), c.data(), n * sizeof(PhotonImpact)), 0);
+    }
+  }
+}
+
+TEST(PhotonMap, ParallelBuildGivesTheSameBytes) {
+  for (Shape shape : {Shape::kCube, Shape::kDuplicates}) {
+    const std::vector<PhotonImpact> photons = MakePhotons(300000, shape, 77);
+    const std::vector<PhotonImpact> serial = Built(photons, KdTreeBuild::kSerial);
+    const std::vector<PhotonImpact> parallel = Built(photons, KdTreeBuild::kParallel);
+    ASSERT_EQ(std::memcmp(serial.data(), parallel.data(), serial.size() * sizeof(PhotonImpact)), 0);
+  }
+}
+
+TEST(PhotonMap, NearestEqualsBruteForceOnSmallSets) {
+  for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(7)}) {
+    const std::vector<PhotonImpact> tree = Built(MakePhotons(n, Shape::kCube, n));
+    CheckQueries(tree, n, 6);
+  }
+}
+
+TEST(PhotonMap, NearestEqualsBruteForceOnRandomSets) {
+  CheckQueries(Built(MakePhotons(1000, Shape::kCube, 1000)), 1, 4);
+  CheckQueries(Built(MakePhotons(100000, Shape::kCube, 100000)), 2, 1);
+}
+
+TEST(PhotonMap, NearestEqualsBruteForceOnDegenerateSets) {
+  for (Shape shape :
+       {Shape::kAllEqual, Shape::kPlaneZ, Shape::kPlaneX, Shape::kLine, Shape::kDuplicates}) {
+    for (size_t n : {size_t(1), size_t(3), size_t(7), size_t(1000)}) {
+      SCOPED_TRACE(ShapeName(shape));
+      CheckQueries(Built(MakePhotons(n, shape, n + 5)), n, 2);
+    }
+  }
+}
+
+TEST(PhotonMap, FindsExactMatchesAtRadiusZero) {
+  const std::vector<PhotonImpact> tree = Built(MakePhotons(1000, Shape::kDuplicates, 4));
+  PhotonMap map(tree.data(), tree.size());
+  PhotonQuery q;
+  q.position = {tree[17].position[0], tree[17].position[1], tree[17].position[2]};
+  q.max_radius = 0;
+  q.k = 2000;
+  q.min_normal_cos = -1;
+  std::vector<FoundPhoton> found(q.k);
+  float r2;
+  const size_t n = map.FindNearest(q, found.data(), &r2);
+  size_t expect = 0;
+  for (const PhotonImpact& p : tree) {
+    expect += std::memcmp(p.position, tree[17].position, sizeof(p.position)) == 0;
+  }
+  EXPECT_EQ(n, expect);
+  EXPECT_GT(n, 100u);
+  EXPECT_EQ(r2, 0.0f);
+}
+
+TEST(PhotonMap, NormalFilterRejectsTheOtherSideOfAWall) {
+  // A thin wall: photons on both faces, 1 cm apart, normals facing away from each other.
+  std::mt19937_64 rng(8);
+  std::vector<PhotonImpact> photons;
+  for (int i = 0; i < 200; ++i) {
+    const float y = float(i % 20) * 0.01f, z = float(i / 20) * 0.01f;
+    PhotonImpact a = MakePhoton({0.0f, y, z}, rng);
+    EncodeOctahedral({-1, 0, 0}, a.normal);
+    PhotonImpact b = MakePhoton({0.01f, y, z}, rng);
+    EncodeOctahedral({1, 0, 0}, b.normal);
+    photons.push_back(a);
+    photons.push_back(b);
+  }
+  const std::vector<PhotonImpact> tree = Built(photons);
+  PhotonMap map(tree.data(), tree.size());
+  PhotonQuery q;
+  q.position = {0.01f, 0.1f, 0.05f};
+  q.normal = {1, 0, 0};
+  q.max_radius = 1.0f;
+  q.k = 50;
+  FoundPhoton found[50];
+  float r2;
+  ASSERT_EQ(map.FindNearest(q, found, &r2), 50u);
+  for (const FoundPhoton& f : found) EXPECT_EQ(tree[f.index].position[0], 0.01f);
+}
+
+}  // namespace
+}  // namespace cellar
