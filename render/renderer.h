@@ -1,0 +1,92 @@
+// The out-of-core renderer (Fradin et al. 2005, Section 6): camera rays traced room by room.
+//
+// RenderImage keeps at most one room in memory. It picks the room with the most rays waiting
+// (the camera's room starts with every camera sample, generated on the fly rather than stored),
+// loads it (geometry, Embree BVH, its photon map viewed in place, its light list) and traces its
+// waiting rays on several threads. A camera ray that reaches a portal stops there and is queued,
+// as a QueuedRay in the `rays` table, for the room behind the portal; so is a shadow ray that
+// reaches a portal before its light. A room visit is a sequence of batches, each one read
+// transaction (trace) followed by one write transaction (delete the consumed ray blocks, append
+// the rays queued for neighbours), so a room with very many waiting rays is processed in bounded
+// memory.
+//
+// Shading at a diffuse hit: emitted radiance; direct light by one shadow ray per light that can
+// reach the room (its own lights and those of ReadLightVisibility; one area sample per rect light);
+// indirect light from the room's photon map with Jensen's constant-kernel estimate over photons
+// reflected at least once (bounce-0 photons are direct light, already counted by the shadow
+// rays). Mirrors reflect the ray in place; portals hand it to the neighbour. Both count towards
+// RenderOptions::max_depth.
+//
+// Determinism: every random number is a counter-based hash of (seed, pixel, sample, depth) (after
+// a portal, of the ray itself, which is a pure function of those), and pixel sums are accumulated
+// in 64-bit fixed point, whose addition is associative. The image is therefore bit-for-bit the
+// same for any thread count, batch size or room order.
+//
+// Thread safety: one RenderImage per database at a time (it owns the `rays` table while it runs).
+// It must not run beside a tracer on the same database.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/status.h"
+#include "schema/building_db.h"
+#include "schema/vec.h"
+
+namespace cellar {
+
+struct CameraSpec {
+  uint32_t room = 0;  // the room the eye is in
+  Vec3d eye, target;  // world coordinates
+  Vec3f up{0, 0, 1};
+  float vertical_fov_degrees = 60;
+};
+
+struct RenderOptions {
+  CameraSpec camera;
+  int width = 640, height = 480;
+  int spp = 4;               // jittered samples per pixel
+  int threads = 0;           // 0: every core
+  uint32_t k_nearest = 100;  // photons per radiance estimate
+  float max_radius = 0.3f;   // metres
+  bool direct = true;        // emission seen by the camera and shadow rays to the lights
+  bool indirect = true;      // photon-map estimate
+  uint32_t max_depth = 8;    // mirror bounces + portal crossings per camera path
+  uint64_t seed = 1;
+  bool progress = false;  // one line per room visit on stderr
+  // Rays traced per batch (one read + one write transaction). Each camera ray can queue one ray
+  // per light plus itself, so a batch takes max(rays_per_batch / (lights + 1), one block) rays and
+  // memory stays near rays_per_batch * 64 bytes whatever the room.
+  uint32_t rays_per_batch = 1u << 18;
+};
+
+// Linear radiance (W / m^2 / sr), RGB, row-major, top row first.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgb;  // 3 * width * height
+};
+
+struct RenderSummary {
+  uint64_t room_visits = 0;           // room loads (a visit may take several batches)
+  uint64_t rooms_touched = 0;         // distinct rooms loaded
+  uint64_t camera_rays = 0;           // camera ray segments cast (primary, mirror, after portal)
+  uint64_t shadow_rays = 0;           // shadow ray segments cast (one per room crossed)
+  uint64_t rays_through_portals = 0;  // rays queued for a neighbour (camera and shadow)
+  uint64_t batches = 0;               // write transactions
+  double seconds = 0;
+};
+
+// Copies the view named `view_name` from the database's meta (schema ReadView).
+// NotFound: "no view named 'NAME'".
+Status CameraFromView(BuildingDb& db, const std::string& view_name, CameraSpec* camera);
+
+// Renders options.camera into *image (resized to width x height). Clears the `rays` table first
+// (left over by a render killed half-way) and leaves it empty on success.
+// Errors: NotFound "room N does not exist" for a bad camera room; InvalidArgument when the eye is
+// outside that room's bounds or the options are unusable; storage errors from the database.
+// REQUIRES: the database is writable and this process holds no transaction on it.
+Status RenderImage(BuildingDb& db, const RenderOptions& options, Image* image,
+                   RenderSummary* summary);
+
+}  // namespace cellar
