@@ -1,7 +1,10 @@
 #include "engine/env.h"
 
 #include <lmdb.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -311,6 +314,25 @@ Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
 
 Environment::~Environment() {
   if (env_) mdb_env_close(env_);
+  if (job_lock_fd_ >= 0) ::close(job_lock_fd_);
+}
+
+Status Environment::LockForJob(const std::string& job) {
+  if (job_lock_fd_ >= 0) return Status::OK();
+  const std::string file = path_ + "/data.mdb";
+  int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return Status::IOError(file + ": open: " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    int err = errno;
+    ::close(fd);
+    if (err == EWOULDBLOCK) {
+      return Status::Busy(path_ + " is in use by another cellar process; " + job +
+                          " refuses to run beside it (wait for it to finish, or stop it)");
+    }
+    return Status::IOError(file + ": flock: " + std::strerror(err));
+  }
+  job_lock_fd_ = fd;
+  return Status::OK();
 }
 
 Status Environment::Open(const std::string& dir, const EnvOptions& options,

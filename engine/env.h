@@ -228,6 +228,12 @@ class Environment {
   // than once), and this process holds no other transaction on this environment.
   Status Update(const std::function<Status(WriteTransaction&)>& body);
 
+  // Takes an advisory lock (flock on the data file) that only one process at a time can hold, so
+  // that two long jobs (two traces, say) never interleave their transactions. Fails with kBusy,
+  // naming `job`, when another process holds it. Released when the Environment is destroyed or
+  // the process ends, however it ends.
+  Status LockForJob(const std::string& job);
+
   const std::string& path() const { return path_; }
   uint64_t map_bytes() const { return map_bytes_; }
   // Bytes of the data file on disk.
@@ -251,6 +257,7 @@ class Environment {
   uint64_t map_bytes_ = 0;
   int growths_ = 0;
   std::atomic<int> open_txns_{0};
+  int job_lock_fd_ = -1;
 };
 
 // "mdb_put: MDB_MAP_FULL: Environment mapsize limit reached": names the LMDB call and its error.

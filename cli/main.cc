@@ -1,0 +1,486 @@
+// The `cellar` command: generate a building, trace its photons room by room, build the photon
+// maps, render, and query statistics. Every failure prints one line, "cellar: <what went wrong>",
+// and exits non-zero; nothing half-done is left in the database.
+#include <CLI/CLI.hpp>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "cli/format.h"
+#include "engine/process_memory.h"
+#include "modeler/generate.h"
+#include "modeler/obj_export.h"
+#include "render/map_builder.h"
+#include "render/png_image.h"
+#include "render/renderer.h"
+#include "schema/building_db.h"
+#include "tracer/trace.h"
+
+namespace cellar {
+namespace {
+
+using nlohmann::json;
+
+int Fail(const Status& s) {
+  std::fprintf(stderr, "cellar: %s\n", s.ToString().c_str());
+  return 1;
+}
+
+std::string MemoryLine(uint64_t anon, uint64_t file) {
+  return "peak memory " + Bytes(anon) + " allocated (RssAnon), " + Bytes(file) +
+         " mapped database pages (RssFile)";
+}
+
+// --- generate ------------------------------------------------------------------------------------
+
+struct GenerateArgs {
+  std::string db, preset;
+  uint64_t seed = 1;
+  uint32_t floors = 0;
+};
+
+int RunGenerate(const GenerateArgs& a) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Create(a.db, BuildingOpenOptions(), &db);
+  if (!s.ok()) return Fail(s);
+  GenerateOptions o;
+  o.preset = a.preset;
+  o.seed = a.seed;
+  o.floors = a.floors;
+  const bool tty = isatty(STDERR_FILENO);
+  auto t0 = std::chrono::steady_clock::now();
+  s = Generate(o, db.get(), [&](uint32_t done, uint32_t total) {
+    if (tty) std::fprintf(stderr, "\rgenerate: %u/%u rooms", done, total);
+  });
+  if (tty) std::fputc('\n', stderr);
+  if (!s.ok()) {
+    db.reset();
+    // A generation that failed leaves no half-built database behind.
+    std::remove((a.db + "/data.mdb").c_str());
+    std::remove((a.db + "/lock.mdb").c_str());
+    ::rmdir(a.db.c_str());
+    return Fail(s);
+  }
+  double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::unique_ptr<BuildingDb> check;
+  s = BuildingDb::Open(a.db, BuildingOpenOptions{.read_only = true}, &check);
+  if (!s.ok()) return Fail(s);
+  const BuildingMeta& m = check->meta();
+  std::printf("generated %s: %u rooms, %u lights, %u floors, %s triangles in %s -> %s\n",
+              m.generator.c_str(), m.room_count, m.light_count, m.floor_count,
+              Thousands(m.triangle_count).c_str(), Duration(secs).c_str(), a.db.c_str());
+  return 0;
+}
+
+// --- info ----------------------------------------------------------------------------------------
+
+int RunInfo(const std::string& path, bool as_json) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  if (!s.ok()) return Fail(s);
+  const BuildingMeta& m = db->meta();
+  const double avg = m.room_count ? double(m.triangle_count) / m.room_count : 0;
+  if (as_json) {
+    json j = {{"path", path},
+              {"generator", m.generator},
+              {"generator_params", json::parse(m.generator_params, nullptr, false)},
+              {"format_version", m.format_version},
+              {"units", m.units},
+              {"rooms", m.room_count},
+              {"lights", m.light_count},
+              {"floors", m.floor_count},
+              {"triangles", m.triangle_count},
+              {"average_room_triangles", avg},
+              {"largest_room_triangles", m.largest_room_triangles},
+              {"largest_room", m.largest_room},
+              {"bounds", {{"min", {m.bounds_lo.x, m.bounds_lo.y, m.bounds_lo.z}},
+                          {"max", {m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z}}}},
+              {"uncompressed_room_bytes", m.uncompressed_room_bytes},
+              {"compressed_room_bytes", m.compressed_room_bytes},
+              {"database_file_bytes", db->env().FileBytes()}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  std::printf("building        %s %s\n", m.generator.c_str(), m.generator_params.c_str());
+  std::printf("triangles       %s\n", Thousands(m.triangle_count).c_str());
+  std::printf("rooms           %u\n", m.room_count);
+  std::printf("lights          %u\n", m.light_count);
+  std::printf("floors          %u\n", m.floor_count);
+  std::printf("avg per room    %s triangles\n", Thousands(uint64_t(std::llround(avg))).c_str());
+  std::printf("largest room    %s triangles (room %u)\n",
+              Thousands(m.largest_room_triangles).c_str(), m.largest_room);
+  std::printf("rooms on disk   %s uncompressed, %s with LZ4\n",
+              Bytes(m.uncompressed_room_bytes).c_str(), Bytes(m.compressed_room_bytes).c_str());
+  std::printf("database file   %s\n", Bytes(db->env().FileBytes()).c_str());
+  std::printf("bounds          (%.2f, %.2f, %.2f) - (%.2f, %.2f, %.2f) %s\n", m.bounds_lo.x,
+              m.bounds_lo.y, m.bounds_lo.z, m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z,
+              m.units.c_str());
+  return 0;
+}
+
+// --- export --------------------------------------------------------------------------------------
+
+int RunExport(const std::string& path, const std::string& obj, std::optional<uint32_t> room) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  if (!s.ok()) return Fail(s);
+  if (room && *room >= db->meta().room_count) {
+    return Fail(Status::NotFound("room " + std::to_string(*room) + " does not exist (the building has " +
+                                 std::to_string(db->meta().room_count) + " rooms)"));
+  }
+  ObjExportSummary sum;
+  s = ExportObj(*db, obj, room, &sum);
+  if (!s.ok()) return Fail(s);
+  std::printf("exported %s rooms, %s triangles, %s portal triangles, %s lights -> %s\n",
+              Thousands(sum.rooms).c_str(), Thousands(sum.triangles).c_str(),
+              Thousands(sum.portal_triangles).c_str(), Thousands(sum.lights).c_str(), obj.c_str());
+  return 0;
+}
+
+// --- trace ---------------------------------------------------------------------------------------
+
+int RunTrace(const std::string& path, const TraceOptions& options) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions(), &db);
+  if (!s.ok()) return Fail(s);
+  s = db->env().LockForJob("cellar trace");
+  if (!s.ok()) return Fail(s);
+  TraceSummary sum;
+  s = TraceBuilding(*db, options, &sum);
+  if (!s.ok()) return Fail(s);
+  if (sum.already_complete) {
+    std::printf("trace of %s is already complete (use --restart to trace again)\n", path.c_str());
+    return 0;
+  }
+  std::printf(
+      "traced %s paths in %s room visits: %s impacts, %s portal crossings, %s, %s impacts/s; %s\n",
+      Thousands(sum.emitted_paths).c_str(), Thousands(sum.room_visits).c_str(),
+      Thousands(sum.impacts).c_str(), Thousands(sum.portal_crossings).c_str(),
+      Duration(sum.seconds).c_str(),
+      Thousands(uint64_t(sum.seconds > 0 ? double(sum.impacts) / sum.seconds : 0)).c_str(),
+      MemoryLine(sum.peak_anon_bytes, sum.peak_file_bytes).c_str());
+  return 0;
+}
+
+// --- maps ----------------------------------------------------------------------------------------
+
+int RunMaps(const std::string& path, const MapBuildOptions& options) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions(), &db);
+  if (!s.ok()) return Fail(s);
+  s = db->env().LockForJob("cellar maps");
+  if (!s.ok()) return Fail(s);
+  MapBuildSummary sum;
+  s = BuildPhotonMaps(*db, options, &sum);
+  if (!s.ok()) return Fail(s);
+  ProcessMemory mem = ReadProcessMemory();
+  std::printf("built %s photon maps (%s skipped, already built): %s photons in %s, %s photons/s; %s\n",
+              Thousands(sum.rooms_built).c_str(), Thousands(sum.rooms_skipped).c_str(),
+              Thousands(sum.photons).c_str(), Duration(sum.seconds).c_str(),
+              Thousands(uint64_t(sum.seconds > 0 ? double(sum.photons) / sum.seconds : 0)).c_str(),
+              ("peak resident " + Bytes(mem.peak_rss_bytes)).c_str());
+  return 0;
+}
+
+// --- render --------------------------------------------------------------------------------------
+
+struct RenderArgs {
+  std::string db, view = "default", out;
+  std::vector<double> camera;  // ROOM X Y Z TX TY TZ
+  float exposure = 0;
+  RenderOptions options;
+};
+
+int RunRender(RenderArgs& a) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(a.db, BuildingOpenOptions(), &db);
+  if (!s.ok()) return Fail(s);
+  s = db->env().LockForJob("cellar render");
+  if (!s.ok()) return Fail(s);
+  if (!a.camera.empty()) {
+    if (a.camera.size() != 7 || a.camera[0] < 0 || a.camera[0] != std::floor(a.camera[0])) {
+      return Fail(Status::InvalidArgument("--camera takes ROOM X Y Z TX TY TZ"));
+    }
+    a.options.camera.room = uint32_t(a.camera[0]);
+    a.options.camera.eye = {a.camera[1], a.camera[2], a.camera[3]};
+    a.options.camera.target = {a.camera[4], a.camera[5], a.camera[6]};
+  } else {
+    s = CameraFromView(*db, a.view, &a.options.camera);
+    if (!s.ok()) return Fail(s);
+  }
+  if (a.options.camera.room >= db->meta().room_count) {
+    return Fail(Status::NotFound("room " + std::to_string(a.options.camera.room) +
+                                 " does not exist (the building has " +
+                                 std::to_string(db->meta().room_count) + " rooms)"));
+  }
+  {
+    ReadTransaction rt;
+    s = db->env().BeginRead(&rt);
+    if (!s.ok()) return Fail(s);
+    uint64_t maps = 0;
+    s = rt.Count(db->tables().maps, &maps);
+    if (!s.ok()) return Fail(s);
+    if (maps == 0 && a.options.indirect) {
+      return Fail(Status::InvalidArgument(a.db + " has no photon maps: run `cellar trace` and "
+                                          "`cellar maps` first (or render with --no-indirect)"));
+    }
+  }
+  Image image;
+  RenderSummary sum;
+  s = RenderImage(*db, a.options, &image, &sum);
+  if (!s.ok()) return Fail(s);
+  s = WritePng(image, a.exposure, a.out);
+  if (!s.ok()) return Fail(s);
+  ProcessMemory mem = ReadProcessMemory();
+  std::printf("rendered %dx%d, %d spp in %s: %s room visits (%s rooms), %s camera rays, %s shadow "
+              "rays, %s through portals; peak resident %s -> %s\n",
+              image.width, image.height, a.options.spp, Duration(sum.seconds).c_str(),
+              Thousands(sum.room_visits).c_str(), Thousands(sum.rooms_touched).c_str(),
+              Thousands(sum.camera_rays).c_str(), Thousands(sum.shadow_rays).c_str(),
+              Thousands(sum.rays_through_portals).c_str(), Bytes(mem.peak_rss_bytes).c_str(),
+              a.out.c_str());
+  return 0;
+}
+
+// --- stats ---------------------------------------------------------------------------------------
+
+int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as_json) {
+  // Read-only: works beside a running trace, on its last commit.
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  if (!s.ok()) return Fail(s);
+  const uint32_t rooms = db->meta().room_count;
+  if (only_room && *only_room >= rooms) {
+    return Fail(Status::NotFound("room " + std::to_string(*only_room) +
+                                 " does not exist (the building has " + std::to_string(rooms) +
+                                 " rooms)"));
+  }
+  ReadTransaction rt;
+  s = db->env().BeginRead(&rt);
+  if (!s.ok()) return Fail(s);
+  TraceConfig config;
+  s = ReadTraceConfig(rt, db->tables(), &config);
+  const bool traced = s.ok();
+  if (!s.ok() && !s.IsNotFound()) return Fail(s);
+
+  // Photons still waiting in pending blocks, per room.
+  std::vector<uint64_t> waiting(rooms, 0);
+  s = rt.ForEachWithPrefix(db->tables().pending, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
+    uint32_t room;
+    uint64_t seq;
+    if (!ParseRoomSeqKey(key, &room, &seq) || room >= rooms) return Status::OK();
+    waiting[room] += value.size() > kRecordHeaderSize
+                         ? (value.size() - kRecordHeaderSize) / sizeof(PendingPhoton)
+                         : 0;
+    return Status::OK();
+  });
+  if (!s.ok()) return Fail(s);
+
+  RoomStats total;
+  uint64_t total_waiting = 0;
+  json jrooms = json::array();
+  std::vector<std::pair<uint32_t, RoomStats>> shown;
+  for (uint32_t r = 0; r < rooms; ++r) {
+    RoomStats st;
+    s = ReadRoomStats(rt, db->tables(), r, &st);
+    if (!s.ok()) return Fail(s);
+    total.Add(st);
+    total_waiting += waiting[r];
+    if (only_room && r != *only_room) continue;
+    shown.emplace_back(r, st);
+  }
+  const uint64_t ended = total.absorbed_paths + total.escaped_paths + total.capped_paths;
+  if (as_json) {
+    for (const auto& [r, st] : shown) {
+      json neighbours = json::array();
+      for (const NeighbourFlow& f : st.neighbours) {
+        neighbours.push_back({{"room", f.room}, {"photons_in", f.photons_in}, {"photons_out", f.photons_out}});
+      }
+      jrooms.push_back({{"id", r},
+                        {"loads", st.loads},
+                        {"emitted_paths", st.emitted_paths},
+                        {"impacts", st.impacts},
+                        {"photons_in", st.photons_in},
+                        {"photons_out", st.photons_out},
+                        {"photons_waiting", waiting[r]},
+                        {"absorbed_paths", st.absorbed_paths},
+                        {"escaped_paths", st.escaped_paths},
+                        {"capped_paths", st.capped_paths},
+                        {"stored_power_watts", {st.stored_power[0], st.stored_power[1], st.stored_power[2]}},
+                        {"bounce_histogram", st.bounce_histogram},
+                        {"neighbours", neighbours}});
+    }
+    json j = {{"path", path},
+              {"traced", traced},
+              {"rooms", jrooms},
+              {"totals",
+               {{"loads", total.loads},
+                {"emitted_paths", total.emitted_paths},
+                {"absorbed_paths", total.absorbed_paths},
+                {"escaped_paths", total.escaped_paths},
+                {"capped_paths", total.capped_paths},
+                {"paths_in_flight", total_waiting},
+                {"impacts", total.impacts},
+                {"photons_in", total.photons_in},
+                {"photons_out", total.photons_out},
+                {"stored_power_watts", {total.stored_power[0], total.stored_power[1], total.stored_power[2]}},
+                {"ledger_balanced", total.emitted_paths == ended + total_waiting}}}};
+    if (traced) {
+      j["config"] = {{"photons_per_light", config.photons_per_light},
+                     {"seed", config.seed},
+                     {"max_bounces", config.max_bounces}};
+    }
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  if (!traced) {
+    std::printf("%s has not been traced yet (run `cellar trace %s`)\n", path.c_str(), path.c_str());
+    return 0;
+  }
+  std::printf("%5s %6s %10s %10s %10s %11s %10s %8s %8s %8s\n", "room", "loads", "emitted", "in",
+              "out", "impacts", "absorbed", "escaped", "capped", "waiting");
+  for (const auto& [r, st] : shown) {
+    std::printf("%5u %6llu %10llu %10llu %10llu %11llu %10llu %8llu %8llu %8llu\n", r,
+                (unsigned long long)st.loads, (unsigned long long)st.emitted_paths,
+                (unsigned long long)st.photons_in, (unsigned long long)st.photons_out,
+                (unsigned long long)st.impacts, (unsigned long long)st.absorbed_paths,
+                (unsigned long long)st.escaped_paths, (unsigned long long)st.capped_paths,
+                (unsigned long long)waiting[r]);
+    if (only_room) {
+      for (const NeighbourFlow& f : st.neighbours) {
+        std::printf("      neighbour %u: %llu in, %llu out\n", f.room,
+                    (unsigned long long)f.photons_in, (unsigned long long)f.photons_out);
+      }
+    }
+  }
+  std::printf("%5s %6llu %10llu %10llu %10llu %11llu %10llu %8llu %8llu %8llu\n", "all",
+              (unsigned long long)total.loads, (unsigned long long)total.emitted_paths,
+              (unsigned long long)total.photons_in, (unsigned long long)total.photons_out,
+              (unsigned long long)total.impacts, (unsigned long long)total.absorbed_paths,
+              (unsigned long long)total.escaped_paths, (unsigned long long)total.capped_paths,
+              (unsigned long long)total_waiting);
+  std::printf("ledger: %s emitted = %s absorbed + %s escaped + %s capped + %s in flight: %s\n",
+              Thousands(total.emitted_paths).c_str(), Thousands(total.absorbed_paths).c_str(),
+              Thousands(total.escaped_paths).c_str(), Thousands(total.capped_paths).c_str(),
+              Thousands(total_waiting).c_str(),
+              total.emitted_paths == ended + total_waiting ? "balanced" : "NOT BALANCED");
+  return 0;
+}
+
+}  // namespace
+}  // namespace cellar
+
+int main(int argc, char** argv) {
+  using namespace cellar;
+  CLI::App app{
+      "cellar: out-of-core photon mapping for large buildings.\n"
+      "A building is one database directory. Typical session:\n"
+      "  cellar generate --preset lshape DB\n"
+      "  cellar trace DB && cellar maps DB\n"
+      "  cellar render DB --out image.png\n"
+      "  cellar stats DB"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Print help for every command");
+
+  std::string presets;
+  for (const std::string& p : PresetNames()) presets += (presets.empty() ? "" : ", ") + p;
+
+  GenerateArgs gen;
+  auto* g = app.add_subcommand("generate", "Generate a built-in building into a new database");
+  g->add_option("DB", gen.db, "Database directory to create")->required();
+  g->add_option("--preset", gen.preset, "Building: " + presets)->required();
+  g->add_option("--seed", gen.seed, "Seed of the furniture placement")->capture_default_str();
+  g->add_option("--floors", gen.floors, "Floors, for presets that stack floors (0: preset default)");
+
+  std::string db_path;
+  bool as_json = false;
+  auto* info = app.add_subcommand("info", "The building's figures (the paper's Tables 1 and 2)");
+  info->add_option("DB", db_path, "Database directory")->required();
+  info->add_flag("--json", as_json, "Print JSON");
+
+  std::string obj;
+  std::optional<uint32_t> room;
+  auto* ex = app.add_subcommand("export", "Write the geometry as Wavefront OBJ + MTL (world coordinates)");
+  ex->add_option("DB", db_path, "Database directory")->required();
+  ex->add_option("--obj", obj, "OBJ file to write (the .mtl goes beside it)")->required();
+  ex->add_option("--room", room, "Only this room");
+
+  TraceOptions topt;
+  topt.progress = true;
+  auto* tr = app.add_subcommand(
+      "trace", "Trace photons room by room (resumes an interrupted trace where it stopped)");
+  tr->add_option("DB", db_path, "Database directory")->required();
+  tr->add_option("--photons-per-light", topt.photons_per_light, "Photons emitted by each light")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--threads", topt.threads, "Threads (0: every core)")->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  tr->add_option("--max-bounces", topt.max_bounces, "Reflections after which a path stops")
+      ->capture_default_str();
+  tr->add_option("--seed", topt.seed, "Seed of the photons' random numbers")->capture_default_str();
+  tr->add_option("--block-photons", topt.pending_block_photons,
+                 "Photons per pending block (the paper's MAX_TMP_PHOTONS)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--portal-rows", topt.portal_rows, "Rows of the write-combining portal table")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_flag("--restart", topt.restart, "Discard an earlier trace and start over");
+
+  MapBuildOptions mopt;
+  mopt.progress = true;
+  auto* mp = app.add_subcommand("maps", "Build one kd-tree photon map per room (resumable)");
+  mp->add_option("DB", db_path, "Database directory")->required();
+  mp->add_option("--threads", mopt.threads, "Threads (0: every core)")->capture_default_str();
+  mp->add_flag("--rebuild", mopt.rebuild, "Rebuild maps that already exist");
+
+  RenderArgs ra;
+  ra.options.progress = true;
+  bool no_direct = false, no_indirect = false;
+  auto* rd = app.add_subcommand("render", "Render an image room by room through the portals");
+  rd->add_option("DB", ra.db, "Database directory")->required();
+  rd->add_option("--view", ra.view, "Named view stored by the generator")->capture_default_str();
+  rd->add_option("--camera", ra.camera, "ROOM X Y Z TX TY TZ: eye in ROOM looking at the target "
+                 "(world coordinates, metres)")->expected(7)->excludes("--view");
+  rd->add_option("--width", ra.options.width, "Image width")->capture_default_str()
+      ->check(CLI::Range(1, 16384));
+  rd->add_option("--height", ra.options.height, "Image height")->capture_default_str()
+      ->check(CLI::Range(1, 16384));
+  rd->add_option("--spp", ra.options.spp, "Samples per pixel")->capture_default_str()
+      ->check(CLI::Range(1, 65536));
+  rd->add_option("--threads", ra.options.threads, "Threads (0: every core)")->capture_default_str();
+  rd->add_option("--k", ra.options.k_nearest, "Photons per radiance estimate")->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  rd->add_option("--radius", ra.options.max_radius, "Largest search radius of an estimate, metres")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  rd->add_option("--exposure", ra.exposure, "Exposure multiplier (0: automatic)")->capture_default_str();
+  rd->add_flag("--no-direct", no_direct, "Leave out direct light (shadow rays)");
+  rd->add_flag("--no-indirect", no_indirect, "Leave out indirect light (photon maps)");
+  rd->add_option("--out", ra.out, "PNG file to write")->required();
+
+  auto* st = app.add_subcommand("stats", "Per-room photon statistics (works while a trace runs)");
+  st->add_option("DB", db_path, "Database directory")->required();
+  st->add_option("--room", room, "Only this room, with its neighbours");
+  st->add_flag("--json", as_json, "Print JSON");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (*g) return RunGenerate(gen);
+  if (*info) return RunInfo(db_path, as_json);
+  if (*ex) return RunExport(db_path, obj, room);
+  if (*tr) return RunTrace(db_path, topt);
+  if (*mp) return RunMaps(db_path, mopt);
+  if (*rd) {
+    ra.options.direct = !no_direct;
+    ra.options.indirect = !no_indirect;
+    return RunRender(ra);
+  }
+  if (*st) return RunStats(db_path, room, as_json);
+  return 2;
+}

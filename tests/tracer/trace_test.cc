@@ -1,0 +1,324 @@
+// Tracer tests on real generated buildings: energy against the analytic answer, the path ledger,
+// portal transparency, and independence from the thread count.
+#include "tracer/trace.h"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <map>
+
+#include "modeler/generate.h"
+
+namespace cellar {
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/cellar-tracer-test-XXXXXX";
+    path_ = mkdtemp(tmpl);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::string& preset) {
+  std::unique_ptr<BuildingDb> db;
+  EXPECT_TRUE(BuildingDb::Create(dir, BuildingOpenOptions(), &db).ok());
+  GenerateOptions g;
+  g.preset = preset;
+  Status s = Generate(g, db.get());
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  db.reset();
+  EXPECT_TRUE(BuildingDb::Open(dir, BuildingOpenOptions(), &db).ok());
+  return db;
+}
+
+RoomStats TotalStats(BuildingDb& db, std::vector<RoomStats>* per_room = nullptr) {
+  ReadTransaction rt;
+  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  RoomStats total;
+  for (uint32_t r = 0; r < db.meta().room_count; ++r) {
+    RoomStats s;
+    EXPECT_TRUE(ReadRoomStats(rt, db.tables(), r, &s).ok());
+    total.Add(s);
+    if (per_room) per_room->push_back(s);
+  }
+  return total;
+}
+
+// Every impact of the building, in world coordinates, with the room it is stored in.
+struct WorldImpact {
+  uint32_t room;
+  Vec3d position;
+  Vec3f power;
+  Vec3f normal;
+  PhotonImpact raw;
+};
+
+std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
+  std::vector<WorldImpact> out;
+  ReadTransaction rt;
+  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  for (uint32_t r = 0; r < db.meta().room_count; ++r) {
+    Room room;
+    EXPECT_TRUE(ReadRoom(rt, db.tables(), r, &room).ok());
+    Status s = ForEachRoomBlock(
+        rt, db.tables().impacts, r, [&](uint64_t, ByteView value, const std::string& where) {
+          std::vector<PhotonImpact> fallback;
+          MappedArray<PhotonImpact> block;
+          CELLAR_RETURN_IF_ERROR(DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+          for (const PhotonImpact& p : block) {
+            Vec3d w = room.origin + Vec3d(Vec3f(p.position[0], p.position[1], p.position[2]));
+            out.push_back(WorldImpact{r, w, DecodeRgbe(p.power), DecodeOctahedral(p.normal), p});
+          }
+          return Status::OK();
+        });
+    EXPECT_TRUE(s.ok()) << s.ToString();
+  }
+  return out;
+}
+
+uint64_t PendingRecords(BuildingDb& db) {
+  ReadTransaction rt;
+  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  uint64_t n = 0;
+  EXPECT_TRUE(rt.Count(db.tables().pending, &n).ok());
+  return n;
+}
+
+// In a closed room whose every surface has albedo rho, each photon is stored at every diffuse hit
+// and survives Russian roulette with probability rho without reweighting, so the number of impacts
+// K of a path is geometric: P(K = k) = (1 - rho) rho^(k-1), E[K] = 1/(1 - rho), and
+// Var[K] = rho / (1 - rho)^2. The stored power is Phi/N * sum K_i, with expectation Phi/(1 - rho)
+// and standard deviation Phi/N * sqrt(N Var[K]). We allow 5 standard deviations.
+TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
+  TempDir tmp;
+  auto db = MakeBuilding(tmp.Sub("box"), "box");
+  TraceOptions o;
+  o.photons_per_light = 200000;
+  o.max_bounces = 200;  // truncation bias rho^200: nil
+  TraceSummary sum;
+  Status s = TraceBuilding(*db, o, &sum);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+
+  ReadTransaction rt;
+  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  Room room;
+  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  rt.Close();
+  ASSERT_EQ(room.lights.size(), 1u);
+  const double rho = 0.5;
+  for (const Material& m : room.materials) ASSERT_FLOAT_EQ(m.albedo.x, float(rho));
+  const double phi = room.lights[0].power.x;
+  const double n = o.photons_per_light;
+  const double expected = phi / (1 - rho);
+  const double sd = phi / n * std::sqrt(n * rho / ((1 - rho) * (1 - rho)));
+
+  RoomStats total = TotalStats(*db);
+  EXPECT_NEAR(total.stored_power[0], expected, 5 * sd);
+  EXPECT_EQ(total.emitted_paths, uint64_t(n));
+  EXPECT_EQ(total.escaped_paths, 0u) << "photons leaked out of a closed box";
+  EXPECT_EQ(total.emitted_paths, total.absorbed_paths + total.escaped_paths + total.capped_paths);
+  // The mean number of impacts per path is 1/(1 - rho) = 2, with standard deviation of the mean
+  // sqrt(Var[K] / N).
+  EXPECT_NEAR(double(total.impacts) / n, 1 / (1 - rho),
+              5 * std::sqrt(rho / ((1 - rho) * (1 - rho)) / n));
+
+  // The impacts as stored (RGBE, rounded to nearest: relative error below 2^-9 per photon) sum to
+  // the exact power within that bound.
+  std::vector<WorldImpact> impacts = AllImpacts(*db);
+  ASSERT_EQ(impacts.size(), total.impacts);
+  double stored = 0;
+  for (const WorldImpact& w : impacts) stored += w.power.x;
+  EXPECT_NEAR(stored, total.stored_power[0], total.stored_power[0] * std::ldexp(1.0, -9));
+}
+
+// The fraction of direct (unreflected) impacts that land on the floor equals the solid angle of
+// the floor seen from the light over 4 pi. For a rectangle of half-sides a, b centred below a
+// point at height d: Omega = 4 atan(a b / (d sqrt(d^2 + a^2 + b^2))). The count is binomial.
+TEST(Tracer, BoxDirectImpactsFollowSolidAngle) {
+  TempDir tmp;
+  auto db = MakeBuilding(tmp.Sub("box"), "box");
+  TraceOptions o;
+  o.photons_per_light = 100000;
+  TraceSummary sum;
+  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  ReadTransaction rt;
+  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  Room room;
+  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  rt.Close();
+  Bounds3f b;
+  for (Vec3f v : room.vertices) b.Extend(v);
+  const Vec3f light = room.lights[0].position;
+  const double a = (b.hi.x - b.lo.x) / 2, c = (b.hi.y - b.lo.y) / 2, d = light.z - b.lo.z;
+  ASSERT_NEAR(light.x, (b.lo.x + b.hi.x) / 2, 1e-4);
+  ASSERT_NEAR(light.y, (b.lo.y + b.hi.y) / 2, 1e-4);
+  const double omega = 4 * std::atan(a * c / (d * std::sqrt(d * d + a * a + c * c)));
+  const double p = omega / (4 * M_PI);
+  uint64_t direct = 0, on_floor = 0;
+  for (const WorldImpact& w : AllImpacts(*db)) {
+    if (w.raw.bounce != 0) continue;
+    ++direct;
+    on_floor += w.position.z - (room.origin.z + b.lo.z) < 1e-4;
+  }
+  ASSERT_EQ(direct, o.photons_per_light);  // every photon hits something first
+  const double sd = std::sqrt(direct * p * (1 - p));
+  EXPECT_NEAR(double(on_floor), direct * p, 5 * sd);
+}
+
+// Two rooms joined by an open door against the same geometry as one room: the portal must be
+// transparent. Photon paths use the same random numbers in both buildings (they depend on the
+// path and the reflection count only, and crossing a portal is not a reflection), but each patch
+// is compared with a tolerance as if the two estimates were independent: 5 standard deviations of
+// the difference, each patch's variance estimated as the sum of its photons' squared powers (a
+// compound Poisson sum).
+TEST(Tracer, PortalIsTransparent) {
+  TempDir tmp;
+  auto split = MakeBuilding(tmp.Sub("split"), "two-rooms");
+  auto merged = MakeBuilding(tmp.Sub("merged"), "two-rooms-merged");
+  ASSERT_EQ(split->meta().room_count, 2u);
+  ASSERT_EQ(merged->meta().room_count, 1u);
+  TraceOptions o;
+  o.photons_per_light = 100000;
+  TraceSummary sum;
+  ASSERT_TRUE(TraceBuilding(*split, o, &sum).ok());
+  ASSERT_GT(sum.portal_crossings, 0u);
+  ASSERT_TRUE(TraceBuilding(*merged, o, &sum).ok());
+
+  // Patches: 0.5 m cells of the surfaces, keyed by the cell of the position and the normal.
+  struct Patch {
+    double power = 0, power2 = 0;
+    uint64_t photons = 0;
+  };
+  auto bin = [](const std::vector<WorldImpact>& impacts) {
+    std::map<std::array<int, 6>, Patch> patches;
+    for (const WorldImpact& w : impacts) {
+      std::array<int, 6> key = {int(std::floor(w.position.x / 0.5)),
+                                int(std::floor(w.position.y / 0.5)),
+                                int(std::floor(w.position.z / 0.5)),
+                                int(std::lround(w.normal.x * 2)), int(std::lround(w.normal.y * 2)),
+                                int(std::lround(w.normal.z * 2))};
+      Patch& p = patches[key];
+      p.power += w.power.x;
+      p.power2 += double(w.power.x) * w.power.x;
+      p.photons++;
+    }
+    return patches;
+  };
+  auto a = bin(AllImpacts(*split));
+  auto b = bin(AllImpacts(*merged));
+  int compared = 0, lit_beyond_door = 0;
+  for (const auto& [key, pa] : a) {
+    auto it = b.find(key);
+    const Patch pb = it == b.end() ? Patch() : it->second;
+    if (pa.photons + pb.photons < 50) continue;
+    const double sd = std::sqrt(pa.power2 + pb.power2);
+    EXPECT_NEAR(pa.power, pb.power, 5 * sd) << "patch at cell " << key[0] << "," << key[1] << ","
+                                            << key[2];
+    ++compared;
+    lit_beyond_door += key[0] >= 8 + 1;  // x >= 4.5 m: inside the second room
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_GT(lit_beyond_door, 10);
+
+  // The ledger is exact, and what leaves one room for the other enters it.
+  std::vector<RoomStats> rooms;
+  RoomStats total = TotalStats(*split, &rooms);
+  EXPECT_EQ(total.emitted_paths, total.absorbed_paths + total.escaped_paths + total.capped_paths);
+  EXPECT_EQ(total.escaped_paths, 0u);
+  EXPECT_EQ(PendingRecords(*split), 0u);
+  ASSERT_EQ(rooms.size(), 2u);
+  for (uint32_t r = 0; r < 2; ++r) {
+    for (const NeighbourFlow& f : rooms[r].neighbours) {
+      uint64_t back_in = 0;
+      for (const NeighbourFlow& g : rooms[f.room].neighbours) {
+        if (g.room == r) back_in = g.photons_in;
+      }
+      EXPECT_EQ(f.photons_out, back_in) << "room " << r << " -> " << f.room;
+    }
+  }
+  EXPECT_GT(rooms[0].photons_out, 0u);
+  EXPECT_GT(rooms[1].photons_out, 0u);  // light comes back through the door too
+  EXPECT_EQ(total.photons_in, total.photons_out);
+}
+
+// The impacts stored do not depend on the number of threads, nor on how the work is split into
+// visits (small visits force many transactions and several loads per room).
+TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
+  TempDir tmp;
+  auto canonical = [](BuildingDb& db) {
+    std::vector<std::string> out;
+    for (const WorldImpact& w : AllImpacts(db)) {
+      out.push_back(std::to_string(w.room) + ":" +
+                    std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw)));
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  auto one = MakeBuilding(tmp.Sub("one"), "two-rooms");
+  auto two = MakeBuilding(tmp.Sub("two"), "two-rooms");
+  TraceOptions o;
+  o.photons_per_light = 20000;
+  o.threads = 1;
+  TraceSummary s1, s2;
+  ASSERT_TRUE(TraceBuilding(*one, o, &s1).ok());
+  o.threads = 2;
+  o.max_photons_per_visit = 3000;
+  o.pending_block_photons = 100;
+  o.portal_rows = 1;
+  ASSERT_TRUE(TraceBuilding(*two, o, &s2).ok());
+  EXPECT_GT(s2.room_visits, s1.room_visits);
+  EXPECT_EQ(canonical(*one), canonical(*two));
+  RoomStats t = TotalStats(*two);
+  EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
+  EXPECT_EQ(PendingRecords(*two), 0u);
+}
+
+TEST(Tracer, LedgerIsExactOnLShape) {
+  TempDir tmp;
+  auto db = MakeBuilding(tmp.Sub("lshape"), "lshape");
+  TraceOptions o;
+  o.photons_per_light = 5000;
+  TraceSummary sum;
+  Status s = TraceBuilding(*db, o, &sum);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  std::vector<RoomStats> rooms;
+  RoomStats total = TotalStats(*db, &rooms);
+  EXPECT_EQ(total.emitted_paths, uint64_t(o.photons_per_light) * db->meta().light_count);
+  EXPECT_EQ(total.emitted_paths, total.absorbed_paths + total.escaped_paths + total.capped_paths);
+  EXPECT_EQ(PendingRecords(*db), 0u);
+  EXPECT_GT(total.photons_out, 0u);
+  for (uint32_t r = 0; r < rooms.size(); ++r) {
+    for (const NeighbourFlow& f : rooms[r].neighbours) {
+      ASSERT_LT(f.room, rooms.size());
+      uint64_t back_in = 0;
+      for (const NeighbourFlow& g : rooms[f.room].neighbours) {
+        if (g.room == r) back_in = g.photons_in;
+      }
+      EXPECT_EQ(f.photons_out, back_in) << "room " << r << " -> " << f.room;
+    }
+  }
+  // A second run finds nothing left to do.
+  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  EXPECT_TRUE(sum.already_complete);
+  // Other settings without --restart are refused, and nothing changes.
+  o.photons_per_light = 6000;
+  s = TraceBuilding(*db, o, &sum);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("--restart"), std::string::npos);
+  RoomStats again = TotalStats(*db);
+  EXPECT_EQ(again.impacts, total.impacts);
+}
+
+}  // namespace
+}  // namespace cellar
