@@ -70,8 +70,11 @@ class MappedArray {
 
   // Returns false (and leaves *out empty) when the size or the alignment does not fit T.
   static bool FromBytes(ByteView bytes, MappedArray* out) {
-    if (bytes.size() % sizeof(T) != 0) return false;
-    if (reinterpret_cast<uintptr_t>(bytes.data()) % alignof(T) != 0) return false;
+    if (bytes.size() % sizeof(T) != 0 ||
+        reinterpret_cast<uintptr_t>(bytes.data()) % alignof(T) != 0) {
+      *out = MappedArray();  // never a stale view of earlier bytes
+      return false;
+    }
     out->data_ = reinterpret_cast<const T*>(bytes.data());
     out->size_ = bytes.size() / sizeof(T);
     return true;

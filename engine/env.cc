@@ -414,7 +414,9 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
     t.name_ = env->table_names_.back().get();
     env->tables_.push_back(t);
   }
-  rc = options.read_only ? (mdb_txn_abort(txn), 0) : mdb_txn_commit(txn);
+  // Committed even when read-only: aborting the transaction that opened the tables would close
+  // their handles again (mdb_dbi_open), and every later read would fail with EINVAL.
+  rc = mdb_txn_commit(txn);
   if (rc != 0) return FromLmdb("mdb_txn_commit", rc, dir);
   *out = std::move(env);
   return Status::OK();
