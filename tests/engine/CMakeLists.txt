@@ -1,0 +1,3 @@
+cellar_test(engine_test
+  SOURCES env_test.cc record_test.cc coding_test.cc
+  DEPS cellar_engine)
