@@ -230,7 +230,7 @@ NeighbourFlow& RoomStats::Neighbour(uint32_t room) {
   auto it = std::lower_bound(neighbours.begin(), neighbours.end(), room,
                              [](const NeighbourFlow& f, uint32_t r) { return f.room < r; });
   if (it == neighbours.end() || it->room != room) {
-    it = neighbours.insert(it, NeighbourFlow{room, 0, 0});
+    it = neighbours.insert(it, NeighbourFlow{room, 0, 0, 0});
   }
   return *it;
 }

@@ -215,9 +215,11 @@ inline constexpr int kBounceHistogramSize = 32;  // the last bin counts that man
 
 struct NeighbourFlow {
   uint32_t room = 0;
+  uint32_t reserved = 0;     // explicit padding: records never hold indeterminate bytes
   uint64_t photons_in = 0;   // photons that entered this room from `room`
   uint64_t photons_out = 0;  // photons that left this room for `room`
 };
+static_assert(sizeof(NeighbourFlow) == 24);
 
 struct RoomStats {
   uint64_t loads = 0;             // room visits of the tracer
