@@ -1,0 +1,635 @@
+// Renderer tests: direct light against the analytic answer, portal transparency (two rooms joined
+// by a portal render like the same geometry as one room), the rays table's life cycle, thread
+// independence, and PNG output.
+//
+// The buildings here are built by hand (RoomBuilder), so every number the tests compare against
+// can be derived from the geometry below.
+#include "render/renderer.h"
+
+#include <gtest/gtest.h>
+#include <png.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "render/photon_map.h"
+#include "render/png_image.h"
+
+namespace cellar {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/cellar-render-test-XXXXXX";
+    if (::mkdtemp(tmpl) == nullptr) {
+      ADD_FAILURE() << "mkdtemp failed";
+      return;
+    }
+    path_ = tmpl;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    if (!path_.empty()) std::filesystem::remove_all(path_, ec);
+  }
+  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+::testing::AssertionResult IsOk(const Status& s) {
+  if (s.ok()) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << s.ToString();
+}
+#define ASSERT_OK(expr) ASSERT_TRUE(IsOk(expr))
+#define EXPECT_OK(expr) EXPECT_TRUE(IsOk(expr))
+
+// --- Hand-built buildings ------------------------------------------------------------------------
+
+// Builds one room's geometry in its local frame. Quads are given counter-clockwise seen from the
+// side their normal should face (the renderer does not care; it orients normals itself).
+class RoomBuilder {
+ public:
+  RoomBuilder(uint32_t id, Vec3d origin) {
+    room_.id = id;
+    room_.name = "room" + std::to_string(id);
+    room_.origin = origin;
+  }
+
+  uint16_t AddMaterial(Vec3f albedo, Vec3f emission = {0, 0, 0},
+                       MaterialKind kind = MaterialKind::kDiffuse) {
+    Material m;
+    m.kind = kind;
+    m.albedo = albedo;
+    m.emission = emission;
+    m.name = "m" + std::to_string(room_.materials.size());
+    room_.materials.push_back(m);
+    return uint16_t(room_.materials.size() - 1);
+  }
+
+  void Quad(Vec3f a, Vec3f b, Vec3f c, Vec3f d, uint16_t material) {
+    const uint32_t base = uint32_t(room_.vertices.size());
+    for (Vec3f v : {a, b, c, d}) room_.vertices.push_back(v);
+    room_.triangles.push_back(Triangle{{base, base + 1, base + 2}});
+    room_.triangles.push_back(Triangle{{base, base + 2, base + 3}});
+    room_.triangle_material.push_back(material);
+    room_.triangle_material.push_back(material);
+  }
+
+  // An axis-aligned rectangle on the plane `axis` = at, spanning [lo, hi] in the other two axes
+  // (in x, y, z order).
+  void AxisQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint16_t mat) {
+    auto point = [&](float u, float v) {
+      Vec3f p;
+      p[axis] = at;
+      p[(axis + 1) % 3] = u;
+      p[(axis + 2) % 3] = v;
+      return p;
+    };
+    // Keep the other axes in x, y, z order: for axis 1 that is (z, x) -> reorder.
+    if (axis == 1) {
+      Quad(point(lo1, lo0), point(hi1, lo0), point(hi1, hi0), point(lo1, hi0), mat);
+    } else {
+      Quad(point(lo0, lo1), point(hi0, lo1), point(hi0, hi1), point(lo0, hi1), mat);
+    }
+  }
+
+  // Portal triangles must be contiguous: call after every other triangle.
+  void PortalQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1,
+                  uint32_t neighbour) {
+    Portal p;
+    p.neighbour = neighbour;
+    p.first_triangle = uint32_t(room_.triangles.size());
+    p.triangle_count = 2;
+    AxisQuad(axis, at, lo0, hi0, lo1, hi1, kPortalMaterial);
+    room_.portals.push_back(p);
+  }
+
+  // A point light at a room-local position.
+  void PointLight(uint32_t id, Vec3f position, Vec3f power) {
+    Light l;
+    l.id = id;
+    l.kind = LightKind::kPoint;
+    l.position = position;
+    l.power = power;
+    room_.lights.push_back(l);
+  }
+
+  // A rect light facing down (-z) at height z over [x0, x0 + sx] x [y0, y0 + sy], with its
+  // visible panel.
+  void CeilingRectLight(uint32_t id, float x0, float y0, float z, float sx, float sy, Vec3f power) {
+    Light l;
+    l.id = id;
+    l.kind = LightKind::kRect;
+    l.position = {x0, y0, z};
+    l.edge_u = {0, sy, 0};  // Cross(+y, +x) = -z: emits downwards
+    l.edge_v = {sx, 0, 0};
+    l.power = power;
+    room_.lights.push_back(l);
+    const Vec3f radiance = power / float(kPi * sx * sy);
+    const uint16_t panel = AddMaterial({0, 0, 0}, radiance);
+    AxisQuad(2, z, x0, x0 + sx, y0, y0 + sy, panel);
+  }
+
+  Room& room() { return room_; }
+
+ private:
+  Room room_;
+};
+
+// Walls of the axis-aligned box [lo, hi] (room-local), all with `mat`, except the faces listed in
+// `skip_x_hi` / `skip_x_lo`, which the caller builds (a wall with a door).
+void BoxWalls(RoomBuilder* b, Vec3f lo, Vec3f hi, uint16_t mat, bool skip_x_lo = false,
+              bool skip_x_hi = false) {
+  b->AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, mat);  // floor
+  b->AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, mat);  // ceiling
+  b->AxisQuad(1, lo.y, lo.x, hi.x, lo.z, hi.z, mat);
+  b->AxisQuad(1, hi.y, lo.x, hi.x, lo.z, hi.z, mat);
+  if (!skip_x_lo) b->AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, mat);
+  if (!skip_x_hi) b->AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, mat);
+}
+
+// The dividing wall at x = `at` (room-local) with a door y in [1.5, 2.5], z in [0, 2.1]; the door
+// itself is left open (the caller adds a portal or nothing).
+constexpr float kDoorY0 = 1.5f, kDoorY1 = 2.5f, kDoorZ1 = 2.1f;
+void WallWithDoor(RoomBuilder* b, float at, uint16_t mat) {
+  b->AxisQuad(0, at, 0, kDoorY0, 0, 3, mat);
+  b->AxisQuad(0, at, kDoorY1, 4, 0, 3, mat);
+  b->AxisQuad(0, at, kDoorY0, kDoorY1, kDoorZ1, 3, mat);
+}
+
+Status WriteBuilding(BuildingDb& db, std::vector<Room>& rooms,
+                     const std::vector<std::vector<VisibleLight>>& lightvis) {
+  return db.env().Update([&](WriteTransaction& txn) -> Status {
+    BuildingMeta meta;
+    meta.room_count = uint32_t(rooms.size());
+    meta.bounds_lo = {0, 0, 0};
+    meta.bounds_hi = {8, 4, 3};
+    meta.generator = "renderer_test";
+    for (Room& r : rooms) {
+      CELLAR_RETURN_IF_ERROR(r.Validate());
+      CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db.tables(), r));
+      meta.light_count += uint32_t(r.lights.size());
+    }
+    for (size_t i = 0; i < lightvis.size(); ++i) {
+      CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, db.tables(), uint32_t(i), lightvis[i]));
+    }
+    return WriteBuildingMeta(txn, db.tables(), meta);
+  });
+}
+
+std::unique_ptr<BuildingDb> CreateDb(const std::string& dir) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Create(dir, BuildingOpenOptions{.sync = SyncMode::kNone}, &db);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return db;
+}
+
+// The `box` building: one closed room 4 x 4 x 3 m, albedo 0.5, a 100 W point light at the centre.
+const Vec3f kBoxLight{2, 2, 1.5f};
+constexpr float kBoxPower = 100;
+std::unique_ptr<BuildingDb> MakeBox(const std::string& dir) {
+  auto db = CreateDb(dir);
+  RoomBuilder b(0, {0, 0, 0});
+  const uint16_t grey = b.AddMaterial({0.5f, 0.5f, 0.5f});
+  BoxWalls(&b, {0, 0, 0}, {4, 4, 3}, grey);
+  b.PointLight(0, kBoxLight, {kBoxPower, kBoxPower, kBoxPower});
+  std::vector<Room> rooms = {b.room()};
+  EXPECT_OK(WriteBuilding(*db, rooms, {}));
+  return db;
+}
+
+// Two rooms 4 x 4 x 3 m side by side along x, joined by a door in the wall x = 4 (world), or the
+// same geometry as one room (`merged`). Room 0 has a 100 W point light, room 1 (or the merged
+// room's right half) a 60 W rect light on the ceiling. Room 1's frame starts at world x = 4, so
+// portal crossings convert coordinates.
+const Vec3f kPointLightWorld{2, 2, 2.5f};
+constexpr float kRectX0 = 5.5f, kRectY0 = 1.5f, kRectZ = 2.95f;
+std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged) {
+  auto db = CreateDb(dir);
+  const Vec3f point_power{100, 90, 80}, rect_power{40, 50, 60};
+  if (merged) {
+    RoomBuilder b(0, {0, 0, 0});
+    const uint16_t grey = b.AddMaterial({0.6f, 0.5f, 0.4f});
+    BoxWalls(&b, {0, 0, 0}, {8, 4, 3}, grey);
+    WallWithDoor(&b, 4, grey);
+    b.PointLight(0, kPointLightWorld, point_power);
+    b.CeilingRectLight(1, kRectX0, kRectY0, kRectZ, 1, 1, rect_power);
+    std::vector<Room> rooms = {b.room()};
+    EXPECT_OK(WriteBuilding(*db, rooms, {}));
+    return db;
+  }
+  RoomBuilder a(0, {0, 0, 0});
+  const uint16_t grey_a = a.AddMaterial({0.6f, 0.5f, 0.4f});
+  BoxWalls(&a, {0, 0, 0}, {4, 4, 3}, grey_a, false, true);
+  WallWithDoor(&a, 4, grey_a);
+  a.PointLight(0, kPointLightWorld, point_power);
+  a.PortalQuad(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
+
+  RoomBuilder b(1, {4, 0, 0});
+  const uint16_t grey_b = b.AddMaterial({0.6f, 0.5f, 0.4f});
+  BoxWalls(&b, {0, 0, 0}, {4, 4, 3}, grey_b, true, false);
+  WallWithDoor(&b, 0, grey_b);
+  b.CeilingRectLight(1, kRectX0 - 4, kRectY0, kRectZ, 1, 1, rect_power);
+  b.PortalQuad(0, 0, kDoorY0, kDoorY1, 0, kDoorZ1, 0);
+
+  std::vector<Room> rooms = {a.room(), b.room()};
+  std::vector<std::vector<VisibleLight>> vis(2);
+  vis[0].push_back(VisibleLight{1, rooms[1].origin, rooms[1].lights[0]});
+  vis[1].push_back(VisibleLight{0, rooms[0].origin, rooms[0].lights[0]});
+  EXPECT_OK(WriteBuilding(*db, rooms, vis));
+  return db;
+}
+
+// Looks from room 0 through the door into room 1.
+CameraSpec DoorCamera() {
+  CameraSpec c;
+  c.room = 0;
+  c.eye = {1.5, 2, 1.4};
+  c.target = {6, 2, 1.2};
+  c.vertical_fov_degrees = 50;
+  return c;
+}
+
+uint64_t RayRecords(BuildingDb& db) {
+  ReadTransaction txn;
+  EXPECT_OK(db.env().BeginRead(&txn));
+  uint64_t n = 0;
+  EXPECT_OK(txn.Count(db.tables().rays, &n));
+  return n;
+}
+
+// The direction of the camera ray through image point (sx, sy) in pixels, as the renderer builds
+// it (renderer.h: pinhole, top row first).
+Vec3d CameraDirection(const RenderOptions& o, double sx, double sy) {
+  const CameraSpec& c = o.camera;
+  Vec3d f = c.target - c.eye;
+  const double fl = std::sqrt(f.x * f.x + f.y * f.y + f.z * f.z);
+  f = {f.x / fl, f.y / fl, f.z / fl};
+  const Vec3d up(c.up);
+  Vec3d r{f.y * up.z - f.z * up.y, f.z * up.x - f.x * up.z, f.x * up.y - f.y * up.x};
+  const double rl = std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z);
+  r = {r.x / rl, r.y / rl, r.z / rl};
+  const Vec3d u{r.y * f.z - r.z * f.y, r.z * f.x - r.x * f.z, r.x * f.y - r.y * f.x};
+  const double t = std::tan(c.vertical_fov_degrees * kPi / 360.0);
+  const double nx = (2 * sx / o.width - 1) * (double(o.width) / o.height) * t;
+  const double ny = (1 - 2 * sy / o.height) * t;
+  return {f.x + nx * r.x + ny * u.x, f.y + nx * r.y + ny * u.y, f.z + nx * r.z + ny * u.z};
+}
+
+// --- Tests
+// -----------------------------------------------------------------------------------------
+
+// A camera in the box looking at the wall y = 4: the radiance of a pixel is the direct radiance
+// albedo / pi * I cos(theta) / d^2 averaged over the pixel's footprint on the wall. The reference
+// averages the analytic value over a 16 x 16 grid of the footprint; the tolerance is the spread of
+// the analytic value over the footprint (the renderer's 64 jittered samples can fall anywhere in
+// it) plus 0.1% for float arithmetic.
+TEST(Renderer, BoxDirectLightMatchesAnalyticRadiance) {
+  TempDir dir;
+  auto db = MakeBox(dir.Sub("box"));
+  RenderOptions o;
+  o.camera.room = 0;
+  o.camera.eye = {2, 0.5, 1.5};
+  o.camera.target = {2.6, 4, 1.1};
+  o.width = 33;
+  o.height = 25;
+  o.spp = 64;
+  o.indirect = false;
+  Image image;
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*db, o, &image, &summary));
+  ASSERT_EQ(image.width, 33);
+  ASSERT_EQ(image.height, 25);
+  ASSERT_EQ(image.rgb.size(), 3u * 33 * 25);
+  EXPECT_EQ(summary.room_visits, 1u);
+  EXPECT_EQ(summary.rays_through_portals, 0u);
+  EXPECT_EQ(summary.camera_rays, 33u * 25 * 64);
+  EXPECT_EQ(summary.shadow_rays, 33u * 25 * 64);  // one light, every hit faces it
+
+  const double intensity = kBoxPower / (4 * kPi);
+  auto radiance_on_back_wall = [&](double sx, double sy, bool* on_wall) {
+    const Vec3d d = CameraDirection(o, sx, sy);
+    const double t = (4 - o.camera.eye.y) / d.y;
+    const Vec3d p{o.camera.eye.x + t * d.x, 4, o.camera.eye.z + t * d.z};
+    *on_wall = p.x > 0.01 && p.x < 3.99 && p.z > 0.01 && p.z < 2.99;
+    const Vec3d to{kBoxLight.x - p.x, kBoxLight.y - p.y, kBoxLight.z - p.z};
+    const double d2 = to.x * to.x + to.y * to.y + to.z * to.z;
+    const double cos_theta = -to.y / std::sqrt(d2);  // the wall's normal is -y
+    return 0.5 / kPi * intensity * cos_theta / d2;
+  };
+  int checked = 0;
+  for (int py = 0; py < o.height; py += 3) {
+    for (int px = 0; px < o.width; px += 4) {
+      double sum = 0, lo = INFINITY, hi = -INFINITY;
+      bool all_on_wall = true;
+      for (int j = 0; j < 16; ++j) {
+        for (int i = 0; i < 16; ++i) {
+          bool on_wall;
+          const double l =
+              radiance_on_back_wall(px + (i + 0.5) / 16, py + (j + 0.5) / 16, &on_wall);
+          all_on_wall &= on_wall;
+          sum += l;
+          lo = std::min(lo, l);
+          hi = std::max(hi, l);
+        }
+      }
+      if (!all_on_wall) continue;
+      const double expected = sum / 256;
+      const double tolerance = (hi - lo) + 1e-3 * expected;
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(image.rgb[3 * (py * o.width + px) + k], expected, tolerance)
+            << "pixel " << px << "," << py;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 30);
+}
+
+TEST(Renderer, BadCameraRoomIsNotFound) {
+  TempDir dir;
+  auto db = MakeBox(dir.Sub("box"));
+  RenderOptions o;
+  o.camera.room = 7;
+  o.camera.eye = {2, 2, 1.5};
+  o.camera.target = {2, 4, 1.5};
+  o.width = 8;
+  o.height = 8;
+  Image image;
+  RenderSummary summary;
+  Status s = RenderImage(*db, o, &image, &summary);
+  EXPECT_TRUE(s.IsNotFound()) << s.ToString();
+  EXPECT_NE(s.message().find("room 7 does not exist"), std::string::npos) << s.ToString();
+}
+
+TEST(Renderer, EyeOutsideTheRoomIsInvalidArgument) {
+  TempDir dir;
+  auto db = MakeBox(dir.Sub("box"));
+  RenderOptions o;
+  o.camera.eye = {2, 5, 1.5};
+  o.camera.target = {2, 4, 1.5};
+  o.width = 8;
+  o.height = 8;
+  Image image;
+  Status s = RenderImage(*db, o, &image, nullptr);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
+  EXPECT_NE(s.message().find("outside room 0"), std::string::npos) << s.ToString();
+}
+
+// Rays that reach the door are queued in the rays table for room 1, which is visited after room
+// 0; the table is empty again at the end, and a leftover ray of an interrupted render is dropped.
+TEST(Renderer, QueuesRaysThroughPortalsAndEmptiesTheRaysTable) {
+  TempDir dir;
+  auto db = MakeTwoRooms(dir.Sub("two"), false);
+  // A leftover block of a killed render: a camera ray that would light a pixel white.
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
+    QueuedRay q{};
+    q.origin[0] = 4.0;
+    q.origin[1] = 2.0;
+    q.origin[2] = 1.0;
+    q.direction[0] = 1;
+    q.weight[0] = q.weight[1] = q.weight[2] = 1e6f;
+    q.t_max = INFINITY;
+    q.kind = uint16_t(RayKind::kCamera);
+    return WriteRayBlock(txn, db->tables(), 1, 0, &q, 1);
+  }));
+  ASSERT_EQ(RayRecords(*db), 1u);
+  RenderOptions o;
+  o.camera = DoorCamera();
+  o.width = 64;
+  o.height = 48;
+  o.spp = 2;
+  o.indirect = false;
+  Image image;
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*db, o, &image, &summary));
+  EXPECT_EQ(RayRecords(*db), 0u);
+  EXPECT_GE(summary.room_visits, 2u);
+  EXPECT_EQ(summary.rooms_touched, 2u);
+  EXPECT_GT(summary.rays_through_portals, 0u);
+  EXPECT_GT(summary.shadow_rays, 0u);
+  for (float v : image.rgb) EXPECT_LT(v, 1e3f);  // the leftover ray was not traced
+}
+
+// The same picture with 1 or 2 threads and with batches far smaller than the image: pixel sums
+// are fixed point, so the images are identical to the bit.
+TEST(Renderer, ImageDoesNotDependOnThreadsOrBatchSize) {
+  TempDir dir;
+  auto db = MakeTwoRooms(dir.Sub("two"), false);
+  RenderOptions o;
+  o.camera = DoorCamera();
+  o.width = 80;
+  o.height = 60;
+  o.spp = 3;
+  o.threads = 1;
+  Image a, b;
+  RenderSummary sa, sb;
+  ASSERT_OK(RenderImage(*db, o, &a, &sa));
+  o.threads = 2;
+  o.rays_per_batch = 1000;  // below one block: every batch takes a single block or 4096 samples
+  ASSERT_OK(RenderImage(*db, o, &b, &sb));
+  EXPECT_GT(sb.batches, sa.batches);
+  EXPECT_EQ(sa.camera_rays, sb.camera_rays);
+  EXPECT_EQ(sa.shadow_rays, sb.shadow_rays);
+  ASSERT_EQ(a.rgb.size(), b.rgb.size());
+  EXPECT_EQ(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)), 0);
+  EXPECT_EQ(RayRecords(*db), 0u);
+}
+
+// Portal transparency, direct light only: the two-room building and the merged room are the same
+// geometry with the same lights, and the renderer draws the same random numbers for a camera
+// path whether or not it crossed the door (they are keyed on the ray's direction, not on its
+// depth), so the images differ only by float rounding of the coordinates re-based at the portal.
+TEST(Renderer, PortalIsTransparentForDirectLight) {
+  TempDir dir;
+  auto two = MakeTwoRooms(dir.Sub("two"), false);
+  auto one = MakeTwoRooms(dir.Sub("one"), true);
+  RenderOptions o;
+  o.camera = DoorCamera();
+  o.width = 96;
+  o.height = 72;
+  o.spp = 4;
+  o.indirect = false;
+  Image a, b;
+  RenderSummary sa, sb;
+  ASSERT_OK(RenderImage(*two, o, &a, &sa));
+  ASSERT_OK(RenderImage(*one, o, &b, &sb));
+  EXPECT_GE(sa.room_visits, 2u);
+  EXPECT_EQ(sb.room_visits, 1u);
+  EXPECT_GT(sa.rays_through_portals, 0u);
+  EXPECT_EQ(sb.rays_through_portals, 0u);
+  // Rays that graze an edge of the door frame can pass in one building and not the other; allow
+  // a handful of such pixels.
+  int differing = 0;
+  double sum_a = 0, sum_b = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) {
+    sum_a += a.rgb[i];
+    sum_b += b.rgb[i];
+    if (std::abs(a.rgb[i] - b.rgb[i]) > 1e-3f * std::max(a.rgb[i], b.rgb[i]) + 1e-6f) {
+      ++differing;
+    }
+  }
+  EXPECT_LE(differing, 3) << "of " << a.rgb.size() << " values";
+  EXPECT_NEAR(sum_a, sum_b, 1e-4 * sum_b);
+}
+
+// Indirect light: photons laid on a regular grid on the box floor with flux density E (W/m^2)
+// give a floor radiance albedo / pi * E. Direct-light photons (bounce 0) and photons on the
+// floor's underside (normal -z) carry large powers and must be left out of the estimate.
+TEST(Renderer, IndirectEstimateMatchesPhotonFluxDensity) {
+  TempDir dir;
+  auto db = MakeBox(dir.Sub("box"));
+  const int n = 200;  // 200 x 200 photons on the 4 x 4 m floor: 2500 per m^2
+  const float photon_power = 0.004f;
+  std::vector<PhotonImpact> photons;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      PhotonImpact p{};
+      p.position[0] = (i + 0.5f) * 4.0f / n;
+      p.position[1] = (j + 0.5f) * 4.0f / n;
+      p.position[2] = 0;
+      EncodeRgbe({photon_power, photon_power, photon_power}, p.power);
+      EncodeOctahedral({0, 0, 1}, p.normal);
+      p.bounce = 1;
+      photons.push_back(p);
+      if ((i + j) % 7 == 0) {
+        PhotonImpact direct = p;
+        direct.bounce = 0;
+        EncodeRgbe({50, 50, 50}, direct.power);
+        photons.push_back(direct);
+        PhotonImpact under = p;
+        EncodeOctahedral({0, 0, -1}, under.normal);
+        EncodeRgbe({50, 50, 50}, under.power);
+        photons.push_back(under);
+      }
+    }
+  }
+  PhotonMapHeader header;
+  BuildLeftBalancedKdTree(&photons, &header);
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
+    return WritePhotonMap(txn, db->tables(), 0, header, photons.data());
+  }));
+
+  RenderOptions o;
+  o.camera.eye = {2, 2, 2.5};
+  o.camera.target = {2, 2, 0};
+  o.camera.up = {0, 1, 0};
+  o.camera.vertical_fov_degrees = 40;
+  o.width = 16;
+  o.height = 16;
+  o.spp = 2;
+  o.direct = false;
+  o.k_nearest = 100;
+  o.max_radius = 0.3f;
+  Image image;
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*db, o, &image, &summary));
+  EXPECT_EQ(summary.shadow_rays, 0u);
+  uint8_t rgbe[4];
+  EncodeRgbe({photon_power, photon_power, photon_power}, rgbe);
+  const float stored = DecodeRgbe(rgbe).x;  // the power after RGBE rounding
+  const double flux_density = stored * n * n / 16.0;
+  const double expected = 0.5 / kPi * flux_density;
+  // On a regular lattice the disc holding the k nearest photons is off by about one ring of
+  // photons: 2 pi r / h photons out of k ~ 2 sqrt(pi / k) = 35% at worst for k = 100, but in the
+  // mean of a pixel over many disc centres the error averages to a few percent.
+  for (size_t i = 0; i < image.rgb.size(); ++i) {
+    EXPECT_NEAR(image.rgb[i], expected, 0.08 * expected) << "value " << i;
+  }
+}
+
+// A mirror wall in the box: the camera sees the lit wall behind it through the mirror, dimmed by
+// the mirror's reflectance; with max_depth 0 the mirror shows black.
+TEST(Renderer, MirrorReflectsAndCountsTowardsDepth) {
+  TempDir dir;
+  auto db = CreateDb(dir.Sub("mirror"));
+  RoomBuilder b(0, {0, 0, 0});
+  const uint16_t grey = b.AddMaterial({0.5f, 0.5f, 0.5f});
+  const uint16_t mirror = b.AddMaterial({0.8f, 0.8f, 0.8f}, {0, 0, 0}, MaterialKind::kMirror);
+  b.AxisQuad(2, 0, 0, 4, 0, 4, grey);
+  b.AxisQuad(2, 3, 0, 4, 0, 4, grey);
+  b.AxisQuad(1, 0, 0, 4, 0, 3, grey);
+  b.AxisQuad(1, 4, 0, 4, 0, 3, mirror);
+  b.AxisQuad(0, 0, 0, 4, 0, 3, grey);
+  b.AxisQuad(0, 4, 0, 4, 0, 3, grey);
+  b.PointLight(0, kBoxLight, {kBoxPower, kBoxPower, kBoxPower});
+  std::vector<Room> rooms = {b.room()};
+  ASSERT_OK(WriteBuilding(*db, rooms, {}));
+
+  RenderOptions o;
+  o.camera.eye = {2, 1, 1.5};
+  o.camera.target = {2, 4, 1.5};
+  o.camera.vertical_fov_degrees = 10;  // the centre of the view sees only the mirror
+  o.width = 9;
+  o.height = 9;
+  o.spp = 4;
+  o.indirect = false;
+  Image image;
+  ASSERT_OK(RenderImage(*db, o, &image, nullptr));
+  // Through the mirror the camera sees the wall y = 0 head-on, 2 m from the light: 0.8 times
+  // albedo / pi * I / d^2 at the centre.
+  const double expected = 0.8 * 0.5 / kPi * kBoxPower / (4 * kPi) / 4.0;
+  const size_t centre = 3 * (4 * 9 + 4);
+  EXPECT_NEAR(image.rgb[centre], expected, 0.01 * expected);
+  o.max_depth = 0;
+  ASSERT_OK(RenderImage(*db, o, &image, nullptr));
+  EXPECT_EQ(image.rgb[centre], 0.0f);
+}
+
+TEST(Renderer, WritesPngThatLibpngReadsBack) {
+  Image image;
+  image.width = 37;
+  image.height = 21;
+  image.rgb.assign(3 * 37 * 21, 0.5f);
+  for (int x = 0; x < 37; ++x) image.rgb[3 * x] = 4.0f;  // a red top row
+  TempDir dir;
+  const std::string path = dir.Sub("out.png");
+  ASSERT_OK(WritePng(image, 0, path));
+
+  png_image png;
+  std::memset(&png, 0, sizeof(png));
+  png.version = PNG_IMAGE_VERSION;
+  ASSERT_TRUE(png_image_begin_read_from_file(&png, path.c_str())) << png.message;
+  EXPECT_EQ(png.width, 37u);
+  EXPECT_EQ(png.height, 21u);
+  png.format = PNG_FORMAT_RGB;
+  std::vector<uint8_t> pixels(PNG_IMAGE_SIZE(png));
+  ASSERT_TRUE(png_image_finish_read(&png, nullptr, pixels.data(), 0, nullptr)) << png.message;
+  // Automatic exposure maps the log-average luminance (nearly all pixels 0.5) to about 0.18;
+  // after Reinhard's curve and sRGB a grey pixel is mid-grey, the red row saturates red.
+  const uint8_t* grey = &pixels[3 * (10 * 37 + 5)];
+  EXPECT_EQ(grey[0], grey[1]);
+  EXPECT_GT(grey[0], 90);
+  EXPECT_LT(grey[0], 130);
+  EXPECT_GT(pixels[0], 200);
+  EXPECT_LT(pixels[1], grey[1]);
+
+  EXPECT_EQ(WritePng(image, 1, dir.Sub("no/such/dir/out.png")).code(), StatusCode::kIOError);
+  Image empty;
+  EXPECT_EQ(WritePng(empty, 1, path).code(), StatusCode::kInvalidArgument);
+}
+
+TEST(Renderer, AutoExposureMapsLogAverageToKey) {
+  Image image;
+  image.width = 2;
+  image.height = 2;
+  image.rgb = {1, 1, 1, 4, 4, 4, 0, 0, 0, 16, 16, 16};  // black pixels are left out
+  EXPECT_NEAR(AutoExposure(image), 0.18f / 4.0f, 1e-6f);
+  Image black;
+  black.width = black.height = 1;
+  black.rgb = {0, 0, 0};
+  EXPECT_EQ(AutoExposure(black), 1.0f);
+}
+
+}  // namespace
+}  // namespace cellar
