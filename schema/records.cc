@@ -96,16 +96,17 @@ void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
   int e;
   std::frexp(m, &e);  // m = f * 2^e, f in [0.5, 1)
   // Mantissas are value / 2^e * 256, rounded; a component that rounds up to 256 bumps the
-  // exponent.
-  float scale = std::ldexp(256.0f, -e);
-  float rm = std::floor(m * scale + 0.5f);
-  if (rm >= 256.0f) {
+  // exponent. The scale is a double: 2^(8 - e) overflows a float for m below about 4e-37.
+  double scale = std::ldexp(256.0, -e);
+  double rm = std::floor(double(m) * scale + 0.5);
+  if (rm >= 256.0) {
     e += 1;
-    scale *= 0.5f;
+    scale *= 0.5;
   }
   auto q = [&](float c) {
-    float v = std::floor(std::max(c, 0.0f) * scale + 0.5f);
-    return uint8_t(std::min(v, 255.0f));
+    if (!(c > 0.0f)) return uint8_t(0);  // negative or NaN
+    double v = std::floor(double(c) * scale + 0.5);
+    return uint8_t(std::min(v, 255.0));
   };
   out[0] = q(rgb.x);
   out[1] = q(rgb.y);

@@ -140,7 +140,8 @@ struct PhotonImpact {
 static_assert(sizeof(PhotonImpact) == 24 && alignof(PhotonImpact) == 4);
 
 // RGBE after Ward: three 8-bit mantissas sharing one exponent. Rounds to nearest, so the relative
-// error of the largest component is below 2^-9.
+// error of the largest component is below 2^-8 (half a unit of a mantissa that can be as small as
+// 128); every other component is off by at most 2^-8 times the largest.
 void EncodeRgbe(Vec3f rgb, uint8_t out[4]);
 Vec3f DecodeRgbe(const uint8_t in[4]);
 
