@@ -285,7 +285,9 @@ Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t r
   }
   std::memcpy(&view->header, payload.data(), sizeof(PhotonMapHeader));
   ByteView nodes = payload.substr(sizeof(PhotonMapHeader));
-  if (nodes.size() != view->header.count * sizeof(PhotonImpact)) {
+  // Divides rather than multiplies: a corrupt count times 24 can wrap around to the size present.
+  if (nodes.size() % sizeof(PhotonImpact) != 0 ||
+      nodes.size() / sizeof(PhotonImpact) != view->header.count) {
     return Status::Corruption(where + ": photon map header says " +
                               std::to_string(view->header.count) + " photons, record holds " +
                               std::to_string(nodes.size() / sizeof(PhotonImpact)));
