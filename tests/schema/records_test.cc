@@ -1,0 +1,520 @@
+// Tests of schema/records.h: photon packing error bounds, room validation, and every payload codec.
+#include "schema/records.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/coding.h"
+#include "tests/engine/test_util.h"
+#include "tests/schema/sample_records.h"
+
+namespace cellar {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A direction uniformly distributed on the unit sphere.
+Vec3f RandomDirection(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0), a(-kPi, kPi);
+  const double z = u(rng), phi = a(rng), s = std::sqrt(std::max(0.0, 1.0 - z * z));
+  return {float(s * std::cos(phi)), float(s * std::sin(phi)), float(z)};
+}
+
+// Angle between two directions, computed in double from the floats as given (normalized first).
+double AngleBetween(Vec3f a, Vec3f b) {
+  const double ax = a.x, ay = a.y, az = a.z, bx = b.x, by = b.y, bz = b.z;
+  const double la = std::sqrt(ax * ax + ay * ay + az * az),
+               lb = std::sqrt(bx * bx + by * by + bz * bz);
+  // atan2 of |a x b| and a . b stays accurate for small angles, where acos does not.
+  const double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
+  return std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz) / (la * lb),
+                    (ax * bx + ay * by + az * bz) / (la * lb));
+}
+
+// Directions worth testing besides random ones: the poles, the axes, the phi = +-pi seam, and
+// directions just off them.
+std::vector<Vec3f> SpecialDirections() {
+  std::vector<Vec3f> d = {{0, 0, 1},  {0, 0, -1},     {1, 0, 0},      {-1, 0, 0},     {0, 1, 0},
+                          {0, -1, 0}, {-1, -0.0f, 0}, {-1, 1e-7f, 0}, {-1, -1e-7f, 0}};
+  for (float e : {1e-3f, 1e-6f}) {
+    d.push_back(Normalize(Vec3f{e, 0, 1}));
+    d.push_back(Normalize(Vec3f{0, e, -1}));
+    d.push_back(Normalize(Vec3f{1, 1, e}));
+    d.push_back(Normalize(Vec3f{-1, e, -e}));
+  }
+  return d;
+}
+
+// ---------------------------------------------------------------------------------------------
+// RGBE
+
+// The largest channel m = f 2^e, f in [0.5, 1), is stored as the mantissa round(256 f) in
+// [128, 256] (256 moves to 128 with e + 1). Its absolute error is at most half a unit, 2^(e-9),
+// and m >= 2^(e-1), so the relative error is at most 2^-8 (reached only in the limit f -> 0.5),
+// and strictly below it. Every other channel shares the unit, so its error is at most 2^-8 m.
+constexpr double kRgbeBound = 1.0 / 256;
+
+void ExpectRgbeWithinBound(Vec3f rgb) {
+  uint8_t e[4];
+  EncodeRgbe(rgb, e);
+  const Vec3f d = DecodeRgbe(e);
+  int largest = 0;
+  for (int c = 1; c < 3; ++c) {
+    if (rgb[c] > rgb[largest]) largest = c;
+  }
+  const double m = rgb[largest];
+  const double rel = std::abs(double(d[largest]) - m) / m;
+  ASSERT_LT(rel, kRgbeBound) << rgb.x << " " << rgb.y << " " << rgb.z;
+  for (int c = 0; c < 3; ++c) {
+    ASSERT_LE(std::abs(double(d[c]) - double(rgb[c])), kRgbeBound * m)
+        << "channel " << c << " of " << rgb.x << " " << rgb.y << " " << rgb.z;
+  }
+}
+
+TEST(Schema, RgbeRelativeErrorOfTheLargestChannelIsBelow2ToTheMinus8) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> log10(-10.0, 10.0);
+  auto draw = [&] { return float(std::pow(10.0, log10(rng))); };
+  double worst = 0;
+  for (int i = 0; i < 1000000; ++i) {
+    Vec3f rgb;
+    switch (i % 4) {
+      case 0:  // independent magnitudes
+        rgb = {draw(), draw(), draw()};
+        break;
+      case 1: {  // one colour at one brightness, as photon powers are
+        const float s = draw();
+        rgb = {s, s * 0.8f, s * 0.3f};
+        break;
+      }
+      case 2: {  // just above a power of two: the worst relative error
+        const float p = std::ldexp(1.0f, int(rng() % 60) - 30);
+        rgb = {p * (1.0f + float(rng() % 1000) * 1e-6f), p * 0.5f, 0.0f};
+        break;
+      }
+      default: {  // just below a power of two: the mantissa rounds up to 256
+        const float p = std::ldexp(1.0f, int(rng() % 60) - 30);
+        rgb = {0.0f, p * (1.0f - float(rng() % 1000) * 1e-7f), p * 0.01f};
+        break;
+      }
+    }
+    ExpectRgbeWithinBound(rgb);
+    if (HasFatalFailure()) return;
+    uint8_t e[4];
+    EncodeRgbe(rgb, e);
+    const float m = MaxComponent(rgb);
+    worst = std::max(worst, std::abs(double(MaxComponent(DecodeRgbe(e))) - m) / m);
+  }
+  // The bound is tight: halving it would fail (so 2^-9 is not a valid bound).
+  EXPECT_GT(worst, kRgbeBound / 2);
+}
+
+TEST(Schema, RgbeZeroAndTinyValuesMapToZero) {
+  uint8_t e[4] = {1, 2, 3, 4};
+  EncodeRgbe({0, 0, 0}, e);
+  EXPECT_EQ(e[0] | e[1] | e[2] | e[3], 0);
+  EXPECT_TRUE(DecodeRgbe(e) == Vec3f(0, 0, 0));
+  EncodeRgbe({1e-39f, 0, 0}, e);  // below the encoder's threshold of 1e-38
+  EXPECT_EQ(e[3], 0);
+  EXPECT_TRUE(DecodeRgbe(e) == Vec3f(0, 0, 0));
+  const uint8_t zero_exponent[4] = {200, 100, 50, 0};
+  EXPECT_TRUE(DecodeRgbe(zero_exponent) == Vec3f(0, 0, 0));
+  // Negative and NaN channels store as zero beside a valid one.
+  EncodeRgbe({2.0f, std::numeric_limits<float>::quiet_NaN(), -3.0f}, e);
+  EXPECT_EQ(e[1], 0);
+  EXPECT_EQ(e[2], 0);
+  EXPECT_EQ(DecodeRgbe(e).x, 2.0f);
+  // A zero channel beside a bright one stays zero.
+  EncodeRgbe({0, 5.0f, 0}, e);
+  const Vec3f d = DecodeRgbe(e);
+  EXPECT_EQ(d.x, 0.0f);
+  EXPECT_EQ(d.z, 0.0f);
+}
+
+TEST(Schema, RgbeKeepsItsBoundDownToItsThreshold) {
+  // Between 1e-38 and 1e-36 the mantissa scale 2^(8-e) is beyond the float range.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> log10(-37.9, -35.0);
+  for (int i = 0; i < 10000; ++i) {
+    const float m = float(std::pow(10.0, log10(rng)));
+    ExpectRgbeWithinBound({m, m * 0.5f, 0.0f});
+    if (HasFatalFailure()) return;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Directions and normals
+
+// theta = acos(z) is quantized to 256 bins over [0, pi], phi = atan2(y, x) to 256 bins over
+// [-pi, pi); decoding returns the bin centre, so |d theta| <= pi/512 and |d phi| <= pi/256. Going
+// from the original to the decoded direction along its meridian (|d theta|) and then along the
+// decoded parallel (sin(theta') |d phi| <= |d phi|) bounds the angle by pi/512 + pi/256 = 3 pi/512
+// (1.05 degrees). The encoder works in float on a float vector whose length differs from 1 by a
+// few 2^-24; near a pole that moves acos by up to sqrt(2 * 4 * 2^-24) = 7e-4 rad, the slack below.
+constexpr double kDirectionBound = 3 * kPi / 512 + 7e-4;
+
+TEST(Schema, DirectionQuantizationStaysWithinItsBinBound) {
+  std::mt19937_64 rng(99);
+  std::vector<Vec3f> dirs = SpecialDirections();
+  for (int i = 0; i < 500000; ++i) dirs.push_back(RandomDirection(rng));
+  double worst = 0;
+  for (Vec3f d : dirs) {
+    uint8_t theta, phi;
+    EncodeDirection(d, &theta, &phi);
+    const double err = AngleBetween(d, DecodeDirection(theta, phi));
+    worst = std::max(worst, err);
+    ASSERT_LE(err, kDirectionBound)
+        << d.x << " " << d.y << " " << d.z << " -> " << int(theta) << " " << int(phi);
+  }
+  EXPECT_GT(worst, kPi / 512);  // the test reaches past the theta half-bin alone
+}
+
+TEST(Schema, DecodeDirectionReturnsUnitVectorsAtBinCentres) {
+  for (int t = 0; t < 256; t += 5) {
+    for (int p = 0; p < 256; p += 3) {
+      const Vec3f d = DecodeDirection(uint8_t(t), uint8_t(p));
+      EXPECT_NEAR(Length(d), 1.0f, 1e-6f);
+      uint8_t t2, p2;
+      EncodeDirection(d, &t2, &p2);  // a bin centre encodes to its own bin
+      EXPECT_EQ(t2, t);
+      EXPECT_EQ(p2, p);
+    }
+  }
+}
+
+// Octahedral coordinates are rounded to 1/32767, so each moves by at most h = 0.5/32767 and the
+// point (u, v) by at most sqrt(2) h. The decoder maps (u, v) to p = (u, v, 1 - |u| - |v|) (folded
+// below the equator, which is an isometry of the square's pieces) and normalizes; the Jacobian of
+// p has spectral norm sqrt(3), and since |p|_1 = 1, |p|_2 >= 1/sqrt(3), so normalizing scales
+// displacements by at most sqrt(3). The decoded normal is off by at most 3 sqrt(2) h = 6.5e-5,
+// plus float rounding of a unit vector (a few 1e-7).
+constexpr double kOctahedralBound = 3 * 1.41421356237 * 0.5 / 32767 + 1e-6;
+
+TEST(Schema, OctahedralNormalsRoundTripWithinTheirBound) {
+  std::mt19937_64 rng(7);
+  std::vector<Vec3f> normals = SpecialDirections();
+  for (int i = 0; i < 500000; ++i) normals.push_back(RandomDirection(rng));
+  double worst = 0;
+  for (Vec3f n : normals) {
+    int16_t o[2];
+    EncodeOctahedral(n, o);
+    const Vec3f d = DecodeOctahedral(o);
+    const Vec3f diff = d - Normalize(n);
+    const double err = Length(diff);
+    worst = std::max(worst, err);
+    ASSERT_LE(err, kOctahedralBound) << n.x << " " << n.y << " " << n.z;
+    ASSERT_NEAR(Length(d), 1.0f, 1e-6f);
+  }
+  EXPECT_LT(worst, 1e-4);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rooms
+
+void ExpectInvalid(const Room& r, const std::string& message_part) {
+  Status s = r.Validate();
+  ASSERT_TRUE(s.IsCorruption()) << message_part << ": " << s.ToString();
+  EXPECT_NE(s.message().find("room 3 (kitchen 3)"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find(message_part), std::string::npos) << s.message();
+}
+
+TEST(Schema, RoomValidateAcceptsAValidRoom) {
+  const Room r = SampleRoom();
+  EXPECT_OK(r.Validate());
+  EXPECT_EQ(r.SurfaceTriangleCount(), 13u);
+  EXPECT_EQ(r.PortalOfTriangle(11), -1);
+  EXPECT_EQ(r.PortalOfTriangle(12), 0);
+  EXPECT_EQ(r.PortalOfTriangle(13), 0);
+  EXPECT_EQ(r.PortalOfTriangle(14), 1);
+  EXPECT_EQ(r.PortalOfTriangle(15), -1);
+  EXPECT_EQ(r.PortalOfTriangle(UINT32_MAX), -1);
+  EXPECT_OK(Room().Validate());  // an empty room is consistent
+}
+
+TEST(Schema, RoomValidateNamesTheFirstProblem) {
+  {
+    Room r = SampleRoom();
+    r.triangles[4].v[1] = uint32_t(r.vertices.size());
+    ExpectInvalid(r, "triangle 4 uses vertex 12 of 12");
+  }
+  {
+    Room r = SampleRoom();
+    r.triangles[0].v[2] = UINT32_MAX;
+    ExpectInvalid(r, "triangle 0 uses vertex 4294967295");
+  }
+  {
+    Room r = SampleRoom();
+    r.triangle_material[15] = 3;
+    ExpectInvalid(r, "triangle 15 uses material 3 of 3");
+  }
+  {
+    Room r = SampleRoom();
+    r.triangle_material.pop_back();
+    ExpectInvalid(r, "15 triangle materials for 16 triangles");
+  }
+  {
+    Room r = SampleRoom();
+    r.portals[1].triangle_count = 3;  // 14, 15, 16: past the last triangle
+    ExpectInvalid(r, "portal to room 9 runs past the last triangle");
+  }
+  {
+    Room r = SampleRoom();
+    r.portals[1].first_triangle = UINT32_MAX;  // would wrap in 32 bits
+    ExpectInvalid(r, "portal to room 9 runs past the last triangle");
+  }
+  {
+    Room r = SampleRoom();
+    r.portals[0].triangle_count = 3;  // 12, 13, 14: 14 is a portal triangle, but of portal 1
+    ExpectInvalid(r, "");
+  }
+  {
+    Room r = SampleRoom();
+    r.portals[1].first_triangle = 15;  // a surface triangle
+    ExpectInvalid(r, "portal triangle 15 is not marked as a portal");
+  }
+  {
+    Room r = SampleRoom();
+    r.portals.pop_back();  // triangle 14 leads nowhere
+    ExpectInvalid(r, "a portal triangle belongs to no portal");
+  }
+  {
+    Room r = SampleRoom();
+    r.triangle_material[3] = kPortalMaterial;
+    ExpectInvalid(r, "a portal triangle belongs to no portal");
+  }
+  for (float bad : {1.0f, 1.5f, -0.01f, std::numeric_limits<float>::quiet_NaN(),
+                    std::numeric_limits<float>::infinity()}) {
+    for (int c = 0; c < 3; ++c) {
+      Room r = SampleRoom();
+      r.materials[1].albedo[c] = bad;
+      ExpectInvalid(r, "material 'mirror' has albedo outside [0, 1)");
+    }
+  }
+  {
+    Room r = SampleRoom();
+    r.materials[0].albedo = {0.999999f, 0.0f, 0.5f};  // just inside
+    EXPECT_OK(r.Validate());
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Payload codecs
+
+// Encodes a sample, checks it decodes to the same, and that every truncation and an appended byte
+// are refused as malformed naming the record type.
+template <typename T>
+void CheckPayloadCodec(const char* type_name, const T& sample,
+                       const std::function<void(const T&, std::string*)>& encode,
+                       const std::function<Status(ByteView, T*)>& decode,
+                       const std::function<void(const T&, const T&)>& expect_eq) {
+  SCOPED_TRACE(type_name);
+  std::string payload;
+  encode(sample, &payload);
+  T back{};
+  ASSERT_OK(decode(payload, &back));
+  expect_eq(sample, back);
+  const std::string malformed = std::string(type_name) + " record payload is malformed";
+  for (size_t n = 0; n < payload.size(); ++n) {
+    T out{};
+    Status s = decode(ByteView(payload.data(), n), &out);
+    ASSERT_TRUE(s.IsCorruption()) << "truncated to " << n << ": " << s.ToString();
+    EXPECT_NE(s.message().find(malformed), std::string::npos) << s.message();
+  }
+  T out{};
+  Status s = decode(payload + '\0', &out);
+  ASSERT_TRUE(s.IsCorruption()) << "one byte appended: " << s.ToString();
+  EXPECT_NE(s.message().find(malformed), std::string::npos) << s.message();
+}
+
+TEST(Schema, EveryPayloadCodecRoundTripsAndRefusesTruncation) {
+  CheckPayloadCodec<BuildingMeta>("building meta", SampleMeta(), EncodeBuildingMeta,
+                                  DecodeBuildingMeta, ExpectMetaEq);
+  // The room decoder validates after decoding; a truncated room may fail either way, but always
+  // as corruption. Checked separately below with its own message.
+  CheckPayloadCodec<RoomStats>("room statistics", SampleStats(), EncodeRoomStats, DecodeRoomStats,
+                               ExpectStatsEq);
+  CheckPayloadCodec<TraceConfig>("trace configuration", SampleTraceConfig(), EncodeTraceConfig,
+                                 DecodeTraceConfig, [](const TraceConfig& a, const TraceConfig& b) {
+                                   EXPECT_EQ(a.seed, b.seed);
+                                   EXPECT_EQ(a.photons_per_light, b.photons_per_light);
+                                   EXPECT_EQ(a.max_bounces, b.max_bounces);
+                                   EXPECT_EQ(a.pending_block_photons, b.pending_block_photons);
+                                   EXPECT_EQ(a.portal_rows, b.portal_rows);
+                                   EXPECT_EQ(a.next_sequence, b.next_sequence);
+                                 });
+  CheckPayloadCodec<EmissionProgress>(
+      "emission progress", EmissionProgress{{0, 1, 250000, UINT32_MAX}}, EncodeEmissionProgress,
+      DecodeEmissionProgress, [](const EmissionProgress& a, const EmissionProgress& b) {
+        EXPECT_EQ(a.emitted, b.emitted);
+      });
+  CheckPayloadCodec<std::vector<VisibleLight>>(
+      "light visibility", SampleVisibleLights(), EncodeLightVisibility, DecodeLightVisibility,
+      [](const std::vector<VisibleLight>& a, const std::vector<VisibleLight>& b) {
+        ASSERT_EQ(a.size(), b.size());
+        for (size_t i = 0; i < a.size(); ++i) {
+          EXPECT_EQ(a[i].room, b[i].room);
+          EXPECT_TRUE(a[i].room_origin == b[i].room_origin);
+          ExpectLightEq(a[i].light, b[i].light);
+        }
+      });
+  CheckPayloadCodec<View>("view", SampleView(), EncodeView, DecodeView, ExpectViewEq);
+}
+
+TEST(Schema, EmptyListsRoundTrip) {
+  std::string p;
+  EncodeEmissionProgress(EmissionProgress{}, &p);
+  EmissionProgress e{{1, 2}};
+  ASSERT_OK(DecodeEmissionProgress(p, &e));
+  EXPECT_TRUE(e.emitted.empty());
+  p.clear();
+  EncodeLightVisibility({}, &p);
+  std::vector<VisibleLight> v(2);
+  ASSERT_OK(DecodeLightVisibility(p, &v));
+  EXPECT_TRUE(v.empty());
+  p.clear();
+  EncodeRoomStats(RoomStats(), &p);
+  RoomStats s = SampleStats();
+  ASSERT_OK(DecodeRoomStats(p, &s));
+  ExpectStatsEq(s, RoomStats());
+}
+
+TEST(Schema, RoomPayloadRoundTripsAndRefusesDamage) {
+  const Room room = SampleRoom();
+  std::string payload;
+  EncodeRoom(room, &payload);
+  Room back;
+  ASSERT_OK(DecodeRoom(payload, &back));
+  ExpectRoomEq(room, back);
+  for (size_t n = 0; n < payload.size(); ++n) {
+    Room out;
+    Status s = DecodeRoom(ByteView(payload.data(), n), &out);
+    ASSERT_TRUE(s.IsCorruption()) << "truncated to " << n << ": " << s.ToString();
+  }
+  Room out;
+  EXPECT_TRUE(DecodeRoom(payload + '\0', &out).IsCorruption());
+
+  // A room that decodes but is inconsistent is refused by validation.
+  Room bad = SampleRoom();
+  bad.triangles[2].v[0] = 99;
+  payload.clear();
+  EncodeRoom(bad, &payload);
+  Status s = DecodeRoom(payload, &out);
+  ASSERT_TRUE(s.IsCorruption());
+  EXPECT_NE(s.message().find("uses vertex 99"), std::string::npos) << s.message();
+
+  // Unknown material and light kinds.
+  Room odd = SampleRoom();
+  odd.materials[0].kind = MaterialKind(2);
+  payload.clear();
+  EncodeRoom(odd, &payload);
+  s = DecodeRoom(payload, &out);
+  EXPECT_TRUE(s.IsCorruption());
+  EXPECT_NE(s.message().find("room record payload is malformed"), std::string::npos) << s.message();
+  odd = SampleRoom();
+  odd.lights[1].kind = LightKind(2);
+  payload.clear();
+  EncodeRoom(odd, &payload);
+  EXPECT_TRUE(DecodeRoom(payload, &out).IsCorruption());
+
+  // Counts far beyond the bytes present are refused before anything is allocated for them.
+  std::string huge;
+  ByteWriter w(&huge);
+  w.U32(1);
+  w.String("r");
+  w.U32(0);
+  w.F64(0);
+  w.F64(0);
+  w.F64(0);
+  w.U32(0);           // vertices
+  w.U32(0);           // triangles
+  w.U32(0);           // triangle materials
+  w.U32(UINT32_MAX);  // materials
+  EXPECT_TRUE(DecodeRoom(huge, &out).IsCorruption());
+}
+
+TEST(Schema, LightVisibilityRefusesUnknownKindsAndHugeCounts) {
+  std::vector<VisibleLight> v = SampleVisibleLights();
+  v[1].light.kind = LightKind(9);
+  std::string p;
+  EncodeLightVisibility(v, &p);
+  std::vector<VisibleLight> out;
+  EXPECT_TRUE(DecodeLightVisibility(p, &out).IsCorruption());
+  p.clear();
+  ByteWriter(&p).U32(UINT32_MAX);
+  EXPECT_TRUE(DecodeLightVisibility(p, &out).IsCorruption());
+}
+
+TEST(Schema, RoomStatsRefusesAnotherHistogramSize) {
+  std::string p;
+  EncodeRoomStats(SampleStats(), &p);
+  const size_t at = 8 * 8 + 3 * 8;  // after the counters and the stored power
+  uint32_t n;
+  std::memcpy(&n, p.data() + at, 4);
+  ASSERT_EQ(n, uint32_t(kBounceHistogramSize));
+  n = kBounceHistogramSize + 1;
+  std::memcpy(p.data() + at, &n, 4);
+  RoomStats s;
+  EXPECT_TRUE(DecodeRoomStats(p, &s).IsCorruption());
+}
+
+TEST(Schema, RoomStatsNeighbourKeepsOrderAndAddSumsEverything) {
+  RoomStats s;
+  s.Neighbour(7).photons_in = 1;
+  s.Neighbour(3).photons_in = 2;
+  s.Neighbour(11).photons_in = 3;
+  s.Neighbour(3).photons_out += 5;  // found, not inserted again
+  ASSERT_EQ(s.neighbours.size(), 3u);
+  EXPECT_EQ(s.neighbours[0].room, 3u);
+  EXPECT_EQ(s.neighbours[0].photons_in, 2u);
+  EXPECT_EQ(s.neighbours[0].photons_out, 5u);
+  EXPECT_EQ(s.neighbours[1].room, 7u);
+  EXPECT_EQ(s.neighbours[2].room, 11u);
+
+  RoomStats total = SampleStats();
+  total.Add(s);
+  total.Add(SampleStats());
+  const RoomStats one = SampleStats();
+  EXPECT_EQ(total.loads, 2 * one.loads);
+  EXPECT_EQ(total.emitted_paths, 2 * one.emitted_paths);
+  EXPECT_EQ(total.photons_in, 2 * one.photons_in);
+  EXPECT_EQ(total.photons_out, 2 * one.photons_out);
+  EXPECT_EQ(total.impacts, 2 * one.impacts);
+  EXPECT_EQ(total.absorbed_paths, 2 * one.absorbed_paths);
+  EXPECT_EQ(total.escaped_paths, 2 * one.escaped_paths);
+  EXPECT_EQ(total.capped_paths, 2 * one.capped_paths);
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(total.stored_power[c], 2 * one.stored_power[c]);
+  for (int i = 0; i < kBounceHistogramSize; ++i) {
+    EXPECT_EQ(total.bounce_histogram[i], 2 * one.bounce_histogram[i]);
+  }
+  // Rooms 2, 5, 9 from the samples and 3, 7, 11 from s, merged in order.
+  std::vector<uint32_t> rooms;
+  for (const NeighbourFlow& f : total.neighbours) rooms.push_back(f.room);
+  EXPECT_EQ(rooms, (std::vector<uint32_t>{2, 3, 5, 7, 9, 11}));
+  EXPECT_EQ(total.Neighbour(5).photons_in, 66u);
+  EXPECT_EQ(total.Neighbour(5).photons_out, 88u);
+  EXPECT_EQ(total.Neighbour(3).photons_out, 5u);
+}
+
+TEST(Schema, PhotonMapPayloadIsHeaderThenNodes) {
+  PhotonMapHeader h;
+  h.count = 3;
+  h.bounds_lo[0] = -1;
+  h.bounds_hi[2] = 4;
+  const PhotonImpact nodes[3] = {SampleImpact(0), SampleImpact(1), SampleImpact(2)};
+  std::string p;
+  EncodePhotonMap(h, nodes, &p);
+  ASSERT_EQ(p.size(), sizeof(PhotonMapHeader) + 3 * sizeof(PhotonImpact));
+  EXPECT_EQ(0, std::memcmp(p.data(), &h, sizeof(h)));
+  EXPECT_EQ(0, std::memcmp(p.data() + sizeof(h), nodes, sizeof(nodes)));
+}
+
+}  // namespace
+}  // namespace cellar
