@@ -100,6 +100,8 @@ std::string HexString(ByteView bytes, size_t group) {
 
 Transaction::Transaction(Transaction&& other) noexcept
     : env_(other.env_), txn_(other.txn_), live_cursors_(other.live_cursors_) {
+  // Open cursors point at `other`; moving would leave them dangling.
+  other.CheckNoCursors("transaction moved");
   other.txn_ = nullptr;
   other.env_ = nullptr;
   other.live_cursors_ = 0;
@@ -109,6 +111,7 @@ Transaction::~Transaction() { End(false); }
 
 void Transaction::MoveFrom(Transaction&& other) noexcept {
   if (this == &other) return;
+  other.CheckNoCursors("transaction moved");
   End(false);
   env_ = other.env_;
   txn_ = other.txn_;

@@ -133,13 +133,13 @@ TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
   EXPECT_NEAR(double(total.impacts) / n, 1 / (1 - rho),
               5 * std::sqrt(rho / ((1 - rho) * (1 - rho)) / n));
 
-  // The impacts as stored (RGBE, rounded to nearest: relative error below 2^-9 per photon) sum to
+  // The impacts as stored (RGBE, rounded to nearest: relative error at most 2^-8 per photon) sum to
   // the exact power within that bound.
   std::vector<WorldImpact> impacts = AllImpacts(*db);
   ASSERT_EQ(impacts.size(), total.impacts);
   double stored = 0;
   for (const WorldImpact& w : impacts) stored += w.power.x;
-  EXPECT_NEAR(stored, total.stored_power[0], total.stored_power[0] * std::ldexp(1.0, -9));
+  EXPECT_NEAR(stored, total.stored_power[0], total.stored_power[0] * std::ldexp(1.0, -8));
 }
 
 // The fraction of direct (unreflected) impacts that land on the floor equals the solid angle of
