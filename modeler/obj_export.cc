@@ -1,0 +1,194 @@
+#include "modeler/obj_export.h"
+
+#include <cerrno>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <tuple>
+#include <vector>
+
+namespace cellar {
+namespace {
+
+// A FILE* that remembers the first write error, so the caller checks once at the end.
+class TextFile {
+ public:
+  explicit TextFile(std::string path) : path_(std::move(path)) {}
+  ~TextFile() {
+    if (file_) std::fclose(file_);
+  }
+  Status Open() {
+    file_ = std::fopen(path_.c_str(), "w");
+    if (!file_) return Status::IOError(path_ + ": cannot create: " + std::strerror(errno));
+    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+    return Status::OK();
+  }
+  void Printf(const char* format, ...) __attribute__((format(printf, 2, 3))) {
+    va_list args;
+    va_start(args, format);
+    if (std::vfprintf(file_, format, args) < 0 && error_ == 0) error_ = errno ? errno : EIO;
+    va_end(args);
+  }
+  Status Close() {
+    const bool write_failed = error_ != 0 || std::ferror(file_);
+    const int close_rc = std::fclose(file_);
+    file_ = nullptr;
+    if (write_failed || close_rc != 0) {
+      const int e = error_ ? error_ : (errno ? errno : EIO);
+      return Status::IOError(path_ + ": write failed: " + std::strerror(e));
+    }
+    return Status::OK();
+  }
+
+ private:
+  std::string path_;
+  FILE* file_ = nullptr;
+  int error_ = 0;
+};
+
+// Room and material names as OBJ identifiers: no white space.
+std::string Identifier(const std::string& name) {
+  std::string s = name.empty() ? std::string("unnamed") : name;
+  for (char& c : s) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) c = '_';
+  }
+  return s;
+}
+
+// Materials written so far, by their value; the same value under the same name is written once.
+class MaterialTable {
+ public:
+  // The MTL name of `m` of room `room`, writing its newmtl entry when it is new.
+  std::string NameOf(const Material& m, uint32_t room, TextFile& mtl) {
+    const Key key{m.name,     uint8_t(m.kind), m.albedo.x,   m.albedo.y,
+                  m.albedo.z, m.emission.x,    m.emission.y, m.emission.z};
+    auto it = names_.find(key);
+    if (it != names_.end()) return it->second;
+    std::string name = Identifier(m.name);
+    if (used_.count(name))
+      name += "_room" + std::to_string(room) + "_" + std::to_string(used_.size());
+    used_.insert(name);
+    names_.emplace(key, name);
+    mtl.Printf("newmtl %s\n", name.c_str());
+    if (m.kind == MaterialKind::kMirror) {
+      mtl.Printf("Kd 0 0 0\nKs %.6g %.6g %.6g\nillum 3\n", m.albedo.x, m.albedo.y, m.albedo.z);
+    } else {
+      mtl.Printf("Kd %.6g %.6g %.6g\nillum 1\n", m.albedo.x, m.albedo.y, m.albedo.z);
+    }
+    if (m.emission.x > 0 || m.emission.y > 0 || m.emission.z > 0) {
+      mtl.Printf("Ke %.6g %.6g %.6g\n", m.emission.x, m.emission.y, m.emission.z);
+    }
+    mtl.Printf("\n");
+    return name;
+  }
+
+ private:
+  using Key = std::tuple<std::string, uint8_t, float, float, float, float, float, float>;
+  std::map<Key, std::string> names_;
+  std::set<std::string> used_;
+};
+
+const char* LightKindName(LightKind k) { return k == LightKind::kRect ? "rect" : "point"; }
+
+Status WriteRoom(const Room& r, TextFile& obj, TextFile& mtl, MaterialTable& materials,
+                 uint64_t* next_vertex, ObjExportSummary* sum) {
+  const std::string group = "room_" + std::to_string(r.id) + "_" + Identifier(r.name);
+  obj.Printf("\n# room %u '%s' floor %u origin %.6f %.6f %.6f\n", r.id, r.name.c_str(), r.floor,
+             r.origin.x, r.origin.y, r.origin.z);
+  for (const Light& l : r.lights) {
+    const Vec3d p = r.origin + Vec3d(l.position);
+    obj.Printf("# light %u %s position %.6f %.6f %.6f power %.6g %.6g %.6g W", l.id,
+               LightKindName(l.kind), p.x, p.y, p.z, l.power.x, l.power.y, l.power.z);
+    if (l.kind == LightKind::kRect) {
+      obj.Printf(" edge_u %.6g %.6g %.6g edge_v %.6g %.6g %.6g", l.edge_u.x, l.edge_u.y, l.edge_u.z,
+                 l.edge_v.x, l.edge_v.y, l.edge_v.z);
+    }
+    obj.Printf("\n");
+    ++sum->lights;
+  }
+  for (const Vec3f& v : r.vertices) {
+    const Vec3d p = r.origin + Vec3d(v);
+    obj.Printf("v %.6f %.6f %.6f\n", p.x, p.y, p.z);
+  }
+  const uint64_t base = *next_vertex;
+  auto face = [&](const Triangle& t) {
+    obj.Printf("f %llu %llu %llu\n", (unsigned long long)(base + t.v[0]),
+               (unsigned long long)(base + t.v[1]), (unsigned long long)(base + t.v[2]));
+  };
+  obj.Printf("g %s\n", group.c_str());
+  int current = -1;
+  for (size_t i = 0; i < r.triangles.size(); ++i) {
+    const uint16_t m = r.triangle_material[i];
+    if (m == kPortalMaterial) continue;
+    if (int(m) != current) {
+      obj.Printf("usemtl %s\n", materials.NameOf(r.materials[m], r.id, mtl).c_str());
+      current = m;
+    }
+    face(r.triangles[i]);
+    ++sum->triangles;
+  }
+  for (const Portal& p : r.portals) {
+    obj.Printf("g portal_%u_to_%u\nusemtl cellar_portal\n", r.id, p.neighbour);
+    for (uint32_t t = p.first_triangle; t < p.first_triangle + p.triangle_count; ++t) {
+      face(r.triangles[t]);
+      ++sum->portal_triangles;
+    }
+  }
+  *next_vertex += r.vertices.size();
+  ++sum->rooms;
+  return Status::OK();
+}
+
+}  // namespace
+
+Status ExportObj(BuildingDb& db, const std::string& obj_path, std::optional<uint32_t> room,
+                 ObjExportSummary* summary) {
+  ObjExportSummary sum;
+  const std::filesystem::path mtl_path = std::filesystem::path(obj_path).replace_extension(".mtl");
+  TextFile obj(obj_path), mtl(mtl_path.string());
+
+  ReadTransaction txn;
+  CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
+  // Look the room up before creating any file, so a wrong room number leaves nothing behind.
+  Room one;
+  if (room) CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db.tables(), *room, &one));
+
+  CELLAR_RETURN_IF_ERROR(obj.Open());
+  CELLAR_RETURN_IF_ERROR(mtl.Open());
+  obj.Printf("# Cellar building '%s' exported from %s\n", db.meta().generator.c_str(),
+             db.path().c_str());
+  obj.Printf("# units: metres, z up; world coordinates\nmtllib %s\n",
+             mtl_path.filename().string().c_str());
+  mtl.Printf("# Cellar materials\n\nnewmtl cellar_portal\nKd 0.2 0.8 0.2\nd 0.3\nillum 1\n\n");
+  MaterialTable materials;
+  uint64_t next_vertex = 1;  // OBJ indices start at 1
+  if (room) {
+    CELLAR_RETURN_IF_ERROR(WriteRoom(one, obj, mtl, materials, &next_vertex, &sum));
+  } else {
+    Cursor c;
+    CELLAR_RETURN_IF_ERROR(txn.OpenCursor(db.tables().rooms, &c));
+    CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
+    while (c.Valid()) {
+      uint32_t id;
+      if (!ParseRoomKey(c.key(), &id)) {
+        return Status::Corruption(Transaction::Where(db.tables().rooms, c.key()) +
+                                  ": not a room key");
+      }
+      Room r;
+      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db.tables(), id, &r));
+      CELLAR_RETURN_IF_ERROR(WriteRoom(r, obj, mtl, materials, &next_vertex, &sum));
+      CELLAR_RETURN_IF_ERROR(c.Next());
+    }
+  }
+  CELLAR_RETURN_IF_ERROR(obj.Close());
+  CELLAR_RETURN_IF_ERROR(mtl.Close());
+  if (summary) *summary = sum;
+  return Status::OK();
+}
+
+}  // namespace cellar

@@ -1,0 +1,138 @@
+#include "tests/modeler/building_test_util.h"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <tuple>
+
+namespace cellar::testing {
+
+TempDir::TempDir() {
+  char pattern[] = "/tmp/cellar-modeler-test-XXXXXX";
+  const char* made = ::mkdtemp(pattern);
+  EXPECT_NE(made, nullptr) << "mkdtemp failed";
+  path_ = made ? made : "/tmp";
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  if (path_ != "/tmp") std::filesystem::remove_all(path_, ec);
+}
+
+GenerateOptions Preset(const std::string& name, uint64_t seed, uint32_t floors) {
+  GenerateOptions o;
+  o.preset = name;
+  o.seed = seed;
+  o.floors = floors;
+  return o;
+}
+
+std::unique_ptr<BuildingDb> Generated(const std::string& dir, const GenerateOptions& options) {
+  BuildingOpenOptions open;
+  open.sync = SyncMode::kNone;
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Create(dir, open, &db);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  if (!s.ok()) return nullptr;
+  s = Generate(options, db.get());
+  EXPECT_TRUE(s.ok()) << options.preset << ": " << s.ToString();
+  return db;
+}
+
+std::vector<Room> ReadRooms(BuildingDb& db) {
+  std::vector<Room> rooms;
+  ReadTransaction txn;
+  EXPECT_TRUE(db.env().BeginRead(&txn).ok());
+  const BuildingMeta meta = [&] {
+    BuildingMeta m;
+    Status s = ReadBuildingMeta(txn, db.tables(), &m);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    return m;
+  }();
+  uint64_t entries = 0;
+  EXPECT_TRUE(txn.Count(db.tables().rooms, &entries).ok());
+  EXPECT_EQ(entries, meta.room_count);
+  for (uint32_t id = 0; id < entries; ++id) {
+    Room r;
+    Status s = ReadRoom(txn, db.tables(), id, &r);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    rooms.push_back(std::move(r));
+  }
+  return rooms;
+}
+
+BuildingMeta ReadMeta(BuildingDb& db) {
+  ReadTransaction txn;
+  EXPECT_TRUE(db.env().BeginRead(&txn).ok());
+  BuildingMeta m;
+  Status s = ReadBuildingMeta(txn, db.tables(), &m);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return m;
+}
+
+Vec3d WorldVertex(const Room& r, uint32_t t, int i) {
+  return r.origin + Vec3d(r.vertices[r.triangles[t].v[i]]);
+}
+
+namespace {
+auto Tie(const Vec3d& p) { return std::make_tuple(p.x, p.y, p.z); }
+}  // namespace
+
+bool WorldTriangle::operator<(const WorldTriangle& o) const {
+  for (int i = 0; i < 3; ++i) {
+    if (Tie(v[i]) != Tie(o.v[i])) return Tie(v[i]) < Tie(o.v[i]);
+  }
+  return false;
+}
+
+WorldTriangle CanonicalTriangle(const Room& r, uint32_t t, bool keep_winding) {
+  WorldTriangle w;
+  for (int i = 0; i < 3; ++i) w.v[i] = WorldVertex(r, t, i);
+  // Coordinates are rounded to 1e-6 m so that float noise of different origins cannot change
+  // which vertex sorts first.
+  auto key = [](const Vec3d& p) {
+    return std::make_tuple(std::llround(p.x * 1e6), std::llround(p.y * 1e6),
+                           std::llround(p.z * 1e6));
+  };
+  if (keep_winding) {
+    int first = 0;
+    for (int i = 1; i < 3; ++i) {
+      if (key(w.v[i]) < key(w.v[first])) first = i;
+    }
+    std::rotate(w.v.begin(), w.v.begin() + first, w.v.end());
+  } else {
+    std::sort(w.v.begin(), w.v.end(),
+              [&](const Vec3d& a, const Vec3d& b) { return key(a) < key(b); });
+  }
+  for (Vec3d& p : w.v)
+    p = {std::llround(p.x * 1e6) * 1e-6, std::llround(p.y * 1e6) * 1e-6,
+         std::llround(p.z * 1e6) * 1e-6};
+  const uint16_t m = r.triangle_material[t];
+  w.albedo = m == kPortalMaterial ? Vec3f{-1, -1, -1} : r.materials[m].albedo;
+  return w;
+}
+
+bool SameTriangle(const WorldTriangle& a, const WorldTriangle& b, double tolerance) {
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(a.v[i].x - b.v[i].x) > tolerance || std::abs(a.v[i].y - b.v[i].y) > tolerance ||
+        std::abs(a.v[i].z - b.v[i].z) > tolerance) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void RoomBounds(const Room& r, Vec3d* lo, Vec3d* hi) {
+  *lo = {INFINITY, INFINITY, INFINITY};
+  *hi = {-INFINITY, -INFINITY, -INFINITY};
+  for (const Vec3f& v : r.vertices) {
+    const Vec3d p = r.origin + Vec3d(v);
+    *lo = Min(*lo, p);
+    *hi = Max(*hi, p);
+  }
+}
+
+}  // namespace cellar::testing

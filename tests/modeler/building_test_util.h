@@ -1,0 +1,54 @@
+// Helpers shared by the modeler tests: scratch directories, generated buildings, and rooms read
+// back in world coordinates.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "modeler/generate.h"
+#include "schema/building_db.h"
+#include "schema/records.h"
+
+namespace cellar::testing {
+
+// A fresh directory under /tmp, removed with everything in it on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+// Creates a database in `dir` and generates `options` into it; fails the test on error.
+std::unique_ptr<BuildingDb> Generated(const std::string& dir, const GenerateOptions& options);
+GenerateOptions Preset(const std::string& name, uint64_t seed = 1, uint32_t floors = 0);
+
+std::vector<Room> ReadRooms(BuildingDb& db);
+BuildingMeta ReadMeta(BuildingDb& db);
+
+// Vertex i of triangle t of r in world coordinates.
+Vec3d WorldVertex(const Room& r, uint32_t t, int i);
+
+// A triangle in world coordinates with its vertices in a canonical order (the lexicographically
+// smallest first, winding kept), for comparing triangles between rooms and buildings.
+struct WorldTriangle {
+  std::array<Vec3d, 3> v;
+  Vec3f albedo;
+  bool operator<(const WorldTriangle& o) const;
+};
+WorldTriangle CanonicalTriangle(const Room& r, uint32_t t, bool keep_winding);
+// True when a and b have the same vertices within `tolerance` (metres) per coordinate.
+bool SameTriangle(const WorldTriangle& a, const WorldTriangle& b, double tolerance);
+
+// The box [lo, hi] spanned by a room's vertices, in world coordinates.
+void RoomBounds(const Room& r, Vec3d* lo, Vec3d* hi);
+
+}  // namespace cellar::testing
