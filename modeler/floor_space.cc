@@ -86,6 +86,15 @@ std::optional<Frame> FloorSpace::PlaceAgainstWall(RoomWall wall, Vec3d size, dou
   return std::nullopt;
 }
 
+std::optional<Frame> FloorSpace::PlaceAt(RoomWall wall, double along, Vec3d size, double z0,
+                                         double off_wall) {
+  const Frame f = WallFrame(wall, along, off_wall, z0);
+  const Box3 b = BoundsOf(f, size);
+  if (!Fits(b)) return std::nullopt;
+  occupied_.push_back(b);
+  return f;
+}
+
 std::optional<Frame> FloorSpace::PlaceAgainstAnyWall(Vec3d size, double z0, SplitMix64& rng,
                                                      double off_wall) {
   const int first = int(rng.Below(4));

@@ -63,6 +63,9 @@ class FloorSpace {
   // start in steps of 5 cm. On success occupies the space and returns the piece's frame.
   std::optional<Frame> PlaceAgainstWall(RoomWall wall, Vec3d size, double z0, SplitMix64& rng,
                                         double off_wall = kWallGap);
+  // Places a piece at exactly `along` on `wall` when it fits there.
+  std::optional<Frame> PlaceAt(RoomWall wall, double along, Vec3d size, double z0,
+                               double off_wall = kWallGap);
   // The same on every wall, tried in a random order.
   std::optional<Frame> PlaceAgainstAnyWall(Vec3d size, double z0, SplitMix64& rng,
                                            double off_wall = kWallGap);

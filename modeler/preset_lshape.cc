@@ -58,6 +58,9 @@ struct RoomPlan {
   RoomKind kind = RoomKind::kOffice;
   bool lit = true;
   bool mirror = false;
+  // The default view looks at the door in this room's north wall, centred at this x: the wall
+  // on either side of that door is furnished first.
+  std::optional<double> showcase_door_x;
   double light_x = 0, light_y = 0;  // centre of the ceiling light
   uint64_t target = 0;              // triangle budget
   double Area() const { return (hi.x - lo.x) * (hi.y - lo.y); }
@@ -174,6 +177,7 @@ BuildingPlan MakeLayout(uint32_t floors) {
         v.target = {15.0, 11.0, z0 + 1.2};
         plan.views.push_back(v);
         plan.view_zones.push_back({r, Box3{{14.2, 0.6, z0}, {15.8, 5.0, z1}}});
+        plan.rooms[r].showcase_door_x = south[i].door;
       }
     }
     for (size_t i = 0; i < north.size(); ++i) {
@@ -284,6 +288,13 @@ class RoomFurnisher {
   template <typename AddFn>
   bool Free(Vec3d size, int quarter_turns, double clearance, double wall_clearance, AddFn add) {
     std::optional<Frame> f = space_.PlaceFree(size, quarter_turns, clearance, wall_clearance, rng_);
+    if (f) add(*f);
+    return f.has_value();
+  }
+
+  template <typename AddFn>
+  bool At(RoomWall wall, double along, Vec3d size, double z0, AddFn add) {
+    std::optional<Frame> f = space_.PlaceAt(wall, along, size, z0);
     if (f) add(*f);
     return f.has_value();
   }
@@ -454,13 +465,32 @@ void AddStairwellRailing(RoomBuilder& b, FloorSpace& space, const Palette& p, do
 
 void Furnish(const RoomPlan& r, RoomFurnisher& fu) {
   const double area = r.Area();
+  if (r.showcase_door_x) {
+    // In sight of the default view, on either side of the door: a workstation and a plant to
+    // the west (left), a full bookshelf to the east. Positions along the north wall run west
+    // from its east end; the door's clear zone reaches 0.8 m from the door's centre.
+    RoomBuilder& b = fu.builder();
+    const Palette& p = fu.palette();
+    const double west_of_door = r.hi.x - (*r.showcase_door_x - 0.85);
+    fu.At(RoomWall::kNorth, west_of_door, kPlantSize, 0,
+          [&](const Frame& f) { AddPlant(b, f, p, fu.rng()); });
+    fu.At(RoomWall::kNorth, west_of_door + kPlantSize.x + 0.05, kWorkstationSize, 0,
+          [&](const Frame& f) { AddWorkstation(b, f, p, fu.rng()); });
+    BookshelfSpec shelf{0.8, 0.32, 2.0, 5, 0};
+    shelf.books = BookshelfCapacity(shelf);
+    const double east_of_door = r.hi.x - (*r.showcase_door_x + 0.85) - shelf.width;
+    fu.At(RoomWall::kNorth, east_of_door, {shelf.width, shelf.depth, shelf.height}, 0,
+          [&](const Frame& f) { AddBookshelf(b, f, shelf, p, fu.rng()); });
+  }
   switch (r.kind) {
     case RoomKind::kOffice: {
       const int workstations = std::clamp(int(std::lround(area / 16)), 1, 8);
-      for (int i = 0; i < workstations; ++i) fu.Workstation();
+      // The showcase placed one workstation and a plant already.
+      const bool showcase = r.showcase_door_x.has_value();
+      for (int i = showcase ? 1 : 0; i < workstations; ++i) fu.Workstation();
       fu.Radiator(1.2);
       for (int i = 0; i < (workstations + 1) / 2; ++i) fu.FilingCabinet();
-      fu.Plant();
+      if (!showcase) fu.Plant();
       if (area > 40) fu.Plant();
       fu.CoatStand();
       for (int i = 0; i < workstations; ++i) fu.TrashBin();
