@@ -1,0 +1,4 @@
+# Google Benchmark suites; the binaries land in build/bench/.
+add_executable(bench_kdtree bench_kdtree.cc)
+target_link_libraries(bench_kdtree PRIVATE cellar_render benchmark::benchmark cellar_warnings
+                      cellar_opt)

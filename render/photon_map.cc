@@ -1,12 +1,16 @@
 #include "render/photon_map.h"
 
+#include <sys/mman.h>
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <utility>
 
 #if defined(__SSE4_1__)
 #include <smmintrin.h>
@@ -15,9 +19,9 @@
 namespace cellar {
 namespace {
 
-// The build works on 16-byte keys instead of 24-byte photons: the position as order-preserving
-// unsigned integers (so any float, NaN included, has a place in one total order) and the photon's
-// index in the source array, which breaks ties by its bytes.
+// A photon during the build: its position as order-preserving unsigned integers (so that every
+// float, NaN included, has a place in one total order) and its index in the source array. The
+// selections move these 16-byte keys; the 24-byte photons move once, at the end.
 struct KdKey {
   uint32_t coord[3];
   uint32_t index;
@@ -92,59 +96,208 @@ size_t LeftSubtreeSize(size_t n) {
 }
 
 // The total order of the build along axis A: coordinate A, then the other two, then the bytes of
-// the photon (whose kd_axis has been zeroed). Equivalent keys are byte-identical photons.
+// the photon (whose kd_axis has been zeroed). Equivalent keys stand for byte-identical photons, so
+// whichever of them lands where, the tree's bytes are the same. The first two coordinates form
+// one 64-bit key: photons on a floor or a wall share a coordinate exactly, and a tie there must
+// not cost a mispredicted branch.
 template <int A>
-struct KeyLess {
+struct AxisOrder {
+  static constexpr int kB = (A + 1) % 3, kC = (A + 2) % 3;
   const PhotonImpact* source;
-  bool operator()(const KdKey& x, const KdKey& y) const {
-    constexpr int kB = (A + 1) % 3, kC = (A + 2) % 3;
-    if (x.coord[A] != y.coord[A]) return x.coord[A] < y.coord[A];
-    if (x.coord[kB] != y.coord[kB]) return x.coord[kB] < y.coord[kB];
-    if (x.coord[kC] != y.coord[kC]) return x.coord[kC] < y.coord[kC];
-    return std::memcmp(source + x.index, source + y.index, sizeof(PhotonImpact)) < 0;
+
+  static uint64_t Primary(const KdKey& k) { return (uint64_t(k.coord[A]) << 32) | k.coord[kB]; }
+  // The order among keys of equal Primary(): -1, 0 or 1.
+  int TieBreak(const KdKey& x, const KdKey& y) const {
+    if (x.coord[kC] != y.coord[kC]) return x.coord[kC] < y.coord[kC] ? -1 : 1;
+    const int c = std::memcmp(source + x.index, source + y.index, sizeof(PhotonImpact));
+    return (c > 0) - (c < 0);
   }
+  int Compare(const KdKey& x, const KdKey& y) const {
+    const uint64_t px = Primary(x), py = Primary(y);
+    if (px != py) return px < py ? -1 : 1;
+    return TieBreak(x, y);
+  }
+  bool operator()(const KdKey& x, const KdKey& y) const { return Compare(x, y) < 0; }
 };
+
+// Moves the keys of a[0..n) that order before `pivot` to the front and returns their number.
+// Branch-free on the comparison's outcome (Lomuto's scheme with unconditional stores), which is
+// what makes selection fast: a branch on it would be mispredicted half of the time. *equivalent
+// counts the keys equivalent to the pivot.
+template <int A>
+size_t PartitionBefore(KdKey* a, size_t n, const KdKey& pivot, const AxisOrder<A>& order,
+                       size_t* equivalent) {
+  const uint64_t pp = order.Primary(pivot);
+  size_t j = 0, same = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const KdKey t = a[i];
+    const uint64_t pt = order.Primary(t);
+    size_t before = pt < pp;
+    if (pt == pp) [[unlikely]] {
+      const int c = order.TieBreak(t, pivot);
+      before = c < 0;
+      same += c == 0;
+    }
+    a[i] = a[j];
+    a[j] = t;
+    j += before;
+  }
+  *equivalent = same;
+  return j;
+}
+
+// Moves the keys of a[0..n) equivalent to `pivot` to the front and returns their number.
+template <int A>
+size_t PartitionEquivalent(KdKey* a, size_t n, const KdKey& pivot, const AxisOrder<A>& order) {
+  size_t j = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (order.Compare(a[i], pivot) == 0) {
+      std::swap(a[i], a[j]);
+      ++j;
+    }
+  }
+  return j;
+}
+
+template <int A>
+void InsertionSort(KdKey* a, size_t n, const AxisOrder<A>& order) {
+  for (size_t i = 1; i < n; ++i) {
+    const KdKey t = a[i];
+    size_t j = i;
+    for (; j > 0 && order(t, a[j - 1]); --j) a[j] = a[j - 1];
+    a[j] = t;
+  }
+}
+
+// Index in a[0..n) of a pivot drawn from an evenly spread sample (Floyd and Rivest's idea). For
+// small ranges: the sample element of rank m's relative place. For large ones, a larger sample
+// and a pivot one standard deviation of the estimate beyond that place, away from the nearer end,
+// so that the key of rank m most likely falls into the smaller part: about 1.7 n keys touched
+// per selection instead of 2.1 n (measured on uniform data). The choice affects only speed, never
+// the result.
+template <int A>
+size_t ChoosePivot(const KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
+  constexpr size_t kMaxSample = 255;
+  constexpr size_t kBiasFrom = 2048;
+  uint32_t sample[kMaxSample];
+  const size_t root = size_t(std::sqrt(double(n)));
+  const size_t s = std::max<size_t>(3, std::min(kMaxSample, (n < kBiasFrom ? root / 2 : root) | 1));
+  const size_t step = n / s;
+  for (size_t i = 0; i < s; ++i) sample[i] = uint32_t(i * step + step / 2);
+  size_t rank;
+  if (n < kBiasFrom) {
+    rank = std::min(s - 1, m * s / n);
+  } else {
+    const double q = (double(m) + 0.5) / double(n);
+    const double margin = std::sqrt(double(s) * q * (1 - q)) + 1;
+    rank = size_t(std::clamp(q * double(s) + (q < 0.5 ? margin : -margin), 0.0, double(s - 1)));
+  }
+  std::nth_element(sample, sample + rank, sample + s,
+                   [&](uint32_t x, uint32_t y) { return order(a[x], a[y]); });
+  return sample[rank];
+}
+
+// Rearranges a[0..n) so that a[m] is the key of rank m in `order`, with every key ordering before
+// it in a[0..m) and every other in a[m+1..n).
+template <int A>
+void Select(KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
+  constexpr size_t kSortBelow = 16;
+  while (n > kSortBelow) {
+    const size_t p = ChoosePivot(a, n, m, order);
+    std::swap(a[p], a[n - 1]);
+    const KdKey pivot = a[n - 1];
+    size_t equivalent;
+    const size_t j = PartitionBefore(a, n - 1, pivot, order, &equivalent);
+    std::swap(a[j], a[n - 1]);  // the pivot to its place: a[0..j) before it, a[j+1..n) not
+    if (m == j) return;
+    if (m < j) {
+      n = j;
+      continue;
+    }
+    size_t skip = j + 1;
+    if (equivalent > 0) {
+      // Copies of the pivot go next to it, so many identical photons cost no quadratic time.
+      const size_t same = PartitionEquivalent(a + skip, n - skip, pivot, order);
+      if (m < skip + same) return;
+      skip += same;
+    }
+    a += skip;
+    n -= skip;
+    m -= skip;
+  }
+  InsertionSort(a, n, order);
+}
 
 // Subtrees at least this large are built as separate tasks in KdTreeBuild::kParallel mode.
 constexpr size_t kParallelGrain = size_t(1) << 15;
 
+// The build decides, for each heap node, which source photon goes there and its split axis.
 struct BuildContext {
   const PhotonImpact* source;
-  PhotonImpact* out;
+  uint32_t* source_of_node;
+  uint8_t* axis_of_node;
   bool parallel;
 };
 
 void PlaceNode(const BuildContext& c, const KdKey& key, size_t node, uint8_t axis) {
-  c.out[node] = c.source[key.index];
-  c.out[node].kd_axis = axis;
+  c.source_of_node[node] = key.index;
+  c.axis_of_node[node] = axis;
 }
 
-// Builds the subtree rooted at heap index `node` from keys[0..n), whose bounds are b. Reorders the
-// keys.
+// Sorts two or three keys along `axis` (the small cases at the bottom of every tree, where the
+// general selection's overhead would dominate).
+void SortFew(KdKey* keys, size_t n, int axis, const PhotonImpact* source) {
+  switch (axis) {
+    case 0:
+      InsertionSort(keys, n, AxisOrder<0>{source});
+      break;
+    case 1:
+      InsertionSort(keys, n, AxisOrder<1>{source});
+      break;
+    default:
+      InsertionSort(keys, n, AxisOrder<2>{source});
+      break;
+  }
+}
+
+// Builds the subtree rooted at heap index `node` from keys[0..n), whose bounds are b (only
+// computed for n >= 4). Reorders the keys.
 void BuildSubtree(const BuildContext& c, KdKey* keys, size_t n, size_t node, const KeyBounds& b) {
-  if (n == 1) {
-    PlaceNode(c, keys[0], node, kKdLeaf);
+  if (n <= 3) {
+    // 1: a leaf; 2: a node and its left leaf; 3: a node and two leaves.
+    if (n == 1) {
+      PlaceNode(c, keys[0], node, kKdLeaf);
+      return;
+    }
+    const int axis = LargestAxis(BoundsOf(keys, n));
+    SortFew(keys, n, axis, c.source);
+    PlaceNode(c, keys[1], node, uint8_t(axis));
+    PlaceNode(c, keys[0], 2 * node + 1, kKdLeaf);
+    if (n == 3) PlaceNode(c, keys[2], 2 * node + 2, kKdLeaf);
     return;
   }
   const int axis = LargestAxis(b);
   const size_t left = LeftSubtreeSize(n);
   switch (axis) {
     case 0:
-      std::nth_element(keys, keys + left, keys + n, KeyLess<0>{c.source});
+      Select(keys, n, left, AxisOrder<0>{c.source});
       break;
     case 1:
-      std::nth_element(keys, keys + left, keys + n, KeyLess<1>{c.source});
+      Select(keys, n, left, AxisOrder<1>{c.source});
       break;
     default:
-      std::nth_element(keys, keys + left, keys + n, KeyLess<2>{c.source});
+      Select(keys, n, left, AxisOrder<2>{c.source});
       break;
   }
   PlaceNode(c, keys[left], node, uint8_t(axis));
   KdKey* right_keys = keys + left + 1;
   const size_t right = n - left - 1;
-  auto build_left = [&] { BuildSubtree(c, keys, left, 2 * node + 1, BoundsOf(keys, left)); };
+  auto bounds = [](const KdKey* k, size_t count) {
+    return count >= 4 ? BoundsOf(k, count) : KeyBounds{};
+  };
+  auto build_left = [&] { BuildSubtree(c, keys, left, 2 * node + 1, bounds(keys, left)); };
   auto build_right = [&] {
-    if (right > 0) BuildSubtree(c, right_keys, right, 2 * node + 2, BoundsOf(right_keys, right));
+    if (right > 0) BuildSubtree(c, right_keys, right, 2 * node + 2, bounds(right_keys, right));
   };
   if (c.parallel && right >= kParallelGrain) {
     tbb::parallel_invoke(build_left, build_right);
@@ -198,8 +351,50 @@ void MakeHeap(FoundPhoton* heap, size_t n) {
 
 }  // namespace
 
+KdTreeBuildScratch::~KdTreeBuildScratch() {
+  if (data_ != nullptr) ::munmap(data_, bytes_);
+}
+
+KdTreeBuildScratch::KdTreeBuildScratch(KdTreeBuildScratch&& other) noexcept
+    : data_(std::exchange(other.data_, nullptr)), bytes_(std::exchange(other.bytes_, 0)) {}
+
+KdTreeBuildScratch& KdTreeBuildScratch::operator=(KdTreeBuildScratch&& other) noexcept {
+  if (this != &other) {
+    if (data_ != nullptr) ::munmap(data_, bytes_);
+    data_ = std::exchange(other.data_, nullptr);
+    bytes_ = std::exchange(other.bytes_, 0);
+  }
+  return *this;
+}
+
+void* KdTreeBuildScratch::Reserve(size_t bytes) {
+  if (bytes <= bytes_) return data_;
+  if (data_ != nullptr) ::munmap(data_, bytes_);
+  data_ = nullptr;
+  bytes_ = 0;
+  // Huge pages need 2 MiB alignment: map one page more than needed and trim both ends.
+  constexpr size_t kHugePage = size_t(2) << 20;
+  const size_t size = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p =
+      ::mmap(nullptr, size + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) {
+    std::fprintf(stderr, "KdTreeBuildScratch: mmap of %zu bytes failed\n", size + kHugePage);
+    std::abort();
+  }
+  const uintptr_t start = reinterpret_cast<uintptr_t>(p);
+  const uintptr_t aligned = (start + kHugePage - 1) / kHugePage * kHugePage;
+  if (aligned > start) ::munmap(p, aligned - start);
+  if (aligned - start < kHugePage) {
+    ::munmap(reinterpret_cast<void*>(aligned + size), kHugePage - (aligned - start));
+  }
+  data_ = reinterpret_cast<void*>(aligned);
+  bytes_ = size;
+  ::madvise(data_, size, MADV_HUGEPAGE);  // a hint; without it the build is only slower
+  return data_;
+}
+
 void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
-                             KdTreeBuild mode) {
+                             KdTreeBuild mode, KdTreeBuildScratch* scratch) {
   const size_t n = photons->size();
   *header = PhotonMapHeader();
   header->count = n;
@@ -209,23 +404,42 @@ void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader
                  UINT32_MAX);
     std::abort();
   }
-  PhotonImpact* source = photons->data();
-  std::vector<KdKey> keys(n);
+  KdTreeBuildScratch own_scratch;
+  if (scratch == nullptr) scratch = &own_scratch;
+  // Scratch layout: source photons, keys, source index of each node, axis of each node.
+  static_assert(sizeof(PhotonImpact) % alignof(KdKey) == 0 && sizeof(KdKey) % 4 == 0);
+  uint8_t* memory = static_cast<uint8_t*>(
+      scratch->Reserve(n * (sizeof(PhotonImpact) + sizeof(KdKey) + sizeof(uint32_t) + 1)));
+  PhotonImpact* source = reinterpret_cast<PhotonImpact*>(memory);
+  KdKey* keys = reinterpret_cast<KdKey*>(source + n);
+  uint32_t* source_of_node = reinterpret_cast<uint32_t*>(keys + n);
+  uint8_t* axis_of_node = reinterpret_cast<uint8_t*>(source_of_node + n);
+
+  PhotonImpact* tree = photons->data();
+  std::memcpy(source, tree, n * sizeof(PhotonImpact));
   for (size_t i = 0; i < n; ++i) {
     source[i].kd_axis = 0;  // not part of a photon's identity
     keys[i] = {{OrderedBits(source[i].position[0]), OrderedBits(source[i].position[1]),
                 OrderedBits(source[i].position[2])},
                uint32_t(i)};
   }
-  const KeyBounds bounds = BoundsOf(keys.data(), n);
+  const KeyBounds bounds = BoundsOf(keys, n);
   for (int a = 0; a < 3; ++a) {
     header->bounds_lo[a] = FromOrderedBits(bounds.lo[a]);
     header->bounds_hi[a] = FromOrderedBits(bounds.hi[a]);
   }
-  std::vector<PhotonImpact> tree(n);
-  const BuildContext context{source, tree.data(), mode == KdTreeBuild::kParallel};
-  BuildSubtree(context, keys.data(), n, 0, bounds);
-  photons->swap(tree);
+  const BuildContext context{source, source_of_node, axis_of_node, mode == KdTreeBuild::kParallel};
+  BuildSubtree(context, keys, n, 0, bounds);
+
+  // One gather in heap order; the reads are random, so they are prefetched well ahead.
+  constexpr size_t kPrefetchDistance = 16;
+  for (size_t i = 0; i < n; ++i) {
+    if (i + kPrefetchDistance < n) {
+      __builtin_prefetch(source + source_of_node[i + kPrefetchDistance]);
+    }
+    tree[i] = source[source_of_node[i]];
+    tree[i].kd_axis = axis_of_node[i];
+  }
 }
 
 size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* radius2) const {

@@ -25,6 +25,29 @@ enum class KdTreeBuild : uint8_t {
   kParallel,  // large subtrees are built as TBB tasks in the caller's task arena
 };
 
+// Working memory of BuildLeftBalancedKdTree (two arrays of as many 24-byte entries as photons),
+// kept between builds by a caller that builds many maps: fresh memory costs a page fault per
+// 4 KiB on first touch, which on a virtual machine can take longer than the build itself. The
+// memory is mapped with a transparent-huge-page hint. Move-only; one build at a time.
+class KdTreeBuildScratch {
+ public:
+  KdTreeBuildScratch() = default;
+  ~KdTreeBuildScratch();
+  KdTreeBuildScratch(KdTreeBuildScratch&& other) noexcept;
+  KdTreeBuildScratch& operator=(KdTreeBuildScratch&& other) noexcept;
+  KdTreeBuildScratch(const KdTreeBuildScratch&) = delete;
+  KdTreeBuildScratch& operator=(const KdTreeBuildScratch&) = delete;
+
+  size_t bytes() const { return bytes_; }
+  // Returns at least `bytes` of memory, 64-byte aligned, valid until the next call or the
+  // destructor; its content is unspecified. Aborts when the system has no memory left.
+  void* Reserve(size_t bytes);
+
+ private:
+  void* data_ = nullptr;
+  size_t bytes_ = 0;
+};
+
 // Reorders *photons into a left-balanced kd-tree (heap order) and sets every kd_axis; fills
 // *header (count, bounds). Each node splits along the axis of largest extent of its subset's
 // bounds (ties: the lower axis). The result depends only on the multiset of photons (their bytes
@@ -33,8 +56,10 @@ enum class KdTreeBuild : uint8_t {
 // the same photons always give the same bytes.
 // REQUIRES: photons->size() < 2^32. Positions should be finite: a NaN photon still lands in a valid
 // place of the array but queries may miss photons near it (the map builder refuses them).
+// Uses *scratch when given (see KdTreeBuildScratch), otherwise memory of its own.
 void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
-                             KdTreeBuild mode = KdTreeBuild::kSerial);
+                             KdTreeBuild mode = KdTreeBuild::kSerial,
+                             KdTreeBuildScratch* scratch = nullptr);
 
 // What a density estimate asks for.
 struct PhotonQuery {
