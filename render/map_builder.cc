@@ -1,0 +1,252 @@
+#include "render/map_builder.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "render/photon_map.h"
+#include "schema/keys.h"
+
+namespace cellar {
+namespace {
+
+// Rooms in flight at once (being read, built or written): this bounds the memory of a run to
+// this many rooms' photons, plus the build's scratch (about twice a room's photons) per thread.
+constexpr size_t kRoomsInFlight = 2;
+
+// The largest photon count whose map record stays within the engine's record limit.
+constexpr uint64_t kMaxMapPhotons =
+    (kMaxRecordRawSize - sizeof(PhotonMapHeader)) / sizeof(PhotonImpact);
+
+struct RoomJob {
+  uint32_t room = 0;
+  std::vector<PhotonImpact> photons;
+  PhotonMapHeader header;
+};
+
+// Appends every impact of `room` to *out (cleared first), checking each block and each position.
+// REQUIRES: txn is a read transaction; the views it hands out are copied before it ends.
+Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     std::vector<PhotonImpact>* out) {
+  out->clear();
+  std::vector<MappedArray<PhotonImpact>> blocks;
+  std::deque<std::vector<PhotonImpact>> copies;  // of misaligned (small, inline) blocks
+  uint64_t total = 0;
+  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
+      txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
+        std::vector<PhotonImpact> fallback;
+        MappedArray<PhotonImpact> items;
+        CELLAR_RETURN_IF_ERROR(DecodeBlock(value, kImpactBlockFormat, where, &fallback, &items));
+        if (!fallback.empty()) {
+          copies.push_back(std::move(fallback));
+          const std::vector<PhotonImpact>& copy = copies.back();
+          MappedArray<PhotonImpact>::FromBytes(
+              ByteView(copy.data(), copy.size() * sizeof(PhotonImpact)), &items);
+        }
+        for (size_t i = 0; i < items.size(); ++i) {
+          const float* p = items[i].position;
+          if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+            return Status::Corruption(where + ": impact " + std::to_string(i) +
+                                      " has a non-finite position");
+          }
+        }
+        total += items.size();
+        if (total > kMaxMapPhotons) {
+          return Status::InvalidArgument(
+              "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
+              " impacts, the most one photon map record holds (at " + where + ")");
+        }
+        blocks.push_back(items);
+        return Status::OK();
+      }));
+  out->reserve(total);
+  for (const MappedArray<PhotonImpact>& b : blocks) out->insert(out->end(), b.begin(), b.end());
+  return Status::OK();
+}
+
+// What the pipeline's stages share. The I/O mutex keeps read transactions and Update() apart:
+// Update may grow the map, which LMDB allows only while this process has no transaction open.
+class MapBuildRun {
+ public:
+  MapBuildRun(BuildingDb& db, const MapBuildOptions& options, uint32_t room_count)
+      : db_(db),
+        options_(options),
+        room_count_(room_count),
+        start_(std::chrono::steady_clock::now()) {}
+
+  // Stage 1 (serial): the next room to build, with its impacts; nullptr when there is none left
+  // or the run failed.
+  RoomJob* ReadNext() {
+    if (stop_.load()) return nullptr;
+    std::lock_guard<std::mutex> lock(io_mutex_);
+    ReadTransaction txn;
+    Status s = db_.env().BeginRead(&txn);
+    if (!s.ok()) return Fail(next_room_, s);
+    const BuildingTables& t = db_.tables();
+    for (; next_room_ < room_count_; ++next_room_) {
+      const uint32_t room = next_room_;
+      if (!options_.rebuild) {
+        MappedBytes existing;
+        s = txn.Get(t.maps, RoomKey(room), &existing);
+        if (s.ok()) {
+          summary_.rooms_skipped++;
+          continue;
+        }
+        if (!s.IsNotFound()) return Fail(room, s);
+      }
+      RoomJob* job = TakeJob();
+      job->room = room;
+      s = GatherImpacts(txn, t, room, &job->photons);
+      if (!s.ok()) {
+        ReturnJob(job);
+        return Fail(room, s);
+      }
+      ++next_room_;
+      return job;
+    }
+    return nullptr;
+  }
+
+  // Stage 2 (parallel).
+  void Build(RoomJob* job) {
+    BuildLeftBalancedKdTree(&job->photons, &job->header, KdTreeBuild::kParallel, &scratch_.local());
+  }
+
+  // Stage 3 (serial, in room order).
+  void Write(RoomJob* job) {
+    struct Recycle {
+      MapBuildRun* run;
+      RoomJob* job;
+      ~Recycle() { run->ReturnJob(job); }
+    } recycle{this, job};
+    if (stop_.load()) return;  // a later room than the failed write: leave it for the next run
+    std::lock_guard<std::mutex> lock(io_mutex_);
+    const BuildingTables& t = db_.tables();
+    const RoomJob& j = *job;
+    Status s = db_.env().Update([&](WriteTransaction& txn) {
+      return WritePhotonMap(txn, t, j.room, j.header, j.photons.data());
+    });
+    if (!s.ok()) {
+      stop_.store(true);
+      Fail(j.room, s);
+      return;
+    }
+    summary_.rooms_built++;
+    summary_.photons += j.header.count;
+    summary_.bytes_written +=
+        kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
+    if (options_.progress) {
+      std::fprintf(stderr, "\rmaps: room %u of %u, %llu photons, %.1f s", j.room + 1, room_count_,
+                   static_cast<unsigned long long>(summary_.photons), Seconds());
+    }
+  }
+
+  Status Finish(MapBuildSummary* summary) {
+    summary_.seconds = Seconds();
+    if (options_.progress) {
+      std::fprintf(stderr, "\rmaps: %llu rooms built, %llu skipped, %llu photons, %.2f s\n",
+                   static_cast<unsigned long long>(summary_.rooms_built),
+                   static_cast<unsigned long long>(summary_.rooms_skipped),
+                   static_cast<unsigned long long>(summary_.photons), summary_.seconds);
+    }
+    if (summary != nullptr) *summary = summary_;
+    return error_;
+  }
+
+ private:
+  // Jobs are recycled rather than freed: their vectors keep their memory from room to room, so
+  // only the first rooms pay for fresh pages.
+  RoomJob* TakeJob() {
+    std::lock_guard<std::mutex> lock(pool_mutex_);
+    if (free_jobs_.empty()) {
+      jobs_.push_back(std::make_unique<RoomJob>());
+      return jobs_.back().get();
+    }
+    RoomJob* job = free_jobs_.back();
+    free_jobs_.pop_back();
+    return job;
+  }
+  void ReturnJob(RoomJob* job) {
+    std::lock_guard<std::mutex> lock(pool_mutex_);
+    free_jobs_.push_back(job);
+  }
+
+  // Records the error of the lowest room; returns nullptr for ReadNext's convenience.
+  RoomJob* Fail(uint32_t room, const Status& s) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (error_.ok() || room < error_room_) {
+      error_ = s;
+      error_room_ = room;
+    }
+    return nullptr;
+  }
+
+  double Seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+  BuildingDb& db_;
+  const MapBuildOptions options_;
+  const uint32_t room_count_;
+  const std::chrono::steady_clock::time_point start_;
+  std::mutex io_mutex_;
+  uint32_t next_room_ = 0;         // stage 1 only
+  MapBuildSummary summary_;        // changed by stages 1 and 3, only under io_mutex_
+  std::atomic<bool> stop_{false};  // a write failed
+  std::mutex error_mutex_;
+  Status error_;
+  uint32_t error_room_ = 0;
+  tbb::enumerable_thread_specific<KdTreeBuildScratch> scratch_;
+  std::mutex pool_mutex_;
+  std::vector<std::unique_ptr<RoomJob>> jobs_;  // owns every job
+  std::vector<RoomJob*> free_jobs_;
+};
+
+}  // namespace
+
+Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildSummary* summary) {
+  if (summary != nullptr) *summary = MapBuildSummary();
+  BuildingMeta meta;
+  {
+    ReadTransaction txn;
+    CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
+    Status s = ReadBuildingMeta(txn, db.tables(), &meta);
+    if (s.IsNotFound()) return Status::NotFound(db.path() + ": no building meta");
+    CELLAR_RETURN_IF_ERROR(s);
+  }
+  MapBuildRun run(db, options, meta.room_count);
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    // Read (serial) -> build (parallel) -> write (serial, in room order). At most
+    // kRoomsInFlight jobs exist; a job travels through the stages as a raw pointer owned by
+    // the run's pool.
+    auto read = [&](tbb::flow_control& fc) -> RoomJob* {
+      RoomJob* job = run.ReadNext();
+      if (job == nullptr) fc.stop();
+      return job;
+    };
+    auto build = [&](RoomJob* job) -> RoomJob* {
+      run.Build(job);
+      return job;
+    };
+    auto write = [&](RoomJob* job) { run.Write(job); };
+    tbb::parallel_pipeline(
+        kRoomsInFlight,
+        tbb::make_filter<void, RoomJob*>(tbb::filter_mode::serial_in_order, read) &
+            tbb::make_filter<RoomJob*, RoomJob*>(tbb::filter_mode::parallel, build) &
+            tbb::make_filter<RoomJob*, void>(tbb::filter_mode::serial_in_order, write));
+  });
+  return run.Finish(summary);
+}
+
+}  // namespace cellar

@@ -1,0 +1,265 @@
+// Tests of the `cellar maps` job on real building databases in temporary directories.
+#include "render/map_builder.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "render/photon_map.h"
+#include "schema/building_db.h"
+#include "schema/keys.h"
+#include "tests/engine/test_util.h"
+
+namespace cellar {
+namespace {
+
+std::vector<PhotonImpact> RandomImpacts(size_t n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 5.0f);
+  std::vector<PhotonImpact> out(n);
+  for (PhotonImpact& p : out) {
+    p.position[0] = u(rng);
+    p.position[1] = u(rng);
+    p.position[2] = (rng() % 3 == 0) ? 0.0f : u(rng);  // many on the floor, as in a real room
+    EncodeRgbe({u(rng), u(rng), u(rng)}, p.power);
+    p.theta = uint8_t(rng());
+    p.phi = uint8_t(rng());
+    p.kd_axis = kKdLeaf;
+    p.bounce = uint8_t(rng() % 4);
+    EncodeOctahedral({0, 0, 1}, p.normal);
+  }
+  return out;
+}
+
+// Photon bytes with kd_axis cleared, sorted: the multiset a map must hold.
+std::vector<std::string> Multiset(const PhotonImpact* p, size_t n) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < n; ++i) {
+    PhotonImpact c = p[i];
+    c.kd_axis = 0;
+    out.emplace_back(reinterpret_cast<const char*>(&c), sizeof(c));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// A database with `room_count` rooms in its meta and, for each room, the impact blocks given.
+class MapBuilder : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    BuildingOpenOptions options;
+    options.sync = SyncMode::kNone;
+    ASSERT_OK(BuildingDb::Create(dir_.Sub("db"), options, &db_));
+  }
+
+  void WriteBuilding(const std::vector<std::vector<std::vector<PhotonImpact>>>& rooms) {
+    impacts_.assign(rooms.size(), {});
+    ASSERT_OK(db_->env().Update([&](WriteTransaction& txn) -> Status {
+      BuildingMeta meta;
+      meta.room_count = uint32_t(rooms.size());
+      CELLAR_RETURN_IF_ERROR(WriteBuildingMeta(txn, db_->tables(), meta));
+      for (uint32_t room = 0; room < rooms.size(); ++room) {
+        for (uint64_t seq = 0; seq < rooms[room].size(); ++seq) {
+          const std::vector<PhotonImpact>& block = rooms[room][seq];
+          CELLAR_RETURN_IF_ERROR(
+              WriteImpactBlock(txn, db_->tables(), room, seq, block.data(), block.size()));
+        }
+      }
+      return Status::OK();
+    }));
+    for (uint32_t room = 0; room < rooms.size(); ++room) {
+      for (const auto& block : rooms[room]) {
+        impacts_[room].insert(impacts_[room].end(), block.begin(), block.end());
+      }
+    }
+  }
+
+  // The map of `room` as stored, copied out of the read transaction.
+  Status ReadMap(uint32_t room, PhotonMapHeader* header, std::vector<PhotonImpact>* nodes) {
+    ReadTransaction txn;
+    CELLAR_RETURN_IF_ERROR(db_->env().BeginRead(&txn));
+    std::vector<PhotonImpact> fallback;
+    PhotonMapView view;
+    CELLAR_RETURN_IF_ERROR(ReadPhotonMap(txn, db_->tables(), room, &fallback, &view));
+    *header = view.header;
+    nodes->assign(view.nodes.begin(), view.nodes.end());
+    return Status::OK();
+  }
+
+  bool HasMap(uint32_t room) {
+    PhotonMapHeader header;
+    std::vector<PhotonImpact> nodes;
+    return ReadMap(room, &header, &nodes).ok();
+  }
+
+  // Every room's map holds exactly its impacts, as the kd-tree BuildLeftBalancedKdTree makes.
+  void ExpectMapsMatchImpacts() {
+    for (uint32_t room = 0; room < impacts_.size(); ++room) {
+      SCOPED_TRACE("room " + std::to_string(room));
+      PhotonMapHeader header;
+      std::vector<PhotonImpact> nodes;
+      ASSERT_OK(ReadMap(room, &header, &nodes));
+      ASSERT_EQ(header.count, impacts_[room].size());
+      EXPECT_EQ(Multiset(nodes.data(), nodes.size()),
+                Multiset(impacts_[room].data(), impacts_[room].size()));
+      std::vector<PhotonImpact> expect = impacts_[room];
+      PhotonMapHeader expect_header;
+      BuildLeftBalancedKdTree(&expect, &expect_header);
+      EXPECT_EQ(std::memcmp(&header, &expect_header, sizeof(header)), 0);
+      EXPECT_EQ(std::memcmp(nodes.data(), expect.data(), nodes.size() * sizeof(PhotonImpact)), 0);
+    }
+  }
+
+  // Replaces the value of impacts key (room, seq) by the same bytes with one of them flipped.
+  void TamperImpactBlock(uint32_t room, uint64_t seq, size_t byte) {
+    const std::string key = RoomSeqKey(room, seq);
+    std::string value;
+    {
+      ReadTransaction txn;
+      ASSERT_OK(db_->env().BeginRead(&txn));
+      MappedBytes bytes;
+      ASSERT_OK(txn.Get(db_->tables().impacts, key, &bytes));
+      value = bytes.bytes().ToString();
+    }
+    ASSERT_LT(byte, value.size());
+    value[byte] = char(value[byte] ^ 0x10);
+    ASSERT_OK(db_->env().Update(
+        [&](WriteTransaction& txn) { return txn.Put(db_->tables().impacts, key, value); }));
+  }
+
+  TempDir dir_;
+  std::unique_ptr<BuildingDb> db_;
+  std::vector<std::vector<PhotonImpact>> impacts_;  // per room, in block order
+};
+
+TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
+  // Blocks of many sizes: tiny ones live inline in LMDB pages (misaligned, copied), large ones
+  // on overflow pages (read in place). Room 1 has no impacts at all.
+  WriteBuilding({
+      {RandomImpacts(7, 1), RandomImpacts(5000, 2), RandomImpacts(1, 3)},
+      {},
+      {RandomImpacts(60000, 4)},
+      {RandomImpacts(1, 5)},
+      {RandomImpacts(300, 6), RandomImpacts(300, 7), RandomImpacts(20000, 8), RandomImpacts(2, 9)},
+  });
+  MapBuildSummary summary;
+  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  EXPECT_EQ(summary.rooms_built, 5u);
+  EXPECT_EQ(summary.rooms_skipped, 0u);
+  EXPECT_EQ(summary.photons, 7u + 5000 + 1 + 60000 + 1 + 300 + 300 + 20000 + 2);
+  EXPECT_GT(summary.bytes_written, summary.photons * sizeof(PhotonImpact));
+  EXPECT_GT(summary.seconds, 0.0);
+  ExpectMapsMatchImpacts();
+  PhotonMapHeader header;
+  std::vector<PhotonImpact> nodes;
+  ASSERT_OK(ReadMap(1, &header, &nodes));
+  EXPECT_EQ(header.count, 0u);
+}
+
+TEST_F(MapBuilder, SecondRunSkipsRoomsThatHaveAMap) {
+  WriteBuilding({{RandomImpacts(100, 1)}, {RandomImpacts(200, 2)}, {RandomImpacts(300, 3)}});
+  MapBuildSummary summary;
+  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  EXPECT_EQ(summary.rooms_built, 3u);
+  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  EXPECT_EQ(summary.rooms_built, 0u);
+  EXPECT_EQ(summary.rooms_skipped, 3u);
+  EXPECT_EQ(summary.photons, 0u);
+  EXPECT_EQ(summary.bytes_written, 0u);
+
+  // A run killed after room 0: only the rooms without a map are built.
+  ASSERT_OK(db_->env().Update(
+      [&](WriteTransaction& txn) { return txn.Delete(db_->tables().maps, RoomKey(1)); }));
+  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  EXPECT_EQ(summary.rooms_built, 1u);
+  EXPECT_EQ(summary.rooms_skipped, 2u);
+  EXPECT_EQ(summary.photons, 200u);
+  ExpectMapsMatchImpacts();
+
+  MapBuildOptions rebuild;
+  rebuild.rebuild = true;
+  ASSERT_OK(BuildPhotonMaps(*db_, rebuild, &summary));
+  EXPECT_EQ(summary.rooms_built, 3u);
+  EXPECT_EQ(summary.rooms_skipped, 0u);
+  ExpectMapsMatchImpacts();
+}
+
+TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
+  std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
+  for (uint64_t r = 0; r < 6; ++r) rooms.push_back({RandomImpacts(40000 + 10000 * r, r)});
+  WriteBuilding(rooms);
+  std::vector<std::vector<PhotonImpact>> first;
+  for (int threads : {1, 2, 3}) {
+    MapBuildOptions options;
+    options.threads = threads;
+    options.rebuild = true;
+    ASSERT_OK(BuildPhotonMaps(*db_, options, nullptr));
+    for (uint32_t room = 0; room < rooms.size(); ++room) {
+      PhotonMapHeader header;
+      std::vector<PhotonImpact> nodes;
+      ASSERT_OK(ReadMap(room, &header, &nodes));
+      if (threads == 1) {
+        first.push_back(nodes);
+      } else {
+        ASSERT_EQ(nodes.size(), first[room].size());
+        EXPECT_EQ(std::memcmp(nodes.data(), first[room].data(), nodes.size() * 24), 0)
+            << "room " << room << " on " << threads << " threads";
+      }
+    }
+  }
+  ExpectMapsMatchImpacts();
+}
+
+TEST_F(MapBuilder, CorruptedImpactBlockFailsNamingTheKey) {
+  WriteBuilding({{RandomImpacts(1000, 1)},
+                 {RandomImpacts(1000, 2)},
+                 {RandomImpacts(1000, 3)},
+                 {RandomImpacts(1000, 4), RandomImpacts(5000, 5)},
+                 {RandomImpacts(1000, 6)}});
+  TamperImpactBlock(3, 1, 24 + 1000);  // a byte of the payload
+  MapBuildSummary summary;
+  const Status s = BuildPhotonMaps(*db_, MapBuildOptions(), &summary);
+  ASSERT_TRUE(s.IsCorruption()) << s.ToString();
+  EXPECT_NE(s.message().find("impacts key 00000003.00000000.00000001"), std::string::npos)
+      << s.ToString();
+  // Rooms before the damaged one are complete; the damaged one and those after it have no map.
+  EXPECT_EQ(summary.rooms_built, 3u);
+  EXPECT_TRUE(HasMap(0) && HasMap(1) && HasMap(2));
+  EXPECT_FALSE(HasMap(3));
+  EXPECT_FALSE(HasMap(4));
+}
+
+TEST_F(MapBuilder, CorruptedHeaderOfSmallBlockFails) {
+  WriteBuilding({{RandomImpacts(3, 1)}});
+  TamperImpactBlock(0, 0, 2);  // the record header's version
+  const Status s = BuildPhotonMaps(*db_, MapBuildOptions(), nullptr);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("impacts key 00000000.00000000.00000000"), std::string::npos)
+      << s.ToString();
+  EXPECT_FALSE(HasMap(0));
+}
+
+TEST_F(MapBuilder, NonFinitePositionIsCorruption) {
+  std::vector<PhotonImpact> block = RandomImpacts(10, 1);
+  block[4].position[1] = std::numeric_limits<float>::quiet_NaN();
+  WriteBuilding({{block}});
+  const Status s = BuildPhotonMaps(*db_, MapBuildOptions(), nullptr);
+  ASSERT_TRUE(s.IsCorruption()) << s.ToString();
+  EXPECT_NE(s.message().find("impacts key 00000000.00000000.00000000: impact 4"), std::string::npos)
+      << s.ToString();
+  EXPECT_FALSE(HasMap(0));
+}
+
+TEST_F(MapBuilder, MissingMetaIsNotFound) {
+  const Status s = BuildPhotonMaps(*db_, MapBuildOptions(), nullptr);
+  EXPECT_TRUE(s.IsNotFound()) << s.ToString();
+}
+
+}  // namespace
+}  // namespace cellar

@@ -1,0 +1,45 @@
+// The `cellar maps DB` job: turns every room's photon impacts into its photon map.
+//
+// For each room, the impact blocks (impacts table) are gathered from the memory map, organized as
+// a left-balanced kd-tree (render/photon_map.h) and stored as one record in the maps table. Each
+// room's map is committed in its own write transaction, so an interrupted run leaves complete maps
+// of some rooms and nothing of the others; the next run skips the rooms that have a map.
+//
+// Thread safety: BuildPhotonMaps uses the database's environment exclusively while it runs; the
+// caller must hold no transaction on it and run no other writer in this process.
+#pragma once
+
+#include <cstdint>
+
+#include "engine/status.h"
+#include "schema/building_db.h"
+
+namespace cellar {
+
+struct MapBuildOptions {
+  int threads = 0;        // 0 = all cores
+  bool progress = false;  // a progress line on stderr
+  bool rebuild = false;   // rebuild rooms that already have a map
+};
+
+struct MapBuildSummary {
+  uint64_t rooms_built = 0;
+  uint64_t rooms_skipped = 0;  // had a map already (and !rebuild)
+  uint64_t photons = 0;        // in the maps built by this run
+  double seconds = 0;          // wall time of the run
+  uint64_t bytes_written = 0;  // framed map records stored by this run
+};
+
+// Builds the photon map of every room 0..room_count-1 (room_count from the building meta stored in
+// the database). A room without impacts gets a map of 0 photons. Rooms are read, built in parallel
+// on options.threads threads and written in room order; at most a few rooms' photons are in memory
+// at once. Reads and writes never overlap, as Environment::Update requires.
+//
+// Errors: a damaged impact block gives a Corruption naming the table and key ("impacts key
+// 00000003.00000000.00000001: ..."), as does an impact with a non-finite position; a room with more
+// impacts than one record can hold gives InvalidArgument. Maps committed before the error stay
+// (each one whole); no map is written for the failing room or after it. *summary (when not null)
+// is filled in either case with what was done.
+Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildSummary* summary);
+
+}  // namespace cellar
