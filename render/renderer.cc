@@ -575,9 +575,14 @@ class RenderRun {
       generated_ += from_camera;
       ++summary_->batches;
       if (opt_.progress) {
-        std::fprintf(stderr, "\rrender: visit %llu, room %u: %zu rays; %llu of %llu samples",
-                     (unsigned long long)summary_->room_visits, id, items,
-                     (unsigned long long)generated_, (unsigned long long)total_samples_);
+        uint64_t waiting = 0;
+        for (const auto& [r, n] : queued_) waiting += n;
+        std::fprintf(stderr,
+                     "\rrender: visit %llu (room %u, %zu lights): %zu rays traced; camera samples "
+                     "%llu of %llu; %llu rays waiting in %zu rooms   ",
+                     (unsigned long long)summary_->room_visits, id, lr.lights.size(), items,
+                     (unsigned long long)generated_, (unsigned long long)total_samples_,
+                     (unsigned long long)waiting, queued_.size());
       }
       if (Work(id) == 0) break;
     }

@@ -18,8 +18,12 @@
 #include <string>
 #include <vector>
 
+#include "accel/room_accel.h"
+#include "modeler/generate.h"
+#include "render/map_builder.h"
 #include "render/photon_map.h"
 #include "render/png_image.h"
+#include "tracer/trace.h"
 
 namespace cellar {
 namespace {
@@ -286,17 +290,40 @@ Vec3d CameraDirection(const RenderOptions& o, double sx, double sy) {
   return {f.x + nx * r.x + ny * u.x, f.y + nx * r.y + ny * u.y, f.z + nx * r.z + ny * u.z};
 }
 
-// --- Tests
-// -----------------------------------------------------------------------------------------
+// A generated building (modeler/generate.h), reopened so that its meta is loaded.
+std::unique_ptr<BuildingDb> MakePreset(const std::string& dir, const std::string& preset) {
+  std::unique_ptr<BuildingDb> db = CreateDb(dir);
+  GenerateOptions g;
+  g.preset = preset;
+  Status s = Generate(g, db.get());
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  db.reset();
+  s = BuildingDb::Open(dir, BuildingOpenOptions{.sync = SyncMode::kNone}, &db);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return db;
+}
 
-// A camera in the box looking at the wall y = 4: the radiance of a pixel is the direct radiance
-// albedo / pi * I cos(theta) / d^2 averaged over the pixel's footprint on the wall. The reference
-// averages the analytic value over a 16 x 16 grid of the footprint; the tolerance is the spread of
-// the analytic value over the footprint (the renderer's 64 jittered samples can fall anywhere in
-// it) plus 0.1% for float arithmetic.
+// Traces the building's photons and builds its photon maps.
+void TraceAndMap(BuildingDb& db, uint32_t photons_per_light) {
+  TraceOptions t;
+  t.photons_per_light = photons_per_light;
+  t.seed = 11;
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(db, t, &ts));
+  MapBuildSummary ms;
+  ASSERT_OK(BuildPhotonMaps(db, MapBuildOptions(), &ms));
+}
+
+// --- Tests ---------------------------------------------------------------------------------------
+
+// A camera in the `box` preset (the same room as MakeBox) looking at the wall y = 4: the radiance
+// of a pixel is the direct radiance albedo / pi * I cos(theta) / d^2 averaged over the pixel's
+// footprint on the wall. The reference averages the analytic value over a 16 x 16 grid of the
+// footprint; the tolerance is the spread of the analytic value over the footprint (the renderer's
+// 64 jittered samples can fall anywhere in it) plus 0.1% for float arithmetic.
 TEST(Renderer, BoxDirectLightMatchesAnalyticRadiance) {
   TempDir dir;
-  auto db = MakeBox(dir.Sub("box"));
+  auto db = MakePreset(dir.Sub("box"), "box");
   RenderOptions o;
   o.camera.room = 0;
   o.camera.eye = {2, 0.5, 1.5};
@@ -584,6 +611,172 @@ TEST(Renderer, MirrorReflectsAndCountsTowardsDepth) {
   o.max_depth = 0;
   ASSERT_OK(RenderImage(*db, o, &image, nullptr));
   EXPECT_EQ(image.rgb[centre], 0.0f);
+}
+
+// The part of an image that the portal cannot change: pixels whose hit point (pixel centre, in
+// the merged room) lies farther than `margin` from the plane of the door's portal. Near that
+// plane the two buildings' photon maps differ on purpose: the merged room's map holds the photons
+// of both halves, so an estimate near the wall x = 4 also gathers photons from the other side of
+// the wall (through it, on the floor and ceiling) and through the door, while each room of the
+// two-room building sees only its own photons (the paper's boundary effect, Section 8).
+// *footprint receives each usable pixel's area on the surface it sees (m^2), for the noise bound.
+void PixelsAwayFromPortal(BuildingDb& two, BuildingDb& merged, const RenderOptions& o,
+                          double margin, std::vector<bool>* usable,
+                          std::vector<double>* footprint) {
+  Room r0, m;
+  {
+    ReadTransaction txn;
+    ASSERT_OK(two.env().BeginRead(&txn));
+    ASSERT_OK(ReadRoom(txn, two.tables(), 0, &r0));
+    ReadTransaction txn2;
+    ASSERT_OK(merged.env().BeginRead(&txn2));
+    ASSERT_OK(ReadRoom(txn2, merged.tables(), 0, &m));
+  }
+  ASSERT_FALSE(r0.portals.empty());
+  // The portal's plane, in world coordinates.
+  const Triangle& pt = r0.triangles[r0.portals[0].first_triangle];
+  const Vec3f v0 = r0.vertices[pt.v[0]], v1 = r0.vertices[pt.v[1]], v2 = r0.vertices[pt.v[2]];
+  const Vec3f n = Normalize(Cross(v1 - v0, v2 - v0));
+  const Vec3d p0 = r0.origin + Vec3d(v0);
+
+  std::unique_ptr<RayDevice> device;
+  ASSERT_OK(RayDevice::Create(&device));
+  std::unique_ptr<RoomAccel> accel;
+  ASSERT_OK(EmbreeRoomAccel::Build(*device, m, &accel));
+  const double t = std::tan(o.camera.vertical_fov_degrees * kPi / 360.0);
+  const double pixel_size = 2 * t / o.height;  // on the image plane at distance 1, square pixels
+  usable->assign(size_t(o.width) * o.height, false);
+  footprint->assign(size_t(o.width) * o.height, 0.0);
+  const Vec3f eye = (o.camera.eye - m.origin).ToFloat();
+  for (int y = 0; y < o.height; ++y) {
+    for (int x = 0; x < o.width; ++x) {
+      const Vec3d dd = CameraDirection(o, x + 0.5, y + 0.5);
+      const double len = std::sqrt(dd.x * dd.x + dd.y * dd.y + dd.z * dd.z);
+      const Vec3f d = Vec3d(dd.x / len, dd.y / len, dd.z / len).ToFloat();
+      const std::optional<RayHit> hit = accel->Intersect(eye, d, 0, INFINITY);
+      if (!hit) continue;
+      const Vec3d p = m.origin + Vec3d(eye + d * hit->t);
+      const double dist = std::abs((p.x - p0.x) * n.x + (p.y - p0.y) * n.y + (p.z - p0.z) * n.z);
+      if (dist < margin) continue;
+      const size_t i = size_t(y) * o.width + x;
+      (*usable)[i] = true;
+      // Solid angle of the pixel, pixel_size^2 cos^3(off-axis angle), times t^2 / cos(incidence).
+      const double cos_axis = 1 / len;
+      const double cos_in = std::max(0.05, double(std::abs(Dot(hit->normal, d))));
+      (*footprint)[i] = pixel_size * pixel_size * cos_axis * cos_axis * cos_axis * double(hit->t) *
+                        hit->t / cos_in;
+    }
+  }
+}
+
+// Portal transparency on the generated buildings: two-rooms (two rooms joined by a door portal)
+// against two-rooms-merged (the same triangles as one room), traced with the same settings and
+// mapped, rendered from their identical "default" view, which looks from room 0 through the door
+// into room 1.
+TEST(Renderer, TwoRoomsRenderLikeTheMergedRoom) {
+  TempDir dir;
+  auto two = MakePreset(dir.Sub("two"), "two-rooms");
+  auto one = MakePreset(dir.Sub("one"), "two-rooms-merged");
+  TraceAndMap(*two, 100000);
+  TraceAndMap(*one, 100000);
+  RenderOptions o;
+  ASSERT_OK(CameraFromView(*two, "default", &o.camera));
+  CameraSpec merged_camera;
+  ASSERT_OK(CameraFromView(*one, "default", &merged_camera));
+  ASSERT_EQ(o.camera.room, merged_camera.room);
+  ASSERT_TRUE(o.camera.eye == merged_camera.eye && o.camera.target == merged_camera.target);
+  o.width = 160;
+  o.height = 120;
+  o.spp = 4;
+
+  // Direct light only: the same up to float rounding (see PortalIsTransparentForDirectLight).
+  o.indirect = false;
+  Image direct_two, direct_one;
+  RenderSummary s_two, s_one;
+  ASSERT_OK(RenderImage(*two, o, &direct_two, &s_two));
+  ASSERT_OK(RenderImage(*one, o, &direct_one, &s_one));
+  EXPECT_GE(s_two.room_visits, 2u);
+  EXPECT_GT(s_two.rays_through_portals, 0u);
+  EXPECT_EQ(s_one.rays_through_portals, 0u);
+  int differing = 0;
+  for (size_t i = 0; i < direct_two.rgb.size(); ++i) {
+    const float a = direct_two.rgb[i], b = direct_one.rgb[i];
+    differing += std::abs(a - b) > 1e-3f * std::max(a, b) + 1e-6f;
+  }
+  EXPECT_LE(differing, 6) << "of " << direct_two.rgb.size() << " values";
+
+  // Indirect only and everything: compared over blocks of 8 x 8 pixels away from the portal.
+  o.direct = false;
+  o.indirect = true;
+  Image indirect_two, indirect_one, full_two, full_one;
+  ASSERT_OK(RenderImage(*two, o, &indirect_two, nullptr));
+  ASSERT_OK(RenderImage(*one, o, &indirect_one, nullptr));
+  o.direct = true;
+  ASSERT_OK(RenderImage(*two, o, &full_two, &s_two));
+  ASSERT_OK(RenderImage(*one, o, &full_one, &s_one));
+  EXPECT_EQ(RayRecords(*two), 0u);
+
+  std::vector<bool> usable;
+  std::vector<double> footprint;
+  PixelsAwayFromPortal(*two, *one, o, 2 * o.max_radius, &usable, &footprint);
+  // The tolerance. One radiance estimate sums the k nearest photons; their count in a disc of
+  // area pi r^2 is Poisson, so one estimate has a relative standard error of about 1 / sqrt(k).
+  // The two buildings' maps are traced with the same seed, but assume the worst, independent
+  // photons: the difference of two estimates then has a relative standard deviation
+  // sqrt(2) / sqrt(k). A block averages estimates whose discs overlap: only discs that are about
+  // 2 r apart use disjoint photons, so a block whose footprint covers area A on the surfaces holds
+  // about n = max(1, A / (pi r^2)) independent estimates (r <= max_radius, so using max_radius
+  // undercounts them: conservative). Blocks must agree within 4 standard deviations of their
+  // indirect part, sqrt(2) / sqrt(k n); their direct part agrees to float rounding (0.1% allowed).
+  // Photons absorbed by the zero-thickness wall or split by it are excluded by the margin above.
+  constexpr int kBlock = 8;
+  int compared = 0, failed = 0;
+  double worst = 0;
+  double sum_two = 0, sum_one = 0, area = 0, sum_indirect = 0;
+  for (int by = 0; by + kBlock <= o.height; by += kBlock) {
+    for (int bx = 0; bx + kBlock <= o.width; bx += kBlock) {
+      bool all_usable = true;
+      double a = 0, b = 0, indirect = 0, direct = 0, block_area = 0;
+      for (int y = by; y < by + kBlock; ++y) {
+        for (int x = bx; x < bx + kBlock; ++x) {
+          const size_t i = size_t(y) * o.width + x;
+          all_usable &= bool(usable[i]);
+          block_area += footprint[i];
+          for (int k = 0; k < 3; ++k) {
+            a += full_two.rgb[3 * i + k];
+            b += full_one.rgb[3 * i + k];
+            indirect += 0.5 * (indirect_two.rgb[3 * i + k] + indirect_one.rgb[3 * i + k]);
+            direct += direct_one.rgb[3 * i + k];
+          }
+        }
+      }
+      if (!all_usable) continue;
+      const double independent = std::max(1.0, block_area / (kPi * o.max_radius * o.max_radius));
+      const double tolerance =
+          4 * std::sqrt(2.0 / (o.k_nearest * independent)) * indirect + 1e-3 * direct + 1e-6;
+      ++compared;
+      worst = std::max(worst, std::abs(a - b) / tolerance);
+      if (std::abs(a - b) > tolerance) {
+        ++failed;
+        ADD_FAILURE() << "block at " << bx << "," << by << ": " << a << " vs " << b
+                      << " (tolerance " << tolerance << ", indirect " << indirect << ")";
+      }
+      sum_two += a;
+      sum_one += b;
+      sum_indirect += indirect;
+      area += block_area;
+    }
+  }
+  EXPECT_GT(compared, 40);
+  EXPECT_EQ(failed, 0);
+  // The mean over every compared block: the same bound with all their footprints together.
+  const double independent = std::max(1.0, area / (kPi * o.max_radius * o.max_radius));
+  EXPECT_NEAR(sum_two, sum_one,
+              4 * std::sqrt(2.0 / (o.k_nearest * independent)) * sum_indirect + 1e-3 * sum_one);
+  std::printf(
+      "portal transparency: %d blocks compared, worst |difference| / tolerance %.3f, "
+      "image means %.5g vs %.5g\n",
+      compared, worst, sum_two, sum_one);
 }
 
 TEST(Renderer, WritesPngThatLibpngReadsBack) {
