@@ -213,10 +213,14 @@ void RoomBuilder::AddFrustum(const Frame& f, Vec3d p0, Vec3d p1, double r0, doub
   for (int i = 0; i < segments; ++i) {
     const Vec3d b0 = ring(p0, r0, i), b1 = ring(p0, r0, i + 1);
     const Vec3d t0 = ring(p1, r1, i), t1 = ring(p1, r1, i + 1);
-    if (r0 > 0) AddTriangle(b0, b1, t1, material);
-    if (r1 > 0) AddTriangle(b0, t1, t0, material);
-    if (r0 == 0) AddTriangle(c0, t1, t0, material);
-    if (r1 == 0) AddTriangle(b0, b1, c1, material);
+    if (r0 > 0 && r1 > 0) {
+      AddTriangle(b0, b1, t1, material);
+      AddTriangle(b0, t1, t0, material);
+    } else if (r0 > 0) {
+      AddTriangle(b0, b1, c1, material);  // a cone with its apex at p1
+    } else {
+      AddTriangle(c0, t1, t0, material);  // a cone with its apex at p0
+    }
     if (r0 > 0) AddTriangle(c0, b1, b0, material);
     if (r1 > 0) AddTriangle(c1, t0, t1, material);
   }

@@ -103,8 +103,9 @@ class RoomBuilder {
   // A capped cylinder along local z from base_centre up `height`: 4 * segments triangles.
   void AddCylinder(const Frame& frame, Vec3d base_centre, double radius, double height,
                    int segments, uint16_t material);
-  // A capped truncated cone from p0 (radius r0) to p1 (radius r1) along any axis:
-  // 2 * segments side triangles plus segments per cap of nonzero radius.
+  // A capped truncated cone from p0 (radius r0) to p1 (radius r1) along any axis: 2 * segments
+  // side triangles (segments for a cone, one radius 0) plus segments per cap of nonzero radius.
+  // REQUIRES: p0 != p1, r0 > 0 or r1 > 0.
   void AddFrustum(const Frame& frame, Vec3d p0, Vec3d p1, double r0, double r1, int segments,
                   uint16_t material);
   // An ellipsoid with semi-axes `radii` along the frame's axes: 2 * slices * (rings - 1)

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <tuple>
 
 namespace cellar::testing {
@@ -123,6 +124,19 @@ bool SameTriangle(const WorldTriangle& a, const WorldTriangle& b, double toleran
     }
   }
   return true;
+}
+
+int UnmatchedEdges(const Room& r, const std::vector<uint32_t>& triangles) {
+  std::map<std::pair<uint32_t, uint32_t>, int> edges;
+  for (uint32_t t : triangles) {
+    for (int i = 0; i < 3; ++i) ++edges[{r.triangles[t].v[i], r.triangles[t].v[(i + 1) % 3]}];
+  }
+  int unmatched = 0;
+  for (const auto& [e, n] : edges) {
+    auto twin = edges.find({e.second, e.first});
+    unmatched += n != 1 || twin == edges.end() || twin->second != 1;
+  }
+  return unmatched;
 }
 
 void RoomBounds(const Room& r, Vec3d* lo, Vec3d* hi) {

@@ -48,6 +48,11 @@ WorldTriangle CanonicalTriangle(const Room& r, uint32_t t, bool keep_winding);
 // True when a and b have the same vertices within `tolerance` (metres) per coordinate.
 bool SameTriangle(const WorldTriangle& a, const WorldTriangle& b, double tolerance);
 
+// Directed edges of `triangles` (indices into r.triangles) without exactly one twin running the
+// other way: zero for a closed, consistently wound surface whose triangles share their vertices
+// (a T-junction or a duplicated vertex leaves edges without twins).
+int UnmatchedEdges(const Room& r, const std::vector<uint32_t>& triangles);
+
 // The box [lo, hi] spanned by a room's vertices, in world coordinates.
 void RoomBounds(const Room& r, Vec3d* lo, Vec3d* hi);
 

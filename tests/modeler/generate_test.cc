@@ -523,6 +523,28 @@ TEST(Modeler, WallsFaceIntoTheirRoom) {
   }
 }
 
+// The six walls and the portals of every room form one closed surface whose triangles share
+// their vertices: no gap, no T-junction for a photon to slip through.
+TEST(Modeler, ShellsAreWatertight) {
+  for (const char* preset : {"box", "two-rooms", "lshape"}) {
+    SCOPED_TRACE(preset);
+    TempDir dir;
+    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 1, 3));
+    ASSERT_NE(db, nullptr);
+    for (const Room& r : ReadRooms(*db)) {
+      Vec3d lo, hi;
+      RoomBounds(r, &lo, &hi);
+      std::vector<uint32_t> shell;
+      for (uint32_t t = 0; t < r.triangles.size(); ++t) {
+        if (r.triangle_material[t] == kPortalMaterial || ShellFaceOf(r, t, lo, hi) >= 0) {
+          shell.push_back(t);
+        }
+      }
+      EXPECT_EQ(testing::UnmatchedEdges(r, shell), 0) << r.name;
+    }
+  }
+}
+
 // Furniture (everything off the room's six walls) stays inside the room, off the walls, and out
 // of a slab around every portal: portals stay unobstructed.
 TEST(Modeler, FurnitureStaysInsideAndClearOfPortals) {
