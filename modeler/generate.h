@@ -43,7 +43,9 @@ const std::vector<std::string>& PresetNames();
 // with more than 100 floors: InvalidArgument. Writes room by room, one env().Update() transaction
 // per room, never holding the whole building in memory; then writes BuildingMeta (every count,
 // the generator name, generator_params as a JSON object, seed, bounds, room bytes before and
-// after LZ4) and a View named "default". The same options give the same bytes.
+// after LZ4) and a View named "default". The same options give the same bytes. On failure the
+// rooms already written stay, without meta: BuildingDb::Open refuses such a database, and the
+// caller should remove it.
 Status Generate(const GenerateOptions& options, BuildingDb* db,
                 const GenerateProgress& progress = {});
 
