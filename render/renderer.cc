@@ -161,6 +161,26 @@ ShadingLight PlaceLight(const Light& l, Vec3f offset) {
   return s;
 }
 
+// DecodeRgbe as a table lookup: mantissa times rgbe_scale[exponent]. The estimate decodes k
+// photons per camera hit, and std::ldexp per photon showed in profiles.
+class RgbeScale {
+ public:
+  static const RgbeScale& Get() {
+    static const RgbeScale table;
+    return table;
+  }
+  float operator[](uint8_t exponent) const { return scale_[exponent]; }
+
+ private:
+  RgbeScale() {
+    for (int e = 0; e < 256; ++e) {
+      const uint8_t probe[4] = {1, 0, 0, uint8_t(e)};
+      scale_[e] = DecodeRgbe(probe).x;  // the schema's decoder defines the values
+    }
+  }
+  float scale_[256];
+};
+
 // Traces the rays of one batch in one room. Const after construction; one instance is shared by
 // every thread of the batch, each with its own ThreadScratch.
 class BatchTracer {
@@ -300,7 +320,10 @@ class BatchTracer {
       if (found > 0 && radius2 > 0) {
         Vec3f flux{0, 0, 0};
         const PhotonImpact* nodes = r_.photons.nodes();
-        for (size_t i = 0; i < found; ++i) flux += DecodeRgbe(nodes[s->found[i].index].power);
+        for (size_t i = 0; i < found; ++i) {
+          const uint8_t* rgbe = nodes[s->found[i].index].power;
+          flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
+        }
         sums_->Add(pixel, brdf_w * flux / (kPi * radius2));
       }
     }
@@ -347,6 +370,7 @@ class BatchTracer {
   const RenderOptions& opt_;
   const CameraFrame& cam_;
   PixelSums* sums_;
+  const RgbeScale& rgbe_scale_ = RgbeScale::Get();
 };
 
 Status CheckOptions(const RenderOptions& o) {
@@ -459,9 +483,11 @@ class RenderRun {
   bool PickRoom(uint32_t* room) const {
     uint64_t best = Work(opt_.camera.room);
     *room = opt_.camera.room;
-    for (const auto& [r, n] : queued_) {
-      if (n > best || (n == best && n > 0 && r < *room)) {
-        best = n;
+    for (const auto& entry : queued_) {
+      const uint32_t r = entry.first;
+      const uint64_t w = Work(r);
+      if (w > best || (w == best && w > 0 && r < *room)) {
+        best = w;
         *room = r;
       }
     }

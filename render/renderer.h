@@ -17,10 +17,13 @@
 // rays). Mirrors reflect the ray in place; portals hand it to the neighbour. Both count towards
 // RenderOptions::max_depth.
 //
-// Determinism: every random number is a counter-based hash of (seed, pixel, sample, depth) (after
-// a portal, of the ray itself, which is a pure function of those), and pixel sums are accumulated
-// in 64-bit fixed point, whose addition is associative. The image is therefore bit-for-bit the
-// same for any thread count, batch size or room order.
+// Determinism: every random number is a counter-based hash. The pixel jitter hashes (seed, pixel,
+// sample); a rect light's sample point hashes (seed, pixel, the bits of the arriving ray's
+// direction, light id). The direction is a pure function of (seed, pixel, sample, mirror
+// bounces), and a portal crossing copies it unchanged, so a path draws the same numbers whether
+// or not it crossed a portal (QueuedRay carries no sample number to hash instead). Pixel sums are
+// accumulated in 64-bit fixed point, whose addition is associative. The image is therefore
+// bit-for-bit the same for any thread count, batch size or room order.
 //
 // Thread safety: one RenderImage per database at a time (it owns the `rays` table while it runs).
 // It must not run beside a tracer on the same database.
