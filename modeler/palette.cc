@@ -17,11 +17,11 @@ uint16_t Diffuse(RoomBuilder& b, const char* name, float r, float g, float bl) {
 
 Palette Palette::AddTo(RoomBuilder& b) {
   Palette p;
-  p.wall_paint = Diffuse(b, "white paint", 0.72f, 0.71f, 0.68f);
-  p.ceiling_paint = Diffuse(b, "ceiling paint", 0.78f, 0.78f, 0.76f);
-  p.wood_floor = Diffuse(b, "oak floor", 0.42f, 0.32f, 0.22f);
-  p.carpet = Diffuse(b, "grey carpet", 0.30f, 0.32f, 0.35f);
-  p.tiles = Diffuse(b, "stone tiles", 0.45f, 0.44f, 0.41f);
+  p.wall_paint = Diffuse(b, "white paint", 0.88f, 0.87f, 0.84f);
+  p.ceiling_paint = Diffuse(b, "ceiling paint", 0.90f, 0.90f, 0.88f);
+  p.wood_floor = Diffuse(b, "oak floor", 0.55f, 0.42f, 0.30f);
+  p.carpet = Diffuse(b, "grey carpet", 0.40f, 0.42f, 0.45f);
+  p.tiles = Diffuse(b, "stone tiles", 0.60f, 0.58f, 0.55f);
   p.wood = Diffuse(b, "walnut", 0.52f, 0.38f, 0.24f);
   p.dark_wood = Diffuse(b, "dark wood", 0.30f, 0.20f, 0.12f);
   p.light_wood = Diffuse(b, "birch", 0.66f, 0.56f, 0.40f);
