@@ -201,7 +201,7 @@ size_t ChoosePivot(const KdKey* a, size_t n, size_t m, const AxisOrder<A>& order
 // it in a[0..m) and every other in a[m+1..n).
 template <int A>
 void Select(KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
-  constexpr size_t kSortBelow = 16;
+  constexpr size_t kSortBelow = 8;
   while (n > kSortBelow) {
     const size_t p = ChoosePivot(a, n, m, order);
     std::swap(a[p], a[n - 1]);
@@ -496,6 +496,11 @@ size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* r
       const float d = qp[axis] - p.position[axis];
       const float plane_d2 = d * d;
       const size_t left = 2 * node + 1;
+      // The four grandchildren are contiguous (96 bytes): fetch them while this level is decided.
+      if (2 * left + 4 < count) {
+        __builtin_prefetch(nodes_ + 2 * left + 1);
+        __builtin_prefetch(nodes_ + 2 * left + 4);
+      }
       const size_t near_child = d < 0 ? left : left + 1;
       const size_t far_child = d < 0 ? left + 1 : left;
       if (far_child < count && plane_d2 <= r2) stack[top++] = {uint32_t(far_child), plane_d2};

@@ -195,7 +195,7 @@ TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
   for (uint64_t r = 0; r < 6; ++r) rooms.push_back({RandomImpacts(40000 + 10000 * r, r)});
   WriteBuilding(rooms);
   std::vector<std::vector<PhotonImpact>> first;
-  for (int threads : {1, 2, 3}) {
+  for (int threads : {1, 2, 0}) {
     MapBuildOptions options;
     options.threads = threads;
     options.rebuild = true;
