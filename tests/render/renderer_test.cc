@@ -510,13 +510,12 @@ TEST(Renderer, PortalIsTransparentForDirectLight) {
   EXPECT_NEAR(sum_a, sum_b, 1e-4 * sum_b);
 }
 
-// Indirect light: photons laid on a regular grid on the box floor with flux density E (W/m^2)
-// give a floor radiance albedo / pi * E. Direct-light photons (bounce 0) and photons on the
-// floor's underside (normal -z) carry large powers and must be left out of the estimate.
-TEST(Renderer, IndirectEstimateMatchesPhotonFluxDensity) {
-  TempDir dir;
-  auto db = MakeBox(dir.Sub("box"));
-  const int n = 200;  // 200 x 200 photons on the 4 x 4 m floor: 2500 per m^2
+// Photons laid on a regular 200 x 200 grid on the floor z = 0 of a 4 x 4 m room (room-local),
+// bounce 1, facing up, and stored as the room's photon map. Direct-light photons (bounce 0) and
+// photons on the floor's underside (normal -z) with large powers are mixed in: the estimate must
+// leave them out. Returns the flux density of the counted photons (W/m^2), after RGBE rounding.
+double WriteLatticeFloorMap(BuildingDb& db, uint32_t room) {
+  const int n = 200;  // 2500 photons per m^2
   const float photon_power = 0.004f;
   std::vector<PhotonImpact> photons;
   for (int j = 0; j < n; ++j) {
@@ -543,10 +542,25 @@ TEST(Renderer, IndirectEstimateMatchesPhotonFluxDensity) {
   }
   PhotonMapHeader header;
   BuildLeftBalancedKdTree(&photons, &header);
-  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
-    return WritePhotonMap(txn, db->tables(), 0, header, photons.data());
+  EXPECT_OK(db.env().Update([&](WriteTransaction& txn) {
+    return WritePhotonMap(txn, db.tables(), room, header, photons.data());
   }));
+  uint8_t rgbe[4];
+  EncodeRgbe({photon_power, photon_power, photon_power}, rgbe);
+  return DecodeRgbe(rgbe).x * n * n / 16.0;
+}
 
+// On a regular lattice the disc holding the k nearest photons is off by about one ring of
+// photons: 2 pi r / h photons out of k, ~2 sqrt(pi / k) = 35% at worst for k = 100, but averaged
+// over the disc centres of a pixel's samples the error is a few percent.
+constexpr double kLatticeTolerance = 0.08;
+
+// Indirect light: the lattice's flux density E on the box floor gives a floor radiance
+// albedo / pi * E (Jensen's estimate with f_r = albedo / pi).
+TEST(Renderer, IndirectEstimateMatchesPhotonFluxDensity) {
+  TempDir dir;
+  auto db = MakeBox(dir.Sub("box"));
+  const double flux_density = WriteLatticeFloorMap(*db, 0);
   RenderOptions o;
   o.camera.eye = {2, 2, 2.5};
   o.camera.target = {2, 2, 0};
@@ -562,16 +576,34 @@ TEST(Renderer, IndirectEstimateMatchesPhotonFluxDensity) {
   RenderSummary summary;
   ASSERT_OK(RenderImage(*db, o, &image, &summary));
   EXPECT_EQ(summary.shadow_rays, 0u);
-  uint8_t rgbe[4];
-  EncodeRgbe({photon_power, photon_power, photon_power}, rgbe);
-  const float stored = DecodeRgbe(rgbe).x;  // the power after RGBE rounding
-  const double flux_density = stored * n * n / 16.0;
   const double expected = 0.5 / kPi * flux_density;
-  // On a regular lattice the disc holding the k nearest photons is off by about one ring of
-  // photons: 2 pi r / h photons out of k ~ 2 sqrt(pi / k) = 35% at worst for k = 100, but in the
-  // mean of a pixel over many disc centres the error averages to a few percent.
   for (size_t i = 0; i < image.rgb.size(); ++i) {
-    EXPECT_NEAR(image.rgb[i], expected, 0.08 * expected) << "value " << i;
+    EXPECT_NEAR(image.rgb[i], expected, kLatticeTolerance * expected) << "value " << i;
+  }
+}
+
+// A camera ray that crosses the door is shaded with the photon map of the room it lands in,
+// queried in that room's frame (room 1's origin is at world x = 4).
+TEST(Renderer, IndirectThroughPortalUsesTheNeighboursMap) {
+  TempDir dir;
+  auto db = MakeTwoRooms(dir.Sub("two"), false);
+  const double flux_density = WriteLatticeFloorMap(*db, 1);
+  RenderOptions o;
+  o.camera.eye = {1.5, 2, 1.8};
+  o.camera.target = {6, 2, 0};  // through the door, onto room 1's floor
+  o.camera.vertical_fov_degrees = 8;
+  o.width = 12;
+  o.height = 12;
+  o.spp = 2;
+  o.direct = false;
+  Image image;
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*db, o, &image, &summary));
+  EXPECT_EQ(summary.rays_through_portals, 12u * 12 * 2);
+  const float albedo[3] = {0.6f, 0.5f, 0.4f};
+  for (size_t i = 0; i < image.rgb.size(); ++i) {
+    const double expected = albedo[i % 3] / kPi * flux_density;
+    EXPECT_NEAR(image.rgb[i], expected, kLatticeTolerance * expected) << "value " << i;
   }
 }
 
@@ -613,8 +645,9 @@ TEST(Renderer, MirrorReflectsAndCountsTowardsDepth) {
   EXPECT_EQ(image.rgb[centre], 0.0f);
 }
 
-// The part of an image that the portal cannot change: pixels whose hit point (pixel centre, in
-// the merged room) lies farther than `margin` from the plane of the door's portal. Near that
+// The part of an image that the portal cannot change: pixels whose hit points (pixel centre and
+// corners, in the merged room) lie farther than `margin` from the plane of the door's portal, or
+// on the dividing wall in that plane. Near that
 // plane the two buildings' photon maps differ on purpose: the merged room's map holds the photons
 // of both halves, so an estimate near the wall x = 4 also gathers photons from the other side of
 // the wall (through it, on the floor and ceiling) and through the door, while each room of the
@@ -648,20 +681,37 @@ void PixelsAwayFromPortal(BuildingDb& two, BuildingDb& merged, const RenderOptio
   usable->assign(size_t(o.width) * o.height, false);
   footprint->assign(size_t(o.width) * o.height, 0.0);
   const Vec3f eye = (o.camera.eye - m.origin).ToFloat();
+  // Whether the ray through image point (sx, sy) sees a point the split cannot change.
+  auto unaffected = [&](double sx, double sy, std::optional<RayHit>* hit_out, Vec3f* dir) {
+    const Vec3d dd = CameraDirection(o, sx, sy);
+    const double len = std::sqrt(dd.x * dd.x + dd.y * dd.y + dd.z * dd.z);
+    const Vec3f d = Vec3d(dd.x / len, dd.y / len, dd.z / len).ToFloat();
+    const std::optional<RayHit> hit = accel->Intersect(eye, d, 0, INFINITY);
+    if (hit_out) *hit_out = hit;
+    if (dir) *dir = d;
+    if (!hit) return false;
+    const Vec3d p = m.origin + Vec3d(eye + d * hit->t);
+    const double dist = std::abs((p.x - p0.x) * n.x + (p.y - p0.y) * n.y + (p.z - p0.z) * n.z);
+    // On the dividing wall itself the photons of the other side face the other way and are
+    // rejected by the estimate's normal test: the wall is unaffected.
+    const bool on_wall = dist < 1e-3 && std::abs(Dot(hit->normal, n)) > 0.99f;
+    return dist >= margin || on_wall;
+  };
   for (int y = 0; y < o.height; ++y) {
     for (int x = 0; x < o.width; ++x) {
-      const Vec3d dd = CameraDirection(o, x + 0.5, y + 0.5);
-      const double len = std::sqrt(dd.x * dd.x + dd.y * dd.y + dd.z * dd.z);
-      const Vec3f d = Vec3d(dd.x / len, dd.y / len, dd.z / len).ToFloat();
-      const std::optional<RayHit> hit = accel->Intersect(eye, d, 0, INFINITY);
-      if (!hit) continue;
-      const Vec3d p = m.origin + Vec3d(eye + d * hit->t);
-      const double dist = std::abs((p.x - p0.x) * n.x + (p.y - p0.y) * n.y + (p.z - p0.z) * n.z);
-      if (dist < margin) continue;
+      std::optional<RayHit> hit;
+      Vec3f d;
+      // The centre and the four corners: jittered samples fall anywhere in the pixel.
+      if (!unaffected(x + 0.5, y + 0.5, &hit, &d) || !unaffected(x, y, nullptr, nullptr) ||
+          !unaffected(x + 1, y, nullptr, nullptr) || !unaffected(x, y + 1, nullptr, nullptr) ||
+          !unaffected(x + 1, y + 1, nullptr, nullptr)) {
+        continue;
+      }
       const size_t i = size_t(y) * o.width + x;
       (*usable)[i] = true;
       // Solid angle of the pixel, pixel_size^2 cos^3(off-axis angle), times t^2 / cos(incidence).
-      const double cos_axis = 1 / len;
+      const Vec3d dd = CameraDirection(o, x + 0.5, y + 0.5);
+      const double cos_axis = 1 / std::sqrt(dd.x * dd.x + dd.y * dd.y + dd.z * dd.z);
       const double cos_in = std::max(0.05, double(std::abs(Dot(hit->normal, d))));
       (*footprint)[i] = pixel_size * pixel_size * cos_axis * cos_axis * cos_axis * double(hit->t) *
                         hit->t / cos_in;
@@ -704,6 +754,8 @@ TEST(Renderer, TwoRoomsRenderLikeTheMergedRoom) {
     differing += std::abs(a - b) > 1e-3f * std::max(a, b) + 1e-6f;
   }
   EXPECT_LE(differing, 6) << "of " << direct_two.rgb.size() << " values";
+  std::printf("direct light: %d of %zu values differ by more than 0.1%%\n", differing,
+              direct_two.rgb.size());
 
   // Indirect only and everything: compared over blocks of 8 x 8 pixels away from the portal.
   o.direct = false;
@@ -777,6 +829,26 @@ TEST(Renderer, TwoRoomsRenderLikeTheMergedRoom) {
       "portal transparency: %d blocks compared, worst |difference| / tolerance %.3f, "
       "image means %.5g vs %.5g\n",
       compared, worst, sum_two, sum_one);
+}
+
+// With photon maps too: 1 or 2 threads, whole batches or small ones, the same bits.
+TEST(Renderer, FullImageDoesNotDependOnThreads) {
+  TempDir dir;
+  auto db = MakePreset(dir.Sub("two"), "two-rooms");
+  TraceAndMap(*db, 20000);
+  RenderOptions o;
+  ASSERT_OK(CameraFromView(*db, "default", &o.camera));
+  o.width = 64;
+  o.height = 48;
+  o.spp = 2;
+  o.threads = 1;
+  Image a, b;
+  ASSERT_OK(RenderImage(*db, o, &a, nullptr));
+  o.threads = 2;
+  o.rays_per_batch = 1;
+  ASSERT_OK(RenderImage(*db, o, &b, nullptr));
+  ASSERT_EQ(a.rgb.size(), b.rgb.size());
+  EXPECT_EQ(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)), 0);
 }
 
 TEST(Renderer, WritesPngThatLibpngReadsBack) {
