@@ -25,10 +25,11 @@ enum class KdTreeBuild : uint8_t {
   kParallel,  // large subtrees are built as TBB tasks in the caller's task arena
 };
 
-// Working memory of BuildLeftBalancedKdTree (two arrays of as many 24-byte entries as photons),
-// kept between builds by a caller that builds many maps: fresh memory costs a page fault per
-// 4 KiB on first touch, which on a virtual machine can take longer than the build itself. The
-// memory is mapped with a transparent-huge-page hint. Move-only; one build at a time.
+// Working memory of BuildLeftBalancedKdTree (45 bytes per photon: a copy of the photons, 16-byte
+// sort keys, the node table), kept between builds by a caller that builds many maps: fresh memory
+// costs a page fault per 4 KiB on first touch, which on a virtual machine can take longer than the
+// build itself. The memory is mapped with a transparent-huge-page hint. Move-only; one build at a
+// time.
 class KdTreeBuildScratch {
  public:
   KdTreeBuildScratch() = default;

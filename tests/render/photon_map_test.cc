@@ -31,7 +31,8 @@ PhotonImpact MakePhoton(Vec3f p, std::mt19937_64& rng) {
   return ph;
 }
 
-enum class Shape { kCube, kAllEqual, kPlaneZ, kPlaneX, kLine, kDuplicates };
+// kAllEqual: one position, other bytes random; kIdentical: byte-identical photons.
+enum class Shape { kCube, kAllEqual, kPlaneZ, kPlaneX, kLine, kDuplicates, kIdentical };
 
 const char* ShapeName(Shape s) {
   switch (s) {
@@ -47,6 +48,8 @@ const char* ShapeName(Shape s) {
       return "line";
     case Shape::kDuplicates:
       return "duplicates";
+    case Shape::kIdentical:
+      return "identical";
   }
   return "?";
 }
@@ -81,6 +84,13 @@ std::vector<PhotonImpact> MakePhotons(size_t n, Shape shape, uint64_t seed) {
       case Shape::kDuplicates:
         p = few[rng() % few.size()];
         break;
+      case Shape::kIdentical:
+        p = few[0];
+        break;
+    }
+    if (shape == Shape::kIdentical && !out.empty()) {
+      out.push_back(out.front());
+      continue;
     }
     out.push_back(MakePhoton(p, rng));
   }
@@ -309,7 +319,8 @@ TEST(PhotonMap, SplitsAlongTheLargestExtent) {
 }
 
 TEST(PhotonMap, IndependentOfInputOrder) {
-  for (Shape shape : {Shape::kCube, Shape::kAllEqual, Shape::kPlaneZ, Shape::kDuplicates}) {
+  for (Shape shape :
+       {Shape::kCube, Shape::kAllEqual, Shape::kPlaneZ, Shape::kDuplicates, Shape::kIdentical}) {
     for (size_t n : {size_t(2), size_t(7), size_t(1000), size_t(100000)}) {
       std::vector<PhotonImpact> photons = MakePhotons(n, shape, n + 11);
       PhotonMapHeader h1, h2;
@@ -339,6 +350,19 @@ TEST(PhotonMap, ParallelBuildGivesTheSameBytes) {
     const std::vector<PhotonImpact> parallel = Built(photons, KdTreeBuild::kParallel);
     ASSERT_EQ(std::memcmp(serial.data(), parallel.data(), serial.size() * sizeof(PhotonImpact)), 0);
   }
+}
+
+TEST(PhotonMap, ReusedScratchGivesTheSameBytes) {
+  KdTreeBuildScratch scratch;
+  for (size_t n : {size_t(100000), size_t(5), size_t(20000), size_t(1)}) {
+    const std::vector<PhotonImpact> photons = MakePhotons(n, Shape::kCube, n + 3);
+    std::vector<PhotonImpact> with = photons;
+    PhotonMapHeader header;
+    BuildLeftBalancedKdTree(&with, &header, KdTreeBuild::kSerial, &scratch);
+    const std::vector<PhotonImpact> without = Built(photons);
+    ASSERT_EQ(std::memcmp(with.data(), without.data(), n * sizeof(PhotonImpact)), 0) << n;
+  }
+  EXPECT_GE(scratch.bytes(), 100000 * sizeof(PhotonImpact));
 }
 
 TEST(PhotonMap, NearestEqualsBruteForceOnSmallSets) {
