@@ -568,25 +568,23 @@ class RenderRun {
       BatchTracer tracer(lr, opt_, camera_, &sums_);
       const uint64_t first_sample = generated_;
       const size_t items = from_blocks + size_t(from_camera);
-      arena_.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, items, 256),
-                          [&](const tbb::blocked_range<size_t>& range) {
-                            ThreadScratch& sc = scratch_.local();
-                            if (sc.found.size() < opt_.k_nearest) sc.found.resize(opt_.k_nearest);
-                            size_t i = range.begin();
-                            size_t b =
-                                size_t(std::upper_bound(block_start.begin(), block_start.end(), i) -
-                                       block_start.begin());
-                            for (; i < range.end(); ++i) {
-                              if (i >= from_blocks) {
-                                tracer.TraceCameraSample(first_sample + (i - from_blocks), &sc);
-                                continue;
-                              }
-                              while (b < blocks.size() && block_start[b] <= i) ++b;
-                              tracer.TraceQueued(blocks[b - 1][i - block_start[b - 1]], &sc);
-                            }
-                          });
-      });
+      auto trace_range = [&](const tbb::blocked_range<size_t>& range) {
+        ThreadScratch& sc = scratch_.local();
+        if (sc.found.size() < opt_.k_nearest) sc.found.resize(opt_.k_nearest);
+        // The block holding item i is the last one starting at or before i.
+        size_t b = size_t(std::upper_bound(block_start.begin(), block_start.end(), range.begin()) -
+                          block_start.begin());
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+          if (i >= from_blocks) {
+            tracer.TraceCameraSample(first_sample + (i - from_blocks), &sc);
+            continue;
+          }
+          while (b < blocks.size() && block_start[b] <= i) ++b;
+          tracer.TraceQueued(blocks[b - 1][i - block_start[b - 1]], &sc);
+        }
+      };
+      arena_.execute(
+          [&] { tbb::parallel_for(tbb::blocked_range<size_t>(0, items, 256), trace_range); });
       lr.photons = PhotonMap();
       txn.Close();  // every view above is invalid from here on
       blocks.clear();
