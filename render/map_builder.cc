@@ -1,6 +1,5 @@
 #include "render/map_builder.h"
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
@@ -21,17 +20,21 @@ namespace cellar {
 namespace {
 
 // Rooms in flight at once (being read, built or written): this bounds the memory of a run to
-// this many rooms' photons, plus the build's scratch (about twice a room's photons) per thread.
+// this many rooms' photons and build scratch (45 bytes per photon).
 constexpr size_t kRoomsInFlight = 2;
 
 // The largest photon count whose map record stays within the engine's record limit.
 constexpr uint64_t kMaxMapPhotons =
     (kMaxRecordRawSize - sizeof(PhotonMapHeader)) / sizeof(PhotonImpact);
 
+// One room on its way through the pipeline. Jobs are recycled, so their vectors and scratch keep
+// their memory from room to room. The scratch belongs to the job, not to a thread: a thread that
+// waits inside one build's parallel_invoke may run another room's build meanwhile.
 struct RoomJob {
   uint32_t room = 0;
   std::vector<PhotonImpact> photons;
   PhotonMapHeader header;
+  KdTreeBuildScratch scratch;
 };
 
 // Appends every impact of `room` to *out (cleared first), checking each block and each position.
@@ -119,7 +122,7 @@ class MapBuildRun {
 
   // Stage 2 (parallel).
   void Build(RoomJob* job) {
-    BuildLeftBalancedKdTree(&job->photons, &job->header, KdTreeBuild::kParallel, &scratch_.local());
+    BuildLeftBalancedKdTree(&job->photons, &job->header, KdTreeBuild::kParallel, &job->scratch);
   }
 
   // Stage 3 (serial, in room order).
@@ -146,26 +149,35 @@ class MapBuildRun {
     summary_.bytes_written +=
         kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
     if (options_.progress) {
-      std::fprintf(stderr, "\rmaps: room %u of %u, %llu photons, %.1f s", j.room + 1, room_count_,
-                   static_cast<unsigned long long>(summary_.photons), Seconds());
+      char line[128];
+      std::snprintf(line, sizeof(line), "maps: room %u of %u, %llu photons, %.1f s", j.room + 1,
+                    room_count_, static_cast<unsigned long long>(summary_.photons), Seconds());
+      Progress(line, false);
     }
   }
 
   Status Finish(MapBuildSummary* summary) {
     summary_.seconds = Seconds();
     if (options_.progress) {
-      std::fprintf(stderr, "\rmaps: %llu rooms built, %llu skipped, %llu photons, %.2f s\n",
-                   static_cast<unsigned long long>(summary_.rooms_built),
-                   static_cast<unsigned long long>(summary_.rooms_skipped),
-                   static_cast<unsigned long long>(summary_.photons), summary_.seconds);
+      char line[128];
+      std::snprintf(line, sizeof(line),
+                    "maps: %llu rooms built, %llu skipped, %llu photons, %.2f s",
+                    static_cast<unsigned long long>(summary_.rooms_built),
+                    static_cast<unsigned long long>(summary_.rooms_skipped),
+                    static_cast<unsigned long long>(summary_.photons), summary_.seconds);
+      Progress(line, true);
     }
     if (summary != nullptr) *summary = summary_;
     return error_;
   }
 
  private:
-  // Jobs are recycled rather than freed: their vectors keep their memory from room to room, so
-  // only the first rooms pay for fresh pages.
+  // Rewrites the progress line in place (padded, so a shorter line hides a longer one).
+  static void Progress(const char* line, bool last) {
+    std::fprintf(stderr, "\r%-72s%s", line, last ? "\n" : "");
+  }
+
+  // Jobs are recycled rather than freed: only the first rooms pay for fresh pages.
   RoomJob* TakeJob() {
     std::lock_guard<std::mutex> lock(pool_mutex_);
     if (free_jobs_.empty()) {
@@ -206,7 +218,6 @@ class MapBuildRun {
   std::mutex error_mutex_;
   Status error_;
   uint32_t error_room_ = 0;
-  tbb::enumerable_thread_specific<KdTreeBuildScratch> scratch_;
   std::mutex pool_mutex_;
   std::vector<std::unique_ptr<RoomJob>> jobs_;  // owns every job
   std::vector<RoomJob*> free_jobs_;
