@@ -20,6 +20,7 @@
 #include "render/png_image.h"
 #include "render/renderer.h"
 #include "schema/building_db.h"
+#include "schema/digest.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -35,6 +36,39 @@ int Fail(const Status& s) {
 std::string MemoryLine(uint64_t anon, uint64_t file) {
   return "peak memory " + Bytes(anon) + " allocated (RssAnon), " + Bytes(file) +
          " mapped database pages (RssFile)";
+}
+
+// Options of every command that writes to a database.
+struct StorageArgs {
+  std::string sync = "full";
+  double max_db_gb = 0;  // 0: no limit but the disk
+  Status ToOptions(BuildingOpenOptions* o) const {
+    if (sync == "full") {
+      o->sync = SyncMode::kFull;
+    } else if (sync == "periodic") {
+      o->sync = SyncMode::kPeriodic;
+    } else if (sync == "none") {
+      o->sync = SyncMode::kNone;
+    } else {
+      return Status::InvalidArgument("--sync takes full, periodic or none, not '" + sync + "'");
+    }
+    if (max_db_gb < 0) return Status::InvalidArgument("--max-db-gb must be positive");
+    if (max_db_gb > 0) {
+      o->max_map_bytes = uint64_t(max_db_gb * double(uint64_t(1) << 30));
+      o->initial_map_bytes = std::min(o->initial_map_bytes, o->max_map_bytes);
+    }
+    return Status::OK();
+  }
+};
+
+void AddStorageOptions(CLI::App* cmd, StorageArgs* a) {
+  cmd->add_option("--sync", a->sync,
+                  "full: every commit is durable before the next room starts; periodic: flushed "
+                  "every 5 s (a power loss may undo the last seconds, a killed process loses "
+                  "nothing); none: the OS decides")
+      ->capture_default_str();
+  cmd->add_option("--max-db-gb", a->max_db_gb,
+                  "Stop with an error, the database intact, before it grows past this size (GiB)");
 }
 
 // --- generate ------------------------------------------------------------------------------------
@@ -145,14 +179,21 @@ int RunExport(const std::string& path, const std::string& obj, std::optional<uin
 
 // --- trace ---------------------------------------------------------------------------------------
 
-int RunTrace(const std::string& path, const TraceOptions& options) {
+int RunTrace(const std::string& path, const TraceOptions& options, const StorageArgs& storage) {
+  BuildingOpenOptions open;
+  Status s = storage.ToOptions(&open);
+  if (!s.ok()) return Fail(s);
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Open(path, BuildingOpenOptions(), &db);
+  s = BuildingDb::Open(path, open, &db);
   if (!s.ok()) return Fail(s);
   s = db->env().LockForJob("cellar trace");
   if (!s.ok()) return Fail(s);
   TraceSummary sum;
   s = TraceBuilding(*db, options, &sum);
+  if (s.IsNoSpace()) {
+    return Fail(s.WithContext("trace stopped; the database is intact at its last room commit, "
+                              "run `cellar trace` again once there is room"));
+  }
   if (!s.ok()) return Fail(s);
   if (sum.already_complete) {
     std::printf("trace of %s is already complete (use --restart to trace again)\n", path.c_str());
@@ -170,9 +211,12 @@ int RunTrace(const std::string& path, const TraceOptions& options) {
 
 // --- maps ----------------------------------------------------------------------------------------
 
-int RunMaps(const std::string& path, const MapBuildOptions& options) {
+int RunMaps(const std::string& path, const MapBuildOptions& options, const StorageArgs& storage) {
+  BuildingOpenOptions open;
+  Status s = storage.ToOptions(&open);
+  if (!s.ok()) return Fail(s);
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Open(path, BuildingOpenOptions(), &db);
+  s = BuildingDb::Open(path, open, &db);
   if (!s.ok()) return Fail(s);
   s = db->env().LockForJob("cellar maps");
   if (!s.ok()) return Fail(s);
@@ -245,6 +289,29 @@ int RunRender(RenderArgs& a) {
               Thousands(sum.camera_rays).c_str(), Thousands(sum.shadow_rays).c_str(),
               Thousands(sum.rays_through_portals).c_str(), Bytes(mem.peak_rss_bytes).c_str(),
               a.out.c_str());
+  return 0;
+}
+
+// --- digest --------------------------------------------------------------------------------------
+
+int RunDigest(const std::string& path, bool as_json) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  if (!s.ok()) return Fail(s);
+  BuildingDigest d;
+  s = ComputeDigest(*db, &d);
+  if (!s.ok()) return Fail(s);
+  if (as_json) {
+    char impacts[20], maps[20];
+    std::snprintf(impacts, sizeof impacts, "%016llx", (unsigned long long)d.impacts);
+    std::snprintf(maps, sizeof maps, "%016llx", (unsigned long long)d.maps);
+    json j = {{"digest", d.ToString()}, {"impacts", impacts}, {"maps", maps},
+              {"impact_count", d.impact_count}, {"map_count", d.map_count}};
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("%s  %s impacts, %s photon maps\n", d.ToString().c_str(),
+                Thousands(d.impact_count).c_str(), Thousands(d.map_count).c_str());
+  }
   return 0;
 }
 
@@ -429,6 +496,8 @@ int main(int argc, char** argv) {
   tr->add_option("--portal-rows", topt.portal_rows, "Rows of the write-combining portal table")
       ->capture_default_str()->check(CLI::PositiveNumber);
   tr->add_flag("--restart", topt.restart, "Discard an earlier trace and start over");
+  StorageArgs storage;
+  AddStorageOptions(tr, &storage);
 
   MapBuildOptions mopt;
   mopt.progress = true;
@@ -436,6 +505,13 @@ int main(int argc, char** argv) {
   mp->add_option("DB", db_path, "Database directory")->required();
   mp->add_option("--threads", mopt.threads, "Threads (0: every core)")->capture_default_str();
   mp->add_flag("--rebuild", mopt.rebuild, "Rebuild maps that already exist");
+  AddStorageOptions(mp, &storage);
+
+  auto* dg = app.add_subcommand(
+      "digest", "One hash of the impacts and photon maps in canonical order: equal for equal "
+                "results, however the trace was run or interrupted");
+  dg->add_option("DB", db_path, "Database directory")->required();
+  dg->add_flag("--json", as_json, "Print JSON");
 
   RenderArgs ra;
   ra.options.progress = true;
@@ -474,8 +550,9 @@ int main(int argc, char** argv) {
   if (*g) return RunGenerate(gen);
   if (*info) return RunInfo(db_path, as_json);
   if (*ex) return RunExport(db_path, obj, room);
-  if (*tr) return RunTrace(db_path, topt);
-  if (*mp) return RunMaps(db_path, mopt);
+  if (*tr) return RunTrace(db_path, topt, storage);
+  if (*mp) return RunMaps(db_path, mopt, storage);
+  if (*dg) return RunDigest(db_path, as_json);
   if (*rd) {
     ra.options.direct = !no_direct;
     ra.options.indirect = !no_indirect;

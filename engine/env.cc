@@ -4,10 +4,12 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -315,7 +317,22 @@ Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
 // ---------------------------------------------------------------------------------------------
 // Environment
 
+namespace {
+double SteadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+Status Environment::Sync() {
+  int rc = mdb_env_sync(env_, 1);
+  if (rc != 0) return FromLmdb("mdb_env_sync", rc, path_);
+  last_sync_seconds_ = SteadySeconds();
+  return Status::OK();
+}
+
 Environment::~Environment() {
+  if (env_ && !options_.read_only && options_.sync == SyncMode::kPeriodic) (void)Sync();
   if (env_) mdb_env_close(env_);
   if (job_lock_fd_ >= 0) ::close(job_lock_fd_);
 }
@@ -378,7 +395,7 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
 
   unsigned flags = MDB_NOTLS;  // read transactions are not tied to threads
   if (options.read_only) flags |= MDB_RDONLY;
-  if (options.sync == SyncMode::kNone) flags |= MDB_NOSYNC;
+  if (options.sync != SyncMode::kFull) flags |= MDB_NOSYNC;
   rc = mdb_env_open(env->env_, dir.c_str(), flags, 0664);
   if (rc != 0) {
     if (rc == MDB_INVALID || rc == MDB_VERSION_MISMATCH) {
@@ -390,6 +407,7 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
   MDB_envinfo info;
   mdb_env_info(env->env_, &info);
   env->map_bytes_ = info.me_mapsize;
+  env->last_sync_seconds_ = SteadySeconds();
 
   // A process killed inside a read transaction leaves its reader slot behind; clearing it keeps
   // the pages it pinned reusable.
@@ -477,7 +495,8 @@ Status Environment::Grow() {
   }
   if (map_bytes_ >= options_.max_map_bytes) {
     return Status::NoSpace(path_ + ": the database needs more than its size limit of " +
-                           std::to_string(options_.max_map_bytes >> 20) + " MiB");
+                           std::to_string(options_.max_map_bytes >> 20) + " MiB (it holds " +
+                           std::to_string(FileBytes() >> 20) + " MiB)");
   }
   uint64_t next = std::min(options_.max_map_bytes, std::max(map_bytes_ * 2, uint64_t(1) << 26));
   int rc = mdb_env_set_mapsize(env_, size_t(next));
@@ -497,9 +516,27 @@ Status Environment::Update(const std::function<Status(WriteTransaction&)>& body)
     if (s.ok()) {
       if (!txn.active()) return Status::InvalidArgument("Update body ended its transaction");
       s = txn.Commit();
+      if (s.ok() && options_.sync == SyncMode::kPeriodic &&
+          SteadySeconds() - last_sync_seconds_ >= options_.sync_interval_seconds) {
+        s = Sync();
+      }
       if (s.ok()) return s;
     }
-    if (!txn.map_full()) return s;  // txn's destructor aborts
+    if (!txn.map_full()) {
+      if (s.IsNoSpace()) {
+        // The disk itself is full. Nothing of this transaction is in the database.
+        struct statvfs vfs;
+        std::string free_space = "unknown";
+        if (::statvfs(path_.c_str(), &vfs) == 0) {
+          free_space = std::to_string(uint64_t(vfs.f_bavail) * vfs.f_frsize >> 20) + " MiB";
+        }
+        return Status::NoSpace(path_ + ": the disk is full (" + free_space +
+                               " free, the database file is " +
+                               std::to_string(FileBytes() >> 20) + " MiB; the last transaction " +
+                               "needed more): " + s.message());
+      }
+      return s;  // txn's destructor aborts
+    }
     txn.Abort();
     CELLAR_RETURN_IF_ERROR(Grow());
   }

@@ -31,9 +31,14 @@ struct MDB_cursor;
 
 namespace cellar {
 
+// How commits reach the disk. In every mode a killed process loses nothing that was committed
+// (committed pages are in the kernel's page cache); the modes differ on a power loss or a kernel
+// crash.
 enum class SyncMode : uint8_t {
-  kFull,  // every commit is flushed to disk before Commit() returns (fsync)
-  kNone,  // commits are written, the operating system decides when they reach the disk
+  kFull,      // every commit is flushed (fdatasync) before Commit() returns: durable
+  kPeriodic,  // commits are flushed at most every EnvOptions::sync_interval_seconds, and on
+              // close: a power loss can undo the last few seconds of commits
+  kNone,      // the operating system decides when commits reach the disk
 };
 
 struct EnvOptions {
@@ -45,6 +50,7 @@ struct EnvOptions {
   // The map never grows past this; a write that needs more fails with a kNoSpace status.
   uint64_t max_map_bytes = uint64_t(1) << 40;
   SyncMode sync = SyncMode::kFull;
+  double sync_interval_seconds = 5.0;  // kPeriodic
 };
 
 // A handle to one named table; cheap to copy, valid as long as its Environment.
@@ -228,6 +234,9 @@ class Environment {
   // than once), and this process holds no other transaction on this environment.
   Status Update(const std::function<Status(WriteTransaction&)>& body);
 
+  // Flushes every commit to disk now (whatever the SyncMode).
+  Status Sync();
+
   // Takes an advisory lock (flock on the data file) that only one process at a time can hold, so
   // that two long jobs (two traces, say) never interleave their transactions. Fails with kBusy,
   // naming `job`, when another process holds it. Released when the Environment is destroyed or
@@ -258,6 +267,7 @@ class Environment {
   int growths_ = 0;
   std::atomic<int> open_txns_{0};
   int job_lock_fd_ = -1;
+  double last_sync_seconds_ = 0;  // steady clock, for kPeriodic
 };
 
 // "mdb_put: MDB_MAP_FULL: Environment mapsize limit reached": names the LMDB call and its error.

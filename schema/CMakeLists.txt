@@ -1,3 +1,3 @@
 cellar_library(cellar_schema
-  SOURCES records.cc building_db.cc
+  SOURCES records.cc building_db.cc digest.cc
   DEPS cellar_engine)

@@ -1,0 +1,67 @@
+#include "schema/digest.h"
+
+#include <xxhash.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+namespace cellar {
+
+std::string BuildingDigest::ToString() const {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%016llx%016llx", (unsigned long long)impacts,
+                (unsigned long long)maps);
+  return buf;
+}
+
+Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
+  *digest = BuildingDigest();
+  XXH3_state_t* impacts = XXH3_createState();
+  XXH3_state_t* maps = XXH3_createState();
+  XXH3_64bits_reset(impacts);
+  XXH3_64bits_reset(maps);
+  Status status = [&]() -> Status {
+    ReadTransaction rt;
+    CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
+    std::vector<PhotonImpact> room_impacts, fallback;
+    for (uint32_t r = 0; r < db.meta().room_count; ++r) {
+      room_impacts.clear();
+      CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
+          rt, db.tables().impacts, r,
+          [&](uint64_t, ByteView value, const std::string& where) -> Status {
+            MappedArray<PhotonImpact> block;
+            CELLAR_RETURN_IF_ERROR(
+                DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+            room_impacts.insert(room_impacts.end(), block.begin(), block.end());
+            return Status::OK();
+          }));
+      for (PhotonImpact& p : room_impacts) p.kd_axis = kKdLeaf;
+      std::sort(room_impacts.begin(), room_impacts.end(),
+                [](const PhotonImpact& a, const PhotonImpact& b) {
+                  return std::memcmp(&a, &b, sizeof(PhotonImpact)) < 0;
+                });
+      const uint64_t header[2] = {r, room_impacts.size()};
+      XXH3_64bits_update(impacts, header, sizeof header);
+      XXH3_64bits_update(impacts, room_impacts.data(), room_impacts.size() * sizeof(PhotonImpact));
+      digest->impact_count += room_impacts.size();
+
+      PhotonMapView view;
+      Status s = ReadPhotonMap(rt, db.tables(), r, &fallback, &view);
+      if (s.IsNotFound()) continue;
+      CELLAR_RETURN_IF_ERROR(s);
+      const uint64_t map_header[2] = {r, view.header.count};
+      XXH3_64bits_update(maps, map_header, sizeof map_header);
+      XXH3_64bits_update(maps, view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
+      digest->map_count++;
+    }
+    return Status::OK();
+  }();
+  digest->impacts = XXH3_64bits_digest(impacts);
+  digest->maps = XXH3_64bits_digest(maps);
+  XXH3_freeState(impacts);
+  XXH3_freeState(maps);
+  return status;
+}
+
+}  // namespace cellar
