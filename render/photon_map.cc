@@ -169,19 +169,28 @@ void InsertionSort(KdKey* a, size_t n, const AxisOrder<A>& order) {
   }
 }
 
-// Index in a[0..n) of a pivot drawn from an evenly spread sample (Floyd and Rivest's idea). For
-// small ranges: the sample element of rank m's relative place. For large ones, a larger sample
-// and a pivot one standard deviation of the estimate beyond that place, away from the nearer end,
-// so that the key of rank m most likely falls into the smaller part: about 1.7 n keys touched
-// per selection instead of 2.1 n (measured on uniform data). The choice affects only speed, never
-// the result.
+// Index in a[0..n) of a pivot for selecting rank m. Small ranges (most of a tree's nodes) take
+// the median of three spread keys, which costs next to nothing. Larger ones draw an evenly spread
+// sample (Floyd and Rivest's idea): up to 2047 keys, the sample element of rank m's relative
+// place; beyond, a larger sample and a pivot one standard deviation of the estimate past that
+// place, away from the nearer end, so that rank m most likely falls into the smaller part (about
+// 1.7 n keys touched per selection instead of 2.1 n on uniform data). The choice affects only
+// speed, never the result.
 template <int A>
 size_t ChoosePivot(const KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
-  constexpr size_t kMaxSample = 255;
+  constexpr size_t kSampleFrom = 1024;
   constexpr size_t kBiasFrom = 2048;
+  if (n < kSampleFrom) {
+    size_t x = n / 4, y = n / 2, z = n - 1 - n / 4;
+    if (order(a[y], a[x])) std::swap(x, y);
+    if (order(a[z], a[y])) std::swap(y, z);
+    if (order(a[y], a[x])) std::swap(x, y);
+    return y;
+  }
+  constexpr size_t kMaxSample = 255;
   uint32_t sample[kMaxSample];
   const size_t root = size_t(std::sqrt(double(n)));
-  const size_t s = std::max<size_t>(3, std::min(kMaxSample, (n < kBiasFrom ? root / 2 : root) | 1));
+  const size_t s = std::min(kMaxSample, (n < kBiasFrom ? root / 2 : root) | 1);
   const size_t step = n / s;
   for (size_t i = 0; i < s; ++i) sample[i] = uint32_t(i * step + step / 2);
   size_t rank;
@@ -201,8 +210,15 @@ size_t ChoosePivot(const KdKey* a, size_t n, size_t m, const AxisOrder<A>& order
 // it in a[0..m) and every other in a[m+1..n).
 template <int A>
 void Select(KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
-  constexpr size_t kSortBelow = 8;
+  constexpr size_t kSortBelow = 4;
+  // Cheap pivots can be fooled by an unlucky arrangement; past this many rounds the rest goes to
+  // std::nth_element (introselect, O(n log n) at worst) under the same order.
+  int rounds_left = 2 * std::bit_width(n) + 8;
   while (n > kSortBelow) {
+    if (--rounds_left < 0) {
+      std::nth_element(a, a + m, a + n, order);
+      return;
+    }
     const size_t p = ChoosePivot(a, n, m, order);
     std::swap(a[p], a[n - 1]);
     const KdKey pivot = a[n - 1];
