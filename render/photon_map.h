@@ -50,11 +50,13 @@ class KdTreeBuildScratch {
 };
 
 // Reorders *photons into a left-balanced kd-tree (heap order) and sets every kd_axis; fills
-// *header (count, bounds). Each node splits along the axis of largest extent of its subset's
-// bounds (ties: the lower axis). The result depends only on the multiset of photons (their bytes
-// with kd_axis ignored), not on their input order nor on `mode`: every selection uses one total
-// order (coordinate on the split axis, then the other coordinates, then the photon's bytes), so
-// the same photons always give the same bytes.
+// *header (count, bounds). Each node splits along the axis of largest extent of its subset's exact
+// bounds (ties: the lower axis) at the photon whose rank makes the left subtree exactly as large
+// as a left-balanced tree's. The result depends only on the multiset of photons (their bytes with
+// kd_axis ignored), not on their input order, the scratch or `mode`: ranks are taken in one total
+// order per axis a (position[a], position[(a+1)%3], position[(a+2)%3] as floats with -0 < +0, then
+// memcmp of the photon's 24 bytes), so no canonical pre-sort is needed and equal photons give
+// equal bytes.
 // REQUIRES: photons->size() < 2^32. Positions should be finite: a NaN photon still lands in a valid
 // place of the array but queries may miss photons near it (the map builder refuses them).
 // Uses *scratch when given (see KdTreeBuildScratch), otherwise memory of its own.
