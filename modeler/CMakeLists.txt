@@ -10,4 +10,6 @@ cellar_library(cellar_modeler
     preset_lshape.cc
     preset_two_rooms.cc
     room_builder.cc
+    room_furnisher.cc
+    stairwell.cc
   DEPS cellar_schema nlohmann_json::nlohmann_json)
