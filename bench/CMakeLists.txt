@@ -2,3 +2,7 @@
 add_executable(bench_kdtree bench_kdtree.cc)
 target_link_libraries(bench_kdtree PRIVATE cellar_render benchmark::benchmark cellar_warnings
                       cellar_opt)
+
+add_executable(bench_tracer bench_tracer.cc)
+target_link_libraries(bench_tracer PRIVATE cellar_tracer cellar_modeler benchmark::benchmark
+                      cellar_warnings cellar_opt)

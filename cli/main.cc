@@ -2,6 +2,7 @@
 // maps, render, and query statistics. Every failure prints one line, "cellar: <what went wrong>",
 // and exits non-zero; nothing half-done is left in the database.
 #include <CLI/CLI.hpp>
+#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -445,6 +446,12 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
 
 int main(int argc, char** argv) {
   using namespace cellar;
+  // Room visits and map builds allocate and free buffers of many megabytes over and over; glibc
+  // would return each to the kernel and fault it back in on the next use (measured: about half of
+  // `cellar maps` on L-Shape). Keep them in the heap instead.
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  const bool tty = isatty(STDERR_FILENO);
   CLI::App app{
       "cellar: out-of-core photon mapping for large buildings.\n"
       "A building is one database directory. Typical session:\n"
@@ -500,7 +507,7 @@ int main(int argc, char** argv) {
   AddStorageOptions(tr, &storage);
 
   MapBuildOptions mopt;
-  mopt.progress = true;
+  mopt.progress = tty;
   auto* mp = app.add_subcommand("maps", "Build one kd-tree photon map per room (resumable)");
   mp->add_option("DB", db_path, "Database directory")->required();
   mp->add_option("--threads", mopt.threads, "Threads (0: every core)")->capture_default_str();
@@ -514,7 +521,7 @@ int main(int argc, char** argv) {
   dg->add_flag("--json", as_json, "Print JSON");
 
   RenderArgs ra;
-  ra.options.progress = true;
+  ra.options.progress = tty;
   bool no_direct = false, no_indirect = false;
   auto* rd = app.add_subcommand("render", "Render an image room by room through the portals");
   rd->add_option("DB", ra.db, "Database directory")->required();

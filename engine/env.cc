@@ -227,6 +227,11 @@ Status WriteTransaction::Put(const Table& table, ByteView key, ByteView value) {
 
 Status WriteTransaction::PutRecord(const Table& table, ByteView key, uint16_t type,
                                    uint16_t version, Codec codec, ByteView payload) {
+  if (payload.size() > kMaxRecordRawSize) {
+    return Status::InvalidArgument(Where(table, key) + ": a record of " +
+                                   std::to_string(payload.size()) + " bytes exceeds the " +
+                                   std::to_string(kMaxRecordRawSize) + "-byte record limit");
+  }
   std::string framed;
   EncodeRecord(type, version, codec, payload, &framed);
   return Put(table, key, framed);

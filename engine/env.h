@@ -101,7 +101,7 @@ class Transaction {
       const Table& table, ByteView prefix,
       const std::function<Status(ByteView key, MappedBytes value, bool* stop)>& fn) const;
 
-  // "impacts key 00000003.0000000000000001": how messages name a record.
+  // "impacts key 00000003.00000000.00000001": how messages name a record.
   static std::string Where(const Table& table, ByteView key);
 
  protected:

@@ -106,13 +106,23 @@ Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::
 
 Status DecodeRecord(ByteView value, const RecordExpectation& expect, std::string_view where,
                     std::vector<uint8_t>* scratch, ByteView* payload, uint16_t* version) {
+  // The checksum covers the header too, so it is checked first: a damaged byte anywhere is
+  // reported as corruption, never as a newer version or another record type.
+  if (value.size() >= kRecordHeaderSize) {
+    uint64_t stored_sum;
+    std::memcpy(&stored_sum, value.data() + 16, 8);
+    if (Checksum(value.data(), value.substr(kRecordHeaderSize)) != stored_sum) {
+      uint32_t stored_size;
+      std::memcpy(&stored_size, value.data() + 12, 4);
+      const bool truncated = stored_size != value.size() - kRecordHeaderSize;
+      return Status::Corruption(std::string(where) + ": checksum mismatch in " +
+                                expect.type_name + " record (" + std::to_string(value.size()) +
+                                " bytes" + (truncated ? ", truncated?" : "") + ")");
+    }
+  }
   RecordHeader h;
   CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(value, expect, where, &h));
   ByteView stored = value.substr(kRecordHeaderSize);
-  if (Checksum(value.data(), stored) != h.checksum) {
-    return Status::Corruption(std::string(where) + ": checksum mismatch in " + expect.type_name +
-                              " record (" + std::to_string(value.size()) + " bytes)");
-  }
   if (version) *version = h.version;
   if (h.codec == Codec::kRaw) {
     *payload = stored;

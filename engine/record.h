@@ -53,7 +53,7 @@ struct RecordExpectation {
 void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload, std::string* out);
 
 // Reads and checks only the header (type, version, sizes, codec; not the checksum).
-// `where` names the record in messages ("impacts key 00000003.0000000000000001").
+// `where` names the record in messages ("impacts key 00000003.00000000.00000001").
 Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,
                           RecordHeader* header);
 

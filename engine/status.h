@@ -49,7 +49,7 @@ class [[nodiscard]] Status {
   StatusCode code() const { return code_; }
   const std::string& message() const { return message_; }
 
-  // "corruption: impacts key 00000003.0000000000000001: checksum mismatch".
+  // "corruption: impacts key 00000003.00000000.00000001: checksum mismatch".
   std::string ToString() const;
 
   // Returns a copy whose message is prefixed by `context` and ": ".

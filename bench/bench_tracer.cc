@@ -1,0 +1,224 @@
+// How close the tracer's in-room propagation comes to bare Embree ray casting.
+//
+// BM_RawEmbree/<room>: diffuse photon paths in the room with nothing stored: emission, rtcIntersect1,
+// Russian roulette, cosine bounce. BM_TraceRoom/<room>: the tracer's own propagation of the same
+// photons (tracer/propagate.h), with its storage: impacts encoded (RGBE, direction, normal), portal
+// photons queued, and the impact blocks written to an LMDB write transaction that is committed.
+// Both count photon impacts (diffuse hits) in items_per_second, on one thread.
+//
+// Rooms: the largest room of each generated preset (built once into /tmp/cellar-bench-<preset>),
+// and the room closest to 60,000 triangles.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "accel/room_accel.h"
+#include "modeler/generate.h"
+#include "schema/building_db.h"
+#include "tracer/propagate.h"
+#include "tracer/random.h"
+
+namespace cellar {
+namespace {
+
+constexpr uint32_t kPhotonsPerIteration = 8192;
+
+struct BenchRoom {
+  Room room;
+  std::unique_ptr<RoomAccel> accel;
+  std::string error;
+};
+
+RayDevice& Device() {
+  static std::unique_ptr<RayDevice> device = [] {
+    std::unique_ptr<RayDevice> d;
+    if (!RayDevice::Create(&d).ok()) std::abort();
+    return d;
+  }();
+  return *device;
+}
+
+// Loads (generating the preset on first use) the room of `preset` chosen by `pick`:
+// "largest" or "typical" (closest to 60,000 triangles, among rooms with a light).
+BenchRoom* LoadRoom(const std::string& preset, const std::string& pick) {
+  static std::map<std::string, std::unique_ptr<BenchRoom>> cache;
+  const std::string key = preset + "/" + pick;
+  if (auto it = cache.find(key); it != cache.end()) return it->second.get();
+  auto br = std::make_unique<BenchRoom>();
+  BenchRoom* out = br.get();
+  cache[key] = std::move(br);
+  const std::string dir = "/tmp/cellar-bench-" + preset;
+  std::unique_ptr<BuildingDb> db;
+  if (!BuildingDb::Open(dir, BuildingOpenOptions{.read_only = true}, &db).ok()) {
+    std::filesystem::remove_all(dir);
+    Status s = BuildingDb::Create(dir, BuildingOpenOptions(), &db);
+    GenerateOptions g;
+    g.preset = preset;
+    if (s.ok()) s = Generate(g, db.get());
+    db.reset();
+    if (s.ok()) s = BuildingDb::Open(dir, BuildingOpenOptions{.read_only = true}, &db);
+    if (!s.ok()) {
+      out->error = s.ToString();
+      return out;
+    }
+  }
+  ReadTransaction rt;
+  if (!db->env().BeginRead(&rt).ok()) {
+    out->error = "cannot read " + dir;
+    return out;
+  }
+  uint32_t best = 0;
+  double best_score = -1;
+  for (uint32_t r = 0; r < db->meta().room_count; ++r) {
+    Room room;
+    if (!ReadRoom(rt, db->tables(), r, &room).ok()) continue;
+    if (room.lights.empty()) continue;
+    const double tris = double(room.SurfaceTriangleCount());
+    const double score = pick == "largest" ? tris : -std::abs(tris - 60000.0);
+    if (best_score < 0 && pick != "largest") best_score = -1e300;
+    if (score > best_score) {
+      best_score = score;
+      best = r;
+    }
+  }
+  if (!ReadRoom(rt, db->tables(), best, &out->room).ok() ||
+      !EmbreeRoomAccel::Build(Device(), out->room, &out->accel).ok()) {
+    out->error = "cannot load room " + std::to_string(best) + " of " + dir;
+  }
+  return out;
+}
+
+// Bare Embree: the same kind of paths as the tracer, nothing recorded but a count.
+uint64_t RawPaths(const Room& room, const RoomAccel& accel, uint64_t first_path) {
+  uint64_t hits = 0;
+  const Light& light = room.lights[0];
+  const Vec3f ln = light.kind == LightKind::kRect ? Normalize(Cross(light.edge_u, light.edge_v))
+                                                  : Vec3f{0, 0, -1};
+  for (uint32_t i = 0; i < kPhotonsPerIteration; ++i) {
+    PathRandom rng(1, first_path + i, PathRandom::kEmission);
+    float u1 = rng.Uniform(), u2 = rng.Uniform(), u3 = rng.Uniform(), u4 = rng.Uniform();
+    Vec3f o = light.kind == LightKind::kRect
+                  ? light.position + light.edge_u * u1 + light.edge_v * u2 + ln * 1e-4f
+                  : light.position;
+    Vec3f t, b;
+    OrthonormalBasis(ln, &t, &b);
+    float r = std::sqrt(u3), phi = 6.2831853f * u4;
+    Vec3f d = Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                        ln * std::sqrt(std::max(0.0f, 1 - u3)));
+    for (uint32_t bounce = 0; bounce < 64; ++bounce) {
+      std::optional<RayHit> h = accel.Intersect(o, d, 0.0f, INFINITY);
+      if (!h) break;
+      const uint16_t m = room.triangle_material[h->triangle];
+      if (m == kPortalMaterial) break;
+      ++hits;
+      const Vec3f n = Dot(h->normal, d) < 0 ? h->normal : -h->normal;
+      PathRandom pr(1, first_path + i, bounce);
+      if (!(pr.Uniform() < MaxComponent(room.materials[m].albedo))) break;
+      float v1 = pr.Uniform(), v2 = pr.Uniform();
+      OrthonormalBasis(n, &t, &b);
+      r = std::sqrt(v1);
+      phi = 6.2831853f * v2;
+      o = o + d * h->t + n * 1e-4f;
+      d = Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                    n * std::sqrt(std::max(0.0f, 1 - v1)));
+    }
+  }
+  return hits;
+}
+
+void BM_RawEmbree(benchmark::State& state, const std::string& preset, const std::string& pick) {
+  BenchRoom* br = LoadRoom(preset, pick);
+  if (!br->error.empty()) {
+    state.SkipWithError(br->error.c_str());
+    return;
+  }
+  uint64_t impacts = 0, path = 0;
+  for (auto _ : state) {
+    impacts += RawPaths(br->room, *br->accel, path);
+    path += kPhotonsPerIteration;
+  }
+  state.SetItemsProcessed(int64_t(impacts));
+  state.counters["triangles"] = double(br->room.SurfaceTriangleCount());
+}
+
+void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std::string& pick) {
+  BenchRoom* br = LoadRoom(preset, pick);
+  if (!br->error.empty()) {
+    state.SkipWithError(br->error.c_str());
+    return;
+  }
+  char tmpl[] = "/tmp/cellar-bench-trace-XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  std::unique_ptr<BuildingDb> db;
+  BuildingOpenOptions o;
+  o.sync = SyncMode::kNone;
+  if (!BuildingDb::Create(dir + "/db", o, &db).ok()) {
+    state.SkipWithError("cannot create a scratch database");
+    return;
+  }
+  RoomContext ctx;
+  ctx.room = &br->room;
+  ctx.accel = br->accel.get();
+  ChunkResult result;
+  uint64_t impacts = 0, seq = 0;
+  uint32_t first = 0;
+  for (auto _ : state) {
+    result.Clear();
+    EmitAndPropagate(ctx, 0, first, kPhotonsPerIteration, 1u << 30, &result);
+    first += kPhotonsPerIteration;
+    Status s = db->env().Update([&](WriteTransaction& txn) {
+      return WriteImpactBlock(txn, db->tables(), 0, seq, result.impacts.data(),
+                              result.impacts.size());
+    });
+    if (!s.ok()) {
+      state.SkipWithError(s.ToString().c_str());
+      break;
+    }
+    ++seq;
+    impacts += result.counters.impacts;
+  }
+  state.SetItemsProcessed(int64_t(impacts));
+  state.counters["triangles"] = double(br->room.SurfaceTriangleCount());
+  db.reset();
+  std::filesystem::remove_all(dir);
+}
+
+void RegisterRoom(const std::string& preset, const std::string& pick) {
+  const std::string name = preset + "-" + pick;
+  benchmark::RegisterBenchmark(("BM_RawEmbree/" + name).c_str(), BM_RawEmbree, preset, pick)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(("BM_TraceRoom/" + name).c_str(), BM_TraceRoom, preset, pick)
+      ->Unit(benchmark::kMillisecond);
+}
+
+}  // namespace
+}  // namespace cellar
+
+int main(int argc, char** argv) {
+  // CELLAR_BENCH_ROOMS="lshape:largest,octagon:largest,tower:typical" selects the rooms.
+  const char* env = std::getenv("CELLAR_BENCH_ROOMS");
+  std::string rooms = env ? env : "lshape:largest,lshape:typical";
+  size_t start = 0;
+  while (start < rooms.size()) {
+    size_t end = rooms.find(',', start);
+    if (end == std::string::npos) end = rooms.size();
+    std::string item = rooms.substr(start, end - start);
+    size_t colon = item.find(':');
+    if (colon != std::string::npos) {
+      cellar::RegisterRoom(item.substr(0, colon), item.substr(colon + 1));
+    }
+    start = end + 1;
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
