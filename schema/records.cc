@@ -1,6 +1,7 @@
 #include "schema/records.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "engine/coding.h"
@@ -87,12 +88,8 @@ const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "
 // ---------------------------------------------------------------------------------------------
 // Photon packing
 
-void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
-  float m = std::max(rgb.x, std::max(rgb.y, rgb.z));
-  if (!(m > 1e-38f)) {
-    out[0] = out[1] = out[2] = out[3] = 0;
-    return;
-  }
+// Exact but slow path of EncodeRgbe, for magnitudes whose scale does not fit a float.
+void EncodeRgbeWide(Vec3f rgb, float m, uint8_t out[4]) {
   int e;
   std::frexp(m, &e);  // m = f * 2^e, f in [0.5, 1)
   // Mantissas are value / 2^e * 256, rounded; a component that rounds up to 256 bumps the
@@ -114,16 +111,82 @@ void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
   out[3] = uint8_t(std::clamp(e + 128, 0, 255));
 }
 
+// The tracer encodes every impact it stores, so the common case avoids libm: the exponent is
+// read from the float's bits and the scale 2^(8 - e) is built from bits too.
+void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
+  const float m = std::max(rgb.x, std::max(rgb.y, rgb.z));
+  if (!(m > 1e-38f)) {
+    out[0] = out[1] = out[2] = out[3] = 0;
+    return;
+  }
+  const uint32_t bits = std::bit_cast<uint32_t>(m);
+  int e = int((bits >> 23) & 0xFF) - 126;  // m = f * 2^e, f in [0.5, 1), for normal m
+  const int scale_exponent = 127 + 8 - e;
+  if ((bits >> 23) == 0xFF || scale_exponent < 2 || scale_exponent > 253) {
+    EncodeRgbeWide(rgb, m, out);
+    return;
+  }
+  float scale = std::bit_cast<float>(uint32_t(scale_exponent) << 23);
+  if (m * scale + 0.5f >= 256.0f) {
+    e += 1;
+    scale *= 0.5f;
+  }
+  auto q = [&](float c) {
+    if (!(c > 0.0f)) return uint8_t(0);  // negative or NaN
+    return uint8_t(std::min(int(c * scale + 0.5f), 255));
+  };
+  out[0] = q(rgb.x);
+  out[1] = q(rgb.y);
+  out[2] = q(rgb.z);
+  out[3] = uint8_t(std::clamp(e + 128, 0, 255));
+}
+
 Vec3f DecodeRgbe(const uint8_t in[4]) {
   if (in[3] == 0) return {0, 0, 0};
   float f = std::ldexp(1.0f, int(in[3]) - (128 + 8));
   return {in[0] * f, in[1] * f, in[2] * f};
 }
 
+namespace {
+
+// cos(k pi / 256) for k = 1..255, decreasing: theta's byte is the number of them >= z.
+struct ThetaThresholds {
+  float cos_k[255];
+  ThetaThresholds() {
+    for (int k = 1; k < 256; ++k) cos_k[k - 1] = float(std::cos(double(k) * M_PI / 256.0));
+  }
+};
+
+// atan2 to within about 1e-5 radians (a bin of phi is 0.0245 radians).
+float FastAtan2(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
+  if (hi == 0.0f) return 0.0f;
+  const float a = lo / hi, s = a * a;
+  float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
+  if (ay > ax) r = float(M_PI / 2) - r;
+  if (x < 0) r = float(M_PI) - r;
+  return y < 0 ? -r : r;
+}
+
+}  // namespace
+
 void EncodeDirection(Vec3f d, uint8_t* theta, uint8_t* phi) {
-  float t = std::acos(std::clamp(d.z, -1.0f, 1.0f)) * (256.0f / float(M_PI));
-  float p = (std::atan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
-  *theta = uint8_t(std::min(255.0f, std::max(0.0f, t)));
+  static const ThetaThresholds kThresholds;
+  // Binary search in the decreasing table: the count of thresholds >= z, i.e. floor(acos(z) *
+  // 256 / pi) without acos.
+  const float z = d.z;
+  int lo = 0, hi = 255;  // answer in [lo, hi]
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;  // is cos_k[mid - 1] >= z?
+    if (kThresholds.cos_k[mid - 1] >= z) {
+      lo = mid;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  *theta = uint8_t(lo);
+  const float p = (FastAtan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
   *phi = uint8_t(int(p) & 255);
 }
 
@@ -142,8 +205,9 @@ void EncodeOctahedral(Vec3f n, int16_t out[2]) {
     u = pu;
     v = pv;
   }
-  out[0] = int16_t(std::lround(std::clamp(u, -1.0f, 1.0f) * 32767.0f));
-  out[1] = int16_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f));
+  auto round = [](float x) { return int16_t(x >= 0.0f ? int(x + 0.5f) : -int(0.5f - x)); };
+  out[0] = round(std::clamp(u, -1.0f, 1.0f) * 32767.0f);
+  out[1] = round(std::clamp(v, -1.0f, 1.0f) * 32767.0f);
 }
 
 Vec3f DecodeOctahedral(const int16_t in[2]) {
