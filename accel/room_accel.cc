@@ -49,12 +49,12 @@ Status EmbreeRoomAccel::Build(RayDevice& device, const Room& room,
   rtcSetSceneBuildQuality(a->scene_, RTC_BUILD_QUALITY_MEDIUM);
   if (!room.triangles.empty()) {
     RTCGeometry geom = rtcNewGeometry(device.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-        room.vertices.size()));
-    auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
-        room.triangles.size()));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          room.vertices.size()));
+    auto* idx = static_cast<uint32_t*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(uint32_t), room.triangles.size()));
     if (!v || !idx) {
       rtcReleaseGeometry(geom);
       return Status::IOError("rtcSetNewGeometryBuffer failed for room " + std::to_string(room.id));

@@ -23,9 +23,9 @@ typedef struct RTCSceneTy* RTCScene;
 namespace cellar {
 
 struct RayHit {
-  float t;             // distance along the (unit) direction
-  uint32_t triangle;   // index into Room::triangles
-  Vec3f normal;        // unit geometric normal (Cross(v1 - v0, v2 - v0) normalized)
+  float t;            // distance along the (unit) direction
+  uint32_t triangle;  // index into Room::triangles
+  Vec3f normal;       // unit geometric normal (Cross(v1 - v0, v2 - v0) normalized)
 };
 
 class RoomAccel {

@@ -1,10 +1,10 @@
 // How close the tracer's in-room propagation comes to bare Embree ray casting.
 //
-// BM_RawEmbree/<room>: diffuse photon paths in the room with nothing stored: emission, rtcIntersect1,
-// Russian roulette, cosine bounce. BM_TraceRoom/<room>: the tracer's own propagation of the same
-// photons (tracer/propagate.h), with its storage: impacts encoded (RGBE, direction, normal), portal
-// photons queued, and the impact blocks written to an LMDB write transaction that is committed.
-// Both count photon impacts (diffuse hits) in items_per_second, on one thread.
+// BM_RawEmbree/<room>: diffuse photon paths in the room with nothing stored: emission,
+// rtcIntersect1, Russian roulette, cosine bounce. BM_TraceRoom/<room>: the tracer's own propagation
+// of the same photons (tracer/propagate.h), with its storage: impacts encoded (RGBE, direction,
+// normal), portal photons queued, and the impact blocks written to an LMDB write transaction that
+// is committed. Both count photon impacts (diffuse hits) in items_per_second, on one thread.
 //
 // Rooms: the largest room of each generated preset (built once into /tmp/cellar-bench-<preset>),
 // and the room closest to 60,000 triangles.

@@ -1,11 +1,11 @@
 // The `cellar` command: generate a building, trace its photons room by room, build the photon
 // maps, render, and query statistics. Every failure prints one line, "cellar: <what went wrong>",
 // and exits non-zero; nothing half-done is left in the database.
-#include <CLI/CLI.hpp>
 #include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -134,8 +134,9 @@ int RunInfo(const std::string& path, bool as_json) {
               {"average_room_triangles", avg},
               {"largest_room_triangles", m.largest_room_triangles},
               {"largest_room", m.largest_room},
-              {"bounds", {{"min", {m.bounds_lo.x, m.bounds_lo.y, m.bounds_lo.z}},
-                          {"max", {m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z}}}},
+              {"bounds",
+               {{"min", {m.bounds_lo.x, m.bounds_lo.y, m.bounds_lo.z}},
+                {"max", {m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z}}}},
               {"uncompressed_room_bytes", m.uncompressed_room_bytes},
               {"compressed_room_bytes", m.compressed_room_bytes},
               {"database_file_bytes", db->env().FileBytes()}};
@@ -166,7 +167,8 @@ int RunExport(const std::string& path, const std::string& obj, std::optional<uin
   Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
   if (!s.ok()) return Fail(s);
   if (room && *room >= db->meta().room_count) {
-    return Fail(Status::NotFound("room " + std::to_string(*room) + " does not exist (the building has " +
+    return Fail(Status::NotFound("room " + std::to_string(*room) +
+                                 " does not exist (the building has " +
                                  std::to_string(db->meta().room_count) + " rooms)"));
   }
   ObjExportSummary sum;
@@ -192,8 +194,9 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
   TraceSummary sum;
   s = TraceBuilding(*db, options, &sum);
   if (s.IsNoSpace()) {
-    return Fail(s.WithContext("trace stopped; the database is intact at its last room commit, "
-                              "run `cellar trace` again once there is room"));
+    return Fail(
+        s.WithContext("trace stopped; the database is intact at its last room commit, "
+                      "run `cellar trace` again once there is room"));
   }
   if (!s.ok()) return Fail(s);
   if (sum.already_complete) {
@@ -225,11 +228,12 @@ int RunMaps(const std::string& path, const MapBuildOptions& options, const Stora
   s = BuildPhotonMaps(*db, options, &sum);
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
-  std::printf("built %s photon maps (%s skipped, already built): %s photons in %s, %s photons/s; %s\n",
-              Thousands(sum.rooms_built).c_str(), Thousands(sum.rooms_skipped).c_str(),
-              Thousands(sum.photons).c_str(), Duration(sum.seconds).c_str(),
-              Thousands(uint64_t(sum.seconds > 0 ? double(sum.photons) / sum.seconds : 0)).c_str(),
-              ("peak resident " + Bytes(mem.peak_rss_bytes)).c_str());
+  std::printf(
+      "built %s photon maps (%s skipped, already built): %s photons in %s, %s photons/s; %s\n",
+      Thousands(sum.rooms_built).c_str(), Thousands(sum.rooms_skipped).c_str(),
+      Thousands(sum.photons).c_str(), Duration(sum.seconds).c_str(),
+      Thousands(uint64_t(sum.seconds > 0 ? double(sum.photons) / sum.seconds : 0)).c_str(),
+      ("peak resident " + Bytes(mem.peak_rss_bytes)).c_str());
   return 0;
 }
 
@@ -272,7 +276,8 @@ int RunRender(RenderArgs& a) {
     s = rt.Count(db->tables().maps, &maps);
     if (!s.ok()) return Fail(s);
     if (maps == 0 && a.options.indirect) {
-      return Fail(Status::InvalidArgument(a.db + " has no photon maps: run `cellar trace` and "
+      return Fail(Status::InvalidArgument(a.db +
+                                          " has no photon maps: run `cellar trace` and "
                                           "`cellar maps` first (or render with --no-indirect)"));
     }
   }
@@ -283,13 +288,14 @@ int RunRender(RenderArgs& a) {
   s = WritePng(image, a.exposure, a.out);
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
-  std::printf("rendered %dx%d, %d spp in %s: %s room visits (%s rooms), %s camera rays, %s shadow "
-              "rays, %s through portals; peak resident %s -> %s\n",
-              image.width, image.height, a.options.spp, Duration(sum.seconds).c_str(),
-              Thousands(sum.room_visits).c_str(), Thousands(sum.rooms_touched).c_str(),
-              Thousands(sum.camera_rays).c_str(), Thousands(sum.shadow_rays).c_str(),
-              Thousands(sum.rays_through_portals).c_str(), Bytes(mem.peak_rss_bytes).c_str(),
-              a.out.c_str());
+  std::printf(
+      "rendered %dx%d, %d spp in %s: %s room visits (%s rooms), %s camera rays, %s shadow "
+      "rays, %s through portals; peak resident %s -> %s\n",
+      image.width, image.height, a.options.spp, Duration(sum.seconds).c_str(),
+      Thousands(sum.room_visits).c_str(), Thousands(sum.rooms_touched).c_str(),
+      Thousands(sum.camera_rays).c_str(), Thousands(sum.shadow_rays).c_str(),
+      Thousands(sum.rays_through_portals).c_str(), Bytes(mem.peak_rss_bytes).c_str(),
+      a.out.c_str());
   return 0;
 }
 
@@ -306,8 +312,11 @@ int RunDigest(const std::string& path, bool as_json) {
     char impacts[20], maps[20];
     std::snprintf(impacts, sizeof impacts, "%016llx", (unsigned long long)d.impacts);
     std::snprintf(maps, sizeof maps, "%016llx", (unsigned long long)d.maps);
-    json j = {{"digest", d.ToString()}, {"impacts", impacts}, {"maps", maps},
-              {"impact_count", d.impact_count}, {"map_count", d.map_count}};
+    json j = {{"digest", d.ToString()},
+              {"impacts", impacts},
+              {"maps", maps},
+              {"impact_count", d.impact_count},
+              {"map_count", d.map_count}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("%s  %s impacts, %s photon maps\n", d.ToString().c_str(),
@@ -339,15 +348,16 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
 
   // Photons still waiting in pending blocks, per room.
   std::vector<uint64_t> waiting(rooms, 0);
-  s = rt.ForEachWithPrefix(db->tables().pending, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
-    uint32_t room;
-    uint64_t seq;
-    if (!ParseRoomSeqKey(key, &room, &seq) || room >= rooms) return Status::OK();
-    waiting[room] += value.size() > kRecordHeaderSize
-                         ? (value.size() - kRecordHeaderSize) / sizeof(PendingPhoton)
-                         : 0;
-    return Status::OK();
-  });
+  s = rt.ForEachWithPrefix(
+      db->tables().pending, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
+        uint32_t room;
+        uint64_t seq;
+        if (!ParseRoomSeqKey(key, &room, &seq) || room >= rooms) return Status::OK();
+        waiting[room] += value.size() > kRecordHeaderSize
+                             ? (value.size() - kRecordHeaderSize) / sizeof(PendingPhoton)
+                             : 0;
+        return Status::OK();
+      });
   if (!s.ok()) return Fail(s);
 
   RoomStats total;
@@ -368,21 +378,23 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
     for (const auto& [r, st] : shown) {
       json neighbours = json::array();
       for (const NeighbourFlow& f : st.neighbours) {
-        neighbours.push_back({{"room", f.room}, {"photons_in", f.photons_in}, {"photons_out", f.photons_out}});
+        neighbours.push_back(
+            {{"room", f.room}, {"photons_in", f.photons_in}, {"photons_out", f.photons_out}});
       }
-      jrooms.push_back({{"id", r},
-                        {"loads", st.loads},
-                        {"emitted_paths", st.emitted_paths},
-                        {"impacts", st.impacts},
-                        {"photons_in", st.photons_in},
-                        {"photons_out", st.photons_out},
-                        {"photons_waiting", waiting[r]},
-                        {"absorbed_paths", st.absorbed_paths},
-                        {"escaped_paths", st.escaped_paths},
-                        {"capped_paths", st.capped_paths},
-                        {"stored_power_watts", {st.stored_power[0], st.stored_power[1], st.stored_power[2]}},
-                        {"bounce_histogram", st.bounce_histogram},
-                        {"neighbours", neighbours}});
+      jrooms.push_back(
+          {{"id", r},
+           {"loads", st.loads},
+           {"emitted_paths", st.emitted_paths},
+           {"impacts", st.impacts},
+           {"photons_in", st.photons_in},
+           {"photons_out", st.photons_out},
+           {"photons_waiting", waiting[r]},
+           {"absorbed_paths", st.absorbed_paths},
+           {"escaped_paths", st.escaped_paths},
+           {"capped_paths", st.capped_paths},
+           {"stored_power_watts", {st.stored_power[0], st.stored_power[1], st.stored_power[2]}},
+           {"bounce_histogram", st.bounce_histogram},
+           {"neighbours", neighbours}});
     }
     json j = {{"path", path},
               {"traced", traced},
@@ -397,7 +409,8 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
                 {"impacts", total.impacts},
                 {"photons_in", total.photons_in},
                 {"photons_out", total.photons_out},
-                {"stored_power_watts", {total.stored_power[0], total.stored_power[1], total.stored_power[2]}},
+                {"stored_power_watts",
+                 {total.stored_power[0], total.stored_power[1], total.stored_power[2]}},
                 {"ledger_balanced", total.emitted_paths == ended + total_waiting}}}};
     if (traced) {
       j["config"] = {{"photons_per_light", config.photons_per_light},
@@ -470,7 +483,8 @@ int main(int argc, char** argv) {
   g->add_option("DB", gen.db, "Database directory to create")->required();
   g->add_option("--preset", gen.preset, "Building: " + presets)->required();
   g->add_option("--seed", gen.seed, "Seed of the furniture placement")->capture_default_str();
-  g->add_option("--floors", gen.floors, "Floors, for presets that stack floors (0: preset default)");
+  g->add_option("--floors", gen.floors,
+                "Floors, for presets that stack floors (0: preset default)");
 
   std::string db_path;
   bool as_json = false;
@@ -480,7 +494,8 @@ int main(int argc, char** argv) {
 
   std::string obj;
   std::optional<uint32_t> room;
-  auto* ex = app.add_subcommand("export", "Write the geometry as Wavefront OBJ + MTL (world coordinates)");
+  auto* ex =
+      app.add_subcommand("export", "Write the geometry as Wavefront OBJ + MTL (world coordinates)");
   ex->add_option("DB", db_path, "Database directory")->required();
   ex->add_option("--obj", obj, "OBJ file to write (the .mtl goes beside it)")->required();
   ex->add_option("--room", room, "Only this room");
@@ -491,17 +506,21 @@ int main(int argc, char** argv) {
       "trace", "Trace photons room by room (resumes an interrupted trace where it stopped)");
   tr->add_option("DB", db_path, "Database directory")->required();
   tr->add_option("--photons-per-light", topt.photons_per_light, "Photons emitted by each light")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  tr->add_option("--threads", topt.threads, "Threads (0: every core)")->capture_default_str()
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  tr->add_option("--threads", topt.threads, "Threads (0: every core)")
+      ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   tr->add_option("--max-bounces", topt.max_bounces, "Reflections after which a path stops")
       ->capture_default_str();
   tr->add_option("--seed", topt.seed, "Seed of the photons' random numbers")->capture_default_str();
   tr->add_option("--block-photons", topt.pending_block_photons,
                  "Photons per pending block (the paper's MAX_TMP_PHOTONS)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   tr->add_option("--portal-rows", topt.portal_rows, "Rows of the write-combining portal table")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   tr->add_flag("--restart", topt.restart, "Discard an earlier trace and start over");
   StorageArgs storage;
   AddStorageOptions(tr, &storage);
@@ -515,8 +534,9 @@ int main(int argc, char** argv) {
   AddStorageOptions(mp, &storage);
 
   auto* dg = app.add_subcommand(
-      "digest", "One hash of the impacts and photon maps in canonical order: equal for equal "
-                "results, however the trace was run or interrupted");
+      "digest",
+      "One hash of the impacts and photon maps in canonical order: equal for equal "
+      "results, however the trace was run or interrupted");
   dg->add_option("DB", db_path, "Database directory")->required();
   dg->add_flag("--json", as_json, "Print JSON");
 
@@ -526,20 +546,29 @@ int main(int argc, char** argv) {
   auto* rd = app.add_subcommand("render", "Render an image room by room through the portals");
   rd->add_option("DB", ra.db, "Database directory")->required();
   rd->add_option("--view", ra.view, "Named view stored by the generator")->capture_default_str();
-  rd->add_option("--camera", ra.camera, "ROOM X Y Z TX TY TZ: eye in ROOM looking at the target "
-                 "(world coordinates, metres)")->expected(7)->excludes("--view");
-  rd->add_option("--width", ra.options.width, "Image width")->capture_default_str()
+  rd->add_option("--camera", ra.camera,
+                 "ROOM X Y Z TX TY TZ: eye in ROOM looking at the target "
+                 "(world coordinates, metres)")
+      ->expected(7)
+      ->excludes("--view");
+  rd->add_option("--width", ra.options.width, "Image width")
+      ->capture_default_str()
       ->check(CLI::Range(1, 16384));
-  rd->add_option("--height", ra.options.height, "Image height")->capture_default_str()
+  rd->add_option("--height", ra.options.height, "Image height")
+      ->capture_default_str()
       ->check(CLI::Range(1, 16384));
-  rd->add_option("--spp", ra.options.spp, "Samples per pixel")->capture_default_str()
+  rd->add_option("--spp", ra.options.spp, "Samples per pixel")
+      ->capture_default_str()
       ->check(CLI::Range(1, 65536));
   rd->add_option("--threads", ra.options.threads, "Threads (0: every core)")->capture_default_str();
-  rd->add_option("--k", ra.options.k_nearest, "Photons per radiance estimate")->capture_default_str()
+  rd->add_option("--k", ra.options.k_nearest, "Photons per radiance estimate")
+      ->capture_default_str()
       ->check(CLI::Range(1, 10000));
   rd->add_option("--radius", ra.options.max_radius, "Largest search radius of an estimate, metres")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  rd->add_option("--exposure", ra.exposure, "Exposure multiplier (0: automatic)")->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  rd->add_option("--exposure", ra.exposure, "Exposure multiplier (0: automatic)")
+      ->capture_default_str();
   rd->add_flag("--no-direct", no_direct, "Leave out direct light (shadow rays)");
   rd->add_flag("--no-indirect", no_indirect, "Leave out indirect light (photon maps)");
   rd->add_option("--out", ra.out, "PNG file to write")->required();

@@ -21,8 +21,7 @@ namespace cellar {
 class ByteView {
  public:
   ByteView() = default;
-  ByteView(const void* data, size_t size)
-      : data_(static_cast<const uint8_t*>(data)), size_(size) {}
+  ByteView(const void* data, size_t size) : data_(static_cast<const uint8_t*>(data)), size_(size) {}
   ByteView(const std::string& s) : ByteView(s.data(), s.size()) {}  // NOLINT: implicit by design
   ByteView(std::string_view s) : ByteView(s.data(), s.size()) {}    // NOLINT: implicit by design
 

@@ -1,7 +1,7 @@
 #include "engine/env.h"
 
-#include <lmdb.h>
 #include <fcntl.h>
+#include <lmdb.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
@@ -19,26 +19,46 @@ namespace {
 
 const char* LmdbCodeName(int rc) {
   switch (rc) {
-    case MDB_KEYEXIST: return "MDB_KEYEXIST";
-    case MDB_NOTFOUND: return "MDB_NOTFOUND";
-    case MDB_PAGE_NOTFOUND: return "MDB_PAGE_NOTFOUND";
-    case MDB_CORRUPTED: return "MDB_CORRUPTED";
-    case MDB_PANIC: return "MDB_PANIC";
-    case MDB_VERSION_MISMATCH: return "MDB_VERSION_MISMATCH";
-    case MDB_INVALID: return "MDB_INVALID";
-    case MDB_MAP_FULL: return "MDB_MAP_FULL";
-    case MDB_DBS_FULL: return "MDB_DBS_FULL";
-    case MDB_READERS_FULL: return "MDB_READERS_FULL";
-    case MDB_TXN_FULL: return "MDB_TXN_FULL";
-    case MDB_CURSOR_FULL: return "MDB_CURSOR_FULL";
-    case MDB_PAGE_FULL: return "MDB_PAGE_FULL";
-    case MDB_MAP_RESIZED: return "MDB_MAP_RESIZED";
-    case MDB_INCOMPATIBLE: return "MDB_INCOMPATIBLE";
-    case MDB_BAD_RSLOT: return "MDB_BAD_RSLOT";
-    case MDB_BAD_TXN: return "MDB_BAD_TXN";
-    case MDB_BAD_VALSIZE: return "MDB_BAD_VALSIZE";
-    case MDB_BAD_DBI: return "MDB_BAD_DBI";
-    default: return nullptr;
+    case MDB_KEYEXIST:
+      return "MDB_KEYEXIST";
+    case MDB_NOTFOUND:
+      return "MDB_NOTFOUND";
+    case MDB_PAGE_NOTFOUND:
+      return "MDB_PAGE_NOTFOUND";
+    case MDB_CORRUPTED:
+      return "MDB_CORRUPTED";
+    case MDB_PANIC:
+      return "MDB_PANIC";
+    case MDB_VERSION_MISMATCH:
+      return "MDB_VERSION_MISMATCH";
+    case MDB_INVALID:
+      return "MDB_INVALID";
+    case MDB_MAP_FULL:
+      return "MDB_MAP_FULL";
+    case MDB_DBS_FULL:
+      return "MDB_DBS_FULL";
+    case MDB_READERS_FULL:
+      return "MDB_READERS_FULL";
+    case MDB_TXN_FULL:
+      return "MDB_TXN_FULL";
+    case MDB_CURSOR_FULL:
+      return "MDB_CURSOR_FULL";
+    case MDB_PAGE_FULL:
+      return "MDB_PAGE_FULL";
+    case MDB_MAP_RESIZED:
+      return "MDB_MAP_RESIZED";
+    case MDB_INCOMPATIBLE:
+      return "MDB_INCOMPATIBLE";
+    case MDB_BAD_RSLOT:
+      return "MDB_BAD_RSLOT";
+    case MDB_BAD_TXN:
+      return "MDB_BAD_TXN";
+    case MDB_BAD_VALSIZE:
+      return "MDB_BAD_VALSIZE";
+    case MDB_BAD_DBI:
+      return "MDB_BAD_DBI";
+    default:
+      return nullptr;
   }
 }
 
@@ -47,21 +67,28 @@ Status FromLmdb(const char* call, int rc, const std::string& where) {
   std::string msg = LmdbError(call, rc);
   if (!where.empty()) msg = where + ": " + msg;
   switch (rc) {
-    case MDB_NOTFOUND: return Status::NotFound(msg);
+    case MDB_NOTFOUND:
+      return Status::NotFound(msg);
     case MDB_CORRUPTED:
     case MDB_PAGE_NOTFOUND:
     case MDB_INVALID:
-    case MDB_PANIC: return Status::Corruption(msg);
+    case MDB_PANIC:
+      return Status::Corruption(msg);
     case MDB_VERSION_MISMATCH:
-    case MDB_INCOMPATIBLE: return Status::VersionMismatch(msg);
+    case MDB_INCOMPATIBLE:
+      return Status::VersionMismatch(msg);
     case MDB_MAP_FULL:
     case ENOSPC:
-    case EDQUOT: return Status::NoSpace(msg);
+    case EDQUOT:
+      return Status::NoSpace(msg);
     case EAGAIN:
-    case EBUSY: return Status::Busy(msg);
+    case EBUSY:
+      return Status::Busy(msg);
     case MDB_BAD_VALSIZE:
-    case EINVAL: return Status::InvalidArgument(msg);
-    default: return Status::IOError(msg);
+    case EINVAL:
+      return Status::InvalidArgument(msg);
+    default:
+      return Status::IOError(msg);
   }
 }
 
@@ -199,7 +226,7 @@ Status Transaction::ForEachWithPrefix(
   Cursor c;
   CELLAR_RETURN_IF_ERROR(OpenCursor(table, &c));
   CELLAR_RETURN_IF_ERROR(c.Seek(prefix));
-  for (; c.Valid(); ) {
+  for (; c.Valid();) {
     ByteView k = c.key();
     if (k.size() < prefix.size() || !(k.substr(0, prefix.size()) == prefix)) break;
     bool stop = false;
@@ -324,8 +351,7 @@ Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
 
 namespace {
 double SteadySeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 }  // namespace
 
@@ -536,9 +562,8 @@ Status Environment::Update(const std::function<Status(WriteTransaction&)>& body)
           free_space = std::to_string(uint64_t(vfs.f_bavail) * vfs.f_frsize >> 20) + " MiB";
         }
         return Status::NoSpace(path_ + ": the disk is full (" + free_space +
-                               " free, the database file is " +
-                               std::to_string(FileBytes() >> 20) + " MiB; the last transaction " +
-                               "needed more): " + s.message());
+                               " free, the database file is " + std::to_string(FileBytes() >> 20) +
+                               " MiB; the last transaction " + "needed more): " + s.message());
       }
       return s;  // txn's destructor aborts
     }

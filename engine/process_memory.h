@@ -10,8 +10,8 @@
 namespace cellar {
 
 struct ProcessMemory {
-  uint64_t anon_bytes = 0;  // RssAnon
-  uint64_t file_bytes = 0;  // RssFile
+  uint64_t anon_bytes = 0;      // RssAnon
+  uint64_t file_bytes = 0;      // RssFile
   uint64_t peak_rss_bytes = 0;  // VmHWM (anonymous and file-backed together)
 };
 

@@ -46,8 +46,8 @@ void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload
       return;
     }
   }
-  WriteHeaderPrefix(type, version, Codec::kRaw, uint32_t(payload.size()),
-                    uint32_t(payload.size()), out);
+  WriteHeaderPrefix(type, version, Codec::kRaw, uint32_t(payload.size()), uint32_t(payload.size()),
+                    out);
   uint64_t sum = Checksum(reinterpret_cast<const uint8_t*>(out->data() + start), payload);
   ByteWriter(out).U64(sum);
   out->append(reinterpret_cast<const char*>(payload.data()), payload.size());
@@ -76,16 +76,16 @@ Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::
                    " record (type " + std::to_string(expect.type) + ") was expected");
   }
   if (h->version > expect.max_version) {
-    return Status::VersionMismatch(
-        std::string(where) + ": " + expect.type_name + " record has format version " +
-        std::to_string(h->version) + ", newer than this build reads (up to " +
-        std::to_string(expect.max_version) + "); upgrade Cellar");
+    return Status::VersionMismatch(std::string(where) + ": " + expect.type_name +
+                                   " record has format version " + std::to_string(h->version) +
+                                   ", newer than this build reads (up to " +
+                                   std::to_string(expect.max_version) + "); upgrade Cellar");
   }
   if (h->version < expect.min_version) {
     return Status::VersionMismatch(std::string(where) + ": " + expect.type_name +
-                                   " record has old format version " +
-                                   std::to_string(h->version) + "; this build reads " +
-                                   std::to_string(expect.min_version) + " and later");
+                                   " record has old format version " + std::to_string(h->version) +
+                                   "; this build reads " + std::to_string(expect.min_version) +
+                                   " and later");
   }
   if (codec > uint8_t(Codec::kLz4)) return corrupt("unknown codec " + std::to_string(codec));
   h->codec = Codec(codec);
@@ -98,8 +98,8 @@ Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::
     return corrupt("raw size " + std::to_string(h->raw_size) + " exceeds the record limit");
   }
   if (h->codec == Codec::kRaw && h->raw_size != h->stored_size) {
-    return corrupt("raw record with raw size " + std::to_string(h->raw_size) +
-                   " != stored size " + std::to_string(h->stored_size));
+    return corrupt("raw record with raw size " + std::to_string(h->raw_size) + " != stored size " +
+                   std::to_string(h->stored_size));
   }
   return Status::OK();
 }
@@ -115,9 +115,9 @@ Status DecodeRecord(ByteView value, const RecordExpectation& expect, std::string
       uint32_t stored_size;
       std::memcpy(&stored_size, value.data() + 12, 4);
       const bool truncated = stored_size != value.size() - kRecordHeaderSize;
-      return Status::Corruption(std::string(where) + ": checksum mismatch in " +
-                                expect.type_name + " record (" + std::to_string(value.size()) +
-                                " bytes" + (truncated ? ", truncated?" : "") + ")");
+      return Status::Corruption(std::string(where) + ": checksum mismatch in " + expect.type_name +
+                                " record (" + std::to_string(value.size()) + " bytes" +
+                                (truncated ? ", truncated?" : "") + ")");
     }
   }
   RecordHeader h;
@@ -130,8 +130,8 @@ Status DecodeRecord(ByteView value, const RecordExpectation& expect, std::string
   }
   scratch->resize(h.raw_size);
   const int n = LZ4_decompress_safe(reinterpret_cast<const char*>(stored.data()),
-                                    reinterpret_cast<char*>(scratch->data()),
-                                    int(stored.size()), int(h.raw_size));
+                                    reinterpret_cast<char*>(scratch->data()), int(stored.size()),
+                                    int(h.raw_size));
   if (n < 0 || uint32_t(n) != h.raw_size) {
     return Status::Corruption(std::string(where) + ": LZ4 payload of " + expect.type_name +
                               " record does not decode to its " + std::to_string(h.raw_size) +

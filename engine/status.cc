@@ -4,14 +4,22 @@ namespace cellar {
 
 const char* StatusCodeName(StatusCode code) {
   switch (code) {
-    case StatusCode::kOk: return "ok";
-    case StatusCode::kNotFound: return "not found";
-    case StatusCode::kCorruption: return "corruption";
-    case StatusCode::kInvalidArgument: return "invalid argument";
-    case StatusCode::kIOError: return "I/O error";
-    case StatusCode::kNoSpace: return "no space";
-    case StatusCode::kBusy: return "busy";
-    case StatusCode::kVersionMismatch: return "version mismatch";
+    case StatusCode::kOk:
+      return "ok";
+    case StatusCode::kNotFound:
+      return "not found";
+    case StatusCode::kCorruption:
+      return "corruption";
+    case StatusCode::kInvalidArgument:
+      return "invalid argument";
+    case StatusCode::kIOError:
+      return "I/O error";
+    case StatusCode::kNoSpace:
+      return "no space";
+    case StatusCode::kBusy:
+      return "busy";
+    case StatusCode::kVersionMismatch:
+      return "version mismatch";
   }
   return "unknown";
 }

@@ -6,13 +6,13 @@ namespace cellar {
 namespace {
 
 const std::vector<std::string>& TableNames() {
-  static const std::vector<std::string> names = {"meta",  "rooms",    "grids", "pending", "impacts",
-                                                 "maps",  "rays",     "lightvis", "stats", "run"};
+  static const std::vector<std::string> names = {"meta", "rooms", "grids",    "pending", "impacts",
+                                                 "maps", "rays",  "lightvis", "stats",   "run"};
   return names;
 }
 
-Status PutFormatted(WriteTransaction& txn, const Table& table, ByteView key,
-                    const RecordFormat& f, const std::string& payload) {
+Status PutFormatted(WriteTransaction& txn, const Table& table, ByteView key, const RecordFormat& f,
+                    const std::string& payload) {
   return txn.PutRecord(table, key, uint16_t(f.type), f.version, f.codec, payload);
 }
 
@@ -49,9 +49,9 @@ Status BuildingDb::OpenEnv(const std::string& dir, const BuildingOpenOptions& op
   std::unique_ptr<BuildingDb> db(new BuildingDb());
   CELLAR_RETURN_IF_ERROR(Environment::Open(dir, eo, &db->env_));
   BuildingTables& t = db->tables_;
-  Table* slots[] = {&t.meta, &t.impacts, &t.rooms, &t.grids, &t.pending,
+  Table* slots[] = {&t.meta, &t.impacts, &t.rooms,    &t.grids, &t.pending,
                     &t.maps, &t.rays,    &t.lightvis, &t.stats, &t.run};
-  const char* names[] = {"meta", "impacts", "rooms", "grids", "pending",
+  const char* names[] = {"meta", "impacts", "rooms",    "grids", "pending",
                          "maps", "rays",    "lightvis", "stats", "run"};
   for (size_t i = 0; i < std::size(slots); ++i) {
     CELLAR_RETURN_IF_ERROR(db->env_->GetTable(names[i], slots[i]));
@@ -80,7 +80,8 @@ Status BuildingDb::Open(const std::string& dir, const BuildingOpenOptions& optio
     ReadTransaction txn;
     CELLAR_RETURN_IF_ERROR(probe->env_->BeginRead(&txn));
     s = ReadBuildingMeta(txn, probe->tables_, &probe->meta_);
-    if (s.IsNotFound()) return Status::Corruption(dir + ": not a Cellar database (no building meta)");
+    if (s.IsNotFound())
+      return Status::Corruption(dir + ": not a Cellar database (no building meta)");
     if (!s.ok()) return s;
     if (probe->meta_.format_version > kBuildingFormatVersion) {
       return Status::VersionMismatch(dir + ": building format version " +
@@ -199,8 +200,7 @@ Status WriteEmissionProgress(WriteTransaction& txn, const BuildingTables& t, uin
   return PutFormatted(txn, t.run, EmissionKey(room), kEmissionProgressFormat, payload);
 }
 
-Status ReadView(const Transaction& txn, const BuildingTables& t, const std::string& name,
-                View* v) {
+Status ReadView(const Transaction& txn, const BuildingTables& t, const std::string& name, View* v) {
   Status s = ReadFormatted(txn, t.meta, ViewKey(name), kViewFormat,
                            [&](ByteView p) { return DecodeView(p, v); });
   if (s.IsNotFound()) return Status::NotFound("no view named '" + name + "'");
@@ -226,8 +226,8 @@ Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_
                          uint64_t seq, const PendingPhoton* items, size_t count) {
   return WriteBlock(txn, t.pending, kPendingBlockFormat, room, seq, items, count);
 }
-Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                        uint64_t seq, const PhotonImpact* items, size_t count) {
+Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
+                        const PhotonImpact* items, size_t count) {
   return WriteBlock(txn, t.impacts, kImpactBlockFormat, room, seq, items, count);
 }
 Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,

@@ -101,8 +101,8 @@ Status ListViews(const Transaction& txn, const BuildingTables& t, std::vector<st
 // Stores `count` items as one raw record under (room, seq).
 Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                          uint64_t seq, const PendingPhoton* items, size_t count);
-Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                        uint64_t seq, const PhotonImpact* items, size_t count);
+Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
+                        const PhotonImpact* items, size_t count);
 Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
                      const QueuedRay* items, size_t count);
 
@@ -128,13 +128,12 @@ Status DecodeBlock(ByteView value, const RecordFormat& format, const std::string
 }
 
 // Visits every block of `room` in `table` in sequence order: fn(seq, raw value, where).
-Status ForEachRoomBlock(const Transaction& txn, const Table& table, uint32_t room,
-                        const std::function<Status(uint64_t seq, ByteView value,
-                                                   const std::string& where)>& fn);
+Status ForEachRoomBlock(
+    const Transaction& txn, const Table& table, uint32_t room,
+    const std::function<Status(uint64_t seq, ByteView value, const std::string& where)>& fn);
 
 // The sequence number after the last block of `room` in `table` (0 when it has none).
-Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t room,
-                         uint64_t* next);
+Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t room, uint64_t* next);
 
 // --- Photon maps ---------------------------------------------------------------------------------
 

@@ -27,15 +27,15 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
     std::vector<PhotonImpact> room_impacts, fallback;
     for (uint32_t r = 0; r < db.meta().room_count; ++r) {
       room_impacts.clear();
-      CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
-          rt, db.tables().impacts, r,
-          [&](uint64_t, ByteView value, const std::string& where) -> Status {
-            MappedArray<PhotonImpact> block;
-            CELLAR_RETURN_IF_ERROR(
-                DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
-            room_impacts.insert(room_impacts.end(), block.begin(), block.end());
-            return Status::OK();
-          }));
+      CELLAR_RETURN_IF_ERROR(
+          ForEachRoomBlock(rt, db.tables().impacts, r,
+                           [&](uint64_t, ByteView value, const std::string& where) -> Status {
+                             MappedArray<PhotonImpact> block;
+                             CELLAR_RETURN_IF_ERROR(
+                                 DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+                             room_impacts.insert(room_impacts.end(), block.begin(), block.end());
+                             return Status::OK();
+                           }));
       for (PhotonImpact& p : room_impacts) p.kd_axis = kKdLeaf;
       std::sort(room_impacts.begin(), room_impacts.end(),
                 [](const PhotonImpact& a, const PhotonImpact& b) {

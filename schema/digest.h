@@ -15,10 +15,10 @@
 namespace cellar {
 
 struct BuildingDigest {
-  uint64_t impacts = 0;      // XXH3-64 over every room's canonical impacts
-  uint64_t maps = 0;         // XXH3-64 over every room's photon map payload
+  uint64_t impacts = 0;  // XXH3-64 over every room's canonical impacts
+  uint64_t maps = 0;     // XXH3-64 over every room's photon map payload
   uint64_t impact_count = 0;
-  uint64_t map_count = 0;    // rooms with a photon map
+  uint64_t map_count = 0;  // rooms with a photon map
   // Both hashes as one 32-digit hex string.
   std::string ToString() const;
 };

@@ -11,8 +11,7 @@ namespace {
 
 constexpr RecordFormat MakeFormat(RecordType type, uint16_t version, Codec codec,
                                   const char* name) {
-  return RecordFormat{type, version, codec,
-                      RecordExpectation{uint16_t(type), 1, version, name}};
+  return RecordFormat{type, version, codec, RecordExpectation{uint16_t(type), 1, version, name}};
 }
 
 Status Malformed(const char* what) {

@@ -108,8 +108,8 @@ struct Room {
   uint32_t id = 0;
   std::string name;
   uint32_t floor = 0;
-  Vec3d origin;                           // world position of the local frame's origin
-  std::vector<Vec3f> vertices;            // room-local
+  Vec3d origin;                 // world position of the local frame's origin
+  std::vector<Vec3f> vertices;  // room-local
   std::vector<Triangle> triangles;
   std::vector<uint16_t> triangle_material;  // index into materials, or kPortalMaterial
   std::vector<Material> materials;
@@ -130,11 +130,11 @@ struct Room {
 
 struct PhotonImpact {
   float position[3];
-  uint8_t power[4];  // RGBE (shared exponent), watts
-  uint8_t theta;     // incoming direction, polar angle: theta * 256 / pi
-  uint8_t phi;       // azimuth: (phi + pi) * 256 / (2 pi)
-  uint8_t kd_axis;   // split axis of this node in a photon map (0, 1, 2), 3 for a leaf
-  uint8_t bounce;    // reflections before this impact: 0 = straight from the light (saturates)
+  uint8_t power[4];   // RGBE (shared exponent), watts
+  uint8_t theta;      // incoming direction, polar angle: theta * 256 / pi
+  uint8_t phi;        // azimuth: (phi + pi) * 256 / (2 pi)
+  uint8_t kd_axis;    // split axis of this node in a photon map (0, 1, 2), 3 for a leaf
+  uint8_t bounce;     // reflections before this impact: 0 = straight from the light (saturates)
   int16_t normal[2];  // surface normal, octahedral, signed 16-bit
 };
 static_assert(sizeof(PhotonImpact) == 24 && alignof(PhotonImpact) == 4);
@@ -223,14 +223,14 @@ struct NeighbourFlow {
 static_assert(sizeof(NeighbourFlow) == 24);
 
 struct RoomStats {
-  uint64_t loads = 0;             // room visits of the tracer
-  uint64_t emitted_paths = 0;     // photons emitted by this room's lights
-  uint64_t photons_in = 0;        // entered through portals
-  uint64_t photons_out = 0;       // left through portals
-  uint64_t impacts = 0;           // impacts stored in this room
-  uint64_t absorbed_paths = 0;    // paths ended here by Russian roulette
-  uint64_t escaped_paths = 0;     // paths that left the geometry (hit nothing)
-  uint64_t capped_paths = 0;      // paths ended here by the reflection limit
+  uint64_t loads = 0;                  // room visits of the tracer
+  uint64_t emitted_paths = 0;          // photons emitted by this room's lights
+  uint64_t photons_in = 0;             // entered through portals
+  uint64_t photons_out = 0;            // left through portals
+  uint64_t impacts = 0;                // impacts stored in this room
+  uint64_t absorbed_paths = 0;         // paths ended here by Russian roulette
+  uint64_t escaped_paths = 0;          // paths that left the geometry (hit nothing)
+  uint64_t capped_paths = 0;           // paths ended here by the reflection limit
   double stored_power[3] = {0, 0, 0};  // sum of the stored impacts' power (before RGBE), watts
   uint64_t bounce_histogram[kBounceHistogramSize] = {};  // impacts by reflection count
   std::vector<NeighbourFlow> neighbours;                 // sorted by room
@@ -260,8 +260,8 @@ struct EmissionProgress {
 
 struct View {
   std::string name;
-  uint32_t room = 0;   // the room the eye is in
-  Vec3d eye, target;   // world coordinates
+  uint32_t room = 0;  // the room the eye is in
+  Vec3d eye, target;  // world coordinates
   Vec3f up{0, 0, 1};
   float vertical_fov_degrees = 60.0f;
 };

@@ -148,7 +148,8 @@ void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t fir
       p.dir = UniformSphere(u1, u2);
     } else {
       const float u3 = rng.Uniform(), u4 = rng.Uniform();
-      p.origin = light.position + light.edge_u * u1 + light.edge_v * u2 + normal * ctx.surface_offset;
+      p.origin =
+          light.position + light.edge_u * u1 + light.edge_v * u2 + normal * ctx.surface_offset;
       p.dir = CosineHemisphere(normal, u3, u4);
     }
     p.power = power;

@@ -30,8 +30,8 @@ constexpr size_t kImpactBlockPhotons = 65536;
 // One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
 struct WorkChunk {
   bool emission;
-  uint32_t light_index;  // emission
-  uint32_t first, count;  // emission
+  uint32_t light_index;          // emission
+  uint32_t first, count;         // emission
   const PendingPhoton* pending;  // pending: points into the map (valid while the read txn lives)
   size_t pending_count;
 };
@@ -39,7 +39,10 @@ struct WorkChunk {
 class Tracer {
  public:
   Tracer(BuildingDb& db, const TraceOptions& options, TraceSummary* summary)
-      : db_(db), t_(db.tables()), options_(options), summary_(summary),
+      : db_(db),
+        t_(db.tables()),
+        options_(options),
+        summary_(summary),
         queue_(options.portal_rows, options.pending_block_photons) {}
 
   Status Run();
@@ -132,8 +135,8 @@ Status Tracer::PrepareRun() {
     }
   }
   return db_.env().Update([&](WriteTransaction& txn) -> Status {
-    for (const Table* table : {&t_.pending, &t_.impacts, &t_.maps, &t_.rays, &t_.lightvis,
-                               &t_.stats, &t_.run}) {
+    for (const Table* table :
+         {&t_.pending, &t_.impacts, &t_.maps, &t_.rays, &t_.lightvis, &t_.stats, &t_.run}) {
       CELLAR_RETURN_IF_ERROR(txn.Clear(*table));
     }
     CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, t_, config_));
@@ -292,11 +295,13 @@ Status Tracer::VisitRoom(uint32_t id) {
     delta.escaped_paths += c.escaped;
     delta.capped_paths += c.capped;
     for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
-    for (int k = 0; k < kBounceHistogramSize; ++k) delta.bounce_histogram[k] += c.bounce_histogram[k];
+    for (int k = 0; k < kBounceHistogramSize; ++k)
+      delta.bounce_histogram[k] += c.bounce_histogram[k];
     for (const PhotonImpact& imp : r.impacts) {
       if (impact_blocks.back().size() == kImpactBlockPhotons) impact_blocks.emplace_back();
       if (impact_blocks.back().capacity() == 0) {
-        impact_blocks.back().reserve(std::min(kImpactBlockPhotons, r.impacts.size() * chunks.size()));
+        impact_blocks.back().reserve(
+            std::min(kImpactBlockPhotons, r.impacts.size() * chunks.size()));
       }
       impact_blocks.back().push_back(imp);
     }

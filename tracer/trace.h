@@ -21,24 +21,24 @@ namespace cellar {
 
 struct TraceOptions {
   uint32_t photons_per_light = 50000;
-  int threads = 0;             // 0: every core
-  uint32_t max_bounces = 64;   // a path reflected this many times stops (counted as capped)
+  int threads = 0;            // 0: every core
+  uint32_t max_bounces = 64;  // a path reflected this many times stops (counted as capped)
   uint64_t seed = 1;
-  uint32_t pending_block_photons = 16384;  // MAX_TMP_PHOTONS: photons per pending record
-  uint32_t portal_rows = 32;               // rows of the write-combining table TP
+  uint32_t pending_block_photons = 16384;     // MAX_TMP_PHOTONS: photons per pending record
+  uint32_t portal_rows = 32;                  // rows of the write-combining table TP
   uint64_t max_photons_per_visit = 4u << 20;  // bounds one transaction's memory
-  bool restart = false;        // discard an earlier trace and start over
-  bool progress = false;       // progress line on stderr
+  bool restart = false;                       // discard an earlier trace and start over
+  bool progress = false;                      // progress line on stderr
 };
 
 struct TraceSummary {
   double seconds = 0;
   uint64_t room_visits = 0;
-  uint64_t emitted_paths = 0;   // in this run
-  uint64_t impacts = 0;         // stored in this run
+  uint64_t emitted_paths = 0;  // in this run
+  uint64_t impacts = 0;        // stored in this run
   uint64_t portal_crossings = 0;
-  uint64_t peak_anon_bytes = 0;  // RssAnon high-water mark seen while tracing
-  uint64_t peak_file_bytes = 0;  // RssFile high-water mark (mapped database pages)
+  uint64_t peak_anon_bytes = 0;   // RssAnon high-water mark seen while tracing
+  uint64_t peak_file_bytes = 0;   // RssFile high-water mark (mapped database pages)
   bool already_complete = false;  // nothing was left to trace
 };
 

@@ -84,9 +84,9 @@ TEST_F(CliTest, WholePipelineOnTwoRooms) {
   ASSERT_EQ(st["rooms"].size(), 2u);
   const auto& t = st["totals"];
   EXPECT_EQ(t["emitted_paths"], 20000);
-  EXPECT_EQ(t["emitted_paths"].get<uint64_t>(),
-            t["absorbed_paths"].get<uint64_t>() + t["escaped_paths"].get<uint64_t>() +
-                t["capped_paths"].get<uint64_t>());
+  EXPECT_EQ(t["emitted_paths"].get<uint64_t>(), t["absorbed_paths"].get<uint64_t>() +
+                                                    t["escaped_paths"].get<uint64_t>() +
+                                                    t["capped_paths"].get<uint64_t>());
   uint64_t impacts = 0, in = 0, out = 0;
   for (const auto& room : st["rooms"]) {
     impacts += room["impacts"].get<uint64_t>();
@@ -180,9 +180,10 @@ TEST_F(CliTest, NewerFormatVersion) {
     ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
     BuildingMeta m = b->meta();
     m.format_version = kBuildingFormatVersion + 1;
-    ASSERT_TRUE(b->env().Update([&](WriteTransaction& txn) {
-                   return WriteBuildingMeta(txn, b->tables(), m);
-                 }).ok());
+    ASSERT_TRUE(
+        b->env()
+            .Update([&](WriteTransaction& txn) { return WriteBuildingMeta(txn, b->tables(), m); })
+            .ok());
   }
   const std::string before = ReadFile(db + "/data.mdb");
   ExpectOneLineError(Run("info " + db), "newer than this build reads");
@@ -197,13 +198,15 @@ TEST_F(CliTest, CorruptedRecord) {
   {
     std::unique_ptr<BuildingDb> b;
     ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
-    ASSERT_TRUE(b->env().Update([&](WriteTransaction& txn) -> Status {
-                   MappedBytes v;
-                   CELLAR_RETURN_IF_ERROR(txn.Get(b->tables().rooms, RoomKey(1), &v));
-                   std::string bytes = v.bytes().ToString();
-                   bytes[bytes.size() / 2] ^= 0x20;
-                   return txn.Put(b->tables().rooms, RoomKey(1), bytes);
-                 }).ok());
+    ASSERT_TRUE(b->env()
+                    .Update([&](WriteTransaction& txn) -> Status {
+                      MappedBytes v;
+                      CELLAR_RETURN_IF_ERROR(txn.Get(b->tables().rooms, RoomKey(1), &v));
+                      std::string bytes = v.bytes().ToString();
+                      bytes[bytes.size() / 2] ^= 0x20;
+                      return txn.Put(b->tables().rooms, RoomKey(1), bytes);
+                    })
+                    .ok());
   }
   Result r = Run("trace --photons-per-light 1000 " + db);
   ExpectOneLineError(r, "rooms key 00000001");
@@ -225,13 +228,15 @@ TEST_F(CliTest, TruncatedRecord) {
   {
     std::unique_ptr<BuildingDb> b;
     ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
-    ASSERT_TRUE(b->env().Update([&](WriteTransaction& txn) -> Status {
-                   MappedBytes v;
-                   CELLAR_RETURN_IF_ERROR(txn.Get(b->tables().rooms, RoomKey(0), &v));
-                   std::string bytes = v.bytes().ToString();
-                   bytes.resize(bytes.size() - 10);
-                   return txn.Put(b->tables().rooms, RoomKey(0), bytes);
-                 }).ok());
+    ASSERT_TRUE(b->env()
+                    .Update([&](WriteTransaction& txn) -> Status {
+                      MappedBytes v;
+                      CELLAR_RETURN_IF_ERROR(txn.Get(b->tables().rooms, RoomKey(0), &v));
+                      std::string bytes = v.bytes().ToString();
+                      bytes.resize(bytes.size() - 10);
+                      return txn.Put(b->tables().rooms, RoomKey(0), bytes);
+                    })
+                    .ok());
   }
   ExpectOneLineError(Run("trace " + db), "truncated");
 }

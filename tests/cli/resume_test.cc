@@ -99,9 +99,9 @@ class ResumeTest : public ::testing::Test {
     auto j = nlohmann::json::parse(r.out);
     const auto& t = j["totals"];
     EXPECT_EQ(t["paths_in_flight"], 0);
-    EXPECT_EQ(t["emitted_paths"].get<uint64_t>(),
-              t["absorbed_paths"].get<uint64_t>() + t["escaped_paths"].get<uint64_t>() +
-                  t["capped_paths"].get<uint64_t>());
+    EXPECT_EQ(t["emitted_paths"].get<uint64_t>(), t["absorbed_paths"].get<uint64_t>() +
+                                                      t["escaped_paths"].get<uint64_t>() +
+                                                      t["capped_paths"].get<uint64_t>());
     std::map<std::pair<uint64_t, uint64_t>, uint64_t> out, in;
     for (const auto& room : j["rooms"]) {
       for (const auto& n : room["neighbours"]) {
@@ -173,7 +173,8 @@ TEST_F(ResumeTest, SizeLimitStopsCleanlyAndTheRunResumes) {
   EXPECT_NE(r.err.find("size limit of 16 MiB"), std::string::npos) << r.err;
   auto partial = Totals(small);
   EXPECT_GT(partial["emitted_paths"].get<uint64_t>(), 0u);
-  EXPECT_LT(partial["emitted_paths"].get<uint64_t>(), Totals(clean)["emitted_paths"].get<uint64_t>());
+  EXPECT_LT(partial["emitted_paths"].get<uint64_t>(),
+            Totals(clean)["emitted_paths"].get<uint64_t>());
   // The committed part is consistent: the ledger balances with the photons still in flight.
   EXPECT_EQ(partial["emitted_paths"].get<uint64_t>(),
             partial["absorbed_paths"].get<uint64_t>() + partial["escaped_paths"].get<uint64_t>() +
@@ -195,8 +196,8 @@ TEST_F(ResumeTest, RestartGivesTheSameResultAgain) {
       Run({"trace", "--restart", "--photons-per-light", "20000", "--threads", "2", db}).exit_code,
       0);
   EXPECT_EQ(Digest(db), first);
-  ASSERT_EQ(Run({"trace", "--restart", "--photons-per-light", "20000", "--seed", "2", db}).exit_code,
-            0);
+  ASSERT_EQ(
+      Run({"trace", "--restart", "--photons-per-light", "20000", "--seed", "2", db}).exit_code, 0);
   EXPECT_NE(Digest(db), first);
 }
 

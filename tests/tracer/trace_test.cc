@@ -203,11 +203,10 @@ TEST(Tracer, PortalIsTransparent) {
   auto bin = [](const std::vector<WorldImpact>& impacts) {
     std::map<std::array<int, 6>, Patch> patches;
     for (const WorldImpact& w : impacts) {
-      std::array<int, 6> key = {int(std::floor(w.position.x / 0.5)),
-                                int(std::floor(w.position.y / 0.5)),
-                                int(std::floor(w.position.z / 0.5)),
-                                int(std::lround(w.normal.x * 2)), int(std::lround(w.normal.y * 2)),
-                                int(std::lround(w.normal.z * 2))};
+      std::array<int, 6> key = {
+          int(std::floor(w.position.x / 0.5)), int(std::floor(w.position.y / 0.5)),
+          int(std::floor(w.position.z / 0.5)), int(std::lround(w.normal.x * 2)),
+          int(std::lround(w.normal.y * 2)),    int(std::lround(w.normal.z * 2))};
       Patch& p = patches[key];
       p.power += w.power.x;
       p.power2 += double(w.power.x) * w.power.x;
@@ -223,8 +222,8 @@ TEST(Tracer, PortalIsTransparent) {
     const Patch pb = it == b.end() ? Patch() : it->second;
     if (pa.photons + pb.photons < 50) continue;
     const double sd = std::sqrt(pa.power2 + pb.power2);
-    EXPECT_NEAR(pa.power, pb.power, 5 * sd) << "patch at cell " << key[0] << "," << key[1] << ","
-                                            << key[2];
+    EXPECT_NEAR(pa.power, pb.power, 5 * sd)
+        << "patch at cell " << key[0] << "," << key[1] << "," << key[2];
     ++compared;
     lit_beyond_door += key[0] >= 8 + 1;  // x >= 4.5 m: inside the second room
   }
