@@ -2,6 +2,8 @@
 
 #include <sys/stat.h>
 
+#include <type_traits>
+
 namespace cellar {
 namespace {
 
@@ -29,8 +31,14 @@ Status ReadFormatted(const Transaction& txn, const Table& table, const std::stri
                      const RecordFormat& f, Decode decode) {
   std::vector<uint8_t> scratch;
   ByteView payload;
-  CELLAR_RETURN_IF_ERROR(txn.GetRecord(table, key, f.expect, &scratch, &payload));
-  Status s = decode(payload);
+  uint16_t version = 0;
+  CELLAR_RETURN_IF_ERROR(txn.GetRecord(table, key, f.expect, &scratch, &payload, &version));
+  Status s;
+  if constexpr (std::is_invocable_v<Decode, ByteView, uint16_t>) {
+    s = decode(payload, version);
+  } else {
+    s = decode(payload);
+  }
   if (!s.ok()) return s.WithContext(Transaction::Where(table, key));
   return s;
 }
@@ -144,11 +152,29 @@ Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& roo
   return txn.Put(t.rooms, RoomKey(room.id), framed);
 }
 
+Status ReadRoomGrid(const Transaction& txn, const BuildingTables& t, uint32_t room, RoomGrid* out) {
+  Status s = ReadFormatted(txn, t.grids, RoomKey(room), kGridFormat,
+                           [&](ByteView p) { return DecodeRoomGrid(p, out); });
+  if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(room) + " has no grid");
+  return s;
+}
+
+Status WriteRoomGrid(WriteTransaction& txn, const BuildingTables& t, const RoomGrid& grid,
+                     uint64_t* stored_bytes) {
+  std::string payload;
+  EncodeRoomGrid(grid, &payload);
+  std::string framed;
+  EncodeRecord(uint16_t(kGridFormat.type), kGridFormat.version, kGridFormat.codec, payload,
+               &framed);
+  if (stored_bytes) *stored_bytes = framed.size();
+  return txn.Put(t.grids, RoomKey(grid.room), framed);
+}
+
 Status ReadRoomStats(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      RoomStats* out) {
   *out = RoomStats();
   Status s = ReadFormatted(txn, t.stats, RoomKey(room), kRoomStatsFormat,
-                           [&](ByteView p) { return DecodeRoomStats(p, out); });
+                           [&](ByteView p, uint16_t v) { return DecodeRoomStats(p, out, v); });
   return s.IsNotFound() ? Status::OK() : s;
 }
 

@@ -96,6 +96,12 @@ Status WriteView(WriteTransaction& txn, const BuildingTables& t, const View& v);
 // Names of every stored view, in key order.
 Status ListViews(const Transaction& txn, const BuildingTables& t, std::vector<std::string>* names);
 
+// NotFound: "room N has no grid". Checks the grid's own consistency only (DecodeRoomGrid).
+Status ReadRoomGrid(const Transaction& txn, const BuildingTables& t, uint32_t room, RoomGrid* out);
+// *stored_bytes (when not null) receives the framed record's size in the table.
+Status WriteRoomGrid(WriteTransaction& txn, const BuildingTables& t, const RoomGrid& grid,
+                     uint64_t* stored_bytes = nullptr);
+
 // --- Blocks of plain structs: pending, impacts, rays -------------------------------------------
 
 // Stores `count` items as one raw record under (room, seq).

@@ -77,12 +77,13 @@ const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec:
 const RecordFormat kLightVisibilityFormat =
     MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");
 const RecordFormat kRoomStatsFormat =
-    MakeFormat(RecordType::kRoomStats, 1, Codec::kRaw, "room statistics");
+    MakeFormat(RecordType::kRoomStats, 2, Codec::kRaw, "room statistics");
 const RecordFormat kTraceConfigFormat =
     MakeFormat(RecordType::kTraceConfig, 1, Codec::kRaw, "trace configuration");
 const RecordFormat kEmissionProgressFormat =
     MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
 const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
+const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 1, Codec::kLz4, "grid");
 
 // ---------------------------------------------------------------------------------------------
 // Photon packing
@@ -310,6 +311,9 @@ void RoomStats::Add(const RoomStats& o) {
   capped_paths += o.capped_paths;
   for (int c = 0; c < 3; ++c) stored_power[c] += o.stored_power[c];
   for (int i = 0; i < kBounceHistogramSize; ++i) bounce_histogram[i] += o.bounce_histogram[i];
+  for (int i = 0; i < kPathHitsHistogramSize; ++i) {
+    path_hits_histogram[i] += o.path_hits_histogram[i];
+  }
   for (const NeighbourFlow& f : o.neighbours) {
     NeighbourFlow& mine = Neighbour(f.room);
     mine.photons_in += f.photons_in;
@@ -449,10 +453,12 @@ void EncodeRoomStats(const RoomStats& s, std::string* out) {
   for (double p : s.stored_power) w.F64(p);
   w.U32(kBounceHistogramSize);
   for (uint64_t b : s.bounce_histogram) w.U64(b);
+  w.U32(kPathHitsHistogramSize);
+  for (uint64_t b : s.path_hits_histogram) w.U64(b);
   w.Array(s.neighbours);
 }
 
-Status DecodeRoomStats(ByteView payload, RoomStats* s) {
+Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version) {
   ByteReader r(payload);
   s->loads = r.U64();
   s->emitted_paths = r.U64();
@@ -465,6 +471,10 @@ Status DecodeRoomStats(ByteView payload, RoomStats* s) {
   for (double& p : s->stored_power) p = r.F64();
   if (r.U32() != kBounceHistogramSize) return Malformed("room statistics");
   for (uint64_t& b : s->bounce_histogram) b = r.U64();
+  if (version >= 2) {
+    if (r.U32() != kPathHitsHistogramSize) return Malformed("room statistics");
+    for (uint64_t& b : s->path_hits_histogram) b = r.U64();
+  }
   r.Array(&s->neighbours);
   if (!r.Done()) return Malformed("room statistics");
   return Status::OK();
@@ -522,6 +532,64 @@ Status DecodeView(ByteView payload, View* v) {
   v->up = GetVec3f(r);
   v->vertical_fov_degrees = r.F32();
   if (!r.Done()) return Malformed("view");
+  return Status::OK();
+}
+
+void EncodeRoomGrid(const RoomGrid& g, std::string* out) {
+  ByteWriter w(out);
+  w.U32(g.room);
+  w.U32(g.triangle_count);
+  w.U64(g.geometry_hash);
+  PutVec3f(w, g.bounds_lo);
+  PutVec3f(w, g.bounds_hi);
+  for (uint32_t r : g.resolution) w.U32(r);
+  w.Array(g.cell_offsets);
+  w.Array(g.triangle_indices);
+}
+
+Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
+  ByteReader r(payload);
+  g->room = r.U32();
+  g->triangle_count = r.U32();
+  g->geometry_hash = r.U64();
+  g->bounds_lo = GetVec3f(r);
+  g->bounds_hi = GetVec3f(r);
+  uint64_t cells = 1;
+  for (uint32_t& res : g->resolution) {
+    res = r.U32();
+    cells *= std::max<uint32_t>(res, 1);
+  }
+  r.Array(&g->cell_offsets);
+  r.Array(&g->triangle_indices);
+  if (!r.Done()) return Malformed("grid");
+  for (uint32_t res : g->resolution) {
+    if (res == 0 || res > kMaxGridResolution) {
+      return Status::Corruption("grid of room " + std::to_string(g->room) + ": resolution " +
+                                std::to_string(res) + " outside [1, " +
+                                std::to_string(kMaxGridResolution) + "]");
+    }
+  }
+  if (g->cell_offsets.size() != cells + 1 || g->cell_offsets.front() != 0 ||
+      g->cell_offsets.back() != g->triangle_indices.size() ||
+      !std::is_sorted(g->cell_offsets.begin(), g->cell_offsets.end())) {
+    return Status::Corruption("grid of room " + std::to_string(g->room) +
+                              ": cell offsets do not describe " + std::to_string(cells) +
+                              " cells of " + std::to_string(g->triangle_indices.size()) +
+                              " triangle references");
+  }
+  for (uint32_t t : g->triangle_indices) {
+    if (t >= g->triangle_count) {
+      return Status::Corruption("grid of room " + std::to_string(g->room) +
+                                ": triangle index " + std::to_string(t) + " of " +
+                                std::to_string(g->triangle_count));
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!(g->bounds_lo[a] <= g->bounds_hi[a]) || !std::isfinite(g->bounds_lo[a]) ||
+        !std::isfinite(g->bounds_hi[a])) {
+      return Status::Corruption("grid of room " + std::to_string(g->room) + ": empty bounds");
+    }
+  }
   return Status::OK();
 }
 

@@ -213,6 +213,7 @@ struct VisibleLight {
 // stats: per-room counters, accumulated over every visit
 
 inline constexpr int kBounceHistogramSize = 32;  // the last bin counts that many and more
+inline constexpr int kPathHitsHistogramSize = 64;  // the last bin counts that many and more
 
 struct NeighbourFlow {
   uint32_t room = 0;
@@ -233,6 +234,9 @@ struct RoomStats {
   uint64_t capped_paths = 0;           // paths ended here by the reflection limit
   double stored_power[3] = {0, 0, 0};  // sum of the stored impacts' power (before RGBE), watts
   uint64_t bounce_histogram[kBounceHistogramSize] = {};  // impacts by reflection count
+  // Paths that ended in this room, by the number of surfaces they hit in all (mirrors included,
+  // portals not): the paper's "reflected a minimum of 1 time, a maximum of 59 times". Version 2.
+  uint64_t path_hits_histogram[kPathHitsHistogramSize] = {};
   std::vector<NeighbourFlow> neighbours;                 // sorted by room
 
   NeighbourFlow& Neighbour(uint32_t room);  // finds or inserts, keeping the order
@@ -253,6 +257,23 @@ struct TraceConfig {
 
 struct EmissionProgress {
   std::vector<uint32_t> emitted;  // photons emitted so far, one entry per light of the room
+};
+
+// ---------------------------------------------------------------------------------------------
+// grids: the paper's per-room uniform grid (Section 4.1), built once after generation
+
+// Cells of the grid in x-fastest order: cell (x, y, z) is x + res[0] * (y + res[1] * z); its
+// triangles are triangle_indices[cell_offsets[c], cell_offsets[c + 1]). `triangle_count` and
+// `geometry_hash` say which room geometry the grid was built for, so a stale grid is refused.
+inline constexpr uint32_t kMaxGridResolution = 512;  // cells per axis a reader accepts
+struct RoomGrid {
+  uint32_t room = 0;
+  uint32_t triangle_count = 0;  // every triangle of the room, portals included
+  uint64_t geometry_hash = 0;   // XXH3-64 of the room's vertex and triangle arrays
+  Vec3f bounds_lo, bounds_hi;   // room-local bounds of the room's vertices
+  uint32_t resolution[3] = {1, 1, 1};
+  std::vector<uint32_t> cell_offsets;      // cells + 1 entries, non-decreasing, first 0
+  std::vector<uint32_t> triangle_indices;  // into Room::triangles, ascending within a cell
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -287,6 +308,7 @@ extern const RecordFormat kRoomStatsFormat;
 extern const RecordFormat kTraceConfigFormat;
 extern const RecordFormat kEmissionProgressFormat;
 extern const RecordFormat kViewFormat;
+extern const RecordFormat kGridFormat;
 
 void EncodeBuildingMeta(const BuildingMeta& m, std::string* out);
 Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m);
@@ -295,7 +317,8 @@ Status DecodeRoom(ByteView payload, Room* r);
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
 Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
 void EncodeRoomStats(const RoomStats& s, std::string* out);
-Status DecodeRoomStats(ByteView payload, RoomStats* s);
+// `version` is the record's format version (1 has no path_hits_histogram).
+Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version = 2);
 void EncodeTraceConfig(const TraceConfig& c, std::string* out);
 Status DecodeTraceConfig(ByteView payload, TraceConfig* c);
 void EncodeEmissionProgress(const EmissionProgress& e, std::string* out);
@@ -303,6 +326,11 @@ Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e);
 
 void EncodeView(const View& v, std::string* out);
 Status DecodeView(ByteView payload, View* v);
+
+// Checks the grid's own consistency (resolution, offsets, indices below triangle_count); whether
+// it matches its room is the loader's business (accel/).
+void EncodeRoomGrid(const RoomGrid& g, std::string* out);
+Status DecodeRoomGrid(ByteView payload, RoomGrid* g);
 
 // Photon map payload: header, padding to 8 bytes, nodes.
 void EncodePhotonMap(const PhotonMapHeader& h, const PhotonImpact* nodes, std::string* out);

@@ -55,6 +55,12 @@ void StoreImpact(const Photon& p, Vec3f position, Vec3f normal, ChunkResult* out
   c.bounce_histogram[std::min<uint32_t>(p.bounce, kBounceHistogramSize - 1)]++;
 }
 
+// Counts a path that ends here after `hits` surface interactions.
+void EndPath(uint64_t* ended, uint32_t hits, ChunkCounters* c) {
+  ++*ended;
+  c->path_hits_histogram[std::min<uint32_t>(hits, kPathHitsHistogramSize - 1)]++;
+}
+
 // Follows one photon until its path ends in this room or leaves it.
 void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
   const Room& room = *ctx.room;
@@ -64,7 +70,7 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
     c.ray_casts++;
     std::optional<RayHit> hit = ctx.accel->Intersect(p.origin, p.dir, t_near, INFINITY);
     if (!hit) {
-      c.escaped++;
+      EndPath(&c.escaped, p.bounce, &c);
       return;
     }
     const uint16_t material = room.triangle_material[hit->triangle];
@@ -105,7 +111,7 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
     const Vec3f n = Dot(hit->normal, p.dir) < 0.0f ? hit->normal : -hit->normal;
     if (m.kind == MaterialKind::kDiffuse) StoreImpact(p, position, n, out);
     if (p.bounce >= ctx.max_bounces) {
-      c.capped++;
+      EndPath(&c.capped, p.bounce + 1, &c);
       return;
     }
     PathRandom rng(ctx.seed, p.path_id, p.bounce);
@@ -113,7 +119,7 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
     // expected flux is unchanged and no channel's weight grows.
     const float q = MaxComponent(m.albedo);
     if (!(rng.Uniform() < q)) {
-      c.absorbed++;
+      EndPath(&c.absorbed, p.bounce + 1, &c);
       return;
     }
     p.power = p.power * (m.albedo / q);

@@ -40,6 +40,7 @@ struct ChunkCounters {
            portal_out = 0, ray_casts = 0;
   double stored_power[3] = {0, 0, 0};
   uint64_t bounce_histogram[kBounceHistogramSize] = {};
+  uint64_t path_hits_histogram[kPathHitsHistogramSize] = {};
 };
 
 struct ChunkResult {

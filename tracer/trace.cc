@@ -295,6 +295,9 @@ Status Tracer::VisitRoom(uint32_t id) {
     delta.escaped_paths += c.escaped;
     delta.capped_paths += c.capped;
     for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
+    for (int k = 0; k < kPathHitsHistogramSize; ++k) {
+      delta.path_hits_histogram[k] += c.path_hits_histogram[k];
+    }
     for (int k = 0; k < kBounceHistogramSize; ++k)
       delta.bounce_histogram[k] += c.bounce_histogram[k];
     for (const PhotonImpact& imp : r.impacts) {

@@ -339,8 +339,9 @@ TEST(Schema, EveryPayloadCodecRoundTripsAndRefusesTruncation) {
                                   DecodeBuildingMeta, ExpectMetaEq);
   // The room decoder validates after decoding; a truncated room may fail either way, but always
   // as corruption. Checked separately below with its own message.
-  CheckPayloadCodec<RoomStats>("room statistics", SampleStats(), EncodeRoomStats, DecodeRoomStats,
-                               ExpectStatsEq);
+  CheckPayloadCodec<RoomStats>(
+      "room statistics", SampleStats(), EncodeRoomStats,
+      [](ByteView p, RoomStats* s) { return DecodeRoomStats(p, s); }, ExpectStatsEq);
   CheckPayloadCodec<TraceConfig>("trace configuration", SampleTraceConfig(), EncodeTraceConfig,
                                  DecodeTraceConfig, [](const TraceConfig& a, const TraceConfig& b) {
                                    EXPECT_EQ(a.seed, b.seed);

@@ -164,6 +164,7 @@ inline RoomStats SampleStats() {
   s.stored_power[2] = 1e-300;
   for (int i = 0; i < kBounceHistogramSize; ++i)
     s.bounce_histogram[i] = uint64_t(1000 >> (i % 11)) + i;
+  for (int i = 0; i < kPathHitsHistogramSize; ++i) s.path_hits_histogram[i] = uint64_t(7 * i + 1);
   s.Neighbour(9).photons_in = 11;
   s.Neighbour(2).photons_out = 22;
   s.Neighbour(5).photons_in = 33;
@@ -183,6 +184,9 @@ inline void ExpectStatsEq(const RoomStats& a, const RoomStats& b) {
   for (int c = 0; c < 3; ++c) EXPECT_EQ(a.stored_power[c], b.stored_power[c]) << c;
   for (int i = 0; i < kBounceHistogramSize; ++i) {
     EXPECT_EQ(a.bounce_histogram[i], b.bounce_histogram[i]) << i;
+  }
+  for (int i = 0; i < kPathHitsHistogramSize; ++i) {
+    EXPECT_EQ(a.path_hits_histogram[i], b.path_hits_histogram[i]) << i;
   }
   ASSERT_EQ(a.neighbours.size(), b.neighbours.size());
   for (size_t i = 0; i < a.neighbours.size(); ++i) {
