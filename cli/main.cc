@@ -394,6 +394,7 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
            {"capped_paths", st.capped_paths},
            {"stored_power_watts", {st.stored_power[0], st.stored_power[1], st.stored_power[2]}},
            {"bounce_histogram", st.bounce_histogram},
+           {"path_hits_histogram", st.path_hits_histogram},
            {"neighbours", neighbours}});
     }
     json j = {{"path", path},
