@@ -22,6 +22,7 @@
 #include "render/renderer.h"
 #include "schema/building_db.h"
 #include "schema/digest.h"
+#include "schema/verify.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -455,6 +456,44 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
   return 0;
 }
 
+// --- verify --------------------------------------------------------------------------------------
+
+int RunVerify(const std::string& path, bool as_json) {
+  // Read-only: one snapshot, so it works beside a running trace.
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  if (!s.ok()) return Fail(s);
+  VerifyReport report;
+  s = VerifyBuilding(*db, &report);
+  if (!s.ok()) return Fail(s);
+  if (as_json) {
+    json problems = json::array();
+    for (const VerifyProblem& p : report.problems) {
+      problems.push_back({{"table", p.table}, {"where", p.where}, {"problem", p.what}});
+    }
+    json j = {{"path", path},
+              {"ok", report.ok()},
+              {"records", report.records},
+              {"rooms", report.rooms},
+              {"impacts", report.impacts},
+              {"pending_photons", report.pending_photons},
+              {"maps", report.maps},
+              {"map_photons", report.map_photons},
+              {"traced", report.traced},
+              {"problems", problems}};
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    for (const VerifyProblem& p : report.problems) std::printf("%s\n", p.ToString().c_str());
+    std::printf(
+        "verify %s: %s records, %s rooms, %s impacts, %s photons waiting, %s maps: %s\n",
+        path.c_str(), Thousands(report.records).c_str(), Thousands(report.rooms).c_str(),
+        Thousands(report.impacts).c_str(), Thousands(report.pending_photons).c_str(),
+        Thousands(report.maps).c_str(),
+        report.ok() ? "no problems" : (Thousands(report.problems.size()) + " problems").c_str());
+  }
+  return report.ok() ? 0 : 1;
+}
+
 }  // namespace
 }  // namespace cellar
 
@@ -579,6 +618,13 @@ int main(int argc, char** argv) {
   st->add_option("--room", room, "Only this room, with its neighbours");
   st->add_flag("--json", as_json, "Print JSON");
 
+  auto* vf = app.add_subcommand(
+      "verify",
+      "Check every record: checksums, decoding, NaN, bounds, kd-trees, portals and the path "
+      "ledger (read-only; works while a trace runs). Exit code 1 when a problem is found");
+  vf->add_option("DB", db_path, "Database directory")->required();
+  vf->add_flag("--json", as_json, "Print JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -596,5 +642,6 @@ int main(int argc, char** argv) {
     return RunRender(ra);
   }
   if (*st) return RunStats(db_path, room, as_json);
+  if (*vf) return RunVerify(db_path, as_json);
   return 2;
 }

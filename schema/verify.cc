@@ -1,0 +1,685 @@
+#include "schema/verify.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <utility>
+
+#include "engine/coding.h"
+
+namespace cellar {
+namespace {
+
+bool Finite3(const float* v) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+bool Finite3(const double* v) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+bool Finite(Vec3f v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool Finite(Vec3d v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool NonNegative3(const float* v) { return v[0] >= 0 && v[1] >= 0 && v[2] >= 0; }
+
+std::string Num(uint64_t n) { return std::to_string(n); }
+
+std::string Vec(const float* v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", double(v[0]), double(v[1]), double(v[2]));
+  return buf;
+}
+
+// The first problem of a light (as stored in a room or a light visibility record), or "".
+std::string LightProblem(const Light& l) {
+  const float* power = &l.power.x;
+  if (!Finite(l.position) || !Finite(l.edge_u) || !Finite(l.edge_v)) {
+    return "light " + Num(l.id) + " has a non-finite position or edge";
+  }
+  if (!Finite3(power)) return "light " + Num(l.id) + " has a non-finite power " + Vec(power);
+  if (!NonNegative3(power)) return "light " + Num(l.id) + " has a negative power " + Vec(power);
+  return "";
+}
+
+// What the verifier keeps of a room once its record is checked.
+struct RoomSummary {
+  bool present = false;
+  Bounds3f bounds;                   // room-local, of its vertices
+  std::vector<uint32_t> neighbours;  // of its portals, sorted, unique
+  uint32_t lights = 0;
+  uint32_t triangles = 0;
+  bool LeadsTo(uint32_t room) const {
+    return std::binary_search(neighbours.begin(), neighbours.end(), room);
+  }
+};
+
+class Verifier {
+ public:
+  Verifier(BuildingDb& db, VerifyReport* report)
+      : db_(db), t_(db.tables()), report_(report), room_count_(db.meta().room_count) {}
+
+  Status Run();
+
+ private:
+  using Visit = std::function<void(ByteView key, ByteView value, const std::string& where)>;
+
+  void Problem(const Table& table, const std::string& where, std::string what) {
+    report_->problems.push_back(VerifyProblem{table.name(), where, std::move(what)});
+  }
+  void Problem(const Table& table, ByteView key, std::string what) {
+    Problem(table, Transaction::Where(table, key), std::move(what));
+  }
+  // A Status of a decoder: its message without the leading "where: " when it has one.
+  void Problem(const Table& table, const std::string& where, const Status& s) {
+    std::string m = s.message();
+    if (m.compare(0, where.size() + 2, where + ": ") == 0) m = m.substr(where.size() + 2);
+    Problem(table, where, std::move(m));
+  }
+
+  // Visits every value of `table`; a failure of LMDB itself (a damaged page) is a problem of the
+  // table, and the check goes on with the next table.
+  void ForEach(const Table& table, const Visit& visit) {
+    Status s =
+        rt_.ForEachWithPrefix(table, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
+          report_->records++;
+          visit(key, value.bytes(), Transaction::Where(table, key));
+          return Status::OK();
+        });
+    if (!s.ok()) Problem(table, table.name(), "cannot be read to the end: " + s.ToString());
+  }
+
+  // Checks framing and checksum; on failure records the problem and returns false.
+  bool Decode(const Table& table, const std::string& where, ByteView value,
+              const RecordFormat& format, ByteView* payload, uint16_t* version = nullptr) {
+    Status s = DecodeRecord(value, format.expect, where, &scratch_, payload, version);
+    if (!s.ok()) Problem(table, where, s);
+    return s.ok();
+  }
+
+  bool RoomOfKey(const Table& table, ByteView key, bool with_seq, uint32_t* room) {
+    uint64_t seq;
+    const bool parsed = with_seq ? ParseRoomSeqKey(key, room, &seq) : ParseRoomKey(key, room);
+    if (!parsed) {
+      Problem(table, key, with_seq ? "not a room+sequence key" : "not a room key");
+      return false;
+    }
+    if (*room >= room_count_) {
+      Problem(table, key,
+              "room " + Num(*room) + " is not a room of this building (" + Num(room_count_) +
+                  " rooms)");
+      return false;
+    }
+    return true;
+  }
+
+  void CheckMeta();
+  void CheckRooms();
+  void CheckGrids();
+  void CheckPending();
+  void CheckImpacts();
+  void CheckMaps();
+  void CheckRays();
+  void CheckLightVisibility();
+  void CheckRun();
+  void CheckStats();
+
+  BuildingDb& db_;
+  const BuildingTables& t_;
+  VerifyReport* report_;
+  const uint32_t room_count_;
+  ReadTransaction rt_;
+  std::vector<uint8_t> scratch_;
+
+  std::vector<RoomSummary> rooms_;
+  std::vector<uint64_t> impacts_;  // per room, in impact blocks
+  std::vector<uint64_t> pending_;  // per room, photons waiting to enter it
+  std::map<std::pair<uint32_t, uint32_t>, uint64_t> waiting_;  // (to, from) -> photons
+  std::vector<uint64_t> progress_;                             // per room, photons emitted
+  std::vector<bool> has_progress_;
+  TraceConfig config_;
+};
+
+Status Verifier::Run() {
+  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt_));
+  rooms_.assign(room_count_, RoomSummary());
+  impacts_.assign(room_count_, 0);
+  pending_.assign(room_count_, 0);
+  progress_.assign(room_count_, 0);
+  has_progress_.assign(room_count_, false);
+  // Order matters: rooms first (bounds, portals), run (config) before pending and stats, impacts
+  // and pending before maps and stats.
+  CheckMeta();
+  CheckRooms();
+  CheckGrids();
+  CheckRun();
+  CheckPending();
+  CheckImpacts();
+  CheckMaps();
+  CheckRays();
+  CheckLightVisibility();
+  CheckStats();
+  return Status::OK();
+}
+
+void Verifier::CheckMeta() {
+  const Table& t = t_.meta;
+  const std::string view_prefix = ViewKey("");
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    ByteView payload;
+    const std::string k = key.ToString();
+    if (k == kBuildingMetaKey) {
+      if (!Decode(t, where, value, kBuildingMetaFormat, &payload)) return;
+      BuildingMeta m;
+      Status s = DecodeBuildingMeta(payload, &m);
+      if (!s.ok()) return Problem(t, where, s);
+      if (!Finite(m.bounds_lo) || !Finite(m.bounds_hi)) {
+        return Problem(t, where, "building bounds are not finite");
+      }
+    } else if (k.compare(0, view_prefix.size(), view_prefix) == 0) {
+      if (!Decode(t, where, value, kViewFormat, &payload)) return;
+      View v;
+      Status s = DecodeView(payload, &v);
+      if (!s.ok()) return Problem(t, where, s);
+      if (!Finite(v.eye) || !Finite(v.target) || !Finite(v.up) ||
+          !std::isfinite(v.vertical_fov_degrees)) {
+        return Problem(t, where, "view '" + v.name + "' has a non-finite camera");
+      }
+      if (v.room >= room_count_) {
+        return Problem(
+            t, where,
+            "view '" + v.name + "' is in room " + Num(v.room) + " of " + Num(room_count_));
+      }
+    } else {
+      Problem(t, where, "unknown key");
+    }
+  });
+}
+
+void Verifier::CheckRooms() {
+  const Table& t = t_.rooms;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t id;
+    if (!RoomOfKey(t, key, false, &id)) return;
+    ByteView payload;
+    if (!Decode(t, where, value, kRoomFormat, &payload)) return;
+    Room room;
+    Status s = DecodeRoom(payload, &room);  // Validate() included
+    if (!s.ok()) return Problem(t, where, s);
+    if (room.id != id) return Problem(t, where, "holds room " + Num(room.id));
+    if (!Finite(room.origin)) return Problem(t, where, "room origin is not finite");
+    for (size_t i = 0; i < room.vertices.size(); ++i) {
+      if (!Finite(room.vertices[i])) {
+        return Problem(t, where, "vertex " + Num(i) + " is not finite");
+      }
+    }
+    for (const Light& l : room.lights) {
+      std::string p = LightProblem(l);
+      if (!p.empty()) return Problem(t, where, p);
+    }
+    for (const Material& m : room.materials) {
+      if (!Finite(m.emission) || !Finite(m.albedo)) {
+        return Problem(t, where, "material '" + m.name + "' is not finite");
+      }
+    }
+    RoomSummary& sum = rooms_[id];
+    sum.present = true;
+    sum.lights = uint32_t(room.lights.size());
+    sum.triangles = uint32_t(room.triangles.size());
+    for (Vec3f v : room.vertices) sum.bounds.Extend(v);
+    for (const Portal& p : room.portals) {
+      if (p.neighbour >= room_count_ || p.neighbour == id) {
+        Problem(t, where,
+                "portal to room " + Num(p.neighbour) + ", which is not another room of the " +
+                    Num(room_count_));
+        continue;
+      }
+      sum.neighbours.push_back(p.neighbour);
+    }
+    std::sort(sum.neighbours.begin(), sum.neighbours.end());
+    sum.neighbours.erase(std::unique(sum.neighbours.begin(), sum.neighbours.end()),
+                         sum.neighbours.end());
+    report_->rooms++;
+  });
+  for (uint32_t r = 0; r < room_count_; ++r) {
+    if (!rooms_[r].present) {
+      // Missing, or damaged (reported above): only the missing ones are new problems.
+      MappedBytes v;
+      if (rt_.Get(t, RoomKey(r), &v).IsNotFound()) {
+        Problem(t, RoomKey(r), "room " + Num(r) + " is missing");
+      }
+      continue;
+    }
+    for (uint32_t n : rooms_[r].neighbours) {
+      if (rooms_[n].present && !rooms_[n].LeadsTo(r)) {
+        Problem(t, RoomKey(r),
+                "portal to room " + Num(n) + " has no portal back (room " + Num(n) +
+                    " has no portal to room " + Num(r) + ")");
+      }
+    }
+  }
+}
+
+void Verifier::CheckGrids() {
+  const Table& t = t_.grids;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t id;
+    if (!RoomOfKey(t, key, false, &id)) return;
+    ByteView payload;
+    if (!Decode(t, where, value, kGridFormat, &payload)) return;
+    RoomGrid g;
+    Status s = DecodeRoomGrid(payload, &g);
+    if (!s.ok()) return Problem(t, where, s);
+    if (g.room != id) return Problem(t, where, "holds the grid of room " + Num(g.room));
+    if (rooms_[id].present && g.triangle_count != rooms_[id].triangles) {
+      Problem(t, where,
+              "grid for " + Num(g.triangle_count) + " triangles, room has " +
+                  Num(rooms_[id].triangles));
+    }
+  });
+}
+
+void Verifier::CheckRun() {
+  const Table& t = t_.run;
+  // The configuration first: emission progress is checked against photons_per_light.
+  {
+    MappedBytes v;
+    Status s = rt_.Get(t, std::string(kRunConfigKey), &v);
+    if (s.ok()) {
+      const std::string where = Transaction::Where(t, std::string(kRunConfigKey));
+      ByteView payload;
+      if (Decode(t, where, v.bytes(), kTraceConfigFormat, &payload)) {
+        Status d = DecodeTraceConfig(payload, &config_);
+        if (d.ok()) {
+          report_->traced = true;
+        } else {
+          Problem(t, where, d);
+        }
+      }
+    } else if (!s.IsNotFound()) {
+      Problem(t, t.name(), s.ToString());
+    }
+  }
+  const std::string emit_prefix = "emit/";
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    const std::string k = key.ToString();
+    if (k == kRunConfigKey) return;  // checked above
+    if (k.size() != emit_prefix.size() + kRoomKeySize || k.compare(0, 5, emit_prefix) != 0) {
+      return Problem(t, where, "unknown key");
+    }
+    const uint32_t room = GetBigEndian32(key.data() + emit_prefix.size());
+    if (room >= room_count_) {
+      return Problem(t, where,
+                     "emission progress of room " + Num(room) + " of " + Num(room_count_));
+    }
+    ByteView payload;
+    if (!Decode(t, where, value, kEmissionProgressFormat, &payload)) return;
+    EmissionProgress e;
+    Status s = DecodeEmissionProgress(payload, &e);
+    if (!s.ok()) return Problem(t, where, s);
+    if (rooms_[room].present && e.emitted.size() != rooms_[room].lights) {
+      return Problem(t, where,
+                     "emission progress of " + Num(e.emitted.size()) + " lights, room has " +
+                         Num(rooms_[room].lights));
+    }
+    uint64_t sum = 0;
+    for (size_t l = 0; l < e.emitted.size(); ++l) {
+      if (report_->traced && e.emitted[l] > config_.photons_per_light) {
+        return Problem(t, where,
+                       "light " + Num(l) + " emitted " + Num(e.emitted[l]) + " photons of " +
+                           Num(config_.photons_per_light));
+      }
+      sum += e.emitted[l];
+    }
+    progress_[room] = sum;
+    has_progress_[room] = true;
+  });
+}
+
+void Verifier::CheckPending() {
+  const Table& t = t_.pending;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t room;
+    if (!RoomOfKey(t, key, true, &room)) return;
+    std::vector<PendingPhoton> fallback;
+    MappedArray<PendingPhoton> block;
+    Status s = DecodeBlock(value, kPendingBlockFormat, where, &fallback, &block);
+    if (!s.ok()) return Problem(t, where, s);
+    for (size_t i = 0; i < block.size(); ++i) {
+      const PendingPhoton& p = block[i];
+      const std::string who = "photon " + Num(i);
+      if (!Finite3(p.position)) return Problem(t, where, who + ": position is not finite");
+      if (!Finite3(p.direction)) return Problem(t, where, who + ": direction is not finite");
+      const double len = std::sqrt(double(p.direction[0]) * p.direction[0] +
+                                   double(p.direction[1]) * p.direction[1] +
+                                   double(p.direction[2]) * p.direction[2]);
+      if (std::abs(len - 1.0) > 1e-3) {
+        return Problem(
+            t, where,
+            who + ": direction is not a unit vector (length " + std::to_string(len) + ")");
+      }
+      if (!Finite3(p.power) || !NonNegative3(p.power)) {
+        return Problem(t, where, who + ": power " + Vec(p.power) + " is not finite and >= 0");
+      }
+      if (p.from_room >= room_count_ || p.from_room == room) {
+        return Problem(
+            t, where,
+            who + ": comes from room " + Num(p.from_room) + ", which is not another room");
+      }
+      if (rooms_[p.from_room].present && !rooms_[p.from_room].LeadsTo(room)) {
+        return Problem(t, where,
+                       who + ": comes from room " + Num(p.from_room) +
+                           ", which has no portal to room " + Num(room));
+      }
+    }
+    for (const PendingPhoton& p : block) waiting_[{room, p.from_room}]++;
+    pending_[room] += block.size();
+    report_->pending_photons += block.size();
+  });
+}
+
+void Verifier::CheckImpacts() {
+  const Table& t = t_.impacts;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t room;
+    if (!RoomOfKey(t, key, true, &room)) return;
+    std::vector<PhotonImpact> fallback;
+    MappedArray<PhotonImpact> block;
+    Status s = DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block);
+    if (!s.ok()) return Problem(t, where, s);
+    const RoomSummary& r = rooms_[room];
+    Bounds3f b = r.bounds;
+    if (r.present && !b.Empty()) {
+      // Impacts are computed in float, room-local: allow a millimetre plus float noise.
+      const float extent = MaxComponent(b.hi - b.lo);
+      const float tol = 1e-3f + 1e-5f * extent;
+      b.lo = b.lo - Vec3f(tol, tol, tol);
+      b.hi = b.hi + Vec3f(tol, tol, tol);
+    }
+    for (size_t i = 0; i < block.size(); ++i) {
+      const PhotonImpact& p = block[i];
+      const std::string who = "impact " + Num(i);
+      if (!Finite3(p.position)) {
+        return Problem(t, where, who + ": position " + Vec(p.position) + " is not finite");
+      }
+      const Vec3f power = DecodeRgbe(p.power);
+      if (!Finite(power)) return Problem(t, where, who + ": power is not finite");
+      if (p.kd_axis > kKdLeaf) {
+        return Problem(t, where, who + ": kd axis " + Num(p.kd_axis) + " is not 0..3");
+      }
+      if (r.present && !b.Empty()) {
+        for (int a = 0; a < 3; ++a) {
+          if (!(p.position[a] >= b.lo[a] && p.position[a] <= b.hi[a])) {
+            return Problem(t, where,
+                           who + ": position " + Vec(p.position) + " is outside room " + Num(room) +
+                               "'s bounds " + Vec(&r.bounds.lo.x) + " - " + Vec(&r.bounds.hi.x));
+          }
+        }
+      }
+    }
+    impacts_[room] += block.size();
+    report_->impacts += block.size();
+  });
+}
+
+// The first node of a heap-ordered array that breaks the left-balanced kd-tree property
+// (render/photon_map.h), described in *what; true when there is none. Each node is checked against
+// the split planes of all its ancestors, which is the property itself, in O(n) time and O(depth)
+// memory.
+bool CheckKdTree(const PhotonImpact* nodes, uint64_t count, std::string* what) {
+  for (uint64_t i = 0; i < count; ++i) {
+    const bool leaf = 2 * i + 1 >= count;
+    const uint8_t axis = nodes[i].kd_axis;
+    if (leaf != (axis == kKdLeaf) || axis > kKdLeaf) {
+      *what = "node " + Num(i) + " has kd axis " + Num(axis) + " but is " +
+              (leaf ? "a leaf" : "an inner node");
+      return false;
+    }
+    if (!Finite3(nodes[i].position)) {
+      *what = "node " + Num(i) + " has a non-finite position";
+      return false;
+    }
+  }
+  struct Frame {
+    uint64_t node;
+    float lo[3], hi[3];
+  };
+  std::vector<Frame> stack;
+  if (count > 0)
+    stack.push_back(Frame{0, {-INFINITY, -INFINITY, -INFINITY}, {INFINITY, INFINITY, INFINITY}});
+  while (!stack.empty()) {
+    Frame f = stack.back();
+    stack.pop_back();
+    const PhotonImpact& p = nodes[f.node];
+    for (int a = 0; a < 3; ++a) {
+      if (!(p.position[a] >= f.lo[a] && p.position[a] <= f.hi[a])) {
+        *what = "node " + Num(f.node) + " lies on the wrong side of an ancestor's split on axis " +
+                Num(a) + " (not a kd-tree)";
+        return false;
+      }
+    }
+    if (p.kd_axis == kKdLeaf) continue;
+    const int a = p.kd_axis;
+    Frame left = f, right = f;
+    left.node = 2 * f.node + 1;
+    left.hi[a] = p.position[a];
+    right.node = 2 * f.node + 2;
+    right.lo[a] = p.position[a];
+    if (right.node < count) stack.push_back(right);
+    stack.push_back(left);
+  }
+  return true;
+}
+
+void Verifier::CheckMaps() {
+  const Table& t = t_.maps;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t room;
+    if (!RoomOfKey(t, key, false, &room)) return;
+    ByteView payload;
+    if (!Decode(t, where, value, kPhotonMapFormat, &payload)) return;
+    if (payload.size() < sizeof(PhotonMapHeader)) {
+      return Problem(t, where, "photon map shorter than its header");
+    }
+    PhotonMapHeader h;
+    std::memcpy(&h, payload.data(), sizeof h);
+    ByteView nodes_bytes = payload.substr(sizeof h);
+    if (nodes_bytes.size() % sizeof(PhotonImpact) != 0 ||
+        nodes_bytes.size() / sizeof(PhotonImpact) != h.count) {
+      return Problem(t, where,
+                     "header says " + Num(h.count) + " photons, record holds " +
+                         Num(nodes_bytes.size() / sizeof(PhotonImpact)));
+    }
+    std::vector<PhotonImpact> nodes(h.count);
+    if (h.count) std::memcpy(nodes.data(), nodes_bytes.data(), nodes_bytes.size());
+    std::string what;
+    if (!CheckKdTree(nodes.data(), h.count, &what)) return Problem(t, where, what);
+    for (uint64_t i = 0; i < h.count; ++i) {
+      if (!Finite(DecodeRgbe(nodes[i].power))) {
+        return Problem(t, where, "node " + Num(i) + " has a non-finite power");
+      }
+      for (int a = 0; a < 3; ++a) {
+        if (!(nodes[i].position[a] >= h.bounds_lo[a] && nodes[i].position[a] <= h.bounds_hi[a])) {
+          return Problem(t, where, "node " + Num(i) + " lies outside the map's bounds");
+        }
+      }
+    }
+    if (h.count != impacts_[room]) {
+      return Problem(t, where,
+                     "photon map of " + Num(h.count) + " photons, room " + Num(room) + " has " +
+                         Num(impacts_[room]) + " impacts");
+    }
+    report_->maps++;
+    report_->map_photons += h.count;
+  });
+}
+
+void Verifier::CheckRays() {
+  const Table& t = t_.rays;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t room;
+    if (!RoomOfKey(t, key, true, &room)) return;
+    std::vector<QueuedRay> fallback;
+    MappedArray<QueuedRay> block;
+    Status s = DecodeBlock(value, kRayBlockFormat, where, &fallback, &block);
+    if (!s.ok()) return Problem(t, where, s);
+    for (size_t i = 0; i < block.size(); ++i) {
+      const QueuedRay& r = block[i];
+      if (!Finite3(r.origin) || !Finite3(r.direction) || !Finite3(r.weight)) {
+        return Problem(t, where, "ray " + Num(i) + " is not finite");
+      }
+      if (r.kind > uint16_t(RayKind::kShadow) || r.from_room >= room_count_) {
+        return Problem(
+            t, where,
+            "ray " + Num(i) + " has kind " + Num(r.kind) + ", from room " + Num(r.from_room));
+      }
+    }
+  });
+}
+
+void Verifier::CheckLightVisibility() {
+  const Table& t = t_.lightvis;
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t room;
+    if (!RoomOfKey(t, key, false, &room)) return;
+    ByteView payload;
+    if (!Decode(t, where, value, kLightVisibilityFormat, &payload)) return;
+    std::vector<VisibleLight> lights;
+    Status s = DecodeLightVisibility(payload, &lights);
+    if (!s.ok()) return Problem(t, where, s);
+    for (const VisibleLight& v : lights) {
+      if (v.room >= room_count_) {
+        return Problem(t, where,
+                       "light " + Num(v.light.id) + " of room " + Num(v.room) +
+                           ", which is not a room of this building");
+      }
+      if (!Finite(v.room_origin)) return Problem(t, where, "a room origin is not finite");
+      std::string p = LightProblem(v.light);
+      if (!p.empty()) return Problem(t, where, p);
+    }
+  });
+}
+
+void Verifier::CheckStats() {
+  const Table& t = t_.stats;
+  std::vector<RoomStats> stats(room_count_);
+  std::vector<bool> good(room_count_, true);  // false: the record is damaged, leave it out
+  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    uint32_t room;
+    if (!RoomOfKey(t, key, false, &room)) return;
+    good[room] = false;
+    ByteView payload;
+    uint16_t version = 0;
+    if (!Decode(t, where, value, kRoomStatsFormat, &payload, &version)) return;
+    RoomStats& st = stats[room];
+    Status s = DecodeRoomStats(payload, &st, version);
+    if (!s.ok()) return Problem(t, where, s);
+    for (double p : st.stored_power) {
+      if (!std::isfinite(p) || p < 0) {
+        return Problem(t, where, "stored power " + std::to_string(p) + " is not finite and >= 0");
+      }
+    }
+    uint64_t hist = 0;
+    for (uint64_t b : st.bounce_histogram) hist += b;
+    if (hist != st.impacts) {
+      return Problem(
+          t, where,
+          "bounce histogram counts " + Num(hist) + " impacts, statistics say " + Num(st.impacts));
+    }
+    const uint64_t ended = st.absorbed_paths + st.escaped_paths + st.capped_paths;
+    if (version >= 2) {
+      uint64_t paths = 0;
+      for (uint64_t b : st.path_hits_histogram) paths += b;
+      if (paths != ended) {
+        return Problem(
+            t, where,
+            "path histogram counts " + Num(paths) + " paths, " + Num(ended) + " ended here");
+      }
+    }
+    uint64_t in = 0, out = 0;
+    for (size_t i = 0; i < st.neighbours.size(); ++i) {
+      const NeighbourFlow& f = st.neighbours[i];
+      if (f.room >= room_count_ || f.room == room ||
+          (i > 0 && f.room <= st.neighbours[i - 1].room)) {
+        return Problem(t, where, "neighbour " + Num(f.room) + " is not another room, in order");
+      }
+      in += f.photons_in;
+      out += f.photons_out;
+    }
+    if (in != st.photons_in || out != st.photons_out) {
+      return Problem(t, where,
+                     Num(st.photons_in) + " photons in and " + Num(st.photons_out) +
+                         " out, neighbours sum to " + Num(in) + " and " + Num(out));
+    }
+    good[room] = true;
+  });
+  RoomStats total;
+  for (uint32_t r = 0; r < room_count_; ++r) {
+    const std::string key = RoomKey(r);
+    if (!good[r]) continue;
+    const RoomStats& st = stats[r];
+    total.Add(st);
+    if (st.impacts != impacts_[r]) {
+      Problem(
+          t, key,
+          "statistics say " + Num(st.impacts) + " impacts, impact blocks hold " + Num(impacts_[r]));
+    }
+    if (st.emitted_paths != progress_[r]) {
+      Problem(t, key,
+              "statistics say " + Num(st.emitted_paths) + " photons emitted, emission progress " +
+                  (has_progress_[r] ? "says " + Num(progress_[r]) : std::string("is absent")));
+    }
+    for (const NeighbourFlow& f : st.neighbours) {
+      if (rooms_[r].present && !rooms_[r].LeadsTo(f.room)) {
+        Problem(t, key, "photons flow to room " + Num(f.room) + " without a portal to it");
+      }
+    }
+  }
+  for (uint32_t a = 0; a < room_count_; ++a) {
+    if (!good[a]) continue;
+    for (const NeighbourFlow& f : stats[a].neighbours) {
+      const uint32_t b = f.room;
+      if (b >= room_count_ || !good[b]) continue;
+      uint64_t in_b = 0;
+      for (const NeighbourFlow& g : stats[b].neighbours) {
+        if (g.room == a) in_b = g.photons_in;
+      }
+      auto w = waiting_.find({b, a});
+      const uint64_t waiting = w == waiting_.end() ? 0 : w->second;
+      if (f.photons_out != in_b + waiting) {
+        Problem(t, RoomKey(a),
+                Num(f.photons_out) + " photons out to room " + Num(b) + ", room " + Num(b) +
+                    " took in " + Num(in_b) + " from it and " + Num(waiting) + " wait");
+      }
+    }
+    // Photons in from a neighbour that never sent them.
+    for (const NeighbourFlow& g : stats[a].neighbours) {
+      if (g.photons_in == 0 || g.room >= room_count_ || !good[g.room]) continue;
+      bool sent = false;
+      for (const NeighbourFlow& f : stats[g.room].neighbours) sent |= f.room == a;
+      if (!sent) {
+        Problem(t, RoomKey(a),
+                Num(g.photons_in) + " photons in from room " + Num(g.room) + ", which sent none");
+      }
+    }
+  }
+  const bool all_good = std::all_of(good.begin(), good.end(), [](bool g) { return g; });
+  const uint64_t ended = total.absorbed_paths + total.escaped_paths + total.capped_paths;
+  if (all_good && total.emitted_paths != ended + report_->pending_photons) {
+    Problem(t, t.name(),
+            "ledger: " + Num(total.emitted_paths) + " emitted != " + Num(total.absorbed_paths) +
+                " absorbed + " + Num(total.escaped_paths) + " escaped + " +
+                Num(total.capped_paths) + " capped + " + Num(report_->pending_photons) +
+                " waiting");
+  }
+}
+
+}  // namespace
+
+Status VerifyBuilding(BuildingDb& db, VerifyReport* report) {
+  *report = VerifyReport();
+  Verifier v(db, report);
+  return v.Run();
+}
+
+}  // namespace cellar
