@@ -1,6 +1,7 @@
 cellar_library(cellar_modeler
   SOURCES
     building_writer.cc
+    floor_plan.cc
     floor_space.cc
     furniture.cc
     generate.cc
@@ -8,8 +9,11 @@ cellar_library(cellar_modeler
     palette.cc
     preset_box.cc
     preset_lshape.cc
+    preset_octagon.cc
+    preset_tower.cc
     preset_two_rooms.cc
+    preset_zbuilding.cc
     room_builder.cc
     room_furnisher.cc
     stairwell.cc
-  DEPS cellar_schema nlohmann_json::nlohmann_json)
+  DEPS cellar_schema nlohmann_json::nlohmann_json Threads::Threads)

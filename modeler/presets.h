@@ -9,6 +9,7 @@
 
 #include "engine/status.h"
 #include "modeler/building_writer.h"
+#include "modeler/floor_plan.h"
 #include "schema/records.h"
 
 namespace cellar {
@@ -25,5 +26,25 @@ Status GenerateTwoRooms(bool merged, BuildingWriter* writer, PresetResult* resul
 Status GenerateLShape(uint64_t seed, uint32_t floors, BuildingWriter* writer, PresetResult* result);
 inline constexpr uint32_t kLShapeDefaultFloors = 2;
 inline constexpr uint32_t kLShapeMaxFloors = 100;
+// The database bytes one lshape triangle takes (LZ4 records and LMDB pages), measured on 2 and 20
+// floors, and the triangles of its floors beyond the first two.
+inline constexpr double kLShapeBytesPerTriangle = 11.2;
+inline constexpr uint64_t kLShapeTrianglesPerUpperFloor = 165'000;
+
+// The stacked presets: each makes its plan for `floors` floors, triangle budgets included, and
+// checks it. REQUIRES: 1 <= floors <= the preset's maximum.
+Status MakeZBuildingPlan(uint32_t floors, StackedPlan* plan);
+inline constexpr uint32_t kZBuildingDefaultFloors = 1;
+inline constexpr uint32_t kZBuildingMaxFloors = 1000;
+Status MakeOctagonPlan(uint32_t floors, StackedPlan* plan);
+inline constexpr uint32_t kOctagonDefaultFloors = 3;
+inline constexpr uint32_t kOctagonMaxFloors = 100;
+Status MakeTowerPlan(uint32_t floors, StackedPlan* plan);
+inline constexpr uint32_t kTowerDefaultFloors = 100;
+inline constexpr uint32_t kTowerMaxFloors = 10'000;
+
+// Writes every room of `plan`, built on `threads` threads (see BuildingWriter::WriteRooms).
+Status GenerateStacked(const StackedPlan& plan, uint64_t seed, int threads, BuildingWriter* writer,
+                       PresetResult* result);
 
 }  // namespace cellar

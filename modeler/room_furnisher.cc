@@ -83,7 +83,10 @@ void RoomFurnisher::TopUp(uint64_t target, const BookshelfSpec& shelf, bool free
     }
     if (!placed && free_standing) {
       BookshelfSpec s = shelf;
-      const int both = std::max(0, int((target - have - 2 * frame) / 12));
+      // Signed: a budget with less than two carcasses left gets a pair of empty ones, not an
+      // unsigned wrap-around's worth of books.
+      const int64_t left = int64_t(target) - int64_t(have) - 2 * int64_t(frame);
+      const int both = int(std::max<int64_t>(0, left / 12));
       const int books = std::min(both, 2 * BookshelfCapacity(s));
       placed = Free({s.width, 2 * s.depth + 0.01, s.height}, int(rng_.Below(2)), 0.8, 1.0,
                     [&](const Frame& f) {

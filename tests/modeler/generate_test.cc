@@ -28,6 +28,8 @@ using testing::TempDir;
 using testing::WorldTriangle;
 using testing::WorldVertex;
 
+// The presets small enough to generate whole in every test; the paper's large buildings
+// (zbuilding, octagon, tower) are tested on a few floors in large_presets_test.cc.
 const std::vector<std::string> kPresets = {"lshape", "box", "two-rooms", "two-rooms-merged"};
 
 Vec3d Sub(Vec3d a, Vec3d b) { return a - b; }
@@ -57,7 +59,11 @@ int ShellFaceOf(const Room& r, uint32_t t, const Vec3d& lo, const Vec3d& hi) {
   return -1;
 }
 
-TEST(Modeler, PresetNamesListEveryPreset) { EXPECT_EQ(PresetNames(), kPresets); }
+TEST(Modeler, PresetNamesListEveryPreset) {
+  std::vector<std::string> all = kPresets;
+  for (const char* large : {"zbuilding", "octagon", "tower"}) all.push_back(large);
+  EXPECT_EQ(PresetNames(), all);
+}
 
 TEST(Modeler, UnknownPresetIsInvalidArgument) {
   TempDir dir;
@@ -66,7 +72,8 @@ TEST(Modeler, UnknownPresetIsInvalidArgument) {
   Status s = Generate(Preset("castle"), db.get());
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(s.message(),
-            "unknown preset 'castle' (known: lshape, box, two-rooms, two-rooms-merged)");
+            "unknown preset 'castle' (known: lshape, box, two-rooms, two-rooms-merged, zbuilding, "
+            "octagon, tower)");
   // Nothing was written.
   ReadTransaction txn;
   ASSERT_TRUE(db->env().BeginRead(&txn).ok());
