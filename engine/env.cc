@@ -259,6 +259,14 @@ Status WriteTransaction::PutRecord(const Table& table, ByteView key, uint16_t ty
                                    std::to_string(payload.size()) + " bytes exceeds the " +
                                    std::to_string(kMaxRecordRawSize) + "-byte record limit");
   }
+  if (codec == Codec::kRaw) {
+    // Frame the record in place in LMDB's page: one copy of the payload instead of two.
+    MDB_val k = ToVal(key), v{kRecordHeaderSize + payload.size(), nullptr};
+    int rc = mdb_put(txn_, table.dbi_, &k, &v, MDB_RESERVE);
+    if (rc != 0) return Fail("mdb_put", rc, &table, key);
+    EncodeRawRecordInto(type, version, payload, static_cast<uint8_t*>(v.mv_data));
+    return Status::OK();
+  }
   std::string framed;
   EncodeRecord(type, version, codec, payload, &framed);
   return Put(table, key, framed);

@@ -53,6 +53,17 @@ void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload
   out->append(reinterpret_cast<const char*>(payload.data()), payload.size());
 }
 
+void EncodeRawRecordInto(uint16_t type, uint16_t version, ByteView payload, uint8_t* dst) {
+  std::string header;
+  header.reserve(kRecordHeaderSize);
+  WriteHeaderPrefix(type, version, Codec::kRaw, uint32_t(payload.size()), uint32_t(payload.size()),
+                    &header);
+  const uint64_t sum = Checksum(reinterpret_cast<const uint8_t*>(header.data()), payload);
+  ByteWriter(&header).U64(sum);
+  std::memcpy(dst, header.data(), kRecordHeaderSize);
+  if (!payload.empty()) std::memcpy(dst + kRecordHeaderSize, payload.data(), payload.size());
+}
+
 Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,
                           RecordHeader* h) {
   auto corrupt = [&](const std::string& what) {

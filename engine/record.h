@@ -52,6 +52,11 @@ struct RecordExpectation {
 // than the input is stored raw instead; the header says which.
 void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload, std::string* out);
 
+// Writes a raw (uncompressed) record, header and payload, into dst, which must hold
+// kRecordHeaderSize + payload.size() bytes: lets a writer frame a record directly in LMDB's page
+// (MDB_RESERVE) without an intermediate copy.
+void EncodeRawRecordInto(uint16_t type, uint16_t version, ByteView payload, uint8_t* dst);
+
 // Reads and checks only the header (type, version, sizes, codec; not the checksum).
 // `where` names the record in messages ("impacts key 00000003.00000000.00000001").
 Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,

@@ -176,14 +176,10 @@ void EncodeDirection(Vec3f d, uint8_t* theta, uint8_t* phi) {
   // Binary search in the decreasing table: the count of thresholds >= z, i.e. floor(acos(z) *
   // 256 / pi) without acos.
   const float z = d.z;
-  int lo = 0, hi = 255;  // answer in [lo, hi]
-  while (lo < hi) {
-    const int mid = (lo + hi + 1) / 2;  // is cos_k[mid - 1] >= z?
-    if (kThresholds.cos_k[mid - 1] >= z) {
-      lo = mid;
-    } else {
-      hi = mid - 1;
-    }
+  int lo = 0;  // thresholds [0, lo) are >= z; branchless, the outcome is unpredictable
+  for (int step = 128; step > 0; step >>= 1) {
+    const int probe = lo + step;  // is threshold probe - 1 >= z?
+    lo += (probe <= 255 && kThresholds.cos_k[std::min(probe, 255) - 1] >= z) ? step : 0;
   }
   *theta = uint8_t(lo);
   const float p = (FastAtan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
