@@ -67,7 +67,7 @@ class Verifier {
   void Problem(const Table& table, const std::string& where, std::string what) {
     report_->problems.push_back(VerifyProblem{table.name(), where, std::move(what)});
   }
-  void Problem(const Table& table, ByteView key, std::string what) {
+  void ProblemAtKey(const Table& table, ByteView key, std::string what) {
     Problem(table, Transaction::Where(table, key), std::move(what));
   }
   // A Status of a decoder: its message without the leading "where: " when it has one.
@@ -101,13 +101,13 @@ class Verifier {
     uint64_t seq;
     const bool parsed = with_seq ? ParseRoomSeqKey(key, room, &seq) : ParseRoomKey(key, room);
     if (!parsed) {
-      Problem(table, key, with_seq ? "not a room+sequence key" : "not a room key");
+      ProblemAtKey(table, key, with_seq ? "not a room+sequence key" : "not a room key");
       return false;
     }
     if (*room >= room_count_) {
-      Problem(table, key,
-              "room " + Num(*room) + " is not a room of this building (" + Num(room_count_) +
-                  " rooms)");
+      ProblemAtKey(table, key,
+                   "room " + Num(*room) + " is not a room of this building (" + Num(room_count_) +
+                       " rooms)");
       return false;
     }
     return true;
@@ -246,15 +246,15 @@ void Verifier::CheckRooms() {
       // Missing, or damaged (reported above): only the missing ones are new problems.
       MappedBytes v;
       if (rt_.Get(t, RoomKey(r), &v).IsNotFound()) {
-        Problem(t, RoomKey(r), "room " + Num(r) + " is missing");
+        ProblemAtKey(t, RoomKey(r), "room " + Num(r) + " is missing");
       }
       continue;
     }
     for (uint32_t n : rooms_[r].neighbours) {
       if (rooms_[n].present && !rooms_[n].LeadsTo(r)) {
-        Problem(t, RoomKey(r),
-                "portal to room " + Num(n) + " has no portal back (room " + Num(n) +
-                    " has no portal to room " + Num(r) + ")");
+        ProblemAtKey(t, RoomKey(r),
+                     "portal to room " + Num(n) + " has no portal back (room " + Num(n) +
+                         " has no portal to room " + Num(r) + ")");
       }
     }
   }
@@ -345,6 +345,13 @@ void Verifier::CheckPending() {
     MappedArray<PendingPhoton> block;
     Status s = DecodeBlock(value, kPendingBlockFormat, where, &fallback, &block);
     if (!s.ok()) return Problem(t, where, s);
+    // Counted once the block decodes (see CheckImpacts); a photon from a room that is not a
+    // neighbour counts for no portal.
+    for (const PendingPhoton& p : block) {
+      if (p.from_room < room_count_) waiting_[{room, p.from_room}]++;
+    }
+    pending_[room] += block.size();
+    report_->pending_photons += block.size();
     for (size_t i = 0; i < block.size(); ++i) {
       const PendingPhoton& p = block[i];
       const std::string who = "photon " + Num(i);
@@ -372,9 +379,6 @@ void Verifier::CheckPending() {
                            ", which has no portal to room " + Num(room));
       }
     }
-    for (const PendingPhoton& p : block) waiting_[{room, p.from_room}]++;
-    pending_[room] += block.size();
-    report_->pending_photons += block.size();
   });
 }
 
@@ -387,6 +391,10 @@ void Verifier::CheckImpacts() {
     MappedArray<PhotonImpact> block;
     Status s = DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block);
     if (!s.ok()) return Problem(t, where, s);
+    // Counted once the block decodes, so that a bad value in it is reported alone (the statistics
+    // and the map still agree with the block's size).
+    impacts_[room] += block.size();
+    report_->impacts += block.size();
     const RoomSummary& r = rooms_[room];
     Bounds3f b = r.bounds;
     if (r.present && !b.Empty()) {
@@ -417,8 +425,6 @@ void Verifier::CheckImpacts() {
         }
       }
     }
-    impacts_[room] += block.size();
-    report_->impacts += block.size();
   });
 }
 
@@ -620,18 +626,19 @@ void Verifier::CheckStats() {
     const RoomStats& st = stats[r];
     total.Add(st);
     if (st.impacts != impacts_[r]) {
-      Problem(
+      ProblemAtKey(
           t, key,
           "statistics say " + Num(st.impacts) + " impacts, impact blocks hold " + Num(impacts_[r]));
     }
     if (st.emitted_paths != progress_[r]) {
-      Problem(t, key,
-              "statistics say " + Num(st.emitted_paths) + " photons emitted, emission progress " +
-                  (has_progress_[r] ? "says " + Num(progress_[r]) : std::string("is absent")));
+      ProblemAtKey(t, key,
+                   "statistics say " + Num(st.emitted_paths) +
+                       " photons emitted, emission progress " +
+                       (has_progress_[r] ? "says " + Num(progress_[r]) : std::string("is absent")));
     }
     for (const NeighbourFlow& f : st.neighbours) {
       if (rooms_[r].present && !rooms_[r].LeadsTo(f.room)) {
-        Problem(t, key, "photons flow to room " + Num(f.room) + " without a portal to it");
+        ProblemAtKey(t, key, "photons flow to room " + Num(f.room) + " without a portal to it");
       }
     }
   }
@@ -647,9 +654,9 @@ void Verifier::CheckStats() {
       auto w = waiting_.find({b, a});
       const uint64_t waiting = w == waiting_.end() ? 0 : w->second;
       if (f.photons_out != in_b + waiting) {
-        Problem(t, RoomKey(a),
-                Num(f.photons_out) + " photons out to room " + Num(b) + ", room " + Num(b) +
-                    " took in " + Num(in_b) + " from it and " + Num(waiting) + " wait");
+        ProblemAtKey(t, RoomKey(a),
+                     Num(f.photons_out) + " photons out to room " + Num(b) + ", room " + Num(b) +
+                         " took in " + Num(in_b) + " from it and " + Num(waiting) + " wait");
       }
     }
     // Photons in from a neighbour that never sent them.
@@ -658,8 +665,9 @@ void Verifier::CheckStats() {
       bool sent = false;
       for (const NeighbourFlow& f : stats[g.room].neighbours) sent |= f.room == a;
       if (!sent) {
-        Problem(t, RoomKey(a),
-                Num(g.photons_in) + " photons in from room " + Num(g.room) + ", which sent none");
+        ProblemAtKey(
+            t, RoomKey(a),
+            Num(g.photons_in) + " photons in from room " + Num(g.room) + ", which sent none");
       }
     }
   }
