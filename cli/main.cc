@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "accel/room_accel_loader.h"
 #include "cli/format.h"
 #include "engine/process_memory.h"
 #include "modeler/generate.h"
@@ -95,6 +96,17 @@ int RunGenerate(const GenerateArgs& a) {
     if (tty) std::fprintf(stderr, "\rgenerate: %u/%u rooms", done, total);
   });
   if (tty) std::fputc('\n', stderr);
+  // The paper's uniform grids are built once, here, for `--accel grid`.
+  GridBuildSummary grids;
+  if (s.ok()) {
+    s = BuildGrids(
+        *db,
+        [&](uint32_t done, uint32_t total) {
+          if (tty) std::fprintf(stderr, "\rgrids: %u/%u rooms", done, total);
+        },
+        &grids);
+    if (tty) std::fputc('\n', stderr);
+  }
   if (!s.ok()) {
     db.reset();
     // A generation that failed leaves no half-built database behind.
@@ -108,9 +120,35 @@ int RunGenerate(const GenerateArgs& a) {
   s = BuildingDb::Open(a.db, BuildingOpenOptions{.read_only = true}, &check);
   if (!s.ok()) return Fail(s);
   const BuildingMeta& m = check->meta();
-  std::printf("generated %s: %u rooms, %u lights, %u floors, %s triangles in %s -> %s\n",
+  std::printf("generated %s: %u rooms, %u lights, %u floors, %s triangles, grids %s in %s -> %s\n",
               m.generator.c_str(), m.room_count, m.light_count, m.floor_count,
-              Thousands(m.triangle_count).c_str(), Duration(secs).c_str(), a.db.c_str());
+              Thousands(m.triangle_count).c_str(), Bytes(grids.stored_bytes).c_str(),
+              Duration(secs).c_str(), a.db.c_str());
+  return 0;
+}
+
+// --- reindex -------------------------------------------------------------------------------------
+
+int RunReindex(const std::string& path) {
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions(), &db);
+  if (!s.ok()) return Fail(s);
+  s = db->env().LockForJob("cellar reindex");
+  if (!s.ok()) return Fail(s);
+  const bool tty = isatty(STDERR_FILENO);
+  GridBuildSummary sum;
+  s = BuildGrids(
+      *db,
+      [&](uint32_t done, uint32_t total) {
+        if (tty) std::fprintf(stderr, "\rreindex: %u/%u rooms", done, total);
+      },
+      &sum);
+  if (tty) std::fputc('\n', stderr);
+  if (!s.ok()) return Fail(s);
+  std::printf("rebuilt %s room grids: %s cells, %s triangle references, %s on disk in %s\n",
+              Thousands(sum.rooms).c_str(), Thousands(sum.cells).c_str(),
+              Thousands(sum.triangle_references).c_str(), Bytes(sum.stored_bytes).c_str(),
+              Duration(sum.seconds).c_str());
   return 0;
 }
 
@@ -205,10 +243,11 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
     return 0;
   }
   std::printf(
-      "traced %s paths in %s room visits: %s impacts, %s portal crossings, %s, %s impacts/s; %s\n",
+      "traced %s paths in %s room visits (%s loads from disk): %s impacts, %s portal crossings, "
+      "%s, %s impacts/s; %s\n",
       Thousands(sum.emitted_paths).c_str(), Thousands(sum.room_visits).c_str(),
-      Thousands(sum.impacts).c_str(), Thousands(sum.portal_crossings).c_str(),
-      Duration(sum.seconds).c_str(),
+      Thousands(sum.room_loads).c_str(), Thousands(sum.impacts).c_str(),
+      Thousands(sum.portal_crossings).c_str(), Duration(sum.seconds).c_str(),
       Thousands(uint64_t(sum.seconds > 0 ? double(sum.impacts) / sum.seconds : 0)).c_str(),
       MemoryLine(sum.peak_anon_bytes, sum.peak_file_bytes).c_str());
   return 0;
@@ -290,13 +329,13 @@ int RunRender(RenderArgs& a) {
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
   std::printf(
-      "rendered %dx%d, %d spp in %s: %s room visits (%s rooms), %s camera rays, %s shadow "
-      "rays, %s through portals; peak resident %s -> %s\n",
+      "rendered %dx%d, %d spp in %s: %s room visits (%s rooms, %s loads from disk), %s camera "
+      "rays, %s shadow rays, %s through portals; peak resident %s -> %s\n",
       image.width, image.height, a.options.spp, Duration(sum.seconds).c_str(),
       Thousands(sum.room_visits).c_str(), Thousands(sum.rooms_touched).c_str(),
-      Thousands(sum.camera_rays).c_str(), Thousands(sum.shadow_rays).c_str(),
-      Thousands(sum.rays_through_portals).c_str(), Bytes(mem.peak_rss_bytes).c_str(),
-      a.out.c_str());
+      Thousands(sum.room_loads).c_str(), Thousands(sum.camera_rays).c_str(),
+      Thousands(sum.shadow_rays).c_str(), Thousands(sum.rays_through_portals).c_str(),
+      Bytes(mem.peak_rss_bytes).c_str(), a.out.c_str());
   return 0;
 }
 
@@ -385,6 +424,7 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
       jrooms.push_back(
           {{"id", r},
            {"loads", st.loads},
+           {"disk_loads", st.disk_loads},
            {"emitted_paths", st.emitted_paths},
            {"impacts", st.impacts},
            {"photons_in", st.photons_in},
@@ -403,6 +443,7 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
               {"rooms", jrooms},
               {"totals",
                {{"loads", total.loads},
+                {"disk_loads", total.disk_loads},
                 {"emitted_paths", total.emitted_paths},
                 {"absorbed_paths", total.absorbed_paths},
                 {"escaped_paths", total.escaped_paths},
@@ -426,15 +467,15 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
     std::printf("%s has not been traced yet (run `cellar trace %s`)\n", path.c_str(), path.c_str());
     return 0;
   }
-  std::printf("%5s %6s %10s %10s %10s %11s %10s %8s %8s %8s\n", "room", "loads", "emitted", "in",
-              "out", "impacts", "absorbed", "escaped", "capped", "waiting");
+  std::printf("%5s %6s %6s %10s %10s %10s %11s %10s %8s %8s %8s\n", "room", "loads", "disk",
+              "emitted", "in", "out", "impacts", "absorbed", "escaped", "capped", "waiting");
   for (const auto& [r, st] : shown) {
-    std::printf("%5u %6llu %10llu %10llu %10llu %11llu %10llu %8llu %8llu %8llu\n", r,
-                (unsigned long long)st.loads, (unsigned long long)st.emitted_paths,
-                (unsigned long long)st.photons_in, (unsigned long long)st.photons_out,
-                (unsigned long long)st.impacts, (unsigned long long)st.absorbed_paths,
-                (unsigned long long)st.escaped_paths, (unsigned long long)st.capped_paths,
-                (unsigned long long)waiting[r]);
+    std::printf("%5u %6llu %6llu %10llu %10llu %10llu %11llu %10llu %8llu %8llu %8llu\n", r,
+                (unsigned long long)st.loads, (unsigned long long)st.disk_loads,
+                (unsigned long long)st.emitted_paths, (unsigned long long)st.photons_in,
+                (unsigned long long)st.photons_out, (unsigned long long)st.impacts,
+                (unsigned long long)st.absorbed_paths, (unsigned long long)st.escaped_paths,
+                (unsigned long long)st.capped_paths, (unsigned long long)waiting[r]);
     if (only_room) {
       for (const NeighbourFlow& f : st.neighbours) {
         std::printf("      neighbour %u: %llu in, %llu out\n", f.room,
@@ -442,12 +483,12 @@ int RunStats(const std::string& path, std::optional<uint32_t> only_room, bool as
       }
     }
   }
-  std::printf("%5s %6llu %10llu %10llu %10llu %11llu %10llu %8llu %8llu %8llu\n", "all",
-              (unsigned long long)total.loads, (unsigned long long)total.emitted_paths,
-              (unsigned long long)total.photons_in, (unsigned long long)total.photons_out,
-              (unsigned long long)total.impacts, (unsigned long long)total.absorbed_paths,
-              (unsigned long long)total.escaped_paths, (unsigned long long)total.capped_paths,
-              (unsigned long long)total_waiting);
+  std::printf("%5s %6llu %6llu %10llu %10llu %10llu %11llu %10llu %8llu %8llu %8llu\n", "all",
+              (unsigned long long)total.loads, (unsigned long long)total.disk_loads,
+              (unsigned long long)total.emitted_paths, (unsigned long long)total.photons_in,
+              (unsigned long long)total.photons_out, (unsigned long long)total.impacts,
+              (unsigned long long)total.absorbed_paths, (unsigned long long)total.escaped_paths,
+              (unsigned long long)total.capped_paths, (unsigned long long)total_waiting);
   std::printf("ledger: %s emitted = %s absorbed + %s escaped + %s capped + %s in flight: %s\n",
               Thousands(total.emitted_paths).c_str(), Thousands(total.absorbed_paths).c_str(),
               Thousands(total.escaped_paths).c_str(), Thousands(total.capped_paths).c_str(),
@@ -562,6 +603,21 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   tr->add_flag("--restart", topt.restart, "Discard an earlier trace and start over");
+  std::string trace_accel = "embree", render_accel = "embree";
+  double trace_cache_mb = 0, render_cache_mb = 0;
+  auto add_accel_options = [](CLI::App* cmd, std::string* accel, double* cache_mb) {
+    cmd->add_option("--accel", *accel,
+                    "Ray casting in a room: embree (BVH built at each load) or grid (the paper's "
+                    "uniform grid, stored by generate/reindex)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"embree", "grid"}));
+    cmd->add_option("--cache-mb", *cache_mb,
+                    "Keep loaded rooms in memory up to this many MiB, least recently used "
+                    "evicted (0: load the room at every visit, as the paper)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+  };
+  add_accel_options(tr, &trace_accel, &trace_cache_mb);
   StorageArgs storage;
   AddStorageOptions(tr, &storage);
 
@@ -612,6 +668,12 @@ int main(int argc, char** argv) {
   rd->add_flag("--no-direct", no_direct, "Leave out direct light (shadow rays)");
   rd->add_flag("--no-indirect", no_indirect, "Leave out indirect light (photon maps)");
   rd->add_option("--out", ra.out, "PNG file to write")->required();
+  add_accel_options(rd, &render_accel, &render_cache_mb);
+
+  auto* ri = app.add_subcommand(
+      "reindex",
+      "Rebuild every room's uniform grid (for --accel grid), e.g. after a grid was refused");
+  ri->add_option("DB", db_path, "Database directory")->required();
 
   auto* st = app.add_subcommand("stats", "Per-room photon statistics (works while a trace runs)");
   st->add_option("DB", db_path, "Database directory")->required();
@@ -633,12 +695,21 @@ int main(int argc, char** argv) {
   if (*g) return RunGenerate(gen);
   if (*info) return RunInfo(db_path, as_json);
   if (*ex) return RunExport(db_path, obj, room);
-  if (*tr) return RunTrace(db_path, topt, storage);
+  if (*tr) {
+    Status s = ParseAccelKind(trace_accel, &topt.accel);
+    if (!s.ok()) return Fail(s);
+    topt.cache_bytes = uint64_t(trace_cache_mb * double(1 << 20));
+    return RunTrace(db_path, topt, storage);
+  }
+  if (*ri) return RunReindex(db_path);
   if (*mp) return RunMaps(db_path, mopt, storage);
   if (*dg) return RunDigest(db_path, as_json);
   if (*rd) {
     ra.options.direct = !no_direct;
     ra.options.indirect = !no_indirect;
+    Status s = ParseAccelKind(render_accel, &ra.options.accel);
+    if (!s.ok()) return Fail(s);
+    ra.options.cache_bytes = uint64_t(render_cache_mb * double(1 << 20));
     return RunRender(ra);
   }
   if (*st) return RunStats(db_path, room, as_json);

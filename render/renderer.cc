@@ -18,6 +18,7 @@
 #include <set>
 
 #include "accel/room_accel.h"
+#include "accel/room_cache.h"
 #include "render/photon_map.h"
 
 namespace cellar {
@@ -136,8 +137,7 @@ class PixelSums {
 // Everything of one room that a batch traces against. The room, its BVH and its lights live for
 // the whole visit; the photon map view only for one batch's read transaction.
 struct LoadedRoom {
-  Room room;
-  std::unique_ptr<RoomAccel> accel;
+  std::shared_ptr<const LoadedRoomGeometry> geometry;  // room and accel, maybe from the cache
   std::vector<ShadingLight> lights;
   PhotonMap photons;
 };
@@ -206,7 +206,7 @@ class BatchTracer {
   // A ray that entered this room through a portal.
   void TraceQueued(const QueuedRay& q, ThreadScratch* s) const {
     const Vec3d world{q.origin[0], q.origin[1], q.origin[2]};
-    const Vec3f o = (world - r_.room.origin).ToFloat();
+    const Vec3f o = (world - r_.geometry->room.origin).ToFloat();
     const Vec3f d{q.direction[0], q.direction[1], q.direction[2]};
     const Vec3f w{q.weight[0], q.weight[1], q.weight[2]};
     if (q.kind == uint16_t(RayKind::kShadow)) {
@@ -219,7 +219,7 @@ class BatchTracer {
  private:
   void Queue(uint32_t neighbour, Vec3f local_point, Vec3f d, Vec3f w, uint32_t pixel, float t_max,
              RayKind kind, uint32_t depth, ThreadScratch* s) const {
-    const Vec3d world = r_.room.origin + Vec3d(local_point);
+    const Vec3d world = r_.geometry->room.origin + Vec3d(local_point);
     QueuedRay q;
     q.origin[0] = world.x;
     q.origin[1] = world.y;
@@ -234,7 +234,7 @@ class BatchTracer {
     q.t_max = t_max;
     q.kind = uint16_t(kind);
     q.depth = uint16_t(depth);
-    q.from_room = r_.room.id;
+    q.from_room = r_.geometry->room.id;
     s->QueueFor(neighbour).push_back(q);
     ++s->queued;
   }
@@ -245,18 +245,18 @@ class BatchTracer {
                    ThreadScratch* s) const {
     for (;;) {
       ++s->camera_rays;
-      const std::optional<RayHit> hit = r_.accel->Intersect(o, d, t_near, INFINITY);
+      const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, t_near, INFINITY);
       if (!hit) return;  // left the geometry: black
       const Vec3f x = o + d * hit->t;
-      const uint16_t material = r_.room.triangle_material[hit->triangle];
+      const uint16_t material = r_.geometry->room.triangle_material[hit->triangle];
       if (material == kPortalMaterial) {
-        const int portal = r_.room.PortalOfTriangle(hit->triangle);
+        const int portal = r_.geometry->room.PortalOfTriangle(hit->triangle);
         if (portal < 0 || depth >= opt_.max_depth) return;
-        Queue(r_.room.portals[portal].neighbour, x, d, w, pixel, INFINITY, RayKind::kCamera,
-              depth + 1, s);
+        Queue(r_.geometry->room.portals[portal].neighbour, x, d, w, pixel, INFINITY,
+              RayKind::kCamera, depth + 1, s);
         return;
       }
-      const Material& m = r_.room.materials[material];
+      const Material& m = r_.geometry->room.materials[material];
       // Embree's normal faces either way; shade the side the ray arrives on.
       const Vec3f n = Dot(hit->normal, d) > 0 ? -hit->normal : hit->normal;
       if (m.kind == MaterialKind::kMirror) {
@@ -334,17 +334,17 @@ class BatchTracer {
                        ThreadScratch* s) const {
     ++s->shadow_rays;
     // Most shadow rays are unoccluded: try the cheaper any-hit query first.
-    if (!r_.accel->Occluded(o, d, kSurfaceEpsilon, t_max)) {
+    if (!r_.geometry->accel->Occluded(o, d, kSurfaceEpsilon, t_max)) {
       sums_->Add(pixel, w);
       return;
     }
-    const std::optional<RayHit> hit = r_.accel->Intersect(o, d, kSurfaceEpsilon, t_max);
+    const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, kSurfaceEpsilon, t_max);
     if (!hit) {  // Occluded and Intersect disagree only at a grazing edge
       sums_->Add(pixel, w);
       return;
     }
-    if (r_.room.triangle_material[hit->triangle] != kPortalMaterial) return;  // in shadow
-    const int portal = r_.room.PortalOfTriangle(hit->triangle);
+    if (r_.geometry->room.triangle_material[hit->triangle] != kPortalMaterial) return;  // in shadow
+    const int portal = r_.geometry->room.PortalOfTriangle(hit->triangle);
     if (portal < 0) return;
     const float remaining = t_max - hit->t;
     if (remaining <= kSurfaceEpsilon) {  // the light sits on the portal
@@ -352,7 +352,7 @@ class BatchTracer {
       return;
     }
     if (crossings >= kMaxShadowCrossings) return;
-    Queue(r_.room.portals[portal].neighbour, o + d * hit->t, d, w, pixel, remaining,
+    Queue(r_.geometry->room.portals[portal].neighbour, o + d * hit->t, d, w, pixel, remaining,
           RayKind::kShadow, crossings + 1, s);
   }
 
@@ -495,18 +495,27 @@ class RenderRun {
   }
 
   Status LoadRoom(const ReadTransaction& txn, uint32_t id, LoadedRoom* lr) {
-    CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t_, id, &lr->room));
-    CELLAR_RETURN_IF_ERROR(EmbreeRoomAccel::Build(*device_, lr->room, &lr->accel));
+    lr->geometry = cache_.Get(id);
+    if (!lr->geometry) {
+      auto fresh = std::make_shared<LoadedRoomGeometry>();
+      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t_, id, &fresh->room));
+      CELLAR_RETURN_IF_ERROR(
+          LoadRoomAccel(opt_.accel, *device_, txn, t_, fresh->room, &fresh->accel));
+      lr->geometry = std::move(fresh);
+      cache_.Put(id, lr->geometry);
+      ++summary_->room_loads;
+    }
+    const Room& room = lr->geometry->room;
     lr->lights.clear();
     std::set<uint32_t> ids;
-    for (const Light& l : lr->room.lights) {
+    for (const Light& l : room.lights) {
       if (ids.insert(l.id).second) lr->lights.push_back(PlaceLight(l, Vec3f{0, 0, 0}));
     }
     std::vector<VisibleLight> visible;
     CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, id, &visible));
     for (const VisibleLight& v : visible) {
       if (!ids.insert(v.light.id).second) continue;
-      lr->lights.push_back(PlaceLight(v.light, (v.room_origin - lr->room.origin).ToFloat()));
+      lr->lights.push_back(PlaceLight(v.light, (v.room_origin - room.origin).ToFloat()));
     }
     return Status::OK();
   }
@@ -669,6 +678,7 @@ class RenderRun {
   std::set<uint32_t> touched_;
   CameraFrame camera_;
   std::unique_ptr<RayDevice> device_;
+  RoomCache cache_{opt_.cache_bytes};
   tbb::task_arena arena_;
   tbb::enumerable_thread_specific<ThreadScratch> scratch_;
 };

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "accel/room_accel_loader.h"
 #include "engine/status.h"
 #include "schema/building_db.h"
 #include "schema/vec.h"
@@ -62,6 +63,9 @@ struct RenderOptions {
   // per light plus itself, so a batch takes max(rays_per_batch / (lights + 1), one block) rays and
   // memory stays near rays_per_batch * 64 bytes whatever the room.
   uint32_t rays_per_batch = 1u << 18;
+  AccelKind accel = AccelKind::kEmbree;  // grid: the stored grids (`cellar reindex`)
+  // Loaded rooms kept between visits (accel/room_cache.h); 0 reloads every visit (the paper).
+  uint64_t cache_bytes = 0;
 };
 
 // Linear radiance (W / m^2 / sr), RGB, row-major, top row first.
@@ -71,7 +75,8 @@ struct Image {
 };
 
 struct RenderSummary {
-  uint64_t room_visits = 0;           // room loads (a visit may take several batches)
+  uint64_t room_visits = 0;           // room visits (a visit may take several batches)
+  uint64_t room_loads = 0;            // visits that read the room from disk (not the cache)
   uint64_t rooms_touched = 0;         // distinct rooms loaded
   uint64_t camera_rays = 0;           // camera ray segments cast (primary, mirror, after portal)
   uint64_t shadow_rays = 0;           // shadow ray segments cast (one per room crossed)

@@ -77,7 +77,7 @@ const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec:
 const RecordFormat kLightVisibilityFormat =
     MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");
 const RecordFormat kRoomStatsFormat =
-    MakeFormat(RecordType::kRoomStats, 2, Codec::kRaw, "room statistics");
+    MakeFormat(RecordType::kRoomStats, 3, Codec::kRaw, "room statistics");
 const RecordFormat kTraceConfigFormat =
     MakeFormat(RecordType::kTraceConfig, 1, Codec::kRaw, "trace configuration");
 const RecordFormat kEmissionProgressFormat =
@@ -298,6 +298,7 @@ NeighbourFlow& RoomStats::Neighbour(uint32_t room) {
 
 void RoomStats::Add(const RoomStats& o) {
   loads += o.loads;
+  disk_loads += o.disk_loads;
   emitted_paths += o.emitted_paths;
   photons_in += o.photons_in;
   photons_out += o.photons_out;
@@ -452,6 +453,7 @@ void EncodeRoomStats(const RoomStats& s, std::string* out) {
   w.U32(kPathHitsHistogramSize);
   for (uint64_t b : s.path_hits_histogram) w.U64(b);
   w.Array(s.neighbours);
+  w.U64(s.disk_loads);
 }
 
 Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version) {
@@ -472,6 +474,7 @@ Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version) {
     for (uint64_t& b : s->path_hits_histogram) b = r.U64();
   }
   r.Array(&s->neighbours);
+  s->disk_loads = version >= 3 ? r.U64() : s->loads;
   if (!r.Done()) return Malformed("room statistics");
   return Status::OK();
 }

@@ -225,6 +225,9 @@ static_assert(sizeof(NeighbourFlow) == 24);
 
 struct RoomStats {
   uint64_t loads = 0;                  // room visits of the tracer
+  // Visits that read the room from disk (the others found it in the room cache). Version 3;
+  // older records read it as `loads` (there was no cache).
+  uint64_t disk_loads = 0;
   uint64_t emitted_paths = 0;          // photons emitted by this room's lights
   uint64_t photons_in = 0;             // entered through portals
   uint64_t photons_out = 0;            // left through portals
@@ -317,8 +320,9 @@ Status DecodeRoom(ByteView payload, Room* r);
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
 Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
 void EncodeRoomStats(const RoomStats& s, std::string* out);
-// `version` is the record's format version (1 has no path_hits_histogram).
-Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version = 2);
+// `version` is the record's format version (1 has no path_hits_histogram, 1 and 2 no
+// disk_loads).
+Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version = 3);
 void EncodeTraceConfig(const TraceConfig& c, std::string* out);
 Status DecodeTraceConfig(ByteView payload, TraceConfig* c);
 void EncodeEmissionProgress(const EmissionProgress& e, std::string* out);

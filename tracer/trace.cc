@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "accel/room_accel.h"
+#include "accel/room_cache.h"
 #include "engine/process_memory.h"
 #include "tracer/portal_queue.h"
 #include "tracer/propagate.h"
@@ -43,7 +44,8 @@ class Tracer {
         t_(db.tables()),
         options_(options),
         summary_(summary),
-        queue_(options.portal_rows, options.pending_block_photons) {}
+        queue_(options.portal_rows, options.pending_block_photons),
+        cache_(options.cache_bytes) {}
 
   Status Run();
 
@@ -61,6 +63,7 @@ class Tracer {
   TraceConfig config_;
   std::unique_ptr<RayDevice> device_;
   PortalQueue queue_;
+  RoomCache cache_;
   uint32_t room_count_ = 0;
   std::vector<uint64_t> pending_;    // photons waiting in pending blocks, per room
   std::vector<uint64_t> unemitted_;  // photons not yet emitted by the room's lights
@@ -203,16 +206,24 @@ int Tracer::PickRoom() const {
 Status Tracer::VisitRoom(uint32_t id) {
   ReadTransaction rt;
   CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
-  CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &room_));
-  std::unique_ptr<RoomAccel> accel;
-  CELLAR_RETURN_IF_ERROR(EmbreeRoomAccel::Build(*device_, room_, &accel));
+  std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
+  const bool from_disk = loaded == nullptr;
+  if (from_disk) {
+    auto fresh = std::make_shared<LoadedRoomGeometry>();
+    CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+    CELLAR_RETURN_IF_ERROR(
+        LoadRoomAccel(options_.accel, *device_, rt, t_, fresh->room, &fresh->accel));
+    loaded = std::move(fresh);
+    cache_.Put(id, loaded);
+  }
+  const Room& loaded_room = loaded->room;
 
   EmissionProgress progress;
   CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, id, &progress));
-  if (progress.emitted.size() != room_.lights.size()) {
+  if (progress.emitted.size() != loaded_room.lights.size()) {
     return Status::Corruption("run key emit/" + std::to_string(id) + ": emission progress for " +
                               std::to_string(progress.emitted.size()) + " lights, room has " +
-                              std::to_string(room_.lights.size()));
+                              std::to_string(loaded_room.lights.size()));
   }
   std::vector<VisibleLight> visible;
   CELLAR_RETURN_IF_ERROR(ReadLightVisibility(rt, t_, id, &visible));
@@ -222,7 +233,7 @@ Status Tracer::VisitRoom(uint32_t id) {
   uint64_t budget = std::max<uint64_t>(options_.max_photons_per_visit, 1);
   std::vector<WorkChunk> chunks;
   uint64_t emitted_now = 0;
-  for (uint32_t l = 0; l < room_.lights.size() && budget > 0; ++l) {
+  for (uint32_t l = 0; l < loaded_room.lights.size() && budget > 0; ++l) {
     uint32_t done = progress.emitted[l];
     uint32_t take = uint32_t(std::min<uint64_t>(config_.photons_per_light - done, budget));
     for (uint32_t first = done; first < done + take; first += kChunkPhotons) {
@@ -257,8 +268,8 @@ Status Tracer::VisitRoom(uint32_t id) {
 
   // Trace.
   RoomContext ctx;
-  ctx.room = &room_;
-  ctx.accel = accel.get();
+  ctx.room = &loaded_room;
+  ctx.accel = loaded->accel.get();
   ctx.seed = config_.seed;
   ctx.max_bounces = config_.max_bounces;
   if (results_.size() < chunks.size()) results_.resize(chunks.size());
@@ -278,10 +289,10 @@ Status Tracer::VisitRoom(uint32_t id) {
   });
   peak_.Sample();
   rt.Close();  // the pending views die here; everything needed was copied into results_
-  accel.reset();
 
   // Merge in chunk order.
   delta.loads = 1;
+  delta.disk_loads = from_disk ? 1 : 0;
   std::vector<std::vector<PhotonImpact>> impact_blocks(1);
   std::map<uint32_t, std::vector<uint32_t>> new_visibility;  // neighbour -> light ids
   for (size_t i = 0; i < chunks.size(); ++i) {
@@ -320,9 +331,9 @@ Status Tracer::VisitRoom(uint32_t id) {
 
   // The lights of this room or of rooms seen through it, as records for the neighbours.
   auto find_light = [&](uint32_t light_id, VisibleLight* out) {
-    for (const Light& l : room_.lights) {
+    for (const Light& l : loaded_room.lights) {
       if (l.id == light_id) {
-        *out = VisibleLight{id, room_.origin, l};
+        *out = VisibleLight{id, loaded_room.origin, l};
         return true;
       }
     }
@@ -365,7 +376,8 @@ Status Tracer::VisitRoom(uint32_t id) {
     CELLAR_RETURN_IF_ERROR(ReadRoomStats(txn, t_, id, &stats));
     stats.Add(delta);
     CELLAR_RETURN_IF_ERROR(WriteRoomStats(txn, t_, id, stats));
-    if (!room_.lights.empty()) CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, progress));
+    if (!loaded_room.lights.empty())
+      CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, progress));
     for (const auto& [room, ids] : new_visibility) {
       std::vector<VisibleLight> list;
       CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, room, &list));
@@ -391,6 +403,7 @@ Status Tracer::VisitRoom(uint32_t id) {
   pending_[id] -= consumed_photons;
   for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
   summary_->room_visits++;
+  summary_->room_loads += from_disk ? 1 : 0;
   summary_->emitted_paths += delta.emitted_paths;
   summary_->impacts += delta.impacts;
   summary_->portal_crossings += delta.photons_out;

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <string>
 
+#include "accel/room_accel_loader.h"
 #include "engine/status.h"
 #include "schema/building_db.h"
 
@@ -29,11 +30,15 @@ struct TraceOptions {
   uint64_t max_photons_per_visit = 4u << 20;  // bounds one transaction's memory
   bool restart = false;                       // discard an earlier trace and start over
   bool progress = false;                      // progress line on stderr
+  AccelKind accel = AccelKind::kEmbree;       // grid: the stored grids (`cellar reindex`)
+  // Loaded rooms kept between visits (accel/room_cache.h); 0 reloads every visit (the paper).
+  uint64_t cache_bytes = 0;
 };
 
 struct TraceSummary {
   double seconds = 0;
   uint64_t room_visits = 0;
+  uint64_t room_loads = 0;     // visits that read the room from disk (the rest hit the cache)
   uint64_t emitted_paths = 0;  // in this run
   uint64_t impacts = 0;        // stored in this run
   uint64_t portal_crossings = 0;

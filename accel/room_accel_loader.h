@@ -1,0 +1,52 @@
+// How a room's acceleration structure gets into memory, whichever kind the user chose.
+//
+// embree: the BVH is built from the room's triangles at every load. grid: the room's uniform grid
+// (accel/uniform_grid.h) is read from the `grids` table, where BuildGrids put it once after the
+// building was generated; loading decodes it and never rebuilds. A grid that does not match its
+// room is refused with an error naming the room and `cellar reindex`, never traversed.
+//
+// Thread safety: LoadRoomAccel may run on several threads with distinct transactions; BuildGrids
+// takes the database's write transactions and must not run beside another writer of this process.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "accel/room_accel.h"
+#include "engine/status.h"
+#include "schema/building_db.h"
+
+namespace cellar {
+
+enum class AccelKind : uint8_t {
+  kEmbree = 0,  // Embree 3 BVH, built at load
+  kGrid = 1,    // the paper's uniform grid, stored
+};
+
+const char* AccelKindName(AccelKind kind);  // "embree", "grid"
+// InvalidArgument "--accel takes embree or grid, not 'x'" for anything else.
+Status ParseAccelKind(const std::string& name, AccelKind* kind);
+
+// The acceleration structure of `room` (already read from `txn`). For kGrid: NotFound "room N has
+// no grid: run `cellar reindex DB`" when absent; the record's own errors (checksum, version)
+// and a mismatch with the room come back naming the room.
+Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
+                     const BuildingTables& tables, const Room& room,
+                     std::unique_ptr<RoomAccel>* out);
+
+struct GridBuildSummary {
+  uint32_t rooms = 0;
+  uint64_t cells = 0;
+  uint64_t triangle_references = 0;  // triangle indices over every cell
+  uint64_t stored_bytes = 0;         // framed, LZ4-compressed records in `grids`
+  double seconds = 0;
+};
+
+// Builds the uniform grid of every room and stores it in `grids`, replacing what was there. One
+// write transaction per room; progress(done, total) after each.
+Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>& progress,
+                  GridBuildSummary* summary = nullptr);
+
+}  // namespace cellar

@@ -1,0 +1,81 @@
+// The paper's acceleration structure (Fradin et al. 2005, Sections 4.1 and 5): one uniform grid
+// per room, built once after the building is generated, stored LZ4-compressed in `grids` and read
+// back at every room load without any rebuilding.
+//
+// Building (BuildRoomGrid): the grid spans the bounds of the room's vertices. Its resolution
+// follows the triangle count N: for a cube, k * N^(1/3) cells per axis with k = kGridDensity
+// (so about k^3 = 3.4 cells per triangle); for other shapes the cells stay as close to cubes as
+// the room allows (res_i = extent_i * cbrt(k^3 N / volume)), each axis capped at
+// kGridMaxResolution and the whole grid at kGridMaxCells. A triangle is listed in every cell its
+// surface overlaps (exact separating-axis triangle-box test, Akenine-Moeller 2001), with each cell
+// box grown by a small margin so that a hit on a cell face is found from both cells.
+//
+// Traversal: a 3D DDA (Amanatides & Woo 1987) visits the cells along the ray in order; each cell's
+// triangles are tested with the watertight ray-triangle test of Woop, Benthin & Wald (2013), so a
+// ray aimed at an edge or vertex shared by two triangles hits at least one of them: no photon slips
+// between two triangles of a wall. The nearest hit found is final once it lies before the current
+// cell's exit. A triangle spanning several cells is tested again in each (no mailbox: duplicates
+// cost a test, not a wrong answer).
+//
+// Thread safety: a built UniformGridAccel is immutable; Intersect and Occluded may be called from
+// any number of threads at once.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "accel/room_accel.h"
+#include "engine/status.h"
+#include "schema/records.h"
+
+namespace cellar {
+
+inline constexpr double kGridDensity = 1.5;          // k: cells per axis = k * N^(1/3) (cube)
+inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
+inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;
+
+// XXH3-64 of the room's vertex array then its triangle array: what a grid was built for.
+uint64_t RoomGeometryHash(const Room& room);
+
+// Bins every triangle of `room` (portal triangles included) into a new grid.
+void BuildRoomGrid(const Room& room, RoomGrid* grid);
+
+// InvalidArgument naming the room when `grid` was not built for `room`'s current geometry
+// (room id, triangle count, geometry hash, bounds): "grid of room 5 does not match its room
+// (built for 1,234 triangles, room has 1,240): run `cellar reindex DB`".
+Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room);
+
+class UniformGridAccel final : public RoomAccel {
+ public:
+  // Takes the cells of `grid` (moved from) and copies the room's triangle vertices.
+  // REQUIRES: CheckGridMatchesRoom(*grid, room) is OK.
+  static std::unique_ptr<UniformGridAccel> Create(const Room& room, RoomGrid&& grid);
+
+  std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
+                                  float t_far) const override;
+  bool Occluded(Vec3f origin, Vec3f dir, float t_near, float t_far) const override;
+  size_t MemoryBytes() const override;
+
+  const uint32_t* resolution() const { return res_; }
+
+ private:
+  UniformGridAccel() = default;
+  // Walks the cells along the ray; `any` stops at the first hit in range.
+  template <bool kAny>
+  bool Traverse(Vec3f origin, Vec3f dir, float t_near, float t_far, float* t_hit,
+                uint32_t* triangle) const;
+
+  struct TriangleVertices {
+    Vec3f v0, v1, v2;
+  };
+  std::vector<TriangleVertices> triangles_;
+  std::vector<uint32_t> cell_offsets_;
+  std::vector<uint32_t> cell_triangles_;
+  Vec3f lo_, hi_;
+  Vec3f cell_size_, inv_cell_size_;
+  uint32_t res_[3] = {1, 1, 1};
+};
+
+}  // namespace cellar
