@@ -6,3 +6,7 @@ target_link_libraries(bench_kdtree PRIVATE cellar_render benchmark::benchmark ce
 add_executable(bench_tracer bench_tracer.cc)
 target_link_libraries(bench_tracer PRIVATE cellar_tracer cellar_modeler benchmark::benchmark
                       cellar_warnings cellar_opt)
+
+add_executable(bench_accel bench_accel.cc)
+target_link_libraries(bench_accel PRIVATE cellar_accel cellar_modeler benchmark::benchmark
+                      cellar_warnings cellar_opt)
