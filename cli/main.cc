@@ -250,6 +250,9 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
       Thousands(sum.portal_crossings).c_str(), Duration(sum.seconds).c_str(),
       Thousands(uint64_t(sum.seconds > 0 ? double(sum.impacts) / sum.seconds : 0)).c_str(),
       MemoryLine(sum.peak_anon_bytes, sum.peak_file_bytes).c_str());
+  std::printf("time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
+              "propagating, %.2f s committing\n",
+              sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds);
   return 0;
 }
 

@@ -204,6 +204,10 @@ int Tracer::PickRoom() const {
 }
 
 Status Tracer::VisitRoom(uint32_t id) {
+  auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  Clock::time_point phase = Clock::now();
   ReadTransaction rt;
   CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
   std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
@@ -211,8 +215,12 @@ Status Tracer::VisitRoom(uint32_t id) {
   if (from_disk) {
     auto fresh = std::make_shared<LoadedRoomGeometry>();
     CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+    summary_->load_seconds += since(phase);
+    phase = Clock::now();
     CELLAR_RETURN_IF_ERROR(
         LoadRoomAccel(options_.accel, *device_, rt, t_, fresh->room, &fresh->accel));
+    summary_->accel_seconds += since(phase);
+    phase = Clock::now();
     loaded = std::move(fresh);
     cache_.Put(id, loaded);
   }
@@ -266,6 +274,9 @@ Status Tracer::VisitRoom(uint32_t id) {
         return Status::OK();
       }));
 
+  summary_->load_seconds += since(phase);
+  phase = Clock::now();
+
   // Trace.
   RoomContext ctx;
   ctx.room = &loaded_room;
@@ -288,6 +299,8 @@ Status Tracer::VisitRoom(uint32_t id) {
     });
   });
   peak_.Sample();
+  summary_->propagate_seconds += since(phase);
+  phase = Clock::now();
   rt.Close();  // the pending views die here; everything needed was copied into results_
 
   // Merge in chunk order.
@@ -397,6 +410,8 @@ Status Tracer::VisitRoom(uint32_t id) {
     }
     return Status::OK();
   }));
+
+  summary_->commit_seconds += since(phase);
 
   // The commit is durable: update the scheduler's view.
   unemitted_[id] -= emitted_now;

@@ -45,6 +45,11 @@ struct TraceSummary {
   uint64_t peak_anon_bytes = 0;   // RssAnon high-water mark seen while tracing
   uint64_t peak_file_bytes = 0;   // RssFile high-water mark (mapped database pages)
   bool already_complete = false;  // nothing was left to trace
+  // Where the time went (wall clock, summed over visits).
+  double load_seconds = 0;       // reading and decoding rooms, planning the visit
+  double accel_seconds = 0;      // building or loading acceleration structures
+  double propagate_seconds = 0;  // tracing photons on every thread
+  double commit_seconds = 0;     // merging results and the visit's write transaction
 };
 
 Status TraceBuilding(BuildingDb& db, const TraceOptions& options, TraceSummary* summary);
