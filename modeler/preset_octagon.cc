@@ -232,6 +232,7 @@ class OctagonFloor {
 }  // namespace
 
 Status MakeOctagonPlan(uint32_t floors, StackedPlan* plan) {
+  *plan = StackedPlan();
   plan->preset = "octagon";
   plan->storey = kStorey;
   plan->bytes_per_triangle = 11.2;  // measured: database file bytes / triangles

@@ -173,6 +173,7 @@ FloorPlan MakeFloor(std::vector<View>* views, std::vector<std::pair<uint32_t, Bo
 }  // namespace
 
 Status MakeTowerPlan(uint32_t floors, StackedPlan* plan) {
+  *plan = StackedPlan();
   plan->preset = "tower";
   plan->storey = kStorey;
   plan->bytes_per_triangle = 11.25;  // measured: database file bytes / triangles

@@ -130,6 +130,7 @@ FloorPlan MakeFloor(std::vector<View>* views, std::vector<std::pair<uint32_t, Bo
 }  // namespace
 
 Status MakeZBuildingPlan(uint32_t floors, StackedPlan* plan) {
+  *plan = StackedPlan();
   plan->preset = "zbuilding";
   plan->storey = kStorey;
   plan->bytes_per_triangle = 11.3;  // measured: database file bytes / triangles

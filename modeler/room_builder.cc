@@ -134,10 +134,52 @@ Frame Frame::Child(Vec3d local_origin, int quarter_turns) const {
 // ---------------------------------------------------------------------------------------------
 // RoomBuilder
 
-size_t RoomBuilder::VertexKeyHash::operator()(const VertexKey& k) const {
-  uint64_t h = (uint64_t(k.x) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(k.y) * 0xC2B2AE3D27D4EB4Full) ^
-               (uint64_t(k.z) * 0x165667B19E3779F9ull);
-  return size_t(h ^ (h >> 29));
+namespace {
+
+uint64_t VertexHash(uint32_t x, uint32_t y, uint32_t z) {
+  uint64_t h = (uint64_t(x) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(y) * 0xC2B2AE3D27D4EB4Full) ^
+               (uint64_t(z) * 0x165667B19E3779F9ull);
+  h ^= h >> 29;
+  return h * 0xBF58476D1CE4E5B9ull;  // the slot comes from the high bits
+}
+
+uint64_t VertexHash(const Vec3f& v) {
+  return VertexHash(std::bit_cast<uint32_t>(v.x), std::bit_cast<uint32_t>(v.y),
+                    std::bit_cast<uint32_t>(v.z));
+}
+
+bool SameBits(const Vec3f& a, const Vec3f& b) {
+  return std::bit_cast<uint32_t>(a.x) == std::bit_cast<uint32_t>(b.x) &&
+         std::bit_cast<uint32_t>(a.y) == std::bit_cast<uint32_t>(b.y) &&
+         std::bit_cast<uint32_t>(a.z) == std::bit_cast<uint32_t>(b.z);
+}
+
+}  // namespace
+
+void RoomBuilder::GrowVertexIndex() {
+  const size_t size = std::max<size_t>(1024, 2 * vertex_slots_.size());
+  const int shift = 64 - std::countr_zero(size);
+  vertex_slots_.assign(size, 0);
+  for (uint32_t i = 0; i < room_.vertices.size(); ++i) {
+    size_t slot = size_t(VertexHash(room_.vertices[i]) >> shift);
+    while (vertex_slots_[slot] != 0) slot = (slot + 1) & (size - 1);
+    vertex_slots_[slot] = i + 1;
+  }
+}
+
+uint32_t RoomBuilder::FindOrAddVertex(Vec3f local) {
+  if (2 * (room_.vertices.size() + 1) > vertex_slots_.size()) GrowVertexIndex();
+  const size_t size = vertex_slots_.size();
+  const int shift = 64 - std::countr_zero(size);
+  for (size_t slot = size_t(VertexHash(local) >> shift);; slot = (slot + 1) & (size - 1)) {
+    const uint32_t held = vertex_slots_[slot];
+    if (held == 0) {
+      room_.vertices.push_back(local);
+      vertex_slots_[slot] = uint32_t(room_.vertices.size());
+      return uint32_t(room_.vertices.size() - 1);
+    }
+    if (SameBits(room_.vertices[held - 1], local)) return held - 1;
+  }
 }
 
 RoomBuilder::RoomBuilder(uint32_t id, std::string name, uint32_t floor, Vec3d origin) {
@@ -159,15 +201,14 @@ uint32_t RoomBuilder::Vertex(Vec3d p) {
   // Adding +0.0f turns -0.0f into +0.0f, so the two zeros share a vertex.
   const Vec3f local{float(p.x - room_.origin.x) + 0.0f, float(p.y - room_.origin.y) + 0.0f,
                     float(p.z - room_.origin.z) + 0.0f};
-  const VertexKey key{std::bit_cast<uint32_t>(local.x), std::bit_cast<uint32_t>(local.y),
-                      std::bit_cast<uint32_t>(local.z)};
-  auto [it, inserted] = vertex_index_.try_emplace(key, uint32_t(room_.vertices.size()));
-  if (inserted) room_.vertices.push_back(local);
-  return it->second;
+  return FindOrAddVertex(local);
 }
 
 void RoomBuilder::AddTriangle(Vec3d p0, Vec3d p1, Vec3d p2, uint16_t material) {
-  const Triangle t{{Vertex(p0), Vertex(p1), Vertex(p2)}};
+  AddTriangle(Triangle{{Vertex(p0), Vertex(p1), Vertex(p2)}}, material);
+}
+
+void RoomBuilder::AddTriangle(const Triangle& t, uint16_t material) {
   if (t.v[0] == t.v[1] || t.v[1] == t.v[2] || t.v[0] == t.v[2]) {
     ++dropped_;
     return;
@@ -185,12 +226,21 @@ void RoomBuilder::AddBox(const Frame& f, Vec3d lo, Vec3d hi, uint16_t material) 
   auto c = [&](int i, int j, int k) {
     return f.Point({i ? hi.x : lo.x, j ? hi.y : lo.y, k ? hi.z : lo.z});
   };
-  AddQuad(c(0, 0, 0), c(0, 0, 1), c(0, 1, 1), c(0, 1, 0), material);  // -x
-  AddQuad(c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1), material);  // +x
-  AddQuad(c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1), material);  // -y
-  AddQuad(c(0, 1, 0), c(0, 1, 1), c(1, 1, 1), c(1, 1, 0), material);  // +y
-  AddQuad(c(0, 0, 0), c(0, 1, 0), c(1, 1, 0), c(1, 0, 0), material);  // -z
-  AddQuad(c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1), material);  // +z
+  // The eight corners, looked up once in the order the six quads below first meet them (so the
+  // vertices are numbered as if each quad looked its corners up itself).
+  const uint32_t v000 = Vertex(c(0, 0, 0)), v001 = Vertex(c(0, 0, 1)), v011 = Vertex(c(0, 1, 1)),
+                 v010 = Vertex(c(0, 1, 0)), v100 = Vertex(c(1, 0, 0)), v110 = Vertex(c(1, 1, 0)),
+                 v111 = Vertex(c(1, 1, 1)), v101 = Vertex(c(1, 0, 1));
+  auto quad = [&](uint32_t a, uint32_t b, uint32_t cc, uint32_t d) {
+    AddTriangle(Triangle{{a, b, cc}}, material);
+    AddTriangle(Triangle{{a, cc, d}}, material);
+  };
+  quad(v000, v001, v011, v010);  // -x
+  quad(v100, v110, v111, v101);  // +x
+  quad(v000, v100, v101, v001);  // -y
+  quad(v010, v011, v111, v110);  // +y
+  quad(v000, v010, v110, v100);  // -z
+  quad(v001, v101, v111, v011);  // +z
 }
 
 void RoomBuilder::AddCylinder(const Frame& f, Vec3d base_centre, double radius, double height,
@@ -409,7 +459,7 @@ Room RoomBuilder::Finish() {
     room_.portals.push_back(portal);
   }
   portals_.clear();
-  vertex_index_.clear();
+  vertex_slots_.clear();
   Room out = std::move(room_);
   room_ = Room();
   return out;

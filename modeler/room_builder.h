@@ -16,7 +16,6 @@
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "engine/status.h"
@@ -151,20 +150,21 @@ class RoomBuilder {
   Room Finish();
 
  private:
-  struct VertexKey {
-    uint32_t x, y, z;  // float bit patterns
-    bool operator==(const VertexKey& o) const { return x == o.x && y == o.y && z == o.z; }
-  };
-  struct VertexKeyHash {
-    size_t operator()(const VertexKey& k) const;
-  };
+  // The index of the vertex whose float bit patterns are (x, y, z), adding it when new.
+  uint32_t FindOrAddVertex(Vec3f local);
+  // Appends a triangle of vertex indices unless two of them are the same vertex (counted).
+  void AddTriangle(const Triangle& t, uint16_t material);
+  void GrowVertexIndex();
+
   struct PendingPortal {
     uint32_t neighbour;
     std::vector<Triangle> triangles;
   };
 
   Room room_;
-  std::unordered_map<VertexKey, uint32_t, VertexKeyHash> vertex_index_;
+  // Open addressing over room_.vertices: each slot holds a vertex index + 1 (0: empty); the key is
+  // the vertex's own bits, so a slot is 4 bytes. At most half full.
+  std::vector<uint32_t> vertex_slots_;
   std::vector<PendingPortal> portals_;
   uint64_t dropped_ = 0;
 };

@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <xxhash.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <tuple>
 
@@ -63,6 +65,34 @@ std::vector<Room> ReadRooms(BuildingDb& db) {
     rooms.push_back(std::move(r));
   }
   return rooms;
+}
+
+void ForEachRoom(BuildingDb& db, const std::function<void(const Room&)>& fn) {
+  ReadTransaction txn;
+  ASSERT_TRUE(db.env().BeginRead(&txn).ok());
+  uint64_t entries = 0;
+  ASSERT_TRUE(txn.Count(db.tables().rooms, &entries).ok());
+  for (uint32_t id = 0; id < entries; ++id) {
+    Room r;
+    Status s = ReadRoom(txn, db.tables(), id, &r);
+    ASSERT_TRUE(s.ok()) << s.ToString();
+    fn(r);
+  }
+}
+
+uint64_t FileDigest(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return 0;
+  XXH3_state_t* state = XXH3_createState();
+  XXH3_64bits_reset(state);
+  std::vector<char> buf(1 << 20);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    XXH3_64bits_update(state, buf.data(), size_t(in.gcount()));
+  }
+  const uint64_t digest = XXH3_64bits_digest(state);
+  XXH3_freeState(state);
+  return digest;
 }
 
 BuildingMeta ReadMeta(BuildingDb& db) {

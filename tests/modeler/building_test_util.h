@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +34,11 @@ std::unique_ptr<BuildingDb> Generated(const std::string& dir, const GenerateOpti
 GenerateOptions Preset(const std::string& name, uint64_t seed = 1, uint32_t floors = 0);
 
 std::vector<Room> ReadRooms(BuildingDb& db);
+// Reads the rooms one at a time, in id order, and hands each to `fn`: for buildings too large to
+// hold in memory at once.
+void ForEachRoom(BuildingDb& db, const std::function<void(const Room&)>& fn);
+// XXH3-64 of a file's bytes (0 when it cannot be read).
+uint64_t FileDigest(const std::string& path);
 BuildingMeta ReadMeta(BuildingDb& db);
 
 // Vertex i of triangle t of r in world coordinates.
