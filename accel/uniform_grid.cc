@@ -81,40 +81,44 @@ bool TriangleOverlapsBox(const double center[3], const double half[3], const Vec
   return true;
 }
 
-// The watertight ray-triangle test (Woop, Benthin & Wald 2013), per ray part.
+// The watertight ray-triangle test (Woop, Benthin & Wald 2013): the per-ray part. Coordinates are
+// read through arrays indexed by the permuted axes (kx, ky, kz), not through Vec3f::operator[],
+// whose selects cost more than the test itself.
 struct WatertightRay {
   int kx, ky, kz;
   float sx, sy, sz;
-  Vec3f origin;
-  explicit WatertightRay(Vec3f o, Vec3f d) : origin(o) {
+  float origin[3];
+  explicit WatertightRay(Vec3f o, Vec3f d) : origin{o.x, o.y, o.z} {
+    const float dir[3] = {d.x, d.y, d.z};
     const float ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
     kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
     kx = (kz + 1) % 3;
     ky = (kx + 1) % 3;
-    if (d[kz] < 0.0f) std::swap(kx, ky);  // keeps the winding, so the sign test is consistent
-    sx = d[kx] / d[kz];
-    sy = d[ky] / d[kz];
-    sz = 1.0f / d[kz];
+    if (dir[kz] < 0.0f) std::swap(kx, ky);  // keeps the winding, so the sign test is consistent
+    sx = dir[kx] / dir[kz];
+    sy = dir[ky] / dir[kz];
+    sz = 1.0f / dir[kz];
   }
-  // Distance to the triangle, when hit with t in [t_min, t_max].
-  bool Hit(const Vec3f& v0, const Vec3f& v1, const Vec3f& v2, float t_min, float t_max,
-           float* t) const {
-    const Vec3f a = v0 - origin, b = v1 - origin, c = v2 - origin;
+  // Distance to the triangle v[0..2], v[3..5], v[6..8], when hit with t in [t_min, t_max].
+  bool Hit(const float* v, float t_min, float t_max, float* t) const {
+    const float a[3] = {v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]};
+    const float b[3] = {v[3] - origin[0], v[4] - origin[1], v[5] - origin[2]};
+    const float c[3] = {v[6] - origin[0], v[7] - origin[1], v[8] - origin[2]};
     const float ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
     const float bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
     const float cx = c[kx] - sx * c[kz], cy = c[ky] - sy * c[kz];
     float u = cx * by - cy * bx;
-    float v = ax * cy - ay * cx;
     float w = bx * ay - by * ax;
-    if (u == 0.0f || v == 0.0f || w == 0.0f) {  // on an edge in float: decide in double
+    float vv = ax * cy - ay * cx;
+    if (u == 0.0f || vv == 0.0f || w == 0.0f) {  // on an edge in float: decide in double
       u = float(double(cx) * double(by) - double(cy) * double(bx));
-      v = float(double(ax) * double(cy) - double(ay) * double(cx));
+      vv = float(double(ax) * double(cy) - double(ay) * double(cx));
       w = float(double(bx) * double(ay) - double(by) * double(ax));
     }
-    if ((u < 0.0f || v < 0.0f || w < 0.0f) && (u > 0.0f || v > 0.0f || w > 0.0f)) return false;
-    const float det = u + v + w;
+    if ((u < 0.0f || vv < 0.0f || w < 0.0f) && (u > 0.0f || vv > 0.0f || w > 0.0f)) return false;
+    const float det = u + vv + w;
     if (det == 0.0f) return false;
-    const float tt = (u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz])) / det;
+    const float tt = (u * (sz * a[kz]) + vv * (sz * b[kz]) + w * (sz * c[kz])) / det;
     if (!(tt >= t_min && tt <= t_max)) return false;
     *t = tt;
     return true;
@@ -242,7 +246,13 @@ std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, Roo
   g->triangles_.resize(room.triangles.size());
   for (size_t i = 0; i < room.triangles.size(); ++i) {
     const Triangle& t = room.triangles[i];
-    g->triangles_[i] = {room.vertices[t.v[0]], room.vertices[t.v[1]], room.vertices[t.v[2]]};
+    TriangleVertices& tv = g->triangles_[i];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f& p = room.vertices[t.v[k]];
+      tv.v[3 * k] = p.x;
+      tv.v[3 * k + 1] = p.y;
+      tv.v[3 * k + 2] = p.z;
+    }
   }
   g->cell_offsets_ = std::move(grid.cell_offsets);
   g->cell_triangles_ = std::move(grid.triangle_indices);
@@ -312,15 +322,15 @@ bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, flo
   const WatertightRay ray(o, d);
   float best = t_far;
   bool found = false;
-  const uint32_t rx = res_[0], ry = res_[1];
+  // The cell's linear number moves by a fixed stride per step along each axis.
+  const int stride[3] = {step[0], step[1] * int(res_[0]), step[2] * int(res_[0] * res_[1])};
+  int c = cell[0] + int(res_[0]) * (cell[1] + int(res_[1]) * cell[2]);
   for (;;) {
-    const uint32_t c = uint32_t(cell[0]) + rx * (uint32_t(cell[1]) + ry * uint32_t(cell[2]));
     const uint32_t end = cell_offsets_[c + 1];
     for (uint32_t i = cell_offsets_[c]; i < end; ++i) {
       const uint32_t tri = cell_triangles_[i];
-      const TriangleVertices& v = triangles_[tri];
       float t;
-      if (ray.Hit(v.v0, v.v1, v.v2, t_near, best, &t)) {
+      if (ray.Hit(triangles_[tri].v, t_near, best, &t)) {
         if constexpr (kAny) return true;
         // Equal distances (a shared edge): the lower index wins, whatever the cell order.
         if (!found || t < best || tri < *triangle) {
@@ -332,10 +342,10 @@ bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, flo
     }
     const int axis = next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
     const float exit = next[axis];
-    if (found && best <= exit) break;
-    if (exit > t1) break;
+    if ((found && best <= exit) || exit > t1) break;
     cell[axis] += step[axis];
     if (cell[axis] == stop[axis]) break;
+    c += stride[axis];
     next[axis] += delta[axis];
   }
   if (found) *t_hit = best;
@@ -347,8 +357,9 @@ std::optional<RayHit> UniformGridAccel::Intersect(Vec3f o, Vec3f d, float t_near
   float t;
   uint32_t tri = 0;
   if (!Traverse<false>(o, d, t_near, t_far, &t, &tri)) return std::nullopt;
-  const TriangleVertices& v = triangles_[tri];
-  const Vec3f n = Cross(v.v1 - v.v0, v.v2 - v.v0);
+  const float* v = triangles_[tri].v;
+  const Vec3f v0{v[0], v[1], v[2]}, v1{v[3], v[4], v[5]}, v2{v[6], v[7], v[8]};
+  const Vec3f n = Cross(v1 - v0, v2 - v0);
   const float len = Length(n);
   return RayHit{t, tri, len > 0 ? n / len : Vec3f{0, 0, 1}};
 }

@@ -68,7 +68,7 @@ class UniformGridAccel final : public RoomAccel {
                 uint32_t* triangle) const;
 
   struct TriangleVertices {
-    Vec3f v0, v1, v2;
+    float v[9];  // v0, v1, v2
   };
   std::vector<TriangleVertices> triangles_;
   std::vector<uint32_t> cell_offsets_;
