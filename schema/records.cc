@@ -237,6 +237,24 @@ int Room::PortalOfTriangle(uint32_t triangle) const {
   return -1;
 }
 
+namespace {
+
+bool FiniteVec(Vec3f v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// False when the triangle (a, b, c) has no normal: its vertices are collinear, or so nearly that
+// the float cross product Embree computes for its normal is zero. Relative to the longest edge, so
+// the test does not depend on the room's size.
+bool HasArea(Vec3f a, Vec3f b, Vec3f c) {
+  const Vec3f n = Cross(b - a, c - a);
+  const double n2 = double(n.x) * n.x + double(n.y) * n.y + double(n.z) * n.z;
+  auto length2 = [](Vec3f e) { return double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z; };
+  const double longest2 = std::max({length2(b - a), length2(c - b), length2(a - c)});
+  // |n| = 2 area <= longest^2; below 1e-12 of it the triangle is a line at float precision.
+  return n2 > 0 && std::isfinite(n2) && n2 > 1e-24 * longest2 * longest2;
+}
+
+}  // namespace
+
 Status Room::Validate() const {
   const std::string who = "room " + std::to_string(id) + " (" + name + ")";
   if (triangle_material.size() != triangles.size()) {
@@ -255,6 +273,21 @@ Status Room::Validate() const {
     if (m != kPortalMaterial && m >= materials.size()) {
       return Status::Corruption(who + ": triangle " + std::to_string(i) + " uses material " +
                                 std::to_string(m) + " of " + std::to_string(materials.size()));
+    }
+    // A triangle without a normal would give the tracer a NaN direction at its first hit.
+    const Triangle& t = triangles[i];
+    if (t.v[0] == t.v[1] || t.v[1] == t.v[2] || t.v[0] == t.v[2]) {
+      return Status::Corruption(who + ": triangle " + std::to_string(i) +
+                                " is degenerate (it uses a vertex twice)");
+    }
+    const Vec3f a = vertices[t.v[0]], b = vertices[t.v[1]], c = vertices[t.v[2]];
+    if (!FiniteVec(a) || !FiniteVec(b) || !FiniteVec(c)) {
+      return Status::Corruption(who + ": triangle " + std::to_string(i) +
+                                " has a non-finite vertex");
+    }
+    if (!HasArea(a, b, c)) {
+      return Status::Corruption(who + ": triangle " + std::to_string(i) +
+                                " has zero area (its vertices are collinear)");
     }
   }
   uint64_t portal_triangles = 0;
@@ -279,6 +312,26 @@ Status Room::Validate() const {
       if (!(m.albedo[c] >= 0.0f && m.albedo[c] < 1.0f)) {
         return Status::Corruption(who + ": material '" + m.name + "' has albedo outside [0, 1)");
       }
+      if (!(std::isfinite(m.emission[c]) && m.emission[c] >= 0.0f)) {
+        return Status::Corruption(who + ": material '" + m.name +
+                                  "' has an emission that is not finite and >= 0");
+      }
+    }
+  }
+  if (!std::isfinite(origin.x) || !std::isfinite(origin.y) || !std::isfinite(origin.z)) {
+    return Status::Corruption(who + ": origin is not finite");
+  }
+  for (const Light& l : lights) {
+    const std::string light = who + ": light " + std::to_string(l.id);
+    if (!FiniteVec(l.position) || !FiniteVec(l.edge_u) || !FiniteVec(l.edge_v)) {
+      return Status::Corruption(light + " has a non-finite position or edge");
+    }
+    if (!(FiniteVec(l.power) && l.power.x >= 0.0f && l.power.y >= 0.0f && l.power.z >= 0.0f)) {
+      return Status::Corruption(light + " has a power that is not finite and >= 0");
+    }
+    if (l.kind == LightKind::kRect &&
+        !HasArea(l.position, l.position + l.edge_u, l.position + l.edge_v)) {
+      return Status::Corruption(light + " is a rectangle of zero area");
     }
   }
   return Status::OK();

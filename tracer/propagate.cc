@@ -8,6 +8,9 @@ namespace cellar {
 namespace {
 
 constexpr float kPi = 3.14159265358979323846f;
+// A portal hit closer than this (metres) means the photon starts on the portal's plane. Float
+// noise of a point on a plane a few metres from the origin is below 1e-6 m.
+constexpr float kOnPortalPlane = 1e-5f;
 
 // A photon in flight, in room-local coordinates.
 struct Photon {
@@ -82,6 +85,20 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       if (p.entering && to == p.from_room && hit->t < 1e-3f) {
         t_near = hit->t + 1e-5f;
         continue;
+      }
+      // A photon that starts on a portal's plane (a light in the doorway, a reflection on the
+      // threshold) hits the portal at t ~ 0 whichever way it heads. Heading into the neighbour it
+      // has none of this room's surfaces ahead (they lie on this side of the portal); heading back
+      // into this room it has: then it stays here, as if the portal were not there. Without this
+      // it was handed to the neighbour, which skipped the portal back and lost it as escaped.
+      if (!p.entering && hit->t < kOnPortalPlane) {
+        c.ray_casts++;
+        std::optional<RayHit> ahead =
+            ctx.accel->Intersect(p.origin, p.dir, hit->t + kOnPortalPlane, INFINITY);
+        if (ahead && room.triangle_material[ahead->triangle] != kPortalMaterial) {
+          t_near = hit->t + kOnPortalPlane;
+          continue;
+        }
       }
       Vec3f local = p.origin + p.dir * hit->t;
       OutgoingPhoton o;
