@@ -9,6 +9,24 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# -DCELLAR_SANITIZE=address,undefined (or ON, the same): every target, tests included, is built
+# with AddressSanitizer and UndefinedBehaviorSanitizer; undefined behaviour stops the program
+# (-fno-sanitize-recover), so a test that hits it fails. scripts/test --sanitize builds this into
+# build-asan/. Debian's Embree and TBB are not instrumented.
+set(CELLAR_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined (or ON)")
+if(CELLAR_SANITIZE)
+  if(CELLAR_SANITIZE STREQUAL "ON")
+    set(CELLAR_SANITIZE "address,undefined")
+  endif()
+  # -O1: sanitized code compiles several times slower at -O2 and gains little speed from it.
+  add_compile_options(-O1 -g1 -fsanitize=${CELLAR_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${CELLAR_SANITIZE})
+endif()
+
+# libFuzzer harnesses in fuzz/ (clang only): -DCELLAR_FUZZ=ON with CMAKE_CXX_COMPILER=clang++.
+option(CELLAR_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
+
 # Every dependency is a Debian 12 package; scripts/setup installs them.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LMDB REQUIRED IMPORTED_TARGET lmdb)
@@ -48,5 +66,11 @@ include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
-find_package(benchmark REQUIRED)
-add_subdirectory(bench)
+option(CELLAR_BENCH "Build the benchmark programs in bench/" ON)
+if(CELLAR_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+if(CELLAR_FUZZ)
+  add_subdirectory(fuzz)
+endif()
