@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "accel/room_accel_loader.h"
 #include "modeler/generate.h"
+#include "render/map_builder.h"
+#include "render/renderer.h"
 #include "schema/digest.h"
 #include "tracer/trace.h"
 
@@ -128,6 +131,79 @@ TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
     EXPECT_EQ(disk, with.room_loads);
     EXPECT_EQ(visits, with.room_visits);
   }
+  db.reset();
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cellar
+
+namespace cellar {
+namespace {
+
+TEST(RoomCache, StatisticsOfVersion2ReadDiskLoadsAsLoads) {
+  RoomStats s;
+  s.loads = 7;
+  s.disk_loads = 3;
+  std::string v3;
+  EncodeRoomStats(s, &v3);
+  RoomStats back;
+  ASSERT_TRUE(DecodeRoomStats(v3, &back, 3).ok());
+  EXPECT_EQ(back.disk_loads, 3u);
+  // Version 2 is version 3 without the trailing disk_loads: every visit was a load.
+  const std::string v2 = v3.substr(0, v3.size() - 8);
+  ASSERT_TRUE(DecodeRoomStats(v2, &back, 2).ok());
+  EXPECT_EQ(back.loads, 7u);
+  EXPECT_EQ(back.disk_loads, 7u);
+  EXPECT_FALSE(DecodeRoomStats(v2, &back, 3).ok());
+}
+
+// Rendering two-rooms through the portal with either accel, with and without the cache: the
+// cache changes nothing, and the grid's image is Embree's up to the last bits of a few hits.
+TEST(RoomCache, RenderIsIdenticalWithTheCacheAndCloseWithTheGrid) {
+  char tmpl[] = "/tmp/cellar-cache-render-XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_TRUE(BuildingDb::Create(dir + "/db", BuildingOpenOptions(), &db).ok());
+  GenerateOptions g;
+  g.preset = "two-rooms";
+  ASSERT_TRUE(Generate(g, db.get()).ok());
+  db.reset();
+  ASSERT_TRUE(BuildingDb::Open(dir + "/db", BuildingOpenOptions(), &db).ok());
+  ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
+  TraceOptions t;
+  t.photons_per_light = 20000;
+  TraceSummary ts;
+  ASSERT_TRUE(TraceBuilding(*db, t, &ts).ok());
+  MapBuildSummary ms;
+  ASSERT_TRUE(BuildPhotonMaps(*db, MapBuildOptions(), &ms).ok());
+
+  RenderOptions o;
+  ASSERT_TRUE(CameraFromView(*db, "default", &o.camera).ok());
+  o.width = 64;
+  o.height = 48;
+  o.spp = 2;
+  Image embree, embree_cached, grid, grid_cached;
+  RenderSummary rs;
+  ASSERT_TRUE(RenderImage(*db, o, &embree, &rs).ok());
+  EXPECT_EQ(rs.room_loads, rs.room_visits);
+  o.cache_bytes = uint64_t(64) << 20;
+  ASSERT_TRUE(RenderImage(*db, o, &embree_cached, &rs).ok());
+  EXPECT_LE(rs.room_loads, rs.rooms_touched);
+  o.accel = AccelKind::kGrid;
+  ASSERT_TRUE(RenderImage(*db, o, &grid_cached, &rs).ok());
+  o.cache_bytes = 0;
+  Status s = RenderImage(*db, o, &grid, &rs);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(embree.rgb, embree_cached.rgb);
+  EXPECT_EQ(grid.rgb, grid_cached.rgb);
+  double sum = 0, diff = 0;
+  for (size_t i = 0; i < embree.rgb.size(); ++i) {
+    sum += embree.rgb[i];
+    diff += std::abs(double(embree.rgb[i]) - double(grid.rgb[i]));
+  }
+  ASSERT_GT(sum, 0);
+  EXPECT_LT(diff / sum, 0.01) << "mean relative difference of the grid's image";
   db.reset();
   std::filesystem::remove_all(dir);
 }
