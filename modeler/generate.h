@@ -64,12 +64,14 @@ Status EstimateDatabaseBytes(const GenerateOptions& options, uint64_t* bytes);
 // allows (lshape 100, octagon 100, zbuilding 1,000, tower 10,000): InvalidArgument. Before
 // writing anything, compares EstimateDatabaseBytes with the free space of the filesystem holding
 // the database and refuses a building that cannot fit: NoSpace "tower --floors 100 needs about
-// 11.9 GB, only 5.2 GB free on /path", nothing written. Writes room by room, one env().Update()
-// transaction per room, never holding the whole building (nor a floor of it) in memory; then
-// writes BuildingMeta (every count, the generator name, generator_params as a JSON object, seed,
-// bounds, room bytes before and after LZ4) and a View named "default". The same options give the
-// same bytes, whatever `threads`. On failure the rooms already written stay, without meta:
-// BuildingDb::Open refuses such a database, and the caller should remove it.
+// 12.1 GB, only 5.2 GB free on /path", nothing written. Writes room by room, never holding the
+// whole building (nor a floor of it) in memory: lshape, box and two-rooms one env().Update()
+// transaction per room, zbuilding, octagon and tower a few consecutive rooms per transaction
+// (see BuildingWriter::WriteRooms). Then writes BuildingMeta (every count, the generator name,
+// generator_params as a JSON object, seed, bounds, room bytes before and after LZ4) and a View
+// named "default". The same options give the same bytes, whatever `threads`. On failure the rooms
+// already written stay, without meta: BuildingDb::Open refuses such a database, and the caller
+// should remove it.
 Status Generate(const GenerateOptions& options, BuildingDb* db,
                 const GenerateProgress& progress = {});
 

@@ -26,10 +26,10 @@ Status GenerateTwoRooms(bool merged, BuildingWriter* writer, PresetResult* resul
 Status GenerateLShape(uint64_t seed, uint32_t floors, BuildingWriter* writer, PresetResult* result);
 inline constexpr uint32_t kLShapeDefaultFloors = 2;
 inline constexpr uint32_t kLShapeMaxFloors = 100;
-// The database bytes one lshape triangle takes (LZ4 records and LMDB pages), measured on 2 and 20
-// floors, and the triangles of its floors beyond the first two.
+// For the disk check: the database bytes one lshape triangle takes (LZ4 records and LMDB pages) and
+// the triangles each floor beyond the first two adds, measured on 2, 3 and 20 floors.
 inline constexpr double kLShapeBytesPerTriangle = 11.2;
-inline constexpr uint64_t kLShapeTrianglesPerUpperFloor = 165'000;
+inline constexpr uint64_t kLShapeTrianglesPerUpperFloor = 146'000;
 
 // The stacked presets: each makes its plan for `floors` floors, triangle budgets included, and
 // checks it. REQUIRES: 1 <= floors <= the preset's maximum.

@@ -544,6 +544,19 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   EXPECT_TRUE(Generate(o, db.get()).ok());
 }
 
+// The estimate the disk check uses holds for the small presets too.
+TEST(Modeler, LShapeDatabaseEstimateIsClose) {
+  TempDir dir;
+  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape", 1, 3));
+  ASSERT_NE(db, nullptr);
+  EXPECT_NEAR(double(db->env().FileBytes()), double(Estimate("lshape", 3)),
+              0.1 * double(db->env().FileBytes()));
+  uint64_t box = 0;
+  EXPECT_TRUE(EstimateDatabaseBytes(Preset("box"), &box).ok());
+  EXPECT_GT(box, 0u);
+  EXPECT_EQ(EstimateDatabaseBytes(Preset("castle"), &box).code(), StatusCode::kInvalidArgument);
+}
+
 TEST(Modeler, RefusesABuildingLargerThanTheRealDisk) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
