@@ -80,10 +80,13 @@ void CompareWithEmbree(const Room& room, int rays, uint64_t seed) {
   std::uniform_real_distribution<float> u(0, 1);
   int hits = 0, same_triangle = 0, occlusion_checked = 0;
   for (int i = 0; i < rays; ++i) {
-    const Vec3f o{b.lo.x + u(rng) * (b.hi.x - b.lo.x), b.lo.y + u(rng) * (b.hi.y - b.lo.y),
-                  b.lo.z + u(rng) * (b.hi.z - b.lo.z)};
+    // One ray in eight starts outside the room's bounds (up to half its size away).
+    const float spread = i % 8 == 0 ? 2.0f : 1.0f, shift = (spread - 1.0f) / 2.0f;
+    const Vec3f o{b.lo.x + (u(rng) * spread - shift) * (b.hi.x - b.lo.x),
+                  b.lo.y + (u(rng) * spread - shift) * (b.hi.y - b.lo.y),
+                  b.lo.z + (u(rng) * spread - shift) * (b.hi.z - b.lo.z)};
     const Vec3f d = RandomDirection(rng);
-    const float t_near = i % 4 == 0 ? 0.05f : 0.0f;
+    const float t_near = i % 4 == 1 ? 0.05f : 0.0f;
     const std::optional<RayHit> e = embree->Intersect(o, d, t_near, INFINITY);
     const std::optional<RayHit> g = grid->Intersect(o, d, t_near, INFINITY);
     ASSERT_EQ(e.has_value(), g.has_value()) << "room " << room.id << " ray " << i;
@@ -109,7 +112,7 @@ void CompareWithEmbree(const Room& room, int rays, uint64_t seed) {
       EXPECT_FALSE(grid->Occluded(o, d, t_near, INFINITY));
     }
   }
-  EXPECT_GT(hits, rays / 2);
+  EXPECT_GT(hits, rays / 3);
   // Different triangles only where two lie at the same distance (shared edges, coplanar faces).
   EXPECT_GE(same_triangle, hits - hits / 200) << "room " << room.id;
   EXPECT_GT(occlusion_checked, 0);
