@@ -14,6 +14,7 @@
 #include <string>
 
 #include "accel/room_accel_loader.h"
+#include "cli/camera_args.h"
 #include "cli/format.h"
 #include "engine/process_memory.h"
 #include "modeler/generate.h"
@@ -284,7 +285,7 @@ int RunMaps(const std::string& path, const MapBuildOptions& options, const Stora
 
 struct RenderArgs {
   std::string db, view = "default", out;
-  std::vector<double> camera;  // ROOM X Y Z TX TY TZ
+  std::vector<std::string> camera;  // ROOM X Y Z TX TY TZ, checked by ParseCameraArgs
   float exposure = 0;
   RenderOptions options;
 };
@@ -296,12 +297,8 @@ int RunRender(RenderArgs& a) {
   s = db->env().LockForJob("cellar render");
   if (!s.ok()) return Fail(s);
   if (!a.camera.empty()) {
-    if (a.camera.size() != 7 || a.camera[0] < 0 || a.camera[0] != std::floor(a.camera[0])) {
-      return Fail(Status::InvalidArgument("--camera takes ROOM X Y Z TX TY TZ"));
-    }
-    a.options.camera.room = uint32_t(a.camera[0]);
-    a.options.camera.eye = {a.camera[1], a.camera[2], a.camera[3]};
-    a.options.camera.target = {a.camera[4], a.camera[5], a.camera[6]};
+    s = ParseCameraArgs(a.camera, &a.options.camera);
+    if (!s.ok()) return Fail(s);
   } else {
     s = CameraFromView(*db, a.view, &a.options.camera);
     if (!s.ok()) return Fail(s);
