@@ -1,6 +1,9 @@
 #include "accel/room_accel_loader.h"
 
+#include <tbb/parallel_for.h>
+
 #include <chrono>
+#include <vector>
 
 #include "accel/uniform_grid.h"
 
@@ -49,23 +52,48 @@ Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>&
     CELLAR_RETURN_IF_ERROR(ReadBuildingMeta(rt, db.tables(), &meta));
   }
   const uint32_t rooms = meta.room_count;
-  Room room;
-  RoomGrid grid;
-  for (uint32_t r = 0; r < rooms; ++r) {
+  // Batches of rooms: read in one read transaction, built on every core, written in one write
+  // transaction (one commit, one sync, per batch rather than per room). A batch ends after
+  // kBatchTriangles triangles or kBatchRooms rooms, which bounds its memory.
+  constexpr uint64_t kBatchTriangles = uint64_t(4) << 20;
+  constexpr uint32_t kBatchRooms = 64;
+  std::vector<Room> batch;
+  std::vector<RoomGrid> grids;
+  for (uint32_t first = 0; first < rooms;) {
+    batch.clear();
     {
       ReadTransaction rt;
       CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
-      CELLAR_RETURN_IF_ERROR(ReadRoom(rt, db.tables(), r, &room));
+      uint64_t triangles = 0;
+      for (uint32_t r = first; r < rooms && batch.size() < kBatchRooms &&
+                               (batch.empty() || triangles < kBatchTriangles);
+           ++r) {
+        batch.emplace_back();
+        CELLAR_RETURN_IF_ERROR(ReadRoom(rt, db.tables(), r, &batch.back()));
+        triangles += batch.back().triangles.size();
+      }
     }
-    BuildRoomGrid(room, &grid);
+    grids.resize(batch.size());
+    tbb::parallel_for(size_t(0), batch.size(),
+                      [&](size_t i) { BuildRoomGrid(batch[i], &grids[i]); });
     uint64_t bytes = 0;
-    CELLAR_RETURN_IF_ERROR(db.env().Update(
-        [&](WriteTransaction& txn) { return WriteRoomGrid(txn, db.tables(), grid, &bytes); }));
-    summary->rooms++;
-    summary->cells += grid.cell_offsets.size() - 1;
-    summary->triangle_references += grid.triangle_indices.size();
+    CELLAR_RETURN_IF_ERROR(db.env().Update([&](WriteTransaction& txn) -> Status {
+      bytes = 0;
+      for (const RoomGrid& g : grids) {
+        uint64_t b = 0;
+        CELLAR_RETURN_IF_ERROR(WriteRoomGrid(txn, db.tables(), g, &b));
+        bytes += b;
+      }
+      return Status::OK();
+    }));
+    for (const RoomGrid& g : grids) {
+      summary->cells += g.cell_offsets.size() - 1;
+      summary->triangle_references += g.triangle_indices.size();
+    }
+    summary->rooms += uint32_t(batch.size());
     summary->stored_bytes += bytes;
-    if (progress) progress(r + 1, rooms);
+    first += uint32_t(batch.size());
+    if (progress) progress(first, rooms);
   }
   summary->seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -6,7 +6,8 @@
 // room is refused with an error naming the room and `cellar reindex`, never traversed.
 //
 // Thread safety: LoadRoomAccel may run on several threads with distinct transactions; BuildGrids
-// takes the database's write transactions and must not run beside another writer of this process.
+// takes the database's write transactions (REQUIRES: this process holds no other transaction on
+// the database, as Environment::Update).
 #pragma once
 
 #include <cstdint>
@@ -44,8 +45,10 @@ struct GridBuildSummary {
   double seconds = 0;
 };
 
-// Builds the uniform grid of every room and stores it in `grids`, replacing what was there. One
-// write transaction per room; progress(done, total) after each.
+// Builds the uniform grid of every room and stores it in `grids`, replacing what was there. Rooms
+// go in batches (at most 64 rooms or about 4 M triangles): each batch is read in one read
+// transaction, built on every core (TBB) and written in one write transaction; progress(done,
+// total) after each batch. The stored bytes do not depend on the batching or the thread count.
 Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>& progress,
                   GridBuildSummary* summary = nullptr);
 
