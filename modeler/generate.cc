@@ -81,14 +81,16 @@ Status EstimateDatabaseBytes(const GenerateOptions& options, uint64_t* bytes) {
     CELLAR_RETURN_IF_ERROR(ChooseFloors(options, sp->default_floors, sp->max_floors, &floors));
     StackedPlan plan;
     CELLAR_RETURN_IF_ERROR(sp->make_plan(floors, &plan));
-    *bytes = uint64_t(double(plan.PlannedTriangles()) * plan.bytes_per_triangle);
+    *bytes = uint64_t(double(plan.PlannedTriangles()) *
+                      (plan.bytes_per_triangle + options.extra_bytes_per_triangle));
   } else if (options.preset == "lshape") {
     uint32_t floors;
     CELLAR_RETURN_IF_ERROR(ChooseFloors(options, kLShapeDefaultFloors, kLShapeMaxFloors, &floors));
     // Two floors hold the paper's figure; other floors add or take away an upper floor each.
     const int64_t triangles =
         336'500 + (int64_t(floors) - 2) * int64_t(kLShapeTrianglesPerUpperFloor);
-    *bytes = uint64_t(double(triangles) * kLShapeBytesPerTriangle);
+    *bytes =
+        uint64_t(double(triangles) * (kLShapeBytesPerTriangle + options.extra_bytes_per_triangle));
   } else {
     *bytes = uint64_t(1) << 20;  // a room or two
   }

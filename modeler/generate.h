@@ -44,6 +44,10 @@ struct GenerateOptions {
   // Threads building rooms for zbuilding, octagon and tower (the others build on the calling
   // thread): 0 uses every core, at most 8. The database holds the same bytes whatever the count.
   int threads = 0;
+  // Bytes per triangle the caller adds to the database after Generate (for example the uniform
+  // grids `cellar generate` builds next): counted in the disk check, so that the refusal covers
+  // the whole job.
+  double extra_bytes_per_triangle = 0;
   // The bytes free for the database on the filesystem that holds `dir`. Unset: statvfs(2). Tests
   // set it to see the refusal without filling a disk.
   std::function<Status(const std::string& dir, uint64_t* free_bytes)> free_space;
@@ -56,7 +60,8 @@ using GenerateProgress = std::function<void(uint32_t done, uint32_t total)>;
 const std::vector<std::string>& PresetNames();
 
 // The database size a generation will reach, about: planned triangles times the bytes a triangle
-// takes in the preset (measured). InvalidArgument for an unknown preset or floor count.
+// takes in the preset (measured) plus options.extra_bytes_per_triangle. InvalidArgument for an
+// unknown preset or floor count.
 Status EstimateDatabaseBytes(const GenerateOptions& options, uint64_t* bytes);
 
 // Generates the building into `db` (created empty by BuildingDb::Create). Unknown preset:

@@ -535,6 +535,12 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   EXPECT_EQ(asked_about, dir.Sub("db"));
   ExpectNothingWritten(*db);
 
+  // What the caller adds after generation (the CLI's grids) counts too.
+  uint64_t with_grids = 0;
+  o.extra_bytes_per_triangle = 16;
+  ASSERT_TRUE(EstimateDatabaseBytes(o, &with_grids).ok());
+  EXPECT_NEAR(double(with_grids - needed), 16 * 1.074e9, 0.01 * 16 * 1.074e9);
+
   // With the room, the same check lets a small building through.
   o = Preset("zbuilding");
   o.free_space = [](const std::string&, uint64_t* free_bytes) {
