@@ -150,7 +150,7 @@ class RoomBuilder {
   Room Finish();
 
  private:
-  // The index of the vertex whose float bit patterns are (x, y, z), adding it when new.
+  // The index of the vertex with exactly the bits of `local`, added when new.
   uint32_t FindOrAddVertex(Vec3f local);
   // Appends a triangle of vertex indices unless two of them are the same vertex (counted).
   void AddTriangle(const Triangle& t, uint16_t material);
