@@ -137,7 +137,7 @@ uint64_t RoomGeometryHash(const Room& room) {
   return h;
 }
 
-void BuildRoomGrid(const Room& room, RoomGrid* grid) {
+void BuildRoomGrid(const Room& room, RoomGrid* grid, double density) {
   *grid = RoomGrid();
   grid->room = room.id;
   grid->triangle_count = uint32_t(room.triangles.size());
@@ -155,7 +155,7 @@ void BuildRoomGrid(const Room& room, RoomGrid* grid) {
     volume *= ext[a];
   }
   const double n = double(std::max<size_t>(room.triangles.size(), 1));
-  double factor = std::cbrt(kGridDensity * kGridDensity * kGridDensity * n / volume);
+  double factor = std::cbrt(density * density * density * n / volume);
   uint64_t cells;
   for (;;) {
     cells = 1;

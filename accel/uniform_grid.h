@@ -32,15 +32,20 @@
 
 namespace cellar {
 
-inline constexpr double kGridDensity = 1.5;          // k: cells per axis = k * N^(1/3) (cube)
+// k: cells per axis = k * N^(1/3) for a cube. 1.5 is the fastest of 0.5, 1, 1.5, 2, 3 on L-Shape's
+// rooms (bench_accel BM_GridDensity: 2.27 M rays/s at 25 K triangles, 1.45 M at 68 K, against
+// 2.09 M and 1.31 M at k = 1, 2.12 M and 1.42 M at k = 2); its grids take about 2.7 bytes on
+// disk per triangle reference after LZ4, cell offsets included.
+inline constexpr double kGridDensity = 1.5;
 inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
 inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;
 
 // XXH3-64 of the room's vertex array then its triangle array: what a grid was built for.
 uint64_t RoomGeometryHash(const Room& room);
 
-// Bins every triangle of `room` (portal triangles included) into a new grid.
-void BuildRoomGrid(const Room& room, RoomGrid* grid);
+// Bins every triangle of `room` (portal triangles included) into a new grid of about
+// density^3 * N cells (bench_accel sweeps the density; the stored grids use kGridDensity).
+void BuildRoomGrid(const Room& room, RoomGrid* grid, double density = kGridDensity);
 
 // InvalidArgument naming the room when `grid` was not built for `room`'s current geometry
 // (room id, triangle count, geometry hash, bounds): "grid of room 5 does not match its room

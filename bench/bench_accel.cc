@@ -10,6 +10,9 @@
 //   BM_Rays/<accel>/<room> nearest-hit queries of random rays from inside the room
 //                         (items_per_second: rays per second, one thread).
 //   BM_BuildGrid/<room>   building the grid (done once by generate / reindex).
+//   BM_GridDensity/<k>/<room> the grid's density k (cells per axis = k * N^(1/3) for a cube)
+//                         against rays per second, cells, triangle references and bytes on disk:
+//                         the trade-off behind kGridDensity.
 // Every timing is one thread; run with --benchmark_format=json for the tables.
 #include <benchmark/benchmark.h>
 
@@ -215,6 +218,46 @@ void BM_Rays(benchmark::State& state, AccelKind kind, std::string which) {
   state.counters["triangles"] = double(room.triangles.size());
 }
 
+void BM_GridDensity(benchmark::State& state, double density, std::string which) {
+  Room room;
+  Status s = PickRoom(which, &room);
+  if (!s.ok()) {
+    state.SkipWithError(s.ToString().c_str());
+    return;
+  }
+  RoomGrid grid;
+  BuildRoomGrid(room, &grid, density);
+  std::string payload, framed;
+  EncodeRoomGrid(grid, &payload);
+  EncodeRecord(uint16_t(kGridFormat.type), kGridFormat.version, kGridFormat.codec, payload,
+               &framed);
+  const double cells = double(grid.cell_offsets.size() - 1);
+  const double references = double(grid.triangle_indices.size());
+  std::unique_ptr<UniformGridAccel> accel = UniformGridAccel::Create(room, std::move(grid));
+  Bounds3f b;
+  for (const Vec3f& v : room.vertices) b.Extend(v);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.02f, 0.98f);
+  std::normal_distribution<float> n(0, 1);
+  std::vector<std::pair<Vec3f, Vec3f>> rays(kRaysPerIteration);
+  for (auto& [o, d] : rays) {
+    o = {b.lo.x + u(rng) * (b.hi.x - b.lo.x), b.lo.y + u(rng) * (b.hi.y - b.lo.y),
+         b.lo.z + u(rng) * (b.hi.z - b.lo.z)};
+    d = Normalize(Vec3f{n(rng), n(rng), n(rng)});
+  }
+  uint64_t hits = 0;
+  for (auto _ : state) {
+    for (const auto& [o, d] : rays) hits += accel->Intersect(o, d, 0.0f, INFINITY).has_value();
+  }
+  benchmark::DoNotOptimize(hits);
+  state.SetItemsProcessed(int64_t(state.iterations()) * kRaysPerIteration);
+  state.counters["triangles"] = double(room.triangles.size());
+  state.counters["cells"] = cells;
+  state.counters["references"] = references;
+  state.counters["bytes_on_disk"] = double(framed.size());
+  state.counters["memory_bytes"] = double(accel->MemoryBytes());
+}
+
 }  // namespace
 }  // namespace cellar
 
@@ -232,6 +275,14 @@ int main(int argc, char** argv) {
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("BM_Rays/grid/" + w).c_str(), BM_Rays, AccelKind::kGrid, w)
         ->Unit(benchmark::kMillisecond);
+  }
+  for (const char* which : {"half", "largest"}) {
+    for (double k : {0.5, 1.0, 1.5, 2.0, 3.0}) {
+      char name[64];
+      std::snprintf(name, sizeof name, "BM_GridDensity/%.1f/%s", k, which);
+      benchmark::RegisterBenchmark(name, BM_GridDensity, k, std::string(which))
+          ->Unit(benchmark::kMillisecond);
+    }
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
