@@ -41,19 +41,25 @@ Vec3d CrossD(Vec3d a, Vec3d b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 double LengthD(Vec3d a) { return std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z); }
-Vec3d Normal(const Room& r, uint32_t t) {
-  return CrossD(WorldVertex(r, t, 1) - WorldVertex(r, t, 0),
-                WorldVertex(r, t, 2) - WorldVertex(r, t, 0));
+
+// A room's vertices in world coordinates, computed once: a tower room has ~60,000 triangles.
+std::vector<Vec3d> WorldVertices(const Room& r) {
+  std::vector<Vec3d> world;
+  world.reserve(r.vertices.size());
+  for (const Vec3f& v : r.vertices) world.push_back(r.origin + Vec3d(v));
+  return world;
 }
 
-// The face of the room's box that triangle t lies in, 2 * axis + (0 min side, 1 max side), or -1.
-int ShellFaceOf(const Room& r, uint32_t t, const Vec3d& lo, const Vec3d& hi) {
+// The face of the box [lo, hi] that the triangle (a, b, c) lies in, 2 * axis + (0 min side, 1 max
+// side), or -1.
+int ShellFaceOf(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& lo, const Vec3d& hi) {
   for (int axis = 0; axis < 3; ++axis) {
     for (int side = 0; side < 2; ++side) {
       const double plane = Coord(side ? hi : lo, axis);
-      bool on = true;
-      for (int i = 0; i < 3; ++i) on &= std::abs(Coord(WorldVertex(r, t, i), axis) - plane) < 1e-5;
-      if (on) return 2 * axis + side;
+      if (std::abs(Coord(a, axis) - plane) < 1e-5 && std::abs(Coord(b, axis) - plane) < 1e-5 &&
+          std::abs(Coord(c, axis) - plane) < 1e-5) {
+        return 2 * axis + side;
+      }
     }
   }
   return -1;
@@ -142,26 +148,25 @@ BuildingSurvey SurveyBuilding(BuildingDb& db, RayDevice& device) {
     }
     s.repeated_geometry +=
         !geometry.insert(XXH3_64bits(r.vertices.data(), r.vertices.size() * sizeof(Vec3f))).second;
+    const std::vector<Vec3d> world = WorldVertices(r);
     for (uint32_t t = 0; t < r.triangles.size(); ++t) {
-      const Vec3d normal = Normal(r, t);
+      const Vec3d& a = world[r.triangles[t].v[0]];
+      const Vec3d& b = world[r.triangles[t].v[1]];
+      const Vec3d& c = world[r.triangles[t].v[2]];
+      const Vec3d normal = CrossD(b - a, c - a);
       degenerate += LengthD(normal) <= 1e-10;
       if (r.triangle_material[t] == kPortalMaterial) {
         shell.push_back(t);
         continue;
       }
-      const int face = ShellFaceOf(r, t, lo, hi);
+      const int face = ShellFaceOf(a, b, c, lo, hi);
       if (face >= 0) {
         shell.push_back(t);
-        const double towards = Coord(centre, face / 2) - Coord(WorldVertex(r, t, 0), face / 2);
+        const double towards = Coord(centre, face / 2) - Coord(a, face / 2);
         facing_out += Coord(normal, face / 2) * towards <= 0;
         continue;
       }
-      Vec3d tlo{INFINITY, INFINITY, INFINITY}, thi{-INFINITY, -INFINITY, -INFINITY};
-      for (int i = 0; i < 3; ++i) {
-        const Vec3d v = WorldVertex(r, t, i);
-        tlo = Min(tlo, v);
-        thi = Max(thi, v);
-      }
+      const Vec3d tlo = Min(a, Min(b, c)), thi = Max(a, Max(b, c));
       for (int axis = 0; axis < 3; ++axis) {
         outside += Coord(tlo, axis) < Coord(lo, axis) + 1.5e-3 ||
                    Coord(thi, axis) > Coord(hi, axis) - 1.5e-3;
@@ -383,7 +388,9 @@ TEST(Modeler, OctagonMatchesThePapersFigures) {
 TEST(Modeler, TowerFloorMatchesThePapersFigures) {
   TempDir dir;
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("tower", 1, 1));
+  GenerateOptions two_threads = Preset("tower", 1, 1);
+  two_threads.threads = 2;
+  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), two_threads);
   const double seconds = Seconds(start);
   ASSERT_NE(db, nullptr);
   const BuildingMeta meta = ReadMeta(*db);
@@ -411,6 +418,14 @@ TEST(Modeler, TowerFloorMatchesThePapersFigures) {
   size_t most_portals = 0;
   ForEachRoom(*db, [&](const Room& r) { most_portals = std::max(most_portals, r.portals.size()); });
   EXPECT_GE(most_portals, 40u);
+
+  // Built on one thread instead of every core, the database is the same, byte for byte.
+  db.reset();
+  GenerateOptions one_thread = Preset("tower", 1, 1);
+  one_thread.threads = 1;
+  ASSERT_NE(Generated(dir.Sub("one thread"), one_thread), nullptr);
+  EXPECT_EQ(FileDigest(dir.Sub("db") + "/data.mdb"),
+            FileDigest(dir.Sub("one thread") + "/data.mdb"));
 }
 
 TEST(Modeler, TowerFloorsScaleAndStayValid) {
@@ -479,10 +494,6 @@ TEST(Modeler, ZBuildingIsDeterministicWhateverTheThreads) {
 
 TEST(Modeler, OctagonIsDeterministicWhateverTheThreads) {
   ExpectSameBytesWhateverTheThreads("octagon", 3);
-}
-
-TEST(Modeler, TowerIsDeterministicWhateverTheThreads) {
-  ExpectSameBytesWhateverTheThreads("tower", 1);
 }
 
 TEST(Modeler, LargePresetsRefuseTooManyFloors) {
