@@ -55,7 +55,7 @@ Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>&
   // Batches of rooms: read in one read transaction, built on every core, written in one write
   // transaction (one commit, one sync, per batch rather than per room). A batch ends after
   // kBatchTriangles triangles or kBatchRooms rooms, which bounds its memory.
-  constexpr uint64_t kBatchTriangles = uint64_t(4) << 20;
+  constexpr uint64_t kBatchTriangles = uint64_t(1) << 20;
   constexpr uint32_t kBatchRooms = 64;
   std::vector<Room> batch;
   std::vector<RoomGrid> grids;

@@ -91,6 +91,9 @@ int RunGenerate(const GenerateArgs& a) {
   o.preset = a.preset;
   o.seed = a.seed;
   o.floors = a.floors;
+  // The uniform grids built after the rooms take about 16 bytes per triangle (measured on the
+  // tower: 643.6 MiB of grids for 42.95 M triangles); the disk check counts them.
+  o.extra_bytes_per_triangle = 16;
   const bool tty = isatty(STDERR_FILENO);
   auto t0 = std::chrono::steady_clock::now();
   s = Generate(o, db.get(), [&](uint32_t done, uint32_t total) {
