@@ -149,14 +149,6 @@ Vec3f DecodeRgbe(const uint8_t in[4]) {
 
 namespace {
 
-// cos(k pi / 256) for k = 1..255, decreasing: theta's byte is the number of them >= z.
-struct ThetaThresholds {
-  float cos_k[255];
-  ThetaThresholds() {
-    for (int k = 1; k < 256; ++k) cos_k[k - 1] = float(std::cos(double(k) * M_PI / 256.0));
-  }
-};
-
 // atan2 to within about 1e-5 radians (a bin of phi is 0.0245 radians).
 float FastAtan2(float y, float x) {
   const float ax = std::abs(x), ay = std::abs(y);
@@ -172,16 +164,14 @@ float FastAtan2(float y, float x) {
 }  // namespace
 
 void EncodeDirection(Vec3f d, uint8_t* theta, uint8_t* phi) {
-  static const ThetaThresholds kThresholds;
-  // Binary search in the decreasing table: the count of thresholds >= z, i.e. floor(acos(z) *
-  // 256 / pi) without acos.
-  const float z = d.z;
-  int lo = 0;  // thresholds [0, lo) are >= z; branchless, the outcome is unpredictable
-  for (int step = 128; step > 0; step >>= 1) {
-    const int probe = lo + step;  // is threshold probe - 1 >= z?
-    lo += (probe <= 255 && kThresholds.cos_k[std::min(probe, 255) - 1] >= z) ? step : 0;
-  }
-  *theta = uint8_t(lo);
+  // acos by Abramowitz & Stegun 4.4.45 (absolute error below 7e-5 radians; a theta bin is 0.0123
+  // radians): the tracer encodes every impact, and libm's acos and atan2 were a tenth of its time.
+  const float z = std::clamp(d.z, -1.0f, 1.0f);
+  const float az = std::abs(z);
+  float t = std::sqrt(1.0f - az) * (1.5707288f + az * (-0.2121144f + az * (0.0742610f -
+                                                                          az * 0.0187293f)));
+  if (z < 0) t = float(M_PI) - t;
+  *theta = uint8_t(std::min(255, int(t * (256.0f / float(M_PI)))));
   const float p = (FastAtan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
   *phi = uint8_t(int(p) & 255);
 }
@@ -193,8 +183,8 @@ Vec3f DecodeDirection(uint8_t theta, uint8_t phi) {
 }
 
 void EncodeOctahedral(Vec3f n, int16_t out[2]) {
-  float s = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
-  float u = n.x / s, v = n.y / s;
+  const float inv = 1.0f / (std::abs(n.x) + std::abs(n.y) + std::abs(n.z));
+  float u = n.x * inv, v = n.y * inv;
   if (n.z < 0) {
     float pu = (1 - std::abs(v)) * (u >= 0 ? 1.0f : -1.0f);
     float pv = (1 - std::abs(u)) * (v >= 0 ? 1.0f : -1.0f);
