@@ -112,7 +112,11 @@ class MapBuilder : public ::testing::Test {
       PhotonMapHeader expect_header;
       BuildLeftBalancedKdTree(&expect, &expect_header);
       EXPECT_EQ(std::memcmp(&header, &expect_header, sizeof(header)), 0);
-      EXPECT_EQ(std::memcmp(nodes.data(), expect.data(), nodes.size() * sizeof(PhotonImpact)), 0);
+      // An empty room's vectors have no data pointer, and memcmp(nullptr, ...) is undefined even
+      // for 0 bytes (UBSan stops there).
+      if (!nodes.empty()) {
+        EXPECT_EQ(std::memcmp(nodes.data(), expect.data(), nodes.size() * sizeof(PhotonImpact)), 0);
+      }
     }
   }
 
