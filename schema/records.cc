@@ -100,6 +100,12 @@ void EncodeRgbeWide(Vec3f rgb, float m, uint8_t out[4]) {
     e += 1;
     scale *= 0.5;
   }
+  if (!std::isfinite(m) || e > 127) {
+    // Above the largest RGBE value, 255 * 2^119 (~1.7e38): saturate to it. The exponent byte
+    // would wrap past 255 and the value decode to half of itself.
+    e = 127;
+    scale = std::ldexp(256.0, -127);
+  }
   auto q = [&](float c) {
     if (!(c > 0.0f)) return uint8_t(0);  // negative or NaN
     double v = std::floor(double(c) * scale + 0.5);
@@ -130,6 +136,10 @@ void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
   if (m * scale + 0.5f >= 256.0f) {
     e += 1;
     scale *= 0.5f;
+  }
+  if (e > 127) {  // saturate, as EncodeRgbeWide
+    e = 127;
+    scale = std::bit_cast<float>(uint32_t(127 + 8 - 127) << 23);  // 2^(8 - 127)
   }
   auto q = [&](float c) {
     if (!(c > 0.0f)) return uint8_t(0);  // negative or NaN

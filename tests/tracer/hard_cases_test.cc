@@ -565,5 +565,24 @@ TEST(HardCases, ExtremePowersStoreNoNaNOrInf) {
   ExpectVerifies(*db);
 }
 
+// Photons carrying more than RGBE's largest value, 255 * 2^119 W (a light of 3e38 W emitting one
+// photon): the stored impacts saturate at that value, finite, instead of wrapping the exponent.
+TEST(HardCases, PowerAboveTheLargestRgbeValueSaturates) {
+  TempDir tmp;
+  RoomBuilder a(0, {0, 0, 0});
+  const uint16_t black = a.AddMaterial({0, 0, 0});
+  a.Box({0, 0, 0}, {3, 3, 3}, black);
+  a.PointLight(0, {1, 1, 1}, {3e38f, 3e38f, 1e38f});
+  auto db = WriteBuilding(tmp.Sub("huge"), {a.room()});
+  Trace(*db, 1);
+  const std::vector<StoredImpact> impacts = AllImpacts(*db);
+  ASSERT_EQ(impacts.size(), 1u);
+  const float largest = std::ldexp(255.0f, 119);
+  EXPECT_EQ(impacts[0].power.x, largest);
+  EXPECT_EQ(impacts[0].power.y, largest);
+  EXPECT_NEAR(impacts[0].power.z, 1e38f, 1e38f / 128);  // below the largest: kept
+  ExpectVerifies(*db);
+}
+
 }  // namespace
 }  // namespace cellar
