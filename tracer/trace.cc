@@ -283,7 +283,8 @@ Status Tracer::VisitRoom(uint32_t id) {
   ctx.accel = loaded->accel.get();
   ctx.seed = config_.seed;
   ctx.max_bounces = config_.max_bounces;
-  if (results_.size() < chunks.size()) results_.resize(chunks.size());
+  // Exactly this visit's chunks: a large visit's results are not kept for the next ones.
+  results_.resize(chunks.size());
   const uint32_t ppl = config_.photons_per_light;
   tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
   arena.execute([&] {

@@ -27,7 +27,9 @@ struct TraceOptions {
   uint64_t seed = 1;
   uint32_t pending_block_photons = 16384;     // MAX_TMP_PHOTONS: photons per pending record
   uint32_t portal_rows = 32;                  // rows of the write-combining table TP
-  uint64_t max_photons_per_visit = 4u << 20;  // bounds one transaction's memory
+  // Bounds one transaction's memory: the photons in flight and what they store (about 100
+  // bytes of results per photon), whatever the size of the building.
+  uint64_t max_photons_per_visit = 1u << 20;
   bool restart = false;                       // discard an earlier trace and start over
   bool progress = false;                      // progress line on stderr
   AccelKind accel = AccelKind::kEmbree;       // grid: the stored grids (`cellar reindex`)
