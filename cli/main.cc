@@ -225,14 +225,18 @@ int RunExport(const std::string& path, const std::string& obj, std::optional<uin
 
 // --- trace ---------------------------------------------------------------------------------------
 
-int RunTrace(const std::string& path, const TraceOptions& options, const StorageArgs& storage) {
+// Opens `path` for a long job that writes (trace, maps) and takes the job lock.
+Status OpenForJob(const std::string& path, const StorageArgs& storage, const std::string& job,
+                  std::unique_ptr<BuildingDb>* db) {
   BuildingOpenOptions open;
-  Status s = storage.ToOptions(&open);
-  if (!s.ok()) return Fail(s);
+  CELLAR_RETURN_IF_ERROR(storage.ToOptions(&open));
+  CELLAR_RETURN_IF_ERROR(BuildingDb::Open(path, open, db));
+  return (*db)->env().LockForJob(job);
+}
+
+int RunTrace(const std::string& path, const TraceOptions& options, const StorageArgs& storage) {
   std::unique_ptr<BuildingDb> db;
-  s = BuildingDb::Open(path, open, &db);
-  if (!s.ok()) return Fail(s);
-  s = db->env().LockForJob("cellar trace");
+  Status s = OpenForJob(path, storage, "cellar trace", &db);
   if (!s.ok()) return Fail(s);
   TraceSummary sum;
   s = TraceBuilding(*db, options, &sum);
@@ -254,22 +258,18 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
       Thousands(sum.portal_crossings).c_str(), Duration(sum.seconds).c_str(),
       Thousands(uint64_t(sum.seconds > 0 ? double(sum.impacts) / sum.seconds : 0)).c_str(),
       MemoryLine(sum.peak_anon_bytes, sum.peak_file_bytes).c_str());
-  std::printf("time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
-              "propagating, %.2f s committing\n",
-              sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds);
+  std::printf(
+      "time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
+      "propagating, %.2f s committing\n",
+      sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds);
   return 0;
 }
 
 // --- maps ----------------------------------------------------------------------------------------
 
 int RunMaps(const std::string& path, const MapBuildOptions& options, const StorageArgs& storage) {
-  BuildingOpenOptions open;
-  Status s = storage.ToOptions(&open);
-  if (!s.ok()) return Fail(s);
   std::unique_ptr<BuildingDb> db;
-  s = BuildingDb::Open(path, open, &db);
-  if (!s.ok()) return Fail(s);
-  s = db->env().LockForJob("cellar maps");
+  Status s = OpenForJob(path, storage, "cellar maps", &db);
   if (!s.ok()) return Fail(s);
   MapBuildSummary sum;
   s = BuildPhotonMaps(*db, options, &sum);
