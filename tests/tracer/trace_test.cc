@@ -283,6 +283,87 @@ TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   EXPECT_EQ(PendingRecords(*two), 0u);
 }
 
+// A point light over a large black floor: only direct light is stored (albedo 0 everywhere), and
+// the photons reaching the annulus r1 <= r < r2 of the floor below a light at height h are the
+// fraction Omega / (4 pi) of those emitted, Omega = 2 pi (h / sqrt(h^2 + r1^2) - h / sqrt(h^2 +
+// r2^2)): the irradiance I cos(theta) / r^2 integrated over the annulus. Each count is binomial;
+// we allow 5 standard deviations.
+TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
+  TempDir tmp;
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_TRUE(BuildingDb::Create(tmp.Sub("floor"), BuildingOpenOptions(), &db).ok());
+  const float half = 50.0f, height = 10.0f, light_z = 2.0f;
+  Room room;
+  room.id = 0;
+  room.name = "hall";
+  room.origin = {-double(half), -double(half), 0.0};
+  const float s = 2 * half;
+  room.vertices = {{0, 0, 0},      {s, 0, 0},      {s, s, 0},      {0, s, 0},
+                   {0, 0, height}, {s, 0, height}, {s, s, height}, {0, s, height}};
+  // Inward-facing faces of the box (winding is irrelevant to the tracer, which orients normals
+  // towards the incoming photon).
+  const uint32_t faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  for (const auto& f : faces) {
+    room.triangles.push_back({{f[0], f[1], f[2]}});
+    room.triangles.push_back({{f[0], f[2], f[3]}});
+  }
+  Material black;
+  black.albedo = {0, 0, 0};
+  black.name = "black";
+  room.materials = {black};
+  room.triangle_material.assign(room.triangles.size(), 0);
+  Light light;
+  light.id = 0;
+  light.kind = LightKind::kPoint;
+  light.position = {half, half, light_z};
+  light.power = {100, 100, 100};
+  room.lights = {light};
+  BuildingMeta meta;
+  meta.room_count = 1;
+  meta.light_count = 1;
+  meta.floor_count = 1;
+  meta.triangle_count = room.triangles.size();
+  meta.generator = "test";
+  ASSERT_TRUE(db->env()
+                  .Update([&](WriteTransaction& txn) -> Status {
+                    CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db->tables(), room));
+                    return WriteBuildingMeta(txn, db->tables(), meta);
+                  })
+                  .ok());
+  db.reset();
+  ASSERT_TRUE(BuildingDb::Open(tmp.Sub("floor"), BuildingOpenOptions(), &db).ok());
+  TraceOptions o;
+  o.photons_per_light = 400000;
+  TraceSummary sum;
+  Status st = TraceBuilding(*db, o, &sum);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+
+  const double h = light_z, n = o.photons_per_light;
+  const double edges[] = {0, 0.5, 1, 2, 3, 5, 8, 12, 20, 35};
+  constexpr int kBins = std::size(edges) - 1;
+  uint64_t counts[kBins] = {};
+  uint64_t total = 0;
+  for (const WorldImpact& w : AllImpacts(*db)) {
+    ++total;
+    EXPECT_EQ(w.raw.bounce, 0) << "albedo 0 reflects nothing";
+    if (std::abs(w.position.z) > 1e-4) continue;
+    const double r = std::hypot(w.position.x, w.position.y);
+    for (int b = 0; b < kBins; ++b) {
+      if (r >= edges[b] && r < edges[b + 1]) counts[b]++;
+    }
+  }
+  EXPECT_EQ(total, uint64_t(n));  // every photon hits one black surface and is absorbed
+  for (int b = 0; b < kBins; ++b) {
+    const double omega = 2 * M_PI *
+                         (h / std::sqrt(h * h + edges[b] * edges[b]) -
+                          h / std::sqrt(h * h + edges[b + 1] * edges[b + 1]));
+    const double p = omega / (4 * M_PI);
+    EXPECT_NEAR(double(counts[b]), n * p, 5 * std::sqrt(n * p * (1 - p)))
+        << "annulus " << edges[b] << " to " << edges[b + 1] << " m";
+  }
+}
+
 TEST(Tracer, LedgerIsExactOnLShape) {
   TempDir tmp;
   auto db = MakeBuilding(tmp.Sub("lshape"), "lshape");
