@@ -387,6 +387,15 @@ TEST(PhotonMap, NearestEqualsBruteForceOnDegenerateSets) {
   }
 }
 
+// A room with a million photons on one plane (a large floor lit from above): the tree stays a
+// valid left-balanced kd-tree and its queries still equal brute force.
+TEST(PhotonMap, MillionPhotonsOnOnePlane) {
+  const std::vector<PhotonImpact> photons = MakePhotons(1000000, Shape::kPlaneZ, 99);
+  std::vector<PhotonImpact> tree = Built(photons);
+  ASSERT_EQ(CheckKdTree(tree.data(), tree.size()), "");
+  CheckQueries(tree, 17, 1);
+}
+
 TEST(PhotonMap, FindsExactMatchesAtRadiusZero) {
   const std::vector<PhotonImpact> tree = Built(MakePhotons(1000, Shape::kDuplicates, 4));
   PhotonMap map(tree.data(), tree.size());
