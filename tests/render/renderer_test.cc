@@ -23,39 +23,13 @@
 #include "render/map_builder.h"
 #include "render/photon_map.h"
 #include "render/png_image.h"
+#include "tests/engine/test_util.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/cellar-render-test-XXXXXX";
-    if (::mkdtemp(tmpl) == nullptr) {
-      ADD_FAILURE() << "mkdtemp failed";
-      return;
-    }
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    if (!path_.empty()) std::filesystem::remove_all(path_, ec);
-  }
-  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
-
-::testing::AssertionResult IsOk(const Status& s) {
-  if (s.ok()) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << s.ToString();
-}
-#define ASSERT_OK(expr) ASSERT_TRUE(IsOk(expr))
-#define EXPECT_OK(expr) EXPECT_TRUE(IsOk(expr))
 
 // --- Hand-built buildings ------------------------------------------------------------------------
 

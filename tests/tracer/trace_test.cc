@@ -13,22 +13,10 @@
 #include <map>
 
 #include "modeler/generate.h"
+#include "tests/engine/test_util.h"
 
 namespace cellar {
 namespace {
-
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/cellar-tracer-test-XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
 
 std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::string& preset) {
   std::unique_ptr<BuildingDb> db;
