@@ -16,6 +16,7 @@
 #include "accel/room_accel_loader.h"
 #include "cli/camera_args.h"
 #include "cli/format.h"
+#include "cli/probe_command.h"
 #include "engine/process_memory.h"
 #include "modeler/generate.h"
 #include "modeler/obj_export.h"
@@ -690,6 +691,9 @@ int main(int argc, char** argv) {
   vf->add_option("DB", db_path, "Database directory")->required();
   vf->add_flag("--json", as_json, "Print JSON");
 
+  ProbeArgs probe;
+  CLI::App* pr = AddProbeCommand(&app, &probe);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -717,5 +721,6 @@ int main(int argc, char** argv) {
   }
   if (*st) return RunStats(db_path, room, as_json);
   if (*vf) return RunVerify(db_path, as_json);
+  if (*pr) return RunProbe(probe);
   return 2;
 }

@@ -2,3 +2,6 @@ cellar_test(cli_test SOURCES cli_test.cc resume_test.cc DEPS cellar_schema)
 # The tests run the real command.
 add_dependencies(cli_test cellar)
 target_compile_definitions(cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
+cellar_test(probe_cli_test SOURCES probe_test.cc DEPS nlohmann_json::nlohmann_json)
+add_dependencies(probe_cli_test cellar)
+target_compile_definitions(probe_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")

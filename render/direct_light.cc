@@ -1,0 +1,150 @@
+#include "render/direct_light.h"
+
+#include <cmath>
+#include <set>
+
+namespace cellar {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A shadow ray ignores hits closer than this to its start, so it does not hit the surface it
+// leaves (the renderer's value: 0.1 mm, far above float precision at building scale).
+constexpr float kSurfaceEpsilon = 1e-4f;
+
+// A shadow ray crosses at most this many portals.
+constexpr int kMaxCrossings = 1024;
+
+Vec3d Add(Vec3d a, Vec3d d, double t) { return {a.x + d.x * t, a.y + d.y * t, a.z + d.z * t}; }
+
+}  // namespace
+
+DirectLightTracer::DirectLightTracer(const ReadTransaction& txn, const BuildingTables& tables,
+                                     AccelKind accel, uint32_t rect_samples)
+    : txn_(txn), tables_(tables), accel_(accel), rect_samples_(rect_samples ? rect_samples : 1) {}
+
+Status DirectLightTracer::Load(uint32_t id, LoadedRoom** out) {
+  auto it = rooms_.find(id);
+  if (it != rooms_.end()) {
+    *out = it->second.get();
+    return Status::OK();
+  }
+  if (!device_) CELLAR_RETURN_IF_ERROR(RayDevice::Create(&device_));
+  auto lr = std::make_unique<LoadedRoom>();
+  CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, tables_, id, &lr->room));
+  CELLAR_RETURN_IF_ERROR(LoadRoomAccel(accel_, *device_, txn_, tables_, lr->room, &lr->accel));
+  std::set<uint32_t> ids;
+  for (const Light& l : lr->room.lights) {
+    if (!ids.insert(l.id).second) continue;
+    lr->lights.push_back(l);
+    lr->light_origins.push_back(lr->room.origin);
+  }
+  std::vector<VisibleLight> visible;
+  CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn_, tables_, id, &visible));
+  for (const VisibleLight& v : visible) {
+    if (!ids.insert(v.light.id).second) continue;
+    lr->lights.push_back(v.light);
+    lr->light_origins.push_back(v.room_origin);
+  }
+  *out = lr.get();
+  rooms_[id] = std::move(lr);
+  return Status::OK();
+}
+
+Status DirectLightTracer::Visible(uint32_t room, Vec3d from, Vec3d to, bool* visible,
+                                  uint64_t* rays) {
+  Vec3d d{to.x - from.x, to.y - from.y, to.z - from.z};
+  const double dist = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  *visible = true;
+  if (!(dist > 0)) return Status::OK();
+  d = {d.x / dist, d.y / dist, d.z / dist};
+  const Vec3f dir = d.ToFloat();
+  // Stop short of the light so that a rect light's own panel does not occlude it.
+  double remaining = dist * (1.0 - 1e-4) - 1e-4;
+  Vec3d start = from;
+  for (int crossing = 0; crossing <= kMaxCrossings; ++crossing) {
+    if (remaining <= kSurfaceEpsilon) return Status::OK();
+    LoadedRoom* lr;
+    CELLAR_RETURN_IF_ERROR(Load(room, &lr));
+    const Vec3f o = (start - lr->room.origin).ToFloat();
+    ++*rays;
+    const std::optional<RayHit> hit =
+        lr->accel->Intersect(o, dir, kSurfaceEpsilon, float(remaining));
+    if (!hit) return Status::OK();
+    if (lr->room.triangle_material[hit->triangle] != kPortalMaterial) {
+      *visible = false;
+      return Status::OK();
+    }
+    const int portal = lr->room.PortalOfTriangle(hit->triangle);
+    if (portal < 0) {
+      *visible = false;
+      return Status::OK();
+    }
+    start = Add(start, d, double(hit->t));
+    remaining -= double(hit->t);
+    room = lr->room.portals[size_t(portal)].neighbour;
+  }
+  *visible = false;  // a degenerate building handing the ray back and forth
+  return Status::OK();
+}
+
+Status DirectLightTracer::Irradiance(uint32_t room, Vec3d point, Vec3f normal, Vec3f* irradiance,
+                                     uint64_t* shadow_rays) {
+  uint64_t local_rays = 0;
+  if (!shadow_rays) shadow_rays = &local_rays;
+  *irradiance = {0, 0, 0};
+  LoadedRoom* lr;
+  CELLAR_RETURN_IF_ERROR(Load(room, &lr));
+  // Copied: Visible may load rooms into rooms_ (a std::map: *lr stays valid, but keep it plain).
+  const std::vector<Light> lights = lr->lights;
+  const std::vector<Vec3d> origins = lr->light_origins;
+  const Vec3d n{normal.x, normal.y, normal.z};
+  double sum[3] = {0, 0, 0};
+  for (size_t li = 0; li < lights.size(); ++li) {
+    const Light& l = lights[li];
+    const Vec3d corner = origins[li] + Vec3d(l.position);
+    if (l.kind == LightKind::kPoint) {
+      const Vec3d to = corner - point;
+      const double d2 = to.x * to.x + to.y * to.y + to.z * to.z;
+      if (!(d2 > 1e-12)) continue;
+      const double cos_surface = (to.x * n.x + to.y * n.y + to.z * n.z) / std::sqrt(d2);
+      if (!(cos_surface > 0)) continue;
+      bool visible;
+      CELLAR_RETURN_IF_ERROR(Visible(room, point, corner, &visible, shadow_rays));
+      if (!visible) continue;
+      const double g = cos_surface / (4 * kPi * d2);
+      for (int c = 0; c < 3; ++c) sum[c] += double(l.power[c]) * g;
+      continue;
+    }
+    const Vec3f ln = Cross(l.edge_u, l.edge_v);
+    const double len = Length(ln);
+    if (!(len > 0)) continue;  // a degenerate rectangle emits nothing
+    const Vec3d light_n{ln.x / len, ln.y / len, ln.z / len};
+    const uint32_t m = rect_samples_;
+    double g = 0;
+    for (uint32_t i = 0; i < m; ++i) {
+      for (uint32_t j = 0; j < m; ++j) {
+        const double fu = (i + 0.5) / m, fv = (j + 0.5) / m;
+        const Vec3d p{corner.x + l.edge_u.x * fu + l.edge_v.x * fv,
+                      corner.y + l.edge_u.y * fu + l.edge_v.y * fv,
+                      corner.z + l.edge_u.z * fu + l.edge_v.z * fv};
+        const Vec3d to = p - point;
+        const double d2 = to.x * to.x + to.y * to.y + to.z * to.z;
+        if (!(d2 > 1e-12)) continue;
+        const double dist = std::sqrt(d2);
+        const double cos_surface = (to.x * n.x + to.y * n.y + to.z * n.z) / dist;
+        const double cos_light = -(to.x * light_n.x + to.y * light_n.y + to.z * light_n.z) / dist;
+        if (!(cos_surface > 0) || !(cos_light > 0)) continue;
+        bool visible;
+        CELLAR_RETURN_IF_ERROR(Visible(room, point, p, &visible, shadow_rays));
+        if (visible) g += cos_surface * cos_light / d2;
+      }
+    }
+    g /= kPi * double(m) * double(m);
+    for (int c = 0; c < 3; ++c) sum[c] += double(l.power[c]) * g;
+  }
+  *irradiance = {float(sum[0]), float(sum[1]), float(sum[2])};
+  return Status::OK();
+}
+
+}  // namespace cellar
