@@ -42,6 +42,22 @@ EmbreeRoomAccel::~EmbreeRoomAccel() {
 
 Status EmbreeRoomAccel::Build(RayDevice& device, const Room& room,
                               std::unique_ptr<RoomAccel>* out) {
+  return BuildImpl(device, room, /*share=*/false, out);
+}
+
+Status EmbreeRoomAccel::BuildSharing(RayDevice& device, Room* room,
+                                     std::unique_ptr<RoomAccel>* out) {
+  static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(Triangle) == 3 * sizeof(uint32_t));
+  // Embree reads a float3 vertex with a 16-byte load: the array must extend 4 bytes past the
+  // last vertex. Capacity (not size) is enough: the bytes are allocated, and never used as data.
+  if (room->vertices.capacity() == room->vertices.size()) {
+    room->vertices.reserve(room->vertices.size() + 1);
+  }
+  return BuildImpl(device, *room, /*share=*/true, out);
+}
+
+Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool share,
+                                  std::unique_ptr<RoomAccel>* out) {
   std::unique_ptr<EmbreeRoomAccel> a(new EmbreeRoomAccel());
   const int64_t before = device.EmbreeBytes();
   a->scene_ = rtcNewScene(device.handle());
@@ -49,23 +65,31 @@ Status EmbreeRoomAccel::Build(RayDevice& device, const Room& room,
   rtcSetSceneBuildQuality(a->scene_, RTC_BUILD_QUALITY_MEDIUM);
   if (!room.triangles.empty()) {
     RTCGeometry geom = rtcNewGeometry(device.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                          room.vertices.size()));
-    auto* idx = static_cast<uint32_t*>(
-        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                3 * sizeof(uint32_t), room.triangles.size()));
-    if (!v || !idx) {
-      rtcReleaseGeometry(geom);
-      return Status::IOError("rtcSetNewGeometryBuffer failed for room " + std::to_string(room.id));
-    }
-    for (size_t i = 0; i < room.vertices.size(); ++i) {
-      v[3 * i] = room.vertices[i].x;
-      v[3 * i + 1] = room.vertices[i].y;
-      v[3 * i + 2] = room.vertices[i].z;
-    }
-    for (size_t i = 0; i < room.triangles.size(); ++i) {
-      for (int k = 0; k < 3; ++k) idx[3 * i + k] = room.triangles[i].v[k];
+    if (share) {
+      rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                 room.vertices.data(), 0, sizeof(Vec3f), room.vertices.size());
+      rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                 room.triangles.data(), 0, sizeof(Triangle), room.triangles.size());
+    } else {
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            room.vertices.size()));
+      auto* idx = static_cast<uint32_t*>(
+          rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                  3 * sizeof(uint32_t), room.triangles.size()));
+      if (!v || !idx) {
+        rtcReleaseGeometry(geom);
+        return Status::IOError("rtcSetNewGeometryBuffer failed for room " +
+                               std::to_string(room.id));
+      }
+      for (size_t i = 0; i < room.vertices.size(); ++i) {
+        v[3 * i] = room.vertices[i].x;
+        v[3 * i + 1] = room.vertices[i].y;
+        v[3 * i + 2] = room.vertices[i].z;
+      }
+      for (size_t i = 0; i < room.triangles.size(); ++i) {
+        for (int k = 0; k < 3; ++k) idx[3 * i + k] = room.triangles[i].v[k];
+      }
     }
     rtcCommitGeometry(geom);
     rtcAttachGeometry(a->scene_, geom);

@@ -61,6 +61,11 @@ class EmbreeRoomAccel final : public RoomAccel {
   // Builds the BVH of every triangle of `room` (portal triangles included: a ray that reaches a
   // portal reports it like any other triangle).
   static Status Build(RayDevice& device, const Room& room, std::unique_ptr<RoomAccel>* out);
+  // The same BVH, but Embree reads the room's vertex and index arrays in place instead of copying
+  // them (less memory and no copy per load). Reserves one more vertex of capacity if needed:
+  // Embree reads the last vertex with a 16-byte load. REQUIRES: *room outlives *out and its
+  // vertices and triangles are not modified while *out lives.
+  static Status BuildSharing(RayDevice& device, Room* room, std::unique_ptr<RoomAccel>* out);
   ~EmbreeRoomAccel() override;
 
   std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
@@ -70,6 +75,8 @@ class EmbreeRoomAccel final : public RoomAccel {
 
  private:
   EmbreeRoomAccel() = default;
+  static Status BuildImpl(RayDevice& device, const Room& room, bool share,
+                          std::unique_ptr<RoomAccel>* out);
   RTCScene scene_ = nullptr;
   size_t bytes_ = 0;
 };

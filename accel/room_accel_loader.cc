@@ -38,6 +38,13 @@ Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
   return Status::OK();
 }
 
+Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction& txn,
+                            const BuildingTables& tables, Room* room,
+                            std::unique_ptr<RoomAccel>* out) {
+  if (kind == AccelKind::kEmbree) return EmbreeRoomAccel::BuildSharing(device, room, out);
+  return LoadRoomAccel(kind, device, txn, tables, *room, out);
+}
+
 Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>& progress,
                   GridBuildSummary* summary) {
   const auto start = std::chrono::steady_clock::now();

@@ -37,6 +37,13 @@ Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
                      const BuildingTables& tables, const Room& room,
                      std::unique_ptr<RoomAccel>* out);
 
+// The same, for a room that outlives the structure (a room cache entry, a tracer's visit): the
+// Embree BVH reads the room's vertex and index arrays in place (EmbreeRoomAccel::BuildSharing).
+// REQUIRES: *room outlives *out and its geometry is not modified while *out lives.
+Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction& txn,
+                            const BuildingTables& tables, Room* room,
+                            std::unique_ptr<RoomAccel>* out);
+
 struct GridBuildSummary {
   uint32_t rooms = 0;
   uint64_t cells = 0;

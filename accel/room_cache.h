@@ -22,6 +22,8 @@ namespace cellar {
 
 struct LoadedRoomGeometry {
   Room room;
+  // Declared after `room`, so destroyed first: an Embree BVH built by BuildSharing reads the
+  // room's arrays in place.
   std::unique_ptr<RoomAccel> accel;
   // Memory held: the room's arrays and strings, and the acceleration structure.
   uint64_t Bytes() const;
@@ -33,6 +35,8 @@ class RoomCache {
 
   // The cached room, now the most recently used; null when absent.
   std::shared_ptr<const LoadedRoomGeometry> Get(uint32_t room);
+  // Whether `room` is cached; changes neither the order nor the counters.
+  bool Contains(uint32_t room) const { return entries_.count(room) != 0; }
   // Keeps `loaded` as the most recently used room, evicting others until the total fits the
   // budget. A room larger than the whole budget is not kept.
   void Put(uint32_t room, std::shared_ptr<const LoadedRoomGeometry> loaded);

@@ -6,8 +6,10 @@
 // normal), portal photons queued, and the impact blocks written to an LMDB write transaction that
 // is committed. Both count photon impacts (diffuse hits) in items_per_second, on one thread.
 //
-// Rooms: the largest room of each generated preset (built once into /tmp/cellar-bench-<preset>),
-// and the room closest to 60,000 triangles.
+// Rooms (the long-runs issue's): the lit room of one Tower floor closest to 60,000 triangles (a
+// typical room of the paper's Tower) and the largest room of Octagon (about 452,000 triangles,
+// the method's worst case); L-Shape's largest and typical rooms as well. Each preset is
+// generated once into /tmp/cellar-bench-<preset> (the Tower floor and Octagon take seconds).
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -61,6 +63,7 @@ BenchRoom* LoadRoom(const std::string& preset, const std::string& pick) {
     Status s = BuildingDb::Create(dir, BuildingOpenOptions(), &db);
     GenerateOptions g;
     g.preset = preset;
+    if (preset == "tower") g.floors = 1;  // one floor holds every kind of room
     if (s.ok()) s = Generate(g, db.get());
     db.reset();
     if (s.ok()) s = BuildingDb::Open(dir, BuildingOpenOptions{.read_only = true}, &db);
@@ -75,14 +78,13 @@ BenchRoom* LoadRoom(const std::string& preset, const std::string& pick) {
     return out;
   }
   uint32_t best = 0;
-  double best_score = -1;
+  double best_score = -INFINITY;
   for (uint32_t r = 0; r < db->meta().room_count; ++r) {
     Room room;
     if (!ReadRoom(rt, db->tables(), r, &room).ok()) continue;
     if (room.lights.empty()) continue;
     const double tris = double(room.SurfaceTriangleCount());
     const double score = pick == "largest" ? tris : -std::abs(tris - 60000.0);
-    if (best_score < 0 && pick != "largest") best_score = -1e300;
     if (score > best_score) {
       best_score = score;
       best = r;
@@ -204,7 +206,7 @@ void RegisterRoom(const std::string& preset, const std::string& pick) {
 int main(int argc, char** argv) {
   // CELLAR_BENCH_ROOMS="lshape:largest,octagon:largest,tower:typical" selects the rooms.
   const char* env = std::getenv("CELLAR_BENCH_ROOMS");
-  std::string rooms = env ? env : "lshape:largest,lshape:typical";
+  std::string rooms = env ? env : "tower:typical,octagon:largest,lshape:largest,lshape:typical";
   size_t start = 0;
   while (start < rooms.size()) {
     size_t end = rooms.find(',', start);

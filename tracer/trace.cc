@@ -8,7 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
-#include <map>
+#include <future>
 #include <thread>
 
 #include "accel/room_accel.h"
@@ -27,6 +27,14 @@ using Clock = std::chrono::steady_clock;
 constexpr uint32_t kChunkPhotons = 2048;
 // Impacts per impact record: 1.5 MB, well inside LMDB's overflow pages (8-byte aligned).
 constexpr size_t kImpactBlockPhotons = 65536;
+
+// The scheduler's cost model of a visit, in seconds on the 2-core development machine (the
+// trace summary's split on Octagon: about 2.4 ms of commit per visit, Embree building about 7.7
+// M triangles/s from rooms of about 21 decoded bytes per triangle, 0.4 us per photon traced).
+// Only the ratios matter.
+constexpr double kVisitSeconds = 3e-3;
+constexpr double kLoadSecondsPerByte = 6e-9;
+constexpr double kPhotonSeconds = 0.4e-6;
 
 // One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
 struct WorkChunk {
@@ -53,6 +61,8 @@ class Tracer {
   Status PrepareRun();
   Status LoadWork();
   Status VisitRoom(uint32_t room);
+  // Reads the room the scheduler will pick next and builds its BVH on another thread.
+  void StartPrefetch(uint32_t current);
   int PickRoom() const;
   void ReportProgress(bool final_line);
 
@@ -65,12 +75,19 @@ class Tracer {
   PortalQueue queue_;
   RoomCache cache_;
   uint32_t room_count_ = 0;
-  std::vector<uint64_t> pending_;    // photons waiting in pending blocks, per room
-  std::vector<uint64_t> unemitted_;  // photons not yet emitted by the room's lights
-  uint64_t total_paths_ = 0;         // photons_per_light * lights
+  std::vector<uint64_t> pending_;     // photons waiting in pending blocks, per room
+  std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
+  std::vector<uint32_t> room_bytes_;  // decoded size of each room record (the cost of a load)
+  uint64_t total_paths_ = 0;          // photons_per_light * lights
   uint64_t done_paths_at_start_ = 0;
-  std::vector<ChunkResult> results_;  // reused across visits
-  Room room_;                         // reused across visits
+  std::vector<ChunkResult> results_;          // reused across visits
+  std::vector<PhotonImpact> staged_impacts_;  // one impact block being written
+  std::unique_ptr<tbb::task_arena> arena_;
+  // The next visit's room, read and being built while the current visit commits.
+  std::shared_ptr<LoadedRoomGeometry> prefetched_;
+  uint32_t prefetched_id_ = 0;
+  std::future<Status> prefetch_;
+  Room room_;  // reused across visits
   PeakMemory peak_;
   Clock::time_point start_;
   Clock::time_point last_progress_;
@@ -166,6 +183,24 @@ Status Tracer::LoadWork() {
       total_paths_ += config_.photons_per_light;
     }
   }
+  // Room sizes: only the record headers are read (the decoded payload size).
+  room_bytes_.assign(room_count_, 0);
+  {
+    Cursor rc;
+    CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.rooms, &rc));
+    CELLAR_RETURN_IF_ERROR(rc.SeekToFirst());
+    for (; rc.Valid();) {
+      uint32_t room;
+      const std::string where = Transaction::Where(t_.rooms, rc.key());
+      if (!ParseRoomKey(rc.key(), &room) || room >= room_count_) {
+        return Status::Corruption(where + ": not a room of this building");
+      }
+      RecordHeader h;
+      CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(rc.value().bytes(), kRoomFormat.expect, where, &h));
+      room_bytes_[room] = h.raw_size;
+      CELLAR_RETURN_IF_ERROR(rc.Next());
+    }
+  }
   // Pending blocks: only their headers are read (the photon count is the payload size / 64).
   Cursor c;
   CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.pending, &c));
@@ -191,12 +226,22 @@ Status Tracer::LoadWork() {
 }
 
 int Tracer::PickRoom() const {
+  // The room whose visit moves the most photons per second of expected cost: a fixed cost per
+  // visit (its commit), loading the room (decoding and building its BVH, in proportion to its
+  // size), and tracing its photons. A large room with a few photons waiting is left until its
+  // neighbours have sent it more, or nothing better is left. The choice depends only on the
+  // durable state (work per room, room sizes), so a resumed run makes the same choices as an
+  // uninterrupted one.
   int best = -1;
-  uint64_t best_work = 0;
+  double best_rate = 0;
   for (uint32_t r = 0; r < room_count_; ++r) {
-    uint64_t w = pending_[r] + unemitted_[r];
-    if (w > best_work) {
-      best_work = w;
+    const uint64_t w = pending_[r] + unemitted_[r];
+    if (w == 0) continue;
+    const double cost =
+        kVisitSeconds + kLoadSecondsPerByte * double(room_bytes_[r]) + kPhotonSeconds * double(w);
+    const double rate = double(w) / cost;
+    if (rate > best_rate) {
+      best_rate = rate;
       best = int(r);
     }
   }
@@ -208,17 +253,29 @@ Status Tracer::VisitRoom(uint32_t id) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
   Clock::time_point phase = Clock::now();
-  ReadTransaction rt;
-  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
   std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
   const bool from_disk = loaded == nullptr;
-  if (from_disk) {
+  if (prefetch_.valid()) {
+    // Built while the previous visit committed: only the time still spent waiting counts.
+    Status built = prefetch_.get();
+    summary_->accel_seconds += since(phase);
+    phase = Clock::now();
+    if (prefetched_id_ == id && loaded == nullptr) {
+      CELLAR_RETURN_IF_ERROR(built);
+      loaded = std::move(prefetched_);
+      cache_.Put(id, loaded);
+    }
+    prefetched_.reset();
+  }
+  ReadTransaction rt;
+  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+  if (loaded == nullptr) {
     auto fresh = std::make_shared<LoadedRoomGeometry>();
     CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
     summary_->load_seconds += since(phase);
     phase = Clock::now();
     CELLAR_RETURN_IF_ERROR(
-        LoadRoomAccel(options_.accel, *device_, rt, t_, fresh->room, &fresh->accel));
+        LoadRoomAccelSharing(options_.accel, *device_, rt, t_, &fresh->room, &fresh->accel));
     summary_->accel_seconds += since(phase);
     phase = Clock::now();
     loaded = std::move(fresh);
@@ -252,7 +309,7 @@ Status Tracer::VisitRoom(uint32_t id) {
     budget -= take;
     emitted_now += take;
   }
-  std::vector<std::string> consumed_keys;
+  std::vector<uint64_t> consumed_seqs;
   std::deque<std::vector<PendingPhoton>> misaligned;  // copies of blocks that were not aligned
   RoomStats delta;
   uint64_t consumed_photons = 0;
@@ -263,7 +320,7 @@ Status Tracer::VisitRoom(uint32_t id) {
         MappedArray<PendingPhoton> block;
         CELLAR_RETURN_IF_ERROR(
             DecodeBlock(value, kPendingBlockFormat, where, &misaligned.back(), &block));
-        consumed_keys.push_back(RoomSeqKey(id, seq));
+        consumed_seqs.push_back(seq);
         for (size_t first = 0; first < block.size(); first += kChunkPhotons) {
           size_t n = std::min<size_t>(kChunkPhotons, block.size() - first);
           chunks.push_back(WorkChunk{false, 0, 0, 0, block.data() + first, n});
@@ -286,8 +343,7 @@ Status Tracer::VisitRoom(uint32_t id) {
   // Exactly this visit's chunks: a large visit's results are not kept for the next ones.
   results_.resize(chunks.size());
   const uint32_t ppl = config_.photons_per_light;
-  tbb::task_arena arena(options_.threads > 0 ? options_.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
+  arena_->execute([&] {
     tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
       ChunkResult& out = results_[i];
       out.Clear();
@@ -307,8 +363,8 @@ Status Tracer::VisitRoom(uint32_t id) {
   // Merge in chunk order.
   delta.loads = 1;
   delta.disk_loads = from_disk ? 1 : 0;
-  std::vector<std::vector<PhotonImpact>> impact_blocks(1);
-  std::map<uint32_t, std::vector<uint32_t>> new_visibility;  // neighbour -> light ids
+  uint64_t visit_impacts = 0;
+  std::vector<std::pair<uint32_t, uint32_t>> new_visibility;  // (neighbour, light id)
   for (size_t i = 0; i < chunks.size(); ++i) {
     const ChunkResult& r = results_[i];
     const ChunkCounters& c = r.counters;
@@ -325,23 +381,19 @@ Status Tracer::VisitRoom(uint32_t id) {
     }
     for (int k = 0; k < kBounceHistogramSize; ++k)
       delta.bounce_histogram[k] += c.bounce_histogram[k];
-    for (const PhotonImpact& imp : r.impacts) {
-      if (impact_blocks.back().size() == kImpactBlockPhotons) impact_blocks.emplace_back();
-      if (impact_blocks.back().capacity() == 0) {
-        impact_blocks.back().reserve(
-            std::min(kImpactBlockPhotons, r.impacts.size() * chunks.size()));
-      }
-      impact_blocks.back().push_back(imp);
-    }
+    visit_impacts += r.impacts.size();
     for (const OutgoingPhoton& o : r.outgoing) {
       queue_.Add(o.to_room, o.photon);
       delta.Neighbour(o.to_room).photons_out++;
-      if (o.photon.flags & kPendingPrimary) new_visibility[o.to_room].push_back(o.light_id);
+      if (o.photon.flags & kPendingPrimary) new_visibility.emplace_back(o.to_room, o.light_id);
     }
   }
   queue_.FlushAll();
   std::vector<PendingPhotonBlock> blocks = std::move(queue_.finished());
   queue_.finished().clear();
+  std::sort(new_visibility.begin(), new_visibility.end());
+  new_visibility.erase(std::unique(new_visibility.begin(), new_visibility.end()),
+                       new_visibility.end());
 
   // The lights of this room or of rooms seen through it, as records for the neighbours.
   auto find_light = [&](uint32_t light_id, VisibleLight* out) {
@@ -359,29 +411,52 @@ Status Tracer::VisitRoom(uint32_t id) {
     }
     return false;
   };
-  for (auto& [room, ids] : new_visibility) {
-    std::sort(ids.begin(), ids.end());
-    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-  }
 
-  // Commit the visit.
+  // The scheduler's view after this visit. Updated before the commit so that the next room can
+  // be read and its BVH built while this visit commits; if the commit fails the run stops.
+  unemitted_[id] -= emitted_now;
+  pending_[id] -= consumed_photons;
+  for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
+  StartPrefetch(id);
+
+  // Commit the visit. The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts
+  // concatenated in chunk order, staged one block at a time.
   CELLAR_RETURN_IF_ERROR(db_.env().Update([&](WriteTransaction& txn) -> Status {
-    for (const std::string& key : consumed_keys) {
-      CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, key));
+    for (uint64_t seq : consumed_seqs) {
+      CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, RoomSeqKey(id, seq)));
     }
     uint64_t seq;
     CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.impacts, id, &seq));
-    for (const auto& b : impact_blocks) {
-      if (b.empty()) continue;
-      CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, b.data(), b.size()));
+    staged_impacts_.clear();
+    staged_impacts_.reserve(std::min<uint64_t>(kImpactBlockPhotons, visit_impacts));
+    for (size_t i = 0; i < chunks.size(); ++i) {
+      const std::vector<PhotonImpact>& impacts = results_[i].impacts;
+      for (size_t first = 0; first < impacts.size();) {
+        const size_t n =
+            std::min(impacts.size() - first, kImpactBlockPhotons - staged_impacts_.size());
+        staged_impacts_.insert(staged_impacts_.end(), impacts.begin() + ptrdiff_t(first),
+                               impacts.begin() + ptrdiff_t(first + n));
+        first += n;
+        if (staged_impacts_.size() == kImpactBlockPhotons) {
+          CELLAR_RETURN_IF_ERROR(
+              WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(), staged_impacts_.size()));
+          staged_impacts_.clear();
+        }
+      }
     }
-    std::map<uint32_t, uint64_t> next_seq;
+    if (!staged_impacts_.empty()) {
+      CELLAR_RETURN_IF_ERROR(
+          WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(), staged_impacts_.size()));
+    }
+    // Pending blocks for the neighbours: each room's sequence numbers continue from its last.
+    std::vector<std::pair<uint32_t, uint64_t>> next_seqs;  // (room, next seq), few per visit
     for (const PendingPhotonBlock& b : blocks) {
-      auto it = next_seq.find(b.room);
-      if (it == next_seq.end()) {
-        uint64_t s;
-        CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.pending, b.room, &s));
-        it = next_seq.emplace(b.room, s).first;
+      auto it = std::find_if(next_seqs.begin(), next_seqs.end(),
+                             [&](const auto& e) { return e.first == b.room; });
+      if (it == next_seqs.end()) {
+        uint64_t first;
+        CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.pending, b.room, &first));
+        it = next_seqs.emplace(next_seqs.end(), b.room, first);
       }
       CELLAR_RETURN_IF_ERROR(
           WritePendingBlock(txn, t_, b.room, it->second++, b.photons.data(), b.photons.size()));
@@ -392,11 +467,13 @@ Status Tracer::VisitRoom(uint32_t id) {
     CELLAR_RETURN_IF_ERROR(WriteRoomStats(txn, t_, id, stats));
     if (!loaded_room.lights.empty())
       CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, progress));
-    for (const auto& [room, ids] : new_visibility) {
+    for (size_t i = 0; i < new_visibility.size();) {
+      const uint32_t room = new_visibility[i].first;
       std::vector<VisibleLight> list;
       CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, room, &list));
-      size_t before = list.size();
-      for (uint32_t light_id : ids) {
+      const size_t before = list.size();
+      for (; i < new_visibility.size() && new_visibility[i].first == room; ++i) {
+        const uint32_t light_id = new_visibility[i].second;
         bool known = std::any_of(list.begin(), list.end(),
                                  [&](const VisibleLight& v) { return v.light.id == light_id; });
         VisibleLight v;
@@ -413,17 +490,37 @@ Status Tracer::VisitRoom(uint32_t id) {
   }));
 
   summary_->commit_seconds += since(phase);
-
-  // The commit is durable: update the scheduler's view.
-  unemitted_[id] -= emitted_now;
-  pending_[id] -= consumed_photons;
-  for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
   summary_->room_visits++;
   summary_->room_loads += from_disk ? 1 : 0;
   summary_->emitted_paths += delta.emitted_paths;
   summary_->impacts += delta.impacts;
   summary_->portal_crossings += delta.photons_out;
   return Status::OK();
+}
+
+void Tracer::StartPrefetch(uint32_t current) {
+  // Only Embree's BVH is worth it (a grid loads 10 to 20 times faster), and only for a room the
+  // next visit would otherwise load. Reading happens here, in a read transaction closed before
+  // the commit (the map cannot grow while a transaction is open); the build runs on another
+  // thread, with no transaction.
+  if (options_.accel != AccelKind::kEmbree) return;
+  const int next = PickRoom();
+  if (next < 0 || uint32_t(next) == current || cache_.Contains(uint32_t(next))) return;
+  const Clock::time_point start = Clock::now();
+  auto fresh = std::make_shared<LoadedRoomGeometry>();
+  {
+    ReadTransaction rt;
+    Status s = db_.env().BeginRead(&rt);
+    if (s.ok()) s = ReadRoom(rt, t_, uint32_t(next), &fresh->room);
+    if (!s.ok()) return;  // the next visit reads it again and reports the error
+  }
+  summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  prefetched_ = fresh;
+  prefetched_id_ = uint32_t(next);
+  RayDevice* device = device_.get();
+  prefetch_ = std::async(std::launch::async, [device, fresh] {
+    return EmbreeRoomAccel::BuildSharing(*device, &fresh->room, &fresh->accel);
+  });
 }
 
 void Tracer::ReportProgress(bool final_line) {
@@ -455,6 +552,8 @@ Status Tracer::Run() {
   tty_ = options_.progress && isatty(STDERR_FILENO);
   CELLAR_RETURN_IF_ERROR(PrepareRun());
   CELLAR_RETURN_IF_ERROR(RayDevice::Create(&device_));
+  const int concurrency = tbb::task_arena::automatic;  // a copy: the constant has no definition
+  arena_ = std::make_unique<tbb::task_arena>(options_.threads > 0 ? options_.threads : concurrency);
   CELLAR_RETURN_IF_ERROR(LoadWork());
   summary_->already_complete = PickRoom() < 0;
   for (int room; (room = PickRoom()) >= 0;) {

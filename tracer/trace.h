@@ -20,20 +20,26 @@
 
 namespace cellar {
 
+// The room cache of `cellar trace` unless --cache-mb says otherwise: the same budget for every
+// building, so peak memory does not grow with the building. About 85 bytes per triangle with the
+// BVH (all of Z-Building fits; Octagon's whole trace peaks near 310 MiB allocated with it).
+constexpr uint64_t kDefaultTraceCacheBytes = uint64_t(192) << 20;
+
 struct TraceOptions {
   uint32_t photons_per_light = 50000;
   int threads = 0;            // 0: every core
   uint32_t max_bounces = 64;  // a path reflected this many times stops (counted as capped)
   uint64_t seed = 1;
-  uint32_t pending_block_photons = 16384;     // MAX_TMP_PHOTONS: photons per pending record
-  uint32_t portal_rows = 32;                  // rows of the write-combining table TP
+  uint32_t pending_block_photons = 16384;  // MAX_TMP_PHOTONS: photons per pending record
+  uint32_t portal_rows = 32;               // rows of the write-combining table TP
   // Bounds one transaction's memory: the photons in flight and what they store (about 100
   // bytes of results per photon), whatever the size of the building.
   uint64_t max_photons_per_visit = 1u << 20;
-  bool restart = false;                       // discard an earlier trace and start over
-  bool progress = false;                      // progress line on stderr
-  AccelKind accel = AccelKind::kEmbree;       // grid: the stored grids (`cellar reindex`)
+  bool restart = false;                  // discard an earlier trace and start over
+  bool progress = false;                 // progress line on stderr
+  AccelKind accel = AccelKind::kEmbree;  // grid: the stored grids (`cellar reindex`)
   // Loaded rooms kept between visits (accel/room_cache.h); 0 reloads every visit (the paper).
+  // `cellar trace` defaults to kDefaultTraceCacheBytes.
   uint64_t cache_bytes = 0;
 };
 
