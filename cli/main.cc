@@ -82,6 +82,8 @@ struct GenerateArgs {
   std::string db, preset;
   uint64_t seed = 1;
   uint32_t floors = 0;
+  std::optional<float> albedo;
+  std::optional<double> light_offset;
 };
 
 int RunGenerate(const GenerateArgs& a) {
@@ -92,6 +94,8 @@ int RunGenerate(const GenerateArgs& a) {
   o.preset = a.preset;
   o.seed = a.seed;
   o.floors = a.floors;
+  o.albedo = a.albedo;
+  o.light_offset = a.light_offset;
   // The uniform grids built after the rooms take about 16 bytes per triangle (measured on the
   // tower: 643.6 MiB of grids for 42.95 M triangles); the disk check counts them.
   o.extra_bytes_per_triangle = 16;
@@ -570,6 +574,10 @@ int main(int argc, char** argv) {
   g->add_option("--seed", gen.seed, "Seed of the furniture placement")->capture_default_str();
   g->add_option("--floors", gen.floors,
                 "Floors, for presets that stack floors (0: preset default)");
+  g->add_option("--albedo", gen.albedo, "sphere: the wall's albedo, in [0, 0.99] (default 0.5)");
+  g->add_option("--light-offset", gen.light_offset,
+                "sphere: the light's distance from the centre along +x, metres, in [0, 0.9] "
+                "(default 0)");
 
   std::string db_path;
   bool as_json = false;

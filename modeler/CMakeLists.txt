@@ -10,6 +10,7 @@ cellar_library(cellar_modeler
     preset_box.cc
     preset_lshape.cc
     preset_octagon.cc
+    preset_sphere.cc
     preset_tower.cc
     preset_two_rooms.cc
     preset_zbuilding.cc

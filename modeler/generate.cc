@@ -70,7 +70,7 @@ std::string Gigabytes(uint64_t bytes) {
 
 const std::vector<std::string>& PresetNames() {
   static const std::vector<std::string> names = {
-      "lshape", "box", "two-rooms", "two-rooms-merged", "zbuilding", "octagon", "tower"};
+      "lshape", "box", "two-rooms", "two-rooms-merged", "zbuilding", "octagon", "tower", "sphere"};
   return names;
 }
 
@@ -111,7 +111,17 @@ Status Generate(const GenerateOptions& options, BuildingDb* db, const GeneratePr
     if (!s.IsNotFound()) return s;
   }
 
+  if ((options.albedo || options.light_offset) && options.preset != "sphere") {
+    return Status::InvalidArgument(
+        "--albedo and --light-offset apply to the sphere preset only, not " + options.preset);
+  }
   nlohmann::json params = {{"preset", options.preset}, {"seed", options.seed}};
+  const float sphere_albedo = options.albedo.value_or(kSphereDefaultAlbedo);
+  const double sphere_light_offset = options.light_offset.value_or(0.0);
+  if (options.preset == "sphere") {
+    params["albedo"] = sphere_albedo;
+    params["light_offset"] = sphere_light_offset;
+  }
   const StackedPreset* stacked = FindStacked(options.preset);
   uint32_t floors = 1;
   StackedPlan plan;
@@ -149,6 +159,8 @@ Status Generate(const GenerateOptions& options, BuildingDb* db, const GeneratePr
     CELLAR_RETURN_IF_ERROR(GenerateLShape(options.seed, floors, &writer, &result));
   } else if (options.preset == "box") {
     CELLAR_RETURN_IF_ERROR(GenerateBox(&writer, &result));
+  } else if (options.preset == "sphere") {
+    CELLAR_RETURN_IF_ERROR(GenerateSphere(sphere_albedo, sphere_light_offset, &writer, &result));
   } else {
     CELLAR_RETURN_IF_ERROR(
         GenerateTwoRooms(options.preset == "two-rooms-merged", &writer, &result));

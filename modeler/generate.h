@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,10 @@ struct GenerateOptions {
   uint64_t seed = 1;
   uint32_t floors = 0;  // 0: the preset's default (lshape 2, zbuilding 1, octagon 3, tower 100);
                         // box and the two-rooms presets ignore it
+  // The sphere preset only (refused for the others): its wall's albedo (unset: 0.5) and its
+  // light's distance from the centre along +x, in metres (unset: 0).
+  std::optional<float> albedo;
+  std::optional<double> light_offset;
   // Threads building rooms for zbuilding, octagon and tower (the others build on the calling
   // thread): 0 uses every core, at most 8. The database holds the same bytes whatever the count.
   int threads = 0;

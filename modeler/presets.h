@@ -20,6 +20,17 @@ struct PresetResult {
 };
 
 Status GenerateBox(BuildingWriter* writer, PresetResult* result);
+// The integrating sphere (preset_sphere.cc): radius kSphereRadius, an octahedron cut into
+// kSphereSubdivision^2 triangles per face, albedo `albedo`, a kSpherePower W point light
+// `light_offset` metres from the centre along +x. InvalidArgument for values outside the limits.
+Status GenerateSphere(float albedo, double light_offset, BuildingWriter* writer,
+                      PresetResult* result);
+inline constexpr double kSphereRadius = 1.0;
+inline constexpr int kSphereSubdivision = 64;
+inline constexpr float kSpherePower = 100.0f;
+inline constexpr float kSphereDefaultAlbedo = 0.5f;
+inline constexpr float kSphereMaxAlbedo = 0.99f;
+inline constexpr double kSphereMaxLightOffset = 0.9 * kSphereRadius;
 // merged: one room with the door left open instead of two rooms and a portal.
 Status GenerateTwoRooms(bool merged, BuildingWriter* writer, PresetResult* result);
 // REQUIRES: 1 <= floors <= kLShapeMaxFloors.

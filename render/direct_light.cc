@@ -12,6 +12,11 @@ constexpr double kPi = 3.14159265358979323846;
 // leaves (the renderer's value: 0.1 mm, far above float precision at building scale).
 constexpr float kSurfaceEpsilon = 1e-4f;
 
+// The first segment, from the probed point, ignores hits closer than this: a point given to a
+// millimetre may lie that far behind its own surface (a wall measured by hand, a point on a
+// faceted sphere placed on the true sphere), which must not shadow it.
+constexpr float kPointTolerance = 1e-3f;
+
 // A shadow ray crosses at most this many portals.
 constexpr int kMaxCrossings = 1024;
 
@@ -68,8 +73,9 @@ Status DirectLightTracer::Visible(uint32_t room, Vec3d from, Vec3d to, bool* vis
     CELLAR_RETURN_IF_ERROR(Load(room, &lr));
     const Vec3f o = (start - lr->room.origin).ToFloat();
     ++*rays;
-    const std::optional<RayHit> hit =
-        lr->accel->Intersect(o, dir, kSurfaceEpsilon, float(remaining));
+    const float t_near = crossing == 0 ? kPointTolerance : kSurfaceEpsilon;
+    if (remaining <= t_near) return Status::OK();
+    const std::optional<RayHit> hit = lr->accel->Intersect(o, dir, t_near, float(remaining));
     if (!hit) return Status::OK();
     if (lr->room.triangle_material[hit->triangle] != kPortalMaterial) {
       *visible = false;

@@ -8,7 +8,8 @@
 // Cross(edge_u, edge_v)) is integrated over an n x n grid of cell centres, (Phi / (pi n^2)) sum
 // cos(theta) cos(theta') / d^2 (midpoint rule: exact in the limit, deterministic). A shadow ray
 // that meets a portal continues in the neighbour room, which is loaded (geometry and the chosen
-// acceleration structure) and kept for the next rays; any other triangle occludes.
+// acceleration structure) and kept for the next rays; any other triangle occludes, except within
+// 1 mm of the probed point (which may lie that far behind its own surface).
 //
 // Thread safety: not thread-safe (the loaded rooms are cached). Uses the caller's read
 // transaction, which must outlive the DirectLightTracer.

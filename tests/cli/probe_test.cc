@@ -167,6 +167,26 @@ TEST_F(ProbeCliTest, PlaneFileAndPointsAgree) {
   }
 }
 
+// The integrating sphere's options reach the generator, and only the sphere takes them.
+TEST_F(ProbeCliTest, SpherePresetOptions) {
+  Result r = Run("generate --preset sphere --albedo 0.25 --light-offset 0.5 " + Path("sphere"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = Run("info --json " + Path("sphere"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json info = json::parse(r.out);
+  EXPECT_EQ(info["generator"], "sphere");
+  EXPECT_EQ(info["triangles"], 32768);
+  EXPECT_NEAR(info["generator_params"]["albedo"].get<double>(), 0.25, 1e-7);
+  EXPECT_NEAR(info["generator_params"]["light_offset"].get<double>(), 0.5, 1e-12);
+  ExpectOneLineError("generate --preset box --albedo 0.3 " + Path("box2"),
+                     "apply to the sphere preset only");
+  ExpectOneLineError("generate --preset sphere --albedo 1 " + Path("s2"),
+                     "--albedo must be in [0, 0.99], not 1");
+  ExpectOneLineError("generate --preset sphere --light-offset 1 " + Path("s3"),
+                     "--light-offset must be in [0, 0.9] m, not 1");
+  EXPECT_FALSE(fs::exists(Path("s3") + "/data.mdb"));
+}
+
 TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   const std::string before = ReadFile(Db() + "/data.mdb");
   const std::string p = "probe " + Db() + " ";

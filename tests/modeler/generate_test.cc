@@ -62,6 +62,7 @@ int ShellFaceOf(const Room& r, uint32_t t, const Vec3d& lo, const Vec3d& hi) {
 TEST(Modeler, PresetNamesListEveryPreset) {
   std::vector<std::string> all = kPresets;
   for (const char* large : {"zbuilding", "octagon", "tower"}) all.push_back(large);
+  all.push_back("sphere");  // tested in tests/render/sphere_test.cc
   EXPECT_EQ(PresetNames(), all);
 }
 
@@ -73,7 +74,7 @@ TEST(Modeler, UnknownPresetIsInvalidArgument) {
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(s.message(),
             "unknown preset 'castle' (known: lshape, box, two-rooms, two-rooms-merged, zbuilding, "
-            "octagon, tower)");
+            "octagon, tower, sphere)");
   // Nothing was written.
   ReadTransaction txn;
   ASSERT_TRUE(db->env().BeginRead(&txn).ok());

@@ -1,0 +1,200 @@
+// The integrating sphere (generate --preset sphere), traced, mapped and probed: the irradiance
+// estimate against the closed form. With the light of power Phi at the centre of a sphere of
+// radius R and albedo rho, every point of the wall receives Phi / (4 pi R^2) directly and
+// rho Phi / (4 pi R^2 (1 - rho)) after one or more reflections (each reflection spreads its
+// power uniformly over the sphere); with the light off centre the indirect part is still that.
+//
+// Tolerances. P points on a Fibonacci spiral, their discs (r ~ 4.5 cm) far apart (spacing
+// ~25 cm), so the estimates are independent. Each estimate takes the k nearest photons; with
+// lambda the photon density, lambda pi r_k^2 is Gamma(k, 1) and each photon of the k is direct
+// with probability f (the direct share of the density), independently:
+//   constant kernel, total:   mean T k / (k - 1), relative variance 1 / (k - 2);
+//   cone, Epanechnikov total: mean T,            relative variance 1.5 / (k - 2), (4/3) / (k - 2);
+//   constant, one part of share f (n ~ Binomial(k, f) photons): mean f T k / (k - 1), relative
+//     variance (1 - f)(k - 1) / (f k (k - 2)) + 1 / (k - 2).
+// Every photon carries Phi / N exactly (grey albedo: Russian roulette keeps the power), quantized
+// once by RGBE: the expectation is multiplied by that quantization factor, computed. Curvature:
+// the photons within chord distance r of a point of a sphere cover a cap of area exactly pi r^2
+// (Archimedes), so there is no curvature bias. Faceting: the mesh lies inside the sphere by at
+// most its sagitta s; its area deficit 1 - A / (4 pi R^2) (measured here, < 1e-3) and the
+// variation of cos / d^2 over a facet are both of order s / R; the bias allowance is 3 times the
+// deficit. The mean over P points is tested at 5 sigma (sqrt(var / P)) plus the faceting
+// allowance, each point at 6 sigma of its own (P(|z| > 6) ~ 2e-9 per point).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "modeler/generate.h"
+#include "render/map_builder.h"
+#include "render/probe.h"
+#include "tests/engine/test_util.h"
+#include "tracer/trace.h"
+
+namespace cellar {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kR = 1.0, kPhi = 100.0, kRho = 0.5;
+constexpr uint32_t kPhotons = 200'000, kK = 200;
+constexpr int kPoints = 256;
+
+struct Sphere {
+  TempDir tmp;
+  std::unique_ptr<BuildingDb> db;
+  double facet_deficit = 0;  // 1 - mesh area / (4 pi R^2)
+};
+
+std::unique_ptr<Sphere> TracedSphere(double light_offset) {
+  auto s = std::make_unique<Sphere>();
+  BuildingOpenOptions o;
+  o.sync = SyncMode::kNone;
+  EXPECT_OK(BuildingDb::Create(s->tmp.Sub("sphere"), o, &s->db));
+  GenerateOptions g;
+  g.preset = "sphere";
+  g.albedo = float(kRho);
+  g.light_offset = light_offset;
+  EXPECT_OK(Generate(g, s->db.get(), nullptr));
+  s->db.reset();  // reopened, so that meta() holds the generated building
+  EXPECT_OK(BuildingDb::Open(s->tmp.Sub("sphere"), o, &s->db));
+  TraceOptions t;
+  t.photons_per_light = kPhotons;
+  t.max_bounces = 1000;  // rho^1000: no path is capped
+  TraceSummary ts;
+  EXPECT_OK(TraceBuilding(*s->db, t, &ts));
+  MapBuildSummary ms;
+  EXPECT_OK(BuildPhotonMaps(*s->db, MapBuildOptions(), &ms));
+  ReadTransaction txn;
+  EXPECT_OK(s->db->env().BeginRead(&txn));
+  Room room;
+  EXPECT_OK(ReadRoom(txn, s->db->tables(), 0, &room));
+  double area = 0;
+  for (const Triangle& tri : room.triangles) {
+    const Vec3d a(room.vertices[tri.v[0]]), b(room.vertices[tri.v[1]]), c(room.vertices[tri.v[2]]);
+    const Vec3d u = b - a, v = c - a;
+    const Vec3d x{u.y * v.z - u.z * v.y, u.z * v.x - u.x * v.z, u.x * v.y - u.y * v.x};
+    area += 0.5 * std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
+  }
+  s->facet_deficit = 1 - area / (4 * kPi * kR * kR);
+  return s;
+}
+
+// Points on the sphere (a Fibonacci spiral), normals inward.
+std::vector<ProbePoint> SpherePoints() {
+  std::vector<ProbePoint> out;
+  const double golden = kPi * (3 - std::sqrt(5.0));
+  for (int i = 0; i < kPoints; ++i) {
+    const double z = 1 - 2 * (i + 0.5) / kPoints, rho = std::sqrt(1 - z * z);
+    const double phi = golden * i;
+    const Vec3d u{rho * std::cos(phi), rho * std::sin(phi), z};
+    out.push_back({{kR * u.x, kR * u.y, kR * u.z}, {float(-u.x), float(-u.y), float(-u.z)}});
+  }
+  return out;
+}
+
+// The stored power of one photon over its exact value.
+double RgbeFactor() {
+  const float p = float(kPhi / kPhotons);
+  uint8_t rgbe[4];
+  EncodeRgbe({p, p, p}, rgbe);
+  return double(DecodeRgbe(rgbe).x) / (kPhi / kPhotons);
+}
+
+double PartRelVar(double f) {
+  const double k = kK;
+  return (1 - f) * (k - 1) / (f * k * (k - 2)) + 1 / (k - 2);
+}
+
+std::vector<ProbeResult> Probe(BuildingDb& db, IrradianceFilter filter, DirectMethod direct) {
+  ProbeOptions o;
+  o.irradiance.k = kK;
+  o.irradiance.max_radius = 0.3f;
+  o.irradiance.filter = filter;
+  o.direct = direct;
+  std::vector<ProbeResult> r;
+  EXPECT_OK(ProbeRoom(db, 0, SpherePoints(), o, &r));
+  for (const ProbeResult& x : r) EXPECT_EQ(x.photons.photons, kK) << "k sets the radius";
+  return r;
+}
+
+TEST(Sphere, LightAtTheCentreGivesPhiOver4PiR2OneMinusRhoEverywhere) {
+  auto s = TracedSphere(0);
+  ASSERT_LT(s->facet_deficit, 1e-3);
+  ASSERT_GT(s->facet_deficit, 0);
+  const double faceting = 3 * s->facet_deficit;
+  const double q = RgbeFactor();
+  const double total = kPhi / (4 * kPi * kR * kR * (1 - kRho)) * q;
+  const double direct = kPhi / (4 * kPi * kR * kR) * q;
+  const double indirect = total - direct;
+  const double k = kK, bias = k / (k - 1);
+  const IrradianceFilter filters[] = {IrradianceFilter::kConstant, IrradianceFilter::kCone,
+                                      IrradianceFilter::kEpanechnikov};
+  const double mean_factor[] = {bias, 1, 1};
+  const double rel_var[] = {1 / (k - 2), 1.5 / (k - 2), 4 / (3 * (k - 2))};
+  for (int fi = 0; fi < 3; ++fi) {
+    SCOPED_TRACE(IrradianceFilterName(filters[fi]));
+    const std::vector<ProbeResult> r = Probe(*s->db, filters[fi], DirectMethod::kPhotons);
+    double sum = 0;
+    for (const ProbeResult& x : r) {
+      const double ratio = x.total.x / (total * mean_factor[fi]);
+      EXPECT_NEAR(ratio, 1, 6 * std::sqrt(rel_var[fi]) + faceting);
+      sum += ratio;
+    }
+    EXPECT_NEAR(sum / kPoints, 1, 5 * std::sqrt(rel_var[fi] / kPoints) + faceting);
+  }
+  // The parts apart (constant kernel), each a share f = 1 - rho and rho of the photons.
+  const std::vector<ProbeResult> r =
+      Probe(*s->db, IrradianceFilter::kConstant, DirectMethod::kPhotons);
+  double d_sum = 0, i_sum = 0;
+  for (const ProbeResult& x : r) {
+    const double d = x.direct.x / (direct * bias), i = x.indirect.x / (indirect * bias);
+    EXPECT_NEAR(d, 1, 6 * std::sqrt(PartRelVar(1 - kRho)) + faceting);
+    EXPECT_NEAR(i, 1, 6 * std::sqrt(PartRelVar(kRho)) + faceting);
+    d_sum += d;
+    i_sum += i;
+  }
+  EXPECT_NEAR(d_sum / kPoints, 1, 5 * std::sqrt(PartRelVar(1 - kRho) / kPoints) + faceting);
+  EXPECT_NEAR(i_sum / kPoints, 1, 5 * std::sqrt(PartRelVar(kRho) / kPoints) + faceting);
+  // Shadow rays: Phi / (4 pi d^2) cos, with d and cos those of the facet under the point, so the
+  // faceting allowance is the whole tolerance.
+  const std::vector<ProbeResult> rays =
+      Probe(*s->db, IrradianceFilter::kConstant, DirectMethod::kRays);
+  for (const ProbeResult& x : rays) {
+    EXPECT_NEAR(x.direct.x, direct / q, (faceting + 1e-5) * direct);
+  }
+}
+
+// The light 0.5 R off centre: the direct part ranges from Phi / (4 pi (0.5 R)^2) to
+// Phi / (4 pi (1.5 R)^2) (times the cosine), the indirect part stays rho Phi / (4 pi R^2 (1 -
+// rho)). Its share of the photons at a point is f = I / (D(x) + I), with D(x) the direct irradiance
+// there, checked against shadow rays.
+TEST(Sphere, LightOffCentreLeavesTheIndirectPartUniform) {
+  const double offset = 0.5 * kR;
+  auto s = TracedSphere(offset);
+  const double faceting = 3 * s->facet_deficit;
+  const double q = RgbeFactor();
+  const double indirect = kRho * kPhi / (4 * kPi * kR * kR * (1 - kRho)) * q;
+  const double bias = double(kK) / (kK - 1);
+  const std::vector<ProbeResult> r =
+      Probe(*s->db, IrradianceFilter::kConstant, DirectMethod::kRays);
+  double z_sum = 0;
+  for (const ProbeResult& x : r) {
+    // D(x) = Phi / (4 pi) cos / d^2, cos = (R^2 - L.x) / (R d) for the inward normal.
+    const Vec3d p = x.point.position;
+    const double dx = p.x - offset, d2 = dx * dx + p.y * p.y + p.z * p.z, d = std::sqrt(d2);
+    const double cos = (kR * kR - offset * p.x) / (kR * d);
+    const double exact_direct = kPhi / (4 * kPi) * cos / d2;
+    EXPECT_NEAR(x.direct.x, exact_direct, (faceting + 1e-5) * exact_direct);
+    const double f = indirect / (exact_direct * q + indirect);
+    const double sd = std::sqrt(PartRelVar(f));
+    const double ratio = x.indirect.x / (indirect * bias);
+    EXPECT_NEAR(ratio, 1, 6 * sd + faceting);
+    z_sum += (ratio - 1) / sd;
+  }
+  // Standardised errors: their mean is within 5 / sqrt(P), plus the faceting allowance in units
+  // of the smallest sd.
+  EXPECT_NEAR(z_sum / kPoints, 0,
+              5 / std::sqrt(double(kPoints)) + faceting / std::sqrt(PartRelVar(1.0)));
+}
+
+}  // namespace
+}  // namespace cellar
