@@ -2,9 +2,10 @@
 #   cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
 #         -DCMAKE_BUILD_TYPE=Debug -DCELLAR_FUZZ=ON -DCELLAR_SANITIZE=address,undefined \
 #         -DCELLAR_BENCH=OFF -DBUILD_TESTING=OFF
-#   cmake --build build-fuzz --target fuzz_record_decode fuzz_camera_args
+#   cmake --build build-fuzz --target fuzz_record_decode fuzz_camera_args fuzz_probe_args
 #   build-fuzz/fuzz/fuzz_record_decode -max_total_time=120 fuzz/corpus/record_decode
 #   build-fuzz/fuzz/fuzz_camera_args -max_total_time=120 fuzz/corpus/camera_args
+#   build-fuzz/fuzz/fuzz_probe_args -max_total_time=120 fuzz/corpus/probe_args
 # (libFuzzer writes new inputs into the corpus directory given; copy it elsewhere to keep the
 # checked-in seeds small.)
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -25,3 +26,4 @@ endforeach()
 
 cellar_fuzzer(fuzz_record_decode cellar_schema)
 cellar_fuzzer(fuzz_camera_args cellar_schema)  # cli/camera_args.h is header-only
+cellar_fuzzer(fuzz_probe_args cellar_schema)  # cli/probe_args.h is header-only
