@@ -11,7 +11,7 @@ namespace {
 
 std::string Format(Vec3d v) {
   char buf[128];
-  std::snprintf(buf, sizeof(buf), "(%.4g, %.4g, %.4g)", v.x, v.y, v.z);
+  std::snprintf(buf, sizeof(buf), "(%.3f, %.3f, %.3f)", v.x, v.y, v.z);
   return buf;
 }
 

@@ -192,7 +192,8 @@ TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   const std::string p = "probe " + Db() + " ";
   ExpectOneLineError(p + "--room 7 --point 2 2 0 0 0 1", "room 7 does not exist");
   ExpectOneLineError(p + "--room -1 --point 2 2 0 0 0 1", "--room must be a whole number");
-  ExpectOneLineError(p + "--room 0 --point 10 2 0 0 0 1", "point 1 (10, 2, 0) is outside room 0");
+  ExpectOneLineError(p + "--room 0 --point 10 2 0 0 0 1",
+                     "point 1 (10.000, 2.000, 0.000) is outside room 0");
   ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 0", "the normal (NX NY NZ) is zero");
   ExpectOneLineError(p + "--room 0 --point 2 2 x 0 0 1", "Z must be a finite number, not 'x'");
   ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --point 2 2 0 0 nan 1",
