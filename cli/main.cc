@@ -47,7 +47,9 @@ std::string MemoryLine(uint64_t anon, uint64_t file) {
 struct StorageArgs {
   std::string sync = "full";
   double max_db_gb = 0;  // 0: no limit but the disk
+  bool write_map = false;
   Status ToOptions(BuildingOpenOptions* o) const {
+    o->write_map = write_map;
     if (sync == "full") {
       o->sync = SyncMode::kFull;
     } else if (sync == "periodic") {
@@ -74,6 +76,10 @@ void AddStorageOptions(CLI::App* cmd, StorageArgs* a) {
       ->capture_default_str();
   cmd->add_option("--max-db-gb", a->max_db_gb,
                   "Stop with an error, the database intact, before it grows past this size (GiB)");
+  cmd->add_flag("--writemap", a->write_map,
+                "LMDB's MDB_WRITEMAP: write pages straight into the memory map. The whole map is "
+                "reserved on disk first (posix_fallocate), so a full disk is an error, not a "
+                "crash; the file is cut back to its pages at the end");
 }
 
 // --- generate ------------------------------------------------------------------------------------
@@ -169,7 +175,18 @@ int RunInfo(const std::string& path, bool as_json) {
   if (!s.ok()) return Fail(s);
   const BuildingMeta& m = db->meta();
   const double avg = m.room_count ? double(m.triangle_count) / m.room_count : 0;
+  SpaceUsage space;
+  s = db->env().MeasureSpace(&space);
+  if (!s.ok()) return Fail(s);
   if (as_json) {
+    json tables = json::object();
+    for (const TableSpace& t : space.tables) {
+      tables[t.name] = {{"entries", t.entries},
+                        {"branch_pages", t.branch_pages},
+                        {"leaf_pages", t.leaf_pages},
+                        {"overflow_pages", t.overflow_pages},
+                        {"bytes", t.pages() * space.page_bytes}};
+    }
     json j = {{"path", path},
               {"generator", m.generator},
               {"generator_params", json::parse(m.generator_params, nullptr, false)},
@@ -187,7 +204,16 @@ int RunInfo(const std::string& path, bool as_json) {
                 {"max", {m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z}}}},
               {"uncompressed_room_bytes", m.uncompressed_room_bytes},
               {"compressed_room_bytes", m.compressed_room_bytes},
-              {"database_file_bytes", db->env().FileBytes()}};
+              {"database_file_bytes", space.file_bytes},
+              {"storage",
+               {{"file_bytes", space.file_bytes},
+                {"live_bytes", space.live_bytes},
+                {"free_page_bytes", space.free_bytes},
+                {"freelist_bytes", space.freelist_bytes},
+                {"tail_bytes", space.tail_bytes},
+                {"page_bytes", space.page_bytes},
+                {"file_to_live_ratio", space.ratio()},
+                {"tables", tables}}}};
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
@@ -201,7 +227,12 @@ int RunInfo(const std::string& path, bool as_json) {
               Thousands(m.largest_room_triangles).c_str(), m.largest_room);
   std::printf("rooms on disk   %s uncompressed, %s with LZ4\n",
               Bytes(m.uncompressed_room_bytes).c_str(), Bytes(m.compressed_room_bytes).c_str());
-  std::printf("database file   %s\n", Bytes(db->env().FileBytes()).c_str());
+  std::printf(
+      "database file   %s: %s live, %s free pages, %s freelist, %s past the last page; "
+      "file/live %.3f\n",
+      Bytes(space.file_bytes).c_str(), Bytes(space.live_bytes).c_str(),
+      Bytes(space.free_bytes).c_str(), Bytes(space.freelist_bytes).c_str(),
+      Bytes(space.tail_bytes).c_str(), space.ratio());
   std::printf("bounds          (%.2f, %.2f, %.2f) - (%.2f, %.2f, %.2f) %s\n", m.bounds_lo.x,
               m.bounds_lo.y, m.bounds_lo.z, m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z,
               m.units.c_str());
@@ -581,7 +612,11 @@ int main(int argc, char** argv) {
 
   std::string db_path;
   bool as_json = false;
-  auto* info = app.add_subcommand("info", "The building's figures (the paper's Tables 1 and 2)");
+  auto* info = app.add_subcommand(
+      "info",
+      "The building's figures (the paper's Tables 1 and 2) and the database file's space: live "
+      "bytes (the two meta pages and every table's branch, leaf and overflow pages), free "
+      "pages, and file/live");
   info->add_option("DB", db_path, "Database directory")->required();
   info->add_flag("--json", as_json, "Print JSON");
 

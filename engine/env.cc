@@ -80,6 +80,7 @@ Status FromLmdb(const char* call, int rc, const std::string& where) {
     case MDB_MAP_FULL:
     case ENOSPC:
     case EDQUOT:
+    case EFBIG:  // the file-size limit (RLIMIT_FSIZE) is a space limit too
       return Status::NoSpace(msg);
     case EAGAIN:
     case EBUSY:
@@ -371,7 +372,15 @@ Status Environment::Sync() {
 }
 
 Environment::~Environment() {
-  if (env_ && !options_.read_only && options_.sync == SyncMode::kPeriodic) (void)Sync();
+  if (env_ && !options_.read_only && options_.sync == SyncMode::kPeriodic && !unusable_) {
+    (void)Sync();
+  }
+  // A WRITEMAP file is as long as its map; give the unused tail back, also when a WRITEMAP job
+  // was killed and this job ran without it. Only the holder of the job lock does it: no other
+  // WRITEMAP writer can have the file mapped then (see ShrinkToPagesInUse).
+  if (env_ && !options_.read_only && job_lock_fd_ >= 0 && open_txns_ == 0 && !unusable_) {
+    (void)ShrinkToPagesInUse();
+  }
   if (env_) mdb_env_close(env_);
   if (job_lock_fd_ >= 0) ::close(job_lock_fd_);
 }
@@ -435,6 +444,9 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
   unsigned flags = MDB_NOTLS;  // read transactions are not tied to threads
   if (options.read_only) flags |= MDB_RDONLY;
   if (options.sync != SyncMode::kFull) flags |= MDB_NOSYNC;
+  // LMDB ftruncates a WRITEMAP file to the map size. The map chosen above is never smaller than
+  // the file, so opening never shortens a file that another WRITEMAP writer has mapped.
+  if (env->write_map()) flags |= MDB_WRITEMAP;
   rc = mdb_env_open(env->env_, dir.c_str(), flags, 0664);
   if (rc != 0) {
     if (rc == MDB_INVALID || rc == MDB_VERSION_MISMATCH) {
@@ -446,6 +458,9 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
   MDB_envinfo info;
   mdb_env_info(env->env_, &info);
   env->map_bytes_ = info.me_mapsize;
+  // The sparse tail LMDB may have added stays when this fails: it holds no blocks, and cutting it
+  // here could shorten the map of a WRITEMAP writer in another process.
+  if (env->write_map()) CELLAR_RETURN_IF_ERROR(env->ReserveMap(env->map_bytes_));
   env->last_sync_seconds_ = SteadySeconds();
 
   // A process killed inside a read transaction leaves its reader slot behind; clearing it keeps
@@ -493,15 +508,24 @@ Status Environment::GetTable(std::string_view name, Table* table) const {
 }
 
 Status Environment::Begin(unsigned flags, MDB_txn** txn) {
+  if (unusable_) {
+    return Status::IOError(path_ +
+                           ": the memory map could not be restored after a failed "
+                           "growth; reopen the database");
+  }
   for (int attempt = 0; attempt < 2; ++attempt) {
     int rc = mdb_txn_begin(env_, nullptr, flags, txn);
     if (rc == MDB_MAP_RESIZED) {
       // Another process grew the map: adopt its size and try again.
       rc = mdb_env_set_mapsize(env_, 0);
-      if (rc != 0) return FromLmdb("mdb_env_set_mapsize", rc, path_);
+      if (rc != 0) {
+        unusable_ = true;  // see Grow
+        return FromLmdb("mdb_env_set_mapsize", rc, path_);
+      }
       MDB_envinfo info;
       mdb_env_info(env_, &info);
       map_bytes_ = info.me_mapsize;
+      if (write_map()) CELLAR_RETURN_IF_ERROR(ReserveMap(map_bytes_));
       continue;
     }
     if (rc != 0) return FromLmdb("mdb_txn_begin", rc, path_);
@@ -538,12 +562,139 @@ Status Environment::Grow() {
                            std::to_string(FileBytes() >> 20) + " MiB)");
   }
   uint64_t next = std::min(options_.max_map_bytes, std::max(map_bytes_ * 2, uint64_t(1) << 26));
+  if (write_map()) {
+    // Reserve the grown map before LMDB maps it. LMDB's mdb_env_set_mapsize unmaps the old map
+    // first and, with WRITEMAP, ftruncates: if that failed (EFBIG past RLIMIT_FSIZE), the
+    // environment would be left without a map, beyond repair. With the blocks already there,
+    // its ftruncate has nothing left to fail on.
+    Status reserved = ReserveMap(next);
+    if (!reserved.ok()) {
+      // Give back what a partial reservation added past the current map (nothing of ours is
+      // there, and no other WRITEMAP writer maps more than the file held before).
+      int fd = -1;
+      if (mdb_env_get_fd(env_, &fd) == 0 && FileBytes() > map_bytes_) {
+        (void)::ftruncate(fd, off_t(map_bytes_));
+      }
+      return reserved;
+    }
+  }
   int rc = mdb_env_set_mapsize(env_, size_t(next));
-  if (rc != 0) return FromLmdb("mdb_env_set_mapsize", rc, path_);
+  if (rc != 0) {
+    unusable_ = true;  // LMDB unmapped the old map before failing to make the new one
+    return FromLmdb("mdb_env_set_mapsize", rc, path_);
+  }
   MDB_envinfo info;
   mdb_env_info(env_, &info);
   map_bytes_ = info.me_mapsize;
   growths_++;
+  return Status::OK();
+}
+
+Status Environment::ReserveMap(uint64_t map_bytes) {
+  int fd = -1;
+  int rc = mdb_env_get_fd(env_, &fd);
+  if (rc != 0) return FromLmdb("mdb_env_get_fd", rc, path_);
+  // posix_fallocate allocates every block of the range (or writes zeros where the filesystem
+  // cannot), so later page faults on the map find blocks, not holes. On copy-on-write filesystems
+  // (btrfs, ZFS) a reservation does not guarantee the later write: WRITEMAP is unsafe there.
+  rc = ::posix_fallocate(fd, 0, off_t(map_bytes));
+  if (rc == 0) return Status::OK();
+  const std::string what = path_ + "/data.mdb: posix_fallocate of the " +
+                           std::to_string(map_bytes >> 20) +
+                           " MiB WRITEMAP map: " + std::strerror(rc);
+  if (rc == ENOSPC || rc == EDQUOT || rc == EFBIG) {
+    struct statvfs vfs;
+    std::string free_space = "unknown";
+    if (::statvfs(path_.c_str(), &vfs) == 0) {
+      free_space = std::to_string(uint64_t(vfs.f_bavail) * vfs.f_frsize >> 20) + " MiB";
+    }
+    const std::string full = rc == EFBIG ? "the file-size limit (ulimit -f) is reached"
+                                         : "the disk is full (" + free_space + " free)";
+    return Status::NoSpace(path_ + ": " + full +
+                           "; WRITEMAP reserves the whole map before writing into it: " + what);
+  }
+  return Status::IOError(what);
+}
+
+Status Environment::ShrinkToPagesInUse() {
+  if (options_.read_only) return Status::OK();
+  // The writer lock: no other writer allocates pages (or extends the file) while we cut it.
+  MDB_txn* txn = nullptr;
+  int rc = mdb_txn_begin(env_, nullptr, 0, &txn);
+  if (rc != 0) return FromLmdb("mdb_txn_begin", rc, path_);
+  MDB_envinfo info;
+  MDB_stat st;
+  mdb_env_info(env_, &info);
+  mdb_env_stat(env_, &st);
+  const uint64_t in_use = (uint64_t(info.me_last_pgno) + 1) * st.ms_psize;
+  int fd = -1;
+  Status s;
+  rc = mdb_env_get_fd(env_, &fd);
+  if (rc != 0) {
+    s = FromLmdb("mdb_env_get_fd", rc, path_);
+  } else if (FileBytes() > in_use && ::ftruncate(fd, off_t(in_use)) != 0) {
+    s = Status::IOError(path_ + "/data.mdb: ftruncate: " + std::strerror(errno));
+  }
+  mdb_txn_abort(txn);
+  return s;
+}
+
+Status Environment::MeasureSpace(SpaceUsage* usage) {
+  *usage = SpaceUsage();
+  ReadTransaction rt;
+  CELLAR_RETURN_IF_ERROR(BeginRead(&rt));
+  MDB_stat env_stat;
+  int rc = mdb_env_stat(env_, &env_stat);
+  if (rc != 0) return FromLmdb("mdb_env_stat", rc, path_);
+  const uint64_t page = env_stat.ms_psize;
+  usage->page_bytes = env_stat.ms_psize;
+  usage->file_bytes = FileBytes();
+  usage->map_bytes = map_bytes_;
+  auto pages_of = [](const MDB_stat& st) {
+    return uint64_t(st.ms_branch_pages) + st.ms_leaf_pages + st.ms_overflow_pages;
+  };
+  // LMDB's two reserved handles: 0 is the freelist, 1 the catalog of named tables.
+  constexpr MDB_dbi kFreeDbi = 0, kMainDbi = 1;
+  MDB_stat st;
+  rc = mdb_stat(rt.txn_, kMainDbi, &st);
+  if (rc != 0) return FromLmdb("mdb_stat", rc, path_ + " catalog");
+  uint64_t live_pages = 2 + pages_of(st);  // two meta pages
+  for (const Table& t : tables_) {
+    rc = mdb_stat(rt.txn_, t.dbi_, &st);
+    if (rc != 0) return FromLmdb("mdb_stat", rc, t.name());
+    TableSpace ts;
+    ts.name = t.name();
+    ts.entries = st.ms_entries;
+    ts.branch_pages = st.ms_branch_pages;
+    ts.leaf_pages = st.ms_leaf_pages;
+    ts.overflow_pages = st.ms_overflow_pages;
+    live_pages += ts.pages();
+    usage->tables.push_back(std::move(ts));
+  }
+  rc = mdb_stat(rt.txn_, kFreeDbi, &st);
+  if (rc != 0) return FromLmdb("mdb_stat", rc, path_ + " freelist");
+  usage->freelist_bytes = pages_of(st) * page;
+  // Each freelist record is an ID list: its first word is the number of page numbers after it.
+  MDB_cursor* c = nullptr;
+  rc = mdb_cursor_open(rt.txn_, kFreeDbi, &c);
+  if (rc != 0) return FromLmdb("mdb_cursor_open", rc, path_ + " freelist");
+  uint64_t free_pages = 0;
+  MDB_val k, v;
+  for (rc = mdb_cursor_get(c, &k, &v, MDB_FIRST); rc == 0;
+       rc = mdb_cursor_get(c, &k, &v, MDB_NEXT)) {
+    if (v.mv_size < sizeof(size_t)) continue;
+    size_t n;
+    std::memcpy(&n, v.mv_data, sizeof n);
+    free_pages += n;
+  }
+  mdb_cursor_close(c);
+  if (rc != MDB_NOTFOUND) return FromLmdb("mdb_cursor_get", rc, path_ + " freelist");
+  usage->live_bytes = live_pages * page;
+  usage->free_bytes = free_pages * page;
+  MDB_envinfo info;
+  mdb_env_info(env_, &info);
+  const uint64_t in_use = (uint64_t(info.me_last_pgno) + 1) * page;
+  usage->tail_bytes = usage->file_bytes > in_use ? usage->file_bytes - in_use : 0;
   return Status::OK();
 }
 

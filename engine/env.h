@@ -51,6 +51,40 @@ struct EnvOptions {
   uint64_t max_map_bytes = uint64_t(1) << 40;
   SyncMode sync = SyncMode::kFull;
   double sync_interval_seconds = 5.0;  // kPeriodic
+  // MDB_WRITEMAP: transactions write their pages straight into a writable memory map instead of
+  // through pwrite. LMDB then ftruncates the file to the map size, which leaves a sparse file: a
+  // page fault on a hole with the disk full would be SIGBUS. The environment therefore reserves
+  // every block of the map (posix_fallocate) whenever it maps or grows it, so a full disk is a
+  // kNoSpace status at Open or at a growth, never a signal; and a writable close trims the file
+  // back to the pages in use (also one left long by a killed WRITEMAP job). Ignored when
+  // read_only (LMDB maps read-only then).
+  bool write_map = false;
+};
+
+// Pages of one named table, from mdb_stat.
+struct TableSpace {
+  std::string name;
+  uint64_t entries = 0;
+  uint64_t branch_pages = 0, leaf_pages = 0, overflow_pages = 0;
+  uint64_t pages() const { return branch_pages + leaf_pages + overflow_pages; }
+};
+
+// Where the bytes of the data file go, in one snapshot. Every page of the file is exactly one of:
+// a meta page (LMDB keeps two), a page of a table's B+tree (branch, leaf or overflow; the named
+// tables and the catalog that names them), a free page (listed in LMDB's freelist, reusable by
+// later transactions once no reader can see it), a page of the freelist's own B+tree, or a page
+// past the last one ever used (a WRITEMAP file is as long as its map until it is trimmed).
+struct SpaceUsage {
+  uint32_t page_bytes = 0;
+  uint64_t file_bytes = 0;      // size of data.mdb
+  uint64_t live_bytes = 0;      // (2 meta pages + catalog pages + every named table's pages) * page
+  uint64_t free_bytes = 0;      // pages listed in the freelist * page
+  uint64_t freelist_bytes = 0;  // pages of the freelist's B+tree * page
+  uint64_t tail_bytes = 0;      // file bytes past the last page in use
+  uint64_t map_bytes = 0;       // the memory map's size
+  std::vector<TableSpace> tables;  // in EnvOptions::tables order
+  // file_bytes / live_bytes: 1 for a file holding nothing but live pages.
+  double ratio() const { return live_bytes ? double(file_bytes) / double(live_bytes) : 0.0; }
 };
 
 // A handle to one named table; cheap to copy, valid as long as its Environment.
@@ -243,6 +277,9 @@ class Environment {
   // the process ends, however it ends.
   Status LockForJob(const std::string& job);
 
+  // Counts the pages of every table and of the freelist in one read snapshot (see SpaceUsage).
+  Status MeasureSpace(SpaceUsage* usage);
+
   const std::string& path() const { return path_; }
   uint64_t map_bytes() const { return map_bytes_; }
   // Bytes of the data file on disk.
@@ -250,12 +287,21 @@ class Environment {
   // Number of map growths done by this handle (for tests and statistics).
   int growths() const { return growths_; }
   bool read_only() const { return options_.read_only; }
+  bool write_map() const { return options_.write_map && !options_.read_only; }
 
  private:
   friend class Transaction;
   friend class WriteTransaction;
   Environment() = default;
   Status Grow();
+  // WRITEMAP: reserves the disk blocks of a map of map_bytes, so no page fault can hit a hole.
+  Status ReserveMap(uint64_t map_bytes);
+  // Cuts the data file back to the pages in use (only a WRITEMAP file has more), under LMDB's
+  // writer lock so that no writer extends it meanwhile. Readers are safe (a snapshot never reaches
+  // past the last page in use); a WRITEMAP writer of another process is not, which is why the
+  // destructor does it only while holding the job lock. This process must not write through its map
+  // afterwards.
+  Status ShrinkToPagesInUse();
   Status Begin(unsigned flags, MDB_txn** txn);
 
   MDB_env* env_ = nullptr;
@@ -267,6 +313,7 @@ class Environment {
   int growths_ = 0;
   std::atomic<int> open_txns_{0};
   int job_lock_fd_ = -1;
+  bool unusable_ = false;         // a failed growth left no map (see Grow)
   double last_sync_seconds_ = 0;  // steady clock, for kPeriodic
 };
 

@@ -54,6 +54,7 @@ Status BuildingDb::OpenEnv(const std::string& dir, const BuildingOpenOptions& op
   eo.sync = options.sync;
   eo.max_map_bytes = options.max_map_bytes;
   eo.initial_map_bytes = options.initial_map_bytes;
+  eo.write_map = options.write_map;
   std::unique_ptr<BuildingDb> db(new BuildingDb());
   CELLAR_RETURN_IF_ERROR(Environment::Open(dir, eo, &db->env_));
   BuildingTables& t = db->tables_;
