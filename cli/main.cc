@@ -296,8 +296,9 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
       MemoryLine(sum.peak_anon_bytes, sum.peak_file_bytes).c_str());
   std::printf(
       "time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
-      "propagating, %.2f s committing\n",
-      sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds);
+      "propagating, %.2f s committing (%s transactions)\n",
+      sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds,
+      Thousands(sum.commits).c_str());
   return 0;
 }
 

@@ -1,5 +1,6 @@
 #include "tracer/trace.h"
 
+#include <malloc.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
@@ -36,6 +37,18 @@ constexpr double kVisitSeconds = 3e-3;
 constexpr double kLoadSecondsPerByte = 6e-9;
 constexpr double kPhotonSeconds = 0.4e-6;
 
+// A visit of fewer photons than this costs less to trace than to commit (about 1.5 ms): such
+// visits, which make most of the tail of a trace (photons bouncing between rooms, a few at a
+// time), are grouped into one transaction, up to kGroupVisits visits or kGroupPhotons photons.
+// The group holds the same records the visits would have committed one by one; a crash loses
+// the whole group, which the resumed run redoes identically.
+constexpr uint64_t kSmallVisitPhotons = 4096;
+constexpr uint32_t kGroupVisits = 64;
+constexpr uint64_t kGroupPhotons = 65536;
+
+// See TrimHeapIfGrown.
+constexpr uint64_t kTrimGrowthBytes = uint64_t(64) << 20;
+
 // One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
 struct WorkChunk {
   bool emission;
@@ -60,9 +73,17 @@ class Tracer {
  private:
   Status PrepareRun();
   Status LoadWork();
-  Status VisitRoom(uint32_t room);
+  // One visit of `room`: alone (its own read transaction and commit) or as part of `group`, a
+  // write transaction that holds several small visits and is committed by the caller.
+  Status VisitRoom(uint32_t room, WriteTransaction* group);
+  // Visits rooms while the scheduler keeps picking small ones, all in one transaction.
+  Status VisitSmallRooms(uint32_t first_room);
+  uint64_t Work(uint32_t room) const { return pending_[room] + unemitted_[room]; }
   // Reads the room the scheduler will pick next and builds its BVH on another thread.
   void StartPrefetch(uint32_t current);
+  // Returns the allocator's free memory to the system when the process has grown.
+  void TrimHeapIfGrown();
+  uint64_t anon_after_trim_ = 0;
   int PickRoom() const;
   void ReportProgress(bool final_line);
 
@@ -248,7 +269,7 @@ int Tracer::PickRoom() const {
   return best;
 }
 
-Status Tracer::VisitRoom(uint32_t id) {
+Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   auto since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
@@ -267,8 +288,11 @@ Status Tracer::VisitRoom(uint32_t id) {
     }
     prefetched_.reset();
   }
-  ReadTransaction rt;
-  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+  // A visit alone reads in its own read transaction; a visit of a group reads through the
+  // group's write transaction, which holds what the group's earlier visits wrote.
+  ReadTransaction own;
+  if (group == nullptr) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&own));
+  const Transaction& rt = group ? static_cast<const Transaction&>(*group) : own;
   if (loaded == nullptr) {
     auto fresh = std::make_shared<LoadedRoomGeometry>();
     CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
@@ -358,7 +382,9 @@ Status Tracer::VisitRoom(uint32_t id) {
   peak_.Sample();
   summary_->propagate_seconds += since(phase);
   phase = Clock::now();
-  rt.Close();  // the pending views die here; everything needed was copied into results_
+  // The pending views die here (or, in a group, at this visit's first write); everything needed
+  // was copied into results_.
+  if (group == nullptr) own.Close();
 
   // Merge in chunk order.
   delta.loads = 1;
@@ -417,11 +443,11 @@ Status Tracer::VisitRoom(uint32_t id) {
   unemitted_[id] -= emitted_now;
   pending_[id] -= consumed_photons;
   for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
-  StartPrefetch(id);
+  if (group == nullptr) StartPrefetch(id);
 
-  // Commit the visit. The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts
+  // Write the visit. The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts
   // concatenated in chunk order, staged one block at a time.
-  CELLAR_RETURN_IF_ERROR(db_.env().Update([&](WriteTransaction& txn) -> Status {
+  auto write = [&](WriteTransaction& txn) -> Status {
     for (uint64_t seq : consumed_seqs) {
       CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, RoomSeqKey(id, seq)));
     }
@@ -487,7 +513,13 @@ Status Tracer::VisitRoom(uint32_t id) {
       }
     }
     return Status::OK();
-  }));
+  };
+  if (group != nullptr) {
+    CELLAR_RETURN_IF_ERROR(write(*group));
+  } else {
+    CELLAR_RETURN_IF_ERROR(db_.env().Update(write));
+    summary_->commits++;
+  }
 
   summary_->commit_seconds += since(phase);
   summary_->room_visits++;
@@ -521,6 +553,49 @@ void Tracer::StartPrefetch(uint32_t current) {
   prefetch_ = std::async(std::launch::async, [device, fresh] {
     return EmbreeRoomAccel::BuildSharing(*device, &fresh->room, &fresh->accel);
   });
+}
+
+Status Tracer::VisitSmallRooms(uint32_t first_room) {
+  // Retried from the start when the map must grow: the scheduler's view and the summary are
+  // put back as they were (the cache may keep rooms loaded meanwhile; it holds no results).
+  const std::vector<uint64_t> pending = pending_, unemitted = unemitted_;
+  const TraceSummary summary = *summary_;
+  const Clock::time_point start = Clock::now();
+  Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
+    pending_ = pending;
+    unemitted_ = unemitted;
+    *summary_ = summary;
+    uint64_t photons = 0;
+    int room = int(first_room);
+    for (uint32_t visits = 0; visits < kGroupVisits && photons < kGroupPhotons; ++visits) {
+      photons += Work(uint32_t(room));
+      CELLAR_RETURN_IF_ERROR(VisitRoom(uint32_t(room), &txn));
+      room = PickRoom();
+      if (room < 0 || Work(uint32_t(room)) >= kSmallVisitPhotons) break;
+    }
+    return Status::OK();
+  });
+  if (s.ok()) summary_->commits++;
+  // The visits counted their own time; the commit's time is the rest.
+  const double group_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  summary_->commit_seconds +=
+      std::max(0.0, group_seconds - (summary_->load_seconds - summary.load_seconds) -
+                        (summary_->accel_seconds - summary.accel_seconds) -
+                        (summary_->propagate_seconds - summary.propagate_seconds) -
+                        (summary_->commit_seconds - summary.commit_seconds));
+  return s;
+}
+
+void Tracer::TrimHeapIfGrown() {
+  // Rooms evicted from the cache in a different order than they were loaded leave free memory
+  // scattered through the allocator's heaps, which it keeps resident: on Octagon that grew the
+  // process by about 190 MiB beyond what it held. Handing it back costs page faults, so only
+  // when the process has grown by kTrimGrowthBytes since the last time.
+  const uint64_t anon = ReadProcessMemory().anon_bytes;
+  if (anon < anon_after_trim_ + kTrimGrowthBytes) return;
+  malloc_trim(0);
+  anon_after_trim_ = ReadProcessMemory().anon_bytes;
+  summary_->heap_trims++;
 }
 
 void Tracer::ReportProgress(bool final_line) {
@@ -557,8 +632,13 @@ Status Tracer::Run() {
   CELLAR_RETURN_IF_ERROR(LoadWork());
   summary_->already_complete = PickRoom() < 0;
   for (int room; (room = PickRoom()) >= 0;) {
-    CELLAR_RETURN_IF_ERROR(VisitRoom(uint32_t(room)));
+    if (Work(uint32_t(room)) < kSmallVisitPhotons) {
+      CELLAR_RETURN_IF_ERROR(VisitSmallRooms(uint32_t(room)));
+    } else {
+      CELLAR_RETURN_IF_ERROR(VisitRoom(uint32_t(room), nullptr));
+    }
     peak_.Sample();
+    TrimHeapIfGrown();
     ReportProgress(false);
   }
   ReportProgress(true);

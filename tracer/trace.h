@@ -47,6 +47,8 @@ struct TraceSummary {
   double seconds = 0;
   uint64_t room_visits = 0;
   uint64_t room_loads = 0;     // visits that read the room from disk (the rest hit the cache)
+  uint64_t commits = 0;        // write transactions: one per visit, or per group of small visits
+  uint64_t heap_trims = 0;     // times free heap memory was returned to the system
   uint64_t emitted_paths = 0;  // in this run
   uint64_t impacts = 0;        // stored in this run
   uint64_t portal_crossings = 0;

@@ -271,6 +271,40 @@ TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   EXPECT_EQ(PendingRecords(*two), 0u);
 }
 
+// The tail of a trace is many visits of a few photons each; they share transactions (one commit
+// per group) and store exactly what one transaction per visit stores: the impacts equal those
+// of a run whose visits are all large, and every visit is counted in the rooms' statistics.
+TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
+  TempDir tmp;
+  auto grouped = MakeBuilding(tmp.Sub("grouped"), "lshape");
+  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
+  TraceOptions o;
+  o.photons_per_light = 2000;
+  o.threads = 2;
+  TraceSummary sr;
+  ASSERT_OK(TraceBuilding(*reference, o, &sr));
+  o.max_photons_per_visit = 1500;  // every visit is small: all of them go in groups
+  TraceSummary sg;
+  ASSERT_OK(TraceBuilding(*grouped, o, &sg));
+  EXPECT_GT(sg.room_visits, sr.room_visits);
+  EXPECT_LT(sg.commits, sg.room_visits / 4);
+  std::vector<WorldImpact> a = AllImpacts(*reference), b = AllImpacts(*grouped);
+  auto key = [](const WorldImpact& w) {
+    return std::to_string(w.room) + ":" +
+           std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw));
+  };
+  std::vector<std::string> ka, kb;
+  for (const WorldImpact& w : a) ka.push_back(key(w));
+  for (const WorldImpact& w : b) kb.push_back(key(w));
+  std::sort(ka.begin(), ka.end());
+  std::sort(kb.begin(), kb.end());
+  EXPECT_EQ(ka, kb);
+  RoomStats t = TotalStats(*grouped);
+  EXPECT_EQ(t.loads, sg.room_visits);
+  EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
+  EXPECT_EQ(PendingRecords(*grouped), 0u);
+}
+
 // A point light over a large black floor: only direct light is stored (albedo 0 everywhere), and
 // the photons reaching the annulus r1 <= r < r2 of the floor below a light at height h are the
 // fraction Omega / (4 pi) of those emitted, Omega = 2 pi (h / sqrt(h^2 + r1^2) - h / sqrt(h^2 +
