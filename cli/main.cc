@@ -650,6 +650,18 @@ int main(int argc, char** argv) {
   tr->add_option("--portal-rows", topt.portal_rows, "Rows of the write-combining portal table")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  std::string impact_layout, impact_codec;
+  tr->add_option("--impact-layout", impact_layout,
+                 std::string("Impact record layout: cellar24 (24 bytes, read in place), jensen20 "
+                             "(20 bytes, no normal), quantized16 (16 bytes, 16-bit positions over "
+                             "the block's bounds); default ") +
+                     ImpactLayoutName(kDefaultImpactBlockCoding.layout) +
+                     " for a new trace, a resumed one keeps its own")
+      ->check(CLI::IsMember({"cellar24", "jensen20", "quantized16"}));
+  tr->add_option("--impact-blocks", impact_codec,
+                 std::string("Impact blocks stored raw or LZ4-compressed; default ") +
+                     ImpactCodecName(kDefaultImpactBlockCoding.codec))
+      ->check(CLI::IsMember({"raw", "lz4"}));
   tr->add_flag("--restart", topt.restart, "Discard an earlier trace and start over");
   std::string trace_accel = "embree", render_accel = "embree";
   double trace_cache_mb = double(kDefaultTraceCacheBytes >> 20), render_cache_mb = 0;
@@ -750,6 +762,12 @@ int main(int argc, char** argv) {
     Status s = ParseAccelKind(trace_accel, &topt.accel);
     if (!s.ok()) return Fail(s);
     topt.cache_bytes = uint64_t(trace_cache_mb * double(1 << 20));
+    if (!impact_layout.empty() || !impact_codec.empty()) {
+      ImpactBlockCoding coding = kDefaultImpactBlockCoding;
+      if (!impact_layout.empty()) ParseImpactLayout(impact_layout, &coding.layout);
+      if (!impact_codec.empty()) ParseImpactCodec(impact_codec, &coding.codec);
+      topt.impact_blocks = coding;
+    }
     return RunTrace(db_path, topt, storage);
   }
   if (*ri) return RunReindex(db_path);

@@ -64,7 +64,7 @@ void DecodePayload(int which, ByteView payload, uint16_t version) {
     }
     case 8: {
       TraceConfig c;
-      (void)DecodeTraceConfig(payload, &c);
+      (void)DecodeTraceConfig(payload, &c, version);
       break;
     }
     case 9: {
@@ -118,6 +118,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<PhotonImpact> impact_copy;
   MappedArray<PhotonImpact> impacts;
   (void)DecodeBlock(rest, kImpactBlockFormat, "fuzz", &impact_copy, &impacts);
+  ImpactBlockScratch impact_scratch;  // every impact layout (schema/impact_layouts.h)
+  uint64_t impact_count;
+  (void)PeekImpactBlockCount(rest, "fuzz", &impact_count);
+  (void)DecodeImpactBlock(rest, "fuzz", &impact_scratch, &impacts);
   std::vector<QueuedRay> ray_copy;
   MappedArray<QueuedRay> rays;
   (void)DecodeBlock(rest, kRayBlockFormat, "fuzz", &ray_copy, &rays);

@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -38,24 +37,31 @@ struct RoomJob {
 };
 
 // Appends every impact of `room` to *out (cleared first), checking each block and each position.
-// REQUIRES: txn is a read transaction; the views it hands out are copied before it ends.
+// The blocks' headers are read first so that *out is allocated once, at its final size; each
+// block is then decoded (in place for raw cellar24) and copied in.
+// REQUIRES: txn is a read transaction.
 Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      std::vector<PhotonImpact>* out) {
   out->clear();
-  std::vector<MappedArray<PhotonImpact>> blocks;
-  std::deque<std::vector<PhotonImpact>> copies;  // of misaligned (small, inline) blocks
   uint64_t total = 0;
   CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
       txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
-        std::vector<PhotonImpact> fallback;
-        MappedArray<PhotonImpact> items;
-        CELLAR_RETURN_IF_ERROR(DecodeBlock(value, kImpactBlockFormat, where, &fallback, &items));
-        if (!fallback.empty()) {
-          copies.push_back(std::move(fallback));
-          const std::vector<PhotonImpact>& copy = copies.back();
-          MappedArray<PhotonImpact>::FromBytes(
-              ByteView(copy.data(), copy.size() * sizeof(PhotonImpact)), &items);
+        uint64_t count;
+        CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &count));
+        total += count;
+        if (total > kMaxMapPhotons) {
+          return Status::InvalidArgument(
+              "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
+              " impacts, the most one photon map record holds (at " + where + ")");
         }
+        return Status::OK();
+      }));
+  out->reserve(total);
+  ImpactBlockScratch scratch;
+  return ForEachRoomBlock(
+      txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
+        MappedArray<PhotonImpact> items;
+        CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &items));
         for (size_t i = 0; i < items.size(); ++i) {
           const float* p = items[i].position;
           if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
@@ -63,18 +69,13 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
                                       " has a non-finite position");
           }
         }
-        total += items.size();
-        if (total > kMaxMapPhotons) {
-          return Status::InvalidArgument(
-              "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
-              " impacts, the most one photon map record holds (at " + where + ")");
+        if (out->size() + items.size() > total) {  // a header that lied about its size
+          return Status::Corruption(where +
+                                    ": impact block holds more impacts than its header says");
         }
-        blocks.push_back(items);
+        out->insert(out->end(), items.begin(), items.end());
         return Status::OK();
-      }));
-  out->reserve(total);
-  for (const MappedArray<PhotonImpact>& b : blocks) out->insert(out->end(), b.begin(), b.end());
-  return Status::OK();
+      });
 }
 
 // What the pipeline's stages share. The I/O mutex keeps read transactions and Update() apart:

@@ -477,7 +477,13 @@ size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* r
     const float d2 = dx * dx + dy * dy + dz * dz;
     if (!(d2 <= r2)) return;
     if (n == k && !FoundBefore(FoundPhoton{i, d2}, found[0].distance2, found[0].index)) return;
-    if (check_normal && Dot(DecodeOctahedral(p.normal), q.normal) < q.min_normal_cos) return;
+    if (check_normal) {
+      if (HasNormal(p)) {
+        if (Dot(DecodeOctahedral(p.normal), q.normal) < q.min_normal_cos) return;
+      } else if (!(Dot(DecodeDirection(p.theta, p.phi), q.normal) < 0.0f)) {
+        return;  // stored without a normal (jensen20): Jensen's direction test
+      }
+    }
     if (n < k) {
       found[n++] = {i, d2};
       if (n == k) {

@@ -96,7 +96,10 @@ class PhotonMap {
   // A photon p is accepted when all of these hold:
   //   p.bounce >= q.min_bounce;
   //   d2 <= q.max_radius^2, with d2 = dx*dx + dy*dy + dz*dz in float, d = p.position - q.position;
-  //   q.min_normal_cos <= -1, or Dot(DecodeOctahedral(p.normal), q.normal) >= q.min_normal_cos.
+  //   q.min_normal_cos <= -1, or Dot(DecodeOctahedral(p.normal), q.normal) >= q.min_normal_cos,
+  //   or, for a photon stored without a normal (!HasNormal(p), the jensen20 layout), the
+  //   direction test: Dot(DecodeDirection(p.theta, p.phi), q.normal) < 0 (it arrived on the
+  //   query's side).
   // The result is exactly the k accepted photons that come first in the order (d2, index), so it
   // is unique even among photons at equal distances, and equals what a brute-force scan returns.
   // REQUIRES: found has room for q.k entries. No allocation.

@@ -203,7 +203,7 @@ Status WriteLightVisibility(WriteTransaction& txn, const BuildingTables& t, uint
 
 Status ReadTraceConfig(const Transaction& txn, const BuildingTables& t, TraceConfig* out) {
   return ReadFormatted(txn, t.run, std::string(kRunConfigKey), kTraceConfigFormat,
-                       [&](ByteView p) { return DecodeTraceConfig(p, out); });
+                       [&](ByteView p, uint16_t v) { return DecodeTraceConfig(p, out, v); });
 }
 
 Status WriteTraceConfig(WriteTransaction& txn, const BuildingTables& t, const TraceConfig& c) {
@@ -254,8 +254,15 @@ Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_
   return WriteBlock(txn, t.pending, kPendingBlockFormat, room, seq, items, count);
 }
 Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
-                        const PhotonImpact* items, size_t count) {
-  return WriteBlock(txn, t.impacts, kImpactBlockFormat, room, seq, items, count);
+                        const PhotonImpact* items, size_t count, const ImpactBlockCoding& coding) {
+  if (coding == ImpactBlockCoding()) {
+    return WriteBlock(txn, t.impacts, kImpactBlockFormat, room, seq, items, count);
+  }
+  std::string payload;
+  EncodeImpactPayload(coding.layout, items, count, &payload);
+  const RecordFormat& f = ImpactBlockFormat(coding.layout);
+  return txn.PutRecord(t.impacts, RoomSeqKey(room, seq), uint16_t(f.type), f.version, coding.codec,
+                       payload);
 }
 Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
                      const QueuedRay* items, size_t count) {

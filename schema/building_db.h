@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "engine/env.h"
+#include "schema/impact_layouts.h"
 #include "schema/keys.h"
 #include "schema/records.h"
 
@@ -108,8 +109,11 @@ Status WriteRoomGrid(WriteTransaction& txn, const BuildingTables& t, const RoomG
 // Stores `count` items as one raw record under (room, seq).
 Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                          uint64_t seq, const PendingPhoton* items, size_t count);
+// Impact blocks are written in `coding`'s layout and codec (schema/impact_layouts.h) and read back
+// with DecodeImpactBlock, never DecodeBlock.
 Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
-                        const PhotonImpact* items, size_t count);
+                        const PhotonImpact* items, size_t count,
+                        const ImpactBlockCoding& coding = ImpactBlockCoding());
 Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
                      const QueuedRay* items, size_t count);
 

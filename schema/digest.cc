@@ -25,6 +25,7 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
     ReadTransaction rt;
     CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
     std::vector<PhotonImpact> room_impacts, fallback;
+    ImpactBlockScratch block_scratch;
     for (uint32_t r = 0; r < db.meta().room_count; ++r) {
       room_impacts.clear();
       CELLAR_RETURN_IF_ERROR(
@@ -32,7 +33,7 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
                            [&](uint64_t, ByteView value, const std::string& where) -> Status {
                              MappedArray<PhotonImpact> block;
                              CELLAR_RETURN_IF_ERROR(
-                                 DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+                                 DecodeImpactBlock(value, where, &block_scratch, &block));
                              room_impacts.insert(room_impacts.end(), block.begin(), block.end());
                              return Status::OK();
                            }));

@@ -79,7 +79,7 @@ const RecordFormat kLightVisibilityFormat =
 const RecordFormat kRoomStatsFormat =
     MakeFormat(RecordType::kRoomStats, 3, Codec::kRaw, "room statistics");
 const RecordFormat kTraceConfigFormat =
-    MakeFormat(RecordType::kTraceConfig, 1, Codec::kRaw, "trace configuration");
+    MakeFormat(RecordType::kTraceConfig, 2, Codec::kRaw, "trace configuration");
 const RecordFormat kEmissionProgressFormat =
     MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
 const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
@@ -540,9 +540,12 @@ void EncodeTraceConfig(const TraceConfig& c, std::string* out) {
   w.U32(c.pending_block_photons);
   w.U32(c.portal_rows);
   w.U64(c.next_sequence);
+  w.U8(uint8_t(c.impact_layout));
+  w.U8(uint8_t(c.impact_codec));
+  w.U16(0);
 }
 
-Status DecodeTraceConfig(ByteView payload, TraceConfig* c) {
+Status DecodeTraceConfig(ByteView payload, TraceConfig* c, uint16_t version) {
   ByteReader r(payload);
   c->seed = r.U64();
   c->photons_per_light = r.U32();
@@ -550,6 +553,19 @@ Status DecodeTraceConfig(ByteView payload, TraceConfig* c) {
   c->pending_block_photons = r.U32();
   c->portal_rows = r.U32();
   c->next_sequence = r.U64();
+  c->impact_layout = ImpactLayout::kCellar24;
+  c->impact_codec = Codec::kRaw;
+  if (version >= 2) {
+    const uint8_t layout = r.U8(), codec = r.U8();
+    const uint16_t zero = r.U16();
+    if (layout >= kImpactLayoutCount || codec > uint8_t(Codec::kLz4) || zero != 0) {
+      return Status::Corruption("trace configuration names impact layout " +
+                                std::to_string(layout) + " and codec " + std::to_string(codec) +
+                                ", which this build does not know");
+    }
+    c->impact_layout = ImpactLayout(layout);
+    c->impact_codec = Codec(codec);
+  }
   if (!r.Done()) return Malformed("trace configuration");
   return Status::OK();
 }

@@ -33,6 +33,8 @@ enum class RecordType : uint16_t {
   kTraceConfig = 10,
   kEmissionProgress = 11,
   kView = 12,
+  kImpactBlockJensen20 = 13,     // impact block, 20-byte Jensen layout (schema/impact_layouts.h)
+  kImpactBlockQuantized16 = 14,  // impact block, 16-byte quantized layout
 };
 
 // The building format this build writes and reads. A database whose meta says more is refused.
@@ -138,6 +140,20 @@ struct PhotonImpact {
   int16_t normal[2];  // surface normal, octahedral, signed 16-bit
 };
 static_assert(sizeof(PhotonImpact) == 24 && alignof(PhotonImpact) == 4);
+
+// PhotonImpact::normal of an impact stored without a normal (the jensen20 layout): both
+// components. EncodeOctahedral never produces it (it clamps to +-32767).
+inline constexpr int16_t kNoNormal = INT16_MIN;
+inline bool HasNormal(const PhotonImpact& p) { return p.normal[0] != kNoNormal; }
+
+// The on-disk layouts of impact blocks (schema/impact_layouts.h). The numbers are stored in
+// TraceConfig: never reuse one.
+enum class ImpactLayout : uint8_t {
+  kCellar24 = 0,     // PhotonImpact as is
+  kJensen20 = 1,     // no normal
+  kQuantized16 = 2,  // 16-bit positions over the block's bounds, 8-bit octahedral normal
+};
+inline constexpr uint8_t kImpactLayoutCount = 3;
 
 // RGBE after Ward: three 8-bit mantissas sharing one exponent. Rounds to nearest, so the relative
 // error of the largest component is below 2^-8 (half a unit of a mantissa that can be as small as
@@ -256,6 +272,9 @@ struct TraceConfig {
   uint32_t pending_block_photons = 0;  // MAX_TMP_PHOTONS
   uint32_t portal_rows = 0;            // rows of the write-combining table
   uint64_t next_sequence = 0;          // unused by v1 readers; kept for layout stability
+  // Version 2: how the trace stores its impact blocks. Version 1 records read as cellar24, raw.
+  ImpactLayout impact_layout = ImpactLayout::kCellar24;
+  Codec impact_codec = Codec::kRaw;
 };
 
 struct EmissionProgress {
@@ -324,7 +343,8 @@ void EncodeRoomStats(const RoomStats& s, std::string* out);
 // disk_loads).
 Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version = 3);
 void EncodeTraceConfig(const TraceConfig& c, std::string* out);
-Status DecodeTraceConfig(ByteView payload, TraceConfig* c);
+// `version` is the record's format version (1 has no impact layout and codec).
+Status DecodeTraceConfig(ByteView payload, TraceConfig* c, uint16_t version = 2);
 void EncodeEmissionProgress(const EmissionProgress& e, std::string* out);
 Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e);
 

@@ -138,6 +138,7 @@ class Verifier {
   std::vector<uint64_t> progress_;                             // per room, photons emitted
   std::vector<bool> has_progress_;
   TraceConfig config_;
+  ImpactBlockScratch impact_scratch_;  // reused across impact blocks
 };
 
 Status Verifier::Run() {
@@ -288,8 +289,9 @@ void Verifier::CheckRun() {
     if (s.ok()) {
       const std::string where = Transaction::Where(t, std::string(kRunConfigKey));
       ByteView payload;
-      if (Decode(t, where, v.bytes(), kTraceConfigFormat, &payload)) {
-        Status d = DecodeTraceConfig(payload, &config_);
+      uint16_t version = 0;
+      if (Decode(t, where, v.bytes(), kTraceConfigFormat, &payload, &version)) {
+        Status d = DecodeTraceConfig(payload, &config_, version);
         if (d.ok()) {
           report_->traced = true;
         } else {
@@ -387,10 +389,16 @@ void Verifier::CheckImpacts() {
   ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
     uint32_t room;
     if (!RoomOfKey(t, key, true, &room)) return;
-    std::vector<PhotonImpact> fallback;
     MappedArray<PhotonImpact> block;
-    Status s = DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block);
+    ImpactBlockCoding coding;
+    Status s = DecodeImpactBlock(value, where, &impact_scratch_, &block, &coding);
     if (!s.ok()) return Problem(t, where, s);
+    if (report_->traced && coding.layout != config_.impact_layout) {
+      return Problem(t, where,
+                     std::string("block in layout ") + ImpactLayoutName(coding.layout) +
+                         ", the trace configuration says " +
+                         ImpactLayoutName(config_.impact_layout));
+    }
     // Counted once the block decodes, so that a bad value in it is reported alone (the statistics
     // and the map still agree with the block's size).
     impacts_[room] += block.size();

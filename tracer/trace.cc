@@ -131,6 +131,9 @@ Status Tracer::PrepareRun() {
   wanted.max_bounces = options_.max_bounces;
   wanted.pending_block_photons = options_.pending_block_photons;
   wanted.portal_rows = options_.portal_rows;
+  const ImpactBlockCoding coding = options_.impact_blocks.value_or(kDefaultImpactBlockCoding);
+  wanted.impact_layout = coding.layout;
+  wanted.impact_codec = coding.codec;
 
   TraceConfig existing;
   bool has_config = false;
@@ -152,6 +155,12 @@ Status Tracer::PrepareRun() {
           std::to_string(existing.photons_per_light) + " photons per light, seed " +
           std::to_string(existing.seed) + ", max bounces " + std::to_string(existing.max_bounces) +
           "); resume it with those settings or start over with --restart");
+    }
+    const ImpactBlockCoding stored{existing.impact_layout, existing.impact_codec};
+    if (options_.impact_blocks && *options_.impact_blocks != stored) {
+      return Status::InvalidArgument(db_.path() + " holds a trace whose impacts are " +
+                                     ImpactBlockCodingName(stored) +
+                                     "; resume it with that layout or start over with --restart");
     }
     config_ = existing;
     return Status::OK();
@@ -453,6 +462,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     }
     uint64_t seq;
     CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.impacts, id, &seq));
+    const ImpactBlockCoding impact_coding{config_.impact_layout, config_.impact_codec};
     staged_impacts_.clear();
     staged_impacts_.reserve(std::min<uint64_t>(kImpactBlockPhotons, visit_impacts));
     for (size_t i = 0; i < chunks.size(); ++i) {
@@ -464,15 +474,15 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
                                impacts.begin() + ptrdiff_t(first + n));
         first += n;
         if (staged_impacts_.size() == kImpactBlockPhotons) {
-          CELLAR_RETURN_IF_ERROR(
-              WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(), staged_impacts_.size()));
+          CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
+                                                  staged_impacts_.size(), impact_coding));
           staged_impacts_.clear();
         }
       }
     }
     if (!staged_impacts_.empty()) {
-      CELLAR_RETURN_IF_ERROR(
-          WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(), staged_impacts_.size()));
+      CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
+                                              staged_impacts_.size(), impact_coding));
     }
     // Pending blocks for the neighbours: each room's sequence numbers continue from its last.
     std::vector<std::pair<uint32_t, uint64_t>> next_seqs;  // (room, next seq), few per visit

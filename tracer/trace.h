@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "accel/room_accel_loader.h"
@@ -32,6 +33,10 @@ struct TraceOptions {
   uint64_t seed = 1;
   uint32_t pending_block_photons = 16384;  // MAX_TMP_PHOTONS: photons per pending record
   uint32_t portal_rows = 32;               // rows of the write-combining table TP
+  // Layout and codec of the impact blocks (schema/impact_layouts.h). Unset: a new trace uses
+  // kDefaultImpactBlockCoding, a resumed one keeps its own; set and different from the resumed
+  // trace's: InvalidArgument.
+  std::optional<ImpactBlockCoding> impact_blocks;
   // Bounds one transaction's memory: the photons in flight and what they store (about 100
   // bytes of results per photon), whatever the size of the building.
   uint64_t max_photons_per_visit = 1u << 20;

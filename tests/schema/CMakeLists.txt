@@ -6,3 +6,6 @@ cellar_test(verify_test SOURCES verify_test.cc
             DEPS cellar_schema cellar_tracer cellar_modeler cellar_render)
 add_dependencies(verify_test cellar)
 target_compile_definitions(verify_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
+# Impact layouts: round trips, and traces in each layout read by maps, verify and digest.
+cellar_test(impact_layouts_test SOURCES impact_layouts_test.cc
+            DEPS cellar_schema cellar_tracer cellar_modeler cellar_render)

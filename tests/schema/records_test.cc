@@ -342,15 +342,19 @@ TEST(Schema, EveryPayloadCodecRoundTripsAndRefusesTruncation) {
   CheckPayloadCodec<RoomStats>(
       "room statistics", SampleStats(), EncodeRoomStats,
       [](ByteView p, RoomStats* s) { return DecodeRoomStats(p, s); }, ExpectStatsEq);
-  CheckPayloadCodec<TraceConfig>("trace configuration", SampleTraceConfig(), EncodeTraceConfig,
-                                 DecodeTraceConfig, [](const TraceConfig& a, const TraceConfig& b) {
-                                   EXPECT_EQ(a.seed, b.seed);
-                                   EXPECT_EQ(a.photons_per_light, b.photons_per_light);
-                                   EXPECT_EQ(a.max_bounces, b.max_bounces);
-                                   EXPECT_EQ(a.pending_block_photons, b.pending_block_photons);
-                                   EXPECT_EQ(a.portal_rows, b.portal_rows);
-                                   EXPECT_EQ(a.next_sequence, b.next_sequence);
-                                 });
+  CheckPayloadCodec<TraceConfig>(
+      "trace configuration", SampleTraceConfig(), EncodeTraceConfig,
+      [](ByteView p, TraceConfig* c) { return DecodeTraceConfig(p, c); },
+      [](const TraceConfig& a, const TraceConfig& b) {
+        EXPECT_EQ(a.seed, b.seed);
+        EXPECT_EQ(a.photons_per_light, b.photons_per_light);
+        EXPECT_EQ(a.max_bounces, b.max_bounces);
+        EXPECT_EQ(a.pending_block_photons, b.pending_block_photons);
+        EXPECT_EQ(a.portal_rows, b.portal_rows);
+        EXPECT_EQ(a.next_sequence, b.next_sequence);
+        EXPECT_EQ(a.impact_layout, b.impact_layout);
+        EXPECT_EQ(a.impact_codec, b.impact_codec);
+      });
   CheckPayloadCodec<EmissionProgress>(
       "emission progress", EmissionProgress{{0, 1, 250000, UINT32_MAX}}, EncodeEmissionProgress,
       DecodeEmissionProgress, [](const EmissionProgress& a, const EmissionProgress& b) {

@@ -204,6 +204,8 @@ inline TraceConfig SampleTraceConfig() {
   c.pending_block_photons = 4096;
   c.portal_rows = 64;
   c.next_sequence = 77;
+  c.impact_layout = ImpactLayout::kQuantized16;
+  c.impact_codec = Codec::kLz4;
   return c;
 }
 
