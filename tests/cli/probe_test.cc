@@ -33,12 +33,16 @@ std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-// One traced and mapped box for every test of the suite (tracing it is the slow part).
 class ProbeCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     char tmpl[] = "/tmp/cellar-probe-test-XXXXXX";
     dir_ = new std::string(mkdtemp(tmpl));
+  }
+  // The traced box, made once by the first test that needs it (tracing it is the slow part).
+  static void TraceBox() {
+    if (traced_) return;
+    traced_ = true;
     ASSERT_EQ(Run("generate --preset box " + Db()).exit_code, 0);
     ASSERT_EQ(Run("generate --preset box " + Untraced()).exit_code, 0);
     // 200,000 photons: about 400,000 impacts on 80 m^2 of walls.
@@ -77,9 +81,11 @@ class ProbeCliTest : public ::testing::Test {
   }
 
   static std::string* dir_;
+  static bool traced_;
 };
 
 std::string* ProbeCliTest::dir_ = nullptr;
+bool ProbeCliTest::traced_ = false;
 
 TEST_F(ProbeCliTest, HelpDocumentsThePointsAndThePlane) {
   Result r = Run("probe --help");
@@ -98,6 +104,7 @@ TEST_F(ProbeCliTest, HelpDocumentsThePointsAndThePlane) {
 // h^3 / (h^2 + rho^2)^(3/2) ~ 1 - 1.5 rho^2/h^2, whose mean over the disc, 1 - 0.75 r^2/h^2, is
 // a bias of about 1.3% (r = 0.2) and k/(k-1) adds 0.1%; tolerance 0.19 + 0.02.
 TEST_F(ProbeCliTest, FloorUnderTheLight) {
+  TraceBox();
   const double exact = 100.0 / (4 * kPi * 1.5 * 1.5);
   json rays = ProbeJson("--point 2 2 0 0 0 1 --k 1000 --direct rays");
   ASSERT_TRUE(rays.is_object());
@@ -135,6 +142,7 @@ TEST_F(ProbeCliTest, FloorUnderTheLight) {
 // --plane, --points and the same points as --point give the same numbers; --accel grid casts the
 // same shadow rays through the stored grid.
 TEST_F(ProbeCliTest, PlaneFileAndPointsAgree) {
+  TraceBox();
   // The floor, 2 x 2 cells: centres (1, 1), (3, 1), (1, 3), (3, 3), normal +z.
   json plane = ProbeJson("--plane 0 0 0 4 0 0 0 4 0 2 2");
   ASSERT_EQ(plane["points"].size(), 4u);
@@ -188,6 +196,7 @@ TEST_F(ProbeCliTest, SpherePresetOptions) {
 }
 
 TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
+  TraceBox();
   const std::string before = ReadFile(Db() + "/data.mdb");
   const std::string p = "probe " + Db() + " ";
   ExpectOneLineError(p + "--room 7 --point 2 2 0 0 0 1", "room 7 does not exist");
