@@ -378,7 +378,21 @@ def main():
         e2e[preset] = rows
     load_note("end")
     finished = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    res = {"started": started, "finished": finished, "machine": mach, "load": LOAD,
+           "ppl": PPL, "ppl_note": PPL_NOTE, "reps": REPS, "defaults": defaults,
+           "storage_rows": storage_rows, "accel_rows": accel_rows,
+           "sweep": sweep, "octagon_blocks": octagon_blocks, "worst": worst, "e2e": e2e,
+           "e2e_notes": e2e_notes, "bound": bound}
+    with open(os.path.join(OUT, "results.json"), "w") as f:
+        json.dump(res, f, indent=1)
+    render(res)
 
+
+def render(res):
+    """Writes the document and its plots from the measurements of one run."""
+    global PPL, PPL_NOTE, REPS, LOAD
+    PPL, PPL_NOTE, REPS, LOAD = res["ppl"], res["ppl_note"], res["reps"], res["load"]
+    sweep, octagon_blocks, storage_rows = res["sweep"], res["octagon_blocks"], res["storage_rows"]
     # Plots.
     plots = []
     if "pending block size" in sweep:
@@ -424,14 +438,9 @@ def main():
         fig.savefig(os.path.join(PLOTS, "storage-layouts-value-size.png"), dpi=110)
         plots.append(("storage-layouts-value-size.png", "value size against throughput and file size"))
 
-    with open(os.path.join(OUT, "results.json"), "w") as f:
-        json.dump({"machine": mach, "load": LOAD, "sweep": {k: [(l, a, r) for l, a, r in v]
-                                                            for k, v in sweep.items()},
-                   "e2e": e2e, "bound": bound, "octagon_blocks": octagon_blocks}, f, indent=1,
-                  default=str)
-
-    write_doc(started, finished, mach, defaults, storage_rows, accel_rows, sweep, octagon_blocks,
-              worst, e2e, e2e_notes, bound, plots)
+    write_doc(res["started"], res["finished"], res["machine"], res["defaults"], storage_rows,
+              res["accel_rows"], sweep, octagon_blocks, res["worst"], res["e2e"],
+              res["e2e_notes"], res["bound"], plots)
     log(f"wrote {DOC}")
 
 
@@ -573,6 +582,10 @@ def write_doc(started, finished, mach, defaults, storage_rows, accel_rows, sweep
             w(sweep_table(sweep[title], default_label(title, defaults)))
             w(verdict(title, sweep[title], default_label(title, defaults)) + " "
               + REASONS.get(title, "") + "\n")
+        if title in ("impact layouts", "LZ4 blocks", "pending block size") and os.path.exists(
+                os.path.join(PLOTS, "storage-impacts.md")):
+            w("The layouts' own measurements, with what each layout loses: "
+              "[impact layouts and pending blocks](storage-impacts.md).\n")
         if title == "pending block size" and octagon_blocks:
             w("On the octagon (one run each; the paper saw it slow down badly below 10,000):\n")
             w("| --block-photons | trace wall | CPU | committing | file / live |")
@@ -684,4 +697,9 @@ def write_doc(started, finished, mach, defaults, storage_rows, accel_rows, sweep
 
 
 if __name__ == "__main__":
-    main()
+    if "--render-only" in sys.argv:
+        # Rewrites the document from the last run's results.json, measuring nothing.
+        with open(os.path.join(OUT, "results.json")) as f:
+            render(json.load(f))
+    else:
+        main()
