@@ -4,7 +4,9 @@
 // rtcIntersect1, Russian roulette, cosine bounce. BM_TraceRoom/<room>: the tracer's own propagation
 // of the same photons (tracer/propagate.h), with its storage: impacts encoded (RGBE, direction,
 // normal), portal photons queued, and the impact blocks written to an LMDB write transaction that
-// is committed. Both count photon impacts (diffuse hits) in items_per_second, on one thread.
+// is committed; BM_TraceRoomMirrorTest/<room> the same with the per-hit mirror test forced on (what
+// RoomContext::has_mirrors saves in a room without mirrors). All count photon impacts (diffuse
+// hits) in items_per_second, on one thread.
 //
 // Rooms (the long-runs issue's): the lit room of one Tower floor closest to 60,000 triangles (a
 // typical room of the paper's Tower) and the largest room of Octagon (about 452,000 triangles,
@@ -24,6 +26,7 @@
 #include "accel/room_accel.h"
 #include "modeler/generate.h"
 #include "schema/building_db.h"
+#include "tracer/plan.h"
 #include "tracer/propagate.h"
 #include "tracer/random.h"
 
@@ -150,7 +153,10 @@ void BM_RawEmbree(benchmark::State& state, const std::string& preset, const std:
   state.counters["triangles"] = double(br->room.SurfaceTriangleCount());
 }
 
-void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std::string& pick) {
+// `mirror_test`: true looks at every hit's material kind as if the room had mirrors (the tracer
+// before the plan); false sets RoomContext::has_mirrors from the room, as the tracer does now.
+void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std::string& pick,
+                  bool mirror_test) {
   BenchRoom* br = LoadRoom(preset, pick);
   if (!br->error.empty()) {
     state.SkipWithError(br->error.c_str());
@@ -168,6 +174,7 @@ void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std:
   RoomContext ctx;
   ctx.room = &br->room;
   ctx.accel = br->accel.get();
+  ctx.has_mirrors = mirror_test || RoomHasMirrors(br->room);
   ChunkResult result;
   uint64_t impacts = 0, seq = 0;
   uint32_t first = 0;
@@ -188,6 +195,7 @@ void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std:
   }
   state.SetItemsProcessed(int64_t(impacts));
   state.counters["triangles"] = double(br->room.SurfaceTriangleCount());
+  state.counters["has_mirrors"] = ctx.has_mirrors ? 1 : 0;
   db.reset();
   std::filesystem::remove_all(dir);
 }
@@ -196,7 +204,10 @@ void RegisterRoom(const std::string& preset, const std::string& pick) {
   const std::string name = preset + "-" + pick;
   benchmark::RegisterBenchmark(("BM_RawEmbree/" + name).c_str(), BM_RawEmbree, preset, pick)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark(("BM_TraceRoom/" + name).c_str(), BM_TraceRoom, preset, pick)
+  benchmark::RegisterBenchmark(("BM_TraceRoom/" + name).c_str(), BM_TraceRoom, preset, pick, false)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(("BM_TraceRoomMirrorTest/" + name).c_str(), BM_TraceRoom, preset,
+                               pick, true)
       ->Unit(benchmark::kMillisecond);
 }
 

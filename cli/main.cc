@@ -17,6 +17,7 @@
 #include "cli/camera_args.h"
 #include "cli/format.h"
 #include "cli/probe_command.h"
+#include "cli/plan_command.h"
 #include "engine/process_memory.h"
 #include "modeler/generate.h"
 #include "modeler/obj_export.h"
@@ -294,6 +295,8 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
       Thousands(sum.portal_crossings).c_str(), Duration(sum.seconds).c_str(),
       Thousands(uint64_t(sum.seconds > 0 ? double(sum.impacts) / sum.seconds : 0)).c_str(),
       MemoryLine(sum.peak_anon_bytes, sum.peak_file_bytes).c_str());
+  std::printf("caustic photons (light, mirrors only, then a diffuse surface): %s of the impacts\n",
+              Thousands(sum.caustic_impacts).c_str());
   std::printf(
       "time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
       "propagating, %.2f s committing (%s transactions)\n",
@@ -318,6 +321,9 @@ int RunMaps(const std::string& path, const MapBuildOptions& options, const Stora
       Thousands(sum.photons).c_str(), Duration(sum.seconds).c_str(),
       Thousands(uint64_t(sum.seconds > 0 ? double(sum.photons) / sum.seconds : 0)).c_str(),
       ("peak resident " + Bytes(mem.peak_rss_bytes)).c_str());
+  std::printf("%s caustic maps (%s caustic photons); %s rooms without impacts (no kd-tree)\n",
+              Thousands(sum.caustic_maps).c_str(), Thousands(sum.caustic_photons).c_str(),
+              Thousands(sum.rooms_without_impacts).c_str());
   return 0;
 }
 
@@ -687,6 +693,10 @@ int main(int argc, char** argv) {
   mp->add_option("DB", db_path, "Database directory")->required();
   mp->add_option("--threads", mopt.threads, "Threads (0: every core)")->capture_default_str();
   mp->add_flag("--rebuild", mopt.rebuild, "Rebuild maps that already exist");
+  bool no_caustic_map = false;
+  mp->add_flag("--no-caustic-map", no_caustic_map,
+               "Keep caustic photons (light, mirrors, diffuse surface) in the global map instead "
+               "of a caustic map of their own");
   AddStorageOptions(mp, &storage);
 
   auto* dg = app.add_subcommand(
@@ -723,6 +733,14 @@ int main(int argc, char** argv) {
   rd->add_option("--radius", ra.options.max_radius, "Largest search radius of an estimate, metres")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  rd->add_option("--caustic-k", ra.options.caustic_k_nearest,
+                 "Photons per estimate in a room's caustic map")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  rd->add_option("--caustic-radius", ra.options.caustic_max_radius,
+                 "Largest search radius of a caustic estimate, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   rd->add_option("--exposure", ra.exposure, "Exposure multiplier (0: automatic)")
       ->capture_default_str();
   rd->add_flag("--no-direct", no_direct, "Leave out direct light (shadow rays)");
@@ -739,6 +757,9 @@ int main(int argc, char** argv) {
   st->add_option("DB", db_path, "Database directory")->required();
   st->add_option("--room", room, "Only this room, with its neighbours");
   st->add_flag("--json", as_json, "Print JSON");
+
+  PlanCommandArgs plan_args;
+  CLI::App* pl = AddPlanCommand(&app, &plan_args);
 
   auto* vf = app.add_subcommand(
       "verify",
@@ -771,7 +792,10 @@ int main(int argc, char** argv) {
     return RunTrace(db_path, topt, storage);
   }
   if (*ri) return RunReindex(db_path);
-  if (*mp) return RunMaps(db_path, mopt, storage);
+  if (*mp) {
+    mopt.caustic_map = !no_caustic_map;
+    return RunMaps(db_path, mopt, storage);
+  }
   if (*dg) return RunDigest(db_path, as_json);
   if (*rd) {
     ra.options.direct = !no_direct;
@@ -784,5 +808,6 @@ int main(int argc, char** argv) {
   if (*st) return RunStats(db_path, room, as_json);
   if (*vf) return RunVerify(db_path, as_json);
   if (*pr) return RunProbe(probe);
+  if (*pl) return RunPlanCommand(plan_args);
   return 2;
 }

@@ -31,10 +31,29 @@ constexpr uint64_t kMaxMapPhotons =
 // waits inside one build's parallel_invoke may run another room's build meanwhile.
 struct RoomJob {
   uint32_t room = 0;
-  std::vector<PhotonImpact> photons;
+  std::vector<PhotonImpact> photons;  // the global map's: every impact but the caustic ones
   PhotonMapHeader header;
+  std::vector<PhotonImpact> caustic;  // impacts flagged kImpactCausticFlag
+  PhotonMapHeader caustic_header;
   KdTreeBuildScratch scratch;
 };
+
+// Moves the caustic photons of *photons (kImpactCausticFlag) to *caustic, keeping the order of
+// both. The kd-tree build overwrites the kd byte, so the maps do not keep the flag: which map a
+// photon is in says it.
+void SplitCaustics(std::vector<PhotonImpact>* photons, std::vector<PhotonImpact>* caustic) {
+  caustic->clear();
+  size_t kept = 0;
+  for (size_t i = 0; i < photons->size(); ++i) {
+    const PhotonImpact& p = (*photons)[i];
+    if (p.kd_axis & kImpactCausticFlag) {
+      caustic->push_back(p);
+    } else {
+      (*photons)[kept++] = p;
+    }
+  }
+  photons->resize(kept);
+}
 
 // Appends every impact of `room` to *out (cleared first), checking each block and each position.
 // The blocks' headers are read first so that *out is allocated once, at its final size; each
@@ -115,6 +134,11 @@ class MapBuildRun {
         ReturnJob(job);
         return Fail(room, s);
       }
+      if (options_.caustic_map) {
+        SplitCaustics(&job->photons, &job->caustic);
+      } else {
+        job->caustic.clear();
+      }
       ++next_room_;
       return job;
     }
@@ -122,8 +146,18 @@ class MapBuildRun {
   }
 
   // Stage 2 (parallel).
+  // A room without impacts gets no map at all; the caustic tree is built only when the room has
+  // caustic photons.
   void Build(RoomJob* job) {
-    BuildLeftBalancedKdTree(&job->photons, &job->header, KdTreeBuild::kParallel, &job->scratch);
+    job->header = PhotonMapHeader();
+    job->caustic_header = PhotonMapHeader();
+    if (!job->photons.empty()) {
+      BuildLeftBalancedKdTree(&job->photons, &job->header, KdTreeBuild::kParallel, &job->scratch);
+    }
+    if (!job->caustic.empty()) {
+      BuildLeftBalancedKdTree(&job->caustic, &job->caustic_header, KdTreeBuild::kParallel,
+                              &job->scratch);
+    }
   }
 
   // Stage 3 (serial, in room order).
@@ -137,18 +171,43 @@ class MapBuildRun {
     std::lock_guard<std::mutex> lock(io_mutex_);
     const BuildingTables& t = db_.tables();
     const RoomJob& j = *job;
-    Status s = db_.env().Update([&](WriteTransaction& txn) {
-      return WritePhotonMap(txn, t, j.room, j.header, j.photons.data());
+    const bool empty = j.photons.empty() && j.caustic.empty();
+    if (empty) {
+      summary_.rooms_without_impacts++;
+      if (!options_.rebuild) return;  // nothing to write: the room was read, found empty
+    }
+    // A rebuild drops the maps a room no longer has photons for.
+    auto drop = [&](WriteTransaction& txn, const std::string& key) -> Status {
+      Status d = txn.Delete(t.maps, key);
+      return d.IsNotFound() ? Status::OK() : d;
+    };
+    Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
+      if (empty) {
+        CELLAR_RETURN_IF_ERROR(drop(txn, RoomKey(j.room)));
+        return drop(txn, CausticMapKey(j.room));
+      }
+      CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, j.header, j.photons.data()));
+      if (!j.caustic.empty()) {
+        return WriteCausticMap(txn, t, j.room, j.caustic_header, j.caustic.data());
+      }
+      return drop(txn, CausticMapKey(j.room));
     });
     if (!s.ok()) {
       stop_.store(true);
       Fail(j.room, s);
       return;
     }
+    if (empty) return;
     summary_.rooms_built++;
-    summary_.photons += j.header.count;
+    summary_.photons += j.header.count + j.caustic_header.count;
     summary_.bytes_written +=
         kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
+    if (!j.caustic.empty()) {
+      summary_.caustic_maps++;
+      summary_.caustic_photons += j.caustic_header.count;
+      summary_.bytes_written += kRecordHeaderSize + sizeof(PhotonMapHeader) +
+                                j.caustic_header.count * sizeof(PhotonImpact);
+    }
     if (options_.progress) {
       char line[128];
       std::snprintf(line, sizeof(line), "maps: room %u of %u, %llu photons, %.1f s", j.room + 1,

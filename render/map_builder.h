@@ -20,18 +20,28 @@ struct MapBuildOptions {
   int threads = 0;        // 0 = all cores
   bool progress = false;  // a progress line on stderr
   bool rebuild = false;   // rebuild rooms that already have a map
+  // Put caustic photons (kImpactCausticFlag) into a caustic map of their own; false leaves every
+  // photon in the global map (the renderer then estimates caustics with the global k and radius).
+  bool caustic_map = true;
 };
 
 struct MapBuildSummary {
-  uint64_t rooms_built = 0;
+  uint64_t rooms_built = 0;    // rooms given a map (those with impacts)
   uint64_t rooms_skipped = 0;  // had a map already (and !rebuild)
-  uint64_t photons = 0;        // in the maps built by this run
+  uint64_t photons = 0;        // in the maps built by this run (global and caustic)
+  uint64_t rooms_without_impacts = 0;  // rooms read and found empty: no map written
+  uint64_t caustic_maps = 0;           // rooms given a caustic map (they have caustic photons)
+  uint64_t caustic_photons = 0;        // of `photons`, in caustic maps
   double seconds = 0;          // wall time of the run
   uint64_t bytes_written = 0;  // framed map records stored by this run
 };
 
 // Builds the photon map of every room 0..room_count-1 (room_count from the building meta stored in
-// the database). A room without impacts gets a map of 0 photons. Rooms are read, built in parallel
+// the database). A room without impacts gets no map (ReadPhotonMap says NotFound, which the
+// renderer reads as an empty map; a later run looks at the room again, a cursor seek). The
+// impacts flagged kImpactCausticFlag go into the room's caustic map (WriteCausticMap), written in
+// the same transaction and only for rooms that have such photons; the global map holds the rest,
+// so no photon is in both. Rooms are read, built in parallel
 // on options.threads threads and written in room order; at most a few rooms' photons are in memory
 // at once. Reads and writes never overlap, as Environment::Update requires.
 //

@@ -104,6 +104,8 @@ struct ThreadScratch {
   uint64_t camera_rays = 0;
   uint64_t shadow_rays = 0;
   uint64_t queued = 0;
+  uint64_t indirect_gathers = 0;
+  uint64_t caustic_gathers = 0;
 
   std::vector<QueuedRay>& QueueFor(uint32_t room) {
     for (NeighbourQueue& q : queues) {
@@ -140,6 +142,10 @@ struct LoadedRoom {
   std::shared_ptr<const LoadedRoomGeometry> geometry;  // room and accel, maybe from the cache
   std::vector<ShadingLight> lights;
   PhotonMap photons;
+  PhotonMap caustics;  // empty when the room has no caustic map
+  // The global map holds a photon reflected at least once: without one the indirect estimate is
+  // zero everywhere in the room and is not made. Set at the visit's first batch.
+  bool indirect_photons = false;
 };
 
 ShadingLight PlaceLight(const Light& l, Vec3f offset) {
@@ -307,25 +313,39 @@ class BatchTracer {
         TraceShadowFrom(x, wi, t_max, contribution, pixel, 0, s);
       }
     }
-    if (opt_.indirect && r_.photons.size() > 0) {
-      PhotonQuery q;
-      q.position = x;
-      q.normal = n;
-      q.max_radius = opt_.max_radius;
-      q.k = opt_.k_nearest;
-      q.min_bounce = 1;  // bounce-0 photons are direct light, counted by the shadow rays
-      q.min_normal_cos = 0.5f;
-      float radius2 = 0;
-      const size_t found = r_.photons.FindNearest(q, s->found.data(), &radius2);
-      if (found > 0 && radius2 > 0) {
-        Vec3f flux{0, 0, 0};
-        const PhotonImpact* nodes = r_.photons.nodes();
-        for (size_t i = 0; i < found; ++i) {
-          const uint8_t* rgbe = nodes[s->found[i].index].power;
-          flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
-        }
-        sums_->Add(pixel, brdf_w * flux / (kPi * radius2));
+    if (opt_.indirect && r_.indirect_photons) {
+      ++s->indirect_gathers;
+      // bounce-0 photons are direct light, counted by the shadow rays
+      Estimate(r_.photons, x, n, opt_.k_nearest, opt_.max_radius, 1, brdf_w, pixel, s);
+    }
+    if (opt_.indirect && r_.caustics.size() > 0) {
+      ++s->caustic_gathers;
+      Estimate(r_.caustics, x, n, opt_.caustic_k_nearest, opt_.caustic_max_radius, 0, brdf_w, pixel,
+               s);
+    }
+  }
+
+  // Jensen's constant-kernel estimate: the flux of the k nearest accepted photons over the disc
+  // that holds them, times the BRDF (in brdf_w).
+  void Estimate(const PhotonMap& map, Vec3f x, Vec3f n, uint32_t k, float max_radius,
+                uint8_t min_bounce, Vec3f brdf_w, uint32_t pixel, ThreadScratch* s) const {
+    PhotonQuery q;
+    q.position = x;
+    q.normal = n;
+    q.max_radius = max_radius;
+    q.k = k;
+    q.min_bounce = min_bounce;
+    q.min_normal_cos = 0.5f;
+    float radius2 = 0;
+    const size_t found = map.FindNearest(q, s->found.data(), &radius2);
+    if (found > 0 && radius2 > 0) {
+      Vec3f flux{0, 0, 0};
+      const PhotonImpact* nodes = map.nodes();
+      for (size_t i = 0; i < found; ++i) {
+        const uint8_t* rgbe = nodes[s->found[i].index].power;
+        flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
       }
+      sums_->Add(pixel, brdf_w * flux / (kPi * radius2));
     }
   }
 
@@ -386,6 +406,12 @@ Status CheckOptions(const RenderOptions& o) {
   if (o.spp <= 0) return Status::InvalidArgument("spp must be positive");
   if (o.k_nearest == 0) return Status::InvalidArgument("k_nearest must be positive");
   if (!(o.max_radius > 0)) return Status::InvalidArgument("max_radius must be positive");
+  if (o.caustic_k_nearest == 0) {
+    return Status::InvalidArgument("caustic_k_nearest must be positive");
+  }
+  if (!(o.caustic_max_radius > 0)) {
+    return Status::InvalidArgument("caustic_max_radius must be positive");
+  }
   if (o.max_depth > UINT16_MAX) {
     return Status::InvalidArgument("max_depth " + std::to_string(o.max_depth) + " exceeds " +
                                    std::to_string(UINT16_MAX));
@@ -530,16 +556,29 @@ class RenderRun {
     CELLAR_RETURN_IF_ERROR(LoadRoom(txn, id, &lr));
     const size_t budget =
         std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.size() + 1));
-    for (;;) {
+    for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
-      std::vector<PhotonImpact> map_fallback;
-      PhotonMapView map;
+      std::vector<PhotonImpact> map_fallback, caustic_fallback;
+      PhotonMapView map, caustic_map;
       Status s = ReadPhotonMap(txn, t_, id, &map_fallback, &map);
       if (s.IsNotFound()) {
         lr.photons = PhotonMap();
       } else {
         CELLAR_RETURN_IF_ERROR(s);
         lr.photons = PhotonMap(map.nodes.data(), map.nodes.size());
+      }
+      s = ReadCausticMap(txn, t_, id, &caustic_fallback, &caustic_map);
+      if (s.IsNotFound()) {
+        lr.caustics = PhotonMap();
+      } else {
+        CELLAR_RETURN_IF_ERROR(s);
+        lr.caustics = PhotonMap(caustic_map.nodes.data(), caustic_map.nodes.size());
+      }
+      if (first_batch) {  // the maps do not change during a render
+        lr.indirect_photons = false;
+        for (size_t i = 0; i < lr.photons.size() && !lr.indirect_photons; ++i) {
+          lr.indirect_photons = lr.photons.nodes()[i].bounce >= 1;
+        }
       }
 
       // The first blocks of the room, up to the budget (at least one).
@@ -579,7 +618,8 @@ class RenderRun {
       const size_t items = from_blocks + size_t(from_camera);
       auto trace_range = [&](const tbb::blocked_range<size_t>& range) {
         ThreadScratch& sc = scratch_.local();
-        if (sc.found.size() < opt_.k_nearest) sc.found.resize(opt_.k_nearest);
+        const size_t k = std::max(opt_.k_nearest, opt_.caustic_k_nearest);
+        if (sc.found.size() < k) sc.found.resize(k);
         // The block holding item i is the last one starting at or before i.
         size_t b = size_t(std::upper_bound(block_start.begin(), block_start.end(), range.begin()) -
                           block_start.begin());
@@ -595,6 +635,7 @@ class RenderRun {
       arena_.execute(
           [&] { tbb::parallel_for(tbb::blocked_range<size_t>(0, items, 256), trace_range); });
       lr.photons = PhotonMap();
+      lr.caustics = PhotonMap();
       txn.Close();  // every view above is invalid from here on
       blocks.clear();
       fallbacks.clear();
@@ -659,7 +700,10 @@ class RenderRun {
       summary_->camera_rays += sc.camera_rays;
       summary_->shadow_rays += sc.shadow_rays;
       summary_->rays_through_portals += sc.queued;
+      summary_->indirect_gathers += sc.indirect_gathers;
+      summary_->caustic_gathers += sc.caustic_gathers;
       sc.camera_rays = sc.shadow_rays = sc.queued = 0;
+      sc.indirect_gathers = sc.caustic_gathers = 0;
     }
     for (auto it = queued_.begin(); it != queued_.end();) {
       it = it->second == 0 ? queued_.erase(it) : std::next(it);

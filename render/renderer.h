@@ -14,8 +14,10 @@
 // reach the room (its own lights and those of ReadLightVisibility; one area sample per rect light);
 // indirect light from the room's photon map with Jensen's constant-kernel estimate over photons
 // reflected at least once (bounce-0 photons are direct light, already counted by the shadow
-// rays). Mirrors reflect the ray in place; portals hand it to the neighbour. Both count towards
-// RenderOptions::max_depth.
+// rays), made only when the map holds such photons; caustics from the room's caustic map, when it
+// has one, with their own k and radius (its photons are not in the global map, so nothing is
+// counted twice). Mirrors reflect the ray in place; portals hand it to the neighbour. Both count
+// towards RenderOptions::max_depth.
 //
 // Determinism: every random number is a counter-based hash. The pixel jitter hashes (seed, pixel,
 // sample); a rect light's sample point hashes (seed, pixel, the bits of the arriving ray's
@@ -54,6 +56,10 @@ struct RenderOptions {
   int threads = 0;           // 0: every core
   uint32_t k_nearest = 100;  // photons per radiance estimate
   float max_radius = 0.3f;   // metres
+  // The caustic map's estimate (rooms that have one): caustics are concentrated, so fewer photons
+  // over a smaller disc keep them sharp.
+  uint32_t caustic_k_nearest = 40;
+  float caustic_max_radius = 0.1f;  // metres
   bool direct = true;        // emission seen by the camera and shadow rays to the lights
   bool indirect = true;      // photon-map estimate
   uint32_t max_depth = 8;    // mirror bounces + portal crossings per camera path
@@ -82,6 +88,10 @@ struct RenderSummary {
   uint64_t shadow_rays = 0;           // shadow ray segments cast (one per room crossed)
   uint64_t rays_through_portals = 0;  // rays queued for a neighbour (camera and shadow)
   uint64_t batches = 0;               // write transactions
+  // Density estimates made: in global maps (skipped in rooms whose map holds no reflected photon,
+  // e.g. every room of a building whose albedos are all zero) and in caustic maps.
+  uint64_t indirect_gathers = 0;
+  uint64_t caustic_gathers = 0;
   double seconds = 0;
 };
 

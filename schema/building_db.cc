@@ -300,16 +300,44 @@ Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t ro
   return Status::OK();
 }
 
-Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                      const PhotonMapHeader& header, const PhotonImpact* nodes) {
+namespace {
+
+Status WriteMapUnder(WriteTransaction& txn, const BuildingTables& t, const std::string& key,
+                     const PhotonMapHeader& header, const PhotonImpact* nodes) {
   std::string payload;
   EncodePhotonMap(header, nodes, &payload);
-  return PutFormatted(txn, t.maps, RoomKey(room), kPhotonMapFormat, payload);
+  return PutFormatted(txn, t.maps, key, kPhotonMapFormat, payload);
+}
+
+Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
+                    std::vector<PhotonImpact>* fallback, PhotonMapView* view);
+
+}  // namespace
+
+Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                      const PhotonMapHeader& header, const PhotonImpact* nodes) {
+  return WriteMapUnder(txn, t, RoomKey(room), header, nodes);
 }
 
 Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
-  const std::string key = RoomKey(room);
+  return ReadMapUnder(txn, t, RoomKey(room), fallback, view);
+}
+
+Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                       const PhotonMapHeader& header, const PhotonImpact* nodes) {
+  return WriteMapUnder(txn, t, CausticMapKey(room), header, nodes);
+}
+
+Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                      std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
+  return ReadMapUnder(txn, t, CausticMapKey(room), fallback, view);
+}
+
+namespace {
+
+Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
+                    std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
   std::vector<uint8_t> unused;
   ByteView payload;
   CELLAR_RETURN_IF_ERROR(txn.GetRecord(t.maps, key, kPhotonMapFormat.expect, &unused, &payload));
@@ -332,5 +360,7 @@ Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t r
   MappedArray<PhotonImpact>::FromBytes(ByteView(fallback->data(), nodes.size()), &view->nodes);
   return Status::OK();
 }
+
+}  // namespace
 
 }  // namespace cellar

@@ -161,4 +161,12 @@ Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t r
 Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      std::vector<PhotonImpact>* fallback, PhotonMapView* view);
 
+// A room's caustic photon map (its impacts flagged kImpactCausticFlag), a photon map record under
+// CausticMapKey(room) in the maps table. Only rooms with caustic photons have one: NotFound
+// otherwise.
+Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                       const PhotonMapHeader& header, const PhotonImpact* nodes);
+Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                      std::vector<PhotonImpact>* fallback, PhotonMapView* view);
+
 }  // namespace cellar

@@ -37,7 +37,8 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
                              room_impacts.insert(room_impacts.end(), block.begin(), block.end());
                              return Status::OK();
                            }));
-      for (PhotonImpact& p : room_impacts) p.kd_axis = kKdLeaf;
+      // The kd byte of an impact is kKdLeaf, or that with the caustic flag, which is kept.
+      for (PhotonImpact& p : room_impacts) p.kd_axis = kKdLeaf | (p.kd_axis & kImpactCausticFlag);
       std::sort(room_impacts.begin(), room_impacts.end(),
                 [](const PhotonImpact& a, const PhotonImpact& b) {
                   return std::memcmp(&a, &b, sizeof(PhotonImpact)) < 0;
@@ -55,6 +56,12 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
       XXH3_64bits_update(maps, map_header, sizeof map_header);
       XXH3_64bits_update(maps, view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
       digest->map_count++;
+      s = ReadCausticMap(rt, db.tables(), r, &fallback, &view);
+      if (s.IsNotFound()) continue;
+      CELLAR_RETURN_IF_ERROR(s);
+      const uint64_t caustic_header[2] = {r | (uint64_t(1) << 32), view.header.count};
+      XXH3_64bits_update(maps, caustic_header, sizeof caustic_header);
+      XXH3_64bits_update(maps, view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
     }
     return Status::OK();
   }();

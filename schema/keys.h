@@ -19,6 +19,21 @@ inline std::string RoomKey(uint32_t room) {
   return k;
 }
 
+// maps: a room's caustic photon map, beside its global map (RoomKey) in the same table.
+inline constexpr uint8_t kCausticMapKeySuffix = 1;
+inline std::string CausticMapKey(uint32_t room) {
+  std::string k = RoomKey(room);
+  k.push_back(char(kCausticMapKeySuffix));
+  return k;
+}
+inline bool ParseCausticMapKey(ByteView key, uint32_t* room) {
+  if (key.size() != kRoomKeySize + 1 || key[kRoomKeySize] != kCausticMapKeySuffix) {
+    return false;
+  }
+  *room = GetBigEndian32(key.data());
+  return true;
+}
+
 // pending, impacts, rays: many records per room, in sequence order.
 inline std::string RoomSeqKey(uint32_t room, uint64_t seq) {
   std::string k;

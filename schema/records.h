@@ -170,6 +170,11 @@ void EncodeOctahedral(Vec3f n, int16_t out[2]);
 Vec3f DecodeOctahedral(const int16_t in[2]);
 
 inline constexpr uint8_t kKdLeaf = 3;
+// In an impact block (never in a photon map) the kd byte is kKdLeaf, with this bit set when the
+// impact is a caustic photon: its path went from the light through one or more mirror reflections
+// and nothing else to this diffuse surface. `cellar maps` puts those photons into the room's
+// caustic map and the others into its global map; the kd-tree build overwrites the byte.
+inline constexpr uint8_t kImpactCausticFlag = 0x80;
 
 // The header of a photon map record; the left-balanced kd-tree of `count` PhotonImpact follows,
 // in heap order (node i has children 2i+1 and 2i+2).
@@ -194,6 +199,8 @@ struct PendingPhoton {
 };
 static_assert(sizeof(PendingPhoton) == 64 && alignof(PendingPhoton) == 8);
 inline constexpr uint16_t kPendingPrimary = 1;
+// The photon has been reflected, and only by mirrors: its next diffuse impact is a caustic photon.
+inline constexpr uint16_t kPendingCaustic = 2;
 
 inline uint64_t MakePathId(uint32_t light, uint32_t photon) {
   return (uint64_t(light) << 32) | photon;

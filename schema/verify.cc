@@ -133,6 +133,7 @@ class Verifier {
 
   std::vector<RoomSummary> rooms_;
   std::vector<uint64_t> impacts_;  // per room, in impact blocks
+  std::vector<uint64_t> caustic_impacts_;  // per room, of impacts_, flagged kImpactCausticFlag
   std::vector<uint64_t> pending_;  // per room, photons waiting to enter it
   std::map<std::pair<uint32_t, uint32_t>, uint64_t> waiting_;  // (to, from) -> photons
   std::vector<uint64_t> progress_;                             // per room, photons emitted
@@ -145,6 +146,7 @@ Status Verifier::Run() {
   CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt_));
   rooms_.assign(room_count_, RoomSummary());
   impacts_.assign(room_count_, 0);
+  caustic_impacts_.assign(room_count_, 0);
   pending_.assign(room_count_, 0);
   progress_.assign(room_count_, 0);
   has_progress_.assign(room_count_, false);
@@ -420,9 +422,11 @@ void Verifier::CheckImpacts() {
       }
       const Vec3f power = DecodeRgbe(p.power);
       if (!Finite(power)) return Problem(t, where, who + ": power is not finite");
-      if (p.kd_axis > kKdLeaf) {
+      // The caustic flag aside, the kd byte of an unsorted impact is 0..3.
+      if ((p.kd_axis & uint8_t(~kImpactCausticFlag)) > kKdLeaf) {
         return Problem(t, where, who + ": kd axis " + Num(p.kd_axis) + " is not 0..3");
       }
+      caustic_impacts_[room] += (p.kd_axis & kImpactCausticFlag) ? 1 : 0;
       if (r.present && !b.Empty()) {
         for (int a = 0; a < 3; ++a) {
           if (!(p.position[a] >= b.lo[a] && p.position[a] <= b.hi[a])) {
@@ -488,8 +492,15 @@ bool CheckKdTree(const PhotonImpact* nodes, uint64_t count, std::string* what) {
 void Verifier::CheckMaps() {
   const Table& t = t_.maps;
   ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+    // A room's global map is under its room key, its caustic map under CausticMapKey.
     uint32_t room;
-    if (!RoomOfKey(t, key, false, &room)) return;
+    const bool caustic = ParseCausticMapKey(key, &room);
+    if (caustic && room >= room_count_) {
+      return ProblemAtKey(
+          t, key,
+          "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)");
+    }
+    if (!caustic && !RoomOfKey(t, key, false, &room)) return;
     ByteView payload;
     if (!Decode(t, where, value, kPhotonMapFormat, &payload)) return;
     if (payload.size() < sizeof(PhotonMapHeader)) {
@@ -518,10 +529,13 @@ void Verifier::CheckMaps() {
         }
       }
     }
-    if (h.count != impacts_[room]) {
+    const uint64_t expected =
+        caustic ? caustic_impacts_[room] : impacts_[room] - caustic_impacts_[room];
+    if (h.count != expected) {
       return Problem(t, where,
-                     "photon map of " + Num(h.count) + " photons, room " + Num(room) + " has " +
-                         Num(impacts_[room]) + " impacts");
+                     std::string(caustic ? "caustic" : "photon") + " map of " + Num(h.count) +
+                         " photons, room " + Num(room) + " has " + Num(expected) +
+                         (caustic ? " caustic impacts" : " impacts (caustic ones aside)"));
     }
     report_->maps++;
     report_->map_photons += h.count;

@@ -18,6 +18,7 @@ struct Photon {
   uint64_t path_id;
   uint32_t bounce;
   bool primary;        // not reflected yet
+  bool caustic;        // reflected, and only by mirrors: its next diffuse impact is caustic
   bool entering;       // just came through a portal, still on it
   uint32_t from_room;  // where an entering photon came from
 };
@@ -46,12 +47,13 @@ void StoreImpact(const Photon& p, Vec3f position, Vec3f normal, ChunkResult* out
   imp.position[2] = position.z;
   EncodeRgbe(p.power, imp.power);
   EncodeDirection(p.dir, &imp.theta, &imp.phi);
-  imp.kd_axis = kKdLeaf;
+  imp.kd_axis = p.caustic ? uint8_t(kKdLeaf | kImpactCausticFlag) : kKdLeaf;
   imp.bounce = uint8_t(std::min<uint32_t>(p.bounce, 255));
   EncodeOctahedral(normal, imp.normal);
   out->impacts.push_back(imp);
   ChunkCounters& c = out->counters;
   c.impacts++;
+  c.caustic_impacts += p.caustic ? 1 : 0;
   c.stored_power[0] += p.power.x;
   c.stored_power[1] += p.power.y;
   c.stored_power[2] += p.power.z;
@@ -115,7 +117,8 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       o.photon.power[2] = p.power.z;
       o.photon.path_id = p.path_id;
       o.photon.bounce = uint16_t(std::min<uint32_t>(p.bounce, 0xFFFF));
-      o.photon.flags = p.primary ? kPendingPrimary : 0;
+      o.photon.flags =
+          uint16_t((p.primary ? kPendingPrimary : 0) | (p.caustic ? kPendingCaustic : 0));
       o.photon.from_room = room.id;
       out->outgoing.push_back(o);
       c.portal_out++;
@@ -126,7 +129,9 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
     const Vec3f position = p.origin + p.dir * hit->t;
     // Orient the normal towards the side the photon arrived from.
     const Vec3f n = Dot(hit->normal, p.dir) < 0.0f ? hit->normal : -hit->normal;
-    if (m.kind == MaterialKind::kDiffuse) StoreImpact(p, position, n, out);
+    // Without mirrors in the room every surface is diffuse: the material's kind is not read.
+    const bool mirror = ctx.has_mirrors && m.kind == MaterialKind::kMirror;
+    if (!mirror) StoreImpact(p, position, n, out);
     if (p.bounce >= ctx.max_bounces) {
       EndPath(&c.capped, p.bounce + 1, &c);
       return;
@@ -140,11 +145,13 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       return;
     }
     p.power = p.power * (m.albedo / q);
-    if (m.kind == MaterialKind::kMirror) {
+    if (mirror) {
       p.dir = Normalize(p.dir - n * (2.0f * Dot(p.dir, n)));
+      p.caustic = p.primary || p.caustic;
     } else {
       const float u1 = rng.Uniform(), u2 = rng.Uniform();
       p.dir = CosineHemisphere(n, u1, u2);
+      p.caustic = false;
     }
     p.origin = position + n * ctx.surface_offset;
     p.bounce++;
@@ -178,6 +185,7 @@ void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t fir
     p.power = power;
     p.bounce = 0;
     p.primary = true;
+    p.caustic = false;
     p.entering = false;
     p.from_room = ctx.room->id;
     out->counters.emitted++;
@@ -198,6 +206,7 @@ void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size
     p.path_id = in.path_id;
     p.bounce = in.bounce;
     p.primary = (in.flags & kPendingPrimary) != 0;
+    p.caustic = (in.flags & kPendingCaustic) != 0;
     p.entering = true;
     p.from_room = in.from_room;
     out->counters.entered++;

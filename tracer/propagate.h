@@ -3,7 +3,9 @@
 // PropagateChunk traces a run of photons through one loaded room until each one is absorbed,
 // escapes, reaches the reflection limit or reaches a portal. Diffuse hits store an impact and
 // continue by Russian roulette; mirrors reflect; a portal stops the photon and hands it to the
-// adjacent room (the caller queues it). Everything a chunk produces goes into its ChunkResult, so
+// adjacent room (the caller queues it). An impact whose path went from the light through mirrors
+// only is flagged as a caustic photon (kImpactCausticFlag); the flag travels across portals in
+// PendingPhoton::flags (kPendingCaustic). Everything a chunk produces goes into its ChunkResult, so
 // chunks can run on any thread and their results are merged in chunk order: the output does not
 // depend on the number of threads.
 #pragma once
@@ -22,6 +24,9 @@ struct RoomContext {
   const RoomAccel* accel = nullptr;
   uint64_t seed = 1;
   uint32_t max_bounces = 64;
+  // The room has a mirror triangle (tracer/plan.h RoomHasMirrors). When false the hot loop treats
+  // every hit as diffuse without looking at the material's kind.
+  bool has_mirrors = true;
   // Offsets used to leave a surface: metres. Rooms are at most a few hundred metres across, where
   // a float's spacing is below 3e-5 m.
   float surface_offset = 1e-4f;
@@ -38,6 +43,7 @@ struct OutgoingPhoton {
 struct ChunkCounters {
   uint64_t emitted = 0, entered = 0, impacts = 0, absorbed = 0, escaped = 0, capped = 0,
            portal_out = 0, ray_casts = 0;
+  uint64_t caustic_impacts = 0;  // of `impacts`, those flagged kImpactCausticFlag
   double stored_power[3] = {0, 0, 0};
   uint64_t bounce_histogram[kBounceHistogramSize] = {};
   uint64_t path_hits_histogram[kPathHitsHistogramSize] = {};

@@ -15,6 +15,7 @@
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
 #include "engine/process_memory.h"
+#include "tracer/plan.h"
 #include "tracer/portal_queue.h"
 #include "tracer/propagate.h"
 
@@ -166,22 +167,20 @@ Status Tracer::PrepareRun() {
     return Status::OK();
   }
 
-  // A new trace: forget every result of an earlier one, then record each lit room's light count
-  // as emission progress so that resuming never needs to open every room again.
+  // A new trace: forget every result of an earlier one, then record the light count of each room
+  // that has a light of non-zero power as emission progress, so that resuming never needs to open
+  // every room again. The plan (tracer/plan.h) checks the portals; a room whose lights are all
+  // dark gets no progress record, so no photon is emitted there, and a room no emitting light
+  // reaches through the portals is never loaded.
   config_ = wanted;
   std::vector<std::pair<uint32_t, uint32_t>> lit_rooms;  // (room, lights)
   {
     ReadTransaction rt;
     CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
-    for (uint32_t r = 0; r < room_count_; ++r) {
-      CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, r, &room_));
-      for (const Portal& p : room_.portals) {
-        if (p.neighbour >= room_count_ || p.neighbour == r) {
-          return Status::Corruption("room " + std::to_string(r) + " has a portal to room " +
-                                    std::to_string(p.neighbour) + ", which is not another room");
-        }
-      }
-      if (!room_.lights.empty()) lit_rooms.emplace_back(r, uint32_t(room_.lights.size()));
+    ScenePlan plan;
+    CELLAR_RETURN_IF_ERROR(ComputeScenePlan(rt, t_, room_count_, &plan));
+    for (const RoomPlan& r : plan.rooms) {
+      if (r.emitting_lights > 0) lit_rooms.emplace_back(r.id, r.lights);
     }
   }
   return db_.env().Update([&](WriteTransaction& txn) -> Status {
@@ -373,6 +372,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   ctx.accel = loaded->accel.get();
   ctx.seed = config_.seed;
   ctx.max_bounces = config_.max_bounces;
+  ctx.has_mirrors = RoomHasMirrors(loaded_room);
   // Exactly this visit's chunks: a large visit's results are not kept for the next ones.
   results_.resize(chunks.size());
   const uint32_t ppl = config_.photons_per_light;
@@ -407,6 +407,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     delta.photons_in += c.entered;
     delta.photons_out += c.portal_out;
     delta.impacts += c.impacts;
+    summary_->caustic_impacts += c.caustic_impacts;
     delta.absorbed_paths += c.absorbed;
     delta.escaped_paths += c.escaped;
     delta.capped_paths += c.capped;

@@ -56,6 +56,7 @@ struct TraceSummary {
   uint64_t heap_trims = 0;     // times free heap memory was returned to the system
   uint64_t emitted_paths = 0;  // in this run
   uint64_t impacts = 0;        // stored in this run
+  uint64_t caustic_impacts = 0;  // of which caustic photons (light, mirrors only, diffuse surface)
   uint64_t portal_crossings = 0;
   uint64_t peak_anon_bytes = 0;   // RssAnon high-water mark seen while tracing
   uint64_t peak_file_bytes = 0;   // RssFile high-water mark (mapped database pages)

@@ -104,6 +104,10 @@ class MapBuilder : public ::testing::Test {
       SCOPED_TRACE("room " + std::to_string(room));
       PhotonMapHeader header;
       std::vector<PhotonImpact> nodes;
+      if (impacts_[room].empty()) {  // a room without impacts gets no map
+        EXPECT_TRUE(ReadMap(room, &header, &nodes).IsNotFound());
+        continue;
+      }
       ASSERT_OK(ReadMap(room, &header, &nodes));
       ASSERT_EQ(header.count, impacts_[room].size());
       EXPECT_EQ(Multiset(nodes.data(), nodes.size()),
@@ -154,7 +158,8 @@ TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
   });
   MapBuildSummary summary;
   ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
-  EXPECT_EQ(summary.rooms_built, 5u);
+  EXPECT_EQ(summary.rooms_built, 4u);  // room 1 has no impacts: no map
+  EXPECT_EQ(summary.rooms_without_impacts, 1u);
   EXPECT_EQ(summary.rooms_skipped, 0u);
   EXPECT_EQ(summary.photons, 7u + 5000 + 1 + 60000 + 1 + 300 + 300 + 20000 + 2);
   EXPECT_GT(summary.bytes_written, summary.photons * sizeof(PhotonImpact));
@@ -162,8 +167,7 @@ TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
   ExpectMapsMatchImpacts();
   PhotonMapHeader header;
   std::vector<PhotonImpact> nodes;
-  ASSERT_OK(ReadMap(1, &header, &nodes));
-  EXPECT_EQ(header.count, 0u);
+  EXPECT_TRUE(ReadMap(1, &header, &nodes).IsNotFound());
 }
 
 TEST_F(MapBuilder, SecondRunSkipsRoomsThatHaveAMap) {

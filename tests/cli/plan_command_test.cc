@@ -1,0 +1,88 @@
+// `cellar plan`, the real command on a generated building: its JSON matches the building (two
+// rooms joined by a door, one light), its text names every effect, and bad input gets one line.
+#include <gtest/gtest.h>
+#include <stdlib.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace cellar {
+namespace {
+
+struct Result {
+  int exit_code;
+  std::string out, err;
+};
+
+class PlanCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/cellar-plan-test-XXXXXX";
+    dir_ = mkdtemp(tmpl);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  static std::string Read(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  }
+  Result Run(const std::string& args) {
+    const std::string out = dir_ + "/stdout", err = dir_ + "/stderr";
+    const int rc =
+        std::system((std::string(CELLAR_COMMAND) + " " + args + " >" + out + " 2>" + err).c_str());
+    return Result{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, Read(out), Read(err)};
+  }
+  std::string dir_;
+};
+
+TEST_F(PlanCommand, PrintsWhatWillBeSimulated) {
+  const std::string db = dir_ + "/b";
+  ASSERT_EQ(Run("generate --preset two-rooms " + db).exit_code, 0);
+  Result r = Run("plan --json " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["rooms"], 2);
+  EXPECT_EQ(j["lights"], 1);
+  EXPECT_EQ(j["emitting_lights"], 1);
+  EXPECT_EQ(j["effects"]["direct"]["rooms"], 2);
+  EXPECT_EQ(j["effects"]["unreached"]["rooms"], 0);
+  EXPECT_EQ(j["effects"]["indirect"]["on"], true);
+  ASSERT_EQ(j["per_room"].size(), 2u);
+  for (const auto& room : j["per_room"]) {
+    EXPECT_EQ(room["reached"], true);
+    EXPECT_EQ(room["effects"][0], "direct");
+  }
+  EXPECT_FALSE(j.contains("trace"));  // not traced yet
+
+  r = Run("plan " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* line :
+       {"direct light", "indirect light", "mirror paths", "caustic map", "read 2 rooms"}) {
+    EXPECT_NE(r.out.find(line), std::string::npos) << line << " in\n" << r.out;
+  }
+
+  ASSERT_EQ(Run("trace --photons-per-light 2000 " + db).exit_code, 0);
+  r = Run("plan --json " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["trace"]["rooms_never_loaded"], 0);
+}
+
+TEST_F(PlanCommand, BadInputGetsOneLine) {
+  Result r = Run("plan " + dir_ + "/missing");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("no such database"), std::string::npos) << r.err;
+  r = Run("plan --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cellar

@@ -1,0 +1,125 @@
+#include "tracer/plan.h"
+
+#include <chrono>
+#include <deque>
+
+#include "engine/record.h"
+#include "schema/keys.h"
+
+namespace cellar {
+namespace {
+
+bool Emits(const Light& l) { return l.power.x > 0 || l.power.y > 0 || l.power.z > 0; }
+
+// Marks every room connected through `neighbours` to a room with seed[r] set (seeds included).
+std::vector<bool> Closure(const std::vector<std::vector<uint32_t>>& neighbours,
+                          const std::vector<bool>& seed) {
+  std::vector<bool> out = seed;
+  std::deque<uint32_t> todo;
+  for (uint32_t r = 0; r < seed.size(); ++r) {
+    if (seed[r]) todo.push_back(r);
+  }
+  while (!todo.empty()) {
+    const uint32_t r = todo.front();
+    todo.pop_front();
+    for (uint32_t n : neighbours[r]) {
+      if (!out[n]) {
+        out[n] = true;
+        todo.push_back(n);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool RoomHasMirrors(const Room& room) {
+  bool any = false;
+  for (const Material& m : room.materials) any |= m.kind == MaterialKind::kMirror;
+  if (!any) return false;
+  for (uint16_t m : room.triangle_material) {
+    if (m != kPortalMaterial && room.materials[m].kind == MaterialKind::kMirror) return true;
+  }
+  return false;
+}
+
+Status ComputeScenePlan(const Transaction& txn, const BuildingTables& t, uint32_t room_count,
+                        ScenePlan* plan) {
+  const auto start = std::chrono::steady_clock::now();
+  *plan = ScenePlan();
+  plan->rooms.resize(room_count);
+  // The portal graph, made symmetric: a photon can cross a portal either way, and a one-sided
+  // portal (a damaged building) must not make the plan less conservative.
+  std::vector<std::vector<uint32_t>> neighbours(room_count);
+  std::vector<bool> emitting(room_count, false), reflecting_mirror(room_count, false);
+  Room room;
+  for (uint32_t r = 0; r < room_count; ++r) {
+    MappedBytes stored;
+    const std::string key = RoomKey(r);
+    Status s = txn.Get(t.rooms, key, &stored);
+    if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(r) + " does not exist");
+    CELLAR_RETURN_IF_ERROR(s);
+    RecordHeader h;
+    CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(stored.bytes(), kRoomFormat.expect,
+                                              Transaction::Where(t.rooms, key), &h));
+    plan->compressed_bytes += stored.size();
+    plan->decoded_bytes += h.raw_size;
+    CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t, r, &room));
+
+    RoomPlan& p = plan->rooms[r];
+    p.id = r;
+    p.name = room.name;
+    p.lights = uint32_t(room.lights.size());
+    for (const Light& l : room.lights) p.emitting_lights += Emits(l) ? 1 : 0;
+    p.portals = uint32_t(room.portals.size());
+    for (const Portal& portal : room.portals) {
+      if (portal.neighbour >= room_count || portal.neighbour == r) {
+        return Status::Corruption("room " + std::to_string(r) + " has a portal to room " +
+                                  std::to_string(portal.neighbour) + ", which is not another room");
+      }
+      neighbours[r].push_back(portal.neighbour);
+      neighbours[portal.neighbour].push_back(r);
+    }
+    for (uint16_t m : room.triangle_material) {
+      if (m == kPortalMaterial) continue;
+      const Material& mat = room.materials[m];
+      const bool reflects = MaxComponent(mat.albedo) > 0;
+      p.reflects |= reflects;
+      if (mat.kind == MaterialKind::kMirror) {
+        p.mirror_triangles++;
+        reflecting_mirror[r] = reflecting_mirror[r] || reflects;
+      }
+    }
+    emitting[r] = p.emitting_lights > 0;
+    plan->light_count += p.lights;
+    plan->emitting_light_count += p.emitting_lights;
+  }
+
+  const std::vector<bool> reached = Closure(neighbours, emitting);
+  std::vector<bool> sources(room_count, false);
+  for (uint32_t r = 0; r < room_count; ++r) sources[r] = reached[r] && reflecting_mirror[r];
+  const std::vector<bool> caustic = Closure(neighbours, sources);
+  for (uint32_t r = 0; r < room_count; ++r) {
+    RoomPlan& p = plan->rooms[r];
+    p.reached = reached[r];
+    p.specular_source = sources[r];
+    p.may_receive_caustics = caustic[r];
+    plan->reached_rooms += p.reached ? 1 : 0;
+    plan->mirror_rooms += p.mirror_triangles > 0 ? 1 : 0;
+    plan->specular_source_rooms += p.specular_source ? 1 : 0;
+    plan->caustic_rooms += p.may_receive_caustics ? 1 : 0;
+    plan->reflecting_rooms += p.reached && p.reflects ? 1 : 0;
+  }
+  plan->indirect = plan->reflecting_rooms > 0;
+  plan->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return Status::OK();
+}
+
+Status ComputeScenePlan(BuildingDb& db, ScenePlan* plan) {
+  ReadTransaction txn;
+  CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
+  return ComputeScenePlan(txn, db.tables(), db.meta().room_count, plan);
+}
+
+}  // namespace cellar
