@@ -124,7 +124,7 @@ int RunPlanCommand(const PlanCommandArgs& args) {
       Rooms(plan.reached_rooms).c_str(), Rooms(unreached).c_str());
   if (plan.indirect) {
     std::printf(
-        "  indirect light  on: %s reached reflect (albedo > 0); the renderer gathers "
+        "  indirect light  on: %s reached with surfaces that reflect (albedo > 0); gathered "
         "from the photon maps\n",
         Rooms(plan.reflecting_rooms).c_str());
   } else {
@@ -145,7 +145,7 @@ int RunPlanCommand(const PlanCommandArgs& args) {
     std::printf("  caustic map     off: no light reaches a mirror that reflects\n");
   } else {
     std::printf(
-        "  caustic map     on: %s hold a mirror that a light reaches; caustic photons "
+        "  caustic map     on: %s with a mirror that a light reaches; caustic photons "
         "(light, mirrors, then a diffuse surface) may land in %s connected to them, "
         "and get a caustic map where they do\n",
         Rooms(plan.specular_source_rooms).c_str(), Rooms(plan.caustic_rooms).c_str());

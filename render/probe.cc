@@ -67,16 +67,30 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     out[i].local = local.ToFloat();
   }
 
-  std::vector<PhotonImpact> fallback;
-  PhotonMapView view;
+  std::vector<PhotonImpact> fallback, caustic_fallback;
+  PhotonMapView view, caustic_view;
   Status s = ReadPhotonMap(txn, t, room_id, &fallback, &view);
   if (s.IsNotFound()) {
-    return Status::NotFound("room " + std::to_string(room_id) +
-                            " has no photon map: run `cellar trace " + db.path() +
-                            "` and `cellar maps " + db.path() + "` first");
+    // `cellar maps` gives no map to a room without impacts: once any map exists, that is a
+    // room no photon reached (irradiance zero), not a missing step.
+    uint64_t maps = 0;
+    CELLAR_RETURN_IF_ERROR(txn.Count(t.maps, &maps));
+    if (maps == 0) {
+      return Status::NotFound("room " + std::to_string(room_id) +
+                              " has no photon map: run `cellar trace " + db.path() +
+                              "` and `cellar maps " + db.path() + "` first");
+    }
+    view = PhotonMapView();
+  } else {
+    CELLAR_RETURN_IF_ERROR(s);
   }
-  CELLAR_RETURN_IF_ERROR(s);
   const PhotonMap map(view.nodes.data(), view.nodes.size());
+  // Caustic photons (light, mirrors, diffuse surface) are in the room's caustic map, when it has
+  // one, and in no other: their estimate is added to the indirect part.
+  s = ReadCausticMap(txn, t, room_id, &caustic_fallback, &caustic_view);
+  if (!s.ok() && !s.IsNotFound()) return s;
+  const PhotonMap caustics =
+      s.ok() ? PhotonMap(caustic_view.nodes.data(), caustic_view.nodes.size()) : PhotonMap();
 
   IrradianceEstimator estimator(options.irradiance);
   std::optional<DirectLightTracer> rays;
@@ -85,6 +99,12 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
   }
   for (ProbeResult& r : out) {
     r.photons = estimator.Estimate(map, r.local, r.point.normal);
+    if (caustics.size() > 0) {
+      const Irradiance c = estimator.Estimate(caustics, r.local, r.point.normal);
+      r.photons.indirect += c.indirect;
+      r.photons.direct += c.direct;  // zero: every caustic photon was reflected
+      r.photons.total += c.total;
+    }
     r.direct = r.photons.direct;
     r.indirect = r.photons.indirect;
     if (rays) {

@@ -60,7 +60,8 @@ struct ProbeResult {
 //   InvalidArgument for unusable options (CheckIrradianceOptions) or a point outside the room's
 //     bounds (its number, coordinates and the bounds in the message);
 //   NotFound "room N does not exist (the building has M rooms)";
-//   NotFound "room N has no photon map: run `cellar trace DB` and `cellar maps DB` first";
+//   NotFound "room N has no photon map: run `cellar trace DB` and `cellar maps DB` first" when the
+//     building has no map at all (a room without impacts has none and probes as zero);
 //   storage errors, and for kRays the rooms' loading errors (a stale grid with kGrid).
 Status ProbeRoom(BuildingDb& db, uint32_t room, const std::vector<ProbePoint>& points,
                  const ProbeOptions& options, std::vector<ProbeResult>* results);
