@@ -670,7 +670,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"raw", "lz4"}));
   tr->add_flag("--restart", topt.restart, "Discard an earlier trace and start over");
   std::string trace_accel = "embree", render_accel = "embree";
-  double trace_cache_mb = double(kDefaultTraceCacheBytes >> 20), render_cache_mb = 0;
+  double trace_cache_mb = 0, render_cache_mb = 0;
   auto add_accel_options = [](CLI::App* cmd, std::string* accel, double* cache_mb) {
     cmd->add_option("--accel", *accel,
                     "Ray casting in a room: embree (BVH built at each load) or grid (the paper's "

@@ -21,11 +21,6 @@
 
 namespace cellar {
 
-// The room cache of `cellar trace` unless --cache-mb says otherwise: the same budget for every
-// building, so peak memory does not grow with the building. About 85 bytes per triangle with the
-// BVH (all of Z-Building fits; Octagon's whole trace peaks near 310 MiB allocated with it).
-constexpr uint64_t kDefaultTraceCacheBytes = uint64_t(192) << 20;
-
 struct TraceOptions {
   uint32_t photons_per_light = 50000;
   int threads = 0;            // 0: every core
@@ -44,7 +39,9 @@ struct TraceOptions {
   bool progress = false;                 // progress line on stderr
   AccelKind accel = AccelKind::kEmbree;  // grid: the stored grids (`cellar reindex`)
   // Loaded rooms kept between visits (accel/room_cache.h); 0 reloads every visit (the paper).
-  // `cellar trace` defaults to kDefaultTraceCacheBytes.
+  // Pays on a building that fits (Z-Building: 22 loads instead of 64, 15% less CPU); costs on
+  // one that does not (Octagon at 192 MiB: 11% fewer loads, 17% more CPU from page faults on
+  // fresh memory), hence off by default.
   uint64_t cache_bytes = 0;
 };
 
