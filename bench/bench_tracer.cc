@@ -10,7 +10,7 @@
 //
 // Rooms (the long-runs issue's): the lit room of one Tower floor closest to 60,000 triangles (a
 // typical room of the paper's Tower) and the largest room of Octagon (about 452,000 triangles,
-// the method's worst case); L-Shape's largest and typical rooms as well. Each preset is
+// the method's worst case); L-Shape's largest room as well. Each preset is
 // generated once into /tmp/cellar-bench-<preset> (the Tower floor and Octagon take seconds).
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -217,7 +217,7 @@ void RegisterRoom(const std::string& preset, const std::string& pick) {
 int main(int argc, char** argv) {
   // CELLAR_BENCH_ROOMS="lshape:largest,octagon:largest,tower:typical" selects the rooms.
   const char* env = std::getenv("CELLAR_BENCH_ROOMS");
-  std::string rooms = env ? env : "tower:typical,octagon:largest,lshape:largest,lshape:typical";
+  std::string rooms = env ? env : "tower:typical,octagon:largest,lshape:largest";
   size_t start = 0;
   while (start < rooms.size()) {
     size_t end = rooms.find(',', start);
