@@ -39,6 +39,23 @@ int Fail(const Status& s) {
   return 1;
 }
 
+// CLI11's PositiveNumber and NonNegativeNumber name the whole range of a double in their message
+// (0 to 1.8e308 written out in full); these say what is wrong in a few words.
+CLI::Validator SignCheck(bool zero_allowed, const char* name) {
+  return CLI::Validator(
+      [zero_allowed](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const bool number = end != text.c_str() && *end == '\0';
+        if (number && (zero_allowed ? v >= 0 : v > 0)) return {};
+        return std::string(zero_allowed ? "must be 0 or more" : "must be more than 0") + ", not " +
+               text;
+      },
+      name);
+}
+const CLI::Validator kPositive = SignCheck(false, "POSITIVE");
+const CLI::Validator kNonNegative = SignCheck(true, "NONNEGATIVE");
+
 std::string MemoryLine(uint64_t anon, uint64_t file) {
   return "peak memory " + Bytes(anon) + " allocated (RssAnon), " + Bytes(file) +
          " mapped database pages (RssFile)";
@@ -642,20 +659,20 @@ int main(int argc, char** argv) {
   tr->add_option("DB", db_path, "Database directory")->required();
   tr->add_option("--photons-per-light", topt.photons_per_light, "Photons emitted by each light")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   tr->add_option("--threads", topt.threads, "Threads (0: every core)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   tr->add_option("--max-bounces", topt.max_bounces, "Reflections after which a path stops")
       ->capture_default_str();
   tr->add_option("--seed", topt.seed, "Seed of the photons' random numbers")->capture_default_str();
   tr->add_option("--block-photons", topt.pending_block_photons,
                  "Photons per pending block (the paper's MAX_TMP_PHOTONS)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   tr->add_option("--portal-rows", topt.portal_rows, "Rows of the write-combining portal table")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   std::string impact_layout, impact_codec;
   tr->add_option("--impact-layout", impact_layout,
                  std::string("Impact record layout: cellar24 (24 bytes, read in place), jensen20 "
@@ -681,7 +698,7 @@ int main(int argc, char** argv) {
                     "Keep loaded rooms in memory up to this many MiB, least recently used "
                     "evicted (0: load the room at every visit, as the paper)")
         ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
+        ->check(kNonNegative);
   };
   add_accel_options(tr, &trace_accel, &trace_cache_mb);
   StorageArgs storage;
@@ -732,7 +749,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 10000));
   rd->add_option("--radius", ra.options.max_radius, "Largest search radius of an estimate, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   rd->add_option("--caustic-k", ra.options.caustic_k_nearest,
                  "Photons per estimate in a room's caustic map")
       ->capture_default_str()
@@ -740,7 +757,7 @@ int main(int argc, char** argv) {
   rd->add_option("--caustic-radius", ra.options.caustic_max_radius,
                  "Largest search radius of a caustic estimate, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   rd->add_option("--exposure", ra.exposure, "Exposure multiplier (0: automatic)")
       ->capture_default_str();
   rd->add_flag("--no-direct", no_direct, "Leave out direct light (shadow rays)");
@@ -774,7 +791,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are ParseErrors that succeed: CLI11 prints them. Everything else is a
+    // usage error, reported like every other error: one line on stderr, a non-zero exit.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::fprintf(stderr, "cellar: %s (see cellar --help)\n", e.what());
+    return e.get_exit_code();
   }
   if (*g) return RunGenerate(gen);
   if (*info) return RunInfo(db_path, as_json);

@@ -166,8 +166,10 @@ TEST_F(CliTest, RoomThatDoesNotExist) {
 TEST_F(CliTest, ImpossibleParameters) {
   const std::string db = Path("b");
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
-  EXPECT_NE(Run("trace --photons-per-light 0 " + db).exit_code, 0);
-  EXPECT_NE(Run("render " + db + " --width 0 --out " + Path("x.png")).exit_code, 0);
+  ExpectOneLineError(Run("trace --photons-per-light 0 " + db), "--photons-per-light");
+  ExpectOneLineError(Run("render " + db + " --width 0 --out " + Path("x.png")), "--width");
+  ExpectOneLineError(Run("trace --no-such-option " + db), "--no-such-option");
+  ExpectOneLineError(Run("probe " + db + " --room 0 --point 1 2"), "--point");
   ExpectOneLineError(Run("render " + db + " --out " + Path("x.png")), "no photon maps");
 }
 
