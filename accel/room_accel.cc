@@ -40,29 +40,33 @@ EmbreeRoomAccel::~EmbreeRoomAccel() {
   if (scene_) rtcReleaseScene(scene_);
 }
 
-Status EmbreeRoomAccel::Build(RayDevice& device, const Room& room,
-                              std::unique_ptr<RoomAccel>* out) {
-  return BuildImpl(device, room, /*share=*/false, out);
+Status EmbreeRoomAccel::Build(RayDevice& device, const Room& room, std::unique_ptr<RoomAccel>* out,
+                              BvhBuild build) {
+  return BuildImpl(device, room, /*share=*/false, build, out);
 }
 
-Status EmbreeRoomAccel::BuildSharing(RayDevice& device, Room* room,
-                                     std::unique_ptr<RoomAccel>* out) {
+Status EmbreeRoomAccel::BuildSharing(RayDevice& device, Room* room, std::unique_ptr<RoomAccel>* out,
+                                     BvhBuild build) {
   static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(Triangle) == 3 * sizeof(uint32_t));
   // Embree reads a float3 vertex with a 16-byte load: the array must extend 4 bytes past the
   // last vertex. Capacity (not size) is enough: the bytes are allocated, and never used as data.
   if (room->vertices.capacity() == room->vertices.size()) {
     room->vertices.reserve(room->vertices.size() + 1);
   }
-  return BuildImpl(device, *room, /*share=*/true, out);
+  return BuildImpl(device, *room, /*share=*/true, build, out);
 }
 
-Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool share,
+Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool share, BvhBuild build,
                                   std::unique_ptr<RoomAccel>* out) {
+  // The scene's quality picks the top-level builder and the geometry's the mesh's own BVH; both
+  // are set so that kFastBuild never runs the SAH builder.
+  const RTCBuildQuality quality =
+      build == BvhBuild::kFastBuild ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM;
   std::unique_ptr<EmbreeRoomAccel> a(new EmbreeRoomAccel());
   const int64_t before = device.EmbreeBytes();
   a->scene_ = rtcNewScene(device.handle());
   rtcSetSceneFlags(a->scene_, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(a->scene_, RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneBuildQuality(a->scene_, quality);
   if (!room.triangles.empty()) {
     RTCGeometry geom = rtcNewGeometry(device.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
     if (share) {
@@ -91,6 +95,7 @@ Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool shar
         for (int k = 0; k < 3; ++k) idx[3 * i + k] = room.triangles[i].v[k];
       }
     }
+    rtcSetGeometryBuildQuality(geom, quality);
     rtcCommitGeometry(geom);
     rtcAttachGeometry(a->scene_, geom);
     rtcReleaseGeometry(geom);

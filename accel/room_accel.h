@@ -56,16 +56,28 @@ class RayDevice {
   std::atomic<int64_t> bytes_{0};
 };
 
+// How Embree builds a room's BVH: a trade between the time of the build and the time of every ray
+// cast through it (bench_tracer's BM_BuildBvh and BM_RawEmbree measure both on the long-runs
+// rooms). The traversal is robust in both, and each gives the same hits for the same room every
+// time; the two may differ from each other in the last bits of a hit distance.
+enum class BvhBuild : uint8_t {
+  kFastTraversal = 0,  // RTC_BUILD_QUALITY_MEDIUM: Embree's SAH builder; for rays by the million
+  kFastBuild = 1,      // RTC_BUILD_QUALITY_LOW: Embree's Morton builder, several times faster to
+                       // build, rays about 1.5 times slower; for a room visited by few photons
+};
+
 class EmbreeRoomAccel final : public RoomAccel {
  public:
   // Builds the BVH of every triangle of `room` (portal triangles included: a ray that reaches a
   // portal reports it like any other triangle).
-  static Status Build(RayDevice& device, const Room& room, std::unique_ptr<RoomAccel>* out);
+  static Status Build(RayDevice& device, const Room& room, std::unique_ptr<RoomAccel>* out,
+                      BvhBuild build = BvhBuild::kFastTraversal);
   // The same BVH, but Embree reads the room's vertex and index arrays in place instead of copying
   // them (less memory and no copy per load). Reserves one more vertex of capacity if needed:
   // Embree reads the last vertex with a 16-byte load. REQUIRES: *room outlives *out and its
   // vertices and triangles are not modified while *out lives.
-  static Status BuildSharing(RayDevice& device, Room* room, std::unique_ptr<RoomAccel>* out);
+  static Status BuildSharing(RayDevice& device, Room* room, std::unique_ptr<RoomAccel>* out,
+                             BvhBuild build = BvhBuild::kFastTraversal);
   ~EmbreeRoomAccel() override;
 
   std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
@@ -75,7 +87,7 @@ class EmbreeRoomAccel final : public RoomAccel {
 
  private:
   EmbreeRoomAccel() = default;
-  static Status BuildImpl(RayDevice& device, const Room& room, bool share,
+  static Status BuildImpl(RayDevice& device, const Room& room, bool share, BvhBuild build,
                           std::unique_ptr<RoomAccel>* out);
   RTCScene scene_ = nullptr;
   size_t bytes_ = 0;

@@ -40,8 +40,8 @@ Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
 
 Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction& txn,
                             const BuildingTables& tables, Room* room,
-                            std::unique_ptr<RoomAccel>* out) {
-  if (kind == AccelKind::kEmbree) return EmbreeRoomAccel::BuildSharing(device, room, out);
+                            std::unique_ptr<RoomAccel>* out, BvhBuild build) {
+  if (kind == AccelKind::kEmbree) return EmbreeRoomAccel::BuildSharing(device, room, out, build);
   return LoadRoomAccel(kind, device, txn, tables, *room, out);
 }
 

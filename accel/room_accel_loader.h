@@ -39,10 +39,12 @@ Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
 
 // The same, for a room that outlives the structure (a room cache entry, a tracer's visit): the
 // Embree BVH reads the room's vertex and index arrays in place (EmbreeRoomAccel::BuildSharing).
-// REQUIRES: *room outlives *out and its geometry is not modified while *out lives.
+// `build` chooses Embree's builder (a grid is read, never built). REQUIRES: *room outlives *out
+// and its geometry is not modified while *out lives.
 Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction& txn,
                             const BuildingTables& tables, Room* room,
-                            std::unique_ptr<RoomAccel>* out);
+                            std::unique_ptr<RoomAccel>* out,
+                            BvhBuild build = BvhBuild::kFastTraversal);
 
 struct GridBuildSummary {
   uint32_t rooms = 0;

@@ -25,6 +25,7 @@ struct LoadedRoomGeometry {
   // Declared after `room`, so destroyed first: an Embree BVH built by BuildSharing reads the
   // room's arrays in place.
   std::unique_ptr<RoomAccel> accel;
+  BvhBuild build = BvhBuild::kFastTraversal;  // how an Embree `accel` was built
   // Memory held: the room's arrays and strings, and the acceleration structure.
   uint64_t Bytes() const;
 };

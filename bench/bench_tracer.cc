@@ -6,7 +6,10 @@
 // normal), portal photons queued, and the impact blocks written to an LMDB write transaction that
 // is committed; BM_TraceRoomMirrorTest/<room> the same with the per-hit mirror test forced on (what
 // RoomContext::has_mirrors saves in a room without mirrors). All count photon impacts (diffuse
-// hits) in items_per_second, on one thread.
+// hits) in items_per_second, on one thread. BM_RawEmbreeFastBuild/<room>: BM_RawEmbree through
+// the BVH of Embree's fast builder (BvhBuild::kFastBuild). BM_BuildBvh/<room>/<build>: one
+// build of the room's BVH by each builder (items_per_second: triangles per second). Together they
+// give the tracer's choice of builder per visit (tracer/trace.cc, ChooseBvhBuild).
 //
 // Rooms (the long-runs issue's): the lit room of one Tower floor closest to 60,000 triangles (a
 // typical room of the paper's Tower) and the largest room of Octagon (about 452,000 triangles,
@@ -37,7 +40,8 @@ constexpr uint32_t kPhotonsPerIteration = 8192;
 
 struct BenchRoom {
   Room room;
-  std::unique_ptr<RoomAccel> accel;
+  std::unique_ptr<RoomAccel> accel;             // BvhBuild::kFastTraversal
+  std::unique_ptr<RoomAccel> accel_fast_build;  // BvhBuild::kFastBuild
   std::string error;
 };
 
@@ -94,7 +98,9 @@ BenchRoom* LoadRoom(const std::string& preset, const std::string& pick) {
     }
   }
   if (!ReadRoom(rt, db->tables(), best, &out->room).ok() ||
-      !EmbreeRoomAccel::Build(Device(), out->room, &out->accel).ok()) {
+      !EmbreeRoomAccel::Build(Device(), out->room, &out->accel).ok() ||
+      !EmbreeRoomAccel::Build(Device(), out->room, &out->accel_fast_build, BvhBuild::kFastBuild)
+           .ok()) {
     out->error = "cannot load room " + std::to_string(best) + " of " + dir;
   }
   return out;
@@ -138,19 +144,40 @@ uint64_t RawPaths(const Room& room, const RoomAccel& accel, uint64_t first_path)
   return hits;
 }
 
-void BM_RawEmbree(benchmark::State& state, const std::string& preset, const std::string& pick) {
+void BM_RawEmbree(benchmark::State& state, const std::string& preset, const std::string& pick,
+                  BvhBuild build) {
   BenchRoom* br = LoadRoom(preset, pick);
   if (!br->error.empty()) {
     state.SkipWithError(br->error.c_str());
     return;
   }
+  const RoomAccel& accel = build == BvhBuild::kFastBuild ? *br->accel_fast_build : *br->accel;
   uint64_t impacts = 0, path = 0;
   for (auto _ : state) {
-    impacts += RawPaths(br->room, *br->accel, path);
+    impacts += RawPaths(br->room, accel, path);
     path += kPhotonsPerIteration;
   }
   state.SetItemsProcessed(int64_t(impacts));
   state.counters["triangles"] = double(br->room.SurfaceTriangleCount());
+}
+
+void BM_BuildBvh(benchmark::State& state, const std::string& preset, const std::string& pick,
+                 BvhBuild build) {
+  BenchRoom* br = LoadRoom(preset, pick);
+  if (!br->error.empty()) {
+    state.SkipWithError(br->error.c_str());
+    return;
+  }
+  for (auto _ : state) {
+    std::unique_ptr<RoomAccel> accel;
+    if (!EmbreeRoomAccel::Build(Device(), br->room, &accel, build).ok()) {
+      state.SkipWithError("the BVH build failed");
+      break;
+    }
+    benchmark::DoNotOptimize(accel.get());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(br->room.triangles.size()));
+  state.counters["triangles"] = double(br->room.triangles.size());
 }
 
 // `mirror_test`: true looks at every hit's material kind as if the room had mirrors (the tracer
@@ -202,13 +229,23 @@ void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std:
 
 void RegisterRoom(const std::string& preset, const std::string& pick) {
   const std::string name = preset + "-" + pick;
-  benchmark::RegisterBenchmark(("BM_RawEmbree/" + name).c_str(), BM_RawEmbree, preset, pick)
+  benchmark::RegisterBenchmark(("BM_RawEmbree/" + name).c_str(), BM_RawEmbree, preset, pick,
+                               BvhBuild::kFastTraversal)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(("BM_TraceRoom/" + name).c_str(), BM_TraceRoom, preset, pick, false)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(("BM_TraceRoomMirrorTest/" + name).c_str(), BM_TraceRoom, preset,
                                pick, true)
       ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(("BM_RawEmbreeFastBuild/" + name).c_str(), BM_RawEmbree, preset,
+                               pick, BvhBuild::kFastBuild)
+      ->Unit(benchmark::kMillisecond);
+  for (BvhBuild build : {BvhBuild::kFastTraversal, BvhBuild::kFastBuild}) {
+    const char* which = build == BvhBuild::kFastBuild ? "/fast-build" : "/fast-traversal";
+    benchmark::RegisterBenchmark(("BM_BuildBvh/" + name + which).c_str(), BM_BuildBvh, preset, pick,
+                                 build)
+        ->Unit(benchmark::kMillisecond);
+  }
 }
 
 }  // namespace

@@ -26,7 +26,7 @@ using Clock = std::chrono::steady_clock;
 
 // Photons per parallel work item. Fixed (not derived from the thread count) so that the merged
 // output is the same for any number of threads.
-constexpr uint32_t kChunkPhotons = 2048;
+constexpr uint32_t kChunkPhotons = 512;
 // Impacts per impact record: 1.5 MB, well inside LMDB's overflow pages (8-byte aligned).
 constexpr size_t kImpactBlockPhotons = 65536;
 
@@ -46,6 +46,21 @@ constexpr double kPhotonSeconds = 0.4e-6;
 constexpr uint64_t kSmallVisitPhotons = 4096;
 constexpr uint32_t kGroupVisits = 64;
 constexpr uint64_t kGroupPhotons = 65536;
+
+// The choice of Embree builder per visit (ChooseBvhBuild), from bench_tracer on the Tower's
+// typical room (57,236 triangles) and Octagon's largest (451,598), 2-core machine: the fast
+// builder saves 75 to 82 ns of build per triangle and costs 68 to 123 ns more per impact traced
+// on two threads (BM_BuildBvh, BM_RawEmbree against BM_RawEmbreeFastBuild). It pays below about
+// 0.6 (Octagon) to 1.2 (Tower) impacts per triangle; a path stores about 3 impacts (2.9 to 3.3
+// on the presets).
+constexpr double kFastBuildImpactsPerTriangle = 0.8;
+constexpr double kImpactsPerPhoton = 3.0;
+
+BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
+  return kImpactsPerPhoton * double(photons) < kFastBuildImpactsPerTriangle * double(triangles)
+             ? BvhBuild::kFastBuild
+             : BvhBuild::kFastTraversal;
+}
 
 // See TrimHeapIfGrown.
 constexpr uint64_t kTrimGrowthBytes = uint64_t(64) << 20;
@@ -80,6 +95,10 @@ class Tracer {
   // Visits rooms while the scheduler keeps picking small ones, all in one transaction.
   Status VisitSmallRooms(uint32_t first_room);
   uint64_t Work(uint32_t room) const { return pending_[room] + unemitted_[room]; }
+  // The photons a visit of `room` would trace now.
+  uint64_t VisitPhotons(uint32_t room) const {
+    return std::min(Work(room), std::max<uint64_t>(options_.max_photons_per_visit, 1));
+  }
   // Reads the room the scheduler will pick next and builds its BVH on another thread.
   void StartPrefetch(uint32_t current);
   // Returns the allocator's free memory to the system when the process has grown.
@@ -282,14 +301,25 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
   Clock::time_point phase = Clock::now();
+  // The builder depends only on the durable state (this visit's photons), never on what the
+  // cache or the prefetch happen to hold, so a resumed run builds the same BVHs.
+  auto build_for = [&](const Room& room) {
+    return ChooseBvhBuild(VisitPhotons(id), room.triangles.size());
+  };
   std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
-  const bool from_disk = loaded == nullptr;
+  // A cached room whose BVH came from the other builder keeps its geometry; only the BVH is
+  // built again.
+  std::shared_ptr<const LoadedRoomGeometry> rebuild;
+  if (loaded && options_.accel == AccelKind::kEmbree && loaded->build != build_for(loaded->room)) {
+    rebuild = std::move(loaded);
+  }
+  const bool from_disk = loaded == nullptr && rebuild == nullptr;
   if (prefetch_.valid()) {
     // Built while the previous visit committed: only the time still spent waiting counts.
     Status built = prefetch_.get();
     summary_->accel_seconds += since(phase);
     phase = Clock::now();
-    if (prefetched_id_ == id && loaded == nullptr) {
+    if (prefetched_id_ == id && from_disk && prefetched_->build == build_for(prefetched_->room)) {
       CELLAR_RETURN_IF_ERROR(built);
       loaded = std::move(prefetched_);
       cache_.Put(id, loaded);
@@ -303,11 +333,17 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   const Transaction& rt = group ? static_cast<const Transaction&>(*group) : own;
   if (loaded == nullptr) {
     auto fresh = std::make_shared<LoadedRoomGeometry>();
-    CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+    if (rebuild) {
+      fresh->room = rebuild->room;
+      rebuild.reset();
+    } else {
+      CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+    }
     summary_->load_seconds += since(phase);
     phase = Clock::now();
-    CELLAR_RETURN_IF_ERROR(
-        LoadRoomAccelSharing(options_.accel, *device_, rt, t_, &fresh->room, &fresh->accel));
+    fresh->build = build_for(fresh->room);
+    CELLAR_RETURN_IF_ERROR(LoadRoomAccelSharing(options_.accel, *device_, rt, t_, &fresh->room,
+                                                &fresh->accel, fresh->build));
     summary_->accel_seconds += since(phase);
     phase = Clock::now();
     loaded = std::move(fresh);
@@ -560,9 +596,10 @@ void Tracer::StartPrefetch(uint32_t current) {
   summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
   prefetched_ = fresh;
   prefetched_id_ = uint32_t(next);
+  fresh->build = ChooseBvhBuild(VisitPhotons(uint32_t(next)), fresh->room.triangles.size());
   RayDevice* device = device_.get();
   prefetch_ = std::async(std::launch::async, [device, fresh] {
-    return EmbreeRoomAccel::BuildSharing(*device, &fresh->room, &fresh->accel);
+    return EmbreeRoomAccel::BuildSharing(*device, &fresh->room, &fresh->accel, fresh->build);
   });
 }
 
