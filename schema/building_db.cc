@@ -141,6 +141,29 @@ Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, 
   return s;
 }
 
+Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                      StoredRoom* out) {
+  const std::string key = RoomKey(room);
+  MappedBytes raw;
+  Status s = txn.Get(t.rooms, key, &raw);
+  if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(room) + " does not exist");
+  CELLAR_RETURN_IF_ERROR(s);
+  out->id = room;
+  out->where = Transaction::Where(t.rooms, key);
+  out->framed.assign(raw.bytes().data(), raw.bytes().data() + raw.bytes().size());
+  return Status::OK();
+}
+
+Status DecodeStoredRoom(const StoredRoom& stored, Room* out) {
+  std::vector<uint8_t> scratch;
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(DecodeRecord(ByteView(stored.framed.data(), stored.framed.size()),
+                                      kRoomFormat.expect, stored.where, &scratch, &payload));
+  Status s = DecodeRoom(payload, out);
+  if (!s.ok()) return s.WithContext(stored.where);
+  return s;
+}
+
 Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
                  uint64_t* raw_bytes, uint64_t* stored_bytes) {
   std::string payload;

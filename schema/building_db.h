@@ -66,6 +66,19 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 
 // NotFound: "room N does not exist".
 Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out);
+
+// A room's record as stored (framed, LZ4-compressed), copied out of the map. Decoding it needs no
+// transaction, so the expensive half of ReadRoom (checksum, LZ4, validation) can run on another
+// thread after the transaction has closed. ReadStoredRoom then DecodeStoredRoom is ReadRoom.
+struct StoredRoom {
+  uint32_t id = 0;
+  std::string where;  // names the record in errors
+  std::vector<uint8_t> framed;
+};
+// NotFound: "room N does not exist".
+Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                      StoredRoom* out);
+Status DecodeStoredRoom(const StoredRoom& stored, Room* out);
 // *raw_bytes and *stored_bytes (when not null) receive the payload size before and after LZ4.
 Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
                  uint64_t* raw_bytes = nullptr, uint64_t* stored_bytes = nullptr);

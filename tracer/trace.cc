@@ -99,8 +99,10 @@ class Tracer {
   uint64_t VisitPhotons(uint32_t room) const {
     return std::min(Work(room), std::max<uint64_t>(options_.max_photons_per_visit, 1));
   }
-  // Reads the room the scheduler will pick next and builds its BVH on another thread.
-  void StartPrefetch(uint32_t current);
+  // Copies the record of the room the scheduler will pick next, then decodes it and builds its
+  // BVH on another thread.
+  // `group`: the transaction of the group the current visit belongs to, or null.
+  void StartPrefetch(uint32_t current, const Transaction* group);
   // Returns the allocator's free memory to the system when the process has grown.
   void TrimHeapIfGrown();
   uint64_t anon_after_trim_ = 0;
@@ -489,7 +491,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   unemitted_[id] -= emitted_now;
   pending_[id] -= consumed_photons;
   for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
-  if (group == nullptr) StartPrefetch(id);
+  StartPrefetch(id, group);
 
   // Write the visit. The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts
   // concatenated in chunk order, staged one block at a time.
@@ -577,28 +579,32 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   return Status::OK();
 }
 
-void Tracer::StartPrefetch(uint32_t current) {
+void Tracer::StartPrefetch(uint32_t current, const Transaction* group) {
   // Only Embree's BVH is worth it (a grid loads 10 to 20 times faster), and only for a room the
-  // next visit would otherwise load. Reading happens here, in a read transaction closed before
-  // the commit (the map cannot grow while a transaction is open); the build runs on another
-  // thread, with no transaction.
+  // next visit would otherwise load. The room's stored record is copied here, through the
+  // group's transaction or a read transaction closed before the commit (the map cannot grow
+  // while a transaction is open); decoding it and building its BVH run on another thread, with
+  // no transaction.
   if (options_.accel != AccelKind::kEmbree) return;
   const int next = PickRoom();
   if (next < 0 || uint32_t(next) == current || cache_.Contains(uint32_t(next))) return;
   const Clock::time_point start = Clock::now();
-  auto fresh = std::make_shared<LoadedRoomGeometry>();
+  auto stored = std::make_shared<StoredRoom>();
   {
-    ReadTransaction rt;
-    Status s = db_.env().BeginRead(&rt);
-    if (s.ok()) s = ReadRoom(rt, t_, uint32_t(next), &fresh->room);
+    ReadTransaction own;
+    Status s = group ? Status::OK() : db_.env().BeginRead(&own);
+    if (s.ok()) s = ReadStoredRoom(group ? *group : own, t_, uint32_t(next), stored.get());
     if (!s.ok()) return;  // the next visit reads it again and reports the error
   }
   summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  auto fresh = std::make_shared<LoadedRoomGeometry>();
   prefetched_ = fresh;
   prefetched_id_ = uint32_t(next);
-  fresh->build = ChooseBvhBuild(VisitPhotons(uint32_t(next)), fresh->room.triangles.size());
+  const uint64_t photons = VisitPhotons(uint32_t(next));
   RayDevice* device = device_.get();
-  prefetch_ = std::async(std::launch::async, [device, fresh] {
+  prefetch_ = std::async(std::launch::async, [device, fresh, stored, photons] {
+    CELLAR_RETURN_IF_ERROR(DecodeStoredRoom(*stored, &fresh->room));
+    fresh->build = ChooseBvhBuild(photons, fresh->room.triangles.size());
     return EmbreeRoomAccel::BuildSharing(*device, &fresh->room, &fresh->accel, fresh->build);
   });
 }
