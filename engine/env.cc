@@ -164,7 +164,7 @@ void Transaction::End(bool /*commit_failed_already*/) {
   CheckNoCursors("transaction ended");
   mdb_txn_abort(txn_);
   txn_ = nullptr;
-  env_->open_txns_--;
+  env_->TransactionEnded();
 }
 
 std::string Transaction::Where(const Table& table, ByteView key) {
@@ -292,7 +292,7 @@ Status WriteTransaction::Commit() {
   CheckNoCursors("transaction committed");
   int rc = mdb_txn_commit(txn_);  // frees the transaction, success or not
   txn_ = nullptr;
-  env_->open_txns_--;
+  env_->TransactionEnded();
   if (rc != 0) {
     if (rc == MDB_MAP_FULL) map_full_ = true;
     return FromLmdb("mdb_txn_commit", rc, env_->path());
@@ -507,12 +507,62 @@ Status Environment::GetTable(std::string_view name, Table* table) const {
   return Status::NotFound("no table named " + std::string(name));
 }
 
+namespace {
+
+// Transactions open in this thread, per environment (a thread rarely uses more than one).
+struct ThreadTransactions {
+  const Environment* env;
+  int open;
+};
+thread_local std::vector<ThreadTransactions> thread_transactions;
+
+void CountThreadTransaction(const Environment* env, int delta) {
+  for (ThreadTransactions& t : thread_transactions) {
+    if (t.env == env) {
+      t.open += delta;
+      return;
+    }
+  }
+  thread_transactions.push_back({env, delta});
+}
+
+}  // namespace
+
+int Environment::ThreadOpenTransactions() const {
+  for (const ThreadTransactions& t : thread_transactions) {
+    if (t.env == this) return t.open;
+  }
+  return 0;
+}
+
+void Environment::TransactionEnded() {
+  CountThreadTransaction(this, -1);
+  {
+    std::lock_guard<std::mutex> l(txn_mu_);
+    open_txns_--;
+  }
+  txn_cv_.notify_all();
+}
+
 Status Environment::Begin(unsigned flags, MDB_txn** txn) {
   if (unusable_) {
     return Status::IOError(path_ +
                            ": the memory map could not be restored after a failed "
                            "growth; reopen the database");
   }
+  {
+    // Counted before LMDB begins it, so that a Grow of another thread waits for it.
+    std::unique_lock<std::mutex> l(txn_mu_);
+    txn_cv_.wait(l, [&] { return !growing_; });
+    open_txns_++;
+  }
+  CountThreadTransaction(this, +1);
+  Status s = BeginCounted(flags, txn);
+  if (!s.ok()) TransactionEnded();
+  return s;
+}
+
+Status Environment::BeginCounted(unsigned flags, MDB_txn** txn) {
   for (int attempt = 0; attempt < 2; ++attempt) {
     int rc = mdb_txn_begin(env_, nullptr, flags, txn);
     if (rc == MDB_MAP_RESIZED) {
@@ -529,7 +579,6 @@ Status Environment::Begin(unsigned flags, MDB_txn** txn) {
       continue;
     }
     if (rc != 0) return FromLmdb("mdb_txn_begin", rc, path_);
-    open_txns_++;
     return Status::OK();
   }
   return Status::IOError(path_ + ": mdb_txn_begin: the map kept being resized");
@@ -551,11 +600,26 @@ Status Environment::BeginWrite(WriteTransaction* txn) {
 }
 
 Status Environment::Grow() {
-  if (open_txns_ != 0) {
-    return Status::InvalidArgument(path_ + ": cannot grow the map while " +
-                                   std::to_string(open_txns_.load()) +
+  if (const int mine = ThreadOpenTransactions(); mine != 0) {
+    return Status::InvalidArgument(path_ + ": cannot grow the map while " + std::to_string(mine) +
                                    " transaction(s) of this process are open");
   }
+  // Other threads' transactions end by themselves: wait for them, and let no new one begin
+  // until the map is grown.
+  std::unique_lock<std::mutex> l(txn_mu_);
+  growing_ = true;
+  txn_cv_.wait(l, [&] { return open_txns_ == 0; });
+  struct Done {
+    Environment* env;
+    ~Done() {
+      env->growing_ = false;
+      env->txn_cv_.notify_all();
+    }
+  } done{this};
+  return GrowLocked();
+}
+
+Status Environment::GrowLocked() {
   if (map_bytes_ >= options_.max_map_bytes) {
     return Status::NoSpace(path_ + ": the database needs more than its size limit of " +
                            std::to_string(options_.max_map_bytes >> 20) + " MiB (it holds " +

@@ -9,14 +9,18 @@
 // transaction that still has open cursors is a programming error and stops the process.
 //
 // Thread safety: an Environment may be shared by threads. A transaction and its cursors belong to
-// one thread at a time. At most one write transaction exists at a time (LMDB's rule); read
-// transactions may run beside it, in this process or in others.
+// the thread that began it. At most one write transaction exists at a time (LMDB's rule); read
+// transactions may run beside it, in this process or in others. When Update must grow the map
+// while other threads of this process hold transactions, it waits for them to end (and holds
+// back new ones meanwhile), since LMDB can only remap with no transaction open.
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -265,7 +269,8 @@ class Environment {
   // Runs body in a write transaction and commits it. When the map fills up (during body or at
   // commit), the transaction is aborted, the map grown and body run again from the start.
   // REQUIRES: body derives its writes only from its inputs and the transaction (it may run more
-  // than once), and this process holds no other transaction on this environment.
+  // than once), and the calling thread holds no other transaction on this environment (growing
+  // the map then fails with InvalidArgument). Transactions of other threads are waited for.
   Status Update(const std::function<Status(WriteTransaction&)>& body);
 
   // Flushes every commit to disk now (whatever the SyncMode).
@@ -294,6 +299,8 @@ class Environment {
   friend class WriteTransaction;
   Environment() = default;
   Status Grow();
+  Status GrowLocked();  // REQUIRES: txn_mu_ held, no transaction open in this process
+  Status BeginCounted(unsigned flags, MDB_txn** txn);
   // WRITEMAP: reserves the disk blocks of a map of map_bytes, so no page fault can hit a hole.
   Status ReserveMap(uint64_t map_bytes);
   // Cuts the data file back to the pages in use (only a WRITEMAP file has more), under LMDB's
@@ -303,6 +310,10 @@ class Environment {
   // afterwards.
   Status ShrinkToPagesInUse();
   Status Begin(unsigned flags, MDB_txn** txn);
+  // Counts a transaction that ended (committed, aborted or closed) and wakes a waiting Grow.
+  void TransactionEnded();
+  // Transactions of this environment open in the calling thread.
+  int ThreadOpenTransactions() const;
 
   MDB_env* env_ = nullptr;
   std::string path_;
@@ -312,6 +323,10 @@ class Environment {
   uint64_t map_bytes_ = 0;
   int growths_ = 0;
   std::atomic<int> open_txns_{0};
+  // Grow waits on txn_cv_ for open_txns_ to reach zero; while growing_, Begin waits.
+  std::mutex txn_mu_;
+  std::condition_variable txn_cv_;
+  bool growing_ = false;
   int job_lock_fd_ = -1;
   bool unusable_ = false;         // a failed growth left no map (see Grow)
   double last_sync_seconds_ = 0;  // steady clock, for kPeriodic

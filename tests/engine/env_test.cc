@@ -5,6 +5,8 @@
 #include <lmdb.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -15,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/bytes.h"
@@ -337,6 +340,38 @@ TEST(Engine, UpdateRefusesToGrowWhileThisProcessHoldsATransaction) {
   EXPECT_EQ(env->growths(), 0);
   r.Close();
   EXPECT_EQ(GetOne(*env, beta, KeyFor(0)), std::nullopt);
+}
+
+// Another thread's read transaction is waited for: the map grows once it has ended, and the
+// reader saw its snapshot whole meanwhile.
+TEST(Engine, UpdateGrowsOnceAnotherThreadsTransactionEnds) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  Table alpha, beta;
+  EnvOptions o = TestOptions();
+  o.initial_map_bytes = 64 << 10;
+  ASSERT_OK(OpenTestEnv(dir.path(), o, &env, &alpha, &beta));
+  std::atomic<bool> reading{false}, reader_done{false};
+  std::thread reader([&] {
+    ReadTransaction r;
+    if (!env->BeginRead(&r).ok()) return;
+    reading = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    MappedBytes v;
+    EXPECT_TRUE(r.Get(beta, KeyFor(0), &v).IsNotFound());  // the snapshot before the writes
+    reader_done = true;
+    r.Close();
+  });
+  while (!reading) std::this_thread::yield();
+  ASSERT_OK(env->Update([&](WriteTransaction& txn) {
+    for (int i = 0; i < 64; ++i)
+      CELLAR_RETURN_IF_ERROR(txn.Put(beta, KeyFor(i), ValueFor(i, 8192)));
+    return Status::OK();
+  }));
+  EXPECT_TRUE(reader_done);  // the growth waited for the reader
+  reader.join();
+  EXPECT_GT(env->growths(), 0);
+  EXPECT_EQ(GetOne(*env, beta, KeyFor(63)), ValueFor(63, 8192));
 }
 
 TEST(Engine, EndingATransactionWithAnOpenCursorStopsTheProcess) {
