@@ -74,6 +74,36 @@ struct WorkChunk {
   size_t pending_count;
 };
 
+// Everything a visit writes, owned, so that its transaction can run on the writer thread while
+// the next visit traces. `results` is the buffer of chunk results the visit filled; it stays
+// untouched until the write is done.
+struct VisitWrite {
+  uint32_t room = 0;
+  std::vector<uint64_t> consumed_seqs;  // pending blocks of `room` to delete
+  const std::vector<ChunkResult>* results = nullptr;
+  size_t chunk_count = 0;
+  uint64_t impacts = 0;
+  std::vector<PendingPhotonBlock> blocks;  // for the neighbours
+  RoomStats delta;
+  bool write_progress = false;  // the room has lights
+  EmissionProgress progress;
+  // Lights that reached a neighbour unreflected, by neighbour: (neighbour, light as seen from it).
+  std::vector<std::pair<uint32_t, VisibleLight>> visibility;
+
+  // Whether a visit of `other` reads anything this write changes (its pending blocks, emission
+  // progress or light visibility).
+  bool Touches(uint32_t other) const {
+    if (other == room) return true;
+    for (const PendingPhotonBlock& b : blocks) {
+      if (b.room == other) return true;
+    }
+    for (const auto& v : visibility) {
+      if (v.first == other) return true;
+    }
+    return false;
+  }
+};
+
 class Tracer {
  public:
   Tracer(BuildingDb& db, const TraceOptions& options, TraceSummary* summary)
@@ -103,6 +133,14 @@ class Tracer {
   // BVH on another thread.
   // `group`: the transaction of the group the current visit belongs to, or null.
   void StartPrefetch(uint32_t current, const Transaction* group);
+  // The visit's transaction body: deletes the consumed pending blocks, writes the impact blocks,
+  // the neighbours' pending blocks, the room's statistics, emission progress and the neighbours'
+  // light visibility.
+  Status WriteVisit(WriteTransaction& txn, const VisitWrite& w);
+  // Commits `w` on the writer thread, after the write before it has ended.
+  Status StartWrite(VisitWrite&& w);
+  // Waits for the write in flight, if any; its error, if it failed.
+  Status FinishWrite();
   // Returns the allocator's free memory to the system when the process has grown.
   void TrimHeapIfGrown();
   uint64_t anon_after_trim_ = 0;
@@ -123,8 +161,10 @@ class Tracer {
   std::vector<uint32_t> room_bytes_;  // decoded size of each room record (the cost of a load)
   uint64_t total_paths_ = 0;          // photons_per_light * lights
   uint64_t done_paths_at_start_ = 0;
-  std::vector<ChunkResult> results_;          // reused across visits
-  std::vector<PhotonImpact> staged_impacts_;  // one impact block being written
+  // Chunk results, two buffers: a visit fills one while the other may still be being written.
+  std::vector<ChunkResult> result_buffers_[2];
+  int fill_buffer_ = 0;
+  std::vector<PhotonImpact> staged_impacts_;  // one impact block being written (writer only)
   std::unique_ptr<tbb::task_arena> arena_;
   // The next visit's room, read and being built while the current visit commits.
   std::shared_ptr<LoadedRoomGeometry> prefetched_;
@@ -135,6 +175,10 @@ class Tracer {
   Clock::time_point start_;
   Clock::time_point last_progress_;
   bool tty_ = false;
+  // The visit being committed on the writer thread, and its transaction's outcome. Declared last:
+  // destroyed first, so that a write in flight ends before what it reads.
+  VisitWrite in_flight_;
+  std::future<Status> write_;
 };
 
 Status Tracer::PrepareRun() {
@@ -331,7 +375,16 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   // A visit alone reads in its own read transaction; a visit of a group reads through the
   // group's write transaction, which holds what the group's earlier visits wrote.
   ReadTransaction own;
-  if (group == nullptr) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&own));
+  if (group == nullptr) {
+    // What this visit reads must include the write in flight when that write changed it.
+    if (write_.valid() && in_flight_.Touches(id)) {
+      const Clock::time_point wait = Clock::now();
+      CELLAR_RETURN_IF_ERROR(FinishWrite());
+      summary_->commit_seconds += since(wait);
+      phase = Clock::now();
+    }
+    CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&own));
+  }
   const Transaction& rt = group ? static_cast<const Transaction&>(*group) : own;
   if (loaded == nullptr) {
     auto fresh = std::make_shared<LoadedRoomGeometry>();
@@ -412,11 +465,12 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   ctx.max_bounces = config_.max_bounces;
   ctx.has_mirrors = RoomHasMirrors(loaded_room);
   // Exactly this visit's chunks: a large visit's results are not kept for the next ones.
-  results_.resize(chunks.size());
+  std::vector<ChunkResult>& results = result_buffers_[fill_buffer_];
+  results.resize(chunks.size());
   const uint32_t ppl = config_.photons_per_light;
   arena_->execute([&] {
     tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
-      ChunkResult& out = results_[i];
+      ChunkResult& out = results[i];
       out.Clear();
       const WorkChunk& w = chunks[i];
       if (w.emission) {
@@ -430,7 +484,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   summary_->propagate_seconds += since(phase);
   phase = Clock::now();
   // The pending views die here (or, in a group, at this visit's first write); everything needed
-  // was copied into results_.
+  // was copied into the results.
   if (group == nullptr) own.Close();
 
   // Merge in chunk order.
@@ -439,7 +493,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   uint64_t visit_impacts = 0;
   std::vector<std::pair<uint32_t, uint32_t>> new_visibility;  // (neighbour, light id)
   for (size_t i = 0; i < chunks.size(); ++i) {
-    const ChunkResult& r = results_[i];
+    const ChunkResult& r = results[i];
     const ChunkCounters& c = r.counters;
     delta.emitted_paths += c.emitted;
     delta.photons_in += c.entered;
@@ -486,88 +540,32 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     return false;
   };
 
+  VisitWrite w;
+  w.room = id;
+  w.consumed_seqs = std::move(consumed_seqs);
+  w.results = &results;
+  w.chunk_count = chunks.size();
+  w.impacts = visit_impacts;
+  w.blocks = std::move(blocks);
+  w.delta = delta;
+  w.write_progress = !loaded_room.lights.empty();
+  w.progress = std::move(progress);
+  for (const auto& [neighbour, light_id] : new_visibility) {
+    VisibleLight v;
+    if (find_light(light_id, &v)) w.visibility.emplace_back(neighbour, v);
+  }
+
   // The scheduler's view after this visit. Updated before the commit so that the next room can
   // be read and its BVH built while this visit commits; if the commit fails the run stops.
   unemitted_[id] -= emitted_now;
   pending_[id] -= consumed_photons;
-  for (const PendingPhotonBlock& b : blocks) pending_[b.room] += b.photons.size();
+  for (const PendingPhotonBlock& b : w.blocks) pending_[b.room] += b.photons.size();
   StartPrefetch(id, group);
 
-  // Write the visit. The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts
-  // concatenated in chunk order, staged one block at a time.
-  auto write = [&](WriteTransaction& txn) -> Status {
-    for (uint64_t seq : consumed_seqs) {
-      CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, RoomSeqKey(id, seq)));
-    }
-    uint64_t seq;
-    CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.impacts, id, &seq));
-    const ImpactBlockCoding impact_coding{config_.impact_layout, config_.impact_codec};
-    staged_impacts_.clear();
-    staged_impacts_.reserve(std::min<uint64_t>(kImpactBlockPhotons, visit_impacts));
-    for (size_t i = 0; i < chunks.size(); ++i) {
-      const std::vector<PhotonImpact>& impacts = results_[i].impacts;
-      for (size_t first = 0; first < impacts.size();) {
-        const size_t n =
-            std::min(impacts.size() - first, kImpactBlockPhotons - staged_impacts_.size());
-        staged_impacts_.insert(staged_impacts_.end(), impacts.begin() + ptrdiff_t(first),
-                               impacts.begin() + ptrdiff_t(first + n));
-        first += n;
-        if (staged_impacts_.size() == kImpactBlockPhotons) {
-          CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
-                                                  staged_impacts_.size(), impact_coding));
-          staged_impacts_.clear();
-        }
-      }
-    }
-    if (!staged_impacts_.empty()) {
-      CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
-                                              staged_impacts_.size(), impact_coding));
-    }
-    // Pending blocks for the neighbours: each room's sequence numbers continue from its last.
-    std::vector<std::pair<uint32_t, uint64_t>> next_seqs;  // (room, next seq), few per visit
-    for (const PendingPhotonBlock& b : blocks) {
-      auto it = std::find_if(next_seqs.begin(), next_seqs.end(),
-                             [&](const auto& e) { return e.first == b.room; });
-      if (it == next_seqs.end()) {
-        uint64_t first;
-        CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.pending, b.room, &first));
-        it = next_seqs.emplace(next_seqs.end(), b.room, first);
-      }
-      CELLAR_RETURN_IF_ERROR(
-          WritePendingBlock(txn, t_, b.room, it->second++, b.photons.data(), b.photons.size()));
-    }
-    RoomStats stats;
-    CELLAR_RETURN_IF_ERROR(ReadRoomStats(txn, t_, id, &stats));
-    stats.Add(delta);
-    CELLAR_RETURN_IF_ERROR(WriteRoomStats(txn, t_, id, stats));
-    if (!loaded_room.lights.empty())
-      CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, progress));
-    for (size_t i = 0; i < new_visibility.size();) {
-      const uint32_t room = new_visibility[i].first;
-      std::vector<VisibleLight> list;
-      CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, room, &list));
-      const size_t before = list.size();
-      for (; i < new_visibility.size() && new_visibility[i].first == room; ++i) {
-        const uint32_t light_id = new_visibility[i].second;
-        bool known = std::any_of(list.begin(), list.end(),
-                                 [&](const VisibleLight& v) { return v.light.id == light_id; });
-        VisibleLight v;
-        if (!known && find_light(light_id, &v)) list.push_back(v);
-      }
-      if (list.size() != before) {
-        std::sort(list.begin(), list.end(), [](const VisibleLight& a, const VisibleLight& b) {
-          return a.light.id < b.light.id;
-        });
-        CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, t_, room, list));
-      }
-    }
-    return Status::OK();
-  };
   if (group != nullptr) {
-    CELLAR_RETURN_IF_ERROR(write(*group));
+    CELLAR_RETURN_IF_ERROR(WriteVisit(*group, w));
   } else {
-    CELLAR_RETURN_IF_ERROR(db_.env().Update(write));
-    summary_->commits++;
+    CELLAR_RETURN_IF_ERROR(StartWrite(std::move(w)));
   }
 
   summary_->commit_seconds += since(phase);
@@ -576,6 +574,98 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   summary_->emitted_paths += delta.emitted_paths;
   summary_->impacts += delta.impacts;
   summary_->portal_crossings += delta.photons_out;
+  return Status::OK();
+}
+
+Status Tracer::WriteVisit(WriteTransaction& txn, const VisitWrite& w) {
+  const uint32_t id = w.room;
+  for (uint64_t seq : w.consumed_seqs) {
+    CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, RoomSeqKey(id, seq)));
+  }
+  // The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts concatenated in
+  // chunk order, staged one block at a time.
+  uint64_t seq;
+  CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.impacts, id, &seq));
+  const ImpactBlockCoding impact_coding{config_.impact_layout, config_.impact_codec};
+  staged_impacts_.clear();
+  staged_impacts_.reserve(std::min<uint64_t>(kImpactBlockPhotons, w.impacts));
+  for (size_t i = 0; i < w.chunk_count; ++i) {
+    const std::vector<PhotonImpact>& impacts = (*w.results)[i].impacts;
+    for (size_t first = 0; first < impacts.size();) {
+      const size_t n =
+          std::min(impacts.size() - first, kImpactBlockPhotons - staged_impacts_.size());
+      staged_impacts_.insert(staged_impacts_.end(), impacts.begin() + ptrdiff_t(first),
+                             impacts.begin() + ptrdiff_t(first + n));
+      first += n;
+      if (staged_impacts_.size() == kImpactBlockPhotons) {
+        CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
+                                                staged_impacts_.size(), impact_coding));
+        staged_impacts_.clear();
+      }
+    }
+  }
+  if (!staged_impacts_.empty()) {
+    CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
+                                            staged_impacts_.size(), impact_coding));
+  }
+  // Pending blocks for the neighbours: each room's sequence numbers continue from its last.
+  std::vector<std::pair<uint32_t, uint64_t>> next_seqs;  // (room, next seq), few per visit
+  for (const PendingPhotonBlock& b : w.blocks) {
+    auto it = std::find_if(next_seqs.begin(), next_seqs.end(),
+                           [&](const auto& e) { return e.first == b.room; });
+    if (it == next_seqs.end()) {
+      uint64_t first;
+      CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.pending, b.room, &first));
+      it = next_seqs.emplace(next_seqs.end(), b.room, first);
+    }
+    CELLAR_RETURN_IF_ERROR(
+        WritePendingBlock(txn, t_, b.room, it->second++, b.photons.data(), b.photons.size()));
+  }
+  RoomStats stats;
+  CELLAR_RETURN_IF_ERROR(ReadRoomStats(txn, t_, id, &stats));
+  stats.Add(w.delta);
+  CELLAR_RETURN_IF_ERROR(WriteRoomStats(txn, t_, id, stats));
+  if (w.write_progress) CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, w.progress));
+  // The lights of this room or of rooms seen through it, as records for the neighbours.
+  for (size_t i = 0; i < w.visibility.size();) {
+    const uint32_t room = w.visibility[i].first;
+    std::vector<VisibleLight> list;
+    CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, room, &list));
+    const size_t before = list.size();
+    for (; i < w.visibility.size() && w.visibility[i].first == room; ++i) {
+      const VisibleLight& v = w.visibility[i].second;
+      if (std::none_of(list.begin(), list.end(),
+                       [&](const VisibleLight& k) { return k.light.id == v.light.id; })) {
+        list.push_back(v);
+      }
+    }
+    if (list.size() != before) {
+      std::sort(list.begin(), list.end(), [](const VisibleLight& a, const VisibleLight& b) {
+        return a.light.id < b.light.id;
+      });
+      CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, t_, room, list));
+    }
+  }
+  return Status::OK();
+}
+
+Status Tracer::FinishWrite() {
+  if (!write_.valid()) return Status::OK();
+  Status s = write_.get();
+  if (s.ok()) summary_->commits++;
+  in_flight_ = VisitWrite();
+  return s;
+}
+
+Status Tracer::StartWrite(VisitWrite&& w) {
+  // One write in flight at a time, in visit order: the database goes through the same
+  // sequence of commits as with no writer thread, so a crash leaves it at a visit boundary.
+  CELLAR_RETURN_IF_ERROR(FinishWrite());
+  in_flight_ = std::move(w);
+  fill_buffer_ = 1 - fill_buffer_;  // the next visit fills the other buffer
+  write_ = std::async(std::launch::async, [this] {
+    return db_.env().Update([&](WriteTransaction& txn) { return WriteVisit(txn, in_flight_); });
+  });
   return Status::OK();
 }
 
@@ -610,6 +700,12 @@ void Tracer::StartPrefetch(uint32_t current, const Transaction* group) {
 }
 
 Status Tracer::VisitSmallRooms(uint32_t first_room) {
+  // The group's transaction is this thread's: the write in flight ends first.
+  {
+    const Clock::time_point wait = Clock::now();
+    CELLAR_RETURN_IF_ERROR(FinishWrite());
+    summary_->commit_seconds += std::chrono::duration<double>(Clock::now() - wait).count();
+  }
   // Retried from the start when the map must grow: the scheduler's view and the summary are
   // put back as they were (the cache may keep rooms loaded meanwhile; it holds no results).
   const std::vector<uint64_t> pending = pending_, unemitted = unemitted_;
@@ -694,6 +790,11 @@ Status Tracer::Run() {
     peak_.Sample();
     TrimHeapIfGrown();
     ReportProgress(false);
+  }
+  {
+    const Clock::time_point wait = Clock::now();
+    CELLAR_RETURN_IF_ERROR(FinishWrite());
+    summary_->commit_seconds += std::chrono::duration<double>(Clock::now() - wait).count();
   }
   ReportProgress(true);
   summary_->seconds = std::chrono::duration<double>(Clock::now() - start_).count();
