@@ -7,6 +7,8 @@ function(cellar_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main
                         cellar_warnings cellar_opt)
+  # Test helpers are included root-relative too: #include "tests/engine/test_util.h".
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE CELLAR_BINARY_DIR="${PROJECT_BINARY_DIR}"
                              CELLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -3,33 +3,18 @@
 // byte for byte as it was.
 #include <gtest/gtest.h>
 #include <stdlib.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
 #include "schema/building_db.h"
+#include "tests/cli/cli_test_util.h"
 
 namespace cellar {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 class CliTest : public ::testing::Test {
  protected:
@@ -39,27 +24,15 @@ class CliTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  Result Run(const std::string& args) {
-    const std::string out = dir_ + "/stdout", err = dir_ + "/stderr";
-    const std::string cmd = std::string(CELLAR_COMMAND) + " " + args + " >" + out + " 2>" + err;
-    int rc = std::system(cmd.c_str());
-    return Result{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFile(out), ReadFile(err)};
-  }
+  CommandResult Run(const std::string& args) { return RunCellar(dir_, args); }
   std::string Path(const std::string& name) const { return dir_ + "/" + name; }
-
-  // A failure: non-zero exit, one line on stderr that contains `needle`.
-  void ExpectOneLineError(const Result& r, const std::string& needle) {
-    EXPECT_NE(r.exit_code, 0);
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
-  }
 
   std::string dir_;
 };
 
 TEST_F(CliTest, WholePipelineOnTwoRooms) {
   const std::string db = Path("b");
-  Result r = Run("generate --preset two-rooms " + db);
+  CommandResult r = Run("generate --preset two-rooms " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
   r = Run("info --json " + db);
@@ -106,7 +79,7 @@ TEST_F(CliTest, WholePipelineOnTwoRooms) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = Run("render " + db + " --width 64 --height 48 --spp 1 --out " + Path("i.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string png = ReadFile(Path("i.png"));
+  const std::string png = ReadFileBytes(Path("i.png"));
   ASSERT_GT(png.size(), 8u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
 
@@ -122,7 +95,7 @@ TEST_F(CliTest, WholePipelineOnTwoRooms) {
 }
 
 TEST_F(CliTest, HelpExplainsEveryCommand) {
-  Result r = Run("--help");
+  CommandResult r = Run("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* cmd : {"generate", "info", "export", "trace", "maps", "render", "stats"}) {
     EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
@@ -153,14 +126,14 @@ TEST_F(CliTest, UnknownPreset) {
 TEST_F(CliTest, RoomThatDoesNotExist) {
   const std::string db = Path("b");
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
-  const std::string before = ReadFile(db + "/data.mdb");
+  const std::string before = ReadFileBytes(db + "/data.mdb");
   ExpectOneLineError(Run("stats --room 7 " + db), "room 7 does not exist");
   ExpectOneLineError(Run("export " + db + " --room 7 --obj " + Path("x.obj")),
                      "room 7 does not exist");
   ExpectOneLineError(
       Run("render " + db + " --no-indirect --camera 7 1 1 1 2 2 2 --out " + Path("x.png")),
       "room 7 does not exist");
-  EXPECT_EQ(ReadFile(db + "/data.mdb"), before);
+  EXPECT_EQ(ReadFileBytes(db + "/data.mdb"), before);
 }
 
 TEST_F(CliTest, ImpossibleParameters) {
@@ -187,10 +160,10 @@ TEST_F(CliTest, NewerFormatVersion) {
             .Update([&](WriteTransaction& txn) { return WriteBuildingMeta(txn, b->tables(), m); })
             .ok());
   }
-  const std::string before = ReadFile(db + "/data.mdb");
+  const std::string before = ReadFileBytes(db + "/data.mdb");
   ExpectOneLineError(Run("info " + db), "newer than this build reads");
   ExpectOneLineError(Run("trace " + db), "newer than this build reads");
-  EXPECT_EQ(ReadFile(db + "/data.mdb"), before);
+  EXPECT_EQ(ReadFileBytes(db + "/data.mdb"), before);
 }
 
 // A corrupted room record: the trace stops with the table and key named, and commits nothing.
@@ -210,7 +183,7 @@ TEST_F(CliTest, CorruptedRecord) {
                     })
                     .ok());
   }
-  Result r = Run("trace --photons-per-light 1000 " + db);
+  CommandResult r = Run("trace --photons-per-light 1000 " + db);
   ExpectOneLineError(r, "rooms key 00000001");
   EXPECT_NE(r.err.find("checksum"), std::string::npos);
   // Nothing of the failed trace was committed beyond its configuration: no impacts, no stats.

@@ -2,22 +2,15 @@
 // rooms joined by a door, one light), its text names every effect, and bad input gets one line.
 #include <gtest/gtest.h>
 #include <stdlib.h>
-#include <sys/wait.h>
 
-#include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
+
+#include "tests/cli/cli_test_util.h"
 
 namespace cellar {
 namespace {
-
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
 
 class PlanCommand : public ::testing::Test {
  protected:
@@ -27,25 +20,14 @@ class PlanCommand : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  static std::string Read(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-  }
-  Result Run(const std::string& args) {
-    const std::string out = dir_ + "/stdout", err = dir_ + "/stderr";
-    const int rc =
-        std::system((std::string(CELLAR_COMMAND) + " " + args + " >" + out + " 2>" + err).c_str());
-    return Result{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, Read(out), Read(err)};
-  }
+  CommandResult Run(const std::string& args) { return RunCellar(dir_, args); }
   std::string dir_;
 };
 
 TEST_F(PlanCommand, PrintsWhatWillBeSimulated) {
   const std::string db = dir_ + "/b";
   ASSERT_EQ(Run("generate --preset two-rooms " + db).exit_code, 0);
-  Result r = Run("plan --json " + db);
+  CommandResult r = Run("plan --json " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["rooms"], 2);
@@ -75,10 +57,8 @@ TEST_F(PlanCommand, PrintsWhatWillBeSimulated) {
 }
 
 TEST_F(PlanCommand, BadInputGetsOneLine) {
-  Result r = Run("plan " + dir_ + "/missing");
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("no such database"), std::string::npos) << r.err;
+  CommandResult r = Run("plan " + dir_ + "/missing");
+  ExpectOneLineError(r, "no such database");
   r = Run("plan --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("--json"), std::string::npos);

@@ -4,34 +4,22 @@
 // the database untouched (the probe only reads).
 #include <gtest/gtest.h>
 #include <stdlib.h>
-#include <sys/wait.h>
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
+#include "tests/cli/cli_test_util.h"
+
+namespace cellar {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr double kPi = 3.14159265358979323846;
-
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 class ProbeCliTest : public ::testing::Test {
  protected:
@@ -46,7 +34,7 @@ class ProbeCliTest : public ::testing::Test {
     ASSERT_EQ(Run("generate --preset box " + Db()).exit_code, 0);
     ASSERT_EQ(Run("generate --preset box " + Untraced()).exit_code, 0);
     // 200,000 photons: about 400,000 impacts on 80 m^2 of walls.
-    Result r = Run("trace --photons-per-light 200000 " + Db());
+    CommandResult r = Run("trace --photons-per-light 200000 " + Db());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     r = Run("maps " + Db());
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -56,28 +44,20 @@ class ProbeCliTest : public ::testing::Test {
     delete dir_;
   }
 
-  static Result Run(const std::string& args) {
-    const std::string out = *dir_ + "/stdout", err = *dir_ + "/stderr";
-    const std::string cmd = std::string(CELLAR_COMMAND) + " " + args + " >" + out + " 2>" + err;
-    int rc = std::system(cmd.c_str());
-    return Result{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFile(out), ReadFile(err)};
-  }
+  static CommandResult Run(const std::string& args) { return RunCellar(*dir_, args); }
   static std::string Db() { return *dir_ + "/box"; }
   static std::string Untraced() { return *dir_ + "/untraced"; }
   static std::string Path(const std::string& name) { return *dir_ + "/" + name; }
 
   static json ProbeJson(const std::string& args) {
-    Result r = Run("probe " + Db() + " --room 0 --json " + args);
+    CommandResult r = Run("probe " + Db() + " --room 0 --json " + args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return json::parse(r.out, nullptr, false);
   }
 
-  // A failure: non-zero exit, one line on stderr that contains `needle`.
+  // Runs `cellar args`, which must fail with one line on stderr that contains `needle`.
   void ExpectOneLineError(const std::string& args, const std::string& needle) {
-    Result r = Run(args);
-    EXPECT_NE(r.exit_code, 0) << args;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
-    EXPECT_NE(r.err.find(needle), std::string::npos) << args << "\n" << r.err;
+    cellar::ExpectOneLineError(Run(args), needle, args + "\n");
   }
 
   static std::string* dir_;
@@ -88,7 +68,7 @@ std::string* ProbeCliTest::dir_ = nullptr;
 bool ProbeCliTest::traced_ = false;
 
 TEST_F(ProbeCliTest, HelpDocumentsThePointsAndThePlane) {
-  Result r = Run("probe --help");
+  CommandResult r = Run("probe --help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* s : {"--point", "--points", "--plane", "OX OY OZ UX UY UZ VX VY VZ NU NV", "--k",
                         "--max-radius", "--filter", "--direct", "--accel", "--json", "683"}) {
@@ -133,7 +113,7 @@ TEST_F(ProbeCliTest, FloorUnderTheLight) {
   EXPECT_LT(q["radius"].get<double>(), 0.5);
 
   // The table says the same.
-  Result r = Run("probe " + Db() + " --room 0 --point 2 2 0 0 0 1 --k 1000");
+  CommandResult r = Run("probe " + Db() + " --room 0 --point 2 2 0 0 0 1 --k 1000");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("lux"), std::string::npos);
   EXPECT_NE(r.out.find("2.000 2.000 0.000"), std::string::npos) << r.out;
@@ -177,7 +157,8 @@ TEST_F(ProbeCliTest, PlaneFileAndPointsAgree) {
 
 // The integrating sphere's options reach the generator, and only the sphere takes them.
 TEST_F(ProbeCliTest, SpherePresetOptions) {
-  Result r = Run("generate --preset sphere --albedo 0.25 --light-offset 0.5 " + Path("sphere"));
+  CommandResult r =
+      Run("generate --preset sphere --albedo 0.25 --light-offset 0.5 " + Path("sphere"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = Run("info --json " + Path("sphere"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -197,7 +178,7 @@ TEST_F(ProbeCliTest, SpherePresetOptions) {
 
 TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   TraceBox();
-  const std::string before = ReadFile(Db() + "/data.mdb");
+  const std::string before = ReadFileBytes(Db() + "/data.mdb");
   const std::string p = "probe " + Db() + " ";
   ExpectOneLineError(p + "--room 7 --point 2 2 0 0 0 1", "room 7 does not exist");
   ExpectOneLineError(p + "--room -1 --point 2 2 0 0 0 1", "--room must be a whole number");
@@ -238,7 +219,8 @@ TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   ExpectOneLineError("probe " + Untraced() + " --room 0 --point 2 2 0 0 0 1", "run `cellar trace");
   ExpectOneLineError("probe " + Path("nowhere") + " --room 0 --point 2 2 0 0 0 1",
                      "no such database directory");
-  EXPECT_EQ(ReadFile(Db() + "/data.mdb"), before) << "the probe only reads";
+  EXPECT_EQ(ReadFileBytes(Db() + "/data.mdb"), before) << "the probe only reads";
 }
 
 }  // namespace
+}  // namespace cellar

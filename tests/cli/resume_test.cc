@@ -2,39 +2,22 @@
 // many points, then resumed, must give exactly the results of an uninterrupted run (same digest,
 // same ledger); a run that hits its size limit stops with one line, the database intact, and
 // resumes once there is room.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <stdlib.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <chrono>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
-#include <thread>
+#include <utility>
 #include <vector>
 
+#include "tests/cli/cli_test_util.h"
+
+namespace cellar {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Output {
-  int exit_code = -1;
-  bool killed = false;
-  std::string out, err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 class ResumeTest : public ::testing::Test {
  protected:
@@ -46,55 +29,25 @@ class ResumeTest : public ::testing::Test {
 
   // Runs `cellar args...`; when kill_after_ms >= 0, sends SIGKILL after that delay if it is still
   // running.
-  Output Run(const std::vector<std::string>& args, int kill_after_ms = -1) {
-    const std::string out = dir_ + "/stdout", err = dir_ + "/stderr";
-    pid_t pid = fork();
-    if (pid == 0) {
-      int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(o, 1);
-      dup2(e, 2);
-      std::vector<char*> argv;
-      argv.push_back(const_cast<char*>(CELLAR_COMMAND));
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(CELLAR_COMMAND, argv.data());
-      _exit(127);
-    }
-    Output r;
-    int status = 0;
-    if (kill_after_ms >= 0) {
-      auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kill_after_ms);
-      while (std::chrono::steady_clock::now() < deadline) {
-        if (waitpid(pid, &status, WNOHANG) == pid) goto done;
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      }
-      kill(pid, SIGKILL);
-    }
-    waitpid(pid, &status, 0);
-  done:
-    r.killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = Slurp(out);
-    r.err = Slurp(err);
-    return r;
+  CommandResult Run(const std::vector<std::string>& args, int kill_after_ms = -1) {
+    return RunCellarArgv(dir_, args, kill_after_ms);
   }
 
   std::string Digest(const std::string& db) {
-    Output r = Run({"digest", db});
+    CommandResult r = Run({"digest", db});
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return r.out.substr(0, 32);
   }
 
   nlohmann::json Totals(const std::string& db) {
-    Output r = Run({"stats", "--json", db});
+    CommandResult r = Run({"stats", "--json", db});
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return nlohmann::json::parse(r.out)["totals"];
   }
 
   // The ledger holds exactly, nothing is in flight, and every room's portal flows agree.
   void ExpectExactLedger(const std::string& db) {
-    Output r = Run({"stats", "--json", db});
+    CommandResult r = Run({"stats", "--json", db});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
     const auto& t = j["totals"];
@@ -125,7 +78,7 @@ TEST_F(ResumeTest, KilledTraceAndMapsResumeToTheSameResult) {
     args.push_back(db);
     return args;
   };
-  Output r = Run(with_db(trace, clean));
+  CommandResult r = Run(with_db(trace, clean));
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
   // Kill the trace at increasing delays until a run completes by itself.
@@ -166,10 +119,9 @@ TEST_F(ResumeTest, SizeLimitStopsCleanlyAndTheRunResumes) {
 
   // 20,000 photons per light store about 1.7 million impacts (~40 MB): a 16 MiB limit stops
   // the run part-way.
-  Output r = Run({"trace", "--photons-per-light", "20000", "--max-db-gb", "0.015625", small});
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(small), std::string::npos) << r.err;
+  CommandResult r =
+      Run({"trace", "--photons-per-light", "20000", "--max-db-gb", "0.015625", small});
+  ExpectOneLineError(r, small);
   EXPECT_NE(r.err.find("size limit of 16 MiB"), std::string::npos) << r.err;
   auto partial = Totals(small);
   EXPECT_GT(partial["emitted_paths"].get<uint64_t>(), 0u);
@@ -202,3 +154,4 @@ TEST_F(ResumeTest, RestartGivesTheSameResultAgain) {
 }
 
 }  // namespace
+}  // namespace cellar

@@ -2,38 +2,21 @@
 // building, data.mdb is at most 1.3 times its live data as `cellar info --json` counts it, with
 // and without --writemap, and WRITEMAP changes nothing in the results.
 #include <gtest/gtest.h>
-#include <stdlib.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
+#include "tests/cli/cli_test_util.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar {
 namespace {
 
-struct Output {
-  int exit_code;
-  std::string out, err;
-};
-
-Output RunCellar(const TempDir& dir, const std::string& args) {
-  const std::string out = dir.Sub("stdout"), err = dir.Sub("stderr");
-  const std::string cmd = std::string(CELLAR_COMMAND) + " " + args + " >" + out + " 2>" + err;
-  int rc = std::system(cmd.c_str());
-  return Output{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFileBytes(out), ReadFileBytes(err)};
-}
-
 // Checks `cellar info --json` on db: the space classes add up to the file, the file is the size
 // on disk, and file/live <= 1.3. Returns the storage object.
 nlohmann::json CheckBounded(const TempDir& dir, const std::string& db, const char* after) {
-  Output r = RunCellar(dir, "info --json " + db);
+  CommandResult r = RunCellar(dir.path(), "info --json " + db);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   if (r.exit_code != 0) return {};
   nlohmann::json s = nlohmann::json::parse(r.out)["storage"];
@@ -51,31 +34,32 @@ nlohmann::json CheckBounded(const TempDir& dir, const std::string& db, const cha
 TEST(StorageBound, FullTraceAndMapsOfLShapeStayWithinOnePointThreeTimesLiveData) {
   TempDir dir;
   const std::string db = dir.Sub("lshape"), wm = dir.Sub("lshape-writemap");
-  Output r = RunCellar(dir, "generate --preset lshape " + db);
+  CommandResult r = RunCellar(dir.path(), "generate --preset lshape " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::filesystem::copy(db, wm, std::filesystem::copy_options::recursive);
 
-  r = RunCellar(dir, "trace --photons-per-light 5000 --sync none " + db);
+  r = RunCellar(dir.path(), "trace --photons-per-light 5000 --sync none " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   nlohmann::json traced = CheckBounded(dir, db, "after trace");
-  Output stats = RunCellar(dir, "stats --json " + db);
+  CommandResult stats = RunCellar(dir.path(), "stats --json " + db);
   ASSERT_EQ(stats.exit_code, 0) << stats.err;
   const uint64_t impacts = nlohmann::json::parse(stats.out)["totals"]["impacts"];
   EXPECT_GE(traced["tables"]["impacts"]["bytes"].get<uint64_t>(), impacts * 20);
   EXPECT_EQ(traced["tables"]["pending"]["entries"].get<uint64_t>(), 0u);
 
-  r = RunCellar(dir, "maps --sync none " + db);
+  r = RunCellar(dir.path(), "maps --sync none " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   CheckBounded(dir, db, "after maps");
 
   // WRITEMAP: the file is as long as the map while the trace runs, and cut back at its end.
-  r = RunCellar(dir, "trace --photons-per-light 5000 --sync none --writemap " + wm);
+  r = RunCellar(dir.path(), "trace --photons-per-light 5000 --sync none --writemap " + wm);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   CheckBounded(dir, wm, "after trace --writemap");
-  r = RunCellar(dir, "maps --sync none --writemap " + wm);
+  r = RunCellar(dir.path(), "maps --sync none --writemap " + wm);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   CheckBounded(dir, wm, "after maps --writemap");
-  Output d1 = RunCellar(dir, "digest " + db), d2 = RunCellar(dir, "digest " + wm);
+  CommandResult d1 = RunCellar(dir.path(), "digest " + db),
+                d2 = RunCellar(dir.path(), "digest " + wm);
   ASSERT_EQ(d1.exit_code, 0) << d1.err;
   EXPECT_EQ(d1.out, d2.out);
 }
