@@ -2,8 +2,8 @@
 // by a portal render like the same geometry as one room), the rays table's life cycle, thread
 // independence, and PNG output.
 //
-// The buildings here are built by hand (RoomBuilder), so every number the tests compare against
-// can be derived from the geometry below.
+// The buildings here are built by hand (tests/tracer/test_building.h), so every number the tests
+// compare against can be derived from the geometry below.
 #include "render/renderer.h"
 
 #include <gtest/gtest.h>
@@ -24,6 +24,7 @@
 #include "render/photon_map.h"
 #include "render/png_image.h"
 #include "tests/engine/test_util.h"
+#include "tests/tracer/test_building.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -33,116 +34,24 @@ constexpr double kPi = 3.14159265358979323846;
 
 // --- Hand-built buildings ------------------------------------------------------------------------
 
-// Builds one room's geometry in its local frame. Quads are given counter-clockwise seen from the
-// side their normal should face (the renderer does not care; it orients normals itself).
-class RoomBuilder {
- public:
-  RoomBuilder(uint32_t id, Vec3d origin) {
-    room_.id = id;
-    room_.name = "room" + std::to_string(id);
-    room_.origin = origin;
-  }
-
-  uint16_t AddMaterial(Vec3f albedo, Vec3f emission = {0, 0, 0},
-                       MaterialKind kind = MaterialKind::kDiffuse) {
-    Material m;
-    m.kind = kind;
-    m.albedo = albedo;
-    m.emission = emission;
-    m.name = "m" + std::to_string(room_.materials.size());
-    room_.materials.push_back(m);
-    return uint16_t(room_.materials.size() - 1);
-  }
-
-  void Quad(Vec3f a, Vec3f b, Vec3f c, Vec3f d, uint16_t material) {
-    const uint32_t base = uint32_t(room_.vertices.size());
-    for (Vec3f v : {a, b, c, d}) room_.vertices.push_back(v);
-    room_.triangles.push_back(Triangle{{base, base + 1, base + 2}});
-    room_.triangles.push_back(Triangle{{base, base + 2, base + 3}});
-    room_.triangle_material.push_back(material);
-    room_.triangle_material.push_back(material);
-  }
-
-  // An axis-aligned rectangle on the plane `axis` = at, spanning [lo, hi] in the other two axes
-  // (in x, y, z order).
-  void AxisQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint16_t mat) {
-    auto point = [&](float u, float v) {
-      Vec3f p;
-      p[axis] = at;
-      p[(axis + 1) % 3] = u;
-      p[(axis + 2) % 3] = v;
-      return p;
-    };
-    // Keep the other axes in x, y, z order: for axis 1 that is (z, x) -> reorder.
-    if (axis == 1) {
-      Quad(point(lo1, lo0), point(hi1, lo0), point(hi1, hi0), point(lo1, hi0), mat);
-    } else {
-      Quad(point(lo0, lo1), point(hi0, lo1), point(hi0, hi1), point(lo0, hi1), mat);
-    }
-  }
-
-  // Portal triangles must be contiguous: call after every other triangle.
-  void PortalQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1,
-                  uint32_t neighbour) {
-    Portal p;
-    p.neighbour = neighbour;
-    p.first_triangle = uint32_t(room_.triangles.size());
-    p.triangle_count = 2;
-    AxisQuad(axis, at, lo0, hi0, lo1, hi1, kPortalMaterial);
-    room_.portals.push_back(p);
-  }
-
-  // A point light at a room-local position.
-  void PointLight(uint32_t id, Vec3f position, Vec3f power) {
-    Light l;
-    l.id = id;
-    l.kind = LightKind::kPoint;
-    l.position = position;
-    l.power = power;
-    room_.lights.push_back(l);
-  }
-
-  // A rect light facing down (-z) at height z over [x0, x0 + sx] x [y0, y0 + sy], with its
-  // visible panel.
-  void CeilingRectLight(uint32_t id, float x0, float y0, float z, float sx, float sy, Vec3f power) {
-    Light l;
-    l.id = id;
-    l.kind = LightKind::kRect;
-    l.position = {x0, y0, z};
-    l.edge_u = {0, sy, 0};  // Cross(+y, +x) = -z: emits downwards
-    l.edge_v = {sx, 0, 0};
-    l.power = power;
-    room_.lights.push_back(l);
-    const Vec3f radiance = power / float(kPi * sx * sy);
-    const uint16_t panel = AddMaterial({0, 0, 0}, radiance);
-    AxisQuad(2, z, x0, x0 + sx, y0, y0 + sy, panel);
-  }
-
-  Room& room() { return room_; }
-
- private:
-  Room room_;
-};
+using test_building::kDoorY0;
+using test_building::kDoorY1;
+using test_building::kDoorZ1;
+using test_building::RoomBuilder;
+using test_building::WallWithDoor;
 
 // Walls of the axis-aligned box [lo, hi] (room-local), all with `mat`, except the faces listed in
-// `skip_x_hi` / `skip_x_lo`, which the caller builds (a wall with a door).
+// `skip_x_hi` / `skip_x_lo`, which the caller builds (a wall with a door). The faces come in this
+// order: floor, ceiling, y = lo.y, y = hi.y, x = lo.x, x = hi.x (RoomBuilder::Box's order
+// differs, and these tests were written on this one).
 void BoxWalls(RoomBuilder* b, Vec3f lo, Vec3f hi, uint16_t mat, bool skip_x_lo = false,
               bool skip_x_hi = false) {
   b->AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, mat);  // floor
   b->AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, mat);  // ceiling
-  b->AxisQuad(1, lo.y, lo.x, hi.x, lo.z, hi.z, mat);
-  b->AxisQuad(1, hi.y, lo.x, hi.x, lo.z, hi.z, mat);
+  b->AxisQuad(1, lo.y, lo.z, hi.z, lo.x, hi.x, mat);
+  b->AxisQuad(1, hi.y, lo.z, hi.z, lo.x, hi.x, mat);
   if (!skip_x_lo) b->AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, mat);
   if (!skip_x_hi) b->AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, mat);
-}
-
-// The dividing wall at x = `at` (room-local) with a door y in [1.5, 2.5], z in [0, 2.1]; the door
-// itself is left open (the caller adds a portal or nothing).
-constexpr float kDoorY0 = 1.5f, kDoorY1 = 2.5f, kDoorZ1 = 2.1f;
-void WallWithDoor(RoomBuilder* b, float at, uint16_t mat) {
-  b->AxisQuad(0, at, 0, kDoorY0, 0, 3, mat);
-  b->AxisQuad(0, at, kDoorY1, 4, 0, 3, mat);
-  b->AxisQuad(0, at, kDoorY0, kDoorY1, kDoorZ1, 3, mat);
 }
 
 Status WriteBuilding(BuildingDb& db, std::vector<Room>& rooms,
@@ -211,14 +120,14 @@ std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged) {
   BoxWalls(&a, {0, 0, 0}, {4, 4, 3}, grey_a, false, true);
   WallWithDoor(&a, 4, grey_a);
   a.PointLight(0, kPointLightWorld, point_power);
-  a.PortalQuad(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
+  a.Portal(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
 
   RoomBuilder b(1, {4, 0, 0});
   const uint16_t grey_b = b.AddMaterial({0.6f, 0.5f, 0.4f});
   BoxWalls(&b, {0, 0, 0}, {4, 4, 3}, grey_b, true, false);
   WallWithDoor(&b, 0, grey_b);
   b.CeilingRectLight(1, kRectX0 - 4, kRectY0, kRectZ, 1, 1, rect_power);
-  b.PortalQuad(0, 0, kDoorY0, kDoorY1, 0, kDoorZ1, 0);
+  b.Portal(0, 0, kDoorY0, kDoorY1, 0, kDoorZ1, 0);
 
   std::vector<Room> rooms = {a.room(), b.room()};
   std::vector<std::vector<VisibleLight>> vis(2);
@@ -588,11 +497,11 @@ TEST(Renderer, MirrorReflectsAndCountsTowardsDepth) {
   auto db = CreateDb(dir.Sub("mirror"));
   RoomBuilder b(0, {0, 0, 0});
   const uint16_t grey = b.AddMaterial({0.5f, 0.5f, 0.5f});
-  const uint16_t mirror = b.AddMaterial({0.8f, 0.8f, 0.8f}, {0, 0, 0}, MaterialKind::kMirror);
+  const uint16_t mirror = b.AddMaterial({0.8f, 0.8f, 0.8f}, MaterialKind::kMirror);
   b.AxisQuad(2, 0, 0, 4, 0, 4, grey);
   b.AxisQuad(2, 3, 0, 4, 0, 4, grey);
-  b.AxisQuad(1, 0, 0, 4, 0, 3, grey);
-  b.AxisQuad(1, 4, 0, 4, 0, 3, mirror);
+  b.AxisQuad(1, 0, 0, 3, 0, 4, grey);
+  b.AxisQuad(1, 4, 0, 3, 0, 4, mirror);
   b.AxisQuad(0, 0, 0, 4, 0, 3, grey);
   b.AxisQuad(0, 4, 0, 4, 0, 3, grey);
   b.PointLight(0, kBoxLight, {kBoxPower, kBoxPower, kBoxPower});

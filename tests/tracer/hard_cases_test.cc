@@ -1,5 +1,5 @@
-// Hard cases of the tracer, each on a building written by hand (BuildingDb::Create +
-// WriteBuildingMeta + WriteRoom) so that every expected number follows from the geometry here:
+// Hard cases of the tracer, each on a building written by hand (tests/tracer/test_building.h)
+// so that every expected number follows from the geometry here:
 // a building 10^6 m from the origin, a closed box over 10^7 photons, photons on a portal's plane,
 // albedo 0.999 without a bounce limit, albedo 0, a light of zero power, a light shut in a piece of
 // furniture, rooms with broken geometry or lights (refused when loaded, by the library and by
@@ -12,126 +12,25 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "schema/verify.h"
 #include "tests/engine/test_util.h"
+#include "tests/tracer/test_building.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
-// --- Hand-built rooms
-// ------------------------------------------------------------------------------
-
-class RoomBuilder {
- public:
-  RoomBuilder(uint32_t id, Vec3d origin) {
-    room_.id = id;
-    room_.name = "room" + std::to_string(id);
-    room_.origin = origin;
-  }
-
-  uint16_t AddMaterial(Vec3f albedo, MaterialKind kind = MaterialKind::kDiffuse) {
-    Material m;
-    m.kind = kind;
-    m.albedo = albedo;
-    m.name = "m" + std::to_string(room_.materials.size());
-    room_.materials.push_back(m);
-    return uint16_t(room_.materials.size() - 1);
-  }
-
-  void Quad(Vec3f a, Vec3f b, Vec3f c, Vec3f d, uint16_t material) {
-    const uint32_t base = uint32_t(room_.vertices.size());
-    for (Vec3f v : {a, b, c, d}) room_.vertices.push_back(v);
-    room_.triangles.push_back(Triangle{{base, base + 1, base + 2}});
-    room_.triangles.push_back(Triangle{{base, base + 2, base + 3}});
-    room_.triangle_material.push_back(material);
-    room_.triangle_material.push_back(material);
-  }
-
-  // The rectangle on the plane `axis` = at spanning [lo0, hi0] x [lo1, hi1] in the next two axes
-  // (cyclic order), cut into n x n quads so that it has inner edges for rays to graze.
-  void AxisQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint16_t mat,
-                int n = 1) {
-    auto point = [&](float u, float v) {
-      Vec3f p;
-      p[axis] = at;
-      p[(axis + 1) % 3] = u;
-      p[(axis + 2) % 3] = v;
-      return p;
-    };
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j) {
-        const float u0 = lo0 + (hi0 - lo0) * float(i) / float(n);
-        const float u1 = lo0 + (hi0 - lo0) * float(i + 1) / float(n);
-        const float v0 = lo1 + (hi1 - lo1) * float(j) / float(n);
-        const float v1 = lo1 + (hi1 - lo1) * float(j + 1) / float(n);
-        Quad(point(u0, v0), point(u1, v0), point(u1, v1), point(u0, v1), mat);
-      }
-    }
-  }
-
-  // The six faces of the box [lo, hi]; `skip_x_hi` leaves the face x = hi.x to the caller.
-  void Box(Vec3f lo, Vec3f hi, uint16_t mat, int n = 1, bool skip_x_hi = false) {
-    AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, mat, n);
-    AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, mat, n);
-    AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, mat, n);
-    AxisQuad(1, lo.y, lo.z, hi.z, lo.x, hi.x, mat, n);
-    AxisQuad(1, hi.y, lo.z, hi.z, lo.x, hi.x, mat, n);
-    if (!skip_x_hi) AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, mat, n);
-  }
-
-  // Portal triangles come after every other triangle.
-  void Portal(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint32_t to) {
-    cellar::Portal p;
-    p.neighbour = to;
-    p.first_triangle = uint32_t(room_.triangles.size());
-    p.triangle_count = 2;
-    AxisQuad(axis, at, lo0, hi0, lo1, hi1, kPortalMaterial);
-    room_.portals.push_back(p);
-  }
-
-  void PointLight(uint32_t id, Vec3f position, Vec3f power) {
-    Light l;
-    l.id = id;
-    l.kind = LightKind::kPoint;
-    l.position = position;
-    l.power = power;
-    room_.lights.push_back(l);
-  }
-
-  Room& room() { return room_; }
-
- private:
-  Room room_;
-};
-
-// Writes the rooms as a building, without validating them (the loader must).
-std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir, const std::vector<Room>& rooms) {
-  std::unique_ptr<BuildingDb> db;
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(dir, o, &db));
-  EXPECT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
-    BuildingMeta meta;
-    meta.room_count = uint32_t(rooms.size());
-    meta.generator = "hard_cases_test";
-    for (const Room& r : rooms) {
-      CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db->tables(), r));
-      meta.light_count += uint32_t(r.lights.size());
-    }
-    return WriteBuildingMeta(txn, db->tables(), meta);
-  }));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, o, &db));
-  return db;
-}
+using test_building::kDoorY0;
+using test_building::kDoorY1;
+using test_building::kDoorZ1;
+using test_building::RoomBuilder;
+using test_building::RoomWithDoor;
+using test_building::WallWithDoor;
+using test_building::WriteBuilding;
 
 RoomStats TotalStats(BuildingDb& db, std::vector<RoomStats>* per_room = nullptr) {
   ReadTransaction rt;
@@ -200,30 +99,16 @@ TraceSummary Trace(BuildingDb& db, uint32_t photons, uint32_t max_bounces = 64) 
 
 // Two 4 x 4 x 3 m rooms along x joined by a door (y in [1.5, 2.5], z in [0, 2.1]) in the wall
 // x = 4 (world, relative to `at`); a 100 W point light in room 0.
-constexpr float kDoorY0 = 1.5f, kDoorY1 = 2.5f, kDoorZ1 = 2.1f;
 std::vector<Room> TwoRooms(Vec3d at, Vec3f light = {2, 2, 2.5f}) {
-  auto wall_with_door = [](RoomBuilder* b, float x, uint16_t mat) {
-    b->AxisQuad(0, x, 0, kDoorY0, 0, 3, mat);
-    b->AxisQuad(0, x, kDoorY1, 4, 0, 3, mat);
-    b->AxisQuad(0, x, kDoorY0, kDoorY1, kDoorZ1, 3, mat);
-  };
   RoomBuilder a(0, at);
   const uint16_t ga = a.AddMaterial({0.6f, 0.5f, 0.4f});
-  a.Box({0, 0, 0}, {4, 4, 3}, ga, 1, /*skip_x_hi=*/true);
-  wall_with_door(&a, 4, ga);
+  a.Box({0, 0, 0}, {4, 4, 3}, ga, ga, ga, /*skip_x_hi=*/true);
+  WallWithDoor(&a, 4, ga);
   a.PointLight(0, light, {100, 100, 100});
   a.Portal(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
 
-  RoomBuilder b(1, at + Vec3d(4, 0, 0));
-  const uint16_t gb = b.AddMaterial({0.6f, 0.5f, 0.4f});
-  // Room 1's wall x = 0 has the door: build its other five faces, then the wall.
-  b.AxisQuad(2, 0, 0, 4, 0, 4, gb);
-  b.AxisQuad(2, 3, 0, 4, 0, 4, gb);
-  b.AxisQuad(1, 0, 0, 3, 0, 4, gb);
-  b.AxisQuad(1, 4, 0, 3, 0, 4, gb);
-  b.AxisQuad(0, 4, 0, 4, 0, 3, gb);
-  wall_with_door(&b, 0, gb);
-  b.Portal(0, 0, kDoorY0, kDoorY1, 0, kDoorZ1, 0);
+  RoomBuilder b =
+      RoomWithDoor(1, at + Vec3d(4, 0, 0), 0, /*door_at_x_hi=*/false, {0.6f, 0.5f, 0.4f});
   return {a.room(), b.room()};
 }
 
@@ -425,13 +310,6 @@ TEST(HardCases, LightInsideClosedFurnitureStaysInside) {
 // --- Broken rooms: refused when loaded
 // ----------------------------------------------------------------
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 Room SmallBox() {
   RoomBuilder b(0, {0, 0, 0});
   const uint16_t grey = b.AddMaterial({0.5f, 0.5f, 0.5f});
@@ -507,7 +385,7 @@ TEST(HardCases, BrokenGeometryAndLightsAreRefusedByCellarTrace) {
     const int rc = std::system(cmd.c_str());
     ASSERT_TRUE(WIFEXITED(rc)) << c.what;
     EXPECT_NE(WEXITSTATUS(rc), 0) << c.what;
-    const std::string text = ReadFile(err);
+    const std::string text = ReadFileBytes(err);
     EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
     EXPECT_NE(text.find(std::string("room 0 (closet): ") + c.message), std::string::npos)
         << c.what << ": " << text;

@@ -1,6 +1,6 @@
-// Hand-built buildings for the plan and effect tests: a room builder (axis-aligned quads, boxes,
-// portals, point lights) and a writer that stores the rooms as a building database, so that every
-// expected number follows from geometry written in the test.
+// Hand-built buildings for the tracer's and the renderer's tests: a room builder (axis-aligned
+// quads, boxes, portals, point and rect lights) and a writer that stores the rooms as a building
+// database, so that every expected number follows from geometry written in the test.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -14,6 +14,7 @@
 
 namespace cellar::test_building {
 
+// Builds one room in its local frame. Each quad is two triangles, (a, b, c) and (a, c, d).
 class RoomBuilder {
  public:
   RoomBuilder(uint32_t id, Vec3d origin) {
@@ -22,11 +23,15 @@ class RoomBuilder {
     room_.origin = origin;
   }
 
-  uint16_t AddMaterial(Vec3f albedo, MaterialKind kind = MaterialKind::kDiffuse) {
+  // Materials are named "m0", "m1", ... in the order they are added.
+  uint16_t AddMaterial(Vec3f albedo, MaterialKind kind = MaterialKind::kDiffuse,
+                       Vec3f emission = {0, 0, 0}) {
     Material m;
     m.kind = kind;
     m.albedo = albedo;
-    m.name = std::to_string(room_.materials.size());  // ("m" + ... trips GCC 12's -Wrestrict)
+    m.emission = emission;
+    m.name = "m";  // (not "m" + std::to_string(...), which trips GCC 12's -Wrestrict)
+    m.name += std::to_string(room_.materials.size());
     room_.materials.push_back(m);
     return uint16_t(room_.materials.size() - 1);
   }
@@ -41,8 +46,11 @@ class RoomBuilder {
   }
 
   // The rectangle on the plane `axis` = at spanning [lo0, hi0] x [lo1, hi1] in the next two axes
-  // (cyclic order).
-  void AxisQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint16_t mat) {
+  // in cyclic order: (y, z) for axis 0, (z, x) for axis 1, (x, y) for axis 2. It is cut into
+  // cuts x cuts quads (inner edges for rays to graze) whose outer corners are exactly the
+  // rectangle's.
+  void AxisQuad(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint16_t mat,
+                int cuts = 1) {
     auto point = [&](float u, float v) {
       Vec3f p;
       p[axis] = at;
@@ -50,22 +58,39 @@ class RoomBuilder {
       p[(axis + 2) % 3] = v;
       return p;
     };
-    Quad(point(lo0, lo1), point(hi0, lo1), point(hi0, hi1), point(lo0, hi1), mat);
+    auto cut = [cuts](float lo, float hi, int i) {
+      if (i == 0) return lo;
+      if (i == cuts) return hi;
+      return lo + (hi - lo) * float(i) / float(cuts);
+    };
+    for (int i = 0; i < cuts; ++i) {
+      for (int j = 0; j < cuts; ++j) {
+        const float u0 = cut(lo0, hi0, i), u1 = cut(lo0, hi0, i + 1);
+        const float v0 = cut(lo1, hi1, j), v1 = cut(lo1, hi1, j + 1);
+        Quad(point(u0, v0), point(u1, v0), point(u1, v1), point(u0, v1), mat);
+      }
+    }
   }
 
-  // The faces of the box [lo, hi], each with its own material: floor (z = lo), ceiling (z = hi),
-  // walls. `skip_x_hi` leaves the wall x = hi.x to the caller.
+  // The faces of the box [lo, hi], each cut into cuts x cuts quads, in this order: floor
+  // (z = lo.z), ceiling (z = hi.z), then the walls x = lo.x, y = lo.y, y = hi.y and x = hi.x.
+  // `skip_x_hi` leaves the wall x = hi.x to the caller.
   void Box(Vec3f lo, Vec3f hi, uint16_t floor, uint16_t ceiling, uint16_t walls,
-           bool skip_x_hi = false) {
-    AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, floor);
-    AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, ceiling);
-    AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, walls);
-    AxisQuad(1, lo.y, lo.z, hi.z, lo.x, hi.x, walls);
-    AxisQuad(1, hi.y, lo.z, hi.z, lo.x, hi.x, walls);
-    if (!skip_x_hi) AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, walls);
+           bool skip_x_hi = false, int cuts = 1) {
+    AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, floor, cuts);
+    AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, ceiling, cuts);
+    AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, walls, cuts);
+    AxisQuad(1, lo.y, lo.z, hi.z, lo.x, hi.x, walls, cuts);
+    AxisQuad(1, hi.y, lo.z, hi.z, lo.x, hi.x, walls, cuts);
+    if (!skip_x_hi) AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, walls, cuts);
+  }
+  // The same six faces, all of one material.
+  void Box(Vec3f lo, Vec3f hi, uint16_t material, int cuts = 1) {
+    Box(lo, hi, material, material, material, /*skip_x_hi=*/false, cuts);
   }
 
-  // Portal triangles come after every other triangle.
+  // A portal to room `to` over the rectangle of AxisQuad. Portal triangles must be contiguous and
+  // come after every other triangle: add portals last.
   void Portal(int axis, float at, float lo0, float hi0, float lo1, float hi1, uint32_t to) {
     cellar::Portal p;
     p.neighbour = to;
@@ -75,6 +100,7 @@ class RoomBuilder {
     room_.portals.push_back(p);
   }
 
+  // An isotropic point light at a room-local position.
   void PointLight(uint32_t id, Vec3f position, Vec3f power) {
     Light l;
     l.id = id;
@@ -84,11 +110,40 @@ class RoomBuilder {
     room_.lights.push_back(l);
   }
 
+  // A rect light facing down (-z) at height z over [x0, x0 + sx] x [y0, y0 + sy], and its visible
+  // panel: a quad of a new black material whose emission is the light's radiance.
+  void CeilingRectLight(uint32_t id, float x0, float y0, float z, float sx, float sy, Vec3f power) {
+    Light l;
+    l.id = id;
+    l.kind = LightKind::kRect;
+    l.position = {x0, y0, z};
+    l.edge_u = {0, sy, 0};  // Cross(+y, +x) = -z: emits downwards
+    l.edge_v = {sx, 0, 0};
+    l.power = power;
+    room_.lights.push_back(l);
+    constexpr double kPi = 3.14159265358979323846;
+    const Vec3f radiance = power / float(kPi * sx * sy);
+    const uint16_t panel = AddMaterial({0, 0, 0}, MaterialKind::kDiffuse, radiance);
+    AxisQuad(2, z, x0, x0 + sx, y0, y0 + sy, panel);
+  }
+
   Room& room() { return room_; }
 
  private:
   Room room_;
 };
+
+// The door of the rooms below: y in [1.5, 2.5], z in [0, 2.1], in a wall x = const of a room
+// 4 m deep (y) and 3 m high.
+constexpr float kDoorY0 = 1.5f, kDoorY1 = 2.5f, kDoorZ1 = 2.1f;
+
+// The wall x = `at` of such a room around the door, which is left open (the caller adds a portal
+// or nothing).
+inline void WallWithDoor(RoomBuilder* b, float at, uint16_t mat) {
+  b->AxisQuad(0, at, 0, kDoorY0, 0, 3, mat);
+  b->AxisQuad(0, at, kDoorY1, 4, 0, 3, mat);
+  b->AxisQuad(0, at, kDoorY0, kDoorY1, kDoorZ1, 3, mat);
+}
 
 // A 4 x 4 x 3 m room at `origin` with a door (y in [1.5, 2.5], z in [0, 2.1]) to `to` in its wall
 // x = 4 when `door_at_x_hi`, in its wall x = 0 otherwise (then the wall x = 4 is closed).
@@ -102,10 +157,8 @@ inline RoomBuilder RoomWithDoor(uint32_t id, Vec3d origin, uint32_t to, bool doo
   b.AxisQuad(1, 0, 0, 3, 0, 4, m);
   b.AxisQuad(1, 4, 0, 3, 0, 4, m);
   b.AxisQuad(0, door_at_x_hi ? 0.0f : 4.0f, 0, 4, 0, 3, m);
-  b.AxisQuad(0, x, 0, 1.5f, 0, 3, m);
-  b.AxisQuad(0, x, 2.5f, 4, 0, 3, m);
-  b.AxisQuad(0, x, 1.5f, 2.5f, 2.1f, 3, m);
-  b.Portal(0, x, 1.5f, 2.5f, 0, 2.1f, to);
+  WallWithDoor(&b, x, m);
+  b.Portal(0, x, kDoorY0, kDoorY1, 0, kDoorZ1, to);
   return b;
 }
 
@@ -113,7 +166,7 @@ inline RoomBuilder RoomWithDoor(uint32_t id, Vec3d origin, uint32_t to, bool doo
 inline RoomBuilder ClosedBox(uint32_t id, Vec3d origin, Vec3f albedo) {
   RoomBuilder b(id, origin);
   const uint16_t m = b.AddMaterial(albedo);
-  b.Box({0, 0, 0}, {3, 3, 3}, m, m, m);
+  b.Box({0, 0, 0}, {3, 3, 3}, m);
   return b;
 }
 
@@ -135,7 +188,8 @@ inline std::vector<Room> FiveRooms() {
   return {r0.room(), r1.room(), r2.room(), r3.room(), r4.room()};
 }
 
-// Writes the rooms as a building (ids must be 0..n-1 in order) and opens it again.
+// Writes the rooms as a building (ids must be 0..n-1 in order), without validating them (a test
+// of broken rooms needs the loader to refuse them), and opens it again.
 inline std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir,
                                                  const std::vector<Room>& rooms) {
   std::unique_ptr<BuildingDb> db;
