@@ -110,6 +110,24 @@ Status PickRoom(const std::string& which, Room* room) {
   return ReadRoom(rt, b.db->tables(), best, room);
 }
 
+// kRaysPerIteration rays (origin, unit direction), photon-like: from random points inside the
+// room's bounds (at least 2% of each extent from their faces) in random directions. The same
+// rays for the same room at every call (a fixed seed), so every accel is timed on the same work.
+std::vector<std::pair<Vec3f, Vec3f>> RandomRaysInside(const Room& room) {
+  Bounds3f b;
+  for (const Vec3f& v : room.vertices) b.Extend(v);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.02f, 0.98f);
+  std::normal_distribution<float> n(0, 1);
+  std::vector<std::pair<Vec3f, Vec3f>> rays(kRaysPerIteration);
+  for (auto& [o, d] : rays) {
+    o = {b.lo.x + u(rng) * (b.hi.x - b.lo.x), b.lo.y + u(rng) * (b.hi.y - b.lo.y),
+         b.lo.z + u(rng) * (b.hi.z - b.lo.z)};
+    d = Normalize(Vec3f{n(rng), n(rng), n(rng)});
+  }
+  return rays;
+}
+
 void BM_LoadGrid(benchmark::State& state, std::string which) {
   Room room;
   Status s = PickRoom(which, &room);
@@ -197,18 +215,7 @@ void BM_Rays(benchmark::State& state, AccelKind kind, std::string which) {
     state.SkipWithError(s.ToString().c_str());
     return;
   }
-  // Rays from random points inside the room's bounds in random directions (photon-like).
-  Bounds3f b;
-  for (const Vec3f& v : room.vertices) b.Extend(v);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> u(0.02f, 0.98f);
-  std::normal_distribution<float> n(0, 1);
-  std::vector<std::pair<Vec3f, Vec3f>> rays(kRaysPerIteration);
-  for (auto& [o, d] : rays) {
-    o = {b.lo.x + u(rng) * (b.hi.x - b.lo.x), b.lo.y + u(rng) * (b.hi.y - b.lo.y),
-         b.lo.z + u(rng) * (b.hi.z - b.lo.z)};
-    d = Normalize(Vec3f{n(rng), n(rng), n(rng)});
-  }
+  const std::vector<std::pair<Vec3f, Vec3f>> rays = RandomRaysInside(room);
   uint64_t hits = 0;
   for (auto _ : state) {
     for (const auto& [o, d] : rays) hits += accel->Intersect(o, d, 0.0f, INFINITY).has_value();
@@ -234,17 +241,7 @@ void BM_GridDensity(benchmark::State& state, double density, std::string which) 
   const double cells = double(grid.cell_offsets.size() - 1);
   const double references = double(grid.triangle_indices.size());
   std::unique_ptr<UniformGridAccel> accel = UniformGridAccel::Create(room, std::move(grid));
-  Bounds3f b;
-  for (const Vec3f& v : room.vertices) b.Extend(v);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> u(0.02f, 0.98f);
-  std::normal_distribution<float> n(0, 1);
-  std::vector<std::pair<Vec3f, Vec3f>> rays(kRaysPerIteration);
-  for (auto& [o, d] : rays) {
-    o = {b.lo.x + u(rng) * (b.hi.x - b.lo.x), b.lo.y + u(rng) * (b.hi.y - b.lo.y),
-         b.lo.z + u(rng) * (b.hi.z - b.lo.z)};
-    d = Normalize(Vec3f{n(rng), n(rng), n(rng)});
-  }
+  const std::vector<std::pair<Vec3f, Vec3f>> rays = RandomRaysInside(room);
   uint64_t hits = 0;
   for (auto _ : state) {
     for (const auto& [o, d] : rays) hits += accel->Intersect(o, d, 0.0f, INFINITY).has_value();
