@@ -178,8 +178,8 @@ void EncodeDirection(Vec3f d, uint8_t* theta, uint8_t* phi) {
   // radians): the tracer encodes every impact, and libm's acos and atan2 were a tenth of its time.
   const float z = std::clamp(d.z, -1.0f, 1.0f);
   const float az = std::abs(z);
-  float t = std::sqrt(1.0f - az) * (1.5707288f + az * (-0.2121144f + az * (0.0742610f -
-                                                                          az * 0.0187293f)));
+  float t = std::sqrt(1.0f - az) *
+            (1.5707288f + az * (-0.2121144f + az * (0.0742610f - az * 0.0187293f)));
   if (z < 0) t = float(M_PI) - t;
   *theta = uint8_t(std::min(255, int(t * (256.0f / float(M_PI)))));
   const float p = (FastAtan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
@@ -244,13 +244,33 @@ bool FiniteVec(Vec3f v) { return std::isfinite(v.x) && std::isfinite(v.y) && std
 // False when the triangle (a, b, c) has no normal: its vertices are collinear, or so nearly that
 // the float cross product Embree computes for its normal is zero. Relative to the longest edge, so
 // the test does not depend on the room's size.
-bool HasArea(Vec3f a, Vec3f b, Vec3f c) {
+inline bool HasArea(Vec3f a, Vec3f b, Vec3f c) {
   const Vec3f n = Cross(b - a, c - a);
   const double n2 = double(n.x) * n.x + double(n.y) * n.y + double(n.z) * n.z;
   auto length2 = [](Vec3f e) { return double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z; };
-  const double longest2 = std::max({length2(b - a), length2(c - b), length2(a - c)});
+  const double longest2 = std::max(std::max(length2(b - a), length2(c - b)), length2(a - c));
   // |n| = 2 area <= longest^2; below 1e-12 of it the triangle is a line at float precision.
   return n2 > 0 && std::isfinite(n2) && n2 > 1e-24 * longest2 * longest2;
+}
+
+// The triangle checks of Room::Validate as one pass that only says yes or no: every room load
+// runs it (a 60,000-triangle room in a fraction of a millisecond), and only a room that fails
+// goes through the checks that name the fault.
+bool TrianglesAreValid(const Room& room) {
+  bool finite = true;
+  for (const Vec3f& v : room.vertices) finite &= FiniteVec(v);
+  if (!finite || room.triangle_material.size() != room.triangles.size()) return false;
+  const size_t vertices = room.vertices.size(), materials = room.materials.size();
+  const Vec3f* vx = room.vertices.data();
+  for (size_t i = 0; i < room.triangles.size(); ++i) {
+    const Triangle& t = room.triangles[i];
+    const uint16_t m = room.triangle_material[i];
+    const bool bad = (t.v[0] >= vertices) | (t.v[1] >= vertices) | (t.v[2] >= vertices) |
+                     (t.v[0] == t.v[1]) | (t.v[1] == t.v[2]) | (t.v[0] == t.v[2]) |
+                     (m != kPortalMaterial && m >= materials);
+    if (bad || !HasArea(vx[t.v[0]], vx[t.v[1]], vx[t.v[2]])) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -262,7 +282,9 @@ Status Room::Validate() const {
                               " triangle materials for " + std::to_string(triangles.size()) +
                               " triangles");
   }
-  for (size_t i = 0; i < triangles.size(); ++i) {
+  // The common case in one quick pass; the loop below only runs to name a fault.
+  const size_t checked = TrianglesAreValid(*this) ? triangles.size() : 0;
+  for (size_t i = checked; i < triangles.size(); ++i) {
     for (uint32_t v : triangles[i].v) {
       if (v >= vertices.size()) {
         return Status::Corruption(who + ": triangle " + std::to_string(i) + " uses vertex " +
@@ -647,9 +669,8 @@ Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
   }
   for (uint32_t t : g->triangle_indices) {
     if (t >= g->triangle_count) {
-      return Status::Corruption("grid of room " + std::to_string(g->room) +
-                                ": triangle index " + std::to_string(t) + " of " +
-                                std::to_string(g->triangle_count));
+      return Status::Corruption("grid of room " + std::to_string(g->room) + ": triangle index " +
+                                std::to_string(t) + " of " + std::to_string(g->triangle_count));
     }
   }
   for (int a = 0; a < 3; ++a) {
