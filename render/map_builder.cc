@@ -97,8 +97,9 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
       });
 }
 
-// What the pipeline's stages share. The I/O mutex keeps read transactions and Update() apart:
-// Update may grow the map, which LMDB allows only while this process has no transaction open.
+// What the pipeline's stages share. Reading the next room and writing an earlier one overlap: a
+// commit waiting for the disk holds up neither the reads nor the builds (Update, when it must
+// grow the map, waits for the read transaction to end).
 class MapBuildRun {
  public:
   MapBuildRun(BuildingDb& db, const MapBuildOptions& options, uint32_t room_count)
@@ -111,7 +112,6 @@ class MapBuildRun {
   // or the run failed.
   RoomJob* ReadNext() {
     if (stop_.load()) return nullptr;
-    std::lock_guard<std::mutex> lock(io_mutex_);
     ReadTransaction txn;
     Status s = db_.env().BeginRead(&txn);
     if (!s.ok()) return Fail(next_room_, s);
@@ -122,7 +122,7 @@ class MapBuildRun {
         MappedBytes existing;
         s = txn.Get(t.maps, RoomKey(room), &existing);
         if (s.ok()) {
-          summary_.rooms_skipped++;
+          rooms_skipped_++;
           continue;
         }
         if (!s.IsNotFound()) return Fail(room, s);
@@ -168,7 +168,6 @@ class MapBuildRun {
       ~Recycle() { run->ReturnJob(job); }
     } recycle{this, job};
     if (stop_.load()) return;  // a later room than the failed write: leave it for the next run
-    std::lock_guard<std::mutex> lock(io_mutex_);
     const BuildingTables& t = db_.tables();
     const RoomJob& j = *job;
     const bool empty = j.photons.empty() && j.caustic.empty();
@@ -218,6 +217,7 @@ class MapBuildRun {
 
   Status Finish(MapBuildSummary* summary) {
     summary_.seconds = Seconds();
+    summary_.rooms_skipped = rooms_skipped_;
     if (options_.progress) {
       char line[128];
       std::snprintf(line, sizeof(line),
@@ -271,9 +271,9 @@ class MapBuildRun {
   const MapBuildOptions options_;
   const uint32_t room_count_;
   const std::chrono::steady_clock::time_point start_;
-  std::mutex io_mutex_;
-  uint32_t next_room_ = 0;         // stage 1 only
-  MapBuildSummary summary_;        // changed by stages 1 and 3, only under io_mutex_
+  uint32_t next_room_ = 0;       // stage 1 only
+  uint64_t rooms_skipped_ = 0;   // stage 1 only
+  MapBuildSummary summary_;      // stage 3 only, until Finish
   std::atomic<bool> stop_{false};  // a write failed
   std::mutex error_mutex_;
   Status error_;

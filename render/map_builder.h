@@ -43,7 +43,7 @@ struct MapBuildSummary {
 // the same transaction and only for rooms that have such photons; the global map holds the rest,
 // so no photon is in both. Rooms are read, built in parallel
 // on options.threads threads and written in room order; at most a few rooms' photons are in memory
-// at once. Reads and writes never overlap, as Environment::Update requires.
+// at once. The next room is read while an earlier one is written.
 //
 // Errors: a damaged impact block gives a Corruption naming the table and key ("impacts key
 // 00000003.00000000.00000001: ..."), as does an impact with a non-finite position; a room with more

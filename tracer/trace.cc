@@ -27,6 +27,9 @@ using Clock = std::chrono::steady_clock;
 // Photons per parallel work item. Fixed (not derived from the thread count) so that the merged
 // output is the same for any number of threads.
 constexpr uint32_t kChunkPhotons = 512;
+// A buffer of chunk results of more chunks than this (about 130,000 photons) is freed once its
+// visit is written, so that a large visit's memory does not stay with the process.
+constexpr size_t kKeptResultChunks = 256;
 // Impacts per impact record: 1.5 MB, well inside LMDB's overflow pages (8-byte aligned).
 constexpr size_t kImpactBlockPhotons = 65536;
 
@@ -79,6 +82,7 @@ struct WorkChunk {
 // untouched until the write is done.
 struct VisitWrite {
   uint32_t room = 0;
+  uint64_t photons = 0;                 // traced by the visit
   std::vector<uint64_t> consumed_seqs;  // pending blocks of `room` to delete
   const std::vector<ChunkResult>* results = nullptr;
   size_t chunk_count = 0;
@@ -457,6 +461,15 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   summary_->load_seconds += since(phase);
   phase = Clock::now();
 
+  // This visit's photons and those of the write in flight share the bound of one visit
+  // (max_photons_per_visit): their results are in memory together.
+  if (write_.valid() && in_flight_.photons + emitted_now + consumed_photons >
+                            std::max<uint64_t>(options_.max_photons_per_visit, 1)) {
+    CELLAR_RETURN_IF_ERROR(FinishWrite());
+    summary_->commit_seconds += since(phase);
+    phase = Clock::now();
+  }
+
   // Trace.
   RoomContext ctx;
   ctx.room = &loaded_room;
@@ -542,6 +555,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
 
   VisitWrite w;
   w.room = id;
+  w.photons = emitted_now + consumed_photons;
   w.consumed_seqs = std::move(consumed_seqs);
   w.results = &results;
   w.chunk_count = chunks.size();
@@ -654,6 +668,12 @@ Status Tracer::FinishWrite() {
   Status s = write_.get();
   if (s.ok()) summary_->commits++;
   in_flight_ = VisitWrite();
+  // The buffer that write read: a large visit's results are not kept for the next ones.
+  std::vector<ChunkResult>& written = result_buffers_[1 - fill_buffer_];
+  if (written.size() > kKeptResultChunks) {
+    written.clear();
+    written.shrink_to_fit();
+  }
   return s;
 }
 

@@ -5,8 +5,9 @@
 // lights, plus pending photons that entered through portals), loads it, traces those photons in
 // it on several threads, and commits in one transaction: the impact blocks stored in the room,
 // the pending blocks for its neighbours, the consumed pending blocks deleted, the room's
-// statistics and its lights' emission progress. A crash leaves the database at the last commit;
-// running TraceBuilding again continues from there.
+// statistics and its lights' emission progress. The commit runs on a writer thread while the next
+// visit traces; the commits happen in visit order, one at a time. A crash leaves the database at
+// the last commit; running TraceBuilding again continues from there.
 //
 // Thread safety: one TraceBuilding per database at a time.
 #pragma once
@@ -33,7 +34,9 @@ struct TraceOptions {
   // trace's: InvalidArgument.
   std::optional<ImpactBlockCoding> impact_blocks;
   // Bounds one transaction's memory: the photons in flight and what they store (about 100
-  // bytes of results per photon), whatever the size of the building.
+  // bytes of results per photon, twice: one visit traces while the one before it is written),
+  // whatever the size of the building. Changing it changes the visits, hence which Embree
+  // builder makes each BVH, which may change a few paths (docs/architecture.md).
   uint64_t max_photons_per_visit = 1u << 20;
   bool restart = false;                  // discard an earlier trace and start over
   bool progress = false;                 // progress line on stderr
@@ -58,11 +61,13 @@ struct TraceSummary {
   uint64_t peak_anon_bytes = 0;   // RssAnon high-water mark seen while tracing
   uint64_t peak_file_bytes = 0;   // RssFile high-water mark (mapped database pages)
   bool already_complete = false;  // nothing was left to trace
-  // Where the time went (wall clock, summed over visits).
-  double load_seconds = 0;       // reading and decoding rooms, planning the visit
-  double accel_seconds = 0;      // building or loading acceleration structures
+  // Where the scheduler's thread spent its time (wall clock, summed over visits). The next
+  // room's decoding and BVH building run on another thread, and each visit's write transaction
+  // on a writer thread; only the time spent waiting for them is counted.
+  double load_seconds = 0;       // reading rooms (and decoding those not prefetched), planning
+  double accel_seconds = 0;      // waiting for a room's decoding and acceleration structure
   double propagate_seconds = 0;  // tracing photons on every thread
-  double commit_seconds = 0;     // merging results and the visit's write transaction
+  double commit_seconds = 0;     // merging results, waiting for the writer thread
 };
 
 Status TraceBuilding(BuildingDb& db, const TraceOptions& options, TraceSummary* summary);
