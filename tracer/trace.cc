@@ -174,7 +174,6 @@ class Tracer {
   std::shared_ptr<LoadedRoomGeometry> prefetched_;
   uint32_t prefetched_id_ = 0;
   std::future<Status> prefetch_;
-  Room room_;  // reused across visits
   PeakMemory peak_;
   Clock::time_point start_;
   Clock::time_point last_progress_;
