@@ -13,6 +13,7 @@
 #include <map>
 
 #include "modeler/generate.h"
+#include "schema/digest.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar {
@@ -384,6 +385,38 @@ TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
     EXPECT_NEAR(double(counts[b]), n * p, 5 * std::sqrt(n * p * (1 - p)))
         << "annulus " << edges[b] << " to " << edges[b + 1] << " m";
   }
+}
+
+// Visits commit on a writer thread while the next visit reads; the map grows from the writer's
+// transaction (waiting for the reader to end). Started from a map barely larger than the
+// generated building, the trace grows it twice and stores exactly what a trace with room to
+// spare stores.
+TEST(Tracer, MapGrowsDuringATraceAndStoresTheSame) {
+  TempDir tmp;
+  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
+  auto small = MakeBuilding(tmp.Sub("small"), "lshape");
+  small.reset();
+  BuildingOpenOptions tiny;
+  tiny.initial_map_bytes = 1 << 20;  // the file's size and a half win: about 10 MiB for L-Shape
+  ASSERT_OK(BuildingDb::Open(tmp.Sub("small"), tiny, &small));
+  const uint64_t map_before = small->env().map_bytes();
+  TraceOptions o;
+  // 4.2 M impacts, about 100 MB of blocks: the map grows from 6 MiB to 64 MiB (the first
+  // growth's minimum) and then to 128 MiB.
+  o.photons_per_light = 50000;
+  o.threads = 2;
+  TraceSummary sr, ss;
+  ASSERT_OK(TraceBuilding(*reference, o, &sr));
+  ASSERT_OK(TraceBuilding(*small, o, &ss));
+  EXPECT_GE(small->env().growths(), 2)
+      << "map " << map_before << " -> " << small->env().map_bytes();
+  BuildingDigest a, b;
+  ASSERT_OK(ComputeDigest(*reference, &a));
+  ASSERT_OK(ComputeDigest(*small, &b));
+  EXPECT_EQ(a.ToString(), b.ToString());
+  EXPECT_EQ(a.impact_count, sr.impacts);
+  RoomStats t = TotalStats(*small);
+  EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
 }
 
 TEST(Tracer, LedgerIsExactOnLShape) {
