@@ -545,15 +545,15 @@ void Environment::TransactionEnded() {
 }
 
 Status Environment::Begin(unsigned flags, MDB_txn** txn) {
-  if (unusable_) {
-    return Status::IOError(path_ +
-                           ": the memory map could not be restored after a failed "
-                           "growth; reopen the database");
-  }
   {
     // Counted before LMDB begins it, so that a Grow of another thread waits for it.
     std::unique_lock<std::mutex> l(txn_mu_);
     txn_cv_.wait(l, [&] { return !growing_; });
+    if (unusable_) {
+      return Status::IOError(path_ +
+                             ": the memory map could not be restored after a failed "
+                             "growth; reopen the database");
+    }
     open_txns_++;
   }
   CountThreadTransaction(this, +1);
@@ -569,6 +569,7 @@ Status Environment::BeginCounted(unsigned flags, MDB_txn** txn) {
       // Another process grew the map: adopt its size and try again.
       rc = mdb_env_set_mapsize(env_, 0);
       if (rc != 0) {
+        std::lock_guard<std::mutex> l(txn_mu_);
         unusable_ = true;  // see Grow
         return FromLmdb("mdb_env_set_mapsize", rc, path_);
       }

@@ -328,7 +328,7 @@ class Environment {
   std::condition_variable txn_cv_;
   bool growing_ = false;
   int job_lock_fd_ = -1;
-  bool unusable_ = false;         // a failed growth left no map (see Grow)
+  bool unusable_ = false;         // a failed growth left no map (see Grow); under txn_mu_
   double last_sync_seconds_ = 0;  // steady clock, for kPeriodic
 };
 
