@@ -44,6 +44,14 @@ Status OpenTestEnv(const std::string& dir, const EnvOptions& options,
   return (*env)->GetTable("beta", beta);
 }
 
+// An environment whose map starts at 64 KiB, so that a few writes make it grow.
+Status OpenTinyMapEnv(const std::string& dir, std::unique_ptr<Environment>* env, Table* alpha,
+                      Table* beta) {
+  EnvOptions o = TestOptions();
+  o.initial_map_bytes = 64 << 10;
+  return OpenTestEnv(dir, o, env, alpha, beta);
+}
+
 Status PutOne(Environment& env, const Table& t, const std::string& key, const std::string& value) {
   return env.Update([&](WriteTransaction& txn) { return txn.Put(t, key, value); });
 }
@@ -83,6 +91,15 @@ std::string KeyFor(uint64_t index) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "key%08llu", static_cast<unsigned long long>(index));
   return buf;
+}
+
+// 64 values of 8 KiB in one Update: half a megabyte, eight times a tiny map.
+Status WriteHalfAMegabyte(Environment& env, const Table& table) {
+  return env.Update([&](WriteTransaction& txn) {
+    for (int i = 0; i < 64; ++i)
+      CELLAR_RETURN_IF_ERROR(txn.Put(table, KeyFor(i), ValueFor(i, 8192)));
+    return Status::OK();
+  });
 }
 
 // Cursor position as a string ("" when invalid), for compact expectations.
@@ -312,11 +329,7 @@ TEST(Engine, TransactionsAreMoveOnlyHandles) {
   // Every transaction of this process is now closed; had the overwritten snapshot leaked, the map
   // could not grow (Grow refuses while this process has open transactions).
   const int growths = env->growths();
-  ASSERT_OK(env->Update([&](WriteTransaction& txn) {
-    for (int i = 0; i < 64; ++i)
-      CELLAR_RETURN_IF_ERROR(txn.Put(beta, KeyFor(i), ValueFor(i, 8192)));
-    return Status::OK();
-  }));
+  ASSERT_OK(WriteHalfAMegabyte(*env, beta));
   EXPECT_GT(env->growths(), growths);
 }
 
@@ -324,16 +337,10 @@ TEST(Engine, UpdateRefusesToGrowWhileThisProcessHoldsATransaction) {
   TempDir dir;
   std::unique_ptr<Environment> env;
   Table alpha, beta;
-  EnvOptions o = TestOptions();
-  o.initial_map_bytes = 64 << 10;
-  ASSERT_OK(OpenTestEnv(dir.path(), o, &env, &alpha, &beta));
+  ASSERT_OK(OpenTinyMapEnv(dir.path(), &env, &alpha, &beta));
   ReadTransaction r;
   ASSERT_OK(env->BeginRead(&r));
-  Status s = env->Update([&](WriteTransaction& txn) {
-    for (int i = 0; i < 64; ++i)
-      CELLAR_RETURN_IF_ERROR(txn.Put(beta, KeyFor(i), ValueFor(i, 8192)));
-    return Status::OK();
-  });
+  Status s = WriteHalfAMegabyte(*env, beta);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
   EXPECT_NE(s.message().find("transaction(s) of this process are open"), std::string::npos)
       << s.message();
@@ -348,9 +355,7 @@ TEST(Engine, UpdateGrowsOnceAnotherThreadsTransactionEnds) {
   TempDir dir;
   std::unique_ptr<Environment> env;
   Table alpha, beta;
-  EnvOptions o = TestOptions();
-  o.initial_map_bytes = 64 << 10;
-  ASSERT_OK(OpenTestEnv(dir.path(), o, &env, &alpha, &beta));
+  ASSERT_OK(OpenTinyMapEnv(dir.path(), &env, &alpha, &beta));
   std::atomic<bool> reading{false}, reader_done{false};
   std::thread reader([&] {
     ReadTransaction r;
@@ -363,11 +368,7 @@ TEST(Engine, UpdateGrowsOnceAnotherThreadsTransactionEnds) {
     r.Close();
   });
   while (!reading) std::this_thread::yield();
-  ASSERT_OK(env->Update([&](WriteTransaction& txn) {
-    for (int i = 0; i < 64; ++i)
-      CELLAR_RETURN_IF_ERROR(txn.Put(beta, KeyFor(i), ValueFor(i, 8192)));
-    return Status::OK();
-  }));
+  ASSERT_OK(WriteHalfAMegabyte(*env, beta));
   EXPECT_TRUE(reader_done);  // the growth waited for the reader
   reader.join();
   EXPECT_GT(env->growths(), 0);
@@ -727,9 +728,7 @@ TEST(Engine, BeginWriteDoesNotGrowAndReportsMapFull) {
   TempDir dir;
   std::unique_ptr<Environment> env;
   Table alpha, beta;
-  EnvOptions o = TestOptions();
-  o.initial_map_bytes = 64 << 10;
-  ASSERT_OK(OpenTestEnv(dir.path(), o, &env, &alpha, &beta));
+  ASSERT_OK(OpenTinyMapEnv(dir.path(), &env, &alpha, &beta));
   {
     WriteTransaction w;
     ASSERT_OK(env->BeginWrite(&w));
