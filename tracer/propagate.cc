@@ -1,5 +1,6 @@
 #include "tracer/propagate.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "tracer/random.h"
@@ -17,10 +18,8 @@ struct Photon {
   Vec3f origin, dir, power;
   uint64_t path_id;
   uint32_t bounce;
-  bool primary;        // not reflected yet
-  bool caustic;        // reflected, and only by mirrors: its next diffuse impact is caustic
-  bool entering;       // just came through a portal, still on it
-  uint32_t from_room;  // where an entering photon came from
+  bool primary;  // not reflected yet
+  bool caustic;  // reflected, and only by mirrors: its next diffuse impact is caustic
 };
 
 Vec3f UniformSphere(float u1, float u2) {
@@ -60,6 +59,118 @@ void StoreImpact(const Photon& p, Vec3f position, Vec3f normal, ChunkResult* out
   c.bounce_histogram[std::min<uint32_t>(p.bounce, kBounceHistogramSize - 1)]++;
 }
 
+double DotD(Vec3d a, Vec3d b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3d ScaleD(Vec3d v, double s) { return {v.x * s, v.y * s, v.z * s}; }
+Vec3d CrossD(Vec3d a, Vec3d b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+// a + u (b - a) + v (c - a).
+Vec3d OnTriangle(Vec3d a, Vec3d b, Vec3d c, double u, double v) {
+  return a + ScaleD(b - a, u) + ScaleD(c - a, v);
+}
+
+// The point of the triangle (a, b, c) nearest to p (Ericson, Real-Time Collision Detection,
+// 5.1.5): the region of p's projection decides between a vertex, an edge and the inside.
+Vec3d ClosestOnTriangle(Vec3d p, Vec3d a, Vec3d b, Vec3d c) {
+  const Vec3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = DotD(ab, ap), d2 = DotD(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3d bp = p - b;
+  const double d3 = DotD(ab, bp), d4 = DotD(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return OnTriangle(a, b, c, d1 / (d1 - d3), 0);
+  const Vec3d cp = p - c;
+  const double d5 = DotD(ab, cp), d6 = DotD(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return OnTriangle(a, b, c, 0, d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+    return b + ScaleD(c - b, (d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  }
+  const double denom = 1 / (va + vb + vc);
+  return OnTriangle(a, b, c, vb * denom, vc * denom);
+}
+
+// Where a photon reflected at origin + t dir, off a surface whose normal n faces the side it came
+// from, starts again: `offset` off the surface on that side, and inside every other surface near
+// the hit. The hit point o + d t rounded to float can lie a few ulps beyond a face that meets this
+// one at an edge (a wall under the ceiling, 3 m from the room's origin, where a float's spacing is
+// 2.4e-7 m; the floor by the end wall of a 157 m corridor, where it is 1.5e-5 m), and an offset
+// along this surface's normal runs parallel to that face: from there the photon would start
+// outside the room and escape. The segment the ray crossed before the hit holds no surface, so
+// the point `offset` before the hit (half-way for a shorter segment), moved `offset` along n, is
+// inside every face but this one by more than t's rounding; computed in double and rounded
+// towards the ray's origin, which is inside too, it stays inside in float, however close to a
+// face the photon travels.
+Vec3f RestartPoint(Vec3f origin, Vec3f dir, float t, Vec3f n, float offset) {
+  const double along = double(t) - std::min(double(offset), 0.5 * double(t));
+  Vec3f out;
+  for (int k = 0; k < 3; ++k) {
+    const double o = origin[k];
+    const double exact = o + double(dir[k]) * along + double(n[k]) * double(offset);
+    float f = float(exact);
+    if (double(f) > exact && o < exact) f = std::nextafter(f, -INFINITY);
+    if (double(f) < exact && o > exact) f = std::nextafter(f, INFINITY);
+    out[k] = f;
+  }
+  return out;
+}
+
+// Where a photon that crossed a portal from room `from` starts in `room`: `local` (the crossing
+// point in this room's frame, in double) moved onto the nearest triangle of this room's portals
+// back to `from`, at least `inset` inside the triangle's edges, and then `inset` off its plane on
+// the side `dir` heads to. The crossing point itself may lie, by the rounding of the ray's hit
+// point in the other room's frame and of the conversion into this one (up to 1.5e-5 m in a room
+// 157 m long), just beyond the portal's edge, on the other side of its plane or below the floor
+// under a door; from there a photon heading into the room meets the back of the wall around the
+// portal, or nothing at all. From the entry point it meets only this room's surfaces, and the
+// portal back is behind it: nothing is skipped (a skip of 1e-5 m past the portal back, as the
+// tracer had, also skipped the floor under a door for a photon crossing just above the threshold).
+// A room without a portal back to `from` (which `cellar verify` reports) keeps `local`.
+Vec3f EntryPoint(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset) {
+  double best = INFINITY;
+  Vec3d a, b, c;
+  for (const Portal& portal : room.portals) {
+    if (portal.neighbour != from) continue;
+    for (uint32_t t = portal.first_triangle; t - portal.first_triangle < portal.triangle_count;
+         ++t) {
+      const Triangle& tri = room.triangles[t];
+      const Vec3d ta = Vec3d(room.vertices[tri.v[0]]), tb = Vec3d(room.vertices[tri.v[1]]),
+                  tc = Vec3d(room.vertices[tri.v[2]]);
+      const Vec3d q = ClosestOnTriangle(local, ta, tb, tc) - local;
+      if (DotD(q, q) < best) {
+        best = DotD(q, q);
+        a = ta, b = tb, c = tc;
+      }
+    }
+  }
+  if (best == INFINITY) return local.ToFloat();
+  // The triangle with its edges moved `inset` inwards: the points whose barycentric coordinate
+  // for each vertex is at least inset / (the vertex's height over the opposite edge). A triangle
+  // too small for that (no portal Cellar builds) gives its centroid.
+  const Vec3d normal = CrossD(b - a, c - a);
+  const double twice_area = std::sqrt(DotD(normal, normal));
+  auto share = [&](Vec3d p, Vec3d q) {  // inset / the height over the edge (p, q)
+    const Vec3d e = q - p;
+    return double(inset) * std::sqrt(DotD(e, e)) / twice_area;
+  };
+  const double sa = share(b, c), sb = share(c, a), sc = share(a, b);
+  Vec3d on;
+  if (sa + sb + sc < 1) {
+    auto corner = [&](double wa, double wb, double wc) {
+      return ScaleD(a, wa) + ScaleD(b, wb) + ScaleD(c, wc);
+    };
+    on = ClosestOnTriangle(local, corner(1 - sb - sc, sb, sc), corner(sa, 1 - sa - sc, sc),
+                           corner(sa, sb, 1 - sa - sb));
+  } else {
+    on = ScaleD(a + b + c, 1.0 / 3.0);
+  }
+  const Vec3d n = ScaleD(normal, (DotD(normal, Vec3d(dir)) < 0 ? -1.0 : 1.0) / twice_area);
+  return (on + ScaleD(n, inset)).ToFloat();
+}
+
 // Counts a path that ends here after `hits` surface interactions.
 void EndPath(uint64_t* ended, uint32_t hits, ChunkCounters* c) {
   ++*ended;
@@ -82,18 +193,12 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
     if (material == kPortalMaterial) {
       const int portal = room.PortalOfTriangle(hit->triangle);
       const uint32_t to = portal >= 0 ? room.portals[size_t(portal)].neighbour : room.id;
-      // A photon that just came through a portal starts on the coincident portal back to where it
-      // came from; floating-point noise can report that triangle again at t ~ 0. Skip it.
-      if (p.entering && to == p.from_room && hit->t < 1e-3f) {
-        t_near = hit->t + 1e-5f;
-        continue;
-      }
       // A photon that starts on a portal's plane (a light in the doorway, a reflection on the
       // threshold) hits the portal at t ~ 0 whichever way it heads. Heading into the neighbour it
       // has none of this room's surfaces ahead (they lie on this side of the portal); heading back
       // into this room it has: then it stays here, as if the portal were not there. Without this
-      // it was handed to the neighbour, which skipped the portal back and lost it as escaped.
-      if (!p.entering && hit->t < kOnPortalPlane) {
+      // it was handed to the neighbour, which found nothing ahead and lost it as escaped.
+      if (hit->t < kOnPortalPlane) {
         c.ray_casts++;
         std::optional<RayHit> ahead =
             ctx.accel->Intersect(p.origin, p.dir, hit->t + kOnPortalPlane, INFINITY);
@@ -124,11 +229,11 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       c.portal_out++;
       return;
     }
-    p.entering = false;
     const Material& m = room.materials[material];
     const Vec3f position = p.origin + p.dir * hit->t;
     // Orient the normal towards the side the photon arrived from.
     const Vec3f n = Dot(hit->normal, p.dir) < 0.0f ? hit->normal : -hit->normal;
+    const Vec3f restart = RestartPoint(p.origin, p.dir, hit->t, n, ctx.surface_offset);
     // Without mirrors in the room every surface is diffuse: the material's kind is not read.
     const bool mirror = ctx.has_mirrors && m.kind == MaterialKind::kMirror;
     if (!mirror) StoreImpact(p, position, n, out);
@@ -153,7 +258,7 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       p.dir = CosineHemisphere(n, u1, u2);
       p.caustic = false;
     }
-    p.origin = position + n * ctx.surface_offset;
+    p.origin = restart;
     p.bounce++;
     p.primary = false;
     t_near = 0.0f;
@@ -186,8 +291,6 @@ void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t fir
     p.bounce = 0;
     p.primary = true;
     p.caustic = false;
-    p.entering = false;
-    p.from_room = ctx.room->id;
     out->counters.emitted++;
     Trace(ctx, p, out);
   }
@@ -199,16 +302,16 @@ void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size
   for (size_t i = 0; i < count; ++i) {
     const PendingPhoton& in = photons[i];
     Photon p;
-    p.origin = Vec3f(float(in.position[0] - origin.x), float(in.position[1] - origin.y),
-                     float(in.position[2] - origin.z));
     p.dir = {in.direction[0], in.direction[1], in.direction[2]};
+    p.origin = EntryPoint(
+        *ctx.room, in.from_room,
+        Vec3d(in.position[0] - origin.x, in.position[1] - origin.y, in.position[2] - origin.z),
+        p.dir, ctx.surface_offset);
     p.power = {in.power[0], in.power[1], in.power[2]};
     p.path_id = in.path_id;
     p.bounce = in.bounce;
     p.primary = (in.flags & kPendingPrimary) != 0;
     p.caustic = (in.flags & kPendingCaustic) != 0;
-    p.entering = true;
-    p.from_room = in.from_room;
     out->counters.entered++;
     Trace(ctx, p, out);
   }

@@ -27,8 +27,8 @@ struct RoomContext {
   // The room has a mirror triangle (tracer/plan.h RoomHasMirrors). When false the hot loop treats
   // every hit as diffuse without looking at the material's kind.
   bool has_mirrors = true;
-  // Offsets used to leave a surface: metres. Rooms are at most a few hundred metres across, where
-  // a float's spacing is below 3e-5 m.
+  // Offsets used to leave a surface and to enter through a portal: metres. Rooms are at most a
+  // few hundred metres across, where a float's spacing is below 3e-5 m.
   float surface_offset = 1e-4f;
 };
 
@@ -65,7 +65,9 @@ struct ChunkResult {
 void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t first, uint32_t count,
                       uint32_t photons_per_light, ChunkResult* out);
 
-// Traces photons that entered the room through a portal (world coordinates in the records).
+// Traces photons that entered the room through a portal (world coordinates in the records). Each
+// starts inside the room: its crossing point moved onto this room's portal back to from_room, at
+// least surface_offset inside the portal's edges and surface_offset beyond its plane.
 void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size_t count,
                       ChunkResult* out);
 

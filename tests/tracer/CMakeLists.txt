@@ -4,3 +4,5 @@ cellar_test(tracer_test SOURCES portal_queue_test.cc random_test.cc trace_test.c
 cellar_test(hard_cases_test SOURCES hard_cases_test.cc DEPS cellar_tracer)
 add_dependencies(hard_cases_test cellar)
 target_compile_definitions(hard_cases_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
+# Photons at the edges of the tower's rooms, traced with EmitAndPropagate and PropagatePending.
+cellar_test(propagate_test SOURCES propagate_test.cc DEPS cellar_tracer cellar_modeler cellar_accel)
