@@ -225,7 +225,6 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
     const Vec3f position = p.origin + p.dir * hit->t;
     // Orient the normal towards the side the photon arrived from.
     const Vec3f n = Dot(hit->normal, p.dir) < 0.0f ? hit->normal : -hit->normal;
-    const Vec3f restart = RestartPoint(p.origin, p.dir, hit->t, n, ctx.surface_offset);
     // Without mirrors in the room every surface is diffuse: the material's kind is not read.
     const bool mirror = ctx.has_mirrors && m.kind == MaterialKind::kMirror;
     if (!mirror) StoreImpact(p, position, n, out);
@@ -242,6 +241,8 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       return;
     }
     p.power = p.power * (m.albedo / q);
+    // From the incoming ray, so before the new direction is drawn; only for a photon that goes on.
+    p.origin = RestartPoint(p.origin, p.dir, hit->t, n, ctx.surface_offset);
     if (mirror) {
       p.dir = Normalize(p.dir - n * (2.0f * Dot(p.dir, n)));
       p.caustic = p.primary || p.caustic;
@@ -250,7 +251,6 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       p.dir = CosineHemisphere(n, u1, u2);
       p.caustic = false;
     }
-    p.origin = restart;
     p.bounce++;
     p.primary = false;
     t_near = 0.0f;

@@ -19,6 +19,7 @@ namespace cellar {
 namespace {
 
 using test_building::ClosedBox;
+using test_building::ExpectVerifies;
 using test_building::FiveRooms;
 using test_building::RoomBuilder;
 using test_building::WriteBuilding;
@@ -83,14 +84,6 @@ double PowerSum(const std::vector<PhotonImpact>& photons) {
   double sum = 0;
   for (const PhotonImpact& p : photons) sum += DecodeRgbe(p.power).x;
   return sum;
-}
-
-void ExpectVerifies(BuildingDb& db) {
-  VerifyReport r;
-  ASSERT_OK(VerifyBuilding(db, &r));
-  std::string lines;
-  for (const VerifyProblem& p : r.problems) lines += p.ToString() + "\n";
-  EXPECT_TRUE(r.ok()) << lines;
 }
 
 // Solid angle of an a x b rectangle seen from a point at distance d above its centre.

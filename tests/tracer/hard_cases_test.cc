@@ -24,6 +24,7 @@
 namespace cellar {
 namespace {
 
+using test_building::ExpectVerifies;
 using test_building::kDoorY0;
 using test_building::kDoorY1;
 using test_building::kDoorZ1;
@@ -72,13 +73,10 @@ std::vector<StoredImpact> AllImpacts(BuildingDb& db) {
   return out;
 }
 
-// The whole database passes `cellar verify`'s checks.
-void ExpectVerifies(BuildingDb& db) {
+// The whole database passes `cellar verify`'s checks, with no photon left waiting.
+void ExpectVerifiesWithNothingPending(BuildingDb& db) {
   VerifyReport r;
-  ASSERT_OK(VerifyBuilding(db, &r));
-  std::string lines;
-  for (const VerifyProblem& p : r.problems) lines += p.ToString() + "\n";
-  EXPECT_TRUE(r.ok()) << lines;
+  ExpectVerifies(db, &r);
   EXPECT_EQ(r.pending_photons, 0u);
 }
 
@@ -147,8 +145,8 @@ TEST(HardCases, BuildingFarFromTheOriginGivesTheSameIrradiance) {
     ++compared;
   }
   EXPECT_GT(compared, 500);
-  ExpectVerifies(*near);
-  ExpectVerifies(*far);
+  ExpectVerifiesWithNothingPending(*near);
+  ExpectVerifiesWithNothingPending(*far);
 }
 
 // 10^7 photons in a closed box whose walls are cut into 8 x 8 quads each (inner edges and corner
@@ -169,7 +167,7 @@ TEST(HardCases, NoPhotonLeaksThroughClosedWalls) {
   EXPECT_EQ(t.escaped_paths, 0u) << "photons leaked out of a closed box";
   ExpectLedgerExact(t);
   EXPECT_EQ(sum.impacts, 0u);
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // A light exactly on the portal's plane, in the middle of the door: its photons start on the
@@ -189,7 +187,7 @@ TEST(HardCases, PhotonsOnThePortalPlaneMakeProgress) {
   for (const StoredImpact& i : AllImpacts(*db)) direct[i.room] += i.raw.bounce == 0;
   EXPECT_NEAR(double(direct[0]), 25000, 5 * std::sqrt(12500.0));
   EXPECT_NEAR(double(direct[1]), 25000, 5 * std::sqrt(12500.0));
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // Two rooms whose portals are coincident twice over: room 0's door to room 1 and a second,
@@ -215,7 +213,7 @@ TEST(HardCases, CoincidentPortalsMakeProgress) {
   ExpectLedgerExact(t);
   EXPECT_EQ(t.escaped_paths, 0u);
   EXPECT_GT(t.photons_out, 1000u);
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // A closed box of albedo rho = 0.999 and no practical bounce limit: a path is stored at each of
@@ -240,7 +238,7 @@ TEST(HardCases, AlbedoNearOneStaysUnbiasedAndTerminates) {
   EXPECT_EQ(t.capped_paths, 0u);
   EXPECT_EQ(t.escaped_paths, 0u);
   ExpectLedgerExact(t);
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // Albedo 0: every photon is stored once, where it first lands, and absorbed there.
@@ -259,7 +257,7 @@ TEST(HardCases, AlbedoZeroStoresOnlyDirectImpacts) {
   EXPECT_NEAR(t.stored_power[0], 30, 1e-3);
   EXPECT_NEAR(t.stored_power[2], 10, 1e-3);
   for (const StoredImpact& i : AllImpacts(*db)) ASSERT_EQ(i.raw.bounce, 0);
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // A light of zero power: paths are traced as usual, every stored power is exactly zero.
@@ -279,7 +277,7 @@ TEST(HardCases, LightOfZeroPowerStoresZeroPower) {
     ASSERT_EQ(i.power.y, 0.0f);
     ASSERT_EQ(i.power.z, 0.0f);
   }
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // A light shut inside a closed cabinet (a box of its own in the room): every photon is stored
@@ -304,7 +302,7 @@ TEST(HardCases, LightInsideClosedFurnitureStaysInside) {
       ASSERT_LE(i.local[a], hi[a] + 1e-4f) << "an impact outside the cabinet";
     }
   }
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // --- Broken rooms: refused when loaded
@@ -418,7 +416,7 @@ TEST(HardCases, ExtremePowersStoreNoNaNOrInf) {
     ASSERT_TRUE(std::isfinite(i.power.x) && std::isfinite(i.power.y) && std::isfinite(i.power.z));
     ASSERT_GE(i.power.x, 0.0f);
   }
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 // Photons carrying more than RGBE's largest value, 255 * 2^119 W (a light of 3e38 W emitting one
@@ -437,7 +435,7 @@ TEST(HardCases, PowerAboveTheLargestRgbeValueSaturates) {
   EXPECT_EQ(impacts[0].power.x, largest);
   EXPECT_EQ(impacts[0].power.y, largest);
   EXPECT_NEAR(impacts[0].power.z, 1e38f, 1e38f / 128);  // below the largest: kept
-  ExpectVerifies(*db);
+  ExpectVerifiesWithNothingPending(*db);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "schema/building_db.h"
+#include "schema/verify.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar::test_building {
@@ -209,6 +210,16 @@ inline std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir,
   db.reset();
   EXPECT_OK(BuildingDb::Open(dir, o, &db));
   return db;
+}
+
+// The whole database passes `cellar verify`'s checks; *report (when not null) receives the report.
+inline void ExpectVerifies(BuildingDb& db, VerifyReport* report = nullptr) {
+  VerifyReport r;
+  ASSERT_OK(VerifyBuilding(db, &r));
+  std::string lines;
+  for (const VerifyProblem& p : r.problems) lines += p.ToString() + "\n";
+  EXPECT_TRUE(r.ok()) << lines;
+  if (report != nullptr) *report = r;
 }
 
 }  // namespace cellar::test_building
