@@ -253,6 +253,20 @@ inline bool HasArea(Vec3f a, Vec3f b, Vec3f c) {
   return n2 > 0 && std::isfinite(n2) && n2 > 1e-24 * longest2 * longest2;
 }
 
+// HasArea's quick half, in float for finite vertices: true only for a triangle whose normal is
+// far above HasArea's bound (|n|^2 > 1e-8 longest^2, where HasArea asks 1e-24; a float's rounding
+// of these products is about 1e-7 relative), so that a true answer is always HasArea's. A false
+// answer (a sliver, a tiny or an enormous triangle) goes to HasArea. Every triangle Cellar builds
+// takes this path: a room load runs it for each one, and the double products cost twice as much.
+inline bool ClearlyHasArea(Vec3f a, Vec3f b, Vec3f c) {
+  const Vec3f e0 = b - a, e1 = c - b, e2 = a - c;
+  const Vec3f n = Cross(e0, -e2);
+  const float n2 = Dot(n, n);
+  const float longest2 = std::max(std::max(Dot(e0, e0), Dot(e1, e1)), Dot(e2, e2));
+  // Both sides normal floats (no overflow, no underflow): longest2 within [1e-12, 1e12].
+  return longest2 > 1e-12f && longest2 < 1e12f && n2 > 1e-8f * longest2 * longest2;
+}
+
 // The triangle checks of Room::Validate as one pass that only says yes or no: every room load
 // runs it (a 60,000-triangle room in a fraction of a millisecond), and only a room that fails
 // goes through the checks that name the fault.
@@ -268,7 +282,9 @@ bool TrianglesAreValid(const Room& room) {
     const bool bad = (t.v[0] >= vertices) | (t.v[1] >= vertices) | (t.v[2] >= vertices) |
                      (t.v[0] == t.v[1]) | (t.v[1] == t.v[2]) | (t.v[0] == t.v[2]) |
                      (m != kPortalMaterial && m >= materials);
-    if (bad || !HasArea(vx[t.v[0]], vx[t.v[1]], vx[t.v[2]])) return false;
+    if (bad) return false;
+    const Vec3f a = vx[t.v[0]], b = vx[t.v[1]], c = vx[t.v[2]];
+    if (!ClearlyHasArea(a, b, c) && !HasArea(a, b, c)) return false;
   }
   return true;
 }
