@@ -10,6 +10,7 @@
 // the BVH of Embree's fast builder (BvhBuild::kFastBuild). BM_BuildBvh/<room>/<build>: one
 // build of the room's BVH by each builder (items_per_second: triangles per second). Together they
 // give the tracer's choice of builder per visit (tracer/trace.cc, ChooseBvhBuild).
+// BM_DecodeRoom/<room>: decoding the room's record, the other half of a visit's load.
 //
 // Rooms (the long-runs issue's): the lit room of one Tower floor closest to 60,000 triangles (a
 // typical room of the paper's Tower) and the largest room of Octagon (about 452,000 triangles,
@@ -40,6 +41,7 @@ constexpr uint32_t kPhotonsPerIteration = 8192;
 
 struct BenchRoom {
   Room room;
+  StoredRoom stored;                            // its record as read from the map
   std::unique_ptr<RoomAccel> accel;             // BvhBuild::kFastTraversal
   std::unique_ptr<RoomAccel> accel_fast_build;  // BvhBuild::kFastBuild
   std::string error;
@@ -57,6 +59,9 @@ RayDevice& Device() {
 // Loads (generating the preset on first use) the room of `preset` chosen by `pick`:
 // "largest" or "typical" (closest to 60,000 triangles, among rooms with a light).
 BenchRoom* LoadRoom(const std::string& preset, const std::string& pick) {
+  // The device first: statics are destroyed in reverse order, and the cached rooms' scenes must
+  // be released before their device (the other order crashed at exit).
+  Device();
   static std::map<std::string, std::unique_ptr<BenchRoom>> cache;
   const std::string key = preset + "/" + pick;
   if (auto it = cache.find(key); it != cache.end()) return it->second.get();
@@ -98,6 +103,7 @@ BenchRoom* LoadRoom(const std::string& preset, const std::string& pick) {
     }
   }
   if (!ReadRoom(rt, db->tables(), best, &out->room).ok() ||
+      !ReadStoredRoom(rt, db->tables(), best, &out->stored).ok() ||
       !EmbreeRoomAccel::Build(Device(), out->room, &out->accel).ok() ||
       !EmbreeRoomAccel::Build(Device(), out->room, &out->accel_fast_build, BvhBuild::kFastBuild)
            .ok()) {
@@ -180,6 +186,26 @@ void BM_BuildBvh(benchmark::State& state, const std::string& preset, const std::
   state.counters["triangles"] = double(br->room.triangles.size());
 }
 
+// What every visit of a room that is not cached costs before its BVH build: checksum, LZ4 and
+// validation of the record (DecodeStoredRoom; items_per_second: triangles per second).
+void BM_DecodeRoom(benchmark::State& state, const std::string& preset, const std::string& pick) {
+  BenchRoom* br = LoadRoom(preset, pick);
+  if (!br->error.empty()) {
+    state.SkipWithError(br->error.c_str());
+    return;
+  }
+  for (auto _ : state) {
+    Room room;
+    if (!DecodeStoredRoom(br->stored, &room).ok()) {
+      state.SkipWithError("the room does not decode");
+      break;
+    }
+    benchmark::DoNotOptimize(room.triangles.data());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(br->room.triangles.size()));
+  state.counters["triangles"] = double(br->room.triangles.size());
+}
+
 // `mirror_test`: true looks at every hit's material kind as if the room had mirrors (the tracer
 // before the plan); false sets RoomContext::has_mirrors from the room, as the tracer does now.
 void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std::string& pick,
@@ -239,6 +265,8 @@ void RegisterRoom(const std::string& preset, const std::string& pick) {
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(("BM_RawEmbreeFastBuild/" + name).c_str(), BM_RawEmbree, preset,
                                pick, BvhBuild::kFastBuild)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(("BM_DecodeRoom/" + name).c_str(), BM_DecodeRoom, preset, pick)
       ->Unit(benchmark::kMillisecond);
   for (BvhBuild build : {BvhBuild::kFastTraversal, BvhBuild::kFastBuild}) {
     const char* which = build == BvhBuild::kFastBuild ? "/fast-build" : "/fast-traversal";
