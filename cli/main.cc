@@ -316,9 +316,11 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
               Thousands(sum.caustic_impacts).c_str());
   std::printf(
       "time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
-      "propagating, %.2f s committing (%s transactions)\n",
+      "propagating, %.2f s committing (%s transactions); %s loads built ahead, %s guesses "
+      "dropped\n",
       sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds,
-      Thousands(sum.commits).c_str());
+      Thousands(sum.commits).c_str(), Thousands(sum.prefetched_loads).c_str(),
+      Thousands(sum.dropped_prefetches).c_str());
   return 0;
 }
 
@@ -660,7 +662,9 @@ int main(int argc, char** argv) {
   tr->add_option("--photons-per-light", topt.photons_per_light, "Photons emitted by each light")
       ->capture_default_str()
       ->check(kPositive);
-  tr->add_option("--threads", topt.threads, "Threads (0: every core)")
+  tr->add_option("--threads", topt.threads,
+                 "Threads that trace photons and build the rooms ahead (0: every core); the "
+                 "commits run on a writer thread of their own")
       ->capture_default_str()
       ->check(kNonNegative);
   tr->add_option("--max-bounces", topt.max_bounces, "Reflections after which a path stops")

@@ -3,13 +3,16 @@
 #include <malloc.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <deque>
 #include <future>
+#include <memory>
 #include <thread>
 
 #include "accel/room_accel.h"
@@ -68,6 +71,9 @@ BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
 // See TrimHeapIfGrown.
 constexpr uint64_t kTrimGrowthBytes = uint64_t(64) << 20;
 
+// Rooms decoded and built ahead of their visits, on guesses of the scheduler's next picks.
+constexpr size_t kPrefetchedRooms = 2;
+
 // One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
 struct WorkChunk {
   bool emission;
@@ -108,6 +114,62 @@ struct VisitWrite {
   }
 };
 
+// One room decoded and its BVH built by a task of the tracer's arena while the scheduler's
+// thread goes on: with the propagation of the visit before it, or with that visit's commit. The
+// task is one more item of work for the arena's threads, so it never takes a core from the
+// propagation's chunks beyond its own share. Start and Take are called from one thread.
+class RoomPrefetch {
+ public:
+  RoomPrefetch() = default;
+  RoomPrefetch(const RoomPrefetch&) = delete;
+  RoomPrefetch& operator=(const RoomPrefetch&) = delete;
+  ~RoomPrefetch() { Wait(); }
+
+  bool active() const { return arena_ != nullptr; }
+  uint32_t room() const { return room_; }
+
+  // REQUIRES: !active(). Decodes `stored` on `arena` and builds its BVH for a visit of
+  // `photons` photons (ChooseBvhBuild).
+  void Start(tbb::task_arena* arena, RayDevice* device, uint32_t room,
+             std::shared_ptr<const StoredRoom> stored, uint64_t photons) {
+    arena_ = arena;
+    room_ = room;
+    loaded_ = std::make_shared<LoadedRoomGeometry>();
+    status_ = Status::OK();
+    arena->execute([&] {
+      group_.run([this, device, stored, photons] {
+        status_ = DecodeStoredRoom(*stored, &loaded_->room);
+        if (!status_.ok()) return;
+        loaded_->build = ChooseBvhBuild(photons, loaded_->room.triangles.size());
+        status_ =
+            EmbreeRoomAccel::BuildSharing(*device, &loaded_->room, &loaded_->accel, loaded_->build);
+      });
+    });
+  }
+
+  // Waits for the task and hands over its room (null when it failed); inactive afterwards.
+  Status Take(std::shared_ptr<LoadedRoomGeometry>* out) {
+    Wait();
+    Status s = std::move(status_);
+    *out = s.ok() ? std::move(loaded_) : nullptr;
+    loaded_.reset();
+    return s;
+  }
+
+ private:
+  void Wait() {
+    if (arena_ == nullptr) return;
+    arena_->execute([&] { group_.wait(); });
+    arena_ = nullptr;
+  }
+
+  tbb::task_arena* arena_ = nullptr;  // non-null while a task was started and not taken
+  tbb::task_group group_;
+  uint32_t room_ = 0;
+  std::shared_ptr<LoadedRoomGeometry> loaded_;
+  Status status_;
+};
+
 class Tracer {
  public:
   Tracer(BuildingDb& db, const TraceOptions& options, TraceSummary* summary)
@@ -137,6 +199,11 @@ class Tracer {
   // BVH on another thread.
   // `group`: the transaction of the group the current visit belongs to, or null.
   void StartPrefetch(uint32_t current, const Transaction* group);
+  // Starts decoding and building `next`, reading its record through `txn` (or a read transaction
+  // of its own when null).
+  void Prefetch(uint32_t next, const Transaction* txn);
+  // Drops the prefetched room of `p` (waiting for its task).
+  void DropPrefetch(RoomPrefetch& p);
   // The visit's transaction body: deletes the consumed pending blocks, writes the impact blocks,
   // the neighbours' pending blocks, the room's statistics, emission progress and the neighbours'
   // light visibility.
@@ -148,7 +215,17 @@ class Tracer {
   // Returns the allocator's free memory to the system when the process has grown.
   void TrimHeapIfGrown();
   uint64_t anon_after_trim_ = 0;
-  int PickRoom() const;
+  // The room to visit next, or -1 when no work is left.
+  int PickRoom() const {
+    int pick = -1;
+    PickRooms(0, 0, &pick, 1);
+    return pick;
+  }
+  // The scheduler's next `k` (at most kPrefetchedRooms) picks, best first, into picks[0..k) (-1
+  // past the rooms with work), with `taken` photons of `room`'s work counted as done and as if
+  // no visit sent photons to the others: the guess, made while a visit of `room` is under way,
+  // of the visits after it.
+  void PickRooms(uint32_t room, uint64_t taken, int* picks, size_t k) const;
   void ReportProgress(bool final_line);
 
   BuildingDb& db_;
@@ -170,10 +247,16 @@ class Tracer {
   int fill_buffer_ = 0;
   std::vector<PhotonImpact> staged_impacts_;  // one impact block being written (writer only)
   std::unique_ptr<tbb::task_arena> arena_;
+  // Rooms being decoded and built for the next visits. After arena_: their tasks end before the
+  // arena goes.
+  std::array<RoomPrefetch, kPrefetchedRooms> prefetch_;
+  RoomPrefetch* PrefetchOf(uint32_t room) {
+    for (RoomPrefetch& p : prefetch_) {
+      if (p.active() && p.room() == room) return &p;
+    }
+    return nullptr;
+  }
   // The next visit's room, read and being built while the current visit commits.
-  std::shared_ptr<LoadedRoomGeometry> prefetched_;
-  uint32_t prefetched_id_ = 0;
-  std::future<Status> prefetch_;
   PeakMemory peak_;
   Clock::time_point start_;
   Clock::time_point last_progress_;
@@ -322,27 +405,32 @@ Status Tracer::LoadWork() {
   return Status::OK();
 }
 
-int Tracer::PickRoom() const {
+void Tracer::PickRooms(uint32_t room, uint64_t taken, int* picks, size_t k) const {
   // The room whose visit moves the most photons per second of expected cost: a fixed cost per
   // visit (its commit), loading the room (decoding and building its BVH, in proportion to its
   // size), and tracing its photons. A large room with a few photons waiting is left until its
   // neighbours have sent it more, or nothing better is left. The choice depends only on the
   // durable state (work per room, room sizes), so a resumed run makes the same choices as an
-  // uninterrupted one.
-  int best = -1;
-  double best_rate = 0;
+  // uninterrupted one. Of equal rates the lowest room number comes first.
+  k = std::min(k, kPrefetchedRooms);
+  std::fill(picks, picks + k, -1);
+  double rates[kPrefetchedRooms] = {};
   for (uint32_t r = 0; r < room_count_; ++r) {
-    const uint64_t w = pending_[r] + unemitted_[r];
+    const uint64_t w = Work(r) - (r == room ? taken : 0);
     if (w == 0) continue;
     const double cost =
         kVisitSeconds + kLoadSecondsPerByte * double(room_bytes_[r]) + kPhotonSeconds * double(w);
     const double rate = double(w) / cost;
-    if (rate > best_rate) {
-      best_rate = rate;
-      best = int(r);
+    size_t at = k;
+    while (at > 0 && (picks[at - 1] < 0 || rate > rates[at - 1])) --at;
+    if (at == k) continue;
+    for (size_t j = k - 1; j > at; --j) {
+      picks[j] = picks[j - 1];
+      rates[j] = rates[j - 1];
     }
+    picks[at] = int(r);
+    rates[at] = rate;
   }
-  return best;
 }
 
 Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
@@ -363,17 +451,24 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     rebuild = std::move(loaded);
   }
   const bool from_disk = loaded == nullptr && rebuild == nullptr;
-  if (prefetch_.valid()) {
-    // Built while the previous visit committed: only the time still spent waiting counts.
-    Status built = prefetch_.get();
+  if (RoomPrefetch* p = PrefetchOf(id)) {
+    // Built while earlier visits traced or committed: only the time still spent waiting counts.
+    std::shared_ptr<LoadedRoomGeometry> prefetched;
+    Status built = p->Take(&prefetched);
     summary_->accel_seconds += since(phase);
     phase = Clock::now();
-    if (prefetched_id_ == id && from_disk && prefetched_->build == build_for(prefetched_->room)) {
+    if (from_disk) {
       CELLAR_RETURN_IF_ERROR(built);
-      loaded = std::move(prefetched_);
-      cache_.Put(id, loaded);
+      if (prefetched->build == build_for(prefetched->room)) {
+        loaded = std::move(prefetched);
+        cache_.Put(id, loaded);
+        summary_->prefetched_loads++;
+      } else {
+        summary_->dropped_prefetches++;
+      }
+    } else {
+      summary_->dropped_prefetches++;
     }
-    prefetched_.reset();
   }
   // A visit alone reads in its own read transaction; a visit of a group reads through the
   // group's write transaction, which holds what the group's earlier visits wrote.
@@ -469,6 +564,25 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     phase = Clock::now();
   }
 
+  // The next room, guessed as the scheduler would pick it if this visit sent no photons to the
+  // others, is decoded and built while this visit propagates. A wrong guess only costs the
+  // work: the visit after this one checks the room and its builder.
+  if (options_.accel == AccelKind::kEmbree) {
+    std::array<int, kPrefetchedRooms> guesses;
+    PickRooms(id, emitted_now + consumed_photons, guesses.data(), guesses.size());
+    auto guessed = [&](uint32_t room) {
+      return std::find(guesses.begin(), guesses.end(), int(room)) != guesses.end();
+    };
+    for (RoomPrefetch& p : prefetch_) {
+      if (p.active() && !guessed(p.room())) DropPrefetch(p);
+    }
+    for (int g : guesses) {
+      if (g >= 0 && !cache_.Contains(uint32_t(g)) && PrefetchOf(uint32_t(g)) == nullptr) {
+        Prefetch(uint32_t(g), &rt);
+      }
+    }
+  }
+
   // Trace.
   RoomContext ctx;
   ctx.room = &loaded_room;
@@ -480,16 +594,20 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   std::vector<ChunkResult>& results = result_buffers_[fill_buffer_];
   results.resize(chunks.size());
   const uint32_t ppl = config_.photons_per_light;
+  // Isolated: while it waits for its chunks, this thread never picks up the prefetch's task,
+  // which would hold the visit back by a whole BVH build.
   arena_->execute([&] {
-    tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
-      ChunkResult& out = results[i];
-      out.Clear();
-      const WorkChunk& w = chunks[i];
-      if (w.emission) {
-        EmitAndPropagate(ctx, w.light_index, w.first, w.count, ppl, &out);
-      } else {
-        PropagatePending(ctx, w.pending, w.pending_count, &out);
-      }
+    tbb::this_task_arena::isolate([&] {
+      tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
+        ChunkResult& out = results[i];
+        out.Clear();
+        const WorkChunk& w = chunks[i];
+        if (w.emission) {
+          EmitAndPropagate(ctx, w.light_index, w.first, w.count, ppl, &out);
+        } else {
+          PropagatePending(ctx, w.pending, w.pending_count, &out);
+        }
+      });
     });
   });
   peak_.Sample();
@@ -692,30 +810,43 @@ void Tracer::StartPrefetch(uint32_t current, const Transaction* group) {
   // Only Embree's BVH is worth it (a grid loads 10 to 20 times faster), and only for a room the
   // next visit would otherwise load. The room's stored record is copied here, through the
   // group's transaction or a read transaction closed before the commit (the map cannot grow
-  // while a transaction is open); decoding it and building its BVH run on another thread, with
-  // no transaction.
+  // while a transaction is open); decoding it and building its BVH run on the arena, with no
+  // transaction.
   if (options_.accel != AccelKind::kEmbree) return;
   const int next = PickRoom();
   if (next < 0 || uint32_t(next) == current || cache_.Contains(uint32_t(next))) return;
+  if (PrefetchOf(uint32_t(next)) != nullptr) return;  // guessed right
+  // A wrong guess makes room (the first slot: the guess of the nearest visit).
+  bool free = false;
+  for (const RoomPrefetch& p : prefetch_) free |= !p.active();
+  if (!free) DropPrefetch(prefetch_[0]);
+  Prefetch(uint32_t(next), group);
+}
+
+void Tracer::DropPrefetch(RoomPrefetch& p) {
+  std::shared_ptr<LoadedRoomGeometry> unused;
+  const Clock::time_point wait = Clock::now();
+  (void)p.Take(&unused);  // a room that failed is read again when visited
+  summary_->dropped_prefetches++;
+  summary_->accel_seconds += std::chrono::duration<double>(Clock::now() - wait).count();
+}
+
+void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
   const Clock::time_point start = Clock::now();
   auto stored = std::make_shared<StoredRoom>();
   {
     ReadTransaction own;
-    Status s = group ? Status::OK() : db_.env().BeginRead(&own);
-    if (s.ok()) s = ReadStoredRoom(group ? *group : own, t_, uint32_t(next), stored.get());
+    Status s = txn ? Status::OK() : db_.env().BeginRead(&own);
+    if (s.ok()) s = ReadStoredRoom(txn ? *txn : own, t_, next, stored.get());
     if (!s.ok()) return;  // the next visit reads it again and reports the error
   }
   summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
-  auto fresh = std::make_shared<LoadedRoomGeometry>();
-  prefetched_ = fresh;
-  prefetched_id_ = uint32_t(next);
-  const uint64_t photons = VisitPhotons(uint32_t(next));
-  RayDevice* device = device_.get();
-  prefetch_ = std::async(std::launch::async, [device, fresh, stored, photons] {
-    CELLAR_RETURN_IF_ERROR(DecodeStoredRoom(*stored, &fresh->room));
-    fresh->build = ChooseBvhBuild(photons, fresh->room.triangles.size());
-    return EmbreeRoomAccel::BuildSharing(*device, &fresh->room, &fresh->accel, fresh->build);
-  });
+  for (RoomPrefetch& p : prefetch_) {
+    if (!p.active()) {
+      p.Start(arena_.get(), device_.get(), next, std::move(stored), VisitPhotons(next));
+      return;
+    }
+  }
 }
 
 Status Tracer::VisitSmallRooms(uint32_t first_room) {

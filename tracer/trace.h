@@ -51,19 +51,21 @@ struct TraceOptions {
 struct TraceSummary {
   double seconds = 0;
   uint64_t room_visits = 0;
-  uint64_t room_loads = 0;     // visits that read the room from disk (the rest hit the cache)
-  uint64_t commits = 0;        // write transactions: one per visit, or per group of small visits
-  uint64_t heap_trims = 0;     // times free heap memory was returned to the system
-  uint64_t emitted_paths = 0;  // in this run
-  uint64_t impacts = 0;        // stored in this run
+  uint64_t room_loads = 0;        // visits that read the room from disk (the rest hit the cache)
+  uint64_t commits = 0;           // write transactions: one per visit, or per group of small visits
+  uint64_t heap_trims = 0;        // times free heap memory was returned to the system
+  uint64_t prefetched_loads = 0;  // loads decoded and built ahead, on a guess that was right
+  uint64_t dropped_prefetches = 0;  // rooms decoded and built ahead on a wrong guess
+  uint64_t emitted_paths = 0;       // in this run
+  uint64_t impacts = 0;             // stored in this run
   uint64_t caustic_impacts = 0;  // of which caustic photons (light, mirrors only, diffuse surface)
   uint64_t portal_crossings = 0;
   uint64_t peak_anon_bytes = 0;   // RssAnon high-water mark seen while tracing
   uint64_t peak_file_bytes = 0;   // RssFile high-water mark (mapped database pages)
   bool already_complete = false;  // nothing was left to trace
   // Where the scheduler's thread spent its time (wall clock, summed over visits). The next
-  // room's decoding and BVH building run on another thread, and each visit's write transaction
-  // on a writer thread; only the time spent waiting for them is counted.
+  // rooms' decoding and BVH building run as tasks beside the propagation, and each visit's write
+  // transaction on a writer thread; only the time spent waiting for them is counted.
   double load_seconds = 0;       // reading rooms (and decoding those not prefetched), planning
   double accel_seconds = 0;      // waiting for a room's decoding and acceleration structure
   double propagate_seconds = 0;  // tracing photons on every thread
