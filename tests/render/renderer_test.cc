@@ -96,12 +96,13 @@ std::unique_ptr<BuildingDb> MakeBox(const std::string& dir) {
 }
 
 // Two rooms 4 x 4 x 3 m side by side along x, joined by a door in the wall x = 4 (world), or the
-// same geometry as one room (`merged`). Room 0 has a 100 W point light, room 1 (or the merged
-// room's right half) a 60 W rect light on the ceiling. Room 1's frame starts at world x = 4, so
-// portal crossings convert coordinates.
+// same geometry as one room (`merged`). Room 0 has a 100 W point light (unless not
+// `point_light`), room 1 (or the merged room's right half) a 60 W rect light on the ceiling.
+// Room 1's frame starts at world x = 4, so portal crossings convert coordinates.
 const Vec3f kPointLightWorld{2, 2, 2.5f};
 constexpr float kRectX0 = 5.5f, kRectY0 = 1.5f, kRectZ = 2.95f;
-std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged) {
+std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged,
+                                         bool point_light = true) {
   auto db = CreateDb(dir);
   const Vec3f point_power{100, 90, 80}, rect_power{40, 50, 60};
   if (merged) {
@@ -109,7 +110,7 @@ std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged) {
     const uint16_t grey = b.AddMaterial({0.6f, 0.5f, 0.4f});
     BoxWalls(&b, {0, 0, 0}, {8, 4, 3}, grey);
     WallWithDoor(&b, 4, grey);
-    b.PointLight(0, kPointLightWorld, point_power);
+    if (point_light) b.PointLight(0, kPointLightWorld, point_power);
     b.CeilingRectLight(1, kRectX0, kRectY0, kRectZ, 1, 1, rect_power);
     std::vector<Room> rooms = {b.room()};
     EXPECT_OK(WriteBuilding(*db, rooms, {}));
@@ -119,7 +120,7 @@ std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged) {
   const uint16_t grey_a = a.AddMaterial({0.6f, 0.5f, 0.4f});
   BoxWalls(&a, {0, 0, 0}, {4, 4, 3}, grey_a, false, true);
   WallWithDoor(&a, 4, grey_a);
-  a.PointLight(0, kPointLightWorld, point_power);
+  if (point_light) a.PointLight(0, kPointLightWorld, point_power);
   a.Portal(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
 
   RoomBuilder b(1, {4, 0, 0});
@@ -132,7 +133,7 @@ std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged) {
   std::vector<Room> rooms = {a.room(), b.room()};
   std::vector<std::vector<VisibleLight>> vis(2);
   vis[0].push_back(VisibleLight{1, rooms[1].origin, rooms[1].lights[0]});
-  vis[1].push_back(VisibleLight{0, rooms[0].origin, rooms[0].lights[0]});
+  if (point_light) vis[1].push_back(VisibleLight{0, rooms[0].origin, rooms[0].lights[0]});
   EXPECT_OK(WriteBuilding(*db, rooms, vis));
   return db;
 }
@@ -391,6 +392,72 @@ TEST(Renderer, PortalIsTransparentForDirectLight) {
   }
   EXPECT_LE(differing, 3) << "of " << a.rgb.size() << " values";
   EXPECT_NEAR(sum_a, sum_b, 1e-4 * sum_b);
+}
+
+// Camera rays that cross the door within a fraction of a millimetre of its edges: a camera with a
+// field of view of 0.01 degrees looks at the threshold (where the door meets the floor under it)
+// and at the corner where it meets the jamb too, so that its 64 x 64 rays cross the door plane
+// within 0.25 mm of the edge, on both sides of it. A ray that enters room 1 just above the
+// threshold must hit room 1's floor, however short its way there: it is lit by room 1's rect
+// light like the merged room's, never black, and the image is the merged room's up to float
+// rounding. Only the rect light shines: room 0's point light reaches room 1's floor by door
+// shadow rays, and those leaving the floor within 0.1 mm of the wall's foot skip the wall
+// (kSurfaceEpsilon), in both buildings, at points that the entry point moves by up to 0.1 mm.
+// Returns the samples that came back black where the merged room's are lit, and counts those
+// that differ at all in *differing.
+int BlackRaysThroughTheDoor(BuildingDb& two, BuildingDb& one, Vec3d eye, Vec3d target,
+                            int* differing) {
+  RenderOptions o;
+  o.camera.room = 0;
+  o.camera.eye = eye;
+  o.camera.target = target;
+  o.camera.vertical_fov_degrees = 0.01f;
+  o.width = 64;
+  o.height = 64;
+  o.spp = 1;
+  o.indirect = false;
+  Image a, b;
+  RenderSummary sa, sb;
+  EXPECT_OK(RenderImage(two, o, &a, &sa));
+  EXPECT_OK(RenderImage(one, o, &b, &sb));
+  EXPECT_GT(sa.rays_through_portals, 0u);
+  EXPECT_EQ(sb.rays_through_portals, 0u);
+  int black = 0;
+  *differing = 0;
+  for (size_t p = 0; p + 2 < a.rgb.size(); p += 3) {
+    bool lit_a = false, lit_b = false, differs = false;
+    for (size_t k = p; k < p + 3; ++k) {
+      lit_a |= a.rgb[k] > 0;
+      lit_b |= b.rgb[k] > 0;
+      differs |= std::abs(a.rgb[k] - b.rgb[k]) > 1e-3f * std::max(a.rgb[k], b.rgb[k]) + 1e-6f;
+    }
+    black += lit_b && !lit_a;
+    *differing += differs;
+  }
+  return black;
+}
+
+TEST(Renderer, CameraRaysCrossingADoorAtItsEdgesHitTheNextRoom) {
+  TempDir dir;
+  auto two = MakeTwoRooms(dir.Sub("two"), false, /*point_light=*/false);
+  auto one = MakeTwoRooms(dir.Sub("one"), true, /*point_light=*/false);
+  struct View {
+    const char* what;
+    Vec3d eye, target;  // the target is on the door's edge, at x = 4
+  };
+  const View views[] = {
+      {"threshold", {2, 2, 1}, {4, 2, 0}},
+      {"threshold and jamb", {2, 2.5, 1}, {4, kDoorY0, 0}},
+      {"threshold and jamb, from the side", {3, 3.5, 0.5}, {4, kDoorY0, 0}},
+  };
+  for (const View& v : views) {
+    int differing = 0;
+    const int black = BlackRaysThroughTheDoor(*two, *one, v.eye, v.target, &differing);
+    std::printf("%s: %d of 4096 rays black, %d differ from the merged room\n", v.what, black,
+                differing);
+    EXPECT_EQ(black, 0) << v.what;
+    EXPECT_LE(differing, 4) << v.what;
+  }
 }
 
 // Photons laid on a regular 200 x 200 grid on the floor z = 0 of a 4 x 4 m room (room-local),
