@@ -67,7 +67,8 @@ void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t fir
 
 // Traces photons that entered the room through a portal (world coordinates in the records). Each
 // starts inside the room: its crossing point moved onto this room's portal back to from_room, at
-// least surface_offset inside the portal's edges and surface_offset beyond its plane.
+// least surface_offset inside the portal's edges and surface_offset beyond its plane
+// (PortalEntryPoint, accel/portal_entry.h).
 void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size_t count,
                       ChunkResult* out);
 
