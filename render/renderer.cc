@@ -17,6 +17,7 @@
 #include <optional>
 #include <set>
 
+#include "accel/portal_entry.h"
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
 #include "render/photon_map.h"
@@ -211,14 +212,19 @@ class BatchTracer {
 
   // A ray that entered this room through a portal.
   void TraceQueued(const QueuedRay& q, ThreadScratch* s) const {
-    const Vec3d world{q.origin[0], q.origin[1], q.origin[2]};
-    const Vec3f o = (world - r_.geometry->room.origin).ToFloat();
+    const Room& room = r_.geometry->room;
+    const Vec3d local = Vec3d{q.origin[0], q.origin[1], q.origin[2]} - room.origin;
     const Vec3f d{q.direction[0], q.direction[1], q.direction[2]};
     const Vec3f w{q.weight[0], q.weight[1], q.weight[2]};
     if (q.kind == uint16_t(RayKind::kShadow)) {
-      TraceShadow(o, d, q.t_max, w, q.pixel, q.depth, s);
+      TraceShadow(local.ToFloat(), d, q.t_max, w, q.pixel, q.depth, s);
     } else {
-      TraceCamera(o, d, kSurfaceEpsilon, w, q.pixel, q.depth, s);
+      // A camera ray starts inside this room, the portal behind it, and skips nothing: from the
+      // crossing point itself, rounded (it may lie below the floor under a door or beyond the
+      // portal's edge) and with kSurfaceEpsilon skipped, a ray crossing just above a threshold
+      // missed the floor and came back black.
+      const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
+      TraceCamera(o, d, 0.0f, w, q.pixel, q.depth, s);
     }
   }
 
