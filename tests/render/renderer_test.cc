@@ -463,6 +463,37 @@ TEST(Renderer, CameraRaysCrossingADoorAtItsEdgesHitTheNextRoom) {
   }
 }
 
+// Shadow rays that cross the door just above its threshold, heading down: the camera (field of
+// view 0.01 degrees, 64 x 64 rays) looks at the points of room 0's back wall whose shadow rays to
+// the light under room 1's floor (test_building::TwoRoomsOverALight) cross the door within
+// 0.06 mm of the threshold, at its middle and at its corner with the jamb. Room 1's floor blocks
+// every one of them, however close to the door it meets it: the image is black.
+TEST(Renderer, ShadowRaysCrossingADoorJustAboveItsThresholdMeetTheFloor) {
+  TempDir dir;
+  auto db = test_building::TwoRoomsOverALight(dir.Sub("two"));
+  for (const double y : {2.0, 3.0 * kDoorY0 - 4.0}) {  // crossing at y = 2 and at the jamb
+    RenderOptions o;
+    o.camera.room = 0;
+    o.camera.eye = {2, y, 2};
+    o.camera.target = {0, y, 2};  // crosses the door plane at h = 0
+    o.camera.vertical_fov_degrees = 0.01f;
+    o.width = 64;
+    o.height = 64;
+    o.spp = 1;
+    o.indirect = false;
+    Image image;
+    RenderSummary summary;
+    ASSERT_OK(RenderImage(*db, o, &image, &summary));
+    EXPECT_GT(summary.rays_through_portals, 1000u) << "shadow rays crossed the door";
+    int lit = 0;
+    for (size_t p = 0; p + 2 < image.rgb.size(); p += 3) {
+      lit += image.rgb[p] > 0 || image.rgb[p + 1] > 0 || image.rgb[p + 2] > 0;
+    }
+    std::printf("shadow rays over the threshold at y = %.1f: %d of 4096 pixels lit\n", y, lit);
+    EXPECT_EQ(lit, 0) << "y " << y;
+  }
+}
+
 // Photons laid on a regular 200 x 200 grid on the floor z = 0 of a 4 x 4 m room (room-local),
 // bounce 1, facing up, and stored as the room's photon map. Direct-light photons (bounce 0) and
 // photons on the floor's underside (normal -z) with large powers are mixed in: the estimate must

@@ -212,6 +212,31 @@ inline std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir,
   return db;
 }
 
+// Rooms 0 and 1 of RoomWithDoor side by side (room 1's frame at x = 4), dark, written as a
+// building, and a 100 W point light 1 m under room 1's floor, at (6, 2, -1), in room 0's
+// light-visibility record, as if photons had brought it: the renderer and `probe --direct rays`
+// send shadow rays to it from room 0. None of its light reaches room 0: a segment from room 0 to
+// it meets room 0's floor or, through the door, room 1's floor. From the point (0, y, 2 + 3 h) of
+// room 0's wall x = 0 the segment crosses the door plane at ((y + 4) / 3, h): a point with h just
+// above 0 sends its shadow ray over the threshold, heading down to room 1's floor.
+constexpr float kLightUnderTheFloorPower = 100;
+inline std::unique_ptr<BuildingDb> TwoRoomsOverALight(const std::string& dir) {
+  const Vec3f grey{0.5f, 0.5f, 0.5f};
+  std::unique_ptr<BuildingDb> db =
+      WriteBuilding(dir, {RoomWithDoor(0, {0, 0, 0}, 1, /*door_at_x_hi=*/true, grey).room(),
+                          RoomWithDoor(1, {4, 0, 0}, 0, /*door_at_x_hi=*/false, grey).room()});
+  VisibleLight v;
+  v.room = 1;
+  v.room_origin = {4, 0, 0};
+  v.light.id = 0;
+  v.light.kind = LightKind::kPoint;
+  v.light.position = {2, 2, -1};
+  v.light.power = {kLightUnderTheFloorPower, kLightUnderTheFloorPower, kLightUnderTheFloorPower};
+  EXPECT_OK(db->env().Update(
+      [&](WriteTransaction& txn) { return WriteLightVisibility(txn, db->tables(), 0, {v}); }));
+  return db;
+}
+
 // The whole database passes `cellar verify`'s checks; *report (when not null) receives the report.
 inline void ExpectVerifies(BuildingDb& db, VerifyReport* report = nullptr) {
   VerifyReport r;
