@@ -3,6 +3,8 @@
 #include <cmath>
 #include <set>
 
+#include "accel/portal_entry.h"
+
 namespace cellar {
 namespace {
 
@@ -66,14 +68,27 @@ Status DirectLightTracer::Visible(uint32_t room, Vec3d from, Vec3d to, bool* vis
   const Vec3f dir = d.ToFloat();
   // Stop short of the light so that a rect light's own panel does not occlude it.
   double remaining = dist * (1.0 - 1e-4) - 1e-4;
-  Vec3d start = from;
+  Vec3d start = from;  // world: the probed point, then each portal's crossing point
+  uint32_t previous = room;
   for (int crossing = 0; crossing <= kMaxCrossings; ++crossing) {
     if (remaining <= kSurfaceEpsilon) return Status::OK();
     LoadedRoom* lr;
     CELLAR_RETURN_IF_ERROR(Load(room, &lr));
-    const Vec3f o = (start - lr->room.origin).ToFloat();
+    const Vec3d local = start - lr->room.origin;
+    Vec3f o = local.ToFloat();
+    float t_near = kPointTolerance;
+    if (crossing > 0) {
+      // After a portal the ray starts inside this room, the portal behind it, and skips nothing:
+      // from the crossing point itself, rounded (it may lie below the floor under a door or
+      // beyond the portal's edge) and with kSurfaceEpsilon skipped, a ray crossing just above a
+      // threshold passed under the floor. The light is `remaining` along dir from the crossing
+      // point: the segment loses what the start moved along dir.
+      o = PortalEntryPoint(lr->room, previous, local, dir, kSurfaceEpsilon);
+      remaining -= double(Dot(o - local.ToFloat(), dir));
+      if (remaining <= kSurfaceEpsilon) return Status::OK();  // the light sits on the portal
+      t_near = 0;
+    }
     ++*rays;
-    const float t_near = crossing == 0 ? kPointTolerance : kSurfaceEpsilon;
     if (remaining <= t_near) return Status::OK();
     const std::optional<RayHit> hit = lr->accel->Intersect(o, dir, t_near, float(remaining));
     if (!hit) return Status::OK();
@@ -86,8 +101,9 @@ Status DirectLightTracer::Visible(uint32_t room, Vec3d from, Vec3d to, bool* vis
       *visible = false;
       return Status::OK();
     }
-    start = Add(start, d, double(hit->t));
+    start = Add(lr->room.origin + Vec3d(o), d, double(hit->t));
     remaining -= double(hit->t);
+    previous = room;
     room = lr->room.portals[size_t(portal)].neighbour;
   }
   *visible = false;  // a degenerate building handing the ray back and forth

@@ -8,8 +8,9 @@
 // Cross(edge_u, edge_v)) is integrated over an n x n grid of cell centres, (Phi / (pi n^2)) sum
 // cos(theta) cos(theta') / d^2 (midpoint rule: exact in the limit, deterministic). A shadow ray
 // that meets a portal continues in the neighbour room, which is loaded (geometry and the chosen
-// acceleration structure) and kept for the next rays; any other triangle occludes, except within
-// 1 mm of the probed point (which may lie that far behind its own surface).
+// acceleration structure) and kept for the next rays, from the room's entry point
+// (accel/portal_entry.h: inside the room, the portal behind it); any other triangle occludes,
+// except within 1 mm of the probed point (which may lie that far behind its own surface).
 //
 // Thread safety: not thread-safe (the loaded rooms are cached). Uses the caller's read
 // transaction, which must outlive the DirectLightTracer.

@@ -216,14 +216,16 @@ class BatchTracer {
     const Vec3d local = Vec3d{q.origin[0], q.origin[1], q.origin[2]} - room.origin;
     const Vec3f d{q.direction[0], q.direction[1], q.direction[2]};
     const Vec3f w{q.weight[0], q.weight[1], q.weight[2]};
+    // The ray starts inside this room, the portal behind it, and skips nothing (t_near 0): from
+    // the crossing point itself, rounded (it may lie below the floor under a door or beyond the
+    // portal's edge) and with kSurfaceEpsilon skipped, a camera ray crossing just above a
+    // threshold missed the floor and came back black, and a shadow ray passed under the floor.
+    const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
     if (q.kind == uint16_t(RayKind::kShadow)) {
-      TraceShadow(local.ToFloat(), d, q.t_max, w, q.pixel, q.depth, s);
+      // Its light lies t_max along d from the crossing point: the segment loses what the start
+      // moved along d.
+      TraceShadow(o, d, q.t_max - Dot(o - local.ToFloat(), d), w, q.pixel, q.depth, s);
     } else {
-      // A camera ray starts inside this room, the portal behind it, and skips nothing: from the
-      // crossing point itself, rounded (it may lie below the floor under a door or beyond the
-      // portal's edge) and with kSurfaceEpsilon skipped, a ray crossing just above a threshold
-      // missed the floor and came back black.
-      const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
       TraceCamera(o, d, 0.0f, w, q.pixel, q.depth, s);
     }
   }
@@ -316,7 +318,7 @@ class BatchTracer {
           sums_->Add(pixel, contribution);
           continue;
         }
-        TraceShadowFrom(x, wi, t_max, contribution, pixel, 0, s);
+        TraceShadowFrom(x, wi, kSurfaceEpsilon, t_max, contribution, pixel, 0, s);
       }
     }
     if (opt_.indirect && r_.indirect_photons) {
@@ -355,16 +357,17 @@ class BatchTracer {
     }
   }
 
-  // A shadow ray from a surface point towards a light, `t_max` short of it.
-  void TraceShadowFrom(Vec3f o, Vec3f d, float t_max, Vec3f w, uint32_t pixel, uint32_t crossings,
-                       ThreadScratch* s) const {
+  // A shadow ray towards a light `t_max` away (short of it), from a surface point (t_near =
+  // kSurfaceEpsilon, past the surface it leaves) or from a portal's entry point (t_near = 0).
+  void TraceShadowFrom(Vec3f o, Vec3f d, float t_near, float t_max, Vec3f w, uint32_t pixel,
+                       uint32_t crossings, ThreadScratch* s) const {
     ++s->shadow_rays;
     // Most shadow rays are unoccluded: try the cheaper any-hit query first.
-    if (!r_.geometry->accel->Occluded(o, d, kSurfaceEpsilon, t_max)) {
+    if (!r_.geometry->accel->Occluded(o, d, t_near, t_max)) {
       sums_->Add(pixel, w);
       return;
     }
-    const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, kSurfaceEpsilon, t_max);
+    const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, t_near, t_max);
     if (!hit) {  // Occluded and Intersect disagree only at a grazing edge
       sums_->Add(pixel, w);
       return;
@@ -382,14 +385,14 @@ class BatchTracer {
           RayKind::kShadow, crossings + 1, s);
   }
 
-  // A shadow ray that entered through a portal: the rest of its segment.
+  // A shadow ray that entered through a portal, from its entry point: the rest of its segment.
   void TraceShadow(Vec3f o, Vec3f d, float t_max, Vec3f w, uint32_t pixel, uint32_t crossings,
                    ThreadScratch* s) const {
-    if (!(t_max > kSurfaceEpsilon)) {
+    if (!(t_max > kSurfaceEpsilon)) {  // the light sits on the portal
       sums_->Add(pixel, w);
       return;
     }
-    TraceShadowFrom(o, d, t_max, w, pixel, crossings, s);
+    TraceShadowFrom(o, d, 0.0f, t_max, w, pixel, crossings, s);
   }
 
   const LoadedRoom& r_;

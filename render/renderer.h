@@ -16,8 +16,10 @@
 // reflected at least once (bounce-0 photons are direct light, already counted by the shadow
 // rays), made only when the map holds such photons; caustics from the room's caustic map, when it
 // has one, with their own k and radius (its photons are not in the global map, so nothing is
-// counted twice). Mirrors reflect the ray in place; portals hand it to the neighbour. Both count
-// towards RenderOptions::max_depth.
+// counted twice). Mirrors reflect the ray in place; portals hand it to the neighbour, where it
+// continues (a camera ray, or a shadow ray the rest of its way to the light) from the entry point
+// of accel/portal_entry.h, inside the room and 0.1 mm past the portal, so that nothing beyond the
+// portal is skipped. Mirrors and portals count towards RenderOptions::max_depth.
 //
 // Determinism: every random number is a counter-based hash. The pixel jitter hashes (seed, pixel,
 // sample); a rect light's sample point hashes (seed, pixel, the bits of the arriving ray's
@@ -60,9 +62,9 @@ struct RenderOptions {
   // over a smaller disc keep them sharp.
   uint32_t caustic_k_nearest = 40;
   float caustic_max_radius = 0.1f;  // metres
-  bool direct = true;        // emission seen by the camera and shadow rays to the lights
-  bool indirect = true;      // photon-map estimate
-  uint32_t max_depth = 8;    // mirror bounces + portal crossings per camera path
+  bool direct = true;               // emission seen by the camera and shadow rays to the lights
+  bool indirect = true;             // photon-map estimate
+  uint32_t max_depth = 8;           // mirror bounces + portal crossings per camera path
   uint64_t seed = 1;
   bool progress = false;  // one line per room visit on stderr
   // Rays traced per batch (one read + one write transaction). Each camera ray can queue one ray
