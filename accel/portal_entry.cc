@@ -41,7 +41,18 @@ Vec3d ClosestOnTriangle(Vec3d p, Vec3d a, Vec3d b, Vec3d c) {
 
 }  // namespace
 
-Vec3f PortalEntryPoint(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset) {
+namespace {
+
+// The nearest triangle of `room`'s portals back to `from`, moved `inset` inwards, and the point of
+// it nearest to `local`; the unit normal towards `dir`'s side. False when there is no such portal.
+struct EntryTriangle {
+  Vec3d corner[3];  // the triangle inset (or its centroid three times, if too small)
+  Vec3d on;         // the point of it nearest to `local`
+  Vec3d n;          // unit normal, on the side `dir` heads to
+};
+
+bool FindEntryTriangle(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset,
+                       EntryTriangle* out) {
   double best = INFINITY;
   Vec3d a, b, c;
   for (const Portal& portal : room.portals) {
@@ -58,7 +69,7 @@ Vec3f PortalEntryPoint(const Room& room, uint32_t from, Vec3d local, Vec3f dir, 
       }
     }
   }
-  if (best == INFINITY) return local.ToFloat();
+  if (best == INFINITY) return false;
   // The triangle with its edges moved `inset` inwards: the points whose barycentric coordinate
   // for each vertex is at least inset / (the vertex's height over the opposite edge). A triangle
   // too small for that (no portal Cellar builds) gives its centroid.
@@ -69,18 +80,45 @@ Vec3f PortalEntryPoint(const Room& room, uint32_t from, Vec3d local, Vec3f dir, 
     return double(inset) * std::sqrt(DotD(e, e)) / twice_area;
   };
   const double sa = share(b, c), sb = share(c, a), sc = share(a, b);
-  Vec3d on;
   if (sa + sb + sc < 1) {
     auto corner = [&](double wa, double wb, double wc) {
       return ScaleD(a, wa) + ScaleD(b, wb) + ScaleD(c, wc);
     };
-    on = ClosestOnTriangle(local, corner(1 - sb - sc, sb, sc), corner(sa, 1 - sa - sc, sc),
-                           corner(sa, sb, 1 - sa - sb));
+    out->corner[0] = corner(1 - sb - sc, sb, sc);
+    out->corner[1] = corner(sa, 1 - sa - sc, sc);
+    out->corner[2] = corner(sa, sb, 1 - sa - sb);
+    out->on = ClosestOnTriangle(local, out->corner[0], out->corner[1], out->corner[2]);
   } else {
-    on = ScaleD(a + b + c, 1.0 / 3.0);
+    out->corner[0] = out->corner[1] = out->corner[2] = out->on = ScaleD(a + b + c, 1.0 / 3.0);
   }
-  const Vec3d n = ScaleD(normal, (DotD(normal, Vec3d(dir)) < 0 ? -1.0 : 1.0) / twice_area);
-  return (on + ScaleD(n, inset)).ToFloat();
+  out->n = ScaleD(normal, (DotD(normal, Vec3d(dir)) < 0 ? -1.0 : 1.0) / twice_area);
+  return true;
+}
+
+}  // namespace
+
+Vec3f PortalEntryPoint(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset) {
+  EntryTriangle e;
+  if (!FindEntryTriangle(room, from, local, dir, inset, &e)) return local.ToFloat();
+  return (e.on + ScaleD(e.n, inset)).ToFloat();
+}
+
+Vec3f PortalEntryOnRay(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset) {
+  EntryTriangle e;
+  if (!FindEntryTriangle(room, from, local, dir, inset, &e)) return local.ToFloat();
+  // Where the ray's line is `inset` past the portal's plane, if that is at most
+  // kMaxAlongRay * inset along it and over the inset triangle.
+  constexpr double kMaxAlongRay = 4;
+  const Vec3d d(dir);
+  const double cos_in = DotD(d, e.n);
+  const double along = (double(inset) - DotD(local - e.corner[0], e.n)) / cos_in;
+  if (cos_in > 0 && along >= 0 && along <= kMaxAlongRay * double(inset)) {
+    const Vec3d p = local + ScaleD(d, along);
+    const Vec3d in_plane = p - ScaleD(e.n, double(inset));
+    const Vec3d gap = ClosestOnTriangle(in_plane, e.corner[0], e.corner[1], e.corner[2]) - in_plane;
+    if (DotD(gap, gap) <= 1e-18) return p.ToFloat();  // over the triangle, to a nanometre
+  }
+  return (e.on + ScaleD(e.n, inset)).ToFloat();
 }
 
 }  // namespace cellar

@@ -33,4 +33,14 @@ namespace cellar {
 // closest-point test per triangle of the portals back to `from` (two for a door).
 Vec3f PortalEntryPoint(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset);
 
+// The same start, kept on the ray's own line when the line allows it: the point of the line
+// `inset` past the portal's plane, when it lies over PortalEntryPoint's inset triangle and at most
+// 4 `inset` along the ray (a ray crossing well inside the portal, not grazing it). Otherwise
+// PortalEntryPoint. The renderer's camera rays use it: a ray that stays on its line sees what it
+// would see through the opening itself, so a closed portal renders as the opening it stands for
+// (to float rounding); off its line by up to `inset`, a hit on a surface lit at a grazing angle
+// moved enough to change its radiance by 0.5%. A ray kept on its line may skip a surface within
+// 4 `inset` along it, but only one closer to the portal's plane than `inset`.
+Vec3f PortalEntryOnRay(const Room& room, uint32_t from, Vec3d local, Vec3f dir, float inset);
+
 }  // namespace cellar

@@ -220,12 +220,15 @@ class BatchTracer {
     // the crossing point itself, rounded (it may lie below the floor under a door or beyond the
     // portal's edge) and with kSurfaceEpsilon skipped, a camera ray crossing just above a
     // threshold missed the floor and came back black, and a shadow ray passed under the floor.
-    const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
     if (q.kind == uint16_t(RayKind::kShadow)) {
       // Its light lies t_max along d from the crossing point: the segment loses what the start
       // moved along d.
+      const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
       TraceShadow(o, d, q.t_max - Dot(o - local.ToFloat(), d), w, q.pixel, q.depth, s);
     } else {
+      // On its own line where it can be, so that the room seen through a portal is the room
+      // seen through an opening (PortalEntryOnRay).
+      const Vec3f o = PortalEntryOnRay(room, q.from_room, local, d, kSurfaceEpsilon);
       TraceCamera(o, d, 0.0f, w, q.pixel, q.depth, s);
     }
   }

@@ -380,16 +380,14 @@ TEST(Renderer, PortalIsTransparentForDirectLight) {
   EXPECT_GT(sa.rays_through_portals, 0u);
   EXPECT_EQ(sb.rays_through_portals, 0u);
   // Rays that graze an edge of the door frame can pass in one building and not the other; allow
-  // a handful of such pixels. A camera ray that crossed the door starts 0.1 mm past it (and 0.1
-  // mm inside its edges: PortalEntryPoint), off its line by as much, and so does its hit: where
-  // the point light grazes room 1's side walls (cos ~ 0.01 at 3 m) that changes the radiance by
-  // up to 0.5%, hence 1% rather than float rounding's 0.1%.
+  // a handful of such pixels. A camera ray that crossed the door well inside it goes on along
+  // its own line (PortalEntryOnRay), so its hit is the open door's to float rounding.
   int differing = 0;
   double sum_a = 0, sum_b = 0;
   for (size_t i = 0; i < a.rgb.size(); ++i) {
     sum_a += a.rgb[i];
     sum_b += b.rgb[i];
-    if (std::abs(a.rgb[i] - b.rgb[i]) > 1e-2f * std::max(a.rgb[i], b.rgb[i]) + 1e-6f) {
+    if (std::abs(a.rgb[i] - b.rgb[i]) > 1e-3f * std::max(a.rgb[i], b.rgb[i]) + 1e-6f) {
       ++differing;
     }
   }
