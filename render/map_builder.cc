@@ -6,10 +6,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "render/photon_map.h"
@@ -18,9 +21,17 @@
 namespace cellar {
 namespace {
 
-// Rooms in flight at once (being read, built or written): this bounds the memory of a run to
-// this many rooms' photons and build scratch (45 bytes per photon).
+// Rooms in the pipeline at once (being read or built): with the writer's kWaitingRooms, this
+// bounds the memory of a run to that many rooms' photons and build scratch (45 bytes per photon).
 constexpr size_t kRoomsInFlight = 2;
+
+// Maps built and waiting for the writer thread: the pipeline goes on while a commit waits for the
+// disk (about 3 ms per durable commit here, a quarter of `cellar maps` on Octagon's 232 rooms:
+// 2.4 s with --sync full against 1.7 s with none), and the rooms that arrived meanwhile share the
+// next commit. At most kWaitingRooms rooms (their photons and build scratch) are with the writer,
+// queued or being committed, so a run holds at most kRoomsInFlight + kWaitingRooms rooms; a
+// killed run loses at most these, which the next run builds again.
+constexpr size_t kWaitingRooms = 4;
 
 // The largest photon count whose map record stays within the engine's record limit.
 constexpr uint64_t kMaxMapPhotons =
@@ -160,62 +171,123 @@ class MapBuildRun {
     }
   }
 
-  // Stage 3 (serial, in room order).
+  // Stage 3 (serial, in room order): hands the room to the writer thread, waiting while the
+  // writer holds kWaitingRooms rooms.
   void Write(RoomJob* job) {
-    struct Recycle {
-      MapBuildRun* run;
-      RoomJob* job;
-      ~Recycle() { run->ReturnJob(job); }
-    } recycle{this, job};
-    if (stop_.load()) return;  // a later room than the failed write: leave it for the next run
-    const BuildingTables& t = db_.tables();
-    const RoomJob& j = *job;
-    const bool empty = j.photons.empty() && j.caustic.empty();
-    if (empty) {
-      summary_.rooms_without_impacts++;
-      if (!options_.rebuild) return;  // nothing to write: the room was read, found empty
+    if (stop_.load()) {  // a later room than the failed write: leave it for the next run
+      ReturnJob(job);
+      return;
     }
+    if (job->photons.empty() && job->caustic.empty()) {
+      summary_.rooms_without_impacts++;
+      if (!options_.rebuild) {  // nothing to write: the room was read, found empty
+        ReturnJob(job);
+        return;
+      }
+    }
+    std::unique_lock<std::mutex> lock(queue_mutex_);
+    queue_space_.wait(lock, [&] { return with_writer_ < kWaitingRooms; });
+    queue_.push_back(job);
+    ++with_writer_;
+    queue_ready_.notify_one();
+  }
+
+  // The writer thread: commits every room queued since its last commit in one transaction, in
+  // room order, until the pipeline has ended and the queue is empty.
+  void StartWriter() {
+    writer_ = std::thread([this] {
+      std::vector<RoomJob*> batch;
+      for (;;) {
+        {
+          std::unique_lock<std::mutex> lock(queue_mutex_);
+          queue_ready_.wait(lock, [&] { return !queue_.empty() || closed_; });
+          if (queue_.empty()) return;  // closed and drained
+          batch.assign(queue_.begin(), queue_.end());
+          queue_.clear();
+        }
+        CommitBatch(batch);
+        for (RoomJob* job : batch) ReturnJob(job);
+        std::lock_guard<std::mutex> lock(queue_mutex_);
+        with_writer_ -= batch.size();
+        queue_space_.notify_all();
+      }
+    });
+  }
+
+  // After the pipeline: lets the writer finish the queue and waits for it.
+  void StopWriter() {
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex_);
+      closed_ = true;
+      queue_ready_.notify_one();
+    }
+    if (writer_.joinable()) writer_.join();
+  }
+
+ private:
+  void CommitBatch(const std::vector<RoomJob*>& batch) {
+    if (stop_.load()) return;
+    const BuildingTables& t = db_.tables();
     // A rebuild drops the maps a room no longer has photons for.
     auto drop = [&](WriteTransaction& txn, const std::string& key) -> Status {
       Status d = txn.Delete(t.maps, key);
       return d.IsNotFound() ? Status::OK() : d;
     };
     Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
-      if (empty) {
-        CELLAR_RETURN_IF_ERROR(drop(txn, RoomKey(j.room)));
-        return drop(txn, CausticMapKey(j.room));
+      for (const RoomJob* job : batch) {
+        const RoomJob& j = *job;
+        if (j.photons.empty() && j.caustic.empty()) {
+          CELLAR_RETURN_IF_ERROR(drop(txn, RoomKey(j.room)));
+          CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
+          continue;
+        }
+        CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, j.header, j.photons.data()));
+        if (!j.caustic.empty()) {
+          CELLAR_RETURN_IF_ERROR(
+              WriteCausticMap(txn, t, j.room, j.caustic_header, j.caustic.data()));
+        } else {
+          CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
+        }
       }
-      CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, j.header, j.photons.data()));
-      if (!j.caustic.empty()) {
-        return WriteCausticMap(txn, t, j.room, j.caustic_header, j.caustic.data());
-      }
-      return drop(txn, CausticMapKey(j.room));
+      return Status::OK();
     });
     if (!s.ok()) {
       stop_.store(true);
-      Fail(j.room, s);
+      Fail(batch.front()->room, s);
       return;
     }
-    if (empty) return;
-    summary_.rooms_built++;
-    summary_.photons += j.header.count + j.caustic_header.count;
-    summary_.bytes_written +=
+    for (const RoomJob* job : batch) Count(*job);
+  }
+
+  // The summary and the progress line after `j`'s maps were committed (writer thread).
+  void Count(const RoomJob& j) {
+    if (j.photons.empty() && j.caustic.empty()) return;
+    written_.rooms_built++;
+    written_.photons += j.header.count + j.caustic_header.count;
+    written_.bytes_written +=
         kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
     if (!j.caustic.empty()) {
-      summary_.caustic_maps++;
-      summary_.caustic_photons += j.caustic_header.count;
-      summary_.bytes_written += kRecordHeaderSize + sizeof(PhotonMapHeader) +
+      written_.caustic_maps++;
+      written_.caustic_photons += j.caustic_header.count;
+      written_.bytes_written += kRecordHeaderSize + sizeof(PhotonMapHeader) +
                                 j.caustic_header.count * sizeof(PhotonImpact);
     }
     if (options_.progress) {
       char line[128];
       std::snprintf(line, sizeof(line), "maps: room %u of %u, %llu photons, %.1f s", j.room + 1,
-                    room_count_, static_cast<unsigned long long>(summary_.photons), Seconds());
+                    room_count_, static_cast<unsigned long long>(written_.photons), Seconds());
       Progress(line, false);
     }
   }
 
+ public:
+  // REQUIRES: StopWriter() has returned.
   Status Finish(MapBuildSummary* summary) {
+    summary_.rooms_built = written_.rooms_built;
+    summary_.photons = written_.photons;
+    summary_.bytes_written = written_.bytes_written;
+    summary_.caustic_maps = written_.caustic_maps;
+    summary_.caustic_photons = written_.caustic_photons;
     summary_.seconds = Seconds();
     summary_.rooms_skipped = rooms_skipped_;
     if (options_.progress) {
@@ -271,9 +343,17 @@ class MapBuildRun {
   const MapBuildOptions options_;
   const uint32_t room_count_;
   const std::chrono::steady_clock::time_point start_;
-  uint32_t next_room_ = 0;       // stage 1 only
-  uint64_t rooms_skipped_ = 0;   // stage 1 only
-  MapBuildSummary summary_;      // stage 3 only, until Finish
+  uint32_t next_room_ = 0;      // stage 1 only
+  uint64_t rooms_skipped_ = 0;  // stage 1 only
+  MapBuildSummary summary_;     // stage 3 only, until Finish
+  MapBuildSummary written_;     // the writer thread's counts, until Finish
+  std::mutex queue_mutex_;
+  std::condition_variable queue_ready_;  // a room queued, or closed_
+  std::condition_variable queue_space_;  // with_writer_ went down
+  size_t with_writer_ = 0;               // rooms queued or being committed
+  std::deque<RoomJob*> queue_;           // rooms built, in room order, not yet taken
+  bool closed_ = false;                  // the pipeline has ended
+  std::thread writer_;
   std::atomic<bool> stop_{false};  // a write failed
   std::mutex error_mutex_;
   Status error_;
@@ -296,6 +376,7 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
     CELLAR_RETURN_IF_ERROR(s);
   }
   MapBuildRun run(db, options, meta.room_count);
+  run.StartWriter();
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     // Read (serial) -> build (parallel) -> write (serial, in room order). At most
@@ -317,6 +398,7 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
             tbb::make_filter<RoomJob*, RoomJob*>(tbb::filter_mode::parallel, build) &
             tbb::make_filter<RoomJob*, void>(tbb::filter_mode::serial_in_order, write));
   });
+  run.StopWriter();
   return run.Finish(summary);
 }
 

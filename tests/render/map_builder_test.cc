@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <random>
@@ -221,6 +222,43 @@ TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
       }
     }
   }
+  ExpectMapsMatchImpacts();
+}
+
+// The maps are committed by a writer thread, several rooms per commit: when the map is full, the
+// job stops with NoSpace naming the database, the rooms committed before keep their maps (whole,
+// in room order: a room without a map has none after it), and a run with room to spare builds
+// the rest, the same maps as an uninterrupted run.
+TEST_F(MapBuilder, FullMapStopsTheJobAndARunWithRoomFinishesIt) {
+  std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
+  for (uint64_t r = 0; r < 24; ++r) rooms.push_back({RandomImpacts(20000, r)});  // 480 KB maps
+  WriteBuilding(rooms);
+  db_.reset();
+  const std::string path = dir_.Sub("db");
+  BuildingOpenOptions tight;
+  tight.sync = SyncMode::kNone;
+  tight.max_map_bytes = std::filesystem::file_size(path + "/data.mdb") + (uint64_t(3) << 20);
+  ASSERT_OK(BuildingDb::Open(path, tight, &db_));
+  MapBuildSummary summary;
+  const Status full = BuildPhotonMaps(*db_, MapBuildOptions(), &summary);
+  ASSERT_TRUE(full.IsNoSpace()) << full.ToString();
+  EXPECT_LT(summary.rooms_built, rooms.size());
+  uint32_t with_map = 0;
+  while (with_map < rooms.size() && HasMap(with_map)) ++with_map;
+  for (uint32_t room = with_map; room < rooms.size(); ++room) {
+    EXPECT_FALSE(HasMap(room)) << "room " << room << " after the first room without a map";
+  }
+  EXPECT_EQ(with_map, summary.rooms_built);
+  EXPECT_GT(with_map, 0u) << "the limit left no room for any map: the test proves nothing";
+  EXPECT_LT(with_map, rooms.size());
+
+  db_.reset();
+  BuildingOpenOptions roomy;
+  roomy.sync = SyncMode::kNone;
+  ASSERT_OK(BuildingDb::Open(path, roomy, &db_));
+  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  EXPECT_EQ(summary.rooms_skipped, with_map);
+  EXPECT_EQ(summary.rooms_built, rooms.size() - with_map);
   ExpectMapsMatchImpacts();
 }
 
