@@ -406,8 +406,9 @@ TEST(Renderer, PortalIsTransparentForDirectLight) {
 // (kSurfaceEpsilon), in both buildings, at points that the entry point moves by up to 0.1 mm.
 // Returns the samples that came back black where the merged room's are lit, and counts those
 // that differ at all in *differing.
-int BlackRaysThroughTheDoor(BuildingDb& two, BuildingDb& one, Vec3d eye, Vec3d target,
-                            int* differing) {
+// 64 x 64 rays from `eye` in room 0 within 0.01 degrees of `target`, direct light only: they
+// meet a door within a fraction of a millimetre of the point aimed at.
+RenderOptions NarrowView(Vec3d eye, Vec3d target) {
   RenderOptions o;
   o.camera.room = 0;
   o.camera.eye = eye;
@@ -417,6 +418,12 @@ int BlackRaysThroughTheDoor(BuildingDb& two, BuildingDb& one, Vec3d eye, Vec3d t
   o.height = 64;
   o.spp = 1;
   o.indirect = false;
+  return o;
+}
+
+int BlackRaysThroughTheDoor(BuildingDb& two, BuildingDb& one, Vec3d eye, Vec3d target,
+                            int* differing) {
+  const RenderOptions o = NarrowView(eye, target);
   Image a, b;
   RenderSummary sa, sb;
   EXPECT_OK(RenderImage(two, o, &a, &sa));
@@ -469,16 +476,8 @@ TEST(Renderer, CameraRaysCrossingADoorAtItsEdgesHitTheNextRoom) {
 TEST(Renderer, ShadowRaysCrossingADoorJustAboveItsThresholdMeetTheFloor) {
   TempDir dir;
   auto db = test_building::TwoRoomsOverALight(dir.Sub("two"));
-  for (const double y : {2.0, 3.0 * kDoorY0 - 4.0}) {  // crossing at y = 2 and at the jamb
-    RenderOptions o;
-    o.camera.room = 0;
-    o.camera.eye = {2, y, 2};
-    o.camera.target = {0, y, 2};  // crosses the door plane at h = 0
-    o.camera.vertical_fov_degrees = 0.01f;
-    o.width = 64;
-    o.height = 64;
-    o.spp = 1;
-    o.indirect = false;
+  for (const double y : {2.0, 3.0 * kDoorY0 - 4.0}) {          // crossing at y = 2 and at the jamb
+    const RenderOptions o = NarrowView({2, y, 2}, {0, y, 2});  // crosses the door plane at h = 0
     Image image;
     RenderSummary summary;
     ASSERT_OK(RenderImage(*db, o, &image, &summary));
