@@ -332,6 +332,11 @@ int RunMaps(const std::string& path, const MapBuildOptions& options, const Stora
   if (!s.ok()) return Fail(s);
   MapBuildSummary sum;
   s = BuildPhotonMaps(*db, options, &sum);
+  if (s.IsNoSpace()) {
+    return Fail(
+        s.WithContext("maps stopped; the maps committed so far are kept, run `cellar maps` "
+                      "again once there is room (it builds the rooms still without one)"));
+  }
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
   std::printf(

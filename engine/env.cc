@@ -17,6 +17,10 @@
 namespace cellar {
 namespace {
 
+// Below this much free space, a commit whose page write was cut short (EIO from LMDB) is taken for
+// a full disk: a write cut short leaves the disk full, to within the blocks being allocated.
+constexpr uint64_t kFullDiskBytes = uint64_t(64) << 20;
+
 const char* LmdbCodeName(int rc) {
   switch (rc) {
     case MDB_KEYEXIST:
@@ -295,6 +299,13 @@ Status WriteTransaction::Commit() {
   env_->TransactionEnded();
   if (rc != 0) {
     if (rc == MDB_MAP_FULL) map_full_ = true;
+    // LMDB reports a page write cut short as EIO (mdb_page_flush): that is how a disk that fills
+    // during the commit shows, so on a disk with almost nothing left it is a full disk. Nothing
+    // of the transaction is in the database either way (the meta page is written last).
+    if (rc == EIO && env_->AvailableDiskBytes() < kFullDiskBytes) {
+      return Status::NoSpace(env_->path() + ": mdb_txn_commit: a page write was cut short (" +
+                             std::string(std::strerror(rc)) + ")");
+    }
     return FromLmdb("mdb_txn_commit", rc, env_->path());
   }
   return Status::OK();
@@ -668,11 +679,9 @@ Status Environment::ReserveMap(uint64_t map_bytes) {
                            std::to_string(map_bytes >> 20) +
                            " MiB WRITEMAP map: " + std::strerror(rc);
   if (rc == ENOSPC || rc == EDQUOT || rc == EFBIG) {
-    struct statvfs vfs;
-    std::string free_space = "unknown";
-    if (::statvfs(path_.c_str(), &vfs) == 0) {
-      free_space = std::to_string(uint64_t(vfs.f_bavail) * vfs.f_frsize >> 20) + " MiB";
-    }
+    const uint64_t available = AvailableDiskBytes();
+    const std::string free_space =
+        available == UINT64_MAX ? "unknown" : std::to_string(available >> 20) + " MiB";
     const std::string full = rc == EFBIG ? "the file-size limit (ulimit -f) is reached"
                                          : "the disk is full (" + free_space + " free)";
     return Status::NoSpace(path_ + ": " + full +
@@ -780,11 +789,9 @@ Status Environment::Update(const std::function<Status(WriteTransaction&)>& body)
     if (!txn.map_full()) {
       if (s.IsNoSpace()) {
         // The disk itself is full. Nothing of this transaction is in the database.
-        struct statvfs vfs;
-        std::string free_space = "unknown";
-        if (::statvfs(path_.c_str(), &vfs) == 0) {
-          free_space = std::to_string(uint64_t(vfs.f_bavail) * vfs.f_frsize >> 20) + " MiB";
-        }
+        const uint64_t available = AvailableDiskBytes();
+        const std::string free_space =
+            available == UINT64_MAX ? "unknown" : std::to_string(available >> 20) + " MiB";
         return Status::NoSpace(path_ + ": the disk is full (" + free_space +
                                " free, the database file is " + std::to_string(FileBytes() >> 20) +
                                " MiB; the last transaction " + "needed more): " + s.message());
@@ -794,6 +801,12 @@ Status Environment::Update(const std::function<Status(WriteTransaction&)>& body)
     txn.Abort();
     CELLAR_RETURN_IF_ERROR(Grow());
   }
+}
+
+uint64_t Environment::AvailableDiskBytes() const {
+  struct statvfs vfs;
+  if (::statvfs(path_.c_str(), &vfs) != 0) return UINT64_MAX;
+  return uint64_t(vfs.f_bavail) * vfs.f_frsize;
 }
 
 uint64_t Environment::FileBytes() const {

@@ -289,6 +289,9 @@ class Environment {
   uint64_t map_bytes() const { return map_bytes_; }
   // Bytes of the data file on disk.
   uint64_t FileBytes() const;
+  // Bytes the filesystem holding the database still has for this process (statvfs f_bavail);
+  // UINT64_MAX when it cannot tell.
+  uint64_t AvailableDiskBytes() const;
   // Number of map growths done by this handle (for tests and statistics).
   int growths() const { return growths_; }
   bool read_only() const { return options_.read_only; }

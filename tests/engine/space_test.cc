@@ -247,11 +247,11 @@ bool MountTinyDisk(const std::string& dir, uint64_t bytes) {
   return ::mount("tmpfs", dir.c_str(), "tmpfs", 0, opts.c_str()) == 0;
 }
 
-// Fills the environment in `dir` with WRITEMAP until it fails, then checks that the failure is
-// kNoSpace and that every committed batch reads back. Returns a ChildExit.
-int FillWithWriteMapUntilFull(const std::string& dir) {
+// Fills the environment in `dir` (with WRITEMAP or without) until it fails, then checks that
+// the failure is kNoSpace and that every committed batch reads back. Returns a ChildExit.
+int FillUntilFull(const std::string& dir, bool write_map) {
   EnvOptions o = SpaceOptions();
-  o.write_map = true;
+  o.write_map = write_map;
   o.initial_map_bytes = 2 << 20;
   std::unique_ptr<Environment> env;
   Status s = Environment::Open(dir, o, &env);
@@ -325,7 +325,23 @@ TEST(EngineWriteMap, AFullDiskIsNoSpaceNotASignal) {
   TempDir dir;
   int status = InChild([&]() -> int {
     if (!MountTinyDisk(dir.path(), 8 << 20)) return kChildSkip;
-    return FillWithWriteMapUntilFull(dir.path());
+    return FillUntilFull(dir.path(), /*write_map=*/true);
+  });
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kChildSkip) {
+    GTEST_SKIP() << "no privilege to mount a tmpfs in a private mount namespace";
+  }
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), kChildOk);
+}
+
+// Without WRITEMAP (the default) LMDB writes a commit's pages with pwrite, and a write cut short
+// by the full disk comes back from it as EIO: still kNoSpace, naming the disk, with everything
+// committed before intact.
+TEST(EngineSpace, AFullDiskWithoutWriteMapIsNoSpace) {
+  TempDir dir;
+  int status = InChild([&]() -> int {
+    if (!MountTinyDisk(dir.path(), 8 << 20)) return kChildSkip;
+    return FillUntilFull(dir.path(), /*write_map=*/false);
   });
   if (WIFEXITED(status) && WEXITSTATUS(status) == kChildSkip) {
     GTEST_SKIP() << "no privilege to mount a tmpfs in a private mount namespace";
@@ -344,7 +360,7 @@ TEST(EngineWriteMap, AFileSizeLimitIsNoSpaceNotASignal) {
       8 << 20, 8 << 20
     };
     if (::setrlimit(RLIMIT_FSIZE, &lim) != 0) return kChildWrong;
-    return FillWithWriteMapUntilFull(dir.path());
+    return FillUntilFull(dir.path(), /*write_map=*/true);
   });
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
   EXPECT_EQ(WEXITSTATUS(status), kChildOk);
