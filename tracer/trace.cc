@@ -195,9 +195,10 @@ class Tracer {
   uint64_t VisitPhotons(uint32_t room) const {
     return std::min(Work(room), std::max<uint64_t>(options_.max_photons_per_visit, 1));
   }
-  // Copies the record of the room the scheduler will pick next, then decodes it and builds its
-  // BVH on another thread.
-  // `group`: the transaction of the group the current visit belongs to, or null.
+  // After a visit's results: unless the room the scheduler will pick next was guessed (or is
+  // cached), copies its record and starts decoding and building it (Prefetch), dropping a wrong
+  // guess if both slots are taken. `group`: the transaction of the group the current visit
+  // belongs to, or null.
   void StartPrefetch(uint32_t current, const Transaction* group);
   // Starts decoding and building `next`, reading its record through `txn` (or a read transaction
   // of its own when null).
@@ -256,7 +257,6 @@ class Tracer {
     }
     return nullptr;
   }
-  // The next visit's room, read and being built while the current visit commits.
   PeakMemory peak_;
   Clock::time_point start_;
   Clock::time_point last_progress_;
