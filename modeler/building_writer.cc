@@ -19,14 +19,8 @@ Status BuildingWriter::Prepare(const Room& room, PreparedRoom* out) {
   CELLAR_RETURN_IF_ERROR(room.Validate());
   out->id = room.id;
   out->name = room.name;
-  // The same framing as schema's WriteRoom, done here so that it can run off the writing thread.
-  std::string payload;
-  EncodeRoom(room, &payload);
-  out->record.clear();
-  EncodeRecord(uint16_t(kRoomFormat.type), kRoomFormat.version, kRoomFormat.codec, payload,
-               &out->record);
-  out->raw_bytes = payload.size();
-  out->stored_bytes = out->record.size() - kRecordHeaderSize;
+  // Framed here, off the writing thread; WritePrepared only stores the records.
+  FrameRoom(room, &out->framed);
   out->surface_triangles = room.SurfaceTriangleCount();
   out->light_ids.clear();
   for (const Light& l : room.lights) out->light_ids.push_back(l.id);
@@ -58,14 +52,14 @@ Status BuildingWriter::WritePrepared(const std::vector<PreparedRoom>& rooms) {
   }
   CELLAR_RETURN_IF_ERROR(db_->env().Update([&](WriteTransaction& txn) {
     for (const PreparedRoom& room : rooms) {
-      CELLAR_RETURN_IF_ERROR(txn.Put(db_->tables().rooms, RoomKey(room.id), room.record));
+      CELLAR_RETURN_IF_ERROR(PutFramedRoom(txn, db_->tables(), room.framed));
     }
     return Status::OK();
   }));
   for (const PreparedRoom& room : rooms) {
     meta_.light_count += uint32_t(room.light_ids.size());
-    meta_.uncompressed_room_bytes += room.raw_bytes;
-    meta_.compressed_room_bytes += room.stored_bytes;
+    meta_.uncompressed_room_bytes += room.framed.raw_bytes;
+    meta_.compressed_room_bytes += room.framed.stored_bytes;
     meta_.triangle_count += room.surface_triangles;
     if (meta_.room_count == 0 || room.surface_triangles > meta_.largest_room_triangles) {
       meta_.largest_room_triangles = room.surface_triangles;
@@ -99,7 +93,7 @@ Status BuildingWriter::WriteRooms(uint32_t first_id, uint32_t count, int threads
   std::vector<PreparedRoom> batch;
   uint64_t batch_bytes = 0;
   auto add = [&](PreparedRoom&& room, bool last) -> Status {
-    batch_bytes += room.record.size();
+    batch_bytes += room.framed.room_record.size() + room.framed.facts_record.size();
     batch.push_back(std::move(room));
     if (batch_bytes < kBatchRecordBytes && !last) return Status::OK();
     Status s = WritePrepared(batch);

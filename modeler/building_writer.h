@@ -25,13 +25,12 @@
 
 namespace cellar {
 
-// A room ready to be stored: its framed record (header and LZ4 payload, exactly what
-// schema::WriteRoom stores) and the figures the BuildingMeta takes from it.
+// A room ready to be stored: its framed records (exactly what schema::WriteRoom stores) and the
+// figures the BuildingMeta takes from it.
 struct PreparedRoom {
   uint32_t id = 0;
   std::string name;
-  std::string record;
-  uint64_t raw_bytes = 0, stored_bytes = 0;  // payload before and after LZ4
+  FramedRoom framed;
   uint64_t surface_triangles = 0;
   std::vector<uint32_t> light_ids;
   bool has_vertices = false;

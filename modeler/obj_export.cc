@@ -179,13 +179,16 @@ Status ExportObj(BuildingDb& db, const std::string& obj_path, std::optional<uint
     CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
     while (c.Valid()) {
       uint32_t id;
-      if (!ParseRoomKey(c.key(), &id)) {
-        return Status::Corruption(Transaction::Where(db.tables().rooms, c.key()) +
-                                  ": not a room key");
+      // A room's facts record sits beside its room record: nothing to draw.
+      if (!ParseRoomFactsKey(c.key(), &id)) {
+        if (!ParseRoomKey(c.key(), &id)) {
+          return Status::Corruption(Transaction::Where(db.tables().rooms, c.key()) +
+                                    ": not a room key");
+        }
+        Room r;
+        CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db.tables(), id, &r));
+        CELLAR_RETURN_IF_ERROR(WriteRoomObj(r, obj, mtl, materials, &next_vertex, &sum));
       }
-      Room r;
-      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db.tables(), id, &r));
-      CELLAR_RETURN_IF_ERROR(WriteRoomObj(r, obj, mtl, materials, &next_vertex, &sum));
       CELLAR_RETURN_IF_ERROR(c.Next());
     }
   }

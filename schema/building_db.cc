@@ -164,16 +164,45 @@ Status DecodeStoredRoom(const StoredRoom& stored, Room* out) {
   return s;
 }
 
-Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
-                 uint64_t* raw_bytes, uint64_t* stored_bytes) {
+void FrameRoom(const Room& room, FramedRoom* out) {
+  out->id = room.id;
   std::string payload;
   EncodeRoom(room, &payload);
-  std::string framed;
+  out->room_record.clear();
   EncodeRecord(uint16_t(kRoomFormat.type), kRoomFormat.version, kRoomFormat.codec, payload,
-               &framed);
-  if (raw_bytes) *raw_bytes = payload.size();
-  if (stored_bytes) *stored_bytes = framed.size() - kRecordHeaderSize;
-  return txn.Put(t.rooms, RoomKey(room.id), framed);
+               &out->room_record);
+  out->raw_bytes = payload.size();
+  out->stored_bytes = out->room_record.size() - kRecordHeaderSize;
+  payload.clear();
+  EncodeRoomFacts(FactsOfRoom(room), &payload);
+  out->facts_record.clear();
+  EncodeRecord(uint16_t(kRoomFactsFormat.type), kRoomFactsFormat.version, kRoomFactsFormat.codec,
+               payload, &out->facts_record);
+}
+
+Status PutFramedRoom(WriteTransaction& txn, const BuildingTables& t, const FramedRoom& framed) {
+  CELLAR_RETURN_IF_ERROR(txn.Put(t.rooms, RoomKey(framed.id), framed.room_record));
+  return txn.Put(t.rooms, RoomFactsKey(framed.id), framed.facts_record);
+}
+
+Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
+                 uint64_t* raw_bytes, uint64_t* stored_bytes) {
+  FramedRoom framed;
+  FrameRoom(room, &framed);
+  if (raw_bytes) *raw_bytes = framed.raw_bytes;
+  if (stored_bytes) *stored_bytes = framed.stored_bytes;
+  return PutFramedRoom(txn, t, framed);
+}
+
+Status ReadRoomFacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     RoomFacts* out) {
+  Status s = ReadFormatted(txn, t.rooms, RoomFactsKey(room), kRoomFactsFormat,
+                           [&](ByteView p) { return DecodeRoomFacts(p, out); });
+  if (s.ok() && out->id != room) {
+    return Status::Corruption(Transaction::Where(t.rooms, RoomFactsKey(room)) +
+                              ": the facts of room " + std::to_string(out->id));
+  }
+  return s;
 }
 
 Status ReadRoomGrid(const Transaction& txn, const BuildingTables& t, uint32_t room, RoomGrid* out) {

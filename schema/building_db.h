@@ -79,9 +79,26 @@ struct StoredRoom {
 Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
                       StoredRoom* out);
 Status DecodeStoredRoom(const StoredRoom& stored, Room* out);
-// *raw_bytes and *stored_bytes (when not null) receive the payload size before and after LZ4.
+// A room's two records, framed and ready to be stored: the room (LZ4) and its facts (raw).
+// FrameRoom does not need a transaction, so generators frame rooms on any thread.
+struct FramedRoom {
+  uint32_t id = 0;
+  std::string room_record;
+  std::string facts_record;
+  uint64_t raw_bytes = 0, stored_bytes = 0;  // the room's payload before and after LZ4
+};
+void FrameRoom(const Room& room, FramedRoom* out);
+// Stores both records of a framed room (the only way rooms are written, so a room's facts are
+// always those of its record).
+Status PutFramedRoom(WriteTransaction& txn, const BuildingTables& t, const FramedRoom& framed);
+// FrameRoom then PutFramedRoom. *raw_bytes and *stored_bytes (when not null) receive the room's
+// payload size before and after LZ4.
 Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& room,
                  uint64_t* raw_bytes = nullptr, uint64_t* stored_bytes = nullptr);
+// NotFound when the room has no facts record: a database generated before they were written
+// (its readers fall back to ReadRoom and FactsOfRoom).
+Status ReadRoomFacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     RoomFacts* out);
 
 // Absent statistics read as all zeros (a room never visited), not as an error.
 Status ReadRoomStats(const Transaction& txn, const BuildingTables& t, uint32_t room,

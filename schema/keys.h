@@ -34,6 +34,19 @@ inline bool ParseCausticMapKey(ByteView key, uint32_t* room) {
   return true;
 }
 
+// rooms: a room's facts (RoomFacts), beside its record (RoomKey) in the same table.
+inline constexpr uint8_t kRoomFactsKeySuffix = 1;
+inline std::string RoomFactsKey(uint32_t room) {
+  std::string k = RoomKey(room);
+  k.push_back(char(kRoomFactsKeySuffix));
+  return k;
+}
+inline bool ParseRoomFactsKey(ByteView key, uint32_t* room) {
+  if (key.size() != kRoomKeySize + 1 || key[kRoomKeySize] != kRoomFactsKeySuffix) return false;
+  *room = GetBigEndian32(key.data());
+  return true;
+}
+
 // pending, impacts, rays: many records per room, in sequence order.
 inline std::string RoomSeqKey(uint32_t room, uint64_t seq) {
   std::string k;

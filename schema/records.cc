@@ -84,6 +84,8 @@ const RecordFormat kEmissionProgressFormat =
     MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
 const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
 const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 1, Codec::kLz4, "grid");
+const RecordFormat kRoomFactsFormat =
+    MakeFormat(RecordType::kRoomFacts, 1, Codec::kRaw, "room facts");
 
 // ---------------------------------------------------------------------------------------------
 // Photon packing
@@ -616,6 +618,57 @@ Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e) {
   ByteReader r(payload);
   r.Array(&e->emitted);
   if (!r.Done()) return Malformed("emission progress");
+  return Status::OK();
+}
+
+RoomFacts FactsOfRoom(const Room& room) {
+  RoomFacts f;
+  f.id = room.id;
+  f.name = room.name;
+  f.lights = uint32_t(room.lights.size());
+  for (const Light& l : room.lights) {
+    f.emitting_lights += l.power.x > 0 || l.power.y > 0 || l.power.z > 0 ? 1 : 0;
+  }
+  for (const Portal& p : room.portals) f.portal_neighbours.push_back(p.neighbour);
+  for (uint16_t m : room.triangle_material) {
+    if (m == kPortalMaterial || m >= room.materials.size()) continue;
+    const Material& mat = room.materials[m];
+    const bool reflects = MaxComponent(mat.albedo) > 0;
+    f.reflects |= reflects;
+    if (mat.kind == MaterialKind::kMirror) {
+      f.mirror_triangles++;
+      f.reflecting_mirror |= reflects;
+    }
+  }
+  return f;
+}
+
+void EncodeRoomFacts(const RoomFacts& f, std::string* out) {
+  ByteWriter w(out);
+  w.U32(f.id);
+  w.String(f.name);
+  w.U32(f.lights);
+  w.U32(f.emitting_lights);
+  w.U64(f.mirror_triangles);
+  w.U8(uint8_t((f.reflects ? 1 : 0) | (f.reflecting_mirror ? 2 : 0)));
+  w.Array(f.portal_neighbours);
+}
+
+Status DecodeRoomFacts(ByteView payload, RoomFacts* f) {
+  ByteReader r(payload);
+  f->id = r.U32();
+  f->name = r.String();
+  f->lights = r.U32();
+  f->emitting_lights = r.U32();
+  f->mirror_triangles = r.U64();
+  const uint8_t flags = r.U8();
+  f->reflects = (flags & 1) != 0;
+  f->reflecting_mirror = (flags & 2) != 0;
+  r.Array(&f->portal_neighbours);
+  if (!r.Done() || flags > 3 || f->emitting_lights > f->lights ||
+      (f->reflecting_mirror && (f->mirror_triangles == 0 || !f->reflects))) {
+    return Malformed("room facts");
+  }
   return Status::OK();
 }
 

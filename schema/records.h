@@ -35,6 +35,7 @@ enum class RecordType : uint16_t {
   kView = 12,
   kImpactBlockJensen20 = 13,     // impact block, 20-byte Jensen layout (schema/impact_layouts.h)
   kImpactBlockQuantized16 = 14,  // impact block, 16-byte quantized layout
+  kRoomFacts = 15,
 };
 
 // The building format this build writes and reads. A database whose meta says more is refused.
@@ -125,6 +126,27 @@ struct Room {
   // Checks indices, materials and portal ranges; names the first problem.
   Status Validate() const;
 };
+
+// ---------------------------------------------------------------------------------------------
+// rooms, beside each room's record: what the scene plan (tracer/plan.h) needs of the room, so
+// that planning a trace reads a few bytes per room instead of decoding its geometry. Written with
+// the room's record, in the same transaction, from the same Room (FactsOfRoom).
+
+struct RoomFacts {
+  uint32_t id = 0;
+  std::string name;
+  uint32_t lights = 0;
+  uint32_t emitting_lights = 0;    // lights with a non-zero power
+  uint64_t mirror_triangles = 0;   // surface triangles whose material is a mirror
+  bool reflects = false;           // some surface triangle's material has a non-zero albedo
+  bool reflecting_mirror = false;  // some mirror triangle has a non-zero albedo
+  std::vector<uint32_t> portal_neighbours;  // Room::portals[i].neighbour, in portal order
+
+  bool operator==(const RoomFacts&) const = default;
+};
+
+// The facts of `room` (which need not be valid: the caller validates).
+RoomFacts FactsOfRoom(const Room& room);
 
 // ---------------------------------------------------------------------------------------------
 // impacts and maps: photon impacts, 24 bytes each (Jensen's compact photon plus what the renderer
@@ -338,6 +360,7 @@ extern const RecordFormat kTraceConfigFormat;
 extern const RecordFormat kEmissionProgressFormat;
 extern const RecordFormat kViewFormat;
 extern const RecordFormat kGridFormat;
+extern const RecordFormat kRoomFactsFormat;
 
 void EncodeBuildingMeta(const BuildingMeta& m, std::string* out);
 Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m);
@@ -354,6 +377,9 @@ void EncodeTraceConfig(const TraceConfig& c, std::string* out);
 Status DecodeTraceConfig(ByteView payload, TraceConfig* c, uint16_t version = 2);
 void EncodeEmissionProgress(const EmissionProgress& e, std::string* out);
 Status DecodeEmissionProgress(ByteView payload, EmissionProgress* e);
+
+void EncodeRoomFacts(const RoomFacts& f, std::string* out);
+Status DecodeRoomFacts(ByteView payload, RoomFacts* f);
 
 void EncodeView(const View& v, std::string* out);
 Status DecodeView(ByteView payload, View* v);

@@ -45,6 +45,7 @@ std::string LightProblem(const Light& l) {
 // What the verifier keeps of a room once its record is checked.
 struct RoomSummary {
   bool present = false;
+  RoomFacts facts;                   // as computed from the room's record
   Bounds3f bounds;                   // room-local, of its vertices
   std::vector<uint32_t> neighbours;  // of its portals, sorted, unique
   uint32_t lights = 0;
@@ -115,6 +116,7 @@ class Verifier {
 
   void CheckMeta();
   void CheckRooms();
+  void CheckRoomFacts(ByteView key, ByteView value, const std::string& where, uint32_t id);
   void CheckGrids();
   void CheckPending();
   void CheckImpacts();
@@ -199,10 +201,31 @@ void Verifier::CheckMeta() {
   });
 }
 
+// A room's facts must be what its record says: the plan trusts them instead of the geometry. The
+// room's own key sorts just before its facts key, so its record was checked already.
+void Verifier::CheckRoomFacts(ByteView key, ByteView value, const std::string& where, uint32_t id) {
+  const Table& t = t_.rooms;
+  if (id >= room_count_) {
+    return ProblemAtKey(t, key,
+                        "facts of room " + Num(id) + ", which is not a room of this building (" +
+                            Num(room_count_) + " rooms)");
+  }
+  ByteView payload;
+  if (!Decode(t, where, value, kRoomFactsFormat, &payload)) return;
+  RoomFacts facts;
+  Status s = DecodeRoomFacts(payload, &facts);
+  if (!s.ok()) return Problem(t, where, s);
+  if (!rooms_[id].present) return;  // missing or damaged: reported with the room
+  if (facts != rooms_[id].facts) {
+    Problem(t, where, "the facts do not match room " + Num(id) + "'s record");
+  }
+}
+
 void Verifier::CheckRooms() {
   const Table& t = t_.rooms;
   ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
     uint32_t id;
+    if (ParseRoomFactsKey(key, &id)) return CheckRoomFacts(key, value, where, id);
     if (!RoomOfKey(t, key, false, &id)) return;
     ByteView payload;
     if (!Decode(t, where, value, kRoomFormat, &payload)) return;
@@ -227,6 +250,7 @@ void Verifier::CheckRooms() {
     }
     RoomSummary& sum = rooms_[id];
     sum.present = true;
+    sum.facts = FactsOfRoom(room);
     sum.lights = uint32_t(room.lights.size());
     sum.triangles = uint32_t(room.triangles.size());
     for (Vec3f v : room.vertices) sum.bounds.Extend(v);

@@ -9,8 +9,6 @@
 namespace cellar {
 namespace {
 
-bool Emits(const Light& l) { return l.power.x > 0 || l.power.y > 0 || l.power.z > 0; }
-
 // Marks every room connected through `neighbours` to a room with seed[r] set (seeds included).
 std::vector<bool> Closure(const std::vector<std::vector<uint32_t>>& neighbours,
                           const std::vector<bool>& seed) {
@@ -53,44 +51,46 @@ Status ComputeScenePlan(const Transaction& txn, const BuildingTables& t, uint32_
   // portal (a damaged building) must not make the plan less conservative.
   std::vector<std::vector<uint32_t>> neighbours(room_count);
   std::vector<bool> emitting(room_count, false), reflecting_mirror(room_count, false);
-  Room room;
   for (uint32_t r = 0; r < room_count; ++r) {
-    MappedBytes stored;
-    const std::string key = RoomKey(r);
-    Status s = txn.Get(t.rooms, key, &stored);
-    if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(r) + " does not exist");
-    CELLAR_RETURN_IF_ERROR(s);
-    RecordHeader h;
-    CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(stored.bytes(), kRoomFormat.expect,
-                                              Transaction::Where(t.rooms, key), &h));
-    plan->compressed_bytes += stored.size();
-    plan->decoded_bytes += h.raw_size;
-    CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t, r, &room));
+    RoomFacts facts;
+    Status s = ReadRoomFacts(txn, t, r, &facts);
+    if (s.IsNotFound()) {
+      // A database generated before rooms had facts: decode the room itself.
+      MappedBytes stored;
+      const std::string key = RoomKey(r);
+      s = txn.Get(t.rooms, key, &stored);
+      if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(r) + " does not exist");
+      CELLAR_RETURN_IF_ERROR(s);
+      RecordHeader h;
+      CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(stored.bytes(), kRoomFormat.expect,
+                                                Transaction::Where(t.rooms, key), &h));
+      plan->compressed_bytes += stored.size();
+      plan->decoded_bytes += h.raw_size;
+      plan->decoded_rooms++;
+      Room room;
+      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t, r, &room));
+      facts = FactsOfRoom(room);
+    } else {
+      CELLAR_RETURN_IF_ERROR(s);
+    }
 
     RoomPlan& p = plan->rooms[r];
     p.id = r;
-    p.name = room.name;
-    p.lights = uint32_t(room.lights.size());
-    for (const Light& l : room.lights) p.emitting_lights += Emits(l) ? 1 : 0;
-    p.portals = uint32_t(room.portals.size());
-    for (const Portal& portal : room.portals) {
-      if (portal.neighbour >= room_count || portal.neighbour == r) {
+    p.name = std::move(facts.name);
+    p.lights = facts.lights;
+    p.emitting_lights = facts.emitting_lights;
+    p.portals = uint32_t(facts.portal_neighbours.size());
+    for (uint32_t n : facts.portal_neighbours) {
+      if (n >= room_count || n == r) {
         return Status::Corruption("room " + std::to_string(r) + " has a portal to room " +
-                                  std::to_string(portal.neighbour) + ", which is not another room");
+                                  std::to_string(n) + ", which is not another room");
       }
-      neighbours[r].push_back(portal.neighbour);
-      neighbours[portal.neighbour].push_back(r);
+      neighbours[r].push_back(n);
+      neighbours[n].push_back(r);
     }
-    for (uint16_t m : room.triangle_material) {
-      if (m == kPortalMaterial) continue;
-      const Material& mat = room.materials[m];
-      const bool reflects = MaxComponent(mat.albedo) > 0;
-      p.reflects |= reflects;
-      if (mat.kind == MaterialKind::kMirror) {
-        p.mirror_triangles++;
-        reflecting_mirror[r] = reflecting_mirror[r] || reflects;
-      }
-    }
+    p.mirror_triangles = facts.mirror_triangles;
+    p.reflects = facts.reflects;
+    reflecting_mirror[r] = facts.reflecting_mirror;
     emitting[r] = p.emitting_lights > 0;
     plan->light_count += p.lights;
     plan->emitting_light_count += p.emitting_lights;

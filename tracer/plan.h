@@ -11,10 +11,11 @@
 // it calls reached may still end up receiving no photon (a closed door in the geometry, a light
 // facing a wall). What the trace actually produced is in the statistics and the impact flags.
 //
-// Cost: rooms are read one at a time in id order (never two at once), each fully decoded by
-// ReadRoom (LZ4, then validation of every triangle), because the materials, portals and lights sit
-// behind the geometry in the record. ScenePlanSummary::decoded_bytes and seconds say what that
-// cost; docs/architecture.md quotes the figures.
+// Cost: each room's facts record (RoomFacts: a few dozen bytes, written beside the room's record
+// by generate), in id order; the geometry is not read. A room without facts (a database
+// generated before they existed) is decoded by ReadRoom instead (LZ4, then validation of every
+// triangle), one room at a time. ScenePlan::decoded_rooms, decoded_bytes and seconds say what
+// that cost; docs/architecture.md quotes the figures.
 //
 // Thread safety: ComputeScenePlan only reads (one read transaction); it may run beside a trace.
 #pragma once
@@ -63,7 +64,8 @@ struct ScenePlan {
   // needs no indirect gather.
   bool indirect = false;
   // What reading the rooms cost.
-  uint64_t decoded_bytes = 0;     // room payloads after LZ4 (what ReadRoom decoded)
+  uint32_t decoded_rooms = 0;     // rooms without a facts record, decoded instead
+  uint64_t decoded_bytes = 0;     // their payloads after LZ4 (what ReadRoom decoded)
   uint64_t compressed_bytes = 0;  // and as stored
   double seconds = 0;
 };

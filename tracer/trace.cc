@@ -371,6 +371,10 @@ Status Tracer::LoadWork() {
     CELLAR_RETURN_IF_ERROR(rc.SeekToFirst());
     for (; rc.Valid();) {
       uint32_t room;
+      if (ParseRoomFactsKey(rc.key(), &room)) {  // beside its room record
+        CELLAR_RETURN_IF_ERROR(rc.Next());
+        continue;
+      }
       const std::string where = Transaction::Where(t_.rooms, rc.key());
       if (!ParseRoomKey(rc.key(), &room) || room >= room_count_) {
         return Status::Corruption(where + ": not a room of this building");

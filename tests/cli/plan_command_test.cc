@@ -45,8 +45,8 @@ TEST_F(PlanCommand, PrintsWhatWillBeSimulated) {
 
   r = Run("plan " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* line :
-       {"direct light", "indirect light", "mirror paths", "caustic map", "read 2 rooms"}) {
+  for (const char* line : {"direct light", "indirect light", "mirror paths", "caustic map",
+                           "read the facts records of 2 rooms"}) {
     EXPECT_NE(r.out.find(line), std::string::npos) << line << " in\n" << r.out;
   }
 

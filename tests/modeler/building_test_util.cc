@@ -57,8 +57,8 @@ std::vector<Room> ReadRooms(BuildingDb& db) {
   }();
   uint64_t entries = 0;
   EXPECT_TRUE(txn.Count(db.tables().rooms, &entries).ok());
-  EXPECT_EQ(entries, meta.room_count);
-  for (uint32_t id = 0; id < entries; ++id) {
+  EXPECT_EQ(entries, 2 * uint64_t(meta.room_count));  // each room's record and its facts
+  for (uint32_t id = 0; id < meta.room_count; ++id) {
     Room r;
     Status s = ReadRoom(txn, db.tables(), id, &r);
     EXPECT_TRUE(s.ok()) << s.ToString();
@@ -70,9 +70,9 @@ std::vector<Room> ReadRooms(BuildingDb& db) {
 void ForEachRoom(BuildingDb& db, const std::function<void(const Room&)>& fn) {
   ReadTransaction txn;
   ASSERT_TRUE(db.env().BeginRead(&txn).ok());
-  uint64_t entries = 0;
-  ASSERT_TRUE(txn.Count(db.tables().rooms, &entries).ok());
-  for (uint32_t id = 0; id < entries; ++id) {
+  BuildingMeta meta;
+  ASSERT_TRUE(ReadBuildingMeta(txn, db.tables(), &meta).ok());
+  for (uint32_t id = 0; id < meta.room_count; ++id) {
     Room r;
     Status s = ReadRoom(txn, db.tables(), id, &r);
     ASSERT_TRUE(s.ok()) << s.ToString();

@@ -371,6 +371,69 @@ TEST(Schema, EveryPayloadCodecRoundTripsAndRefusesTruncation) {
         }
       });
   CheckPayloadCodec<View>("view", SampleView(), EncodeView, DecodeView, ExpectViewEq);
+  CheckPayloadCodec<RoomFacts>("room facts", FactsOfRoom(SampleRoom()), EncodeRoomFacts,
+                               DecodeRoomFacts,
+                               [](const RoomFacts& a, const RoomFacts& b) { EXPECT_TRUE(a == b); });
+}
+
+// What the plan reads instead of the geometry, counted from the sample room by hand: its lights,
+// its portals in order, and its mirror and reflecting triangles.
+TEST(Schema, FactsOfRoomCountWhatThePlanNeeds) {
+  Room r = SampleRoom();
+  RoomFacts f = FactsOfRoom(r);
+  EXPECT_EQ(f.id, r.id);
+  EXPECT_EQ(f.name, r.name);
+  EXPECT_EQ(f.lights, r.lights.size());
+  uint32_t emitting = 0;
+  for (const Light& l : r.lights) emitting += MaxComponent(l.power) > 0 ? 1 : 0;
+  EXPECT_EQ(f.emitting_lights, emitting);
+  ASSERT_EQ(f.portal_neighbours.size(), r.portals.size());
+  for (size_t i = 0; i < r.portals.size(); ++i) {
+    EXPECT_EQ(f.portal_neighbours[i], r.portals[i].neighbour);
+  }
+  uint64_t mirrors = 0;
+  bool reflects = false;
+  for (uint16_t m : r.triangle_material) {
+    if (m == kPortalMaterial) continue;
+    mirrors += r.materials[m].kind == MaterialKind::kMirror ? 1 : 0;
+    reflects |= MaxComponent(r.materials[m].albedo) > 0;
+  }
+  EXPECT_EQ(f.mirror_triangles, mirrors);
+  EXPECT_EQ(f.reflects, reflects);
+  // Every material black: nothing reflects, not even a mirror.
+  for (Material& m : r.materials) m.albedo = {0, 0, 0};
+  f = FactsOfRoom(r);
+  EXPECT_FALSE(f.reflects);
+  EXPECT_FALSE(f.reflecting_mirror);
+  EXPECT_EQ(f.mirror_triangles, mirrors);
+  // A reflecting mirror triangle.
+  r.materials[0] = Material{MaterialKind::kMirror, {0.9f, 0.9f, 0.9f}, {0, 0, 0}, "mirror"};
+  for (uint16_t& m : r.triangle_material) {
+    if (m != kPortalMaterial) m = 0;
+  }
+  f = FactsOfRoom(r);
+  EXPECT_TRUE(f.reflects);
+  EXPECT_TRUE(f.reflecting_mirror);
+  EXPECT_EQ(f.mirror_triangles, r.SurfaceTriangleCount());
+  // Facts that contradict themselves are refused: more emitting lights than lights, a reflecting
+  // mirror without mirror triangles, unknown flag bits.
+  std::string p;
+  RoomFacts bad = f;
+  bad.emitting_lights = bad.lights + 1;
+  EncodeRoomFacts(bad, &p);
+  RoomFacts out;
+  EXPECT_TRUE(DecodeRoomFacts(p, &out).IsCorruption());
+  bad = f;
+  bad.mirror_triangles = 0;
+  p.clear();
+  EncodeRoomFacts(bad, &p);
+  EXPECT_TRUE(DecodeRoomFacts(p, &out).IsCorruption());
+  p.clear();
+  EncodeRoomFacts(f, &p);
+  const size_t flags_at = 4 + 4 + f.name.size() + 4 + 4 + 8;
+  ASSERT_EQ(uint8_t(p[flags_at]), 3u);
+  p[flags_at] = char(7);
+  EXPECT_TRUE(DecodeRoomFacts(p, &out).IsCorruption());
 }
 
 TEST(Schema, EmptyListsRoundTrip) {

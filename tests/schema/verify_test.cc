@@ -20,6 +20,7 @@
 
 #include "modeler/generate.h"
 #include "render/map_builder.h"
+#include "schema/keys.h"
 #include "tests/engine/test_util.h"
 #include "tracer/trace.h"
 
@@ -267,6 +268,41 @@ TEST(Verify, AsymmetricPortalIsReported) {
   VerifyReport r = Verify(*db);
   EXPECT_TRUE(HasProblem(r, "rooms", "rooms key 00000000", "portal to room 1 has no portal back"))
       << Lines(r);
+}
+
+// The plan trusts a room's facts instead of its geometry: facts that disagree with the room's
+// record (here a door that its facts no longer list) are reported, and so are facts of a room the
+// building does not have.
+TEST(Verify, FactsThatDisagreeWithTheirRoomAreReported) {
+  TempDir tmp;
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+  RoomFacts facts;
+  {
+    ReadTransaction rt;
+    ASSERT_OK(db->env().BeginRead(&rt));
+    ASSERT_OK(ReadRoomFacts(rt, db->tables(), 1, &facts));
+  }
+  ASSERT_EQ(facts.portal_neighbours.size(), 1u);
+  facts.portal_neighbours.clear();
+  std::string payload;
+  EncodeRoomFacts(facts, &payload);
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
+    const Table& t = db->tables().rooms;
+    CELLAR_RETURN_IF_ERROR(txn.PutRecord(t, RoomFactsKey(1), uint16_t(kRoomFactsFormat.type),
+                                         kRoomFactsFormat.version, kRoomFactsFormat.codec,
+                                         payload));
+    return txn.PutRecord(t, RoomFactsKey(7), uint16_t(kRoomFactsFormat.type),
+                         kRoomFactsFormat.version, kRoomFactsFormat.codec, payload);
+  }));
+  VerifyReport r = Verify(*db);
+  const Table& t = db->tables().rooms;
+  EXPECT_TRUE(HasProblem(r, "rooms", Transaction::Where(t, RoomFactsKey(1)),
+                         "the facts do not match room 1's record"))
+      << Lines(r);
+  EXPECT_TRUE(HasProblem(r, "rooms", Transaction::Where(t, RoomFactsKey(7)),
+                         "facts of room 7, which is not a room of this building"))
+      << Lines(r);
+  EXPECT_EQ(r.problems.size(), 2u) << Lines(r);
 }
 
 TEST(Verify, MapThatIsNotAKdTreeIsReported) {

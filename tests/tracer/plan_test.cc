@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "schema/keys.h"
 #include "tests/engine/test_util.h"
 #include "tests/tracer/test_building.h"
 
@@ -46,9 +47,65 @@ TEST(ScenePlan, FollowsThePortalGraphAndTheMaterials) {
   EXPECT_EQ(plan.caustic_rooms, 2u);
   EXPECT_EQ(plan.reflecting_rooms, 3u);
   EXPECT_TRUE(plan.indirect);
-  // Every room's payload was decoded once, and is larger than its LZ4 form would allow to hide.
-  EXPECT_GT(plan.decoded_bytes, 0u);
-  EXPECT_GT(plan.compressed_bytes, 0u);
+  // Every room has its facts record: no room was decoded.
+  EXPECT_EQ(plan.decoded_rooms, 0u);
+  EXPECT_EQ(plan.decoded_bytes, 0u);
+}
+
+// A database written before rooms had facts records: the plan decodes those rooms and comes to
+// the same answers as from the facts.
+TEST(ScenePlan, RoomsWithoutFactsAreDecodedToTheSamePlan) {
+  TempDir tmp;
+  auto db = WriteBuilding(tmp.Sub("five"), FiveRooms());
+  ScenePlan from_facts;
+  ASSERT_OK(ComputeScenePlan(*db, &from_facts));
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
+    for (uint32_t r : {0u, 2u, 3u}) {
+      CELLAR_RETURN_IF_ERROR(txn.Delete(db->tables().rooms, RoomFactsKey(r)));
+    }
+    return Status::OK();
+  }));
+  ScenePlan mixed;
+  ASSERT_OK(ComputeScenePlan(*db, &mixed));
+  EXPECT_EQ(mixed.decoded_rooms, 3u);
+  EXPECT_GT(mixed.decoded_bytes, 0u);
+  EXPECT_GT(mixed.compressed_bytes, 0u);
+  ASSERT_EQ(mixed.rooms.size(), from_facts.rooms.size());
+  for (size_t r = 0; r < mixed.rooms.size(); ++r) {
+    SCOPED_TRACE("room " + std::to_string(r));
+    const RoomPlan &a = from_facts.rooms[r], &b = mixed.rooms[r];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.lights, b.lights);
+    EXPECT_EQ(a.emitting_lights, b.emitting_lights);
+    EXPECT_EQ(a.portals, b.portals);
+    EXPECT_EQ(a.mirror_triangles, b.mirror_triangles);
+    EXPECT_EQ(a.reflects, b.reflects);
+    EXPECT_EQ(a.reached, b.reached);
+    EXPECT_EQ(a.specular_source, b.specular_source);
+    EXPECT_EQ(a.may_receive_caustics, b.may_receive_caustics);
+  }
+  EXPECT_EQ(mixed.light_count, from_facts.light_count);
+  EXPECT_EQ(mixed.emitting_light_count, from_facts.emitting_light_count);
+  EXPECT_EQ(mixed.caustic_rooms, from_facts.caustic_rooms);
+  EXPECT_EQ(mixed.indirect, from_facts.indirect);
+}
+
+// Facts stored under another room's key are refused, naming the record.
+TEST(ScenePlan, RefusesTheFactsOfAnotherRoom) {
+  TempDir tmp;
+  auto db = WriteBuilding(tmp.Sub("five"), FiveRooms());
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
+    MappedBytes facts;
+    CELLAR_RETURN_IF_ERROR(txn.Get(db->tables().rooms, RoomFactsKey(1), &facts));
+    const std::string copy(reinterpret_cast<const char*>(facts.bytes().data()), facts.size());
+    return txn.Put(db->tables().rooms, RoomFactsKey(2), copy);
+  }));
+  ScenePlan plan;
+  Status s = ComputeScenePlan(*db, &plan);
+  EXPECT_TRUE(s.IsCorruption()) << s.ToString();
+  EXPECT_NE(s.ToString().find("the facts of room 1"), std::string::npos) << s.ToString();
+  EXPECT_NE(s.ToString().find("rooms key 00000002"), std::string::npos) << s.ToString();
 }
 
 // Albedo zero everywhere, a mirror of zero reflectance: no photon is ever reflected, so there is
