@@ -39,7 +39,9 @@ enum class RecordType : uint16_t {
 };
 
 // The building format this build writes and reads. A database whose meta says more is refused.
-inline constexpr uint32_t kBuildingFormatVersion = 1;
+// 2: rooms have facts records (RoomFacts) beside them; a version 1 database has none, and its
+// readers decode the rooms instead.
+inline constexpr uint32_t kBuildingFormatVersion = 2;
 
 // ---------------------------------------------------------------------------------------------
 // meta: "building"
