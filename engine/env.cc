@@ -259,22 +259,32 @@ Status WriteTransaction::Put(const Table& table, ByteView key, ByteView value) {
 
 Status WriteTransaction::PutRecord(const Table& table, ByteView key, uint16_t type,
                                    uint16_t version, Codec codec, ByteView payload) {
+  if (codec == Codec::kRaw) return PutRawRecord(table, key, type, version, {payload});
   if (payload.size() > kMaxRecordRawSize) {
     return Status::InvalidArgument(Where(table, key) + ": a record of " +
                                    std::to_string(payload.size()) + " bytes exceeds the " +
                                    std::to_string(kMaxRecordRawSize) + "-byte record limit");
   }
-  if (codec == Codec::kRaw) {
-    // Frame the record in place in LMDB's page: one copy of the payload instead of two.
-    MDB_val k = ToVal(key), v{kRecordHeaderSize + payload.size(), nullptr};
-    int rc = mdb_put(txn_, table.dbi_, &k, &v, MDB_RESERVE);
-    if (rc != 0) return Fail("mdb_put", rc, &table, key);
-    EncodeRawRecordInto(type, version, payload, static_cast<uint8_t*>(v.mv_data));
-    return Status::OK();
-  }
   std::string framed;
   EncodeRecord(type, version, codec, payload, &framed);
   return Put(table, key, framed);
+}
+
+Status WriteTransaction::PutRawRecord(const Table& table, ByteView key, uint16_t type,
+                                      uint16_t version, std::initializer_list<ByteView> parts) {
+  size_t size = 0;
+  for (ByteView part : parts) size += part.size();
+  if (size > kMaxRecordRawSize) {
+    return Status::InvalidArgument(Where(table, key) + ": a record of " + std::to_string(size) +
+                                   " bytes exceeds the " + std::to_string(kMaxRecordRawSize) +
+                                   "-byte record limit");
+  }
+  // One copy of the payload instead of two: it is framed in the page MDB_RESERVE hands back.
+  MDB_val k = ToVal(key), v{kRecordHeaderSize + size, nullptr};
+  int rc = mdb_put(txn_, table.dbi_, &k, &v, MDB_RESERVE);
+  if (rc != 0) return Fail("mdb_put", rc, &table, key);
+  EncodeRawRecordInto(type, version, parts, static_cast<uint8_t*>(v.mv_data));
+  return Status::OK();
 }
 
 Status WriteTransaction::Delete(const Table& table, ByteView key) {

@@ -193,6 +193,10 @@ class WriteTransaction : public Transaction {
   // Frames `payload` (EncodeRecord) and stores it.
   Status PutRecord(const Table& table, ByteView key, uint16_t type, uint16_t version, Codec codec,
                    ByteView payload);
+  // Stores a raw record whose payload is `parts` laid end to end, framed in place in LMDB's page:
+  // the parts are copied once, straight into the map's page.
+  Status PutRawRecord(const Table& table, ByteView key, uint16_t type, uint16_t version,
+                      std::initializer_list<ByteView> parts);
   // Removes key. Returns NotFound when it was absent.
   Status Delete(const Table& table, ByteView key);
   // Removes every entry of the table.

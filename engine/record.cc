@@ -53,15 +53,21 @@ void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload
   out->append(reinterpret_cast<const char*>(payload.data()), payload.size());
 }
 
-void EncodeRawRecordInto(uint16_t type, uint16_t version, ByteView payload, uint8_t* dst) {
+void EncodeRawRecordInto(uint16_t type, uint16_t version, std::initializer_list<ByteView> parts,
+                         uint8_t* dst) {
+  size_t size = 0;
+  for (ByteView part : parts) {
+    if (!part.empty()) std::memcpy(dst + kRecordHeaderSize + size, part.data(), part.size());
+    size += part.size();
+  }
   std::string header;
   header.reserve(kRecordHeaderSize);
-  WriteHeaderPrefix(type, version, Codec::kRaw, uint32_t(payload.size()), uint32_t(payload.size()),
-                    &header);
-  const uint64_t sum = Checksum(reinterpret_cast<const uint8_t*>(header.data()), payload);
+  WriteHeaderPrefix(type, version, Codec::kRaw, uint32_t(size), uint32_t(size), &header);
+  // The payload is hashed where it now lies, contiguous.
+  const uint64_t sum = Checksum(reinterpret_cast<const uint8_t*>(header.data()),
+                                ByteView(dst + kRecordHeaderSize, size));
   ByteWriter(&header).U64(sum);
   std::memcpy(dst, header.data(), kRecordHeaderSize);
-  if (!payload.empty()) std::memcpy(dst + kRecordHeaderSize, payload.data(), payload.size());
 }
 
 Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -53,9 +54,11 @@ struct RecordExpectation {
 void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload, std::string* out);
 
 // Writes a raw (uncompressed) record, header and payload, into dst, which must hold
-// kRecordHeaderSize + payload.size() bytes: lets a writer frame a record directly in LMDB's page
-// (MDB_RESERVE) without an intermediate copy.
-void EncodeRawRecordInto(uint16_t type, uint16_t version, ByteView payload, uint8_t* dst);
+// kRecordHeaderSize + the payload's size bytes: lets a writer frame a record directly in LMDB's
+// page (MDB_RESERVE) without an intermediate copy. The payload may come in parts, laid end to end
+// (a photon map's header and its nodes), so that they are never joined in a buffer first.
+void EncodeRawRecordInto(uint16_t type, uint16_t version, std::initializer_list<ByteView> parts,
+                         uint8_t* dst);
 
 // Reads and checks only the header (type, version, sizes, codec; not the checksum).
 // `where` names the record in messages ("impacts key 00000003.00000000.00000001").

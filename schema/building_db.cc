@@ -356,9 +356,11 @@ namespace {
 
 Status WriteMapUnder(WriteTransaction& txn, const BuildingTables& t, const std::string& key,
                      const PhotonMapHeader& header, const PhotonImpact* nodes) {
-  std::string payload;
-  EncodePhotonMap(header, nodes, &payload);
-  return PutFormatted(txn, t.maps, key, kPhotonMapFormat, payload);
+  // Framed in LMDB's page, without a copy of the whole map in between: maps are the largest
+  // records `cellar maps` writes.
+  const std::array<ByteView, 2> parts = PhotonMapPayload(header, nodes);
+  return txn.PutRawRecord(t.maps, key, uint16_t(kPhotonMapFormat.type), kPhotonMapFormat.version,
+                          {parts[0], parts[1]});
 }
 
 Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,

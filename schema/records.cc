@@ -751,10 +751,13 @@ Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
   return Status::OK();
 }
 
+std::array<ByteView, 2> PhotonMapPayload(const PhotonMapHeader& h, const PhotonImpact* nodes) {
+  return {ByteView(&h, sizeof(h)), ByteView(nodes, size_t(h.count) * sizeof(PhotonImpact))};
+}
+
 void EncodePhotonMap(const PhotonMapHeader& h, const PhotonImpact* nodes, std::string* out) {
   ByteWriter w(out);
-  w.Raw(&h, sizeof(h));
-  w.Raw(nodes, size_t(h.count) * sizeof(PhotonImpact));
+  for (ByteView part : PhotonMapPayload(h, nodes)) w.Raw(part.data(), part.size());
 }
 
 }  // namespace cellar

@@ -8,6 +8,7 @@
 // double so that crossing a portal loses no precision.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -391,7 +392,10 @@ Status DecodeView(ByteView payload, View* v);
 void EncodeRoomGrid(const RoomGrid& g, std::string* out);
 Status DecodeRoomGrid(ByteView payload, RoomGrid* g);
 
-// Photon map payload: header, padding to 8 bytes, nodes.
+// Photon map payload: the 32-byte header (so the nodes behind it stay 8-byte aligned), then the
+// nodes. PhotonMapPayload gives the same bytes as two parts, for a writer that frames them in
+// place (WriteTransaction::PutRawRecord) instead of joining them first.
 void EncodePhotonMap(const PhotonMapHeader& h, const PhotonImpact* nodes, std::string* out);
+std::array<ByteView, 2> PhotonMapPayload(const PhotonMapHeader& h, const PhotonImpact* nodes);
 
 }  // namespace cellar

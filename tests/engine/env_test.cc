@@ -898,5 +898,32 @@ TEST(Engine, LargeValuesAreEightByteAlignedAfterTheRecordHeader) {
   }
 }
 
+// A payload given in parts is stored as the same bytes as the parts joined (header, checksum and
+// all), whatever the parts' sizes, empty ones included.
+TEST(Engine, RawRecordInPartsIsTheRecordOfThePartsJoined) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  Table alpha, beta;
+  ASSERT_OK(OpenTestEnv(dir.path(), TestOptions(), &env, &alpha, &beta));
+  const std::string a = ValueFor(1, 32), b = ValueFor(2, 100000), empty;
+  ASSERT_OK(env->Update([&](WriteTransaction& txn) {
+    CELLAR_RETURN_IF_ERROR(txn.PutRecord(alpha, KeyFor(0), 77, 3, Codec::kRaw, a + b));
+    CELLAR_RETURN_IF_ERROR(txn.PutRawRecord(alpha, KeyFor(1), 77, 3, {a, empty, b}));
+    return txn.PutRawRecord(alpha, KeyFor(2), 77, 3, {empty});
+  }));
+  ReadTransaction r;
+  ASSERT_OK(env->BeginRead(&r));
+  MappedBytes joined, parts, none;
+  ASSERT_OK(r.Get(alpha, KeyFor(0), &joined));
+  ASSERT_OK(r.Get(alpha, KeyFor(1), &parts));
+  EXPECT_EQ(joined.bytes(), parts.bytes());
+  std::vector<uint8_t> scratch;
+  ByteView payload;
+  ASSERT_OK(r.GetRecord(alpha, KeyFor(1), RecordExpectation{77, 3, 3, "test"}, &scratch, &payload));
+  EXPECT_EQ(payload, ByteView(a + b));
+  ASSERT_OK(r.GetRecord(alpha, KeyFor(2), RecordExpectation{77, 3, 3, "test"}, &scratch, &payload));
+  EXPECT_TRUE(payload.empty());
+}
+
 }  // namespace
 }  // namespace cellar
