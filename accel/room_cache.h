@@ -16,6 +16,7 @@
 #include <unordered_map>
 
 #include "accel/room_accel.h"
+#include "accel/room_accel_loader.h"
 #include "schema/records.h"
 
 namespace cellar {
@@ -25,6 +26,7 @@ struct LoadedRoomGeometry {
   // Declared after `room`, so destroyed first: an Embree BVH built by BuildSharing reads the
   // room's arrays in place.
   std::unique_ptr<RoomAccel> accel;
+  AccelKind kind = AccelKind::kEmbree;        // what `accel` is
   BvhBuild build = BvhBuild::kFastTraversal;  // how an Embree `accel` was built
   // Memory held: the room's arrays and strings, and the acceleration structure.
   uint64_t Bytes() const;

@@ -317,10 +317,10 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
   std::printf(
       "time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
       "propagating, %.2f s committing (%s transactions); %s loads built ahead, %s guesses "
-      "dropped\n",
+      "dropped; %s visits read the room's stored grid\n",
       sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds,
       Thousands(sum.commits).c_str(), Thousands(sum.prefetched_loads).c_str(),
-      Thousands(sum.dropped_prefetches).c_str());
+      Thousands(sum.dropped_prefetches).c_str(), Thousands(sum.grid_loads).c_str());
   return 0;
 }
 
@@ -699,8 +699,9 @@ int main(int argc, char** argv) {
   double trace_cache_mb = 0, render_cache_mb = 0;
   auto add_accel_options = [](CLI::App* cmd, std::string* accel, double* cache_mb) {
     cmd->add_option("--accel", *accel,
-                    "Ray casting in a room: embree (BVH built at each load) or grid (the paper's "
-                    "uniform grid, stored by generate/reindex)")
+                    "Ray casting in a room: embree (BVH built at each load; in a trace, a visit "
+                    "of a few photons reads the room's stored grid instead) or grid (the paper's "
+                    "uniform grid, stored by generate/reindex, for every visit)")
         ->capture_default_str()
         ->check(CLI::IsMember({"embree", "grid"}));
     cmd->add_option("--cache-mb", *cache_mb,

@@ -68,6 +68,35 @@ BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
              : BvhBuild::kFastTraversal;
 }
 
+// With `--accel embree`, a visit of so few photons that even Embree's fast builder costs more
+// than tracing them through the room's stored uniform grid reads the grid instead (a grid is
+// decoded, never built; its rays are about twice as slow): the tail of a trace is made of such
+// visits, a few photons bouncing between rooms, each of which used to pay a whole BVH build.
+// Measured on Tower with 4 floors at 2,200 photons per light (1,759 visits, 1,017 of them under
+// the bound at 0.1): 0.05, 0.1 and 0.15 took 6% less time than no grid, 0.3 2% (the grid's slow
+// rays); Octagon and Z-Building were unchanged within the machine's noise.
+constexpr double kGridImpactsPerTriangle = 0.1;
+
+// How a visit casts its rays: a grid, or an Embree BVH and its builder.
+struct VisitAccel {
+  AccelKind kind = AccelKind::kEmbree;
+  BvhBuild build = BvhBuild::kFastTraversal;
+  bool operator==(const VisitAccel&) const = default;
+};
+
+// A pure function of the visit's photons and the durable state (the option, whether the room
+// has a grid), so that a resumed run casts every ray through the same structure.
+VisitAccel ChooseVisitAccel(AccelKind option, bool has_grid, uint64_t photons, size_t triangles) {
+  if (option == AccelKind::kGrid) return {AccelKind::kGrid, BvhBuild::kFastTraversal};
+  if (has_grid &&
+      kImpactsPerPhoton * double(photons) < kGridImpactsPerTriangle * double(triangles)) {
+    return {AccelKind::kGrid, BvhBuild::kFastTraversal};
+  }
+  return {AccelKind::kEmbree, ChooseBvhBuild(photons, triangles)};
+}
+
+VisitAccel AccelOf(const LoadedRoomGeometry& g) { return {g.kind, g.build}; }
+
 // See TrimHeapIfGrown.
 constexpr uint64_t kTrimGrowthBytes = uint64_t(64) << 20;
 
@@ -128,21 +157,26 @@ class RoomPrefetch {
   bool active() const { return arena_ != nullptr; }
   uint32_t room() const { return room_; }
 
-  // REQUIRES: !active(). Decodes `stored` on `arena` and builds its BVH for a visit of
-  // `photons` photons (ChooseBvhBuild).
+  // REQUIRES: !active(). Decodes `stored` on `arena` and, when a visit of `photons` photons
+  // would build a BVH (ChooseVisitAccel), builds it; a room whose visit reads its grid is handed
+  // over decoded, without `accel`: the grid is read through the visit's transaction.
   void Start(tbb::task_arena* arena, RayDevice* device, uint32_t room,
-             std::shared_ptr<const StoredRoom> stored, uint64_t photons) {
+             std::shared_ptr<const StoredRoom> stored, uint64_t photons, bool has_grid) {
     arena_ = arena;
     room_ = room;
     loaded_ = std::make_shared<LoadedRoomGeometry>();
     status_ = Status::OK();
     arena->execute([&] {
-      group_.run([this, device, stored, photons] {
+      group_.run([this, device, stored, photons, has_grid] {
         status_ = DecodeStoredRoom(*stored, &loaded_->room);
         if (!status_.ok()) return;
-        loaded_->build = ChooseBvhBuild(photons, loaded_->room.triangles.size());
+        const VisitAccel want =
+            ChooseVisitAccel(AccelKind::kEmbree, has_grid, photons, loaded_->room.triangles.size());
+        loaded_->kind = want.kind;
+        loaded_->build = want.build;
+        if (want.kind != AccelKind::kEmbree) return;
         status_ =
-            EmbreeRoomAccel::BuildSharing(*device, &loaded_->room, &loaded_->accel, loaded_->build);
+            EmbreeRoomAccel::BuildSharing(*device, &loaded_->room, &loaded_->accel, want.build);
       });
     });
   }
@@ -205,6 +239,11 @@ class Tracer {
   void Prefetch(uint32_t next, const Transaction* txn);
   // Drops the prefetched room of `p` (waiting for its task).
   void DropPrefetch(RoomPrefetch& p);
+  // Gives g->room the structure `want`, read through `txn`. With `--accel embree`, a grid that
+  // cannot be read or does not match its room (`cellar verify` reports it, `cellar reindex`
+  // mends it) gives way to what the visit would use without a grid, and the room is not offered
+  // its grid again: a resumed run, offering it once more, comes to the same structure.
+  Status LoadAccel(uint32_t room, VisitAccel want, const Transaction& txn, LoadedRoomGeometry* g);
   // The visit's transaction body: deletes the consumed pending blocks, writes the impact blocks,
   // the neighbours' pending blocks, the room's statistics, emission progress and the neighbours'
   // light visibility.
@@ -241,6 +280,7 @@ class Tracer {
   std::vector<uint64_t> pending_;     // photons waiting in pending blocks, per room
   std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
   std::vector<uint32_t> room_bytes_;  // decoded size of each room record (the cost of a load)
+  std::vector<bool> has_grid_;        // the room has a stored grid (and it has not failed)
   uint64_t total_paths_ = 0;          // photons_per_light * lights
   uint64_t done_paths_at_start_ = 0;
   // Chunk results, two buffers: a visit fills one while the other may still be being written.
@@ -385,6 +425,18 @@ Status Tracer::LoadWork() {
       CELLAR_RETURN_IF_ERROR(rc.Next());
     }
   }
+  // Which rooms have a stored grid: only the keys are read.
+  has_grid_.assign(room_count_, false);
+  {
+    Cursor gc;
+    CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.grids, &gc));
+    CELLAR_RETURN_IF_ERROR(gc.SeekToFirst());
+    for (; gc.Valid();) {
+      uint32_t room;
+      if (ParseRoomKey(gc.key(), &room) && room < room_count_) has_grid_[room] = true;
+      CELLAR_RETURN_IF_ERROR(gc.Next());
+    }
+  }
   // Pending blocks: only their headers are read (the photon count is the payload size / 64).
   Cursor c;
   CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.pending, &c));
@@ -442,19 +494,19 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
   Clock::time_point phase = Clock::now();
-  // The builder depends only on the durable state (this visit's photons), never on what the
-  // cache or the prefetch happen to hold, so a resumed run builds the same BVHs.
-  auto build_for = [&](const Room& room) {
-    return ChooseBvhBuild(VisitPhotons(id), room.triangles.size());
+  // The structure depends only on the durable state (this visit's photons, the room's grid),
+  // never on what the cache or the prefetch happen to hold, so a resumed run casts the same rays
+  // through the same structures.
+  auto accel_for = [&](const Room& room) {
+    return ChooseVisitAccel(options_.accel, has_grid_[id], VisitPhotons(id), room.triangles.size());
   };
   std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
-  // A cached room whose BVH came from the other builder keeps its geometry; only the BVH is
-  // built again.
+  // A cached room whose structure is not this visit's keeps its geometry; only the structure is
+  // made again.
   std::shared_ptr<const LoadedRoomGeometry> rebuild;
-  if (loaded && options_.accel == AccelKind::kEmbree && loaded->build != build_for(loaded->room)) {
-    rebuild = std::move(loaded);
-  }
+  if (loaded && AccelOf(*loaded) != accel_for(loaded->room)) rebuild = std::move(loaded);
   const bool from_disk = loaded == nullptr && rebuild == nullptr;
+  std::shared_ptr<LoadedRoomGeometry> decoded;  // prefetched without its structure (a grid's)
   if (RoomPrefetch* p = PrefetchOf(id)) {
     // Built while earlier visits traced or committed: only the time still spent waiting counts.
     std::shared_ptr<LoadedRoomGeometry> prefetched;
@@ -463,10 +515,14 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     phase = Clock::now();
     if (from_disk) {
       CELLAR_RETURN_IF_ERROR(built);
-      if (prefetched->build == build_for(prefetched->room)) {
-        loaded = std::move(prefetched);
-        cache_.Put(id, loaded);
+      if (AccelOf(*prefetched) == accel_for(prefetched->room)) {
         summary_->prefetched_loads++;
+        if (prefetched->accel) {
+          loaded = std::move(prefetched);
+          cache_.Put(id, loaded);
+        } else {
+          decoded = std::move(prefetched);
+        }
       } else {
         summary_->dropped_prefetches++;
       }
@@ -489,18 +545,19 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   }
   const Transaction& rt = group ? static_cast<const Transaction&>(*group) : own;
   if (loaded == nullptr) {
-    auto fresh = std::make_shared<LoadedRoomGeometry>();
-    if (rebuild) {
-      fresh->room = rebuild->room;
-      rebuild.reset();
-    } else {
-      CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+    std::shared_ptr<LoadedRoomGeometry> fresh = std::move(decoded);
+    if (fresh == nullptr) {
+      fresh = std::make_shared<LoadedRoomGeometry>();
+      if (rebuild) {
+        fresh->room = rebuild->room;
+        rebuild.reset();
+      } else {
+        CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+      }
     }
     summary_->load_seconds += since(phase);
     phase = Clock::now();
-    fresh->build = build_for(fresh->room);
-    CELLAR_RETURN_IF_ERROR(LoadRoomAccelSharing(options_.accel, *device_, rt, t_, &fresh->room,
-                                                &fresh->accel, fresh->build));
+    CELLAR_RETURN_IF_ERROR(LoadAccel(id, accel_for(fresh->room), rt, fresh.get()));
     summary_->accel_seconds += since(phase);
     phase = Clock::now();
     loaded = std::move(fresh);
@@ -835,6 +892,26 @@ void Tracer::DropPrefetch(RoomPrefetch& p) {
   summary_->accel_seconds += std::chrono::duration<double>(Clock::now() - wait).count();
 }
 
+Status Tracer::LoadAccel(uint32_t room, VisitAccel want, const Transaction& txn,
+                         LoadedRoomGeometry* g) {
+  if (want.kind == AccelKind::kGrid && options_.accel == AccelKind::kEmbree) {
+    if (LoadRoomAccelSharing(AccelKind::kGrid, *device_, txn, t_, &g->room, &g->accel).ok()) {
+      g->kind = want.kind;
+      g->build = want.build;
+      summary_->grid_loads++;
+      return Status::OK();
+    }
+    has_grid_[room] = false;
+    want = ChooseVisitAccel(options_.accel, false, VisitPhotons(room), g->room.triangles.size());
+  }
+  g->kind = want.kind;
+  g->build = want.build;
+  CELLAR_RETURN_IF_ERROR(
+      LoadRoomAccelSharing(want.kind, *device_, txn, t_, &g->room, &g->accel, want.build));
+  if (want.kind == AccelKind::kGrid) summary_->grid_loads++;
+  return Status::OK();
+}
+
 void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
   const Clock::time_point start = Clock::now();
   auto stored = std::make_shared<StoredRoom>();
@@ -847,7 +924,8 @@ void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
   summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
   for (RoomPrefetch& p : prefetch_) {
     if (!p.active()) {
-      p.Start(arena_.get(), device_.get(), next, std::move(stored), VisitPhotons(next));
+      p.Start(arena_.get(), device_.get(), next, std::move(stored), VisitPhotons(next),
+              has_grid_[next]);
       return;
     }
   }

@@ -12,8 +12,10 @@
 #include <filesystem>
 #include <map>
 
+#include "accel/room_accel_loader.h"
 #include "modeler/generate.h"
 #include "schema/digest.h"
+#include "schema/keys.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar {
@@ -304,6 +306,61 @@ TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
   EXPECT_EQ(t.loads, sg.room_visits);
   EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
   EXPECT_EQ(PendingRecords(*grouped), 0u);
+}
+
+// With --accel embree, visits too small to pay for a BVH read the room's stored grid: on L-Shape
+// at 2,000 photons per light most of the tail does. The choice depends only on durable state, so
+// the result is the same on one thread and on two. A grid that cannot be read gives way to what
+// the visit would have used without it: every grid damaged stores exactly what no grid stores.
+TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
+  TempDir tmp;
+  auto canonical = [](BuildingDb& db) {
+    std::vector<std::string> out;
+    for (const WorldImpact& w : AllImpacts(db)) {
+      out.push_back(std::to_string(w.room) + ":" +
+                    std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw)));
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  auto with_grids = [&](const std::string& name) {
+    auto db = MakeBuilding(tmp.Sub(name), "lshape");
+    EXPECT_OK(BuildGrids(*db, nullptr));
+    return db;
+  };
+  auto one = with_grids("one"), two = with_grids("two"), damaged = with_grids("damaged");
+  auto none = MakeBuilding(tmp.Sub("none"), "lshape");
+  // Every grid record of `damaged` keeps its length and loses its checksum.
+  ASSERT_OK(damaged->env().Update([&](WriteTransaction& txn) -> Status {
+    for (uint32_t r = 0; r < damaged->meta().room_count; ++r) {
+      MappedBytes v;
+      CELLAR_RETURN_IF_ERROR(txn.Get(damaged->tables().grids, RoomKey(r), &v));
+      std::string bytes(reinterpret_cast<const char*>(v.bytes().data()), v.size());
+      bytes[bytes.size() / 2] ^= 0x5a;
+      CELLAR_RETURN_IF_ERROR(txn.Put(damaged->tables().grids, RoomKey(r), bytes));
+    }
+    return Status::OK();
+  }));
+  TraceOptions o;
+  o.photons_per_light = 2000;
+  TraceSummary s1, s2, sd, sn;
+  o.threads = 1;
+  ASSERT_OK(TraceBuilding(*one, o, &s1));
+  o.threads = 2;
+  ASSERT_OK(TraceBuilding(*two, o, &s2));
+  ASSERT_OK(TraceBuilding(*damaged, o, &sd));
+  ASSERT_OK(TraceBuilding(*none, o, &sn));
+  EXPECT_GT(s1.grid_loads, s1.room_visits / 4) << s1.room_visits << " visits";
+  EXPECT_EQ(s2.grid_loads, s1.grid_loads);
+  EXPECT_EQ(canonical(*one), canonical(*two));
+  EXPECT_EQ(sd.grid_loads, 0u);
+  EXPECT_EQ(sn.grid_loads, 0u);
+  EXPECT_EQ(canonical(*damaged), canonical(*none));
+  for (BuildingDb* db : {one.get(), damaged.get()}) {
+    RoomStats t = TotalStats(*db);
+    EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
+    EXPECT_EQ(t.escaped_paths, 0u);
+  }
 }
 
 // A point light over a large black floor: only direct light is stored (albedo 0 everywhere), and
