@@ -19,32 +19,35 @@ inline std::string RoomKey(uint32_t room) {
   return k;
 }
 
-// maps: a room's caustic photon map, beside its global map (RoomKey) in the same table.
-inline constexpr uint8_t kCausticMapKeySuffix = 1;
-inline std::string CausticMapKey(uint32_t room) {
+// A second record of a room, beside its first (RoomKey) in the same table: the room key and one
+// suffix byte, so it sorts right after the room's own key.
+inline std::string RoomKeyWithSuffix(uint32_t room, uint8_t suffix) {
   std::string k = RoomKey(room);
-  k.push_back(char(kCausticMapKeySuffix));
+  k.push_back(char(suffix));
   return k;
 }
-inline bool ParseCausticMapKey(ByteView key, uint32_t* room) {
-  if (key.size() != kRoomKeySize + 1 || key[kRoomKeySize] != kCausticMapKeySuffix) {
-    return false;
-  }
+inline bool ParseRoomKeyWithSuffix(ByteView key, uint8_t suffix, uint32_t* room) {
+  if (key.size() != kRoomKeySize + 1 || key[kRoomKeySize] != suffix) return false;
   *room = GetBigEndian32(key.data());
   return true;
 }
 
-// rooms: a room's facts (RoomFacts), beside its record (RoomKey) in the same table.
+// maps: a room's caustic photon map, beside its global map.
+inline constexpr uint8_t kCausticMapKeySuffix = 1;
+inline std::string CausticMapKey(uint32_t room) {
+  return RoomKeyWithSuffix(room, kCausticMapKeySuffix);
+}
+inline bool ParseCausticMapKey(ByteView key, uint32_t* room) {
+  return ParseRoomKeyWithSuffix(key, kCausticMapKeySuffix, room);
+}
+
+// rooms: a room's facts (RoomFacts), beside its record.
 inline constexpr uint8_t kRoomFactsKeySuffix = 1;
 inline std::string RoomFactsKey(uint32_t room) {
-  std::string k = RoomKey(room);
-  k.push_back(char(kRoomFactsKeySuffix));
-  return k;
+  return RoomKeyWithSuffix(room, kRoomFactsKeySuffix);
 }
 inline bool ParseRoomFactsKey(ByteView key, uint32_t* room) {
-  if (key.size() != kRoomKeySize + 1 || key[kRoomKeySize] != kRoomFactsKeySuffix) return false;
-  *room = GetBigEndian32(key.data());
-  return true;
+  return ParseRoomKeyWithSuffix(key, kRoomFactsKeySuffix, room);
 }
 
 // pending, impacts, rays: many records per room, in sequence order.

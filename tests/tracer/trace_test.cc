@@ -78,6 +78,18 @@ std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
   return out;
 }
 
+// Every impact as (room, its stored bytes), sorted: equal for equal results, whatever the order
+// the visits stored them in.
+std::vector<std::string> CanonicalImpacts(BuildingDb& db) {
+  std::vector<std::string> out;
+  for (const WorldImpact& w : AllImpacts(db)) {
+    out.push_back(std::to_string(w.room) + ":" +
+                  std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw)));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 uint64_t PendingRecords(BuildingDb& db) {
   ReadTransaction rt;
   EXPECT_TRUE(db.env().BeginRead(&rt).ok());
@@ -246,15 +258,6 @@ TEST(Tracer, PortalIsTransparent) {
 // visits (small visits force many transactions and several loads per room).
 TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   TempDir tmp;
-  auto canonical = [](BuildingDb& db) {
-    std::vector<std::string> out;
-    for (const WorldImpact& w : AllImpacts(db)) {
-      out.push_back(std::to_string(w.room) + ":" +
-                    std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw)));
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-  };
   auto one = MakeBuilding(tmp.Sub("one"), "two-rooms");
   auto two = MakeBuilding(tmp.Sub("two"), "two-rooms");
   TraceOptions o;
@@ -268,7 +271,7 @@ TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   o.portal_rows = 1;
   ASSERT_TRUE(TraceBuilding(*two, o, &s2).ok());
   EXPECT_GT(s2.room_visits, s1.room_visits);
-  EXPECT_EQ(canonical(*one), canonical(*two));
+  EXPECT_EQ(CanonicalImpacts(*one), CanonicalImpacts(*two));
   RoomStats t = TotalStats(*two);
   EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
   EXPECT_EQ(PendingRecords(*two), 0u);
@@ -291,17 +294,7 @@ TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
   ASSERT_OK(TraceBuilding(*grouped, o, &sg));
   EXPECT_GT(sg.room_visits, sr.room_visits);
   EXPECT_LT(sg.commits, sg.room_visits / 4);
-  std::vector<WorldImpact> a = AllImpacts(*reference), b = AllImpacts(*grouped);
-  auto key = [](const WorldImpact& w) {
-    return std::to_string(w.room) + ":" +
-           std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw));
-  };
-  std::vector<std::string> ka, kb;
-  for (const WorldImpact& w : a) ka.push_back(key(w));
-  for (const WorldImpact& w : b) kb.push_back(key(w));
-  std::sort(ka.begin(), ka.end());
-  std::sort(kb.begin(), kb.end());
-  EXPECT_EQ(ka, kb);
+  EXPECT_EQ(CanonicalImpacts(*reference), CanonicalImpacts(*grouped));
   RoomStats t = TotalStats(*grouped);
   EXPECT_EQ(t.loads, sg.room_visits);
   EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
@@ -314,15 +307,6 @@ TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
 // the visit would have used without it: every grid damaged stores exactly what no grid stores.
 TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   TempDir tmp;
-  auto canonical = [](BuildingDb& db) {
-    std::vector<std::string> out;
-    for (const WorldImpact& w : AllImpacts(db)) {
-      out.push_back(std::to_string(w.room) + ":" +
-                    std::string(reinterpret_cast<const char*>(&w.raw), sizeof(w.raw)));
-    }
-    std::sort(out.begin(), out.end());
-    return out;
-  };
   auto with_grids = [&](const std::string& name) {
     auto db = MakeBuilding(tmp.Sub(name), "lshape");
     EXPECT_OK(BuildGrids(*db, nullptr));
@@ -352,10 +336,10 @@ TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   ASSERT_OK(TraceBuilding(*none, o, &sn));
   EXPECT_GT(s1.grid_loads, s1.room_visits / 4) << s1.room_visits << " visits";
   EXPECT_EQ(s2.grid_loads, s1.grid_loads);
-  EXPECT_EQ(canonical(*one), canonical(*two));
+  EXPECT_EQ(CanonicalImpacts(*one), CanonicalImpacts(*two));
   EXPECT_EQ(sd.grid_loads, 0u);
   EXPECT_EQ(sn.grid_loads, 0u);
-  EXPECT_EQ(canonical(*damaged), canonical(*none));
+  EXPECT_EQ(CanonicalImpacts(*damaged), CanonicalImpacts(*none));
   for (BuildingDb* db : {one.get(), damaged.get()}) {
     RoomStats t = TotalStats(*db);
     EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
