@@ -105,8 +105,16 @@ class ByteReader {
       ok_ = false;
       return;
     }
-    out->resize(n);
-    if (n) std::memcpy(out->data(), src_.data() + pos_, size_t(n) * sizeof(T));
+    const uint8_t* first = src_.data() + pos_;
+    if (reinterpret_cast<uintptr_t>(first) % alignof(T) == 0) {
+      // One pass: the elements are copied into the new storage, which is not zeroed first. A
+      // room load reads about a megabyte of arrays this way.
+      const T* items = reinterpret_cast<const T*>(first);
+      out->assign(items, items + n);
+    } else {
+      out->resize(n);
+      if (n) std::memcpy(out->data(), first, size_t(n) * sizeof(T));
+    }
     pos_ += size_t(n) * sizeof(T);
   }
   // A view of the next n bytes, without copying.

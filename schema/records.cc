@@ -728,18 +728,26 @@ Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
                                 std::to_string(kMaxGridResolution) + "]");
     }
   }
-  if (g->cell_offsets.size() != cells + 1 || g->cell_offsets.front() != 0 ||
-      g->cell_offsets.back() != g->triangle_indices.size() ||
-      !std::is_sorted(g->cell_offsets.begin(), g->cell_offsets.end())) {
+  // Every grid load runs these checks over the whole grid (a tail visit of a few photons too), so
+  // they are branch-free passes the compiler vectorizes; only a failure looks for the culprit.
+  const std::vector<uint32_t>& offsets = g->cell_offsets;
+  bool descending = false;
+  for (size_t i = 1; i < offsets.size(); ++i) descending |= offsets[i - 1] > offsets[i];
+  if (offsets.size() != cells + 1 || offsets.front() != 0 ||
+      offsets.back() != g->triangle_indices.size() || descending) {
     return Status::Corruption("grid of room " + std::to_string(g->room) +
                               ": cell offsets do not describe " + std::to_string(cells) +
                               " cells of " + std::to_string(g->triangle_indices.size()) +
                               " triangle references");
   }
-  for (uint32_t t : g->triangle_indices) {
-    if (t >= g->triangle_count) {
-      return Status::Corruption("grid of room " + std::to_string(g->room) + ": triangle index " +
-                                std::to_string(t) + " of " + std::to_string(g->triangle_count));
+  uint32_t largest = 0;
+  for (uint32_t t : g->triangle_indices) largest = std::max(largest, t);
+  if (!g->triangle_indices.empty() && largest >= g->triangle_count) {
+    for (uint32_t t : g->triangle_indices) {
+      if (t >= g->triangle_count) {
+        return Status::Corruption("grid of room " + std::to_string(g->room) + ": triangle index " +
+                                  std::to_string(t) + " of " + std::to_string(g->triangle_count));
+      }
     }
   }
   for (int a = 0; a < 3; ++a) {

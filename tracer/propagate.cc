@@ -18,6 +18,7 @@ constexpr float kOnPortalPlane = 1e-5f;
 struct Photon {
   Vec3f origin, dir, power;
   uint64_t path_id;
+  PathKey key{0, 0};  // PathKey(seed, path_id): the start of every event's random numbers
   uint32_t bounce;
   bool primary;  // not reflected yet
   bool caustic;  // reflected, and only by mirrors: its next diffuse impact is caustic
@@ -146,7 +147,7 @@ void Trace(const RoomContext& ctx, Photon p, ChunkResult* out) {
       EndPath(&c.capped, p.bounce + 1, &c);
       return;
     }
-    PathRandom rng(ctx.seed, p.path_id, p.bounce);
+    PathRandom rng(p.key, p.bounce);
     // Russian roulette on the largest reflectance: survivors are reweighted by albedo / q, so the
     // expected flux is unchanged and no channel's weight grows.
     const float q = MaxComponent(m.albedo);
@@ -182,7 +183,8 @@ void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t fir
   for (uint32_t i = first; i < first + count; ++i) {
     Photon p;
     p.path_id = MakePathId(light.id, i);
-    PathRandom rng(ctx.seed, p.path_id, PathRandom::kEmission);
+    p.key = PathKey(ctx.seed, p.path_id);
+    PathRandom rng(p.key, PathRandom::kEmission);
     const float u1 = rng.Uniform(), u2 = rng.Uniform();
     if (light.kind == LightKind::kPoint) {
       p.origin = light.position;
@@ -215,6 +217,7 @@ void PropagatePending(const RoomContext& ctx, const PendingPhoton* photons, size
         p.dir, ctx.surface_offset);
     p.power = {in.power[0], in.power[1], in.power[2]};
     p.path_id = in.path_id;
+    p.key = PathKey(ctx.seed, p.path_id);
     p.bounce = in.bounce;
     p.primary = (in.flags & kPendingPrimary) != 0;
     p.caustic = (in.flags & kPendingCaustic) != 0;

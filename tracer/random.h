@@ -18,13 +18,23 @@ inline uint64_t Mix64(uint64_t z) {
   return z ^ (z >> 31);
 }
 
+// What the numbers of every event of one path share: (seed, path id), mixed. A photon computes it
+// once, so that each of its reflections pays one mix to start its numbers instead of three.
+struct PathKey {
+  uint64_t bits;
+  PathKey(uint64_t seed, uint64_t path_id)
+      : bits(Mix64(seed ^ 0x5851f42d4c957f2dull) ^ Mix64(path_id)) {}
+};
+
 class PathRandom {
  public:
   static constexpr uint32_t kEmission = 0xFFFFFFFFu;
 
   PathRandom(uint64_t seed, uint64_t path_id, uint32_t event)
-      : state_(Mix64(Mix64(seed ^ 0x5851f42d4c957f2dull) ^ Mix64(path_id) ^
-                     (uint64_t(event) * 0x9e3779b97f4a7c15ull))) {}
+      : PathRandom(PathKey(seed, path_id), event) {}
+  // The same numbers as PathRandom(seed, path_id, event) for key = PathKey(seed, path_id).
+  PathRandom(PathKey key, uint32_t event)
+      : state_(Mix64(key.bits ^ (uint64_t(event) * 0x9e3779b97f4a7c15ull))) {}
 
   uint64_t NextU64() {
     state_ += 0x9e3779b97f4a7c15ull;

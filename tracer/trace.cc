@@ -9,10 +9,12 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <deque>
-#include <future>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include "accel/room_accel.h"
@@ -204,6 +206,71 @@ class RoomPrefetch {
   Status status_;
 };
 
+// The thread that commits the visits' write transactions, one at a time, started once per run:
+// a thread per commit cost a clone, its stack and its start-up at every visit (1,759 on Tower with
+// 4 floors at 2,200 photons per light, 22,000 on Tower_040). Start and Wait are called from one
+// thread, alternately.
+class CommitThread {
+ public:
+  CommitThread() : thread_([this] { Loop(); }) {}
+  CommitThread(const CommitThread&) = delete;
+  CommitThread& operator=(const CommitThread&) = delete;
+  // Finishes the job in flight, if any, then stops the thread.
+  ~CommitThread() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+
+  bool busy() const { return busy_; }
+  // REQUIRES: !busy().
+  void Start(std::function<Status()> job) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      job_ = std::move(job);
+      done_ = false;
+    }
+    busy_ = true;
+    cv_.notify_all();
+  }
+  // Waits for the job started last and returns its outcome. REQUIRES: busy().
+  Status Wait() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return done_; });
+    busy_ = false;
+    return std::move(result_);
+  }
+
+ private:
+  void Loop() {
+    std::unique_lock<std::mutex> lock(mu_);
+    for (;;) {
+      cv_.wait(lock, [&] { return job_ != nullptr || stop_; });
+      if (job_ == nullptr) return;  // stopped, nothing left to do
+      std::function<Status()> job = std::move(job_);
+      job_ = nullptr;
+      lock.unlock();
+      Status s = job();
+      lock.lock();
+      result_ = std::move(s);
+      done_ = true;
+      cv_.notify_all();
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::function<Status()> job_;  // guarded by mu_
+  Status result_;                // guarded by mu_
+  bool done_ = false;            // guarded by mu_
+  bool stop_ = false;            // guarded by mu_
+  bool busy_ = false;            // the caller's thread only
+  std::thread thread_;           // last: starts after the members above exist
+};
+
 class Tracer {
  public:
   Tracer(BuildingDb& db, const TraceOptions& options, TraceSummary* summary)
@@ -304,7 +371,7 @@ class Tracer {
   // The visit being committed on the writer thread, and its transaction's outcome. Declared last:
   // destroyed first, so that a write in flight ends before what it reads.
   VisitWrite in_flight_;
-  std::future<Status> write_;
+  CommitThread writer_;
 };
 
 Status Tracer::PrepareRun() {
@@ -535,7 +602,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   ReadTransaction own;
   if (group == nullptr) {
     // What this visit reads must include the write in flight when that write changed it.
-    if (write_.valid() && in_flight_.Touches(id)) {
+    if (writer_.busy() && in_flight_.Touches(id)) {
       const Clock::time_point wait = Clock::now();
       CELLAR_RETURN_IF_ERROR(FinishWrite());
       summary_->commit_seconds += since(wait);
@@ -618,7 +685,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
 
   // This visit's photons and those of the write in flight share the bound of one visit
   // (max_photons_per_visit): their results are in memory together.
-  if (write_.valid() && in_flight_.photons + emitted_now + consumed_photons >
+  if (writer_.busy() && in_flight_.photons + emitted_now + consumed_photons >
                             std::max<uint64_t>(options_.max_photons_per_visit, 1)) {
     CELLAR_RETURN_IF_ERROR(FinishWrite());
     summary_->commit_seconds += since(phase);
@@ -842,8 +909,8 @@ Status Tracer::WriteVisit(WriteTransaction& txn, const VisitWrite& w) {
 }
 
 Status Tracer::FinishWrite() {
-  if (!write_.valid()) return Status::OK();
-  Status s = write_.get();
+  if (!writer_.busy()) return Status::OK();
+  Status s = writer_.Wait();
   if (s.ok()) summary_->commits++;
   in_flight_ = VisitWrite();
   // The buffer that write read: a large visit's results are not kept for the next ones.
@@ -861,7 +928,7 @@ Status Tracer::StartWrite(VisitWrite&& w) {
   CELLAR_RETURN_IF_ERROR(FinishWrite());
   in_flight_ = std::move(w);
   fill_buffer_ = 1 - fill_buffer_;  // the next visit fills the other buffer
-  write_ = std::async(std::launch::async, [this] {
+  writer_.Start([this] {
     return db_.env().Update([&](WriteTransaction& txn) { return WriteVisit(txn, in_flight_); });
   });
   return Status::OK();

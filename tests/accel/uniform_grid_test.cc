@@ -351,6 +351,39 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
                   .ok());
   s = LoadGrid(*db, &accel);
   EXPECT_TRUE(s.IsCorruption()) << s.ToString();
+  grid.cell_offsets.back() -= 1;
+  auto put_grid = [&](const RoomGrid& g) {
+    std::string p;
+    EncodeRoomGrid(g, &p);
+    return db->env().Update([&](WriteTransaction& t) {
+      return t.PutRecord(db->tables().grids, key, uint16_t(RecordType::kGrid), 1, Codec::kLz4, p);
+    });
+  };
+  // Offsets that add up but go backwards between two cells.
+  {
+    RoomGrid g = grid;
+    size_t i = 1;
+    while (i + 1 < g.cell_offsets.size() && g.cell_offsets[i] == g.cell_offsets[i + 1]) ++i;
+    ASSERT_LT(i + 1, g.cell_offsets.size());
+    g.cell_offsets[i] = g.cell_offsets[i + 1] + 1;
+    ASSERT_TRUE(put_grid(g).ok());
+    s = LoadGrid(*db, &accel);
+    EXPECT_TRUE(s.IsCorruption()) << s.ToString();
+    EXPECT_NE(s.message().find("cell offsets do not describe"), std::string::npos) << s.ToString();
+  }
+  // A cell that lists a triangle the room does not have.
+  {
+    RoomGrid g = grid;
+    ASSERT_FALSE(g.triangle_indices.empty());
+    g.triangle_indices[g.triangle_indices.size() / 2] = g.triangle_count;
+    ASSERT_TRUE(put_grid(g).ok());
+    s = LoadGrid(*db, &accel);
+    EXPECT_TRUE(s.IsCorruption()) << s.ToString();
+    EXPECT_NE(s.message().find("triangle index " + std::to_string(g.triangle_count) + " of " +
+                               std::to_string(g.triangle_count)),
+              std::string::npos)
+        << s.ToString();
+  }
   // No grid at all.
   ASSERT_TRUE(db->env()
                   .Update([&](WriteTransaction& t) { return t.Delete(db->tables().grids, key); })

@@ -20,6 +20,18 @@ TEST(PathRandom, IsAPureFunctionOfItsCounters) {
   EXPECT_NE(d.NextU64(), first);
 }
 
+// The tracer starts each reflection's numbers from the path's key: they must be the numbers of
+// the three-argument form, or a resumed run (and every digest) would change with the code path.
+TEST(PathRandom, KeyedNumbersAreThoseOfTheSeedAndPath) {
+  for (uint64_t seed : {uint64_t(1), uint64_t(7), ~uint64_t(0)}) {
+    for (uint32_t event : {0u, 1u, 63u, PathRandom::kEmission}) {
+      const uint64_t path = MakePathId(3, 99);
+      PathRandom plain(seed, path, event), keyed(PathKey(seed, path), event);
+      for (int i = 0; i < 8; ++i) EXPECT_EQ(plain.NextU64(), keyed.NextU64());
+    }
+  }
+}
+
 // Chi-square test of uniformity over 64 bins, on the first draw of many distinct paths (the draws
 // the tracer actually uses). With 63 degrees of freedom the statistic has mean 63 and standard
 // deviation sqrt(126) ~ 11.2; 63 + 6 * 11.2 ~ 130 is exceeded by a uniform source with
