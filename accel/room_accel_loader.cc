@@ -22,20 +22,39 @@ Status ParseAccelKind(const std::string& name, AccelKind* kind) {
   return Status::OK();
 }
 
+namespace {
+
+// The accel of a grid read with outcome `read`: the read's error said the way both loaders say
+// it, else the grid checked against its room.
+Status GridAccelOf(Status read, RoomGrid&& grid, const Room& room,
+                   std::unique_ptr<RoomAccel>* out) {
+  if (read.IsNotFound()) return Status::NotFound(read.message() + ": run `cellar reindex DB`");
+  if (!read.ok()) {
+    return read.WithContext("grid of room " + std::to_string(room.id) +
+                            " is unreadable (run `cellar reindex DB`)");
+  }
+  CELLAR_RETURN_IF_ERROR(CheckGridMatchesRoom(grid, room));
+  *out = UniformGridAccel::Create(room, std::move(grid));
+  return Status::OK();
+}
+
+}  // namespace
+
 Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
                      const BuildingTables& tables, const Room& room,
                      std::unique_ptr<RoomAccel>* out) {
   if (kind == AccelKind::kEmbree) return EmbreeRoomAccel::Build(device, room, out);
   RoomGrid grid;
   Status s = ReadRoomGrid(txn, tables, room.id, &grid);
-  if (s.IsNotFound()) return Status::NotFound(s.message() + ": run `cellar reindex DB`");
-  if (!s.ok()) {
-    return s.WithContext("grid of room " + std::to_string(room.id) +
-                         " is unreadable (run `cellar reindex DB`)");
-  }
-  CELLAR_RETURN_IF_ERROR(CheckGridMatchesRoom(grid, room));
-  *out = UniformGridAccel::Create(room, std::move(grid));
-  return Status::OK();
+  return GridAccelOf(std::move(s), std::move(grid), room, out);
+}
+
+Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room& room,
+                          std::unique_ptr<RoomAccel>* out) {
+  RoomGrid grid;
+  Status s = framed.empty() ? Status::NotFound("room " + std::to_string(room.id) + " has no grid")
+                            : DecodeRoomGridRecord(framed, where, &grid);
+  return GridAccelOf(std::move(s), std::move(grid), room, out);
 }
 
 Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction& txn,

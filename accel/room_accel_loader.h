@@ -46,6 +46,13 @@ Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction
                             std::unique_ptr<RoomAccel>* out,
                             BvhBuild build = BvhBuild::kFastTraversal);
 
+// The uniform grid of `room` from its record `framed` (a value of `grids` read by the caller,
+// named `where`; a view into the map must stay valid during the call; empty: the room has no
+// grid record), with LoadRoomAccel's errors: NotFound, the record's own naming the room, and a
+// mismatch with the room. Thread-safe for distinct rooms.
+Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room& room,
+                          std::unique_ptr<RoomAccel>* out);
+
 struct GridBuildSummary {
   uint32_t rooms = 0;
   uint64_t cells = 0;

@@ -155,12 +155,24 @@ Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t 
 }
 
 Status DecodeStoredRoom(const StoredRoom& stored, Room* out) {
+  return DecodeRoomRecord(ByteView(stored.framed.data(), stored.framed.size()), stored.where, out);
+}
+
+Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out) {
   std::vector<uint8_t> scratch;
   ByteView payload;
-  CELLAR_RETURN_IF_ERROR(DecodeRecord(ByteView(stored.framed.data(), stored.framed.size()),
-                                      kRoomFormat.expect, stored.where, &scratch, &payload));
+  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, kRoomFormat.expect, where, &scratch, &payload));
   Status s = DecodeRoom(payload, out);
-  if (!s.ok()) return s.WithContext(stored.where);
+  if (!s.ok()) return s.WithContext(where);
+  return s;
+}
+
+Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out) {
+  std::vector<uint8_t> scratch;
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, kGridFormat.expect, where, &scratch, &payload));
+  Status s = DecodeRoomGrid(payload, out);
+  if (!s.ok()) return s.WithContext(where);
   return s;
 }
 

@@ -79,6 +79,12 @@ struct StoredRoom {
 Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
                       StoredRoom* out);
 Status DecodeStoredRoom(const StoredRoom& stored, Room* out);
+// A room's or a grid's record as stored (`framed`: a value of `rooms` or `grids`, which may be a
+// view into the map: REQUIRES it stays valid during the call), decoded and checked; errors name
+// `where`. What ReadRoom and ReadRoomGrid do after their Get, for callers that read the values
+// through one transaction and decode them on other threads.
+Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out);
+Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out);
 // A room's two records, framed and ready to be stored: the room (LZ4) and its facts (raw).
 // FrameRoom does not need a transaction, so generators frame rooms on any thread.
 struct FramedRoom {

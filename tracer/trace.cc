@@ -105,6 +105,16 @@ constexpr uint64_t kTrimGrowthBytes = uint64_t(64) << 20;
 // Rooms decoded and built ahead of their visits, on guesses of the scheduler's next picks.
 constexpr size_t kPrefetchedRooms = 2;
 
+// Small visits of rooms that share no portal are traced together, one room per task, so that
+// the tail of a trace (hundreds of visits of a few photons, each of which decodes its room and
+// reads its grid on one thread) keeps every core busy. Such visits cannot feed one another, so a
+// batch stores exactly what the same visits one after the other would. At most kBatchRooms
+// rooms, chosen among the scheduler's first kMaxPicks picks, and kBatchRoomBytes of decoded
+// rooms (the batch's rooms and structures are in memory together).
+constexpr size_t kMaxPicks = 16;
+constexpr size_t kBatchRooms = 8;
+constexpr uint64_t kBatchRoomBytes = uint64_t(8) << 20;
+
 // One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
 struct WorkChunk {
   bool emission;
@@ -114,12 +124,29 @@ struct WorkChunk {
   size_t pending_count;
 };
 
+// What a visit traces and what it read, gathered before any photon moves. Pending photons are
+// views into the transaction's pages (valid until its next write), or copies of blocks that were
+// not aligned.
+struct VisitPlan {
+  EmissionProgress progress;  // as it will be after this visit's emission
+  std::vector<VisibleLight> visible;
+  std::vector<WorkChunk> chunks;
+  std::vector<uint64_t> consumed_seqs;  // pending blocks to delete
+  std::deque<std::vector<PendingPhoton>> misaligned;
+  RoomStats delta;  // photons in, per neighbour
+  uint64_t emitted_now = 0;
+  uint64_t consumed_photons = 0;
+  uint64_t photons() const { return emitted_now + consumed_photons; }
+};
+
 // Everything a visit writes, owned, so that its transaction can run on the writer thread while
 // the next visit traces. `results` is the buffer of chunk results the visit filled; it stays
 // untouched until the write is done.
 struct VisitWrite {
   uint32_t room = 0;
-  uint64_t photons = 0;                 // traced by the visit
+  uint64_t photons = 0;                 // traced by the visit: emitted + consumed
+  uint64_t emitted = 0;                 // from the room's lights
+  uint64_t consumed = 0;                // from its pending blocks
   std::vector<uint64_t> consumed_seqs;  // pending blocks of `room` to delete
   const std::vector<ChunkResult>* results = nullptr;
   size_t chunk_count = 0;
@@ -291,6 +318,31 @@ class Tracer {
   Status VisitRoom(uint32_t room, WriteTransaction* group);
   // Visits rooms while the scheduler keeps picking small ones, all in one transaction.
   Status VisitSmallRooms(uint32_t first_room);
+  // `first_room` (the scheduler's pick) and the small visits that may share its batch: among the
+  // next picks, rooms with no portal to a room already in it, within the batch bounds and
+  // `max_visits` and `max_photons`.
+  std::vector<uint32_t> PickBatch(uint32_t first_room, uint32_t max_visits,
+                                  uint64_t max_photons) const;
+  // The visits of `rooms` (two or more, no two of them neighbours) in `group`: read in turn,
+  // decoded, built and traced together (a task per room), written in turn.
+  Status VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& group);
+  // Reads what a visit of `id` traces (its lights' next photons, its pending blocks, at most
+  // max_photons_per_visit) and what it needs to write (emission progress, lights seen).
+  Status PlanVisit(const Transaction& txn, uint32_t id, VisitPlan* plan);
+  // The visit's results merged in chunk order into what it writes (w.results left unset); the
+  // outgoing photons go through the portal queue into blocks for the neighbours.
+  VisitWrite MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
+                        const std::vector<ChunkResult>& results, bool from_disk);
+  // Rooms that share a portal (from the facts records; empty for a database without them, whose
+  // small visits then go one at a time).
+  bool Adjacent(uint32_t a, uint32_t b) const;
+  // The scheduler's view after the visit `w` (its work done, its neighbours' work added).
+  void ApplyToSchedule(const VisitWrite& w);
+  // Adds a visit to the run's summary.
+  void CountVisit(const RoomStats& delta, bool from_disk);
+  RoomContext ContextOf(const Room& room, const RoomAccel& accel) const;
+  // Traces one chunk of a visit into *out (cleared first).
+  void TraceChunk(const RoomContext& ctx, const WorkChunk& w, ChunkResult* out) const;
   uint64_t Work(uint32_t room) const { return pending_[room] + unemitted_[room]; }
   // The photons a visit of `room` would trace now.
   uint64_t VisitPhotons(uint32_t room) const {
@@ -328,7 +380,7 @@ class Tracer {
     PickRooms(0, 0, &pick, 1);
     return pick;
   }
-  // The scheduler's next `k` (at most kPrefetchedRooms) picks, best first, into picks[0..k) (-1
+  // The scheduler's next `k` (at most kMaxPicks) picks, best first, into picks[0..k) (-1
   // past the rooms with work), with `taken` photons of `room`'s work counted as done and as if
   // no visit sent photons to the others: the guess, made while a visit of `room` is under way,
   // of the visits after it.
@@ -348,6 +400,7 @@ class Tracer {
   std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
   std::vector<uint32_t> room_bytes_;  // decoded size of each room record (the cost of a load)
   std::vector<bool> has_grid_;        // the room has a stored grid (and it has not failed)
+  std::vector<std::vector<uint32_t>> neighbours_;  // per room, through its portals (facts)
   uint64_t total_paths_ = 0;          // photons_per_light * lights
   uint64_t done_paths_at_start_ = 0;
   // Chunk results, two buffers: a visit fills one while the other may still be being written.
@@ -504,6 +557,19 @@ Status Tracer::LoadWork() {
       CELLAR_RETURN_IF_ERROR(gc.Next());
     }
   }
+  // Which rooms share a portal, from the facts records (a few dozen bytes per room). A database
+  // written before facts existed has none: its small visits are not batched.
+  neighbours_.assign(room_count_, {});
+  for (uint32_t r = 0; r < room_count_; ++r) {
+    RoomFacts facts;
+    Status s = ReadRoomFacts(rt, t_, r, &facts);
+    if (s.IsNotFound()) {
+      neighbours_.clear();
+      break;
+    }
+    CELLAR_RETURN_IF_ERROR(s);
+    neighbours_[r] = std::move(facts.portal_neighbours);
+  }
   // Pending blocks: only their headers are read (the photon count is the payload size / 64).
   Cursor c;
   CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.pending, &c));
@@ -535,9 +601,9 @@ void Tracer::PickRooms(uint32_t room, uint64_t taken, int* picks, size_t k) cons
   // neighbours have sent it more, or nothing better is left. The choice depends only on the
   // durable state (work per room, room sizes), so a resumed run makes the same choices as an
   // uninterrupted one. Of equal rates the lowest room number comes first.
-  k = std::min(k, kPrefetchedRooms);
+  k = std::min(k, kMaxPicks);
   std::fill(picks, picks + k, -1);
-  double rates[kPrefetchedRooms] = {};
+  double rates[kMaxPicks] = {};
   for (uint32_t r = 0; r < room_count_; ++r) {
     const uint64_t w = Work(r) - (r == room ? taken : 0);
     if (w == 0) continue;
@@ -554,6 +620,159 @@ void Tracer::PickRooms(uint32_t room, uint64_t taken, int* picks, size_t k) cons
     picks[at] = int(r);
     rates[at] = rate;
   }
+}
+
+// A room's emission progress must list one count per light.
+Status CheckEmissionProgress(uint32_t id, const EmissionProgress& progress, const Room& room) {
+  if (progress.emitted.size() != room.lights.size()) {
+    return Status::Corruption("run key emit/" + std::to_string(id) + ": emission progress for " +
+                              std::to_string(progress.emitted.size()) + " lights, room has " +
+                              std::to_string(room.lights.size()));
+  }
+  return Status::OK();
+}
+
+RoomContext Tracer::ContextOf(const Room& room, const RoomAccel& accel) const {
+  RoomContext ctx;
+  ctx.room = &room;
+  ctx.accel = &accel;
+  ctx.seed = config_.seed;
+  ctx.max_bounces = config_.max_bounces;
+  ctx.has_mirrors = RoomHasMirrors(room);
+  return ctx;
+}
+
+void Tracer::TraceChunk(const RoomContext& ctx, const WorkChunk& w, ChunkResult* out) const {
+  out->Clear();
+  if (w.emission) {
+    EmitAndPropagate(ctx, w.light_index, w.first, w.count, config_.photons_per_light, out);
+  } else {
+    PropagatePending(ctx, w.pending, w.pending_count, out);
+  }
+}
+
+Status Tracer::PlanVisit(const Transaction& rt, uint32_t id, VisitPlan* plan) {
+  CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, id, &plan->progress));
+  CELLAR_RETURN_IF_ERROR(ReadLightVisibility(rt, t_, id, &plan->visible));
+  // This visit's photons, bounded by max_photons_per_visit: lights first, then pending blocks in
+  // key order.
+  uint64_t budget = std::max<uint64_t>(options_.max_photons_per_visit, 1);
+  EmissionProgress& progress = plan->progress;
+  for (uint32_t l = 0; l < progress.emitted.size() && budget > 0; ++l) {
+    uint32_t done = progress.emitted[l];
+    uint32_t take = uint32_t(std::min<uint64_t>(config_.photons_per_light - done, budget));
+    for (uint32_t first = done; first < done + take; first += kChunkPhotons) {
+      uint32_t n = std::min(kChunkPhotons, done + take - first);
+      plan->chunks.push_back(WorkChunk{true, l, first, n, nullptr, 0});
+    }
+    progress.emitted[l] = done + take;
+    budget -= take;
+    plan->emitted_now += take;
+  }
+  return ForEachRoomBlock(
+      rt, t_.pending, id, [&](uint64_t seq, ByteView value, const std::string& where) -> Status {
+        if (budget == 0) return Status::OK();
+        plan->misaligned.emplace_back();
+        MappedArray<PendingPhoton> block;
+        CELLAR_RETURN_IF_ERROR(
+            DecodeBlock(value, kPendingBlockFormat, where, &plan->misaligned.back(), &block));
+        plan->consumed_seqs.push_back(seq);
+        for (size_t first = 0; first < block.size(); first += kChunkPhotons) {
+          size_t n = std::min<size_t>(kChunkPhotons, block.size() - first);
+          plan->chunks.push_back(WorkChunk{false, 0, 0, 0, block.data() + first, n});
+        }
+        for (const PendingPhoton& p : block) plan->delta.Neighbour(p.from_room).photons_in++;
+        plan->consumed_photons += block.size();
+        budget -= std::min<uint64_t>(budget, block.size());
+        return Status::OK();
+      });
+}
+
+VisitWrite Tracer::MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
+                              const std::vector<ChunkResult>& results, bool from_disk) {
+  RoomStats delta = std::move(plan.delta);
+  delta.loads = 1;
+  delta.disk_loads = from_disk ? 1 : 0;
+  uint64_t visit_impacts = 0;
+  std::vector<std::pair<uint32_t, uint32_t>> new_visibility;  // (neighbour, light id)
+  for (size_t i = 0; i < plan.chunks.size(); ++i) {
+    const ChunkResult& r = results[i];
+    const ChunkCounters& c = r.counters;
+    delta.emitted_paths += c.emitted;
+    delta.photons_in += c.entered;
+    delta.photons_out += c.portal_out;
+    delta.impacts += c.impacts;
+    summary_->caustic_impacts += c.caustic_impacts;
+    delta.absorbed_paths += c.absorbed;
+    delta.escaped_paths += c.escaped;
+    delta.capped_paths += c.capped;
+    for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
+    for (int k = 0; k < kPathHitsHistogramSize; ++k) {
+      delta.path_hits_histogram[k] += c.path_hits_histogram[k];
+    }
+    for (int k = 0; k < kBounceHistogramSize; ++k)
+      delta.bounce_histogram[k] += c.bounce_histogram[k];
+    visit_impacts += r.impacts.size();
+    for (const OutgoingPhoton& o : r.outgoing) {
+      queue_.Add(o.to_room, o.photon);
+      delta.Neighbour(o.to_room).photons_out++;
+      if (o.photon.flags & kPendingPrimary) new_visibility.emplace_back(o.to_room, o.light_id);
+    }
+  }
+  queue_.FlushAll();
+  std::sort(new_visibility.begin(), new_visibility.end());
+  new_visibility.erase(std::unique(new_visibility.begin(), new_visibility.end()),
+                       new_visibility.end());
+
+  // The lights of this room or of rooms seen through it, as records for the neighbours.
+  auto find_light = [&](uint32_t light_id, VisibleLight* out) {
+    for (const Light& l : room.lights) {
+      if (l.id == light_id) {
+        *out = VisibleLight{id, room.origin, l};
+        return true;
+      }
+    }
+    for (const VisibleLight& v : plan.visible) {
+      if (v.light.id == light_id) {
+        *out = v;
+        return true;
+      }
+    }
+    return false;
+  };
+
+  VisitWrite w;
+  w.room = id;
+  w.photons = plan.photons();
+  w.emitted = plan.emitted_now;
+  w.consumed = plan.consumed_photons;
+  w.consumed_seqs = std::move(plan.consumed_seqs);
+  w.chunk_count = plan.chunks.size();
+  w.impacts = visit_impacts;
+  w.blocks = std::move(queue_.finished());
+  queue_.finished().clear();
+  w.delta = std::move(delta);
+  w.write_progress = !room.lights.empty();
+  w.progress = std::move(plan.progress);
+  for (const auto& [neighbour, light_id] : new_visibility) {
+    VisibleLight v;
+    if (find_light(light_id, &v)) w.visibility.emplace_back(neighbour, v);
+  }
+  return w;
+}
+
+void Tracer::ApplyToSchedule(const VisitWrite& w) {
+  unemitted_[w.room] -= w.emitted;
+  pending_[w.room] -= w.consumed;
+  for (const PendingPhotonBlock& b : w.blocks) pending_[b.room] += b.photons.size();
+}
+
+void Tracer::CountVisit(const RoomStats& delta, bool from_disk) {
+  summary_->room_visits++;
+  summary_->room_loads += from_disk ? 1 : 0;
+  summary_->emitted_paths += delta.emitted_paths;
+  summary_->impacts += delta.impacts;
+  summary_->portal_crossings += delta.photons_out;
 }
 
 Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
@@ -632,61 +851,17 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   }
   const Room& loaded_room = loaded->room;
 
-  EmissionProgress progress;
-  CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, id, &progress));
-  if (progress.emitted.size() != loaded_room.lights.size()) {
-    return Status::Corruption("run key emit/" + std::to_string(id) + ": emission progress for " +
-                              std::to_string(progress.emitted.size()) + " lights, room has " +
-                              std::to_string(loaded_room.lights.size()));
-  }
-  std::vector<VisibleLight> visible;
-  CELLAR_RETURN_IF_ERROR(ReadLightVisibility(rt, t_, id, &visible));
-
-  // Plan: this visit's photons, bounded by max_photons_per_visit. Lights first, then pending
-  // blocks in key order.
-  uint64_t budget = std::max<uint64_t>(options_.max_photons_per_visit, 1);
-  std::vector<WorkChunk> chunks;
-  uint64_t emitted_now = 0;
-  for (uint32_t l = 0; l < loaded_room.lights.size() && budget > 0; ++l) {
-    uint32_t done = progress.emitted[l];
-    uint32_t take = uint32_t(std::min<uint64_t>(config_.photons_per_light - done, budget));
-    for (uint32_t first = done; first < done + take; first += kChunkPhotons) {
-      uint32_t n = std::min(kChunkPhotons, done + take - first);
-      chunks.push_back(WorkChunk{true, l, first, n, nullptr, 0});
-    }
-    progress.emitted[l] = done + take;
-    budget -= take;
-    emitted_now += take;
-  }
-  std::vector<uint64_t> consumed_seqs;
-  std::deque<std::vector<PendingPhoton>> misaligned;  // copies of blocks that were not aligned
-  RoomStats delta;
-  uint64_t consumed_photons = 0;
-  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
-      rt, t_.pending, id, [&](uint64_t seq, ByteView value, const std::string& where) -> Status {
-        if (budget == 0) return Status::OK();
-        misaligned.emplace_back();
-        MappedArray<PendingPhoton> block;
-        CELLAR_RETURN_IF_ERROR(
-            DecodeBlock(value, kPendingBlockFormat, where, &misaligned.back(), &block));
-        consumed_seqs.push_back(seq);
-        for (size_t first = 0; first < block.size(); first += kChunkPhotons) {
-          size_t n = std::min<size_t>(kChunkPhotons, block.size() - first);
-          chunks.push_back(WorkChunk{false, 0, 0, 0, block.data() + first, n});
-        }
-        for (const PendingPhoton& p : block) delta.Neighbour(p.from_room).photons_in++;
-        consumed_photons += block.size();
-        budget -= std::min<uint64_t>(budget, block.size());
-        return Status::OK();
-      }));
+  VisitPlan plan;
+  CELLAR_RETURN_IF_ERROR(PlanVisit(rt, id, &plan));
+  CELLAR_RETURN_IF_ERROR(CheckEmissionProgress(id, plan.progress, loaded_room));
 
   summary_->load_seconds += since(phase);
   phase = Clock::now();
 
   // This visit's photons and those of the write in flight share the bound of one visit
   // (max_photons_per_visit): their results are in memory together.
-  if (writer_.busy() && in_flight_.photons + emitted_now + consumed_photons >
-                            std::max<uint64_t>(options_.max_photons_per_visit, 1)) {
+  if (writer_.busy() &&
+      in_flight_.photons + plan.photons() > std::max<uint64_t>(options_.max_photons_per_visit, 1)) {
     CELLAR_RETURN_IF_ERROR(FinishWrite());
     summary_->commit_seconds += since(phase);
     phase = Clock::now();
@@ -697,7 +872,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   // work: the visit after this one checks the room and its builder.
   if (options_.accel == AccelKind::kEmbree) {
     std::array<int, kPrefetchedRooms> guesses;
-    PickRooms(id, emitted_now + consumed_photons, guesses.data(), guesses.size());
+    PickRooms(id, plan.photons(), guesses.data(), guesses.size());
     auto guessed = [&](uint32_t room) {
       return std::find(guesses.begin(), guesses.end(), int(room)) != guesses.end();
     };
@@ -712,30 +887,16 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   }
 
   // Trace.
-  RoomContext ctx;
-  ctx.room = &loaded_room;
-  ctx.accel = loaded->accel.get();
-  ctx.seed = config_.seed;
-  ctx.max_bounces = config_.max_bounces;
-  ctx.has_mirrors = RoomHasMirrors(loaded_room);
+  const RoomContext ctx = ContextOf(loaded_room, *loaded->accel);
   // Exactly this visit's chunks: a large visit's results are not kept for the next ones.
   std::vector<ChunkResult>& results = result_buffers_[fill_buffer_];
-  results.resize(chunks.size());
-  const uint32_t ppl = config_.photons_per_light;
+  results.resize(plan.chunks.size());
   // Isolated: while it waits for its chunks, this thread never picks up the prefetch's task,
   // which would hold the visit back by a whole BVH build.
   arena_->execute([&] {
     tbb::this_task_arena::isolate([&] {
-      tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
-        ChunkResult& out = results[i];
-        out.Clear();
-        const WorkChunk& w = chunks[i];
-        if (w.emission) {
-          EmitAndPropagate(ctx, w.light_index, w.first, w.count, ppl, &out);
-        } else {
-          PropagatePending(ctx, w.pending, w.pending_count, &out);
-        }
-      });
+      tbb::parallel_for(size_t(0), plan.chunks.size(),
+                        [&](size_t i) { TraceChunk(ctx, plan.chunks[i], &results[i]); });
     });
   });
   peak_.Sample();
@@ -745,94 +906,21 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   // was copied into the results.
   if (group == nullptr) own.Close();
 
-  // Merge in chunk order.
-  delta.loads = 1;
-  delta.disk_loads = from_disk ? 1 : 0;
-  uint64_t visit_impacts = 0;
-  std::vector<std::pair<uint32_t, uint32_t>> new_visibility;  // (neighbour, light id)
-  for (size_t i = 0; i < chunks.size(); ++i) {
-    const ChunkResult& r = results[i];
-    const ChunkCounters& c = r.counters;
-    delta.emitted_paths += c.emitted;
-    delta.photons_in += c.entered;
-    delta.photons_out += c.portal_out;
-    delta.impacts += c.impacts;
-    summary_->caustic_impacts += c.caustic_impacts;
-    delta.absorbed_paths += c.absorbed;
-    delta.escaped_paths += c.escaped;
-    delta.capped_paths += c.capped;
-    for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
-    for (int k = 0; k < kPathHitsHistogramSize; ++k) {
-      delta.path_hits_histogram[k] += c.path_hits_histogram[k];
-    }
-    for (int k = 0; k < kBounceHistogramSize; ++k)
-      delta.bounce_histogram[k] += c.bounce_histogram[k];
-    visit_impacts += r.impacts.size();
-    for (const OutgoingPhoton& o : r.outgoing) {
-      queue_.Add(o.to_room, o.photon);
-      delta.Neighbour(o.to_room).photons_out++;
-      if (o.photon.flags & kPendingPrimary) new_visibility.emplace_back(o.to_room, o.light_id);
-    }
-  }
-  queue_.FlushAll();
-  std::vector<PendingPhotonBlock> blocks = std::move(queue_.finished());
-  queue_.finished().clear();
-  std::sort(new_visibility.begin(), new_visibility.end());
-  new_visibility.erase(std::unique(new_visibility.begin(), new_visibility.end()),
-                       new_visibility.end());
-
-  // The lights of this room or of rooms seen through it, as records for the neighbours.
-  auto find_light = [&](uint32_t light_id, VisibleLight* out) {
-    for (const Light& l : loaded_room.lights) {
-      if (l.id == light_id) {
-        *out = VisibleLight{id, loaded_room.origin, l};
-        return true;
-      }
-    }
-    for (const VisibleLight& v : visible) {
-      if (v.light.id == light_id) {
-        *out = v;
-        return true;
-      }
-    }
-    return false;
-  };
-
-  VisitWrite w;
-  w.room = id;
-  w.photons = emitted_now + consumed_photons;
-  w.consumed_seqs = std::move(consumed_seqs);
+  VisitWrite w = MergeVisit(id, loaded_room, std::move(plan), results, from_disk);
   w.results = &results;
-  w.chunk_count = chunks.size();
-  w.impacts = visit_impacts;
-  w.blocks = std::move(blocks);
-  w.delta = delta;
-  w.write_progress = !loaded_room.lights.empty();
-  w.progress = std::move(progress);
-  for (const auto& [neighbour, light_id] : new_visibility) {
-    VisibleLight v;
-    if (find_light(light_id, &v)) w.visibility.emplace_back(neighbour, v);
-  }
 
   // The scheduler's view after this visit. Updated before the commit so that the next room can
   // be read and its BVH built while this visit commits; if the commit fails the run stops.
-  unemitted_[id] -= emitted_now;
-  pending_[id] -= consumed_photons;
-  for (const PendingPhotonBlock& b : w.blocks) pending_[b.room] += b.photons.size();
+  ApplyToSchedule(w);
   StartPrefetch(id, group);
+  CountVisit(w.delta, from_disk);
 
   if (group != nullptr) {
     CELLAR_RETURN_IF_ERROR(WriteVisit(*group, w));
   } else {
     CELLAR_RETURN_IF_ERROR(StartWrite(std::move(w)));
   }
-
   summary_->commit_seconds += since(phase);
-  summary_->room_visits++;
-  summary_->room_loads += from_disk ? 1 : 0;
-  summary_->emitted_paths += delta.emitted_paths;
-  summary_->impacts += delta.impacts;
-  summary_->portal_crossings += delta.photons_out;
   return Status::OK();
 }
 
