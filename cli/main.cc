@@ -317,10 +317,11 @@ int RunTrace(const std::string& path, const TraceOptions& options, const Storage
   std::printf(
       "time: %.2f s loading rooms, %.2f s building acceleration structures, %.2f s "
       "propagating, %.2f s committing (%s transactions); %s loads built ahead, %s guesses "
-      "dropped; %s visits read the room's stored grid\n",
+      "dropped; %s visits read the room's stored grid; %s small visits traced in %s batches\n",
       sum.load_seconds, sum.accel_seconds, sum.propagate_seconds, sum.commit_seconds,
       Thousands(sum.commits).c_str(), Thousands(sum.prefetched_loads).c_str(),
-      Thousands(sum.dropped_prefetches).c_str(), Thousands(sum.grid_loads).c_str());
+      Thousands(sum.dropped_prefetches).c_str(), Thousands(sum.grid_loads).c_str(),
+      Thousands(sum.batched_visits).c_str(), Thousands(sum.batches).c_str());
   return 0;
 }
 

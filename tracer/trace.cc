@@ -1,7 +1,9 @@
 #include "tracer/trace.h"
 
 #include <malloc.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 #include <unistd.h>
@@ -1086,6 +1088,187 @@ void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
   }
 }
 
+bool Tracer::Adjacent(uint32_t a, uint32_t b) const {
+  auto lists = [&](uint32_t x, uint32_t y) {
+    const std::vector<uint32_t>& n = neighbours_[x];
+    return std::find(n.begin(), n.end(), y) != n.end();
+  };
+  return lists(a, b) || lists(b, a);
+}
+
+std::vector<uint32_t> Tracer::PickBatch(uint32_t first_room, uint32_t max_visits,
+                                        uint64_t max_photons) const {
+  std::vector<uint32_t> batch{first_room};
+  if (neighbours_.empty()) return batch;
+  // From the durable state only (work, room sizes, portals), like every pick: a resumed run
+  // forms the same batches.
+  int picks[kMaxPicks];
+  PickRooms(0, 0, picks, kMaxPicks);
+  uint64_t bytes = room_bytes_[first_room], photons = Work(first_room);
+  const size_t most = std::min<size_t>(kBatchRooms, max_visits);
+  for (int pick : picks) {
+    if (pick < 0 || batch.size() >= most) break;
+    const uint32_t r = uint32_t(pick);
+    if (r == first_room || Work(r) >= kSmallVisitPhotons || photons + Work(r) > max_photons ||
+        bytes + room_bytes_[r] > kBatchRoomBytes) {
+      continue;
+    }
+    if (std::any_of(batch.begin(), batch.end(), [&](uint32_t b) { return Adjacent(b, r); })) {
+      continue;
+    }
+    batch.push_back(r);
+    bytes += room_bytes_[r];
+    photons += Work(r);
+  }
+  return batch;
+}
+
+Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& group) {
+  const Clock::time_point start = Clock::now();
+  struct Member {
+    uint32_t id = 0;
+    // The room as the visit traces it: prefetched or cached (with a structure that may not be
+    // this visit's), else decoded from `room_record` by the task.
+    std::shared_ptr<const LoadedRoomGeometry> given;
+    bool from_disk = true;
+    MappedBytes room_record, grid_record;  // views through `group`, valid until its next write
+    std::string room_where, grid_where;
+    VisitPlan plan;
+    // Set by the member's task.
+    std::shared_ptr<const LoadedRoomGeometry> loaded;
+    std::vector<ChunkResult> results;
+    Status status;
+    bool read_grid = false;    // traced through the stored grid
+    bool grid_failed = false;  // the grid could not be read: the visit built a BVH instead
+  };
+  std::vector<Member> members(rooms.size());
+  for (size_t i = 0; i < rooms.size(); ++i) members[i].id = rooms[i];
+  auto member_of = [&](uint32_t room) -> Member* {
+    for (Member& m : members) {
+      if (m.id == room) return &m;
+    }
+    return nullptr;
+  };
+  // Rooms the prefetch decoded (and maybe built) are used; the other slots are emptied.
+  for (RoomPrefetch& p : prefetch_) {
+    if (!p.active()) continue;
+    Member* m = member_of(p.room());
+    if (m == nullptr) {
+      DropPrefetch(p);
+      continue;
+    }
+    std::shared_ptr<LoadedRoomGeometry> prefetched;
+    if (p.Take(&prefetched).ok()) {  // a room that failed is decoded again, and reports it
+      m->given = std::move(prefetched);
+      summary_->prefetched_loads++;
+    }
+  }
+  // Reads, in turn, through the group's transaction: nothing is written until every task ended.
+  for (Member& m : members) {
+    if (m.given == nullptr) {
+      m.given = cache_.Get(m.id);
+      m.from_disk = m.given == nullptr;
+    }
+    const std::string key = RoomKey(m.id);
+    if (m.given == nullptr) {
+      Status s = group.Get(t_.rooms, key, &m.room_record);
+      if (s.IsNotFound()) {
+        return Status::NotFound("room " + std::to_string(m.id) + " does not exist");
+      }
+      CELLAR_RETURN_IF_ERROR(s);
+      m.room_where = Transaction::Where(t_.rooms, key);
+    }
+    if (has_grid_[m.id] || options_.accel == AccelKind::kGrid) {
+      Status s = group.Get(t_.grids, key, &m.grid_record);
+      if (!s.ok() && !s.IsNotFound()) return s;
+      m.grid_where = Transaction::Where(t_.grids, key);
+    }
+    CELLAR_RETURN_IF_ERROR(PlanVisit(group, m.id, &m.plan));
+  }
+  summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+  const Clock::time_point traced = Clock::now();
+
+  // One task per room: decode, structure (ChooseVisitAccel, as a visit alone would choose it),
+  // its chunks one after the other. The tasks only read the scheduler's state.
+  auto visit = [&](Member& m) {
+    std::shared_ptr<LoadedRoomGeometry> fresh;
+    const Room* room = m.given ? &m.given->room : nullptr;
+    if (room == nullptr) {
+      fresh = std::make_shared<LoadedRoomGeometry>();
+      m.status = DecodeRoomRecord(m.room_record.bytes(), m.room_where, &fresh->room);
+      if (!m.status.ok()) return;
+      room = &fresh->room;
+    }
+    m.status = CheckEmissionProgress(m.id, m.plan.progress, *room);
+    if (!m.status.ok()) return;
+    VisitAccel want = ChooseVisitAccel(options_.accel, has_grid_[m.id], VisitPhotons(m.id),
+                                       room->triangles.size());
+    if (m.given && m.given->accel && AccelOf(*m.given) == want) {
+      m.loaded = m.given;
+    } else {
+      if (fresh == nullptr) {  // prefetched or cached with another structure: its geometry stays
+        fresh = std::make_shared<LoadedRoomGeometry>();
+        fresh->room = m.given->room;
+      }
+      if (want.kind == AccelKind::kGrid) {
+        Status s =
+            LoadGridFromRecord(m.grid_record.bytes(), m.grid_where, fresh->room, &fresh->accel);
+        if (s.ok()) {
+          m.read_grid = true;
+        } else if (options_.accel == AccelKind::kEmbree) {
+          m.grid_failed = true;  // as LoadAccel: the BVH this visit would build without a grid
+          want = ChooseVisitAccel(options_.accel, false, VisitPhotons(m.id),
+                                  fresh->room.triangles.size());
+        } else {
+          m.status = std::move(s);
+          return;
+        }
+      }
+      if (want.kind == AccelKind::kEmbree) {
+        m.status = EmbreeRoomAccel::BuildSharing(*device_, &fresh->room, &fresh->accel, want.build);
+        if (!m.status.ok()) return;
+      }
+      fresh->kind = want.kind;
+      fresh->build = want.build;
+      m.loaded = std::move(fresh);
+    }
+    const RoomContext ctx = ContextOf(m.loaded->room, *m.loaded->accel);
+    m.results.resize(m.plan.chunks.size());
+    for (size_t c = 0; c < m.plan.chunks.size(); ++c) {
+      TraceChunk(ctx, m.plan.chunks[c], &m.results[c]);
+    }
+  };
+  arena_->execute([&] {
+    tbb::this_task_arena::isolate([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, members.size(), 1),
+          [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) visit(members[i]);
+          },
+          tbb::simple_partitioner());
+    });
+  });
+  peak_.Sample();
+  summary_->propagate_seconds += std::chrono::duration<double>(Clock::now() - traced).count();
+
+  // Written in turn, in pick order, as the same visits one after the other would write.
+  for (Member& m : members) {
+    CELLAR_RETURN_IF_ERROR(m.status);
+    if (m.grid_failed) has_grid_[m.id] = false;
+    if (m.read_grid) summary_->grid_loads++;
+    VisitWrite w = MergeVisit(m.id, m.loaded->room, std::move(m.plan), m.results, m.from_disk);
+    w.results = &m.results;
+    ApplyToSchedule(w);
+    CountVisit(w.delta, m.from_disk);
+    CELLAR_RETURN_IF_ERROR(WriteVisit(group, w));
+    cache_.Put(m.id, m.loaded);
+  }
+  summary_->batches++;
+  summary_->batched_visits += members.size();
+  StartPrefetch(rooms.back(), &group);
+  return Status::OK();
+}
+
 Status Tracer::VisitSmallRooms(uint32_t first_room) {
   // The group's transaction is this thread's: the write in flight ends first.
   {
@@ -1104,9 +1287,16 @@ Status Tracer::VisitSmallRooms(uint32_t first_room) {
     *summary_ = summary;
     uint64_t photons = 0;
     int room = int(first_room);
-    for (uint32_t visits = 0; visits < kGroupVisits && photons < kGroupPhotons; ++visits) {
-      photons += Work(uint32_t(room));
-      CELLAR_RETURN_IF_ERROR(VisitRoom(uint32_t(room), &txn));
+    for (uint32_t visits = 0; visits < kGroupVisits && photons < kGroupPhotons;) {
+      const std::vector<uint32_t> batch =
+          PickBatch(uint32_t(room), kGroupVisits - visits, kGroupPhotons - photons);
+      for (uint32_t r : batch) photons += Work(r);
+      if (batch.size() == 1) {
+        CELLAR_RETURN_IF_ERROR(VisitRoom(batch[0], &txn));
+      } else {
+        CELLAR_RETURN_IF_ERROR(VisitBatch(batch, txn));
+      }
+      visits += uint32_t(batch.size());
       room = PickRoom();
       if (room < 0 || Work(uint32_t(room)) >= kSmallVisitPhotons) break;
     }

@@ -56,6 +56,10 @@ struct TraceSummary {
   uint64_t heap_trims = 0;        // times free heap memory was returned to the system
   uint64_t prefetched_loads = 0;  // loads decoded and built ahead, on a guess that was right
   uint64_t dropped_prefetches = 0;  // rooms decoded and built ahead on a wrong guess
+  // Small visits traced together with others, a room per task (rooms that share no portal; their
+  // reading, decoding and structure count as propagating).
+  uint64_t batched_visits = 0;
+  uint64_t batches = 0;
   uint64_t grid_loads = 0;  // visits that read the room's stored grid (all of them with --accel
                             // grid; with embree, the visits too small to pay for a BVH)
   uint64_t emitted_paths = 0;       // in this run

@@ -347,6 +347,48 @@ TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   }
 }
 
+// Small visits of rooms that share no portal are traced together (a task per room). Such visits
+// cannot feed one another, so with every visit's structure fixed (`--accel grid`: the schedule
+// then decides nothing about the rays) the photons stored must be exactly those of the same
+// building traced one visit at a time, which a database without facts records is (it does not
+// know which rooms are neighbours). The same on 1 and 2 threads.
+TEST(Tracer, BatchedSmallVisitsStoreWhatVisitsOneAtATimeStore) {
+  TempDir tmp;
+  auto make = [&](const std::string& name) {
+    auto db = MakeBuilding(tmp.Sub(name), "lshape");
+    EXPECT_OK(BuildGrids(*db, nullptr));
+    return db;
+  };
+  auto one = make("one"), two = make("two"), alone = make("alone");
+  ASSERT_OK(alone->env().Update([&](WriteTransaction& txn) -> Status {
+    for (uint32_t r = 0; r < alone->meta().room_count; ++r) {
+      CELLAR_RETURN_IF_ERROR(txn.Delete(alone->tables().rooms, RoomFactsKey(r)));
+    }
+    return Status::OK();
+  }));
+  TraceOptions o;
+  o.photons_per_light = 2000;
+  o.accel = AccelKind::kGrid;
+  TraceSummary s1, s2, sa;
+  o.threads = 1;
+  ASSERT_OK(TraceBuilding(*one, o, &s1));
+  o.threads = 2;
+  ASSERT_OK(TraceBuilding(*two, o, &s2));
+  ASSERT_OK(TraceBuilding(*alone, o, &sa));
+  EXPECT_GT(s1.batches, 0u);
+  EXPECT_GT(s1.batched_visits, s1.batches);  // two or more visits each
+  EXPECT_EQ(s2.batched_visits, s1.batched_visits);
+  EXPECT_EQ(sa.batches, 0u);
+  const auto impacts = CanonicalImpacts(*one);
+  EXPECT_EQ(CanonicalImpacts(*two), impacts);
+  EXPECT_EQ(CanonicalImpacts(*alone), impacts);
+  for (BuildingDb* db : {one.get(), alone.get()}) {
+    RoomStats t = TotalStats(*db);
+    EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
+    EXPECT_EQ(t.escaped_paths, 0u);
+  }
+}
+
 // A point light over a large black floor: only direct light is stored (albedo 0 everywhere), and
 // the photons reaching the annulus r1 <= r < r2 of the floor below a light at height h are the
 // fraction Omega / (4 pi) of those emitted, Omega = 2 pi (h / sqrt(h^2 + r1^2) - h / sqrt(h^2 +
