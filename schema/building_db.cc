@@ -25,22 +25,32 @@ Status WriteBlock(WriteTransaction& txn, const Table& table, const RecordFormat&
                        ByteView(items, count * sizeof(T)));
 }
 
-// Reads a framed record and hands its payload to decode; NotFound passes through.
+// Checks a framed record (`framed`, named `where`) and hands its payload (and its version, when
+// decode takes one) to decode; decode's errors get `where` as context.
 template <typename Decode>
-Status ReadFormatted(const Transaction& txn, const Table& table, const std::string& key,
-                     const RecordFormat& f, Decode decode) {
+Status DecodeFormatted(ByteView framed, const RecordFormat& f, const std::string& where,
+                       Decode decode) {
   std::vector<uint8_t> scratch;
   ByteView payload;
   uint16_t version = 0;
-  CELLAR_RETURN_IF_ERROR(txn.GetRecord(table, key, f.expect, &scratch, &payload, &version));
+  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, f.expect, where, &scratch, &payload, &version));
   Status s;
   if constexpr (std::is_invocable_v<Decode, ByteView, uint16_t>) {
     s = decode(payload, version);
   } else {
     s = decode(payload);
   }
-  if (!s.ok()) return s.WithContext(Transaction::Where(table, key));
+  if (!s.ok()) return s.WithContext(where);
   return s;
+}
+
+// Reads a framed record and hands its payload to decode; NotFound passes through.
+template <typename Decode>
+Status ReadFormatted(const Transaction& txn, const Table& table, const std::string& key,
+                     const RecordFormat& f, Decode decode) {
+  MappedBytes framed;
+  CELLAR_RETURN_IF_ERROR(txn.Get(table, key, &framed));
+  return DecodeFormatted(framed.bytes(), f, Transaction::Where(table, key), decode);
 }
 
 }  // namespace
@@ -159,21 +169,13 @@ Status DecodeStoredRoom(const StoredRoom& stored, Room* out) {
 }
 
 Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out) {
-  std::vector<uint8_t> scratch;
-  ByteView payload;
-  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, kRoomFormat.expect, where, &scratch, &payload));
-  Status s = DecodeRoom(payload, out);
-  if (!s.ok()) return s.WithContext(where);
-  return s;
+  return DecodeFormatted(framed, kRoomFormat, where,
+                         [&](ByteView payload) { return DecodeRoom(payload, out); });
 }
 
 Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out) {
-  std::vector<uint8_t> scratch;
-  ByteView payload;
-  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, kGridFormat.expect, where, &scratch, &payload));
-  Status s = DecodeRoomGrid(payload, out);
-  if (!s.ok()) return s.WithContext(where);
-  return s;
+  return DecodeFormatted(framed, kGridFormat, where,
+                         [&](ByteView payload) { return DecodeRoomGrid(payload, out); });
 }
 
 void FrameRoom(const Room& room, FramedRoom* out) {

@@ -301,17 +301,20 @@ TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
   EXPECT_EQ(PendingRecords(*grouped), 0u);
 }
 
+// L-Shape with its uniform grids stored, as `cellar generate` leaves it.
+std::unique_ptr<BuildingDb> LShapeWithGrids(const std::string& dir) {
+  auto db = MakeBuilding(dir, "lshape");
+  EXPECT_OK(BuildGrids(*db, nullptr));
+  return db;
+}
+
 // With --accel embree, visits too small to pay for a BVH read the room's stored grid: on L-Shape
 // at 2,000 photons per light most of the tail does. The choice depends only on durable state, so
 // the result is the same on one thread and on two. A grid that cannot be read gives way to what
 // the visit would have used without it: every grid damaged stores exactly what no grid stores.
 TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   TempDir tmp;
-  auto with_grids = [&](const std::string& name) {
-    auto db = MakeBuilding(tmp.Sub(name), "lshape");
-    EXPECT_OK(BuildGrids(*db, nullptr));
-    return db;
-  };
+  auto with_grids = [&](const std::string& name) { return LShapeWithGrids(tmp.Sub(name)); };
   auto one = with_grids("one"), two = with_grids("two"), damaged = with_grids("damaged");
   auto none = MakeBuilding(tmp.Sub("none"), "lshape");
   // Every grid record of `damaged` keeps its length and loses its checksum.
@@ -354,12 +357,8 @@ TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
 // know which rooms are neighbours). The same on 1 and 2 threads.
 TEST(Tracer, BatchedSmallVisitsStoreWhatVisitsOneAtATimeStore) {
   TempDir tmp;
-  auto make = [&](const std::string& name) {
-    auto db = MakeBuilding(tmp.Sub(name), "lshape");
-    EXPECT_OK(BuildGrids(*db, nullptr));
-    return db;
-  };
-  auto one = make("one"), two = make("two"), alone = make("alone");
+  auto one = LShapeWithGrids(tmp.Sub("one")), two = LShapeWithGrids(tmp.Sub("two"));
+  auto alone = LShapeWithGrids(tmp.Sub("alone"));
   ASSERT_OK(alone->env().Update([&](WriteTransaction& txn) -> Status {
     for (uint32_t r = 0; r < alone->meta().room_count; ++r) {
       CELLAR_RETURN_IF_ERROR(txn.Delete(alone->tables().rooms, RoomFactsKey(r)));
