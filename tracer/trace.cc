@@ -112,7 +112,10 @@ constexpr size_t kPrefetchedRooms = 2;
 // reads its grid on one thread) keeps every core busy. Such visits cannot feed one another, so a
 // batch stores exactly what the same visits one after the other would. At most kBatchRooms
 // rooms, chosen among the scheduler's first kMaxPicks picks, and kBatchRoomBytes of decoded
-// rooms (the batch's rooms and structures are in memory together).
+// rooms (the batch's rooms and structures are in memory together). On Tower with 4 floors at
+// 2,200 photons per light: 8 rooms and 8 MiB 8.15 to 8.28 s, 4 rooms 8.37 to 8.95 s, 16 rooms
+// and 16 MiB 9.68 to 10.44 s (alternating runs; not analysed further: larger batches take rooms
+// of lower rate, which would otherwise have waited for more photons).
 constexpr size_t kMaxPicks = 16;
 constexpr size_t kBatchRooms = 8;
 constexpr uint64_t kBatchRoomBytes = uint64_t(8) << 20;
