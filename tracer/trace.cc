@@ -368,6 +368,15 @@ class Tracer {
   // mends it) gives way to what the visit would use without a grid, and the room is not offered
   // its grid again: a resumed run, offering it once more, comes to the same structure.
   Status LoadAccel(uint32_t room, VisitAccel want, const Transaction& txn, LoadedRoomGeometry* g);
+  // The view of `room`'s grid record through `txn` (left empty when there is none; with
+  // `--accel embree` also when it cannot be read, which then counts as a grid that fails).
+  Status ReadGridRecord(const Transaction& txn, uint32_t room, MappedBytes* record,
+                        std::string* where) const;
+  // LoadAccel's work from a grid record already read (`record`, named `where`; it must stay
+  // valid during the call), without touching the tracer's state: *grid_failed says the grid gave
+  // way. Thread-safe for distinct rooms (a visit of a batch runs it on its task).
+  Status GiveStructure(uint32_t room, VisitAccel want, ByteView record, const std::string& where,
+                       LoadedRoomGeometry* g, bool* grid_failed) const;
   // The visit's transaction body: deletes the consumed pending blocks, writes the impact blocks,
   // the neighbours' pending blocks, the room's statistics, emission progress and the neighbours'
   // light visibility.
@@ -1054,22 +1063,44 @@ void Tracer::DropPrefetch(RoomPrefetch& p) {
 
 Status Tracer::LoadAccel(uint32_t room, VisitAccel want, const Transaction& txn,
                          LoadedRoomGeometry* g) {
-  if (want.kind == AccelKind::kGrid && options_.accel == AccelKind::kEmbree) {
-    if (LoadRoomAccelSharing(AccelKind::kGrid, *device_, txn, t_, &g->room, &g->accel).ok()) {
+  MappedBytes record;
+  std::string where;
+  if (want.kind == AccelKind::kGrid)
+    CELLAR_RETURN_IF_ERROR(ReadGridRecord(txn, room, &record, &where));
+  bool grid_failed = false;
+  Status s = GiveStructure(room, want, record.bytes(), where, g, &grid_failed);
+  if (grid_failed) has_grid_[room] = false;
+  if (s.ok() && g->kind == AccelKind::kGrid) summary_->grid_loads++;
+  return s;
+}
+
+Status Tracer::ReadGridRecord(const Transaction& txn, uint32_t room, MappedBytes* record,
+                              std::string* where) const {
+  const std::string key = RoomKey(room);
+  *where = Transaction::Where(t_.grids, key);
+  Status s = txn.Get(t_.grids, key, record);
+  if (s.ok() || s.IsNotFound() || options_.accel == AccelKind::kEmbree) return Status::OK();
+  return s;
+}
+
+Status Tracer::GiveStructure(uint32_t room, VisitAccel want, ByteView record,
+                             const std::string& where, LoadedRoomGeometry* g,
+                             bool* grid_failed) const {
+  *grid_failed = false;
+  if (want.kind == AccelKind::kGrid) {
+    Status s = LoadGridFromRecord(record, where, g->room, &g->accel);
+    if (s.ok()) {
       g->kind = want.kind;
       g->build = want.build;
-      summary_->grid_loads++;
       return Status::OK();
     }
-    has_grid_[room] = false;
+    if (options_.accel != AccelKind::kEmbree) return s;
+    *grid_failed = true;
     want = ChooseVisitAccel(options_.accel, false, VisitPhotons(room), g->room.triangles.size());
   }
   g->kind = want.kind;
   g->build = want.build;
-  CELLAR_RETURN_IF_ERROR(
-      LoadRoomAccelSharing(want.kind, *device_, txn, t_, &g->room, &g->accel, want.build));
-  if (want.kind == AccelKind::kGrid) summary_->grid_loads++;
-  return Status::OK();
+  return EmbreeRoomAccel::BuildSharing(*device_, &g->room, &g->accel, want.build);
 }
 
 void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
@@ -1182,9 +1213,7 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
       m.room_where = Transaction::Where(t_.rooms, key);
     }
     if (has_grid_[m.id] || options_.accel == AccelKind::kGrid) {
-      Status s = group.Get(t_.grids, key, &m.grid_record);
-      if (!s.ok() && !s.IsNotFound()) return s;
-      m.grid_where = Transaction::Where(t_.grids, key);
+      CELLAR_RETURN_IF_ERROR(ReadGridRecord(group, m.id, &m.grid_record, &m.grid_where));
     }
     CELLAR_RETURN_IF_ERROR(PlanVisit(group, m.id, &m.plan));
   }
@@ -1213,26 +1242,10 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
         fresh = std::make_shared<LoadedRoomGeometry>();
         fresh->room = m.given->room;
       }
-      if (want.kind == AccelKind::kGrid) {
-        Status s =
-            LoadGridFromRecord(m.grid_record.bytes(), m.grid_where, fresh->room, &fresh->accel);
-        if (s.ok()) {
-          m.read_grid = true;
-        } else if (options_.accel == AccelKind::kEmbree) {
-          m.grid_failed = true;  // as LoadAccel: the BVH this visit would build without a grid
-          want = ChooseVisitAccel(options_.accel, false, VisitPhotons(m.id),
-                                  fresh->room.triangles.size());
-        } else {
-          m.status = std::move(s);
-          return;
-        }
-      }
-      if (want.kind == AccelKind::kEmbree) {
-        m.status = EmbreeRoomAccel::BuildSharing(*device_, &fresh->room, &fresh->accel, want.build);
-        if (!m.status.ok()) return;
-      }
-      fresh->kind = want.kind;
-      fresh->build = want.build;
+      m.status = GiveStructure(m.id, want, m.grid_record.bytes(), m.grid_where, fresh.get(),
+                               &m.grid_failed);
+      if (!m.status.ok()) return;
+      m.read_grid = fresh->kind == AccelKind::kGrid;
       m.loaded = std::move(fresh);
     }
     const RoomContext ctx = ContextOf(m.loaded->room, *m.loaded->accel);

@@ -301,6 +301,13 @@ TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
   EXPECT_EQ(PendingRecords(*grouped), 0u);
 }
 
+// After a finished trace: every path emitted ended (absorbed, escaped or capped), none escaped.
+void ExpectEveryPathEndedInside(BuildingDb& db) {
+  RoomStats t = TotalStats(db);
+  EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
+  EXPECT_EQ(t.escaped_paths, 0u);
+}
+
 // L-Shape with its uniform grids stored, as `cellar generate` leaves it.
 std::unique_ptr<BuildingDb> LShapeWithGrids(const std::string& dir) {
   auto db = MakeBuilding(dir, "lshape");
@@ -343,11 +350,8 @@ TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   EXPECT_EQ(sd.grid_loads, 0u);
   EXPECT_EQ(sn.grid_loads, 0u);
   EXPECT_EQ(CanonicalImpacts(*damaged), CanonicalImpacts(*none));
-  for (BuildingDb* db : {one.get(), damaged.get()}) {
-    RoomStats t = TotalStats(*db);
-    EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
-    EXPECT_EQ(t.escaped_paths, 0u);
-  }
+  ExpectEveryPathEndedInside(*one);
+  ExpectEveryPathEndedInside(*damaged);
 }
 
 // Small visits of rooms that share no portal are traced together (a task per room). Such visits
@@ -381,11 +385,8 @@ TEST(Tracer, BatchedSmallVisitsStoreWhatVisitsOneAtATimeStore) {
   const auto impacts = CanonicalImpacts(*one);
   EXPECT_EQ(CanonicalImpacts(*two), impacts);
   EXPECT_EQ(CanonicalImpacts(*alone), impacts);
-  for (BuildingDb* db : {one.get(), alone.get()}) {
-    RoomStats t = TotalStats(*db);
-    EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
-    EXPECT_EQ(t.escaped_paths, 0u);
-  }
+  ExpectEveryPathEndedInside(*one);
+  ExpectEveryPathEndedInside(*alone);
 }
 
 // A point light over a large black floor: only direct light is stored (albedo 0 everywhere), and
