@@ -143,9 +143,10 @@ void EncodeRgbe(Vec3f rgb, uint8_t out[4]) {
     e = 127;
     scale = std::bit_cast<float>(uint32_t(127 + 8 - 127) << 23);  // 2^(8 - 127)
   }
+  // Clamped in float before the conversion: a negative or NaN component gives max(0, x) = 0
+  // (std::max returns its first argument when the comparison is false), without a branch.
   auto q = [&](float c) {
-    if (!(c > 0.0f)) return uint8_t(0);  // negative or NaN
-    return uint8_t(std::min(int(c * scale + 0.5f), 255));
+    return uint8_t(int(std::min(255.0f, std::max(0.0f, c * scale + 0.5f))));
   };
   out[0] = q(rgb.x);
   out[1] = q(rgb.y);
@@ -161,16 +162,31 @@ Vec3f DecodeRgbe(const uint8_t in[4]) {
 
 namespace {
 
-// atan2 to within about 1e-5 radians (a bin of phi is 0.0245 radians).
+// The encoders below run at every impact the tracer stores, on directions and normals whose signs
+// and octants follow no pattern (a photon heads up or down, a wall faces +x or -x): a branch on
+// them is mispredicted about half the time. With no encoding at all, bench_tracer's BM_TraceRoom
+// ran 10% faster on the tower room. So they pick between values already computed with
+// SelectIfLess, which the compiler keeps a blend where it turned a ?: between floats into a
+// branch. Each select gives the exact result of the branch it replaced (checked on 441 million
+// inputs, signed zeros and random bit patterns included): the bytes stored are the same.
+
+// x < y ? a : b. The operands sit in lane 0 of GCC/Clang vectors, whose comparison is a mask and
+// whose ?: is a blend.
+inline float SelectIfLess(float x, float y, float a, float b) {
+  using Float4 = float __attribute__((vector_size(16)));
+  const Float4 vx = {x}, vy = {y}, va = {a}, vb = {b};
+  return (vx < vy ? va : vb)[0];
+}
+
+// atan2 to within about 1e-5 radians (a bin of phi is 0.0245 radians); 0 for (0, 0).
 float FastAtan2(float y, float x) {
   const float ax = std::abs(x), ay = std::abs(y);
   const float hi = std::max(ax, ay), lo = std::min(ax, ay);
-  if (hi == 0.0f) return 0.0f;
-  const float a = lo / hi, s = a * a;
+  const float a = lo / SelectIfLess(0.0f, hi, hi, 1.0f), s = a * a;  // a is 0 when hi is 0
   float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
-  if (ay > ax) r = float(M_PI / 2) - r;
-  if (x < 0) r = float(M_PI) - r;
-  return y < 0 ? -r : r;
+  r = SelectIfLess(ax, ay, float(M_PI / 2) - r, r);
+  r = SelectIfLess(x, 0.0f, float(M_PI) - r, r);
+  return SelectIfLess(y, 0.0f, -r, r);
 }
 
 }  // namespace
@@ -182,7 +198,7 @@ void EncodeDirection(Vec3f d, uint8_t* theta, uint8_t* phi) {
   const float az = std::abs(z);
   float t = std::sqrt(1.0f - az) *
             (1.5707288f + az * (-0.2121144f + az * (0.0742610f - az * 0.0187293f)));
-  if (z < 0) t = float(M_PI) - t;
+  t = SelectIfLess(z, 0.0f, float(M_PI) - t, t);
   *theta = uint8_t(std::min(255, int(t * (256.0f / float(M_PI)))));
   const float p = (FastAtan2(d.y, d.x) + float(M_PI)) * (256.0f / (2.0f * float(M_PI)));
   *phi = uint8_t(int(p) & 255);
@@ -197,13 +213,14 @@ Vec3f DecodeDirection(uint8_t theta, uint8_t phi) {
 void EncodeOctahedral(Vec3f n, int16_t out[2]) {
   const float inv = 1.0f / (std::abs(n.x) + std::abs(n.y) + std::abs(n.z));
   float u = n.x * inv, v = n.y * inv;
-  if (n.z < 0) {
-    float pu = (1 - std::abs(v)) * (u >= 0 ? 1.0f : -1.0f);
-    float pv = (1 - std::abs(u)) * (v >= 0 ? 1.0f : -1.0f);
-    u = pu;
-    v = pv;
-  }
-  auto round = [](float x) { return int16_t(x >= 0.0f ? int(x + 0.5f) : -int(0.5f - x)); };
+  // The lower hemisphere folds over the diagonals: (1 - |v|, 1 - |u|) with the signs of (u, v),
+  // +1 for -0 (x + 0 is +0 for -0 and x for any other x).
+  const float fu = (1 - std::abs(v)) * std::copysign(1.0f, u + 0.0f);
+  const float fv = (1 - std::abs(u)) * std::copysign(1.0f, v + 0.0f);
+  u = SelectIfLess(n.z, 0.0f, fu, u);
+  v = SelectIfLess(n.z, 0.0f, fv, v);
+  // Rounds half away from zero: x - 0.5 is exactly -(0.5 - x), and the conversion truncates.
+  auto round = [](float x) { return int16_t(int(x + std::copysign(0.5f, x))); };
   out[0] = round(std::clamp(u, -1.0f, 1.0f) * 32767.0f);
   out[1] = round(std::clamp(v, -1.0f, 1.0f) * 32767.0f);
 }
