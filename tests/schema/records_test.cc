@@ -216,6 +216,32 @@ TEST(Schema, OctahedralNormalsRoundTripWithinTheirBound) {
   EXPECT_LT(worst, 1e-4);
 }
 
+// Axis-aligned normals come with zeros of either sign (a normal flipped towards the photon turns
+// 0 into -0). The sign of a zero must not change the code: the fold of the lower hemisphere takes
+// -0 as positive, like +0.
+TEST(Schema, OctahedralCodeIgnoresTheSignOfZeros) {
+  const Vec3f axes[] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (const Vec3f& a : axes) {
+    for (float s : {1.0f, -1.0f}) {
+      const Vec3f n = a * s;
+      int16_t want[2];
+      EncodeOctahedral({n.x == 0 ? 0.0f : n.x, n.y == 0 ? 0.0f : n.y, n.z == 0 ? 0.0f : n.z}, want);
+      for (int signs = 0; signs < 8; ++signs) {
+        auto zero_sign = [&](float c, int bit) {
+          return c != 0 ? c : ((signs >> bit) & 1 ? -0.0f : 0.0f);
+        };
+        const Vec3f z{zero_sign(n.x, 0), zero_sign(n.y, 1), zero_sign(n.z, 2)};
+        int16_t got[2];
+        EncodeOctahedral(z, got);
+        EXPECT_EQ(got[0], want[0]) << z.x << " " << z.y << " " << z.z;
+        EXPECT_EQ(got[1], want[1]) << z.x << " " << z.y << " " << z.z;
+        const Vec3f d = DecodeOctahedral(got);
+        EXPECT_NEAR(Length(d - n), 0.0f, 1e-6f) << z.x << " " << z.y << " " << z.z;
+      }
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Rooms
 
