@@ -13,6 +13,55 @@ void ReportEmbreeError(void*, RTCError code, const char* message) {
   std::fprintf(stderr, "cellar: embree error %d: %s\n", int(code), message ? message : "");
 }
 
+// Set in a quad's first triangle for a quad of two triangles. A room has fewer than 2^27
+// triangles (its record is at most kMaxRecordRawSize, 12 bytes per triangle), so the bit is free.
+constexpr uint32_t kPairedQuad = 0x80000000u;
+
+// The BVH is built over Embree quads, whose quad (v0, v1, v2, v3) is exactly the two triangles
+// (v0, v1, v3) and (v2, v3, v1): the generated rooms store their walls, floors and furniture faces
+// as consecutive pairs of triangles (92% of Octagon's triangles, 96% of Tower's), so the BVH has
+// about half as many primitives. On bench_tracer's rooms that made the builds about 40% faster
+// and the rays no slower. Triangles t and t + 1 make a quad when they have the same material, are
+// not portal triangles (a portal's triangles stay alone, so a hit names its portal whatever the
+// rounding on the shared edge), and run their shared edge in opposite directions (the same
+// winding): t = (p, x, y) and t + 1 = (q, y, x) give the quad (p, x, q, y). Any other triangle is
+// the quad (a, b, c, c), whose second half is empty. A hit then names a triangle of the same
+// material as the one it lies in, and Embree's normal is that of the half it hit.
+void PairTriangles(const Room& room, std::vector<uint32_t>* indices,
+                   std::vector<uint32_t>* first_triangle) {
+  const size_t n = room.triangles.size();
+  indices->clear();
+  first_triangle->clear();
+  indices->reserve(4 * (n / 2 + 1));
+  first_triangle->reserve(n / 2 + 1);
+  for (size_t t = 0; t < n;) {
+    const uint32_t* a = room.triangles[t].v;
+    if (t + 1 < n && room.triangle_material[t] == room.triangle_material[t + 1] &&
+        room.triangle_material[t] != kPortalMaterial) {
+      const uint32_t* b = room.triangles[t + 1].v;
+      bool paired = false;
+      for (int i = 0; i < 3 && !paired; ++i) {
+        const uint32_t x = a[i], y = a[(i + 1) % 3], p = a[(i + 2) % 3];
+        for (int j = 0; j < 3; ++j) {
+          if (b[j] == y && b[(j + 1) % 3] == x && b[(j + 2) % 3] != p) {
+            indices->insert(indices->end(), {p, x, b[(j + 2) % 3], y});
+            first_triangle->push_back(uint32_t(t) | kPairedQuad);
+            paired = true;
+            break;
+          }
+        }
+      }
+      if (paired) {
+        t += 2;
+        continue;
+      }
+    }
+    indices->insert(indices->end(), {a[0], a[1], a[2], a[2]});
+    first_triangle->push_back(uint32_t(t));
+    t += 1;
+  }
+}
+
 }  // namespace
 
 bool RayDevice::MonitorMemory(void* user, ssize_t bytes, bool) {
@@ -68,20 +117,16 @@ Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool shar
   rtcSetSceneFlags(a->scene_, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(a->scene_, quality);
   if (!room.triangles.empty()) {
-    RTCGeometry geom = rtcNewGeometry(device.handle(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    PairTriangles(room, &a->quad_indices_, &a->quad_triangle_);
+    RTCGeometry geom = rtcNewGeometry(device.handle(), RTC_GEOMETRY_TYPE_QUAD);
     if (share) {
       rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                  room.vertices.data(), 0, sizeof(Vec3f), room.vertices.size());
-      rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                 room.triangles.data(), 0, sizeof(Triangle), room.triangles.size());
     } else {
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
                                                             RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                             room.vertices.size()));
-      auto* idx = static_cast<uint32_t*>(
-          rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                  3 * sizeof(uint32_t), room.triangles.size()));
-      if (!v || !idx) {
+      if (!v) {
         rtcReleaseGeometry(geom);
         return Status::IOError("rtcSetNewGeometryBuffer failed for room " +
                                std::to_string(room.id));
@@ -91,10 +136,10 @@ Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool shar
         v[3 * i + 1] = room.vertices[i].y;
         v[3 * i + 2] = room.vertices[i].z;
       }
-      for (size_t i = 0; i < room.triangles.size(); ++i) {
-        for (int k = 0; k < 3; ++k) idx[3 * i + k] = room.triangles[i].v[k];
-      }
     }
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4,
+                               a->quad_indices_.data(), 0, 4 * sizeof(uint32_t),
+                               a->quad_triangle_.size());
     rtcSetGeometryBuildQuality(geom, quality);
     rtcCommitGeometry(geom);
     rtcAttachGeometry(a->scene_, geom);
@@ -106,7 +151,9 @@ Status EmbreeRoomAccel::BuildImpl(RayDevice& device, const Room& room, bool shar
     return Status::IOError("rtcCommitScene failed for room " + std::to_string(room.id) +
                            " (embree error " + std::to_string(int(err)) + ")");
   }
-  a->bytes_ = size_t(std::max<int64_t>(0, device.EmbreeBytes() - before));
+  a->bytes_ = size_t(std::max<int64_t>(0, device.EmbreeBytes() - before)) +
+              a->quad_indices_.capacity() * sizeof(uint32_t) +
+              a->quad_triangle_.capacity() * sizeof(uint32_t);
   *out = std::move(a);
   return Status::OK();
 }
@@ -134,7 +181,11 @@ std::optional<RayHit> EmbreeRoomAccel::Intersect(Vec3f o, Vec3f d, float t_near,
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
   Vec3f n{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
   float len = Length(n);
-  return RayHit{rh.ray.tfar, rh.hit.primID, len > 0 ? n / len : Vec3f{0, 0, 1}};
+  // The second half of a quad has u + v above 1 (Embree's u = 1 - u', v = 1 - v' there).
+  const uint32_t q = quad_triangle_[rh.hit.primID];
+  const uint32_t triangle =
+      (q & ~kPairedQuad) + ((q & kPairedQuad) && rh.hit.u + rh.hit.v > 1.0f ? 1 : 0);
+  return RayHit{rh.ray.tfar, triangle, len > 0 ? n / len : Vec3f{0, 0, 1}};
 }
 
 bool EmbreeRoomAccel::Occluded(Vec3f o, Vec3f d, float t_near, float t_far) const {

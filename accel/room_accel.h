@@ -2,7 +2,8 @@
 //
 // RoomAccel is the one interface the tracer and the renderer cast rays through; an implementation
 // owns the acceleration structure of one room. EmbreeRoomAccel builds Embree 3's BVH when the room
-// is loaded (robust traversal, so rays do not slip between the triangles of a wall).
+// is loaded (robust traversal, so rays do not slip between the triangles of a wall), over quads
+// made of the room's consecutive pairs of triangles (room_accel.cc, PairTriangles).
 //
 // Thread safety: after construction, Intersect and Occluded may be called from any number of
 // threads at once. RayDevice is shared by every RoomAccel of the process.
@@ -72,10 +73,10 @@ class EmbreeRoomAccel final : public RoomAccel {
   // portal reports it like any other triangle).
   static Status Build(RayDevice& device, const Room& room, std::unique_ptr<RoomAccel>* out,
                       BvhBuild build = BvhBuild::kFastTraversal);
-  // The same BVH, but Embree reads the room's vertex and index arrays in place instead of copying
-  // them (less memory and no copy per load). Reserves one more vertex of capacity if needed:
-  // Embree reads the last vertex with a 16-byte load. REQUIRES: *room outlives *out and its
-  // vertices and triangles are not modified while *out lives.
+  // The same BVH, but Embree reads the room's vertex array in place instead of copying it (less
+  // memory and no copy per load; the quads' index array is the accel's own). Reserves one more
+  // vertex of capacity if needed: Embree reads the last vertex with a 16-byte load.
+  // REQUIRES: *room outlives *out and its vertices are not modified while *out lives.
   static Status BuildSharing(RayDevice& device, Room* room, std::unique_ptr<RoomAccel>* out,
                              BvhBuild build = BvhBuild::kFastTraversal);
   ~EmbreeRoomAccel() override;
@@ -91,6 +92,8 @@ class EmbreeRoomAccel final : public RoomAccel {
                           std::unique_ptr<RoomAccel>* out);
   RTCScene scene_ = nullptr;
   size_t bytes_ = 0;
+  std::vector<uint32_t> quad_indices_;   // Embree's index buffer: 4 vertices per quad
+  std::vector<uint32_t> quad_triangle_;  // per quad: its first triangle, | kPairedQuad if two
 };
 
 }  // namespace cellar
