@@ -58,12 +58,14 @@ constexpr uint32_t kGroupVisits = 64;
 constexpr uint64_t kGroupPhotons = 65536;
 
 // The choice of Embree builder per visit (ChooseBvhBuild), from bench_tracer on the Tower's
-// typical room (57,236 triangles) and Octagon's largest (451,598), 2-core machine: the fast
-// builder saves 75 to 82 ns of build per triangle and costs 68 to 123 ns more per impact traced
-// on two threads (BM_BuildBvh, BM_RawEmbree against BM_RawEmbreeFastBuild). It pays below about
-// 0.6 (Octagon) to 1.2 (Tower) impacts per triangle; a path stores about 3 impacts (2.9 to 3.3
-// on the presets).
-constexpr double kFastBuildImpactsPerTriangle = 0.8;
+// typical room (57,236 triangles) and Octagon's largest (451,598), 2-core machine, with the BVH
+// over quads (accel/room_accel.cc): the fast builder saves 43 to 48 ns of build per triangle and
+// costs 67 to 164 ns more per impact traced on two threads (BM_BuildBvh, BM_RawEmbree against
+// BM_RawEmbreeFastBuild, medians of 5). It pays below about 0.26 (Octagon) to 0.72 (Tower)
+// impacts per triangle; a path stores about 3 impacts (2.9 to 3.3 on the presets). Octagon
+// traced in the same time with 0.5 and with 0.8 (the bound when the BVH was over triangles,
+// whose builds cost about twice as much).
+constexpr double kFastBuildImpactsPerTriangle = 0.5;
 constexpr double kImpactsPerPhoton = 3.0;
 
 BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
@@ -78,7 +80,8 @@ BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
 // visits, a few photons bouncing between rooms, each of which used to pay a whole BVH build.
 // Measured on Tower with 4 floors at 2,200 photons per light (1,759 visits, 1,017 of them under
 // the bound at 0.1): 0.05, 0.1 and 0.15 took 6% less time than no grid, 0.3 2% (the grid's slow
-// rays); Octagon and Z-Building were unchanged within the machine's noise.
+// rays); Octagon and Z-Building were unchanged within the machine's noise. (Measured with the BVH
+// over triangles; quads made the fast builder about a third faster, not re-measured here.)
 constexpr double kGridImpactsPerTriangle = 0.1;
 
 // How a visit casts its rays: a grid, or an Embree BVH and its builder.
