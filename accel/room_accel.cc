@@ -20,13 +20,14 @@ constexpr uint32_t kPairedQuad = 0x80000000u;
 // The BVH is built over Embree quads, whose quad (v0, v1, v2, v3) is exactly the two triangles
 // (v0, v1, v3) and (v2, v3, v1): the generated rooms store their walls, floors and furniture faces
 // as consecutive pairs of triangles (92% of Octagon's triangles, 96% of Tower's), so the BVH has
-// about half as many primitives. On bench_tracer's rooms that made the builds about 40% faster
-// and the rays no slower. Triangles t and t + 1 make a quad when they have the same material, are
-// not portal triangles (a portal's triangles stay alone, so a hit names its portal whatever the
-// rounding on the shared edge), and run their shared edge in opposite directions (the same
-// winding): t = (p, x, y) and t + 1 = (q, y, x) give the quad (p, x, q, y). Any other triangle is
-// the quad (a, b, c, c), whose second half is empty. A hit then names a triangle of the same
-// material as the one it lies in, and Embree's normal is that of the half it hit.
+// about half as many primitives. On bench_tracer's rooms that made the builds 42 to 50% faster,
+// and the rays 2% slower (the tower room) to 11% faster (Octagon's largest). Triangles t and t + 1
+// make a quad when they have the same material, are not portal triangles (a portal's triangles stay
+// alone, so a hit names its portal whatever the rounding on the shared edge), and run their shared
+// edge in opposite directions (the same winding): t = (p, x, y) and t + 1 = (q, y, x) give the quad
+// (p, x, q, y). Any other triangle is the quad (a, b, c, c), whose second half is empty. A hit then
+// names a triangle of the same material as the one it lies in, and Embree's normal is that of the
+// half it hit.
 void PairTriangles(const Room& room, std::vector<uint32_t>* indices,
                    std::vector<uint32_t>* first_triangle) {
   const size_t n = room.triangles.size();

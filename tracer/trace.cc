@@ -81,7 +81,7 @@ BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
 // Measured on Tower with 4 floors at 2,200 photons per light (1,759 visits, 1,017 of them under
 // the bound at 0.1): 0.05, 0.1 and 0.15 took 6% less time than no grid, 0.3 2% (the grid's slow
 // rays); Octagon and Z-Building were unchanged within the machine's noise. That was with the BVH
-// over triangles. Over quads, whose fast build costs about a third less, 0.1, 0.03 and 0 (no
+// over triangles. Over quads, whose fast build costs about 40% less, 0.1, 0.03 and 0 (no
 // grid) traced in the same times on Tower with 4 floors (7.9 to 9.0 s) and Z-Building (0.62 to
 // 0.67 s), alternating runs.
 constexpr double kGridImpactsPerTriangle = 0.1;
