@@ -1,11 +1,11 @@
 #include "accel/uniform_grid.h"
 
-#include <xxhash.h>
-
 #include <algorithm>
 #include <cmath>
 #include <string>
 #include <utility>
+
+#include "engine/hash.h"
 
 namespace cellar {
 namespace {
@@ -128,13 +128,10 @@ struct WatertightRay {
 }  // namespace
 
 uint64_t RoomGeometryHash(const Room& room) {
-  XXH3_state_t* state = XXH3_createState();
-  XXH3_64bits_reset(state);
-  XXH3_64bits_update(state, room.vertices.data(), room.vertices.size() * sizeof(Vec3f));
-  XXH3_64bits_update(state, room.triangles.data(), room.triangles.size() * sizeof(Triangle));
-  const uint64_t h = XXH3_64bits_digest(state);
-  XXH3_freeState(state);
-  return h;
+  Xxh3Stream hash;
+  hash.Update(room.vertices.data(), room.vertices.size() * sizeof(Vec3f));
+  hash.Update(room.triangles.data(), room.triangles.size() * sizeof(Triangle));
+  return hash.Digest();
 }
 
 void BuildRoomGrid(const Room& room, RoomGrid* grid, double density) {

@@ -1,18 +1,17 @@
 #include "engine/record.h"
 
 #include <lz4.h>
-#include <xxhash.h>
 
 #include <cstring>
 
 #include "engine/coding.h"
+#include "engine/hash.h"
 
 namespace cellar {
 namespace {
 
 uint64_t Checksum(const uint8_t* header16, ByteView stored) {
-  XXH64_hash_t seed = XXH3_64bits(header16, 16);
-  return XXH3_64bits_withSeed(stored.data(), stored.size(), seed);
+  return Xxh3(stored.data(), stored.size(), Xxh3(header16, 16));
 }
 
 void WriteHeaderPrefix(uint16_t type, uint16_t version, Codec codec, uint32_t raw_size,

@@ -1,10 +1,10 @@
 #include "schema/digest.h"
 
-#include <xxhash.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+
+#include "engine/hash.h"
 
 namespace cellar {
 
@@ -17,10 +17,7 @@ std::string BuildingDigest::ToString() const {
 
 Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
   *digest = BuildingDigest();
-  XXH3_state_t* impacts = XXH3_createState();
-  XXH3_state_t* maps = XXH3_createState();
-  XXH3_64bits_reset(impacts);
-  XXH3_64bits_reset(maps);
+  Xxh3Stream impacts, maps;
   Status status = [&]() -> Status {
     ReadTransaction rt;
     CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
@@ -44,8 +41,8 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
                   return std::memcmp(&a, &b, sizeof(PhotonImpact)) < 0;
                 });
       const uint64_t header[2] = {r, room_impacts.size()};
-      XXH3_64bits_update(impacts, header, sizeof header);
-      XXH3_64bits_update(impacts, room_impacts.data(), room_impacts.size() * sizeof(PhotonImpact));
+      impacts.Update(header, sizeof header);
+      impacts.Update(room_impacts.data(), room_impacts.size() * sizeof(PhotonImpact));
       digest->impact_count += room_impacts.size();
 
       PhotonMapView view;
@@ -53,22 +50,20 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
       if (s.IsNotFound()) continue;
       CELLAR_RETURN_IF_ERROR(s);
       const uint64_t map_header[2] = {r, view.header.count};
-      XXH3_64bits_update(maps, map_header, sizeof map_header);
-      XXH3_64bits_update(maps, view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
+      maps.Update(map_header, sizeof map_header);
+      maps.Update(view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
       digest->map_count++;
       s = ReadCausticMap(rt, db.tables(), r, &fallback, &view);
       if (s.IsNotFound()) continue;
       CELLAR_RETURN_IF_ERROR(s);
       const uint64_t caustic_header[2] = {r | (uint64_t(1) << 32), view.header.count};
-      XXH3_64bits_update(maps, caustic_header, sizeof caustic_header);
-      XXH3_64bits_update(maps, view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
+      maps.Update(caustic_header, sizeof caustic_header);
+      maps.Update(view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
     }
     return Status::OK();
   }();
-  digest->impacts = XXH3_64bits_digest(impacts);
-  digest->maps = XXH3_64bits_digest(maps);
-  XXH3_freeState(impacts);
-  XXH3_freeState(maps);
+  digest->impacts = impacts.Digest();
+  digest->maps = maps.Digest();
   return status;
 }
 
