@@ -86,10 +86,10 @@ bool TriangleOverlapsBox(const double center[3], const double half[3], const Vec
 // whose selects cost more than the test itself.
 struct WatertightRay {
   int kx, ky, kz;
-  float sx, sy, sz;
+  float sx, sy;
   float origin[3];
-  explicit WatertightRay(Vec3f o, Vec3f d) : origin{o.x, o.y, o.z} {
-    const float dir[3] = {d.x, d.y, d.z};
+  float dir[3];
+  explicit WatertightRay(Vec3f o, Vec3f d) : origin{o.x, o.y, o.z}, dir{d.x, d.y, d.z} {
     const float ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
     kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
     kx = (kz + 1) % 3;
@@ -97,7 +97,6 @@ struct WatertightRay {
     if (dir[kz] < 0.0f) std::swap(kx, ky);  // keeps the winding, so the sign test is consistent
     sx = dir[kx] / dir[kz];
     sy = dir[ky] / dir[kz];
-    sz = 1.0f / dir[kz];
   }
   // Distance to the triangle v[0..2], v[3..5], v[6..8], when hit with t in [t_min, t_max].
   bool Hit(const float* v, float t_min, float t_max, float* t) const {
@@ -116,9 +115,20 @@ struct WatertightRay {
       w = float(double(bx) * double(ay) - double(by) * double(ax));
     }
     if ((u < 0.0f || vv < 0.0f || w < 0.0f) && (u > 0.0f || vv > 0.0f || w > 0.0f)) return false;
-    const float det = u + vv + w;
-    if (det == 0.0f) return false;
-    const float tt = (u * (sz * a[kz]) + vv * (sz * b[kz]) + w * (sz * c[kz])) / det;
+    if (u + vv + w == 0.0f) return false;
+    // The distance from the triangle's plane, as Embree's robust intersector computes it. The
+    // test's own t, the barycentric mean of the vertices' distances along the ray, cancels
+    // catastrophically for a large triangle hit close to the origin: 0.1 mm above the floor of
+    // the Tower's 157 m corridor it came out centimetres off, often negative, and the photon went
+    // through the floor and escaped (1,123 of 5.4 million paths with --accel grid). For an
+    // axis-aligned face the normal has exact zeros and this t is exact.
+    const float e1[3] = {v[3] - v[0], v[4] - v[1], v[5] - v[2]};
+    const float e2[3] = {v[6] - v[0], v[7] - v[1], v[8] - v[2]};
+    const float ng[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                         e1[0] * e2[1] - e1[1] * e2[0]};
+    const float den = dir[0] * ng[0] + dir[1] * ng[1] + dir[2] * ng[2];
+    if (den == 0.0f) return false;
+    const float tt = (a[0] * ng[0] + a[1] * ng[1] + a[2] * ng[2]) / den;
     if (!(tt >= t_min && tt <= t_max)) return false;
     *t = tt;
     return true;

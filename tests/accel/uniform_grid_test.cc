@@ -236,6 +236,66 @@ TEST(UniformGrid, WatertightInTheBoxRoom) {
   EXPECT_EQ(escaped, 0u) << "of " << rays << " rays";
 }
 
+// A closed box of the size of the Tower's corridors (157 x 2.5 x 3 m), each face two triangles.
+Room CorridorBox() {
+  Room room;
+  room.id = 0;
+  room.materials.push_back(Material());
+  const float x = 157.0f, y = 2.5f, z = 3.0f;
+  room.vertices = {{0, 0, 0}, {x, 0, 0}, {x, y, 0}, {0, y, 0},
+                   {0, 0, z}, {x, 0, z}, {x, y, z}, {0, y, z}};
+  const uint32_t faces[6][4] = {{0, 1, 2, 3}, {4, 7, 6, 5}, {0, 4, 5, 1},
+                                {3, 2, 6, 7}, {0, 3, 7, 4}, {1, 5, 6, 2}};
+  for (const auto& f : faces) {
+    room.triangles.push_back({{f[0], f[1], f[2]}});
+    room.triangles.push_back({{f[0], f[2], f[3]}});
+  }
+  room.triangle_material.assign(room.triangles.size(), 0);
+  return room;
+}
+
+// A photon reflected off a face restarts 0.1 mm from it (tracer/propagate.cc), and its next ray
+// may head back to the same face at any angle: the hit, at t = 0.1 mm / cos, must be found on the
+// face of a 157 m floor as well as on a 2.5 m end wall. With t interpolated from the vertices'
+// distances along the ray, the grid lost such hits through large faces (t centimetres off,
+// negative), and photons escaped the Tower's corridors.
+TEST(UniformGrid, FindsLargeFacesJustAheadOfTheRay) {
+  const Room room = CorridorBox();
+  std::unique_ptr<RoomAccel> grid = GridOf(room);
+  std::unique_ptr<RoomAccel> embree;
+  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &embree).ok());
+  const Vec3f lo{0, 0, 0}, hi{157.0f, 2.5f, 3.0f};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0, 1);
+  constexpr float kOffset = 1e-4f;
+  uint64_t rays = 0, missed[2] = {0, 0}, wrong_t[2] = {0, 0};
+  for (int i = 0; i < 200000; ++i) {
+    const int axis = i % 3, side = (i / 3) % 2;  // the face: x, y or z = lo (side 0) or hi
+    Vec3f o;
+    for (int a = 0; a < 3; ++a) o[a] = lo[a] + 0.05f + u(rng) * (hi[a] - lo[a] - 0.1f);
+    o[axis] = side == 0 ? lo[axis] + kOffset : hi[axis] - kOffset;
+    Vec3f d = RandomDirection(rng);
+    if (std::abs(d[axis]) < 0.01f) continue;  // grazing rays reach another face first
+    if ((d[axis] < 0) != (side == 0)) d[axis] = -d[axis];
+    const double distance = side == 0 ? double(o[axis]) - lo[axis] : double(hi[axis]) - o[axis];
+    const double expected = distance / std::abs(double(d[axis]));
+    ++rays;
+    const RoomAccel* accels[2] = {grid.get(), embree.get()};
+    for (int k = 0; k < 2; ++k) {
+      const std::optional<RayHit> h = accels[k]->Intersect(o, d, 0.0f, INFINITY);
+      if (!h) {
+        ++missed[k];
+      } else if (std::abs(h->t - expected) > 1e-3 * expected) {
+        ++wrong_t[k];
+      }
+    }
+  }
+  EXPECT_EQ(missed[0], 0u) << "grid, of " << rays << " rays";
+  EXPECT_EQ(wrong_t[0], 0u) << "grid, of " << rays << " rays";
+  EXPECT_EQ(missed[1], 0u) << "Embree, of " << rays << " rays";
+  EXPECT_EQ(wrong_t[1], 0u) << "Embree, of " << rays << " rays";
+}
+
 // Rewrites room 0 of the box with one more triangle (the grid now stale).
 void AddTriangle(BuildingDb& db) {
   Room room;
