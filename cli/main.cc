@@ -63,19 +63,22 @@ std::string MemoryLine(uint64_t anon, uint64_t file) {
 
 // Options of every command that writes to a database.
 struct StorageArgs {
-  std::string sync = "full";
+  std::string sync = "ordered";
   double max_db_gb = 0;  // 0: no limit but the disk
   bool write_map = false;
   Status ToOptions(BuildingOpenOptions* o) const {
     o->write_map = write_map;
     if (sync == "full") {
       o->sync = SyncMode::kFull;
+    } else if (sync == "ordered") {
+      o->sync = SyncMode::kOrdered;
     } else if (sync == "periodic") {
       o->sync = SyncMode::kPeriodic;
     } else if (sync == "none") {
       o->sync = SyncMode::kNone;
     } else {
-      return Status::InvalidArgument("--sync takes full, periodic or none, not '" + sync + "'");
+      return Status::InvalidArgument("--sync takes full, ordered, periodic or none, not '" + sync +
+                                     "'");
     }
     if (max_db_gb < 0) return Status::InvalidArgument("--max-db-gb must be positive");
     if (max_db_gb > 0) {
@@ -88,9 +91,12 @@ struct StorageArgs {
 
 void AddStorageOptions(CLI::App* cmd, StorageArgs* a) {
   cmd->add_option("--sync", a->sync,
-                  "full: every commit is durable before the next room starts; periodic: flushed "
-                  "every 5 s (a power loss may undo the last seconds, a killed process loses "
-                  "nothing); none: the OS decides")
+                  "What a power loss can undo (a killed process loses nothing in any mode). "
+                  "full: nothing, every commit is on disk when it returns; ordered: the last "
+                  "commit at most (its pages are on disk when it returns, the page that makes it "
+                  "current goes with the next commit); periodic: the last 5 s; none: the OS "
+                  "decides (with periodic and none, a filesystem that reorders writes can also be "
+                  "left with a damaged database)")
       ->capture_default_str();
   cmd->add_option("--max-db-gb", a->max_db_gb,
                   "Stop with an error, the database intact, before it grows past this size (GiB)");

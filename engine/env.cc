@@ -393,7 +393,8 @@ Status Environment::Sync() {
 }
 
 Environment::~Environment() {
-  if (env_ && !options_.read_only && options_.sync == SyncMode::kPeriodic && !unusable_) {
+  if (env_ && !options_.read_only && !unusable_ &&
+      (options_.sync == SyncMode::kPeriodic || options_.sync == SyncMode::kOrdered)) {
     (void)Sync();
   }
   // A WRITEMAP file is as long as its map; give the unused tail back, also when a WRITEMAP job
@@ -464,7 +465,8 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
 
   unsigned flags = MDB_NOTLS;  // read transactions are not tied to threads
   if (options.read_only) flags |= MDB_RDONLY;
-  if (options.sync != SyncMode::kFull) flags |= MDB_NOSYNC;
+  if (options.sync == SyncMode::kOrdered) flags |= MDB_NOMETASYNC;
+  if (options.sync == SyncMode::kPeriodic || options.sync == SyncMode::kNone) flags |= MDB_NOSYNC;
   // LMDB ftruncates a WRITEMAP file to the map size. The map chosen above is never smaller than
   // the file, so opening never shortens a file that another WRITEMAP writer has mapped.
   if (env->write_map()) flags |= MDB_WRITEMAP;

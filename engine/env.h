@@ -39,7 +39,12 @@ namespace cellar {
 // (committed pages are in the kernel's page cache); the modes differ on a power loss or a kernel
 // crash.
 enum class SyncMode : uint8_t {
-  kFull,      // every commit is flushed (fdatasync) before Commit() returns: durable
+  kFull,      // every commit is flushed (fdatasync, then a synchronous write of the meta page)
+              // before Commit() returns: durable
+  kOrdered,   // every commit's pages are flushed before Commit() returns, and its meta page
+              // (the pointer that makes it the database's state) with the next commit or on
+              // close (LMDB's MDB_NOMETASYNC): a power loss can undo the last commit, never more,
+              // and never leaves a meta page pointing at pages that did not reach the disk
   kPeriodic,  // commits are flushed at most every EnvOptions::sync_interval_seconds, and on
               // close: a power loss can undo the last few seconds of commits
   kNone,      // the operating system decides when commits reach the disk

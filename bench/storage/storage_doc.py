@@ -284,7 +284,7 @@ def trace_tradeoffs(defaults):
         )
     if defaults.get("writemap"):
         t["WRITEMAP"] = ("--writemap", [("off", []), ("on", ["--writemap"])])
-    t["sync"] = ("--sync", [(m, ["--sync", m]) for m in ("full", "periodic", "none")])
+    t["sync"] = ("--sync", [(m, ["--sync", m]) for m in ("full", "ordered", "periodic", "none")])
     t["grid vs embree"] = ("--accel", [(a, ["--accel", a]) for a in ("embree", "grid")])
     return t
 
@@ -493,8 +493,10 @@ REASONS = {
         "data after a growth), and a reservation does not protect copy-on-write filesystems "
         "(btrfs, ZFS), where a full disk would still be SIGBUS."),
     "sync": (
-        "`full` stays the default: it is the only mode in which a power loss loses no committed "
-        "room visit. `periodic` and `none` only change what a power loss or kernel crash can "
+        "`ordered` is the default: a power loss can undo the last commit (which a resumed run "
+        "redoes), never more, and never damages the database, and `cellar maps` runs about a "
+        "fifth faster than with `full` (docs/results.md, Sync modes). `full` loses no committed "
+        "room visit; `periodic` and `none` only change what a power loss or kernel crash can "
         "undo; a killed process loses nothing in any mode."),
     "grid vs embree": (
         "Embree stays the default for tracing: the grid loads faster, but casting rays through it "

@@ -144,6 +144,23 @@ TEST_F(CliTest, ImpossibleParameters) {
   ExpectOneLineError(Run("trace --no-such-option " + db), "--no-such-option");
   ExpectOneLineError(Run("probe " + db + " --room 0 --point 1 2"), "--point");
   ExpectOneLineError(Run("render " + db + " --out " + Path("x.png")), "no photon maps");
+  ExpectOneLineError(Run("trace --sync always " + db),
+                     "--sync takes full, ordered, periodic or none");
+}
+
+// Every --sync mode traces and builds the maps of the same building to the same digest.
+TEST_F(CliTest, EverySyncModeGivesTheSameDatabase) {
+  std::string first;
+  for (const std::string mode : {"full", "ordered", "periodic", "none"}) {
+    const std::string db = Path("b-" + mode);
+    ASSERT_EQ(Run("generate --preset two-rooms " + db).exit_code, 0) << mode;
+    ASSERT_EQ(Run("trace --sync " + mode + " --photons-per-light 2000 " + db).exit_code, 0) << mode;
+    ASSERT_EQ(Run("maps --sync " + mode + " " + db).exit_code, 0) << mode;
+    const CommandResult r = Run("digest " + db);
+    ASSERT_EQ(r.exit_code, 0) << mode;
+    if (first.empty()) first = r.out;
+    EXPECT_EQ(r.out, first) << mode;
+  }
 }
 
 // A database written by a newer Cellar is refused, and not touched.

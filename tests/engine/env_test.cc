@@ -154,6 +154,29 @@ TEST(Engine, CommitMakesWritesVisibleToALaterRead) {
   EXPECT_EQ(GetOne(*env, alpha, "k"), "v2");
 }
 
+// Each sync mode changes only when commits reach the disk, not what they hold: every commit is
+// there for the next handle on the directory (kOrdered and kPeriodic flush on close).
+TEST(Engine, EverySyncModeKeepsEveryCommitForTheNextOpen) {
+  for (SyncMode mode :
+       {SyncMode::kFull, SyncMode::kOrdered, SyncMode::kPeriodic, SyncMode::kNone}) {
+    TempDir dir;
+    EnvOptions o = TestOptions();
+    o.sync = mode;
+    std::unique_ptr<Environment> env;
+    Table alpha, beta;
+    ASSERT_OK(OpenTestEnv(dir.path(), o, &env, &alpha, &beta));
+    for (int i = 0; i < 20; ++i) {
+      ASSERT_OK(PutOne(*env, alpha, std::to_string(i), ValueFor(uint64_t(i), 5000)));
+    }
+    env.reset();
+    ASSERT_OK(OpenTestEnv(dir.path(), TestOptions(), &env, &alpha, &beta));
+    for (int i = 0; i < 20; ++i) {
+      EXPECT_EQ(GetOne(*env, alpha, std::to_string(i)), ValueFor(uint64_t(i), 5000))
+          << "mode " << int(mode) << ", commit " << i;
+    }
+  }
+}
+
 TEST(Engine, ExplicitAbortLeavesNothing) {
   TempDir dir;
   std::unique_ptr<Environment> env;
