@@ -33,6 +33,7 @@
 #include "tracer/plan.h"
 #include "tracer/propagate.h"
 #include "tracer/random.h"
+#include "tracer/sampling.h"
 
 namespace cellar {
 namespace {
@@ -124,11 +125,7 @@ uint64_t RawPaths(const Room& room, const RoomAccel& accel, uint64_t first_path)
     Vec3f o = light.kind == LightKind::kRect
                   ? light.position + light.edge_u * u1 + light.edge_v * u2 + ln * 1e-4f
                   : light.position;
-    Vec3f t, b;
-    OrthonormalBasis(ln, &t, &b);
-    float r = std::sqrt(u3), phi = 6.2831853f * u4;
-    Vec3f d = Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
-                        ln * std::sqrt(std::max(0.0f, 1 - u3)));
+    Vec3f d = CosineHemisphere(ln, u3, u4);
     for (uint32_t bounce = 0; bounce < 64; ++bounce) {
       std::optional<RayHit> h = accel.Intersect(o, d, 0.0f, INFINITY);
       if (!h) break;
@@ -139,12 +136,8 @@ uint64_t RawPaths(const Room& room, const RoomAccel& accel, uint64_t first_path)
       PathRandom pr(1, first_path + i, bounce);
       if (!(pr.Uniform() < MaxComponent(room.materials[m].albedo))) break;
       float v1 = pr.Uniform(), v2 = pr.Uniform();
-      OrthonormalBasis(n, &t, &b);
-      r = std::sqrt(v1);
-      phi = 6.2831853f * v2;
       o = o + d * h->t + n * 1e-4f;
-      d = Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
-                    n * std::sqrt(std::max(0.0f, 1 - v1)));
+      d = CosineHemisphere(n, v1, v2);
     }
   }
   return hits;

@@ -5,11 +5,11 @@
 
 #include "accel/portal_entry.h"
 #include "tracer/random.h"
+#include "tracer/sampling.h"
 
 namespace cellar {
 namespace {
 
-constexpr float kPi = 3.14159265358979323846f;
 // A portal hit closer than this (metres) means the photon starts on the portal's plane. Float
 // noise of a point on a plane a few metres from the origin is below 1e-6 m.
 constexpr float kOnPortalPlane = 1e-5f;
@@ -23,23 +23,6 @@ struct Photon {
   bool primary;  // not reflected yet
   bool caustic;  // reflected, and only by mirrors: its next diffuse impact is caustic
 };
-
-Vec3f UniformSphere(float u1, float u2) {
-  float z = 1.0f - 2.0f * u1;
-  float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
-  float phi = 2.0f * kPi * u2;
-  return {r * std::cos(phi), r * std::sin(phi), z};
-}
-
-// Cosine-weighted direction about unit normal n.
-Vec3f CosineHemisphere(Vec3f n, float u1, float u2) {
-  float r = std::sqrt(u1);
-  float phi = 2.0f * kPi * u2;
-  Vec3f t, b;
-  OrthonormalBasis(n, &t, &b);
-  float z = std::sqrt(std::max(0.0f, 1.0f - u1));
-  return Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + n * z);
-}
 
 void StoreImpact(const Photon& p, Vec3f position, Vec3f normal, ChunkResult* out) {
   PhotonImpact imp;
