@@ -68,13 +68,13 @@ TEST(Sampling, CosineHemisphereHasTheCosineMean) {
   std::mt19937 rng(8);
   std::uniform_real_distribution<float> uni(0.0f, 1.0f);
   const Vec3f n = Normalize(Vec3f{0.3f, -0.5f, 0.8f});
+  Vec3f t, b;
+  OrthonormalBasis(n, &t, &b);
   const int kDraws = 1000000;
   double sum = 0, sum_x = 0;
   for (int i = 0; i < kDraws; ++i) {
     const Vec3f d = CosineHemisphere(n, uni(rng), uni(rng));
     sum += Dot(d, n);
-    Vec3f t, b;
-    OrthonormalBasis(n, &t, &b);
     sum_x += Dot(d, t);  // 0 on average: the azimuth is uniform
   }
   const double se = std::sqrt(0.5 - 4.0 / 9.0) / std::sqrt(double(kDraws));
