@@ -61,7 +61,7 @@ void BM_BuildKdTree(benchmark::State& state) {
   const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
   std::vector<PhotonImpact> work;
   PhotonMapHeader header;
-  KdTreeBuildScratch scratch;  // reused, as the map builder does: no page faults in the loop
+  HugePageBuffer scratch;  // reused, as the map builder does: no page faults in the loop
   for (auto _ : state) {
     state.PauseTiming();
     work = photons;
@@ -82,7 +82,7 @@ void BM_BuildKdTreeParallel(benchmark::State& state) {
   const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
   std::vector<PhotonImpact> work;
   PhotonMapHeader header;
-  KdTreeBuildScratch scratch;
+  HugePageBuffer scratch;
   for (auto _ : state) {
     state.PauseTiming();
     work = photons;

@@ -22,7 +22,8 @@ namespace cellar {
 namespace {
 
 // Rooms in the pipeline at once (being read or built): with the writer's kWaitingRooms, this
-// bounds the memory of a run to that many rooms' photons and build scratch (45 bytes per photon).
+// bounds the memory of a run to that many rooms' impacts, trees and build scratch (69 bytes per
+// photon).
 constexpr size_t kRoomsInFlight = 2;
 
 // Maps built and waiting for the writer thread: the pipeline goes on while a commit waits for the
@@ -37,48 +38,60 @@ constexpr size_t kWaitingRooms = 4;
 constexpr uint64_t kMaxMapPhotons =
     (kMaxRecordRawSize - sizeof(PhotonMapHeader)) / sizeof(PhotonImpact);
 
-// One room on its way through the pipeline. Jobs are recycled, so their vectors and scratch keep
-// their memory from room to room. The scratch belongs to the job, not to a thread: a thread that
-// waits inside one build's parallel_invoke may run another room's build meanwhile.
+// One room on its way through the pipeline. Jobs are recycled, so their buffers keep their memory
+// (and its page tables) from room to room. The scratch belongs to the job, not to a thread: a
+// thread that waits inside one build's parallel_invoke may run another room's build meanwhile.
 struct RoomJob {
   uint32_t room = 0;
-  std::vector<PhotonImpact> photons;  // the global map's: every impact but the caustic ones
+  HugePageBuffer impacts;  // the room's impacts as read: `photons` of them, then `caustic`
+  HugePageBuffer trees;    // the global map's tree, then the caustic map's
+  size_t photons = 0;      // in the global map: every impact but the caustic ones
+  size_t caustic = 0;      // impacts flagged kImpactCausticFlag (when there is a caustic map)
+  std::vector<PhotonImpact> caustic_buffer;  // SplitCaustics' few
   PhotonMapHeader header;
-  std::vector<PhotonImpact> caustic;  // impacts flagged kImpactCausticFlag
   PhotonMapHeader caustic_header;
-  KdTreeBuildScratch scratch;
+  HugePageBuffer scratch;
+
+  PhotonImpact* impact_data() { return static_cast<PhotonImpact*>(impacts.data()); }
+  const PhotonImpact* tree_data() const { return static_cast<const PhotonImpact*>(trees.data()); }
+  bool empty() const { return photons == 0 && caustic == 0; }
 };
 
-// Moves the caustic photons of *photons (kImpactCausticFlag) to *caustic, keeping the order of
-// both. The kd-tree build overwrites the kd byte, so the maps do not keep the flag: which map a
-// photon is in says it.
-void SplitCaustics(std::vector<PhotonImpact>* photons, std::vector<PhotonImpact>* caustic) {
-  caustic->clear();
+// Moves the caustic impacts of job's (kImpactCausticFlag) after the others, keeping the order of
+// both, and sets job->photons and job->caustic. The kd-tree build overwrites the kd byte, so the
+// maps do not keep the flag: which map a photon is in says it.
+void SplitCaustics(RoomJob* job, size_t count) {
+  PhotonImpact* p = job->impact_data();
+  std::vector<PhotonImpact>& caustic = job->caustic_buffer;
+  caustic.clear();
   size_t kept = 0;
-  for (size_t i = 0; i < photons->size(); ++i) {
-    const PhotonImpact& p = (*photons)[i];
-    if (p.kd_axis & kImpactCausticFlag) {
-      caustic->push_back(p);
+  for (size_t i = 0; i < count; ++i) {
+    if (p[i].kd_axis & kImpactCausticFlag) {
+      caustic.push_back(p[i]);
     } else {
-      (*photons)[kept++] = p;
+      p[kept++] = p[i];
     }
   }
-  photons->resize(kept);
+  if (!caustic.empty()) {
+    std::memcpy(p + kept, caustic.data(), caustic.size() * sizeof(PhotonImpact));
+  }
+  job->photons = kept;
+  job->caustic = caustic.size();
 }
 
-// Appends every impact of `room` to *out (cleared first), checking each block and each position.
-// The blocks' headers are read first so that *out is allocated once, at its final size; each
-// block is then decoded (in place for raw cellar24) and copied in.
+// Reads every impact of `room` into *out (reserved to their number, which is set in *count),
+// checking each block and each position. The blocks' headers are read first so that the buffer
+// is reserved once; each block is then decoded (in place for raw cellar24) and copied in.
 // REQUIRES: txn is a read transaction.
 Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                     std::vector<PhotonImpact>* out) {
-  out->clear();
+                     HugePageBuffer* out, size_t* count) {
+  *count = 0;
   uint64_t total = 0;
   CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
       txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
-        uint64_t count;
-        CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &count));
-        total += count;
+        uint64_t block_count;
+        CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &block_count));
+        total += block_count;
         if (total > kMaxMapPhotons) {
           return Status::InvalidArgument(
               "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
@@ -86,9 +99,10 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
         }
         return Status::OK();
       }));
-  out->reserve(total);
+  PhotonImpact* dest = static_cast<PhotonImpact*>(out->Reserve(total * sizeof(PhotonImpact)));
+  size_t filled = 0;
   ImpactBlockScratch scratch;
-  return ForEachRoomBlock(
+  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
       txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
         MappedArray<PhotonImpact> items;
         CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &items));
@@ -99,13 +113,18 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
                                       " has a non-finite position");
           }
         }
-        if (out->size() + items.size() > total) {  // a header that lied about its size
+        if (filled + items.size() > total) {  // a header that lied about its size
           return Status::Corruption(where +
                                     ": impact block holds more impacts than its header says");
         }
-        out->insert(out->end(), items.begin(), items.end());
+        if (!items.empty()) {
+          std::memcpy(dest + filled, items.data(), items.size() * sizeof(PhotonImpact));
+        }
+        filled += items.size();
         return Status::OK();
-      });
+      }));
+  *count = filled;
+  return Status::OK();
 }
 
 // What the pipeline's stages share. Reading the next room and writing an earlier one overlap: a
@@ -140,15 +159,17 @@ class MapBuildRun {
       }
       RoomJob* job = TakeJob();
       job->room = room;
-      s = GatherImpacts(txn, t, room, &job->photons);
+      size_t count;
+      s = GatherImpacts(txn, t, room, &job->impacts, &count);
       if (!s.ok()) {
         ReturnJob(job);
         return Fail(room, s);
       }
       if (options_.caustic_map) {
-        SplitCaustics(&job->photons, &job->caustic);
+        SplitCaustics(job, count);
       } else {
-        job->caustic.clear();
+        job->photons = count;
+        job->caustic = 0;
       }
       ++next_room_;
       return job;
@@ -162,12 +183,17 @@ class MapBuildRun {
   void Build(RoomJob* job) {
     job->header = PhotonMapHeader();
     job->caustic_header = PhotonMapHeader();
-    if (!job->photons.empty()) {
-      BuildLeftBalancedKdTree(&job->photons, &job->header, KdTreeBuild::kParallel, &job->scratch);
-    }
-    if (!job->caustic.empty()) {
-      BuildLeftBalancedKdTree(&job->caustic, &job->caustic_header, KdTreeBuild::kParallel,
+    if (job->empty()) return;
+    PhotonImpact* tree = static_cast<PhotonImpact*>(
+        job->trees.Reserve((job->photons + job->caustic) * sizeof(PhotonImpact)));
+    PhotonImpact* impacts = job->impact_data();
+    if (job->photons > 0) {
+      BuildLeftBalancedKdTree(impacts, job->photons, tree, &job->header, KdTreeBuild::kParallel,
                               &job->scratch);
+    }
+    if (job->caustic > 0) {
+      BuildLeftBalancedKdTree(impacts + job->photons, job->caustic, tree + job->photons,
+                              &job->caustic_header, KdTreeBuild::kParallel, &job->scratch);
     }
   }
 
@@ -178,7 +204,7 @@ class MapBuildRun {
       ReturnJob(job);
       return;
     }
-    if (job->photons.empty() && job->caustic.empty()) {
+    if (job->empty()) {
       summary_.rooms_without_impacts++;
       if (!options_.rebuild) {  // nothing to write: the room was read, found empty
         ReturnJob(job);
@@ -236,15 +262,16 @@ class MapBuildRun {
     Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
       for (const RoomJob* job : batch) {
         const RoomJob& j = *job;
-        if (j.photons.empty() && j.caustic.empty()) {
+        if (j.empty()) {
           CELLAR_RETURN_IF_ERROR(drop(txn, RoomKey(j.room)));
           CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
           continue;
         }
-        CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, j.header, j.photons.data()));
-        if (!j.caustic.empty()) {
+        const PhotonImpact* tree = j.tree_data();
+        CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, j.header, tree));
+        if (j.caustic > 0) {
           CELLAR_RETURN_IF_ERROR(
-              WriteCausticMap(txn, t, j.room, j.caustic_header, j.caustic.data()));
+              WriteCausticMap(txn, t, j.room, j.caustic_header, tree + j.photons));
         } else {
           CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
         }
@@ -261,12 +288,12 @@ class MapBuildRun {
 
   // The summary and the progress line after `j`'s maps were committed (writer thread).
   void Count(const RoomJob& j) {
-    if (j.photons.empty() && j.caustic.empty()) return;
+    if (j.empty()) return;
     written_.rooms_built++;
     written_.photons += j.header.count + j.caustic_header.count;
     written_.bytes_written +=
         kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
-    if (!j.caustic.empty()) {
+    if (j.caustic > 0) {
       written_.caustic_maps++;
       written_.caustic_photons += j.caustic_header.count;
       written_.bytes_written += kRecordHeaderSize + sizeof(PhotonMapHeader) +

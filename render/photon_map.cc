@@ -367,14 +367,14 @@ void MakeHeap(FoundPhoton* heap, size_t n) {
 
 }  // namespace
 
-KdTreeBuildScratch::~KdTreeBuildScratch() {
+HugePageBuffer::~HugePageBuffer() {
   if (data_ != nullptr) ::munmap(data_, bytes_);
 }
 
-KdTreeBuildScratch::KdTreeBuildScratch(KdTreeBuildScratch&& other) noexcept
+HugePageBuffer::HugePageBuffer(HugePageBuffer&& other) noexcept
     : data_(std::exchange(other.data_, nullptr)), bytes_(std::exchange(other.bytes_, 0)) {}
 
-KdTreeBuildScratch& KdTreeBuildScratch::operator=(KdTreeBuildScratch&& other) noexcept {
+HugePageBuffer& HugePageBuffer::operator=(HugePageBuffer&& other) noexcept {
   if (this != &other) {
     if (data_ != nullptr) ::munmap(data_, bytes_);
     data_ = std::exchange(other.data_, nullptr);
@@ -383,7 +383,7 @@ KdTreeBuildScratch& KdTreeBuildScratch::operator=(KdTreeBuildScratch&& other) no
   return *this;
 }
 
-void* KdTreeBuildScratch::Reserve(size_t bytes) {
+void* HugePageBuffer::Reserve(size_t bytes) {
   if (bytes <= bytes_) return data_;
   if (data_ != nullptr) ::munmap(data_, bytes_);
   data_ = nullptr;
@@ -394,7 +394,7 @@ void* KdTreeBuildScratch::Reserve(size_t bytes) {
   void* p =
       ::mmap(nullptr, size + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (p == MAP_FAILED) {
-    std::fprintf(stderr, "KdTreeBuildScratch: mmap of %zu bytes failed\n", size + kHugePage);
+    std::fprintf(stderr, "HugePageBuffer: mmap of %zu bytes failed\n", size + kHugePage);
     std::abort();
   }
   const uintptr_t start = reinterpret_cast<uintptr_t>(p);
@@ -409,9 +409,15 @@ void* KdTreeBuildScratch::Reserve(size_t bytes) {
   return data_;
 }
 
-void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
-                             KdTreeBuild mode, KdTreeBuildScratch* scratch) {
-  const size_t n = photons->size();
+namespace {
+
+// Bytes of build memory per photon: its key, the source index and the axis of its node.
+constexpr size_t kBuildBytesPerPhoton = sizeof(KdKey) + sizeof(uint32_t) + 1;
+
+// The build of both BuildLeftBalancedKdTree: from source[0..n) (kd_axis zeroed) into tree[0..n),
+// with memory[0 .. n * kBuildBytesPerPhoton), 4-byte aligned.
+void BuildInto(PhotonImpact* source, size_t n, PhotonImpact* tree, PhotonMapHeader* header,
+               KdTreeBuild mode, uint8_t* memory) {
   *header = PhotonMapHeader();
   header->count = n;
   if (n == 0) return;
@@ -420,19 +426,11 @@ void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader
                  UINT32_MAX);
     std::abort();
   }
-  KdTreeBuildScratch own_scratch;
-  if (scratch == nullptr) scratch = &own_scratch;
-  // Scratch layout: source photons, keys, source index of each node, axis of each node.
-  static_assert(sizeof(PhotonImpact) % alignof(KdKey) == 0 && sizeof(KdKey) % 4 == 0);
-  uint8_t* memory = static_cast<uint8_t*>(
-      scratch->Reserve(n * (sizeof(PhotonImpact) + sizeof(KdKey) + sizeof(uint32_t) + 1)));
-  PhotonImpact* source = reinterpret_cast<PhotonImpact*>(memory);
-  KdKey* keys = reinterpret_cast<KdKey*>(source + n);
+  static_assert(sizeof(KdKey) % 4 == 0);
+  KdKey* keys = reinterpret_cast<KdKey*>(memory);
   uint32_t* source_of_node = reinterpret_cast<uint32_t*>(keys + n);
   uint8_t* axis_of_node = reinterpret_cast<uint8_t*>(source_of_node + n);
 
-  PhotonImpact* tree = photons->data();
-  std::memcpy(source, tree, n * sizeof(PhotonImpact));
   for (size_t i = 0; i < n; ++i) {
     source[i].kd_axis = 0;  // not part of a photon's identity
     keys[i] = {{OrderedBits(source[i].position[0]), OrderedBits(source[i].position[1]),
@@ -456,6 +454,30 @@ void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader
     tree[i] = source[source_of_node[i]];
     tree[i].kd_axis = axis_of_node[i];
   }
+}
+
+}  // namespace
+
+void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree,
+                             PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch) {
+  HugePageBuffer own_scratch;
+  if (scratch == nullptr) scratch = &own_scratch;
+  BuildInto(photons, n, tree, header, mode,
+            static_cast<uint8_t*>(scratch->Reserve(n * kBuildBytesPerPhoton)));
+}
+
+void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
+                             KdTreeBuild mode, HugePageBuffer* scratch) {
+  const size_t n = photons->size();
+  HugePageBuffer own_scratch;
+  if (scratch == nullptr) scratch = &own_scratch;
+  // A copy of the photons, then the build's memory.
+  static_assert(sizeof(PhotonImpact) % alignof(KdKey) == 0);
+  uint8_t* memory =
+      static_cast<uint8_t*>(scratch->Reserve(n * (sizeof(PhotonImpact) + kBuildBytesPerPhoton)));
+  PhotonImpact* source = reinterpret_cast<PhotonImpact*>(memory);
+  if (n > 0) std::memcpy(source, photons->data(), n * sizeof(PhotonImpact));
+  BuildInto(source, n, photons->data(), header, mode, memory + n * sizeof(PhotonImpact));
 }
 
 size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* radius2) const {

@@ -25,20 +25,20 @@ enum class KdTreeBuild : uint8_t {
   kParallel,  // large subtrees are built as TBB tasks in the caller's task arena
 };
 
-// Working memory of BuildLeftBalancedKdTree (45 bytes per photon: a copy of the photons, 16-byte
-// sort keys, the node table), kept between builds by a caller that builds many maps: fresh memory
-// costs a page fault per 4 KiB on first touch, which on a virtual machine can take longer than the
-// build itself. The memory is mapped with a transparent-huge-page hint. Move-only; one build at a
-// time.
-class KdTreeBuildScratch {
+// Memory kept from one map's build to the next by a caller that builds many: the build's working
+// memory (BuildLeftBalancedKdTree's scratch), a room's photons and its tree. Fresh memory costs a
+// page fault per 4 KiB on first touch, which on a virtual machine can take longer than the build
+// itself; this memory is mapped with a transparent-huge-page hint and reused. Move-only.
+class HugePageBuffer {
  public:
-  KdTreeBuildScratch() = default;
-  ~KdTreeBuildScratch();
-  KdTreeBuildScratch(KdTreeBuildScratch&& other) noexcept;
-  KdTreeBuildScratch& operator=(KdTreeBuildScratch&& other) noexcept;
-  KdTreeBuildScratch(const KdTreeBuildScratch&) = delete;
-  KdTreeBuildScratch& operator=(const KdTreeBuildScratch&) = delete;
+  HugePageBuffer() = default;
+  ~HugePageBuffer();
+  HugePageBuffer(HugePageBuffer&& other) noexcept;
+  HugePageBuffer& operator=(HugePageBuffer&& other) noexcept;
+  HugePageBuffer(const HugePageBuffer&) = delete;
+  HugePageBuffer& operator=(const HugePageBuffer&) = delete;
 
+  void* data() const { return data_; }
   size_t bytes() const { return bytes_; }
   // Returns at least `bytes` of memory, 64-byte aligned, valid until the next call or the
   // destructor; its content is unspecified. Aborts when the system has no memory left.
@@ -59,10 +59,17 @@ class KdTreeBuildScratch {
 // equal bytes.
 // REQUIRES: photons->size() < 2^32. Positions should be finite: a NaN photon still lands in a valid
 // place of the array but queries may miss photons near it (the map builder refuses them).
-// Uses *scratch when given (see KdTreeBuildScratch), otherwise memory of its own.
+// Uses *scratch when given (45 bytes per photon, see HugePageBuffer), otherwise memory of its own.
 void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
                              KdTreeBuild mode = KdTreeBuild::kSerial,
-                             KdTreeBuildScratch* scratch = nullptr);
+                             HugePageBuffer* scratch = nullptr);
+
+// The same tree, built from photons[0..n) into tree[0..n) (which must not overlap them), for a
+// caller that has the photons in memory of its own: no copy of them is made. The photons' kd_axis
+// bytes are set to 0; nothing else of them changes. *scratch takes 21 bytes per photon.
+// REQUIRES: n < 2^32.
+void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree,
+                             PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch);
 
 // What a density estimate asks for.
 struct PhotonQuery {

@@ -353,7 +353,7 @@ TEST(PhotonMap, ParallelBuildGivesTheSameBytes) {
 }
 
 TEST(PhotonMap, ReusedScratchGivesTheSameBytes) {
-  KdTreeBuildScratch scratch;
+  HugePageBuffer scratch;
   for (size_t n : {size_t(100000), size_t(5), size_t(20000), size_t(1)}) {
     const std::vector<PhotonImpact> photons = MakePhotons(n, Shape::kCube, n + 3);
     std::vector<PhotonImpact> with = photons;
@@ -363,6 +363,33 @@ TEST(PhotonMap, ReusedScratchGivesTheSameBytes) {
     ASSERT_EQ(std::memcmp(with.data(), without.data(), n * sizeof(PhotonImpact)), 0) << n;
   }
   EXPECT_GE(scratch.bytes(), 100000 * sizeof(PhotonImpact));
+}
+
+// The overload that builds from the caller's photons into a separate tree gives the bytes of the
+// in-place one, for any kd bytes on input, and changes nothing of the input but its kd bytes.
+TEST(PhotonMap, BuildIntoSeparateTreeGivesTheSameBytes) {
+  HugePageBuffer scratch;
+  for (Shape shape : {Shape::kCube, Shape::kDuplicates, Shape::kIdentical}) {
+    for (size_t n : {size_t(1), size_t(3), size_t(1000), size_t(100000)}) {
+      std::vector<PhotonImpact> photons = MakePhotons(n, shape, n + 5);
+      std::mt19937_64 rng(n);
+      for (PhotonImpact& p : photons) p.kd_axis = uint8_t(rng() % 256);
+      const std::vector<PhotonImpact> in_place = Built(photons);
+      std::vector<PhotonImpact> input = photons;
+      std::vector<PhotonImpact> tree(n);
+      PhotonMapHeader header;
+      BuildLeftBalancedKdTree(input.data(), n, tree.data(), &header, KdTreeBuild::kParallel,
+                              &scratch);
+      ASSERT_EQ(header.count, n);
+      ASSERT_EQ(std::memcmp(tree.data(), in_place.data(), n * sizeof(PhotonImpact)), 0)
+          << ShapeName(shape) << " n=" << n;
+      for (size_t i = 0; i < n; ++i) {
+        ASSERT_EQ(input[i].kd_axis, 0) << i;
+        input[i].kd_axis = photons[i].kd_axis;
+      }
+      ASSERT_EQ(std::memcmp(input.data(), photons.data(), n * sizeof(PhotonImpact)), 0);
+    }
+  }
 }
 
 TEST(PhotonMap, NearestEqualsBruteForceOnSmallSets) {
