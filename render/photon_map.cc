@@ -421,11 +421,6 @@ void BuildInto(PhotonImpact* source, size_t n, PhotonImpact* tree, PhotonMapHead
   *header = PhotonMapHeader();
   header->count = n;
   if (n == 0) return;
-  if (n > UINT32_MAX) {
-    std::fprintf(stderr, "BuildLeftBalancedKdTree: %zu photons, at most %u supported\n", n,
-                 UINT32_MAX);
-    std::abort();
-  }
   static_assert(sizeof(KdKey) % 4 == 0);
   KdKey* keys = reinterpret_cast<KdKey*>(memory);
   uint32_t* source_of_node = reinterpret_cast<uint32_t*>(keys + n);
@@ -456,10 +451,20 @@ void BuildInto(PhotonImpact* source, size_t n, PhotonImpact* tree, PhotonMapHead
   }
 }
 
+// Node indices are 32-bit: checked before any memory is reserved for the build.
+void CheckBuildSize(size_t n) {
+  if (n > UINT32_MAX) {
+    std::fprintf(stderr, "BuildLeftBalancedKdTree: %zu photons, at most %u supported\n", n,
+                 UINT32_MAX);
+    std::abort();
+  }
+}
+
 }  // namespace
 
 void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree,
                              PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch) {
+  CheckBuildSize(n);
   HugePageBuffer own_scratch;
   if (scratch == nullptr) scratch = &own_scratch;
   BuildInto(photons, n, tree, header, mode,
@@ -469,6 +474,7 @@ void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree
 void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
                              KdTreeBuild mode, HugePageBuffer* scratch) {
   const size_t n = photons->size();
+  CheckBuildSize(n);
   HugePageBuffer own_scratch;
   if (scratch == nullptr) scratch = &own_scratch;
   // A copy of the photons, then the build's memory.
