@@ -536,7 +536,7 @@ class RenderRun {
     lr->geometry = cache_.Get(id);
     if (!lr->geometry) {
       auto fresh = std::make_shared<LoadedRoomGeometry>();
-      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t_, id, &fresh->room));
+      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t_, id, &fresh->room, &validated_));
       CELLAR_RETURN_IF_ERROR(
           LoadRoomAccel(opt_.accel, *device_, txn, t_, fresh->room, &fresh->accel));
       lr->geometry = std::move(fresh);
@@ -735,6 +735,8 @@ class RenderRun {
   CameraFrame camera_;
   std::unique_ptr<RayDevice> device_;
   RoomCache cache_{opt_.cache_bytes};
+  // Rooms validated once per render: the views' rooms are loaded again and again.
+  ValidatedRooms validated_;
   tbb::task_arena arena_;
   tbb::enumerable_thread_specific<ThreadScratch> scratch_;
 };

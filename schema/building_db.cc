@@ -144,11 +144,25 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
   return PutFormatted(txn, t.meta, std::string(kBuildingMetaKey), kBuildingMetaFormat, payload);
 }
 
-Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out) {
-  Status s = ReadFormatted(txn, t.rooms, RoomKey(room), kRoomFormat,
-                           [&](ByteView p) { return DecodeRoom(p, out); });
+bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = checksums_.find(room);
+  return it != checksums_.end() && it->second == checksum;
+}
+
+void ValidatedRooms::Add(uint32_t room, uint64_t checksum) {
+  std::lock_guard<std::mutex> lock(mu_);
+  checksums_[room] = checksum;
+}
+
+Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out,
+                ValidatedRooms* validated) {
+  MappedBytes framed;
+  const std::string key = RoomKey(room);
+  Status s = txn.Get(t.rooms, key, &framed);
   if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(room) + " does not exist");
-  return s;
+  CELLAR_RETURN_IF_ERROR(s);
+  return DecodeRoomRecord(framed.bytes(), Transaction::Where(t.rooms, key), out, validated);
 }
 
 Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
@@ -164,13 +178,28 @@ Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t 
   return Status::OK();
 }
 
-Status DecodeStoredRoom(const StoredRoom& stored, Room* out) {
-  return DecodeRoomRecord(ByteView(stored.framed.data(), stored.framed.size()), stored.where, out);
+Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* validated) {
+  return DecodeRoomRecord(ByteView(stored.framed.data(), stored.framed.size()), stored.where, out,
+                          validated);
 }
 
-Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out) {
-  return DecodeFormatted(framed, kRoomFormat, where,
-                         [&](ByteView payload) { return DecodeRoom(payload, out); });
+Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
+                        ValidatedRooms* validated) {
+  if (validated == nullptr) {
+    return DecodeFormatted(framed, kRoomFormat, where,
+                           [&](ByteView payload) { return DecodeRoom(payload, out); });
+  }
+  CELLAR_RETURN_IF_ERROR(DecodeFormatted(framed, kRoomFormat, where, [&](ByteView payload) {
+    return DecodeRoomFields(payload, out);
+  }));
+  // The record decoded, so its checksum matched its bytes (DecodeRecord checks it first).
+  RecordHeader h;
+  CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(framed, kRoomFormat.expect, where, &h));
+  if (validated->Contains(out->id, h.checksum)) return Status::OK();
+  Status s = out->Validate();
+  if (!s.ok()) return s.WithContext(where);
+  validated->Add(out->id, h.checksum);
+  return Status::OK();
 }
 
 Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out) {

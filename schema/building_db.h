@@ -11,7 +11,9 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "engine/env.h"
@@ -64,8 +66,26 @@ class BuildingDb {
 Status ReadBuildingMeta(const Transaction& txn, const BuildingTables& t, BuildingMeta* meta);
 Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const BuildingMeta& meta);
 
-// NotFound: "room N does not exist".
-Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out);
+// The room records a process has decoded and found valid, by room id and record checksum. A
+// reader that loads rooms again and again (a trace loads most rooms two or three times, most of
+// them for a visit of a few photons) passes one to the room decoders below, which then run
+// Room::Validate once per record instead of at every load: the check reads every triangle and is
+// about 40% of a 60,000-triangle room's decode (half a millisecond). Sound because the decoders
+// verify every record's checksum against its bytes first: a record whose room and checksum are
+// listed has the bytes of a record that passed. Only a record that passed is listed. Thread-safe.
+class ValidatedRooms {
+ public:
+  bool Contains(uint32_t room, uint64_t checksum) const;
+  void Add(uint32_t room, uint64_t checksum);
+
+ private:
+  mutable std::mutex mu_;
+  std::unordered_map<uint32_t, uint64_t> checksums_;
+};
+
+// NotFound: "room N does not exist". `validated` (optional) as above.
+Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out,
+                ValidatedRooms* validated = nullptr);
 
 // A room's record as stored (framed, LZ4-compressed), copied out of the map. Decoding it needs no
 // transaction, so the expensive half of ReadRoom (checksum, LZ4, validation) can run on another
@@ -78,12 +98,13 @@ struct StoredRoom {
 // NotFound: "room N does not exist".
 Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
                       StoredRoom* out);
-Status DecodeStoredRoom(const StoredRoom& stored, Room* out);
+Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* validated = nullptr);
 // A room's or a grid's record as stored (`framed`: a value of `rooms` or `grids`, which may be a
 // view into the map: REQUIRES it stays valid during the call), decoded and checked; errors name
 // `where`. What ReadRoom and ReadRoomGrid do after their Get, for callers that read the values
 // through one transaction and decode them on other threads.
-Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out);
+Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
+                        ValidatedRooms* validated = nullptr);
 Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out);
 // A room's two records, framed and ready to be stored: the room (LZ4) and its facts (raw).
 // FrameRoom does not need a transaction, so generators frame rooms on any thread.

@@ -493,6 +493,11 @@ void EncodeRoom(const Room& room, std::string* out) {
 }
 
 Status DecodeRoom(ByteView payload, Room* room) {
+  CELLAR_RETURN_IF_ERROR(DecodeRoomFields(payload, room));
+  return room->Validate();
+}
+
+Status DecodeRoomFields(ByteView payload, Room* room) {
   ByteReader r(payload);
   room->id = r.U32();
   room->name = r.String();
@@ -519,7 +524,7 @@ Status DecodeRoom(ByteView payload, Room* room) {
   room->lights.resize(lights);
   for (Light& l : room->lights) kinds_ok &= GetLight(r, &l);
   if (!r.Done() || !kinds_ok) return Malformed("room");
-  return room->Validate();
+  return Status::OK();
 }
 
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out) {

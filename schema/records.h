@@ -368,7 +368,10 @@ extern const RecordFormat kRoomFactsFormat;
 void EncodeBuildingMeta(const BuildingMeta& m, std::string* out);
 Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m);
 void EncodeRoom(const Room& r, std::string* out);
+// Decodes a room and checks it with Room::Validate. DecodeRoomFields skips the check: only for a
+// payload whose bytes are those of a room that passed it (see ValidatedRooms).
 Status DecodeRoom(ByteView payload, Room* r);
+Status DecodeRoomFields(ByteView payload, Room* r);
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
 Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
 void EncodeRoomStats(const RoomStats& s, std::string* out);

@@ -199,15 +199,15 @@ class RoomPrefetch {
   // REQUIRES: !active(). Decodes `stored` on `arena` and, when a visit of `photons` photons
   // would build a BVH (ChooseVisitAccel), builds it; a room whose visit reads its grid is handed
   // over decoded, without `accel`: the grid is read through the visit's transaction.
-  void Start(tbb::task_arena* arena, RayDevice* device, uint32_t room,
+  void Start(tbb::task_arena* arena, RayDevice* device, ValidatedRooms* validated, uint32_t room,
              std::shared_ptr<const StoredRoom> stored, uint64_t photons, bool has_grid) {
     arena_ = arena;
     room_ = room;
     loaded_ = std::make_shared<LoadedRoomGeometry>();
     status_ = Status::OK();
     arena->execute([&] {
-      group_.run([this, device, stored, photons, has_grid] {
-        status_ = DecodeStoredRoom(*stored, &loaded_->room);
+      group_.run([this, device, validated, stored, photons, has_grid] {
+        status_ = DecodeStoredRoom(*stored, &loaded_->room, validated);
         if (!status_.ok()) return;
         const VisitAccel want =
             ChooseVisitAccel(AccelKind::kEmbree, has_grid, photons, loaded_->room.triangles.size());
@@ -414,6 +414,8 @@ class Tracer {
   std::unique_ptr<RayDevice> device_;
   PortalQueue queue_;
   RoomCache cache_;
+  // Rooms validated once this run: a reload (most loads are) skips Room::Validate.
+  ValidatedRooms validated_;
   uint32_t room_count_ = 0;
   std::vector<uint64_t> pending_;     // photons waiting in pending blocks, per room
   std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
@@ -857,7 +859,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
         fresh->room = rebuild->room;
         rebuild.reset();
       } else {
-        CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room));
+        CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room, &validated_));
       }
     }
     summary_->load_seconds += since(phase);
@@ -1120,7 +1122,7 @@ void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
   summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
   for (RoomPrefetch& p : prefetch_) {
     if (!p.active()) {
-      p.Start(arena_.get(), device_.get(), next, std::move(stored), VisitPhotons(next),
+      p.Start(arena_.get(), device_.get(), &validated_, next, std::move(stored), VisitPhotons(next),
               has_grid_[next]);
       return;
     }
@@ -1232,7 +1234,7 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
     const Room* room = m.given ? &m.given->room : nullptr;
     if (room == nullptr) {
       fresh = std::make_shared<LoadedRoomGeometry>();
-      m.status = DecodeRoomRecord(m.room_record.bytes(), m.room_where, &fresh->room);
+      m.status = DecodeRoomRecord(m.room_record.bytes(), m.room_where, &fresh->room, &validated_);
       if (!m.status.ok()) return;
       room = &fresh->room;
     }

@@ -435,6 +435,73 @@ TEST(Schema, DamagedRoomRecordIsCorruptionNamingTheRoomsKey) {
   ExpectRoomEq(out, room);
 }
 
+// A ValidatedRooms memo lets a reload skip Room::Validate only for the very bytes that passed it:
+// an invalid record of a room the memo lists, with another checksum, is still refused, at every
+// read, and a refused record is never listed.
+TEST(Schema, ValidatedRoomsSkipsOnlyTheRecordThatPassed) {
+  TempDir dir;
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
+  const BuildingTables& t = db->tables();
+  const Room room = SampleRoom(3);
+  Room bad = room;
+  bad.triangle_material[0] = 7;
+  auto framed = [](const Room& r) {
+    std::string payload, out;
+    EncodeRoom(r, &payload);
+    EncodeRecord(uint16_t(RecordType::kRoom), kRoomFormat.version, kRoomFormat.codec, payload,
+                 &out);
+    return out;
+  };
+  auto put = [&](const std::string& value) {
+    ASSERT_OK(db->env().Update(
+        [&](WriteTransaction& txn) { return txn.Put(t.rooms, RoomKey(3), value); }));
+  };
+  auto read = [&](ValidatedRooms* memo, Room* out) {
+    ReadTransaction txn;
+    Status s = db->env().BeginRead(&txn);
+    if (!s.ok()) return s;
+    return ReadRoom(txn, t, 3, out, memo);
+  };
+  ValidatedRooms memo;
+  const std::string good = framed(room);
+  uint64_t good_sum;
+  std::memcpy(&good_sum, good.data() + 16, 8);
+  EXPECT_FALSE(memo.Contains(3, good_sum));
+
+  put(framed(bad));
+  for (int i = 0; i < 2; ++i) {
+    Room out;
+    Status s = read(&memo, &out);
+    ASSERT_TRUE(s.IsCorruption()) << i << ": " << s.ToString();
+    EXPECT_TRUE(Contains(s.message(), "triangle 0 uses material 7 of 3")) << s.message();
+    EXPECT_TRUE(Contains(s.message(), "rooms key 00000003")) << s.message();
+  }
+
+  put(good);
+  for (int i = 0; i < 2; ++i) {
+    Room out;
+    ASSERT_OK(read(&memo, &out));
+    ExpectRoomEq(out, room);
+    EXPECT_TRUE(memo.Contains(3, good_sum));
+  }
+  // The same room with other bytes: checked again, refused.
+  put(framed(bad));
+  Room out;
+  Status s = read(&memo, &out);
+  ASSERT_TRUE(s.IsCorruption()) << s.ToString();
+  EXPECT_TRUE(Contains(s.message(), "triangle 0 uses material 7 of 3")) << s.message();
+  // The stored room's decode through StoredRoom takes the memo too.
+  put(good);
+  ReadTransaction txn;
+  ASSERT_OK(db->env().BeginRead(&txn));
+  StoredRoom stored;
+  ASSERT_OK(ReadStoredRoom(txn, t, 3, &stored));
+  Room decoded;
+  ASSERT_OK(DecodeStoredRoom(stored, &decoded, &memo));
+  ExpectRoomEq(decoded, room);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Blocks
 
