@@ -197,8 +197,7 @@ Status Transaction::Get(const Table& table, ByteView key, MappedBytes* value) co
 }
 
 Status Transaction::GetRecord(const Table& table, ByteView key, const RecordExpectation& expect,
-                              std::vector<uint8_t>* scratch, ByteView* payload,
-                              uint16_t* version) const {
+                              DecodeScratch* scratch, ByteView* payload, uint16_t* version) const {
   MappedBytes raw;
   CELLAR_RETURN_IF_ERROR(Get(table, key, &raw));
   return DecodeRecord(raw.bytes(), expect, Where(table, key), scratch, payload, version);

@@ -129,8 +129,7 @@ class Transaction {
   // Get() followed by DecodeRecord(): checks framing and checksum and names table and key on
   // failure. For raw records *payload points into the map, for LZ4 records into *scratch.
   Status GetRecord(const Table& table, ByteView key, const RecordExpectation& expect,
-                   std::vector<uint8_t>* scratch, ByteView* payload,
-                   uint16_t* version = nullptr) const;
+                   DecodeScratch* scratch, ByteView* payload, uint16_t* version = nullptr) const;
 
   // Opens a cursor on `table` inside this transaction.
   Status OpenCursor(const Table& table, Cursor* cursor) const;

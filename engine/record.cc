@@ -121,7 +121,7 @@ Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::
 }
 
 Status DecodeRecord(ByteView value, const RecordExpectation& expect, std::string_view where,
-                    std::vector<uint8_t>* scratch, ByteView* payload, uint16_t* version) {
+                    DecodeScratch* scratch, ByteView* payload, uint16_t* version) {
   // The checksum covers the header too, so it is checked first: a damaged byte anywhere is
   // reported as corruption, never as a newer version or another record type.
   if (value.size() >= kRecordHeaderSize) {

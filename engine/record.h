@@ -17,8 +17,10 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "engine/bytes.h"
@@ -60,6 +62,32 @@ void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload
 void EncodeRawRecordInto(uint16_t type, uint16_t version, std::initializer_list<ByteView> parts,
                          uint8_t* dst);
 
+// Default-initializes what it constructs without arguments, so that a vector of bytes grows
+// without zeroing its new bytes: see DecodeScratch.
+template <typename T>
+struct UninitializedAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <typename U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) {}  // NOLINT: as std::allocator
+  template <typename U>
+  void construct(U* p) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
+// Memory an LZ4 payload is decompressed into. LZ4 writes every byte of it, so resizing it leaves
+// the new bytes as they are: zeroing them first wrote a room's or a grid's megabytes twice at
+// every load (memset was 1.5% of a trace's samples).
+using DecodeScratch = std::vector<uint8_t, UninitializedAllocator<uint8_t>>;
+
 // Reads and checks only the header (type, version, sizes, codec; not the checksum).
 // `where` names the record in messages ("impacts key 00000003.00000000.00000001").
 Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,
@@ -69,6 +97,6 @@ Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::
 // `value` (zero copy: same lifetime as `value`); an LZ4 payload is decompressed into *scratch and
 // the view points there. *version receives the stored format version when not null.
 Status DecodeRecord(ByteView value, const RecordExpectation& expect, std::string_view where,
-                    std::vector<uint8_t>* scratch, ByteView* payload, uint16_t* version = nullptr);
+                    DecodeScratch* scratch, ByteView* payload, uint16_t* version = nullptr);
 
 }  // namespace cellar

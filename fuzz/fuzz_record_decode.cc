@@ -103,7 +103,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
 
   // As a framed value: the checksum almost never matches random bytes, so the header checks are
   // also run on their own.
-  std::vector<uint8_t> scratch;
+  DecodeScratch scratch;
   ByteView payload;
   uint16_t version = 0;
   const RecordFormat& f = *kFormats[which];

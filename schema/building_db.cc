@@ -30,7 +30,7 @@ Status WriteBlock(WriteTransaction& txn, const Table& table, const RecordFormat&
 template <typename Decode>
 Status DecodeFormatted(ByteView framed, const RecordFormat& f, const std::string& where,
                        Decode decode) {
-  std::vector<uint8_t> scratch;
+  DecodeScratch scratch;
   ByteView payload;
   uint16_t version = 0;
   CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, f.expect, where, &scratch, &payload, &version));
@@ -435,7 +435,7 @@ namespace {
 
 Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
                     std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
-  std::vector<uint8_t> unused;
+  DecodeScratch unused;
   ByteView payload;
   CELLAR_RETURN_IF_ERROR(txn.GetRecord(t.maps, key, kPhotonMapFormat.expect, &unused, &payload));
   const std::string where = Transaction::Where(t.maps, key);

@@ -180,7 +180,7 @@ Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t ro
 template <typename T>
 Status DecodeBlock(ByteView value, const RecordFormat& format, const std::string& where,
                    std::vector<T>* fallback, MappedArray<T>* items) {
-  std::vector<uint8_t> unused;  // blocks are raw; DecodeRecord only fills this for LZ4
+  DecodeScratch unused;  // blocks are raw; DecodeRecord only fills this for LZ4
   ByteView payload;
   CELLAR_RETURN_IF_ERROR(DecodeRecord(value, format.expect, where, &unused, &payload));
   if (!unused.empty() || payload.size() % sizeof(T) != 0) {

@@ -89,7 +89,7 @@ void EncodeImpactBlockRecord(const ImpactBlockCoding& coding, const PhotonImpact
 
 // Reusable memory of DecodeImpactBlock. One scratch serves one block at a time.
 struct ImpactBlockScratch {
-  std::vector<uint8_t> payload;       // an LZ4 payload, decompressed
+  DecodeScratch payload;              // an LZ4 payload, decompressed
   std::vector<PhotonImpact> impacts;  // impacts decoded from a non-native layout, or misaligned
 };
 

@@ -131,7 +131,7 @@ class Verifier {
   VerifyReport* report_;
   const uint32_t room_count_;
   ReadTransaction rt_;
-  std::vector<uint8_t> scratch_;
+  DecodeScratch scratch_;
 
   std::vector<RoomSummary> rooms_;
   std::vector<uint64_t> impacts_;  // per room, in impact blocks

@@ -907,7 +907,7 @@ TEST(Engine, LargeValuesAreEightByteAlignedAfterTheRecordHeader) {
     ASSERT_EQ(raw.size(), kRecordHeaderSize + sizes[i]);
     EXPECT_EQ(reinterpret_cast<uintptr_t>(raw.data() + kRecordHeaderSize) % 8, 0u)
         << "payload of " << sizes[i] << " bytes";
-    std::vector<uint8_t> scratch;
+    DecodeScratch scratch;
     ByteView payload;
     ASSERT_OK(r.GetRecord(alpha, KeyFor(i), expect, &scratch, &payload));
     EXPECT_EQ(payload.data(), raw.data() + kRecordHeaderSize);  // raw records are read in place
@@ -940,7 +940,7 @@ TEST(Engine, RawRecordInPartsIsTheRecordOfThePartsJoined) {
   ASSERT_OK(r.Get(alpha, KeyFor(0), &joined));
   ASSERT_OK(r.Get(alpha, KeyFor(1), &parts));
   EXPECT_EQ(joined.bytes(), parts.bytes());
-  std::vector<uint8_t> scratch;
+  DecodeScratch scratch;
   ByteView payload;
   ASSERT_OK(r.GetRecord(alpha, KeyFor(1), RecordExpectation{77, 3, 3, "test"}, &scratch, &payload));
   EXPECT_EQ(payload, ByteView(a + b));

@@ -48,7 +48,7 @@ std::string Encode(Codec codec, const std::string& payload, uint16_t version = k
 
 Status Decode(const std::string& record, std::string* payload_out = nullptr,
               uint16_t* version = nullptr) {
-  std::vector<uint8_t> scratch;
+  DecodeScratch scratch;
   ByteView payload;
   Status s = DecodeRecord(record, kExpect, kWhere, &scratch, &payload, version);
   if (s.ok() && payload_out) *payload_out = payload.ToString();
@@ -120,7 +120,7 @@ TEST(Engine, RawRecordRoundTripsInPlace) {
     const std::string payload = RandomBytes(n, n);
     const std::string r = Encode(Codec::kRaw, payload);
     ASSERT_EQ(r.size(), kRecordHeaderSize + n);
-    std::vector<uint8_t> scratch;
+    DecodeScratch scratch;
     ByteView out;
     uint16_t version = 0;
     ASSERT_OK(DecodeRecord(r, kExpect, kWhere, &scratch, &out, &version));
@@ -147,7 +147,7 @@ TEST(Engine, Lz4RecordRoundTripsCompressed) {
     EXPECT_EQ(h.raw_size, n);
     EXPECT_LT(h.stored_size, n);
     EXPECT_EQ(r.size(), kRecordHeaderSize + h.stored_size);
-    std::vector<uint8_t> scratch;
+    DecodeScratch scratch;
     ByteView out;
     ASSERT_OK(DecodeRecord(r, kExpect, kWhere, &scratch, &out));
     EXPECT_EQ(out, ByteView(payload)) << n;
