@@ -1,7 +1,6 @@
 // The `cellar` command: generate a building, trace its photons room by room, build the photon
 // maps, render, and query statistics. Every failure prints one line, "cellar: <what went wrong>",
 // and exits non-zero; nothing half-done is left in the database.
-#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -617,11 +616,10 @@ int RunVerify(const std::string& path, bool as_json) {
 
 int main(int argc, char** argv) {
   using namespace cellar;
-  // Room visits and map builds allocate and free buffers of many megabytes over and over; glibc
-  // would return each to the kernel and fault it back in on the next use (measured: about half of
-  // `cellar maps` on L-Shape). Keep them in the heap instead.
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  // Room visits and map builds allocate and free buffers of many megabytes over and over: keep
+  // them in one heap, faulted in as huge pages (engine/process_memory.h). 256 MiB covers what
+  // `cellar trace` allocates on every preset (at most 191.5 MiB, Tower_040).
+  PrepareProcessHeap(size_t(256) << 20);
   const bool tty = isatty(STDERR_FILENO);
   CLI::App app{
       "cellar: out-of-core photon mapping for large buildings.\n"

@@ -1,6 +1,8 @@
 #include "engine/process_memory.h"
 
 #include <fcntl.h>
+#include <malloc.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -36,6 +38,25 @@ ProcessMemory ReadProcessMemory() {
   m.file_bytes = KibibytesOf(buf, "\nRssFile:");
   m.peak_rss_bytes = KibibytesOf(buf, "\nVmHWM:");
   return m;
+}
+
+void PrepareProcessHeap(size_t huge_page_bytes) {
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_ARENA_MAX, 1);
+  if (huge_page_bytes == 0 || huge_page_bytes >= (size_t(1) << 30)) return;
+  // One block as large as the reservation, from the top of the heap (below the mmap threshold),
+  // freed at once: it merges back into the heap's top, which is never trimmed, and the next
+  // allocations are carved out of it. Only its header is written.
+  void* block = std::malloc(huge_page_bytes);
+  if (block == nullptr) return;
+  constexpr uintptr_t kHugePage = uintptr_t(2) << 20;
+  // From the huge page the block starts in: the advice only marks the mapping, so the blocks in
+  // use below the reservation lose nothing, and the first blocks carved out of it get it too.
+  const uintptr_t lo = uintptr_t(block) & ~(kHugePage - 1);
+  const uintptr_t hi = (uintptr_t(block) + huge_page_bytes) & ~(kHugePage - 1);
+  if (hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint
+  std::free(block);
 }
 
 }  // namespace cellar

@@ -1,11 +1,22 @@
 // ReadProcessMemory reads this process's own /proc/self/status: memory it touches shows up as
-// RssAnon, and the peak (VmHWM) never falls below what is resident.
+// RssAnon, and the peak (VmHWM) never falls below what is resident. PrepareProcessHeap (run in a
+// child process, so that the other tests keep the usual heap) serves the blocks allocated after it
+// from a range advised for huge pages.
 #include "engine/process_memory.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
+#include <string>
 
 namespace cellar {
 namespace {
@@ -25,6 +36,49 @@ TEST(ProcessMemory, TouchedMemoryShowsAsAnonymousAndThePeakCoversIt) {
   PeakMemory peak;
   peak.Sample();
   EXPECT_GE(peak.anon_bytes, after.anon_bytes - (size_t(4) << 20));
+}
+
+// Whether the mapping of this process that holds `p` has the huge-page advice (VmFlags "hg").
+bool AdvisedForHugePages(const void* p) {
+  std::ifstream smaps("/proc/self/smaps");
+  const uintptr_t at = reinterpret_cast<uintptr_t>(p);
+  bool inside = false;
+  for (std::string line; std::getline(smaps, line);) {
+    uintptr_t lo, hi;
+    char dash;
+    std::istringstream range(line);
+    if (std::isxdigit(static_cast<unsigned char>(line[0])) &&
+        (range >> std::hex >> lo >> dash >> hi) && dash == '-') {
+      inside = lo <= at && at < hi;
+    } else if (inside && line.rfind("VmFlags:", 0) == 0) {
+      return line.find(" hg") != std::string::npos;
+    }
+  }
+  return false;
+}
+
+TEST(ProcessMemory, PreparedHeapServesLaterBlocksFromHugePageAdvisedMemory) {
+  if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage")) {
+    GTEST_SKIP() << "this kernel has no transparent huge pages";
+  }
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    PrepareProcessHeap(size_t(64) << 20);
+    // Blocks of several sizes, as a room visit allocates them, all inside the reservation.
+    int failures = 0;
+    for (size_t bytes : {size_t(3) << 20, size_t(1) << 20, size_t(8) << 20}) {
+      void* block = std::malloc(bytes);
+      std::memset(block, 1, bytes);
+      failures += AdvisedForHugePages(static_cast<char*>(block) + bytes / 2) ? 0 : 1;
+      std::free(block);
+    }
+    std::_Exit(failures);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "blocks outside the huge-page advised heap";
 }
 
 }  // namespace
