@@ -1342,7 +1342,7 @@ void Tracer::TrimHeapIfGrown() {
   // process by about 190 MiB beyond what it held. Handing it back costs page faults, so only
   // when the process has grown by kTrimGrowthBytes since the last time. Without a cache the
   // heap's blocks are reused visit after visit, and a trim would only split its huge pages
-  // (engine/process_memory.h): Octagon's trace faulted 28,800 pages with it, 1,300 without.
+  // (engine/process_memory.h): Octagon's trace faulted 28,800 pages with it, 3,700 without.
   if (options_.cache_bytes == 0) return;
   const uint64_t anon = ReadProcessMemory().anon_bytes;
   if (anon < anon_after_trim_ + kTrimGrowthBytes) return;
