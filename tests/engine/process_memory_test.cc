@@ -21,6 +21,18 @@
 namespace cellar {
 namespace {
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kUnderAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+
 TEST(ProcessMemory, TouchedMemoryShowsAsAnonymousAndThePeakCoversIt) {
   const ProcessMemory before = ReadProcessMemory();
   ASSERT_GT(before.anon_bytes, 0u);
@@ -58,6 +70,7 @@ bool AdvisedForHugePages(const void* p) {
 }
 
 TEST(ProcessMemory, PreparedHeapServesLaterBlocksFromHugePageAdvisedMemory) {
+  if (kUnderAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's allocator replaces glibc's heap";
   if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage")) {
     GTEST_SKIP() << "this kernel has no transparent huge pages";
   }
