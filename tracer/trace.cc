@@ -118,12 +118,14 @@ constexpr size_t kPrefetchedRooms = 2;
 // batch stores exactly what the same visits one after the other would. At most kBatchRooms
 // rooms, chosen among the scheduler's first kMaxPicks picks, and kBatchRoomBytes of decoded
 // rooms (the batch's rooms and structures are in memory together). On Tower with 4 floors at
-// 2,200 photons per light: 8 rooms and 8 MiB 8.15 to 8.28 s, 4 rooms 8.37 to 8.95 s, 16 rooms
-// and 16 MiB 9.68 to 10.44 s (alternating runs; not analysed further: larger batches take rooms
-// of lower rate, which would otherwise have waited for more photons).
+// 2,200 photons per light, when every batch faulted its memory in page by page: 8 rooms and
+// 8 MiB 8.15 to 8.28 s, 4 rooms 8.37 to 8.95 s, 16 rooms and 16 MiB 9.68 to 10.44 s. Since the
+// heap keeps its pages (engine/process_memory.h), 16 rooms and 16 MiB against 8 and 8 MiB:
+// 9.24 / 8.85 / 8.52 s against 9.36 / 9.16 / 9.28 s, Octagon 5.00 / 4.96 / 4.87 s against
+// 5.15 / 5.01 / 4.89 s, Z-Building unchanged, 30 to 38 MiB more RssAnon (alternating runs).
 constexpr size_t kMaxPicks = 16;
-constexpr size_t kBatchRooms = 8;
-constexpr uint64_t kBatchRoomBytes = uint64_t(8) << 20;
+constexpr size_t kBatchRooms = 16;
+constexpr uint64_t kBatchRoomBytes = uint64_t(16) << 20;
 
 // One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
 struct WorkChunk {
