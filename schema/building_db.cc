@@ -185,20 +185,21 @@ Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* val
 
 Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
                         ValidatedRooms* validated) {
-  if (validated == nullptr) {
-    return DecodeFormatted(framed, kRoomFormat, where,
-                           [&](ByteView payload) { return DecodeRoom(payload, out); });
-  }
   CELLAR_RETURN_IF_ERROR(DecodeFormatted(framed, kRoomFormat, where, [&](ByteView payload) {
     return DecodeRoomFields(payload, out);
   }));
-  // The record decoded, so its checksum matched its bytes (DecodeRecord checks it first).
-  RecordHeader h;
-  CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(framed, kRoomFormat.expect, where, &h));
-  if (validated->Contains(out->id, h.checksum)) return Status::OK();
+  // The record decoded, so its header is sound and its checksum matched its bytes (DecodeRecord
+  // checks it first).
+  uint64_t checksum = 0;
+  if (validated != nullptr) {
+    RecordHeader h;
+    CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(framed, kRoomFormat.expect, where, &h));
+    checksum = h.checksum;
+    if (validated->Contains(out->id, checksum)) return Status::OK();
+  }
   Status s = out->Validate();
   if (!s.ok()) return s.WithContext(where);
-  validated->Add(out->id, h.checksum);
+  if (validated != nullptr) validated->Add(out->id, checksum);
   return Status::OK();
 }
 

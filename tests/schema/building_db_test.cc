@@ -447,11 +447,9 @@ TEST(Schema, ValidatedRoomsSkipsOnlyTheRecordThatPassed) {
   Room bad = room;
   bad.triangle_material[0] = 7;
   auto framed = [](const Room& r) {
-    std::string payload, out;
-    EncodeRoom(r, &payload);
-    EncodeRecord(uint16_t(RecordType::kRoom), kRoomFormat.version, kRoomFormat.codec, payload,
-                 &out);
-    return out;
+    FramedRoom f;
+    FrameRoom(r, &f);
+    return f.room_record;
   };
   auto put = [&](const std::string& value) {
     ASSERT_OK(db->env().Update(
