@@ -21,18 +21,23 @@
 namespace cellar {
 namespace {
 
-// Rooms in the pipeline at once (being read or built): with the writer's kWaitingRooms, this
-// bounds the memory of a run to that many rooms' impacts, trees and build scratch (69 bytes per
-// photon).
+// Rooms in the pipeline at once (being read or built): with the rooms waiting for the writer
+// (below), this bounds the memory of a run to that many rooms' impacts, trees and build scratch
+// (kJobBytesPerPhoton).
 constexpr size_t kRoomsInFlight = 2;
 
 // Maps built and waiting for the writer thread: the pipeline goes on while a commit waits for the
-// disk (about 3 ms per durable commit here, a quarter of `cellar maps` on Octagon's 232 rooms:
-// 2.4 s with --sync full against 1.7 s with none), and the rooms that arrived meanwhile share the
-// next commit. At most kWaitingRooms rooms (their photons and build scratch) are with the writer,
-// queued or being committed, so a run holds at most kRoomsInFlight + kWaitingRooms rooms; a
-// killed run loses at most these, which the next run builds again.
+// disk, and the rooms that arrived meanwhile share the next commit. Every commit of the default
+// sync mode waits for its pages (fdatasync): with at most 4 rooms waiting, Tower_024's 4,272 rooms
+// (22,000 photons each) took over a thousand commits, and `cellar maps` ran 9.6 s where
+// `--sync none` ran 6.8 s (2.3 GiB of maps). Up to kWaitingRooms rooms whatever their size, and
+// more while they hold at most kWaitingBytes (their photons and build scratch), are with the
+// writer, queued or being committed; a killed run loses at most these, which the next run builds
+// again.
 constexpr size_t kWaitingRooms = 4;
+constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
+// A job's memory per photon: its impacts, its tree and the build's scratch.
+constexpr uint64_t kJobBytesPerPhoton = 2 * sizeof(PhotonImpact) + 21;
 
 // The largest photon count whose map record stays within the engine's record limit.
 constexpr uint64_t kMaxMapPhotons =
@@ -198,7 +203,7 @@ class MapBuildRun {
   }
 
   // Stage 3 (serial, in room order): hands the room to the writer thread, waiting while the
-  // writer holds kWaitingRooms rooms.
+  // writer holds kWaitingRooms rooms and the room would take it past kWaitingBytes.
   void Write(RoomJob* job) {
     if (stop_.load()) {  // a later room than the failed write: leave it for the next run
       ReturnJob(job);
@@ -211,10 +216,14 @@ class MapBuildRun {
         return;
       }
     }
+    const uint64_t bytes = JobBytes(*job);
     std::unique_lock<std::mutex> lock(queue_mutex_);
-    queue_space_.wait(lock, [&] { return with_writer_ < kWaitingRooms; });
+    queue_space_.wait(lock, [&] {
+      return rooms_with_writer_ < kWaitingRooms || with_writer_ + bytes <= kWaitingBytes;
+    });
     queue_.push_back(job);
-    ++with_writer_;
+    with_writer_ += bytes;
+    ++rooms_with_writer_;
     queue_ready_.notify_one();
   }
 
@@ -232,9 +241,14 @@ class MapBuildRun {
           queue_.clear();
         }
         CommitBatch(batch);
-        for (RoomJob* job : batch) ReturnJob(job);
+        uint64_t bytes = 0;
+        for (RoomJob* job : batch) {
+          bytes += JobBytes(*job);
+          ReturnJob(job);
+        }
         std::lock_guard<std::mutex> lock(queue_mutex_);
-        with_writer_ -= batch.size();
+        with_writer_ -= bytes;
+        rooms_with_writer_ -= batch.size();
         queue_space_.notify_all();
       }
     });
@@ -336,6 +350,10 @@ class MapBuildRun {
     std::fprintf(stderr, "\r%-72s%s", line, last ? "\n" : "");
   }
 
+  static uint64_t JobBytes(const RoomJob& job) {
+    return (job.photons + job.caustic) * kJobBytesPerPhoton;
+  }
+
   // Jobs are recycled rather than freed: only the first rooms pay for fresh pages.
   RoomJob* TakeJob() {
     std::lock_guard<std::mutex> lock(pool_mutex_);
@@ -377,7 +395,8 @@ class MapBuildRun {
   std::mutex queue_mutex_;
   std::condition_variable queue_ready_;  // a room queued, or closed_
   std::condition_variable queue_space_;  // with_writer_ went down
-  size_t with_writer_ = 0;               // rooms queued or being committed
+  uint64_t with_writer_ = 0;             // JobBytes of the rooms queued or being committed
+  size_t rooms_with_writer_ = 0;         // and their number
   std::deque<RoomJob*> queue_;           // rooms built, in room order, not yet taken
   bool closed_ = false;                  // the pipeline has ended
   std::thread writer_;
