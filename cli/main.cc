@@ -351,9 +351,11 @@ int RunMaps(const std::string& path, const MapBuildOptions& options, const Stora
       Thousands(sum.photons).c_str(), Duration(sum.seconds).c_str(),
       Thousands(uint64_t(sum.seconds > 0 ? double(sum.photons) / sum.seconds : 0)).c_str(),
       ("peak resident " + Bytes(mem.peak_rss_bytes)).c_str());
-  std::printf("%s caustic maps (%s caustic photons); %s rooms without impacts (no kd-tree)\n",
-              Thousands(sum.caustic_maps).c_str(), Thousands(sum.caustic_photons).c_str(),
-              Thousands(sum.rooms_without_impacts).c_str());
+  std::printf(
+      "%s caustic maps (%s caustic photons); %s rooms without impacts (no kd-tree); %s "
+      "transactions\n",
+      Thousands(sum.caustic_maps).c_str(), Thousands(sum.caustic_photons).c_str(),
+      Thousands(sum.rooms_without_impacts).c_str(), Thousands(sum.commits).c_str());
   return 0;
 }
 

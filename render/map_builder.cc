@@ -297,6 +297,7 @@ class MapBuildRun {
       Fail(batch.front()->room, s);
       return;
     }
+    written_.commits++;
     for (const RoomJob* job : batch) Count(*job);
   }
 
@@ -329,6 +330,7 @@ class MapBuildRun {
     summary_.bytes_written = written_.bytes_written;
     summary_.caustic_maps = written_.caustic_maps;
     summary_.caustic_photons = written_.caustic_photons;
+    summary_.commits = written_.commits;
     summary_.seconds = Seconds();
     summary_.rooms_skipped = rooms_skipped_;
     if (options_.progress) {

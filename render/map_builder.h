@@ -34,6 +34,7 @@ struct MapBuildSummary {
   uint64_t caustic_photons = 0;        // of `photons`, in caustic maps
   double seconds = 0;          // wall time of the run
   uint64_t bytes_written = 0;  // framed map records stored by this run
+  uint64_t commits = 0;        // write transactions (several rooms each when the writer lags)
 };
 
 // Builds the photon map of every room 0..room_count-1 (room_count from the building meta stored in
