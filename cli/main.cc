@@ -620,7 +620,7 @@ int main(int argc, char** argv) {
   using namespace cellar;
   // Room visits and map builds allocate and free buffers of many megabytes over and over: keep
   // them in one heap, faulted in as huge pages (engine/process_memory.h). 256 MiB covers what
-  // `cellar trace` allocates on every preset (at most 191.5 MiB, Tower_040).
+  // `cellar trace` allocates on every preset (at most 199.2 MiB, Tower_040, docs/results.md).
   PrepareProcessHeap(size_t(256) << 20);
   const bool tty = isatty(STDERR_FILENO);
   CLI::App app{
