@@ -65,6 +65,15 @@ void PairTriangles(const Room& room, std::vector<uint32_t>* indices,
 
 }  // namespace
 
+void RoomAccel::IntersectLanes(const RayLanes& rays, std::optional<RayHit>* hits) const {
+  for (int i = 0; i < kRayLanes; ++i) {
+    if (!rays.valid[i]) continue;
+    hits[i] = Intersect(Vec3f{rays.org_x[i], rays.org_y[i], rays.org_z[i]},
+                        Vec3f{rays.dir_x[i], rays.dir_y[i], rays.dir_z[i]}, rays.t_near[i],
+                        rays.t_far[i]);
+  }
+}
+
 bool RayDevice::MonitorMemory(void* user, ssize_t bytes, bool) {
   static_cast<RayDevice*>(user)->bytes_ += bytes;
   return true;
@@ -180,13 +189,49 @@ std::optional<RayHit> EmbreeRoomAccel::Intersect(Vec3f o, Vec3f d, float t_near,
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(scene_, &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-  Vec3f n{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
-  float len = Length(n);
+  return HitOf(rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v,
+               Vec3f{rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z});
+}
+
+RayHit EmbreeRoomAccel::HitOf(float t, uint32_t quad, float u, float v, Vec3f ng) const {
+  const float len = Length(ng);
   // The second half of a quad has u + v above 1 (Embree's u = 1 - u', v = 1 - v' there).
-  const uint32_t q = quad_triangle_[rh.hit.primID];
-  const uint32_t triangle =
-      (q & ~kPairedQuad) + ((q & kPairedQuad) && rh.hit.u + rh.hit.v > 1.0f ? 1 : 0);
-  return RayHit{rh.ray.tfar, triangle, len > 0 ? n / len : Vec3f{0, 0, 1}};
+  const uint32_t q = quad_triangle_[quad];
+  const uint32_t triangle = (q & ~kPairedQuad) + ((q & kPairedQuad) && u + v > 1.0f ? 1 : 0);
+  return RayHit{t, triangle, len > 0 ? ng / len : Vec3f{0, 0, 1}};
+}
+
+void EmbreeRoomAccel::IntersectLanes(const RayLanes& rays, std::optional<RayHit>* hits) const {
+  static_assert(kRayLanes == 8, "one RTCRayHit8 per call");
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  alignas(32) RTCRayHit8 rh;
+  for (int i = 0; i < kRayLanes; ++i) {
+    rh.ray.org_x[i] = rays.org_x[i];
+    rh.ray.org_y[i] = rays.org_y[i];
+    rh.ray.org_z[i] = rays.org_z[i];
+    rh.ray.dir_x[i] = rays.dir_x[i];
+    rh.ray.dir_y[i] = rays.dir_y[i];
+    rh.ray.dir_z[i] = rays.dir_z[i];
+    rh.ray.tnear[i] = rays.t_near[i];
+    rh.ray.tfar[i] = rays.t_far[i];
+    rh.ray.time[i] = 0;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = 0;
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect8(rays.valid, scene_, &ctx, &rh);
+  for (int i = 0; i < kRayLanes; ++i) {
+    if (!rays.valid[i]) continue;
+    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+      hits[i].reset();
+    } else {
+      hits[i] = HitOf(rh.ray.tfar[i], rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                      Vec3f{rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]});
+    }
+  }
 }
 
 bool EmbreeRoomAccel::Occluded(Vec3f o, Vec3f d, float t_near, float t_far) const {

@@ -30,12 +30,30 @@ struct RayHit {
   Vec3f normal;       // unit geometric normal (Cross(v1 - v0, v2 - v0) normalized)
 };
 
+// Rays cast together by RoomAccel::IntersectLanes, laid out as Embree's 8-wide ray packets.
+inline constexpr int kRayLanes = 8;
+struct RayLanes {
+  alignas(32) int valid[kRayLanes];  // -1: cast this lane's ray; 0: leave the lane out
+  alignas(32) float org_x[kRayLanes];
+  alignas(32) float org_y[kRayLanes];
+  alignas(32) float org_z[kRayLanes];
+  alignas(32) float dir_x[kRayLanes];  // unit length
+  alignas(32) float dir_y[kRayLanes];
+  alignas(32) float dir_z[kRayLanes];
+  alignas(32) float t_near[kRayLanes];
+  alignas(32) float t_far[kRayLanes];
+};
+
 class RoomAccel {
  public:
   virtual ~RoomAccel() = default;
   // The nearest triangle hit with t in [t_near, t_far], or nothing. `dir` must be unit length.
   virtual std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
                                           float t_far) const = 0;
+  // Intersect for every valid lane of `rays` into hits[lane] (the other lanes' hits are left
+  // as they are). A lane's hit depends only on its own ray. This implementation casts the lanes
+  // one at a time.
+  virtual void IntersectLanes(const RayLanes& rays, std::optional<RayHit>* hits) const;
   // True when any triangle lies along the segment [t_near, t_far].
   virtual bool Occluded(Vec3f origin, Vec3f dir, float t_near, float t_far) const = 0;
   // Bytes held by the structure (not counting the Room it was built from).
@@ -84,6 +102,8 @@ class EmbreeRoomAccel final : public RoomAccel {
 
   std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
                                   float t_far) const override;
+  // One rtcIntersect8 (Embree's packet traversal) for all the lanes.
+  void IntersectLanes(const RayLanes& rays, std::optional<RayHit>* hits) const override;
   bool Occluded(Vec3f origin, Vec3f dir, float t_near, float t_far) const override;
   size_t MemoryBytes() const override { return bytes_; }
 
@@ -91,6 +111,8 @@ class EmbreeRoomAccel final : public RoomAccel {
   EmbreeRoomAccel() = default;
   static Status BuildImpl(RayDevice& device, const Room& room, bool share, BvhBuild build,
                           std::unique_ptr<RoomAccel>* out);
+  // The hit Embree reported on primitive `quad` at (u, v) with geometric normal `ng`.
+  RayHit HitOf(float t, uint32_t quad, float u, float v, Vec3f ng) const;
   RTCScene scene_ = nullptr;
   size_t bytes_ = 0;
   std::vector<uint32_t> quad_indices_;   // Embree's index buffer: 4 vertices per quad

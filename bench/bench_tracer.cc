@@ -6,8 +6,10 @@
 // normal), portal photons queued, and the impact blocks written to an LMDB write transaction that
 // is committed; BM_TraceRoomMirrorTest/<room> the same with the per-hit mirror test forced on (what
 // RoomContext::has_mirrors saves in a room without mirrors). All count photon impacts (diffuse
-// hits) in items_per_second, on one thread. BM_RawEmbreeFastBuild/<room>: BM_RawEmbree through
-// the BVH of Embree's fast builder (BvhBuild::kFastBuild). BM_BuildBvh/<room>/<build>: one
+// hits) in items_per_second, on one thread. BM_RawEmbreeLanes/<room>: the same bare paths cast
+// kRayLanes at a time through one rtcIntersect8 (RoomAccel::IntersectLanes), as the tracer casts
+// them: what Embree's packet traversal alone gives. BM_RawEmbreeFastBuild/<room>: BM_RawEmbree
+// through the BVH of Embree's fast builder (BvhBuild::kFastBuild). BM_BuildBvh/<room>/<build>: one
 // build of the room's BVH by each builder (items_per_second: triangles per second). Together they
 // give the tracer's choice of builder per visit (tracer/trace.cc, ChooseBvhBuild).
 // BM_DecodeRoom/<room>: decoding the room's record, the other half of a visit's load.
@@ -143,8 +145,78 @@ uint64_t RawPaths(const Room& room, const RoomAccel& accel, uint64_t first_path)
   return hits;
 }
 
+// RawPaths' paths, kRayLanes in flight: a lane whose path ends takes the next photon.
+uint64_t RawPathsLanes(const Room& room, const RoomAccel& accel, uint64_t first_path) {
+  uint64_t hits = 0;
+  const Light& light = room.lights[0];
+  const Vec3f ln = light.kind == LightKind::kRect ? Normalize(Cross(light.edge_u, light.edge_v))
+                                                  : Vec3f{0, 0, -1};
+  struct Path {
+    Vec3f o, d;
+    uint64_t id;
+    uint32_t bounce;
+  };
+  Path paths[kRayLanes];
+  RayLanes rays;
+  std::optional<RayHit> found[kRayLanes];
+  uint32_t next = 0;
+  int in_flight = 0;
+  auto start = [&](int k) {
+    if (next == kPhotonsPerIteration) {
+      rays.valid[k] = 0;
+      return;
+    }
+    Path& p = paths[k];
+    p.id = first_path + next++;
+    p.bounce = 0;
+    PathRandom rng(1, p.id, PathRandom::kEmission);
+    float u1 = rng.Uniform(), u2 = rng.Uniform(), u3 = rng.Uniform(), u4 = rng.Uniform();
+    p.o = light.kind == LightKind::kRect
+              ? light.position + light.edge_u * u1 + light.edge_v * u2 + ln * 1e-4f
+              : light.position;
+    p.d = CosineHemisphere(ln, u3, u4);
+    rays.valid[k] = -1;
+    ++in_flight;
+  };
+  for (int k = 0; k < kRayLanes; ++k) {
+    rays.t_near[k] = 0;
+    rays.t_far[k] = INFINITY;
+    start(k);
+  }
+  while (in_flight > 0) {
+    for (int k = 0; k < kRayLanes; ++k) {
+      rays.org_x[k] = paths[k].o.x, rays.org_y[k] = paths[k].o.y, rays.org_z[k] = paths[k].o.z;
+      rays.dir_x[k] = paths[k].d.x, rays.dir_y[k] = paths[k].d.y, rays.dir_z[k] = paths[k].d.z;
+    }
+    accel.IntersectLanes(rays, found);
+    for (int k = 0; k < kRayLanes; ++k) {
+      if (!rays.valid[k]) continue;
+      Path& p = paths[k];
+      const std::optional<RayHit>& h = found[k];
+      bool goes_on = false;
+      if (h && room.triangle_material[h->triangle] != kPortalMaterial) {
+        const uint16_t m = room.triangle_material[h->triangle];
+        ++hits;
+        const Vec3f n = Dot(h->normal, p.d) < 0 ? h->normal : -h->normal;
+        PathRandom pr(1, p.id, p.bounce);
+        if (pr.Uniform() < MaxComponent(room.materials[m].albedo)) {
+          float v1 = pr.Uniform(), v2 = pr.Uniform();
+          p.o = p.o + p.d * h->t + n * 1e-4f;
+          p.d = CosineHemisphere(n, v1, v2);
+          goes_on = ++p.bounce < 64;
+        }
+      }
+      if (!goes_on) {
+        --in_flight;
+        start(k);
+      }
+    }
+  }
+  return hits;
+}
+
 void BM_RawEmbree(benchmark::State& state, const std::string& preset, const std::string& pick,
-                  BvhBuild build) {
+                  BvhBuild build, bool lanes) {
   BenchRoom* br = LoadRoom(preset, pick);
   if (!br->error.empty()) {
     state.SkipWithError(br->error.c_str());
@@ -153,7 +225,7 @@ void BM_RawEmbree(benchmark::State& state, const std::string& preset, const std:
   const RoomAccel& accel = build == BvhBuild::kFastBuild ? *br->accel_fast_build : *br->accel;
   uint64_t impacts = 0, path = 0;
   for (auto _ : state) {
-    impacts += RawPaths(br->room, accel, path);
+    impacts += lanes ? RawPathsLanes(br->room, accel, path) : RawPaths(br->room, accel, path);
     path += kPhotonsPerIteration;
   }
   state.SetItemsProcessed(int64_t(impacts));
@@ -249,7 +321,10 @@ void BM_TraceRoom(benchmark::State& state, const std::string& preset, const std:
 void RegisterRoom(const std::string& preset, const std::string& pick) {
   const std::string name = preset + "-" + pick;
   benchmark::RegisterBenchmark(("BM_RawEmbree/" + name).c_str(), BM_RawEmbree, preset, pick,
-                               BvhBuild::kFastTraversal)
+                               BvhBuild::kFastTraversal, false)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(("BM_RawEmbreeLanes/" + name).c_str(), BM_RawEmbree, preset, pick,
+                               BvhBuild::kFastTraversal, true)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(("BM_TraceRoom/" + name).c_str(), BM_TraceRoom, preset, pick, false)
       ->Unit(benchmark::kMillisecond);
@@ -257,7 +332,7 @@ void RegisterRoom(const std::string& preset, const std::string& pick) {
                                pick, true)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(("BM_RawEmbreeFastBuild/" + name).c_str(), BM_RawEmbree, preset,
-                               pick, BvhBuild::kFastBuild)
+                               pick, BvhBuild::kFastBuild, false)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark(("BM_DecodeRoom/" + name).c_str(), BM_DecodeRoom, preset, pick)
       ->Unit(benchmark::kMillisecond);

@@ -1,5 +1,6 @@
 // EmbreeRoomAccel (accel/room_accel.h): hits, normals and occlusion against the grid on a lone
-// triangle, and the quads the BVH is built over naming the triangle hit.
+// triangle, the quads the BVH is built over naming the triangle hit, and rays cast in lanes
+// (IntersectLanes) finding exactly what each finds alone.
 #include "accel/room_accel.h"
 
 #include <gtest/gtest.h>
@@ -83,6 +84,84 @@ TEST(EmbreeRoomAccel, QuadsOfTwoTrianglesNameTheTriangleHit) {
         EXPECT_NEAR(Dot(n, hit->normal), 1.0f, 1e-6f) << "square " << z;
       }
     }
+  }
+}
+
+// The tracer casts its rays kRayLanes at a time (tracer/propagate.cc); a lane must find, bit for
+// bit, what its ray finds cast alone (the trace's digest does not depend on the lanes), whatever
+// the other lanes hold, and a lane left out must keep its hit untouched.
+TEST(RoomAccel, LanesFindWhatEachRayFindsAlone) {
+  // A box of 10 x 6 x 3 m around 2,000 random triangles: rays from inside hit the box or a
+  // triangle, rays from outside heading away miss.
+  Room room;
+  room.materials.push_back(Material());
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(0, 10), uy(0, 6), uz(0, 3), small(-0.5f, 0.5f);
+  const Vec3f box[8] = {{0, 0, 0}, {10, 0, 0}, {0, 6, 0}, {10, 6, 0},
+                        {0, 0, 3}, {10, 0, 3}, {0, 6, 3}, {10, 6, 3}};
+  room.vertices.assign(box, box + 8);
+  const uint32_t faces[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (const auto& f : faces) room.triangles.push_back({{f[0], f[1], f[2]}});
+  for (int i = 0; i < 2000; ++i) {
+    const Vec3f c{ux(rng), uy(rng), uz(rng)};
+    const uint32_t b = uint32_t(room.vertices.size());
+    for (int k = 0; k < 3; ++k)
+      room.vertices.push_back(c + Vec3f{small(rng), small(rng), small(rng)});
+    room.triangles.push_back({{b, b + 1, b + 2}});
+  }
+  room.triangle_material.assign(room.triangles.size(), 0);
+  std::unique_ptr<RoomAccel> fast_traversal, fast_build;
+  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &fast_traversal).ok());
+  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &fast_build, BvhBuild::kFastBuild).ok());
+  std::unique_ptr<RoomAccel> grid = GridOf(room);
+  std::uniform_real_distribution<float> u01(0, 1);
+  for (const RoomAccel* a : {fast_traversal.get(), fast_build.get(), grid.get()}) {
+    int hits = 0, misses = 0;
+    for (int round = 0; round < 2000; ++round) {
+      RayLanes rays;
+      std::optional<RayHit> got[kRayLanes];
+      for (int k = 0; k < kRayLanes; ++k) {
+        // Every fifth lane left out; a quarter of the rays start outside the box.
+        rays.valid[k] = (round + k) % 5 == 0 ? 0 : -1;
+        const bool outside = (round + 3 * k) % 4 == 0;
+        const Vec3f o = outside ? Vec3f{-1, uy(rng), uz(rng)} : Vec3f{ux(rng), uy(rng), uz(rng)};
+        const float z = 2 * u01(rng) - 1, phi = 6.2831853f * u01(rng);
+        const float r = std::sqrt(std::max(0.0f, 1 - z * z));
+        const Vec3f d = outside ? Vec3f{-1, 0, 0} : Vec3f{r * std::cos(phi), r * std::sin(phi), z};
+        rays.org_x[k] = o.x, rays.org_y[k] = o.y, rays.org_z[k] = o.z;
+        rays.dir_x[k] = d.x, rays.dir_y[k] = d.y, rays.dir_z[k] = d.z;
+        rays.t_near[k] = (round % 3) * 0.25f;
+        rays.t_far[k] = round % 7 == 0 ? 2.0f : INFINITY;
+        got[k] = RayHit{-7.0f, 12345u, {0, 0, 0}};  // what a left-out lane must keep
+      }
+      a->IntersectLanes(rays, got);
+      for (int k = 0; k < kRayLanes; ++k) {
+        if (!rays.valid[k]) {
+          ASSERT_TRUE(got[k].has_value());
+          EXPECT_EQ(got[k]->t, -7.0f);
+          EXPECT_EQ(got[k]->triangle, 12345u);
+          continue;
+        }
+        const std::optional<RayHit> alone = a->Intersect(
+            {rays.org_x[k], rays.org_y[k], rays.org_z[k]},
+            {rays.dir_x[k], rays.dir_y[k], rays.dir_z[k]}, rays.t_near[k], rays.t_far[k]);
+        ASSERT_EQ(got[k].has_value(), alone.has_value()) << "round " << round << " lane " << k;
+        if (!alone) {
+          ++misses;
+          continue;
+        }
+        ++hits;
+        EXPECT_EQ(got[k]->t, alone->t);
+        EXPECT_EQ(got[k]->triangle, alone->triangle);
+        EXPECT_EQ(got[k]->normal.x, alone->normal.x);
+        EXPECT_EQ(got[k]->normal.y, alone->normal.y);
+        EXPECT_EQ(got[k]->normal.z, alone->normal.z);
+      }
+    }
+    // Both kinds of answer were exercised.
+    EXPECT_GT(hits, 5000);
+    EXPECT_GT(misses, 1000);
   }
 }
 
