@@ -77,11 +77,10 @@ struct Lane {
   uint32_t portal_triangle = 0;
 };
 
-// Hands the photon of `l` to the room behind the portal triangle it hit at distance t.
-void LeaveThroughPortal(const RoomContext& ctx, const Lane& l, float t, uint32_t triangle,
+// Hands `p` to the room behind the portal triangle it hit at distance t.
+void LeaveThroughPortal(const RoomContext& ctx, const Photon& p, float t, uint32_t triangle,
                         ChunkResult* out) {
   const Room& room = *ctx.room;
-  const Photon& p = l.p;
   const int portal = room.PortalOfTriangle(triangle);
   const uint32_t to = portal >= 0 ? room.portals[size_t(portal)].neighbour : room.id;
   const Vec3f local = p.origin + p.dir * t;
@@ -121,7 +120,7 @@ bool Advance(const RoomContext& ctx, Lane& l, const std::optional<RayHit>& hit, 
     const float portal_t = l.portal_t;
     l.portal_t = -1.0f;
     if (!hit || room.triangle_material[hit->triangle] == kPortalMaterial) {
-      LeaveThroughPortal(ctx, l, portal_t, l.portal_triangle, out);
+      LeaveThroughPortal(ctx, p, portal_t, l.portal_triangle, out);
       return false;
     }
   }
@@ -137,7 +136,7 @@ bool Advance(const RoomContext& ctx, Lane& l, const std::optional<RayHit>& hit, 
       l.t_near = hit->t + kOnPortalPlane;
       return true;
     }
-    LeaveThroughPortal(ctx, l, hit->t, hit->triangle, out);
+    LeaveThroughPortal(ctx, p, hit->t, hit->triangle, out);
     return false;
   }
   const Material& m = room.materials[material];
