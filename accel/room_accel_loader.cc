@@ -25,15 +25,15 @@ Status ParseAccelKind(const std::string& name, AccelKind* kind) {
 namespace {
 
 // The accel of a grid read with outcome `read`: the read's error said the way both loaders say
-// it, else the grid checked against its room.
-Status GridAccelOf(Status read, RoomGrid&& grid, const Room& room,
+// it, else the grid checked against its room (`matched`: already found to match it).
+Status GridAccelOf(Status read, RoomGrid&& grid, const Room& room, bool matched,
                    std::unique_ptr<RoomAccel>* out) {
   if (read.IsNotFound()) return Status::NotFound(read.message() + ": run `cellar reindex DB`");
   if (!read.ok()) {
     return read.WithContext("grid of room " + std::to_string(room.id) +
                             " is unreadable (run `cellar reindex DB`)");
   }
-  CELLAR_RETURN_IF_ERROR(CheckGridMatchesRoom(grid, room));
+  if (!matched) CELLAR_RETURN_IF_ERROR(CheckGridMatchesRoom(grid, room));
   *out = UniformGridAccel::Create(room, std::move(grid));
   return Status::OK();
 }
@@ -46,15 +46,21 @@ Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
   if (kind == AccelKind::kEmbree) return EmbreeRoomAccel::Build(device, room, out);
   RoomGrid grid;
   Status s = ReadRoomGrid(txn, tables, room.id, &grid);
-  return GridAccelOf(std::move(s), std::move(grid), room, out);
+  return GridAccelOf(std::move(s), std::move(grid), room, false, out);
 }
 
 Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room& room,
-                          std::unique_ptr<RoomAccel>* out) {
+                          std::unique_ptr<RoomAccel>* out, ValidatedRooms* validated,
+                          uint64_t room_checksum) {
   RoomGrid grid;
+  uint64_t grid_checksum = 0;
   Status s = framed.empty() ? Status::NotFound("room " + std::to_string(room.id) + " has no grid")
-                            : DecodeRoomGridRecord(framed, where, &grid);
-  return GridAccelOf(std::move(s), std::move(grid), room, out);
+                            : DecodeRoomGridRecord(framed, where, &grid, &grid_checksum);
+  const bool matched = s.ok() && validated != nullptr &&
+                       validated->ContainsGrid(room.id, room_checksum, grid_checksum);
+  CELLAR_RETURN_IF_ERROR(GridAccelOf(std::move(s), std::move(grid), room, matched, out));
+  if (validated != nullptr && !matched) validated->AddGrid(room.id, room_checksum, grid_checksum);
+  return Status::OK();
 }
 
 Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction& txn,

@@ -49,9 +49,13 @@ Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction
 // The uniform grid of `room` from its record `framed` (a value of `grids` read by the caller,
 // named `where`; a view into the map must stay valid during the call; empty: the room has no
 // grid record), with LoadRoomAccel's errors: NotFound, the record's own naming the room, and a
-// mismatch with the room. Thread-safe for distinct rooms.
+// mismatch with the room. Thread-safe for distinct rooms. With `validated` (optional), `room` was
+// decoded from the room record whose checksum is `room_checksum`: a grid record already found to
+// match that room record is not checked against it again (ValidatedRooms::ContainsGrid), and one
+// that matches is listed.
 Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room& room,
-                          std::unique_ptr<RoomAccel>* out);
+                          std::unique_ptr<RoomAccel>* out, ValidatedRooms* validated = nullptr,
+                          uint64_t room_checksum = 0);
 
 struct GridBuildSummary {
   uint32_t rooms = 0;

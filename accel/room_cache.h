@@ -28,6 +28,8 @@ struct LoadedRoomGeometry {
   std::unique_ptr<RoomAccel> accel;
   AccelKind kind = AccelKind::kEmbree;        // what `accel` is
   BvhBuild build = BvhBuild::kFastTraversal;  // how an Embree `accel` was built
+  // The checksum of the room record `room` was decoded from (ValidatedRooms::AddGrid).
+  uint64_t record_checksum = 0;
   // Memory held: the room's arrays and strings, and the acceleration structure.
   uint64_t Bytes() const;
 };

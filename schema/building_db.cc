@@ -155,14 +155,27 @@ void ValidatedRooms::Add(uint32_t room, uint64_t checksum) {
   checksums_[room] = checksum;
 }
 
+bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
+                                  uint64_t grid_checksum) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = grids_.find(room);
+  return it != grids_.end() && it->second == std::make_pair(room_checksum, grid_checksum);
+}
+
+void ValidatedRooms::AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) {
+  std::lock_guard<std::mutex> lock(mu_);
+  grids_[room] = {room_checksum, grid_checksum};
+}
+
 Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out,
-                ValidatedRooms* validated) {
+                ValidatedRooms* validated, uint64_t* checksum) {
   MappedBytes framed;
   const std::string key = RoomKey(room);
   Status s = txn.Get(t.rooms, key, &framed);
   if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(room) + " does not exist");
   CELLAR_RETURN_IF_ERROR(s);
-  return DecodeRoomRecord(framed.bytes(), Transaction::Where(t.rooms, key), out, validated);
+  return DecodeRoomRecord(framed.bytes(), Transaction::Where(t.rooms, key), out, validated,
+                          checksum);
 }
 
 Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
@@ -178,34 +191,42 @@ Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t 
   return Status::OK();
 }
 
-Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* validated) {
+Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* validated,
+                        uint64_t* checksum) {
   return DecodeRoomRecord(ByteView(stored.framed.data(), stored.framed.size()), stored.where, out,
-                          validated);
+                          validated, checksum);
 }
 
 Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
-                        ValidatedRooms* validated) {
+                        ValidatedRooms* validated, uint64_t* checksum) {
   CELLAR_RETURN_IF_ERROR(DecodeFormatted(framed, kRoomFormat, where, [&](ByteView payload) {
     return DecodeRoomFields(payload, out);
   }));
   // The record decoded, so its header is sound and its checksum matched its bytes (DecodeRecord
   // checks it first).
-  uint64_t checksum = 0;
-  if (validated != nullptr) {
+  uint64_t sum = 0;
+  if (validated != nullptr || checksum != nullptr) {
     RecordHeader h;
     CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(framed, kRoomFormat.expect, where, &h));
-    checksum = h.checksum;
-    if (validated->Contains(out->id, checksum)) return Status::OK();
+    sum = h.checksum;
+    if (checksum != nullptr) *checksum = sum;
   }
+  if (validated != nullptr && validated->Contains(out->id, sum)) return Status::OK();
   Status s = out->Validate();
   if (!s.ok()) return s.WithContext(where);
-  if (validated != nullptr) validated->Add(out->id, checksum);
+  if (validated != nullptr) validated->Add(out->id, sum);
   return Status::OK();
 }
 
-Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out) {
-  return DecodeFormatted(framed, kGridFormat, where,
-                         [&](ByteView payload) { return DecodeRoomGrid(payload, out); });
+Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out,
+                            uint64_t* checksum) {
+  CELLAR_RETURN_IF_ERROR(DecodeFormatted(
+      framed, kGridFormat, where, [&](ByteView payload) { return DecodeRoomGrid(payload, out); }));
+  if (checksum == nullptr) return Status::OK();
+  RecordHeader h;
+  CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(framed, kGridFormat.expect, where, &h));
+  *checksum = h.checksum;
+  return Status::OK();
 }
 
 void FrameRoom(const Room& room, FramedRoom* out) {

@@ -72,20 +72,29 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 // Room::Validate once per record instead of at every load: the check reads every triangle and is
 // about 40% of a 60,000-triangle room's decode (half a millisecond). Sound because the decoders
 // verify every record's checksum against its bytes first: a record whose room and checksum are
-// listed has the bytes of a record that passed. Only a record that passed is listed. Thread-safe.
+// listed has the bytes of a record that passed. Only a record that passed is listed.
+//
+// It also lists the grid records found to match their room record (accel's
+// CheckGridMatchesRoom: a hash of the room's geometry and its bounds, a pass over every vertex
+// and triangle), by room and the two records' checksums, so that a grid read again with the same
+// room is not checked again. Sound for the same reason. Thread-safe.
 class ValidatedRooms {
  public:
   bool Contains(uint32_t room, uint64_t checksum) const;
   void Add(uint32_t room, uint64_t checksum);
+  bool ContainsGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) const;
+  void AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum);
 
  private:
   mutable std::mutex mu_;
   std::unordered_map<uint32_t, uint64_t> checksums_;
+  std::unordered_map<uint32_t, std::pair<uint64_t, uint64_t>> grids_;  // room and grid checksums
 };
 
-// NotFound: "room N does not exist". `validated` (optional) as above.
+// NotFound: "room N does not exist". `validated` (optional) as above; `checksum` (optional)
+// receives the record's checksum, which identifies its bytes (ValidatedRooms::AddGrid).
 Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out,
-                ValidatedRooms* validated = nullptr);
+                ValidatedRooms* validated = nullptr, uint64_t* checksum = nullptr);
 
 // A room's record as stored (framed, LZ4-compressed), copied out of the map. Decoding it needs no
 // transaction, so the expensive half of ReadRoom (checksum, LZ4, validation) can run on another
@@ -98,14 +107,17 @@ struct StoredRoom {
 // NotFound: "room N does not exist".
 Status ReadStoredRoom(const Transaction& txn, const BuildingTables& t, uint32_t room,
                       StoredRoom* out);
-Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* validated = nullptr);
+Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* validated = nullptr,
+                        uint64_t* checksum = nullptr);
 // A room's or a grid's record as stored (`framed`: a value of `rooms` or `grids`, which may be a
 // view into the map: REQUIRES it stays valid during the call), decoded and checked; errors name
 // `where`. What ReadRoom and ReadRoomGrid do after their Get, for callers that read the values
 // through one transaction and decode them on other threads.
+// `validated` and `checksum` (optional) as for ReadRoom.
 Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
-                        ValidatedRooms* validated = nullptr);
-Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out);
+                        ValidatedRooms* validated = nullptr, uint64_t* checksum = nullptr);
+Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out,
+                            uint64_t* checksum = nullptr);
 // A room's two records, framed and ready to be stored: the room (LZ4) and its facts (raw).
 // FrameRoom does not need a transaction, so generators frame rooms on any thread.
 struct FramedRoom {

@@ -209,7 +209,7 @@ class RoomPrefetch {
     status_ = Status::OK();
     arena->execute([&] {
       group_.run([this, device, validated, stored, photons, has_grid] {
-        status_ = DecodeStoredRoom(*stored, &loaded_->room, validated);
+        status_ = DecodeStoredRoom(*stored, &loaded_->room, validated, &loaded_->record_checksum);
         if (!status_.ok()) return;
         const VisitAccel want =
             ChooseVisitAccel(AccelKind::kEmbree, has_grid, photons, loaded_->room.triangles.size());
@@ -416,8 +416,10 @@ class Tracer {
   std::unique_ptr<RayDevice> device_;
   PortalQueue queue_;
   RoomCache cache_;
-  // Rooms validated once this run: a reload (most loads are) skips Room::Validate.
-  ValidatedRooms validated_;
+  // Rooms validated once this run, and grids found to match them: a reload (most loads are)
+  // skips Room::Validate and the grid's check. Mutable: a thread-safe memo, which the const
+  // loaders the batch tasks call add to.
+  mutable ValidatedRooms validated_;
   uint32_t room_count_ = 0;
   std::vector<uint64_t> pending_;     // photons waiting in pending blocks, per room
   std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
@@ -859,9 +861,11 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
       fresh = std::make_shared<LoadedRoomGeometry>();
       if (rebuild) {
         fresh->room = rebuild->room;
+        fresh->record_checksum = rebuild->record_checksum;
         rebuild.reset();
       } else {
-        CELLAR_RETURN_IF_ERROR(ReadRoom(rt, t_, id, &fresh->room, &validated_));
+        CELLAR_RETURN_IF_ERROR(
+            ReadRoom(rt, t_, id, &fresh->room, &validated_, &fresh->record_checksum));
       }
     }
     summary_->load_seconds += since(phase);
@@ -1097,7 +1101,8 @@ Status Tracer::GiveStructure(uint32_t room, VisitAccel want, ByteView record,
                              bool* grid_failed) const {
   *grid_failed = false;
   if (want.kind == AccelKind::kGrid) {
-    Status s = LoadGridFromRecord(record, where, g->room, &g->accel);
+    Status s =
+        LoadGridFromRecord(record, where, g->room, &g->accel, &validated_, g->record_checksum);
     if (s.ok()) {
       g->kind = want.kind;
       g->build = want.build;
@@ -1236,7 +1241,8 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
     const Room* room = m.given ? &m.given->room : nullptr;
     if (room == nullptr) {
       fresh = std::make_shared<LoadedRoomGeometry>();
-      m.status = DecodeRoomRecord(m.room_record.bytes(), m.room_where, &fresh->room, &validated_);
+      m.status = DecodeRoomRecord(m.room_record.bytes(), m.room_where, &fresh->room, &validated_,
+                                  &fresh->record_checksum);
       if (!m.status.ok()) return;
       room = &fresh->room;
     }
@@ -1250,6 +1256,7 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
       if (fresh == nullptr) {  // prefetched or cached with another structure: its geometry stays
         fresh = std::make_shared<LoadedRoomGeometry>();
         fresh->room = m.given->room;
+        fresh->record_checksum = m.given->record_checksum;
       }
       m.status = GiveStructure(m.id, want, m.grid_record.bytes(), m.grid_where, fresh.get(),
                                &m.grid_failed);

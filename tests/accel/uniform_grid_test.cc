@@ -342,6 +342,45 @@ TEST(UniformGrid, MovedGeometryIsRefused) {
       << s.ToString();
 }
 
+// The memo of grids found to match their rooms (ValidatedRooms::AddGrid) skips the check only
+// for the room record it was made with: after the grid matched room 0's record, the room written
+// again with moved geometry (same triangle count) is checked and refused through the same memo.
+TEST(UniformGrid, GridMatchedOnceIsCheckedAgainWithAnotherRoomRecord) {
+  TempDir tmp;
+  std::unique_ptr<BuildingDb> db = MakeBuilding(tmp.Sub("box"), "box");
+  ValidatedRooms validated;
+  Room room;
+  uint64_t room_checksum = 0, grid_checksum = 0;
+  auto load = [&](std::unique_ptr<RoomAccel>* out) -> Status {
+    ReadTransaction rt;
+    CELLAR_RETURN_IF_ERROR(db->env().BeginRead(&rt));
+    CELLAR_RETURN_IF_ERROR(ReadRoom(rt, db->tables(), 0, &room, &validated, &room_checksum));
+    MappedBytes grid;
+    CELLAR_RETURN_IF_ERROR(rt.Get(db->tables().grids, RoomKey(0), &grid));
+    RoomGrid decoded;
+    CELLAR_RETURN_IF_ERROR(DecodeRoomGridRecord(grid.bytes(), "grid", &decoded, &grid_checksum));
+    return LoadGridFromRecord(grid.bytes(), "grid", room, out, &validated, room_checksum);
+  };
+  std::unique_ptr<RoomAccel> accel;
+  ASSERT_TRUE(load(&accel).ok());
+  EXPECT_TRUE(validated.ContainsGrid(0, room_checksum, grid_checksum));
+  const uint64_t matched_room_checksum = room_checksum;
+  ASSERT_TRUE(load(&accel).ok());  // the same records again: listed, not checked
+
+  room.vertices[0].x += 0.25f;
+  ASSERT_TRUE(db->env()
+                  .Update([&](WriteTransaction& txn) { return WriteRoom(txn, db->tables(), room); })
+                  .ok());
+  accel.reset();
+  Status s = load(&accel);
+  EXPECT_NE(room_checksum, matched_room_checksum);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("grid of room 0 does not match its room"), std::string::npos)
+      << s.ToString();
+  EXPECT_EQ(accel, nullptr);
+  EXPECT_FALSE(validated.ContainsGrid(0, room_checksum, grid_checksum));
+}
+
 TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   TempDir tmp;
   std::unique_ptr<BuildingDb> db = MakeBuilding(tmp.Sub("box"), "box");
