@@ -56,6 +56,9 @@ struct RoomJob {
   PhotonMapHeader header;
   PhotonMapHeader caustic_header;
   HugePageBuffer scratch;
+  // What Write counted against the writer's bound when it queued the job; the writer gives back
+  // the same amount.
+  uint64_t queued_bytes = 0;
 
   PhotonImpact* impact_data() { return static_cast<PhotonImpact*>(impacts.data()); }
   const PhotonImpact* tree_data() const { return static_cast<const PhotonImpact*>(trees.data()); }
@@ -221,6 +224,7 @@ class MapBuildRun {
     queue_space_.wait(lock, [&] {
       return rooms_with_writer_ < kWaitingRooms || with_writer_ + bytes <= kWaitingBytes;
     });
+    job->queued_bytes = bytes;
     queue_.push_back(job);
     with_writer_ += bytes;
     ++rooms_with_writer_;
@@ -243,7 +247,7 @@ class MapBuildRun {
         CommitBatch(batch);
         uint64_t bytes = 0;
         for (RoomJob* job : batch) {
-          bytes += JobBytes(*job);
+          bytes += job->queued_bytes;
           ReturnJob(job);
         }
         std::lock_guard<std::mutex> lock(queue_mutex_);

@@ -188,14 +188,20 @@ void TraceLanes(const RoomContext& ctx, uint32_t count, const MakePhoton& make, 
   std::optional<RayHit> hits[kRayLanes];
   uint32_t next = 0;
   int in_flight = 0;
-  for (int k = 0; k < kRayLanes; ++k) {
-    rays.valid[k] = 0;
-    rays.t_far[k] = INFINITY;
+  // Lane k takes the next photon, or is left out of the casts when none is left.
+  auto refill = [&](int k) {
     if (next < count) {
+      lanes[k] = Lane();
       make(next++, &lanes[k].p);
       rays.valid[k] = -1;
       ++in_flight;
+    } else {
+      rays.valid[k] = 0;
     }
+  };
+  for (int k = 0; k < kRayLanes; ++k) {
+    rays.t_far[k] = INFINITY;
+    refill(k);
   }
   while (in_flight > 0) {
     for (int k = 0; k < kRayLanes; ++k) {
@@ -208,17 +214,11 @@ void TraceLanes(const RoomContext& ctx, uint32_t count, const MakePhoton& make, 
       rays.dir_z[k] = l.p.dir.z;
       rays.t_near[k] = l.t_near;
     }
-    out->counters.ray_casts += uint64_t(in_flight);
     ctx.accel->IntersectLanes(rays, hits);
     for (int k = 0; k < kRayLanes; ++k) {
       if (!rays.valid[k] || Advance(ctx, lanes[k], hits[k], out)) continue;
-      if (next < count) {
-        lanes[k] = Lane();
-        make(next++, &lanes[k].p);
-      } else {
-        rays.valid[k] = 0;
-        --in_flight;
-      }
+      --in_flight;
+      refill(k);
     }
   }
 }

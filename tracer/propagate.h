@@ -45,7 +45,7 @@ struct OutgoingPhoton {
 // Counters of one chunk (plain integers; summed into RoomStats by the caller).
 struct ChunkCounters {
   uint64_t emitted = 0, entered = 0, impacts = 0, absorbed = 0, escaped = 0, capped = 0,
-           portal_out = 0, ray_casts = 0;
+           portal_out = 0;
   uint64_t caustic_impacts = 0;  // of `impacts`, those flagged kImpactCausticFlag
   double stored_power[3] = {0, 0, 0};
   uint64_t bounce_histogram[kBounceHistogramSize] = {};
