@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <type_traits>
 
 namespace cellar {
@@ -144,27 +145,43 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
   return PutFormatted(txn, t.meta, std::string(kBuildingMetaKey), kBuildingMetaFormat, payload);
 }
 
+void ValidatedRooms::Reserve(uint32_t room_count) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (rooms_.size() < room_count) rooms_.resize(room_count);
+}
+
+ValidatedRooms::Entry& ValidatedRooms::At(uint32_t room) {
+  if (room >= rooms_.size()) rooms_.resize(std::max<size_t>(size_t(room) + 1, 2 * rooms_.size()));
+  return rooms_[room];
+}
+
 bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
   std::lock_guard<std::mutex> lock(mu_);
-  auto it = checksums_.find(room);
-  return it != checksums_.end() && it->second == checksum;
+  return room < rooms_.size() && rooms_[room].room_valid && rooms_[room].room_checksum == checksum;
 }
 
 void ValidatedRooms::Add(uint32_t room, uint64_t checksum) {
   std::lock_guard<std::mutex> lock(mu_);
-  checksums_[room] = checksum;
+  Entry& e = At(room);
+  e.room_valid = true;
+  e.room_checksum = checksum;
 }
 
 bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
                                   uint64_t grid_checksum) const {
   std::lock_guard<std::mutex> lock(mu_);
-  auto it = grids_.find(room);
-  return it != grids_.end() && it->second == std::make_pair(room_checksum, grid_checksum);
+  if (room >= rooms_.size()) return false;
+  const Entry& e = rooms_[room];
+  return e.grid_matched && e.grid_room_checksum == room_checksum &&
+         e.grid_checksum == grid_checksum;
 }
 
 void ValidatedRooms::AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) {
   std::lock_guard<std::mutex> lock(mu_);
-  grids_[room] = {room_checksum, grid_checksum};
+  Entry& e = At(room);
+  e.grid_matched = true;
+  e.grid_room_checksum = room_checksum;
+  e.grid_checksum = grid_checksum;
 }
 
 Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out,

@@ -13,7 +13,6 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "engine/env.h"
@@ -78,17 +77,27 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 // CheckGridMatchesRoom: a hash of the room's geometry and its bounds, a pass over every vertex
 // and triangle), by room and the two records' checksums, so that a grid read again with the same
 // room is not checked again. Sound for the same reason. Thread-safe.
+//
+// One entry per room id, in a table that grows to the largest id seen: Reserve(room_count) at
+// the start of a long run makes it one allocation, not one per room added during the run (small
+// blocks allocated among a trace's large ones pin the heap's free space).
 class ValidatedRooms {
  public:
+  void Reserve(uint32_t room_count);
   bool Contains(uint32_t room, uint64_t checksum) const;
   void Add(uint32_t room, uint64_t checksum);
   bool ContainsGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) const;
   void AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum);
 
  private:
+  struct Entry {
+    bool room_valid = false, grid_matched = false;
+    uint64_t room_checksum = 0;                          // of the record that passed
+    uint64_t grid_room_checksum = 0, grid_checksum = 0;  // the pair of records that matched
+  };
+  Entry& At(uint32_t room);  // REQUIRES: mu_ held
   mutable std::mutex mu_;
-  std::unordered_map<uint32_t, uint64_t> checksums_;
-  std::unordered_map<uint32_t, std::pair<uint64_t, uint64_t>> grids_;  // room and grid checksums
+  std::vector<Entry> rooms_;
 };
 
 // NotFound: "room N does not exist". `validated` (optional) as above; `checksum` (optional)

@@ -1392,6 +1392,7 @@ Status Tracer::Run() {
   const int concurrency = tbb::task_arena::automatic;  // a copy: the constant has no definition
   arena_ = std::make_unique<tbb::task_arena>(options_.threads > 0 ? options_.threads : concurrency);
   CELLAR_RETURN_IF_ERROR(LoadWork());
+  validated_.Reserve(room_count_);
   summary_->already_complete = PickRoom() < 0;
   for (int room; (room = PickRoom()) >= 0;) {
     if (Work(uint32_t(room)) < kSmallVisitPhotons) {

@@ -435,6 +435,29 @@ TEST(Schema, DamagedRoomRecordIsCorruptionNamingTheRoomsKey) {
   ExpectRoomEq(out, room);
 }
 
+// The memo's table grows past its reservation, and each room's entries answer only for the
+// checksums last added: a room's record, and the pair of room and grid records.
+TEST(Schema, ValidatedRoomsAnswersOnlyForTheChecksumsAdded) {
+  ValidatedRooms v;
+  v.Reserve(2);
+  v.Add(5, 11);
+  v.AddGrid(7, 11, 22);
+  EXPECT_TRUE(v.Contains(5, 11));
+  EXPECT_FALSE(v.Contains(5, 12));
+  EXPECT_FALSE(v.Contains(7, 11));    // a grid entry says nothing of the room's record
+  EXPECT_FALSE(v.Contains(100, 11));  // past the table
+  EXPECT_TRUE(v.ContainsGrid(7, 11, 22));
+  EXPECT_FALSE(v.ContainsGrid(7, 11, 23));
+  EXPECT_FALSE(v.ContainsGrid(7, 12, 22));
+  EXPECT_FALSE(v.ContainsGrid(5, 11, 22));
+  v.Add(5, 12);  // a new record of room 5 replaces the old
+  EXPECT_FALSE(v.Contains(5, 11));
+  EXPECT_TRUE(v.Contains(5, 12));
+  v.AddGrid(7, 13, 22);
+  EXPECT_FALSE(v.ContainsGrid(7, 11, 22));
+  EXPECT_TRUE(v.ContainsGrid(7, 13, 22));
+}
+
 // A ValidatedRooms memo lets a reload skip Room::Validate only for the very bytes that passed it:
 // an invalid record of a room the memo lists, with another checksum, is still refused, at every
 // read, and a refused record is never listed.
