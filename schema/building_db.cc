@@ -150,9 +150,14 @@ void ValidatedRooms::Reserve(uint32_t room_count) {
   if (rooms_.size() < room_count) rooms_.resize(room_count);
 }
 
-ValidatedRooms::Entry& ValidatedRooms::At(uint32_t room) {
-  if (room >= rooms_.size()) rooms_.resize(std::max<size_t>(size_t(room) + 1, 2 * rooms_.size()));
-  return rooms_[room];
+ValidatedRooms::Entry* ValidatedRooms::At(uint32_t room) {
+  if (room >= rooms_.size()) {
+    // Room ids are dense, but a record's id is whatever its bytes say: an id far past the table
+    // is not listed rather than allocated for (the memo only saves work).
+    if (size_t(room) >= 2 * rooms_.size() + 4096) return nullptr;
+    rooms_.resize(std::max<size_t>(size_t(room) + 1, 2 * rooms_.size()));
+  }
+  return &rooms_[room];
 }
 
 bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
@@ -162,9 +167,10 @@ bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
 
 void ValidatedRooms::Add(uint32_t room, uint64_t checksum) {
   std::lock_guard<std::mutex> lock(mu_);
-  Entry& e = At(room);
-  e.room_valid = true;
-  e.room_checksum = checksum;
+  Entry* e = At(room);
+  if (e == nullptr) return;
+  e->room_valid = true;
+  e->room_checksum = checksum;
 }
 
 bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
@@ -178,10 +184,11 @@ bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
 
 void ValidatedRooms::AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) {
   std::lock_guard<std::mutex> lock(mu_);
-  Entry& e = At(room);
-  e.grid_matched = true;
-  e.grid_room_checksum = room_checksum;
-  e.grid_checksum = grid_checksum;
+  Entry* e = At(room);
+  if (e == nullptr) return;
+  e->grid_matched = true;
+  e->grid_room_checksum = room_checksum;
+  e->grid_checksum = grid_checksum;
 }
 
 Status ReadRoom(const Transaction& txn, const BuildingTables& t, uint32_t room, Room* out,

@@ -80,7 +80,9 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 //
 // One entry per room id, in a table that grows to the largest id seen: Reserve(room_count) at
 // the start of a long run makes it one allocation, not one per room added during the run (small
-// blocks allocated among a trace's large ones pin the heap's free space).
+// blocks allocated among a trace's large ones pin the heap's free space). An id more than twice
+// the table's size and 4,096 past its end is not listed, so a record with a wild id costs its
+// checks again, never a table of billions of entries.
 class ValidatedRooms {
  public:
   void Reserve(uint32_t room_count);
@@ -95,7 +97,7 @@ class ValidatedRooms {
     uint64_t room_checksum = 0;                          // of the record that passed
     uint64_t grid_room_checksum = 0, grid_checksum = 0;  // the pair of records that matched
   };
-  Entry& At(uint32_t room);  // REQUIRES: mu_ held
+  Entry* At(uint32_t room);  // null for an id far past the table. REQUIRES: mu_ held
   mutable std::mutex mu_;
   std::vector<Entry> rooms_;
 };

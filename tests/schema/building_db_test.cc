@@ -456,6 +456,10 @@ TEST(Schema, ValidatedRoomsAnswersOnlyForTheChecksumsAdded) {
   v.AddGrid(7, 13, 22);
   EXPECT_FALSE(v.ContainsGrid(7, 11, 22));
   EXPECT_TRUE(v.ContainsGrid(7, 13, 22));
+  // A wild id (a record's id is what its bytes say) is not listed, and allocates nothing.
+  v.Add(4000000000u, 11);
+  EXPECT_FALSE(v.Contains(4000000000u, 11));
+  EXPECT_TRUE(v.Contains(5, 12));
 }
 
 // A ValidatedRooms memo lets a reload skip Room::Validate only for the very bytes that passed it:
