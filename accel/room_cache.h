@@ -30,6 +30,11 @@ struct LoadedRoomGeometry {
   BvhBuild build = BvhBuild::kFastTraversal;  // how an Embree `accel` was built
   // The checksum of the room record `room` was decoded from (ValidatedRooms::AddGrid).
   uint64_t record_checksum = 0;
+  // Takes `other`'s room and the checksum that identifies it, not its structure.
+  void CopyRoomOf(const LoadedRoomGeometry& other) {
+    room = other.room;
+    record_checksum = other.record_checksum;
+  }
   // Memory held: the room's arrays and strings, and the acceleration structure.
   uint64_t Bytes() const;
 };

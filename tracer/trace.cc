@@ -860,8 +860,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     if (fresh == nullptr) {
       fresh = std::make_shared<LoadedRoomGeometry>();
       if (rebuild) {
-        fresh->room = rebuild->room;
-        fresh->record_checksum = rebuild->record_checksum;
+        fresh->CopyRoomOf(*rebuild);
         rebuild.reset();
       } else {
         CELLAR_RETURN_IF_ERROR(
@@ -1255,8 +1254,7 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
     } else {
       if (fresh == nullptr) {  // prefetched or cached with another structure: its geometry stays
         fresh = std::make_shared<LoadedRoomGeometry>();
-        fresh->room = m.given->room;
-        fresh->record_checksum = m.given->record_checksum;
+        fresh->CopyRoomOf(*m.given);
       }
       m.status = GiveStructure(m.id, want, m.grid_record.bytes(), m.grid_where, fresh.get(),
                                &m.grid_failed);
