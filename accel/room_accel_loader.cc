@@ -27,13 +27,13 @@ namespace {
 // The accel of a grid read with outcome `read`: the read's error said the way both loaders say
 // it, else the grid checked against its room (`matched`: already found to match it).
 Status GridAccelOf(Status read, RoomGrid&& grid, const Room& room, bool matched,
-                   std::unique_ptr<RoomAccel>* out) {
+                   const RoomFingerprint* fingerprint, std::unique_ptr<RoomAccel>* out) {
   if (read.IsNotFound()) return Status::NotFound(read.message() + ": run `cellar reindex DB`");
   if (!read.ok()) {
     return read.WithContext("grid of room " + std::to_string(room.id) +
                             " is unreadable (run `cellar reindex DB`)");
   }
-  if (!matched) CELLAR_RETURN_IF_ERROR(CheckGridMatchesRoom(grid, room));
+  if (!matched) CELLAR_RETURN_IF_ERROR(CheckGridMatchesRoom(grid, room, fingerprint));
   *out = UniformGridAccel::Create(room, std::move(grid));
   return Status::OK();
 }
@@ -46,7 +46,7 @@ Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
   if (kind == AccelKind::kEmbree) return EmbreeRoomAccel::Build(device, room, out);
   RoomGrid grid;
   Status s = ReadRoomGrid(txn, tables, room.id, &grid);
-  return GridAccelOf(std::move(s), std::move(grid), room, false, out);
+  return GridAccelOf(std::move(s), std::move(grid), room, false, nullptr, out);
 }
 
 Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room& room,
@@ -58,7 +58,13 @@ Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room&
                             : DecodeRoomGridRecord(framed, where, &grid, &grid_checksum);
   const bool matched = s.ok() && validated != nullptr &&
                        validated->ContainsGrid(room.id, room_checksum, grid_checksum);
-  CELLAR_RETURN_IF_ERROR(GridAccelOf(std::move(s), std::move(grid), room, matched, out));
+  // The room's fingerprint, taken when its record was validated, spares the check a pass over
+  // the whole room.
+  RoomFingerprint fingerprint;
+  const bool known =
+      validated != nullptr && validated->Fingerprint(room.id, room_checksum, &fingerprint);
+  CELLAR_RETURN_IF_ERROR(GridAccelOf(std::move(s), std::move(grid), room, matched,
+                                     known ? &fingerprint : nullptr, out));
   if (validated != nullptr && !matched) validated->AddGrid(room.id, room_checksum, grid_checksum);
   return Status::OK();
 }

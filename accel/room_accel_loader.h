@@ -32,7 +32,9 @@ Status ParseAccelKind(const std::string& name, AccelKind* kind);
 
 // The acceleration structure of `room` (already read from `txn`). For kGrid: NotFound "room N has
 // no grid: run `cellar reindex DB`" when absent; the record's own errors (checksum, version)
-// and a mismatch with the room come back naming the room.
+// and a mismatch with the room come back naming the room. A grid reads the room's vertex and
+// triangle arrays in place (UniformGridAccel::Create): for kGrid, `room` outlives *out and its
+// geometry is not modified while *out lives; an Embree BVH has copies of its own.
 Status LoadRoomAccel(AccelKind kind, RayDevice& device, const Transaction& txn,
                      const BuildingTables& tables, const Room& room,
                      std::unique_ptr<RoomAccel>* out);
@@ -49,10 +51,11 @@ Status LoadRoomAccelSharing(AccelKind kind, RayDevice& device, const Transaction
 // The uniform grid of `room` from its record `framed` (a value of `grids` read by the caller,
 // named `where`; a view into the map must stay valid during the call; empty: the room has no
 // grid record), with LoadRoomAccel's errors: NotFound, the record's own naming the room, and a
-// mismatch with the room. Thread-safe for distinct rooms. With `validated` (optional), `room` was
-// decoded from the room record whose checksum is `room_checksum`: a grid record already found to
-// match that room record is not checked against it again (ValidatedRooms::ContainsGrid), and one
-// that matches is listed.
+// mismatch with the room. Thread-safe for distinct rooms. REQUIRES: `room` outlives *out and its
+// geometry is not modified while *out lives (the grid reads it in place). With `validated`
+// (optional), `room` was decoded from the room record whose checksum is `room_checksum`: a grid
+// record already found to match that room record is not checked against it again
+// (ValidatedRooms::ContainsGrid), and one that matches is listed.
 Status LoadGridFromRecord(ByteView framed, const std::string& where, const Room& room,
                           std::unique_ptr<RoomAccel>* out, ValidatedRooms* validated = nullptr,
                           uint64_t room_checksum = 0);

@@ -5,8 +5,6 @@
 #include <string>
 #include <utility>
 
-#include "engine/hash.h"
-
 namespace cellar {
 namespace {
 
@@ -18,13 +16,6 @@ std::string Thousands(uint64_t v) {
     s.push_back(digits[i]);
   }
   return s;
-}
-
-Bounds3f VertexBounds(const Room& room) {
-  Bounds3f b;
-  for (const Vec3f& v : room.vertices) b.Extend(v);
-  if (b.Empty()) b.lo = b.hi = Vec3f{0, 0, 0};
-  return b;
 }
 
 // Margin by which cell boxes grow when triangles are binned (and the grid's bounds when rays are
@@ -98,11 +89,12 @@ struct WatertightRay {
     sx = dir[kx] / dir[kz];
     sy = dir[ky] / dir[kz];
   }
-  // Distance to the triangle v[0..2], v[3..5], v[6..8], when hit with t in [t_min, t_max].
-  bool Hit(const float* v, float t_min, float t_max, float* t) const {
-    const float a[3] = {v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]};
-    const float b[3] = {v[3] - origin[0], v[4] - origin[1], v[5] - origin[2]};
-    const float c[3] = {v[6] - origin[0], v[7] - origin[1], v[8] - origin[2]};
+  // Distance to the triangle (v0, v1, v2), when hit with t in [t_min, t_max].
+  bool Hit(const Vec3f& v0, const Vec3f& v1, const Vec3f& v2, float t_min, float t_max,
+           float* t) const {
+    const float a[3] = {v0.x - origin[0], v0.y - origin[1], v0.z - origin[2]};
+    const float b[3] = {v1.x - origin[0], v1.y - origin[1], v1.z - origin[2]};
+    const float c[3] = {v2.x - origin[0], v2.y - origin[1], v2.z - origin[2]};
     const float ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
     const float bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
     const float cx = c[kx] - sx * c[kz], cy = c[ky] - sy * c[kz];
@@ -122,8 +114,8 @@ struct WatertightRay {
     // the Tower's 157 m corridor it came out centimetres off, often negative, and the photon went
     // through the floor and escaped (1,123 of 5.4 million paths with --accel grid). For an
     // axis-aligned face the normal has exact zeros and this t is exact.
-    const float e1[3] = {v[3] - v[0], v[4] - v[1], v[5] - v[2]};
-    const float e2[3] = {v[6] - v[0], v[7] - v[1], v[8] - v[2]};
+    const float e1[3] = {v1.x - v0.x, v1.y - v0.y, v1.z - v0.z};
+    const float e2[3] = {v2.x - v0.x, v2.y - v0.y, v2.z - v0.z};
     const float ng[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
                          e1[0] * e2[1] - e1[1] * e2[0]};
     const float den = dir[0] * ng[0] + dir[1] * ng[1] + dir[2] * ng[2];
@@ -137,19 +129,13 @@ struct WatertightRay {
 
 }  // namespace
 
-uint64_t RoomGeometryHash(const Room& room) {
-  Xxh3Stream hash;
-  hash.Update(room.vertices.data(), room.vertices.size() * sizeof(Vec3f));
-  hash.Update(room.triangles.data(), room.triangles.size() * sizeof(Triangle));
-  return hash.Digest();
-}
-
 void BuildRoomGrid(const Room& room, RoomGrid* grid, double density) {
   *grid = RoomGrid();
   grid->room = room.id;
   grid->triangle_count = uint32_t(room.triangles.size());
-  grid->geometry_hash = RoomGeometryHash(room);
-  const Bounds3f bounds = VertexBounds(room);
+  const RoomFingerprint fingerprint = FingerprintOf(room);
+  grid->geometry_hash = fingerprint.geometry_hash;
+  const Bounds3f bounds = fingerprint.bounds;
   grid->bounds_lo = bounds.lo;
   grid->bounds_hi = bounds.hi;
 
@@ -224,7 +210,8 @@ void BuildRoomGrid(const Room& room, RoomGrid* grid, double density) {
   for (const auto& p : pairs) grid->triangle_indices[fill[p.first]++] = p.second;
 }
 
-Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room) {
+Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room,
+                            const RoomFingerprint* fingerprint) {
   const std::string who = "grid of room " + std::to_string(room.id);
   const std::string fix = ": run `cellar reindex DB`";
   if (grid.room != room.id) {
@@ -235,14 +222,14 @@ Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room) {
                                    Thousands(grid.triangle_count) + " triangles, room has " +
                                    Thousands(room.triangles.size()) + ")" + fix);
   }
-  if (grid.geometry_hash != RoomGeometryHash(room)) {
+  const RoomFingerprint f = fingerprint ? *fingerprint : FingerprintOf(room);
+  if (grid.geometry_hash != f.geometry_hash) {
     return Status::InvalidArgument(who +
                                    " does not match its room (built for other geometry: "
                                    "geometry hash differs)" +
                                    fix);
   }
-  const Bounds3f b = VertexBounds(room);
-  if (!(grid.bounds_lo == b.lo) || !(grid.bounds_hi == b.hi)) {
+  if (!(grid.bounds_lo == f.bounds.lo) || !(grid.bounds_hi == f.bounds.hi)) {
     return Status::InvalidArgument(who + " does not match its room (its bounds differ)" + fix);
   }
   return Status::OK();
@@ -250,17 +237,9 @@ Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room) {
 
 std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, RoomGrid&& grid) {
   std::unique_ptr<UniformGridAccel> g(new UniformGridAccel());
-  g->triangles_.resize(room.triangles.size());
-  for (size_t i = 0; i < room.triangles.size(); ++i) {
-    const Triangle& t = room.triangles[i];
-    TriangleVertices& tv = g->triangles_[i];
-    for (int k = 0; k < 3; ++k) {
-      const Vec3f& p = room.vertices[t.v[k]];
-      tv.v[3 * k] = p.x;
-      tv.v[3 * k + 1] = p.y;
-      tv.v[3 * k + 2] = p.z;
-    }
-  }
+  g->vertices_ = room.vertices.data();
+  g->triangles_ = room.triangles.data();
+  g->triangle_count_ = room.triangles.size();
   g->cell_offsets_ = std::move(grid.cell_offsets);
   g->cell_triangles_ = std::move(grid.triangle_indices);
   g->lo_ = grid.bounds_lo;
@@ -275,15 +254,14 @@ std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, Roo
 }
 
 size_t UniformGridAccel::MemoryBytes() const {
-  return triangles_.capacity() * sizeof(TriangleVertices) +
-         cell_offsets_.capacity() * sizeof(uint32_t) +
+  return cell_offsets_.capacity() * sizeof(uint32_t) +
          cell_triangles_.capacity() * sizeof(uint32_t) + sizeof(*this);
 }
 
 template <bool kAny>
 bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, float* t_hit,
                                 uint32_t* triangle) const {
-  if (triangles_.empty() || !(t_near <= t_far)) return false;
+  if (triangle_count_ == 0 || !(t_near <= t_far)) return false;
   // Clip the ray to the grid's bounds, grown by the binning margin.
   const float margin = GridMargin(lo_, hi_);
   float t0 = t_near, t1 = t_far;
@@ -337,7 +315,8 @@ bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, flo
     for (uint32_t i = cell_offsets_[c]; i < end; ++i) {
       const uint32_t tri = cell_triangles_[i];
       float t;
-      if (ray.Hit(triangles_[tri].v, t_near, best, &t)) {
+      const Triangle& v = triangles_[tri];
+      if (ray.Hit(vertices_[v.v[0]], vertices_[v.v[1]], vertices_[v.v[2]], t_near, best, &t)) {
         if constexpr (kAny) return true;
         // Equal distances (a shared edge): the lower index wins, whatever the cell order.
         if (!found || t < best || tri < *triangle) {
@@ -364,8 +343,8 @@ std::optional<RayHit> UniformGridAccel::Intersect(Vec3f o, Vec3f d, float t_near
   float t;
   uint32_t tri = 0;
   if (!Traverse<false>(o, d, t_near, t_far, &t, &tri)) return std::nullopt;
-  const float* v = triangles_[tri].v;
-  const Vec3f v0{v[0], v[1], v[2]}, v1{v[3], v[4], v[5]}, v2{v[6], v[7], v[8]};
+  const Triangle& v = triangles_[tri];
+  const Vec3f v0 = vertices_[v.v[0]], v1 = vertices_[v.v[1]], v2 = vertices_[v.v[2]];
   const Vec3f n = Cross(v1 - v0, v2 - v0);
   const float len = Length(n);
   return RayHit{t, tri, len > 0 ? n / len : Vec3f{0, 0, 1}};

@@ -40,22 +40,24 @@ inline constexpr double kGridDensity = 1.5;
 inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
 inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;
 
-// XXH3-64 of the room's vertex array then its triangle array: what a grid was built for.
-uint64_t RoomGeometryHash(const Room& room);
-
 // Bins every triangle of `room` (portal triangles included) into a new grid of about
 // density^3 * N cells (bench_accel sweeps the density; the stored grids use kGridDensity).
 void BuildRoomGrid(const Room& room, RoomGrid* grid, double density = kGridDensity);
 
 // InvalidArgument naming the room when `grid` was not built for `room`'s current geometry
 // (room id, triangle count, geometry hash, bounds): "grid of room 5 does not match its room
-// (built for 1,234 triangles, room has 1,240): run `cellar reindex DB`".
-Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room);
+// (built for 1,234 triangles, room has 1,240): run `cellar reindex DB`". `fingerprint`
+// (optional) is FingerprintOf(room), known already; without it the check computes it.
+Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room,
+                            const RoomFingerprint* fingerprint = nullptr);
 
 class UniformGridAccel final : public RoomAccel {
  public:
-  // Takes the cells of `grid` (moved from) and copies the room's triangle vertices.
-  // REQUIRES: CheckGridMatchesRoom(*grid, room) is OK.
+  // Takes the cells of `grid` (moved from); the room's vertex and triangle arrays are read in
+  // place, never copied (a copy of every triangle's vertices was the largest part of a grid load:
+  // 36 bytes per triangle, written for a tail visit that tests a few hundred of them).
+  // REQUIRES: CheckGridMatchesRoom(*grid, room) is OK; `room` outlives the accel and its vertex
+  // and triangle arrays are not modified while the accel lives.
   static std::unique_ptr<UniformGridAccel> Create(const Room& room, RoomGrid&& grid);
 
   std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
@@ -72,10 +74,10 @@ class UniformGridAccel final : public RoomAccel {
   bool Traverse(Vec3f origin, Vec3f dir, float t_near, float t_far, float* t_hit,
                 uint32_t* triangle) const;
 
-  struct TriangleVertices {
-    float v[9];  // v0, v1, v2
-  };
-  std::vector<TriangleVertices> triangles_;
+  // The room's arrays (see Create).
+  const Vec3f* vertices_ = nullptr;
+  const Triangle* triangles_ = nullptr;
+  size_t triangle_count_ = 0;
   std::vector<uint32_t> cell_offsets_;
   std::vector<uint32_t> cell_triangles_;
   Vec3f lo_, hi_;

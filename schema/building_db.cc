@@ -165,12 +165,22 @@ bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
   return room < rooms_.size() && rooms_[room].room_valid && rooms_[room].room_checksum == checksum;
 }
 
-void ValidatedRooms::Add(uint32_t room, uint64_t checksum) {
+void ValidatedRooms::Add(uint32_t room, uint64_t checksum, const RoomFingerprint& fingerprint) {
   std::lock_guard<std::mutex> lock(mu_);
   Entry* e = At(room);
   if (e == nullptr) return;
   e->room_valid = true;
   e->room_checksum = checksum;
+  e->fingerprint = fingerprint;
+}
+
+bool ValidatedRooms::Fingerprint(uint32_t room, uint64_t checksum, RoomFingerprint* out) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (room >= rooms_.size() || !rooms_[room].room_valid || rooms_[room].room_checksum != checksum) {
+    return false;
+  }
+  *out = rooms_[room].fingerprint;
+  return true;
 }
 
 bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
@@ -238,7 +248,7 @@ Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
   if (validated != nullptr && validated->Contains(out->id, sum)) return Status::OK();
   Status s = out->Validate();
   if (!s.ok()) return s.WithContext(where);
-  if (validated != nullptr) validated->Add(out->id, sum);
+  if (validated != nullptr) validated->Add(out->id, sum, FingerprintOf(*out));
   return Status::OK();
 }
 

@@ -73,10 +73,13 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 // verify every record's checksum against its bytes first: a record whose room and checksum are
 // listed has the bytes of a record that passed. Only a record that passed is listed.
 //
-// It also lists the grid records found to match their room record (accel's
-// CheckGridMatchesRoom: a hash of the room's geometry and its bounds, a pass over every vertex
-// and triangle), by room and the two records' checksums, so that a grid read again with the same
-// room is not checked again. Sound for the same reason. Thread-safe.
+// With each record that passed it keeps the room's fingerprint (FingerprintOf: a hash of its
+// geometry and its bounds, a pass over every vertex and triangle), which is what a grid is checked
+// against: a room's first grid read usually comes long after its first decode (a tail visit of a
+// few photons, after the room's emitting visit built a BVH), when the decoded arrays are no longer
+// in any cache. It also lists the grid records found to match their room record (accel's
+// CheckGridMatchesRoom), by room and the two records' checksums, so that a grid read again with
+// the same room is not checked again. Sound for the same reason. Thread-safe.
 //
 // One entry per room id, in a table that grows to the largest id seen: Reserve(room_count) at
 // the start of a long run makes it one allocation, not one per room added during the run (small
@@ -87,7 +90,10 @@ class ValidatedRooms {
  public:
   void Reserve(uint32_t room_count);
   bool Contains(uint32_t room, uint64_t checksum) const;
-  void Add(uint32_t room, uint64_t checksum);
+  // `fingerprint` is FingerprintOf the room decoded from the record.
+  void Add(uint32_t room, uint64_t checksum, const RoomFingerprint& fingerprint);
+  // The fingerprint added with the record `checksum` of `room`; false if it is not listed.
+  bool Fingerprint(uint32_t room, uint64_t checksum, RoomFingerprint* out) const;
   bool ContainsGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) const;
   void AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum);
 
@@ -95,6 +101,7 @@ class ValidatedRooms {
   struct Entry {
     bool room_valid = false, grid_matched = false;
     uint64_t room_checksum = 0;                          // of the record that passed
+    RoomFingerprint fingerprint;                         // of the room that record holds
     uint64_t grid_room_checksum = 0, grid_checksum = 0;  // the pair of records that matched
   };
   Entry* At(uint32_t room);  // null for an id far past the table. REQUIRES: mu_ held

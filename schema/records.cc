@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "engine/coding.h"
+#include "engine/hash.h"
 
 namespace cellar {
 namespace {
@@ -495,6 +496,17 @@ void EncodeRoom(const Room& room, std::string* out) {
 Status DecodeRoom(ByteView payload, Room* room) {
   CELLAR_RETURN_IF_ERROR(DecodeRoomFields(payload, room));
   return room->Validate();
+}
+
+RoomFingerprint FingerprintOf(const Room& room) {
+  RoomFingerprint f;
+  Xxh3Stream hash;
+  hash.Update(room.vertices.data(), room.vertices.size() * sizeof(Vec3f));
+  hash.Update(room.triangles.data(), room.triangles.size() * sizeof(Triangle));
+  f.geometry_hash = hash.Digest();
+  for (const Vec3f& v : room.vertices) f.bounds.Extend(v);
+  if (f.bounds.Empty()) f.bounds.lo = f.bounds.hi = Vec3f{0, 0, 0};
+  return f;
 }
 
 Status DecodeRoomFields(ByteView payload, Room* room) {

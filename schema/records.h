@@ -130,6 +130,15 @@ struct Room {
   Status Validate() const;
 };
 
+// What a grid is checked against (accel's CheckGridMatchesRoom): the XXH3-64 of the room's vertex
+// array bytes then its triangle array bytes (the grid record's geometry_hash), and the bounds of
+// its vertices (all 0 for a room without vertices).
+struct RoomFingerprint {
+  uint64_t geometry_hash = 0;
+  Bounds3f bounds;
+};
+RoomFingerprint FingerprintOf(const Room& room);
+
 // ---------------------------------------------------------------------------------------------
 // rooms, beside each room's record: what the scene plan (tracer/plan.h) needs of the room, so
 // that planning a trace reads a few bytes per room instead of decoding its geometry. Written with

@@ -121,7 +121,11 @@ TEST(UniformGrid, SameNearestHitAsEmbreeInLShapeAndBox) {
       std::unique_ptr<RoomAccel> stored;
       Status s = LoadRoomAccel(AccelKind::kGrid, Device(), rt, db->tables(), room, &stored);
       ASSERT_TRUE(s.ok()) << s.ToString();
-      EXPECT_GT(stored->MemoryBytes(), room.triangles.size() * 36);
+      // The cells are counted (the room's arrays are the room's, read in place).
+      RoomGrid built;
+      BuildRoomGrid(room, &built);
+      EXPECT_GE(stored->MemoryBytes(),
+                sizeof(uint32_t) * (built.cell_offsets.size() + built.triangle_indices.size()));
     }
   }
 }
@@ -296,22 +300,23 @@ void AddTriangle(BuildingDb& db) {
                   .ok());
 }
 
-Status LoadGrid(BuildingDb& db, std::unique_ptr<RoomAccel>* out) {
+// Room 0 into *room and its grid into *out, which reads *room's arrays in place.
+Status LoadGrid(BuildingDb& db, Room* room, std::unique_ptr<RoomAccel>* out) {
   ReadTransaction rt;
   CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
-  Room room;
-  CELLAR_RETURN_IF_ERROR(ReadRoom(rt, db.tables(), 0, &room));
-  return LoadRoomAccel(AccelKind::kGrid, Device(), rt, db.tables(), room, out);
+  CELLAR_RETURN_IF_ERROR(ReadRoom(rt, db.tables(), 0, room));
+  return LoadRoomAccel(AccelKind::kGrid, Device(), rt, db.tables(), *room, out);
 }
 
 TEST(UniformGrid, StaleGridIsRefusedNamingTheRoomUntilReindexed) {
   TempDir tmp;
   std::unique_ptr<BuildingDb> db = MakeBuilding(tmp.Sub("box"), "box");
+  Room room;  // outlives the grid, which reads its arrays
   std::unique_ptr<RoomAccel> accel;
-  ASSERT_TRUE(LoadGrid(*db, &accel).ok());
+  ASSERT_TRUE(LoadGrid(*db, &room, &accel).ok());
   AddTriangle(*db);
   accel.reset();
-  Status s = LoadGrid(*db, &accel);
+  Status s = LoadGrid(*db, &room, &accel);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("grid of room 0 does not match its room (built for 12 triangles, "
                              "room has 13): run `cellar reindex"),
@@ -319,7 +324,7 @@ TEST(UniformGrid, StaleGridIsRefusedNamingTheRoomUntilReindexed) {
       << s.ToString();
   EXPECT_EQ(accel, nullptr);
   ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
-  EXPECT_TRUE(LoadGrid(*db, &accel).ok());
+  EXPECT_TRUE(LoadGrid(*db, &room, &accel).ok());
 }
 
 TEST(UniformGrid, MovedGeometryIsRefused) {
@@ -336,7 +341,7 @@ TEST(UniformGrid, MovedGeometryIsRefused) {
                   .Update([&](WriteTransaction& txn) { return WriteRoom(txn, db->tables(), room); })
                   .ok());
   std::unique_ptr<RoomAccel> accel;
-  Status s = LoadGrid(*db, &accel);
+  Status s = LoadGrid(*db, &room, &accel);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("grid of room 0 does not match its room"), std::string::npos)
       << s.ToString();
@@ -393,6 +398,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
     ASSERT_TRUE(rt.Get(db->tables().grids, key, &v).ok());
     value = v.bytes().ToString();
   }
+  Room room;  // outlives the grid, which reads its arrays
   std::unique_ptr<RoomAccel> accel;
   // A flipped payload byte: the checksum fails.
   std::string bad = value;
@@ -400,18 +406,18 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   ASSERT_TRUE(db->env()
                   .Update([&](WriteTransaction& t) { return t.Put(db->tables().grids, key, bad); })
                   .ok());
-  Status s = LoadGrid(*db, &accel);
+  Status s = LoadGrid(*db, &room, &accel);
   EXPECT_TRUE(s.IsCorruption()) << s.ToString();
   EXPECT_NE(s.message().find("grid of room 0"), std::string::npos) << s.ToString();
   EXPECT_NE(s.message().find("checksum"), std::string::npos) << s.ToString();
   // A grid of a newer format version.
   RoomGrid grid;
   {
-    Room room;
+    Room stored;
     ReadTransaction rt;
     ASSERT_TRUE(db->env().BeginRead(&rt).ok());
-    ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
-    BuildRoomGrid(room, &grid);
+    ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &stored).ok());
+    BuildRoomGrid(stored, &grid);
   }
   std::string payload;
   EncodeRoomGrid(grid, &payload);
@@ -421,7 +427,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
                                        Codec::kLz4, payload);
                   })
                   .ok());
-  s = LoadGrid(*db, &accel);
+  s = LoadGrid(*db, &room, &accel);
   EXPECT_EQ(s.code(), StatusCode::kVersionMismatch) << s.ToString();
   // An offset table that does not add up (well framed, inconsistent payload).
   grid.cell_offsets.back() += 1;
@@ -433,7 +439,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
                                        Codec::kLz4, payload);
                   })
                   .ok());
-  s = LoadGrid(*db, &accel);
+  s = LoadGrid(*db, &room, &accel);
   EXPECT_TRUE(s.IsCorruption()) << s.ToString();
   grid.cell_offsets.back() -= 1;
   auto put_grid = [&](const RoomGrid& g) {
@@ -451,7 +457,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
     ASSERT_LT(i + 1, g.cell_offsets.size());
     g.cell_offsets[i] = g.cell_offsets[i + 1] + 1;
     ASSERT_TRUE(put_grid(g).ok());
-    s = LoadGrid(*db, &accel);
+    s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();
     EXPECT_NE(s.message().find("cell offsets do not describe"), std::string::npos) << s.ToString();
   }
@@ -461,7 +467,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
     ASSERT_FALSE(g.triangle_indices.empty());
     g.triangle_indices[g.triangle_indices.size() / 2] = g.triangle_count;
     ASSERT_TRUE(put_grid(g).ok());
-    s = LoadGrid(*db, &accel);
+    s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();
     EXPECT_NE(s.message().find("triangle index " + std::to_string(g.triangle_count) + " of " +
                                std::to_string(g.triangle_count)),
@@ -472,7 +478,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   ASSERT_TRUE(db->env()
                   .Update([&](WriteTransaction& t) { return t.Delete(db->tables().grids, key); })
                   .ok());
-  s = LoadGrid(*db, &accel);
+  s = LoadGrid(*db, &room, &accel);
   EXPECT_TRUE(s.IsNotFound()) << s.ToString();
   EXPECT_NE(s.message().find("room 0 has no grid: run `cellar reindex"), std::string::npos);
   EXPECT_EQ(accel, nullptr);

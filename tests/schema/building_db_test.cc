@@ -440,7 +440,10 @@ TEST(Schema, DamagedRoomRecordIsCorruptionNamingTheRoomsKey) {
 TEST(Schema, ValidatedRoomsAnswersOnlyForTheChecksumsAdded) {
   ValidatedRooms v;
   v.Reserve(2);
-  v.Add(5, 11);
+  RoomFingerprint f, got;
+  f.geometry_hash = 99;
+  f.bounds.Extend(Vec3f{1, 2, 3});
+  v.Add(5, 11, f);
   v.AddGrid(7, 11, 22);
   EXPECT_TRUE(v.Contains(5, 11));
   EXPECT_FALSE(v.Contains(5, 12));
@@ -450,14 +453,23 @@ TEST(Schema, ValidatedRoomsAnswersOnlyForTheChecksumsAdded) {
   EXPECT_FALSE(v.ContainsGrid(7, 11, 23));
   EXPECT_FALSE(v.ContainsGrid(7, 12, 22));
   EXPECT_FALSE(v.ContainsGrid(5, 11, 22));
-  v.Add(5, 12);  // a new record of room 5 replaces the old
+  ASSERT_TRUE(v.Fingerprint(5, 11, &got));
+  EXPECT_EQ(got.geometry_hash, 99u);
+  EXPECT_TRUE(got.bounds.lo == f.bounds.lo && got.bounds.hi == f.bounds.hi);
+  EXPECT_FALSE(v.Fingerprint(5, 12, &got));
+  EXPECT_FALSE(v.Fingerprint(7, 11, &got));  // a grid entry says nothing of the room's geometry
+  f.geometry_hash = 98;
+  v.Add(5, 12, f);  // a new record of room 5 replaces the old
   EXPECT_FALSE(v.Contains(5, 11));
   EXPECT_TRUE(v.Contains(5, 12));
+  EXPECT_FALSE(v.Fingerprint(5, 11, &got));
+  ASSERT_TRUE(v.Fingerprint(5, 12, &got));
+  EXPECT_EQ(got.geometry_hash, 98u);
   v.AddGrid(7, 13, 22);
   EXPECT_FALSE(v.ContainsGrid(7, 11, 22));
   EXPECT_TRUE(v.ContainsGrid(7, 13, 22));
   // A wild id (a record's id is what its bytes say) is not listed, and allocates nothing.
-  v.Add(4000000000u, 11);
+  v.Add(4000000000u, 11, f);
   EXPECT_FALSE(v.Contains(4000000000u, 11));
   EXPECT_TRUE(v.Contains(5, 12));
 }
@@ -509,6 +521,12 @@ TEST(Schema, ValidatedRoomsSkipsOnlyTheRecordThatPassed) {
     ASSERT_OK(read(&memo, &out));
     ExpectRoomEq(out, room);
     EXPECT_TRUE(memo.Contains(3, good_sum));
+    // With the room that passed, its fingerprint, which grids are checked against.
+    RoomFingerprint f;
+    ASSERT_TRUE(memo.Fingerprint(3, good_sum, &f));
+    const RoomFingerprint expected = FingerprintOf(room);
+    EXPECT_EQ(f.geometry_hash, expected.geometry_hash);
+    EXPECT_TRUE(f.bounds.lo == expected.bounds.lo && f.bounds.hi == expected.bounds.hi);
   }
   // The same room with other bytes: checked again, refused.
   put(framed(bad));
