@@ -125,8 +125,8 @@ Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>&
       return Status::OK();
     }));
     for (const RoomGrid& g : grids) {
-      summary->cells += g.cell_offsets.size() - 1;
-      summary->triangle_references += g.triangle_indices.size();
+      summary->cells += g.cell_offsets().size() - 1;
+      summary->triangle_references += g.triangle_indices().size();
     }
     summary->rooms += uint32_t(batch.size());
     summary->stored_bytes += bytes;

@@ -202,12 +202,13 @@ void BuildRoomGrid(const Room& room, RoomGrid* grid, double density) {
       }
     }
   }
-  grid->cell_offsets.assign(cells + 1, 0);
-  for (const auto& p : pairs) grid->cell_offsets[p.first + 1]++;
-  for (uint64_t i = 0; i < cells; ++i) grid->cell_offsets[i + 1] += grid->cell_offsets[i];
-  grid->triangle_indices.resize(pairs.size());
-  std::vector<uint32_t> fill(grid->cell_offsets.begin(), grid->cell_offsets.end() - 1);
-  for (const auto& p : pairs) grid->triangle_indices[fill[p.first]++] = p.second;
+  std::vector<uint32_t> offsets(cells + 1, 0);
+  for (const auto& p : pairs) offsets[p.first + 1]++;
+  for (uint64_t i = 0; i < cells; ++i) offsets[i + 1] += offsets[i];
+  std::vector<uint32_t> indices(pairs.size());
+  std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1);
+  for (const auto& p : pairs) indices[fill[p.first]++] = p.second;
+  grid->SetCells(offsets, indices);
 }
 
 Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room,
@@ -240,8 +241,9 @@ std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, Roo
   g->vertices_ = room.vertices.data();
   g->triangles_ = room.triangles.data();
   g->triangle_count_ = room.triangles.size();
-  g->cell_offsets_ = std::move(grid.cell_offsets);
-  g->cell_triangles_ = std::move(grid.triangle_indices);
+  g->cell_offsets_ = std::as_const(grid).cell_offsets().data();
+  g->cell_triangles_ = std::as_const(grid).triangle_indices().data();
+  g->cells_ = grid.ReleaseCells();
   g->lo_ = grid.bounds_lo;
   g->hi_ = grid.bounds_hi;
   for (int a = 0; a < 3; ++a) {
@@ -253,10 +255,7 @@ std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, Roo
   return g;
 }
 
-size_t UniformGridAccel::MemoryBytes() const {
-  return cell_offsets_.capacity() * sizeof(uint32_t) +
-         cell_triangles_.capacity() * sizeof(uint32_t) + sizeof(*this);
-}
+size_t UniformGridAccel::MemoryBytes() const { return cells_.capacity() + sizeof(*this); }
 
 template <bool kAny>
 bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, float* t_hit,

@@ -53,11 +53,11 @@ Status CheckGridMatchesRoom(const RoomGrid& grid, const Room& room,
 
 class UniformGridAccel final : public RoomAccel {
  public:
-  // Takes the cells of `grid` (moved from); the room's vertex and triangle arrays are read in
-  // place, never copied (a copy of every triangle's vertices was the largest part of a grid load:
-  // 36 bytes per triangle, written for a tail visit that tests a few hundred of them).
-  // REQUIRES: CheckGridMatchesRoom(*grid, room) is OK; `room` outlives the accel and its vertex
-  // and triangle arrays are not modified while the accel lives.
+  // Takes the cells of `grid` (moved from: their buffer, not copied); the room's vertex and
+  // triangle arrays are read in place, never copied (a copy of every triangle's vertices was the
+  // largest part of a grid load: 36 bytes per triangle, written for a tail visit that tests a few
+  // hundred of them). REQUIRES: CheckGridMatchesRoom(*grid, room) is OK; `room` outlives the accel
+  // and its vertex and triangle arrays are not modified while the accel lives.
   static std::unique_ptr<UniformGridAccel> Create(const Room& room, RoomGrid&& grid);
 
   std::optional<RayHit> Intersect(Vec3f origin, Vec3f dir, float t_near,
@@ -78,8 +78,10 @@ class UniformGridAccel final : public RoomAccel {
   const Vec3f* vertices_ = nullptr;
   const Triangle* triangles_ = nullptr;
   size_t triangle_count_ = 0;
-  std::vector<uint32_t> cell_offsets_;
-  std::vector<uint32_t> cell_triangles_;
+  // The grid's cells, read where they lie in `cells_` (RoomGrid::ReleaseCells).
+  DecodeScratch cells_;
+  const uint32_t* cell_offsets_ = nullptr;
+  const uint32_t* cell_triangles_ = nullptr;
   Vec3f lo_, hi_;
   Vec3f cell_size_, inv_cell_size_;
   uint32_t res_[3] = {1, 1, 1};

@@ -254,8 +254,16 @@ Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
 
 Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid* out,
                             uint64_t* checksum) {
-  CELLAR_RETURN_IF_ERROR(DecodeFormatted(
-      framed, kGridFormat, where, [&](ByteView payload) { return DecodeRoomGrid(payload, out); }));
+  // The grid keeps the decoded payload as its buffer (RoomGrid): a compressed record is decoded
+  // straight into it; a raw one's payload is a view of `framed`, which the grid must not keep.
+  DecodeScratch scratch;
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, kGridFormat.expect, where, &scratch, &payload));
+  if (payload.data() != scratch.data() || payload.size() != scratch.size()) {
+    scratch.assign(payload.data(), payload.data() + payload.size());
+  }
+  Status s = DecodeRoomGrid(&scratch, out);
+  if (!s.ok()) return s.WithContext(where);
   if (checksum == nullptr) return Status::OK();
   RecordHeader h;
   CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(framed, kGridFormat.expect, where, &h));
@@ -305,10 +313,12 @@ Status ReadRoomFacts(const Transaction& txn, const BuildingTables& t, uint32_t r
 }
 
 Status ReadRoomGrid(const Transaction& txn, const BuildingTables& t, uint32_t room, RoomGrid* out) {
-  Status s = ReadFormatted(txn, t.grids, RoomKey(room), kGridFormat,
-                           [&](ByteView p) { return DecodeRoomGrid(p, out); });
+  MappedBytes framed;
+  const std::string key = RoomKey(room);
+  Status s = txn.Get(t.grids, key, &framed);
   if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(room) + " has no grid");
-  return s;
+  CELLAR_RETURN_IF_ERROR(s);
+  return DecodeRoomGridRecord(framed.bytes(), Transaction::Where(t.grids, key), out);
 }
 
 Status WriteRoomGrid(WriteTransaction& txn, const BuildingTables& t, const RoomGrid& grid,

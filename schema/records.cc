@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <utility>
 
 #include "engine/coding.h"
 #include "engine/hash.h"
@@ -728,6 +729,25 @@ Status DecodeView(ByteView payload, View* v) {
   return Status::OK();
 }
 
+void RoomGrid::SetCells(const std::vector<uint32_t>& offsets,
+                        const std::vector<uint32_t>& indices) {
+  bytes_.resize((offsets.size() + indices.size()) * sizeof(uint32_t));
+  offsets_at_ = 0;
+  offsets_count_ = offsets.size();
+  indices_at_ = offsets.size();
+  indices_count_ = indices.size();
+  std::span<uint32_t> o = cell_offsets(), t = triangle_indices();
+  std::copy(offsets.begin(), offsets.end(), o.begin());
+  std::copy(indices.begin(), indices.end(), t.begin());
+}
+
+DecodeScratch RoomGrid::ReleaseCells() {
+  DecodeScratch out = std::move(bytes_);
+  bytes_ = DecodeScratch();
+  offsets_at_ = offsets_count_ = indices_at_ = indices_count_ = 0;
+  return out;
+}
+
 void EncodeRoomGrid(const RoomGrid& g, std::string* out) {
   ByteWriter w(out);
   w.U32(g.room);
@@ -736,11 +756,15 @@ void EncodeRoomGrid(const RoomGrid& g, std::string* out) {
   PutVec3f(w, g.bounds_lo);
   PutVec3f(w, g.bounds_hi);
   for (uint32_t r : g.resolution) w.U32(r);
-  w.Array(g.cell_offsets);
-  w.Array(g.triangle_indices);
+  for (std::span<const uint32_t> cells : {g.cell_offsets(), g.triangle_indices()}) {
+    w.U32(uint32_t(cells.size()));
+    w.Raw(cells.data(), cells.size_bytes());
+  }
 }
 
-Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
+Status RoomGrid::Parse() {
+  RoomGrid* g = this;
+  const ByteView payload(g->bytes_.data(), g->bytes_.size());
   ByteReader r(payload);
   g->room = r.U32();
   g->triangle_count = r.U32();
@@ -752,8 +776,15 @@ Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
     res = r.U32();
     cells *= std::max<uint32_t>(res, 1);
   }
-  r.Array(&g->cell_offsets);
-  r.Array(&g->triangle_indices);
+  // Each array: its u32 count, then its words, which lie at 4-byte offsets of the payload.
+  auto array = [&](size_t* at, size_t* count) {
+    const uint32_t n = r.U32();
+    const ByteView words = r.View(size_t(n) * sizeof(uint32_t));
+    *at = r.ok() ? size_t(words.data() - payload.data()) / sizeof(uint32_t) : 0;
+    *count = r.ok() ? n : 0;
+  };
+  array(&g->offsets_at_, &g->offsets_count_);
+  array(&g->indices_at_, &g->indices_count_);
   if (!r.Done()) return Malformed("grid");
   for (uint32_t res : g->resolution) {
     if (res == 0 || res > kMaxGridResolution) {
@@ -764,20 +795,21 @@ Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
   }
   // Every grid load runs these checks over the whole grid (a tail visit of a few photons too), so
   // they are branch-free passes the compiler vectorizes; only a failure looks for the culprit.
-  const std::vector<uint32_t>& offsets = g->cell_offsets;
+  const std::span<const uint32_t> offsets = std::as_const(*g).cell_offsets();
+  const std::span<const uint32_t> indices = std::as_const(*g).triangle_indices();
   bool descending = false;
   for (size_t i = 1; i < offsets.size(); ++i) descending |= offsets[i - 1] > offsets[i];
-  if (offsets.size() != cells + 1 || offsets.front() != 0 ||
-      offsets.back() != g->triangle_indices.size() || descending) {
+  if (offsets.size() != cells + 1 || offsets.front() != 0 || offsets.back() != indices.size() ||
+      descending) {
     return Status::Corruption("grid of room " + std::to_string(g->room) +
                               ": cell offsets do not describe " + std::to_string(cells) +
-                              " cells of " + std::to_string(g->triangle_indices.size()) +
+                              " cells of " + std::to_string(indices.size()) +
                               " triangle references");
   }
   uint32_t largest = 0;
-  for (uint32_t t : g->triangle_indices) largest = std::max(largest, t);
-  if (!g->triangle_indices.empty() && largest >= g->triangle_count) {
-    for (uint32_t t : g->triangle_indices) {
+  for (uint32_t t : indices) largest = std::max(largest, t);
+  if (!indices.empty() && largest >= g->triangle_count) {
+    for (uint32_t t : indices) {
       if (t >= g->triangle_count) {
         return Status::Corruption("grid of room " + std::to_string(g->room) + ": triangle index " +
                                   std::to_string(t) + " of " + std::to_string(g->triangle_count));
@@ -791,6 +823,20 @@ Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
     }
   }
   return Status::OK();
+}
+
+Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
+  DecodeScratch copy(payload.data(), payload.data() + payload.size());
+  return DecodeRoomGrid(&copy, g);
+}
+
+Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g) {
+  *g = RoomGrid();
+  g->bytes_ = std::move(*payload);
+  *payload = DecodeScratch();
+  Status s = g->Parse();
+  if (!s.ok()) *g = RoomGrid();
+  return s;
 }
 
 std::array<ByteView, 2> PhotonMapPayload(const PhotonMapHeader& h, const PhotonImpact* nodes) {

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -326,8 +327,13 @@ struct EmissionProgress {
 // grids: the paper's per-room uniform grid (Section 4.1), built once after generation
 
 // Cells of the grid in x-fastest order: cell (x, y, z) is x + res[0] * (y + res[1] * z); its
-// triangles are triangle_indices[cell_offsets[c], cell_offsets[c + 1]). `triangle_count` and
-// `geometry_hash` say which room geometry the grid was built for, so a stale grid is refused.
+// triangles are triangle_indices()[cell_offsets()[c], cell_offsets()[c + 1]). `triangle_count`
+// and `geometry_hash` say which room geometry the grid was built for, so a stale grid is refused.
+//
+// The two cell arrays lie in one buffer of the grid's own. A decoded grid keeps the record's
+// payload where the LZ4 decoder wrote it (DecodeRoomGrid(DecodeScratch*, ...)): a grid read at a
+// room load is 37 bytes per triangle on the Tower's rooms, and copying it out was a large part
+// of a tail visit of a few photons. A built grid is laid out into it once (SetCells).
 inline constexpr uint32_t kMaxGridResolution = 512;  // cells per axis a reader accepts
 struct RoomGrid {
   uint32_t room = 0;
@@ -335,8 +341,33 @@ struct RoomGrid {
   uint64_t geometry_hash = 0;   // XXH3-64 of the room's vertex and triangle arrays
   Vec3f bounds_lo, bounds_hi;   // room-local bounds of the room's vertices
   uint32_t resolution[3] = {1, 1, 1};
-  std::vector<uint32_t> cell_offsets;      // cells + 1 entries, non-decreasing, first 0
-  std::vector<uint32_t> triangle_indices;  // into Room::triangles, ascending within a cell
+
+  // cells + 1 entries, non-decreasing, first 0.
+  std::span<uint32_t> cell_offsets() { return Words(offsets_at_, offsets_count_); }
+  std::span<const uint32_t> cell_offsets() const { return Words(offsets_at_, offsets_count_); }
+  // Into Room::triangles, ascending within a cell.
+  std::span<uint32_t> triangle_indices() { return Words(indices_at_, indices_count_); }
+  std::span<const uint32_t> triangle_indices() const { return Words(indices_at_, indices_count_); }
+
+  // Copies `offsets` and `indices` in as the grid's cells.
+  void SetCells(const std::vector<uint32_t>& offsets, const std::vector<uint32_t>& indices);
+  // Hands the buffer of the cells to a reader that keeps them (UniformGridAccel), leaving the
+  // grid without cells. Spans taken before stay valid: the buffer moves, its bytes do not.
+  DecodeScratch ReleaseCells();
+
+ private:
+  friend Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g);
+  // Reads the payload that lies in bytes_ (the header into the fields, the cells where they lie)
+  // and checks it.
+  Status Parse();
+  std::span<uint32_t> Words(size_t at, size_t count) {
+    return {reinterpret_cast<uint32_t*>(bytes_.data()) + at, count};
+  }
+  std::span<const uint32_t> Words(size_t at, size_t count) const {
+    return {reinterpret_cast<const uint32_t*>(bytes_.data()) + at, count};
+  }
+  DecodeScratch bytes_;  // 4-byte aligned (operator new)
+  size_t offsets_at_ = 0, offsets_count_ = 0, indices_at_ = 0, indices_count_ = 0;  // in words
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -402,7 +433,11 @@ Status DecodeView(ByteView payload, View* v);
 // Checks the grid's own consistency (resolution, offsets, indices below triangle_count); whether
 // it matches its room is the loader's business (accel/).
 void EncodeRoomGrid(const RoomGrid& g, std::string* out);
+// Decodes a copy of `payload`.
 Status DecodeRoomGrid(ByteView payload, RoomGrid* g);
+// Decodes the payload in *payload (as DecodeRecord left it), which the grid takes as its
+// buffer: nothing is copied. *payload is left empty.
+Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g);
 
 // Photon map payload: the 32-byte header (so the nodes behind it stay 8-byte aligned), then the
 // nodes. PhotonMapPayload gives the same bytes as two parts, for a writer that frames them in

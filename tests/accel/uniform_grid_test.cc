@@ -125,7 +125,7 @@ TEST(UniformGrid, SameNearestHitAsEmbreeInLShapeAndBox) {
       RoomGrid built;
       BuildRoomGrid(room, &built);
       EXPECT_GE(stored->MemoryBytes(),
-                sizeof(uint32_t) * (built.cell_offsets.size() + built.triangle_indices.size()));
+                sizeof(uint32_t) * (built.cell_offsets().size() + built.triangle_indices().size()));
     }
   }
 }
@@ -430,7 +430,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   s = LoadGrid(*db, &room, &accel);
   EXPECT_EQ(s.code(), StatusCode::kVersionMismatch) << s.ToString();
   // An offset table that does not add up (well framed, inconsistent payload).
-  grid.cell_offsets.back() += 1;
+  grid.cell_offsets().back() += 1;
   payload.clear();
   EncodeRoomGrid(grid, &payload);
   ASSERT_TRUE(db->env()
@@ -441,7 +441,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
                   .ok());
   s = LoadGrid(*db, &room, &accel);
   EXPECT_TRUE(s.IsCorruption()) << s.ToString();
-  grid.cell_offsets.back() -= 1;
+  grid.cell_offsets().back() -= 1;
   auto put_grid = [&](const RoomGrid& g) {
     std::string p;
     EncodeRoomGrid(g, &p);
@@ -453,9 +453,9 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   {
     RoomGrid g = grid;
     size_t i = 1;
-    while (i + 1 < g.cell_offsets.size() && g.cell_offsets[i] == g.cell_offsets[i + 1]) ++i;
-    ASSERT_LT(i + 1, g.cell_offsets.size());
-    g.cell_offsets[i] = g.cell_offsets[i + 1] + 1;
+    while (i + 1 < g.cell_offsets().size() && g.cell_offsets()[i] == g.cell_offsets()[i + 1]) ++i;
+    ASSERT_LT(i + 1, g.cell_offsets().size());
+    g.cell_offsets()[i] = g.cell_offsets()[i + 1] + 1;
     ASSERT_TRUE(put_grid(g).ok());
     s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();
@@ -464,8 +464,8 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   // A cell that lists a triangle the room does not have.
   {
     RoomGrid g = grid;
-    ASSERT_FALSE(g.triangle_indices.empty());
-    g.triangle_indices[g.triangle_indices.size() / 2] = g.triangle_count;
+    ASSERT_FALSE(g.triangle_indices().empty());
+    g.triangle_indices()[g.triangle_indices().size() / 2] = g.triangle_count;
     ASSERT_TRUE(put_grid(g).ok());
     s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();

@@ -3,13 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <limits>
 #include <random>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/coding.h"
@@ -608,6 +611,55 @@ TEST(Schema, PhotonMapPayloadIsHeaderThenNodes) {
   ASSERT_EQ(p.size(), sizeof(PhotonMapHeader) + 3 * sizeof(PhotonImpact));
   EXPECT_EQ(0, std::memcmp(p.data(), &h, sizeof(h)));
   EXPECT_EQ(0, std::memcmp(p.data() + sizeof(h), nodes, sizeof(nodes)));
+}
+
+// A grid's cells lie in a buffer of its own: a decoded grid keeps the payload it was decoded
+// from, a built one is laid out into it. Both ways the cells read back as given, a copy of a grid
+// does not share its cells, and the cells handed out stay where they were.
+TEST(RoomGridRecord, CellsRoundTripAndAreOwnedByEachGrid) {
+  RoomGrid g;
+  g.room = 4;
+  g.triangle_count = 3;
+  g.geometry_hash = 0x1234;
+  g.bounds_lo = {0, 0, 0};
+  g.bounds_hi = {1, 2, 3};
+  g.resolution[0] = 2;
+  const std::vector<uint32_t> offsets = {0, 2, 3}, indices = {0, 2, 1};
+  g.SetCells(offsets, indices);
+  auto equal = [](std::span<const uint32_t> a, const std::vector<uint32_t>& b) {
+    return std::equal(a.begin(), a.end(), b.begin(), b.end());
+  };
+  EXPECT_TRUE(equal(std::as_const(g).cell_offsets(), offsets));
+  EXPECT_TRUE(equal(std::as_const(g).triangle_indices(), indices));
+
+  std::string payload;
+  EncodeRoomGrid(g, &payload);
+  for (bool in_place : {false, true}) {
+    RoomGrid d;
+    DecodeScratch bytes(payload.begin(), payload.end());
+    ASSERT_OK(in_place ? DecodeRoomGrid(&bytes, &d) : DecodeRoomGrid(ByteView(payload), &d));
+    if (in_place) {
+      EXPECT_TRUE(bytes.empty());  // taken as the grid's buffer
+    }
+    EXPECT_EQ(d.room, 4u);
+    EXPECT_EQ(d.geometry_hash, 0x1234u);
+    EXPECT_EQ(d.resolution[0], 2u);
+    EXPECT_TRUE(equal(std::as_const(d).cell_offsets(), offsets));
+    EXPECT_TRUE(equal(std::as_const(d).triangle_indices(), indices));
+    RoomGrid copy = d;
+    copy.triangle_indices()[0] = 2;
+    EXPECT_EQ(d.triangle_indices()[0], 0u);
+    const uint32_t* first = std::as_const(d).triangle_indices().data();
+    const DecodeScratch cells = d.ReleaseCells();
+    EXPECT_TRUE(d.cell_offsets().empty() && d.triangle_indices().empty());
+    EXPECT_GE(first, reinterpret_cast<const uint32_t*>(cells.data()));
+    EXPECT_EQ(first[1], 2u);
+  }
+  // A payload whose cells do not add up is refused and leaves no cells behind.
+  RoomGrid bad;
+  std::string cut = payload.substr(0, payload.size() - 4);
+  EXPECT_TRUE(DecodeRoomGrid(ByteView(cut), &bad).IsCorruption());
+  EXPECT_TRUE(bad.cell_offsets().empty() && bad.triangle_indices().empty());
 }
 
 }  // namespace
