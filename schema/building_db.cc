@@ -160,9 +160,15 @@ ValidatedRooms::Entry* ValidatedRooms::At(uint32_t room) {
   return &rooms_[room];
 }
 
+const ValidatedRooms::Entry* ValidatedRooms::Listed(uint32_t room, uint64_t checksum) const {
+  if (room >= rooms_.size()) return nullptr;
+  const Entry& e = rooms_[room];
+  return e.room_valid && e.room_checksum == checksum ? &e : nullptr;
+}
+
 bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
   std::lock_guard<std::mutex> lock(mu_);
-  return room < rooms_.size() && rooms_[room].room_valid && rooms_[room].room_checksum == checksum;
+  return Listed(room, checksum) != nullptr;
 }
 
 void ValidatedRooms::Add(uint32_t room, uint64_t checksum, const RoomFingerprint& fingerprint) {
@@ -176,11 +182,9 @@ void ValidatedRooms::Add(uint32_t room, uint64_t checksum, const RoomFingerprint
 
 bool ValidatedRooms::Fingerprint(uint32_t room, uint64_t checksum, RoomFingerprint* out) const {
   std::lock_guard<std::mutex> lock(mu_);
-  if (room >= rooms_.size() || !rooms_[room].room_valid || rooms_[room].room_checksum != checksum) {
-    return false;
-  }
-  *out = rooms_[room].fingerprint;
-  return true;
+  const Entry* e = Listed(room, checksum);
+  if (e != nullptr) *out = e->fingerprint;
+  return e != nullptr;
 }
 
 bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,

@@ -105,6 +105,8 @@ class ValidatedRooms {
     uint64_t grid_room_checksum = 0, grid_checksum = 0;  // the pair of records that matched
   };
   Entry* At(uint32_t room);  // null for an id far past the table. REQUIRES: mu_ held
+  // The entry of a room whose record `checksum` passed, else null. REQUIRES: mu_ held
+  const Entry* Listed(uint32_t room, uint64_t checksum) const;
   mutable std::mutex mu_;
   std::vector<Entry> rooms_;
 };

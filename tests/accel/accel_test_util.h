@@ -21,6 +21,7 @@ inline RayDevice& Device() {
   return *device;
 }
 
+// The grid reads `room`'s arrays in place: `room` outlives it, unmodified.
 inline std::unique_ptr<RoomAccel> GridOf(const Room& room) {
   RoomGrid grid;
   BuildRoomGrid(room, &grid);
