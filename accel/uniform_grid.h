@@ -4,7 +4,7 @@
 //
 // Building (BuildRoomGrid): the grid spans the bounds of the room's vertices. Its resolution
 // follows the triangle count N: for a cube, k * N^(1/3) cells per axis with k = kGridDensity
-// (so about k^3 = 3.4 cells per triangle); for other shapes the cells stay as close to cubes as
+// (so about k^3 = 0.42 cells per triangle); for other shapes the cells stay as close to cubes as
 // the room allows (res_i = extent_i * cbrt(k^3 N / volume)), each axis capped at
 // kGridMaxResolution and the whole grid at kGridMaxCells. A triangle is listed in every cell its
 // surface overlaps (exact separating-axis triangle-box test, Akenine-Moeller 2001), with each cell
@@ -32,11 +32,17 @@
 
 namespace cellar {
 
-// k: cells per axis = k * N^(1/3) for a cube. 1.5 is the fastest of 0.5, 1, 1.5, 2, 3 on L-Shape's
-// rooms (bench_accel BM_GridDensity: 2.27 M rays/s at 25 K triangles, 1.45 M at 68 K, against
-// 2.09 M and 1.31 M at k = 1, 2.12 M and 1.42 M at k = 2); its grids take about 2.7 bytes on
-// disk per triangle reference after LZ4, cell offsets included.
-inline constexpr double kGridDensity = 1.5;
+// k: cells per axis = k * N^(1/3) for a cube. The grids are chosen for the tracer's default
+// (`--accel embree`), where only visits of a few photons read a grid (tracer/trace.cc,
+// kGridImpactsPerTriangle): such a visit casts a few hundred rays and decodes the whole grid, so
+// its cost is the grid's bytes, not its rays. bench_accel BM_GridDensity on L-Shape's rooms, k =
+// 0.75 against 1.5: 0.90 against 2.47 MB decoded at 68 K triangles, 0.24 against 0.70 MB at 25 K,
+// and 1.22 against 1.41 M rays/s, 1.61 against 2.20 M (1.5 casts the fastest rays of 0.5 to 3).
+// Tower with 4 floors at 2,200 photons per light traced 4 to 5% faster with k = 0.5 to 0.75 than
+// with 1.5 (the same impacts, the same digest), Octagon and Z-Building in the same times or less,
+// all with 5 to 16 MiB less RssAnon; `--accel grid` on Tower with 4 floors, where every ray goes
+// through the grid, took 6% longer with 0.75 and 25% longer with 0.6 (docs/results.md).
+inline constexpr double kGridDensity = 0.75;
 inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
 inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;
 

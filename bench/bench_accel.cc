@@ -274,9 +274,9 @@ int main(int argc, char** argv) {
         ->Unit(benchmark::kMillisecond);
   }
   for (const char* which : {"half", "largest"}) {
-    for (double k : {0.5, 1.0, 1.5, 2.0, 3.0}) {
+    for (double k : {0.5, 0.75, 1.0, 1.5, 2.0, 3.0}) {
       char name[64];
-      std::snprintf(name, sizeof name, "BM_GridDensity/%.1f/%s", k, which);
+      std::snprintf(name, sizeof name, "BM_GridDensity/%.2f/%s", k, which);
       benchmark::RegisterBenchmark(name, BM_GridDensity, k, std::string(which))
           ->Unit(benchmark::kMillisecond);
     }
