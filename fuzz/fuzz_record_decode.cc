@@ -32,7 +32,7 @@ void DecodePayload(int which, ByteView payload, uint16_t version) {
     }
     case 1: {
       Room r;
-      if (DecodeRoom(payload, &r).ok()) {
+      if (DecodeRoom(payload, &r, version).ok()) {
         (void)r.SurfaceTriangleCount();
         for (uint32_t t = 0; t < r.triangles.size() && t < 64; ++t) (void)r.PortalOfTriangle(t);
       }

@@ -237,9 +237,9 @@ Status DecodeStoredRoom(const StoredRoom& stored, Room* out, ValidatedRooms* val
 
 Status DecodeRoomRecord(ByteView framed, const std::string& where, Room* out,
                         ValidatedRooms* validated, uint64_t* checksum) {
-  CELLAR_RETURN_IF_ERROR(DecodeFormatted(framed, kRoomFormat, where, [&](ByteView payload) {
-    return DecodeRoomFields(payload, out);
-  }));
+  CELLAR_RETURN_IF_ERROR(DecodeFormatted(
+      framed, kRoomFormat, where,
+      [&](ByteView payload, uint16_t version) { return DecodeRoomFields(payload, out, version); }));
   // The record decoded, so its header is sound and its checksum matched its bytes (DecodeRecord
   // checks it first).
   uint64_t sum = 0;

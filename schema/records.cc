@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 #include "engine/coding.h"
@@ -64,11 +65,32 @@ bool GetLight(ByteReader& r, Light* l) {
   return kind <= uint8_t(LightKind::kRect);
 }
 
+// Room format 2: a room of fewer than 65,536 vertices (nearly every room) stores its vertex indices
+// as u16, 6 bytes a triangle instead of 12, which takes about a quarter off the bytes a room load
+// decodes (12 + 8 + 2 bytes a triangle on the presets: indices, vertices, material). They are
+// widened to u32 on decoding, in the pass that used to copy them out of the decoder's buffer.
+void ReadNarrowTriangles(ByteReader& r, std::vector<Triangle>* out) {
+  const uint32_t n = r.U32();
+  const ByteView bytes = r.View(size_t(n) * 3 * sizeof(uint16_t));
+  if (!r.ok()) {
+    out->clear();
+    return;
+  }
+  out->resize(n);
+  const uint8_t* p = bytes.data();
+  for (Triangle& t : *out) {
+    uint16_t v[3];
+    std::memcpy(v, p, sizeof v);
+    t = Triangle{{v[0], v[1], v[2]}};
+    p += sizeof v;
+  }
+}
+
 }  // namespace
 
 const RecordFormat kBuildingMetaFormat =
     MakeFormat(RecordType::kBuildingMeta, 1, Codec::kRaw, "building meta");
-const RecordFormat kRoomFormat = MakeFormat(RecordType::kRoom, 1, Codec::kLz4, "room");
+const RecordFormat kRoomFormat = MakeFormat(RecordType::kRoom, 2, Codec::kLz4, "room");
 const RecordFormat kPendingBlockFormat =
     MakeFormat(RecordType::kPendingBlock, 1, Codec::kRaw, "pending photon block");
 const RecordFormat kImpactBlockFormat =
@@ -480,7 +502,18 @@ void EncodeRoom(const Room& room, std::string* out) {
   w.U32(room.floor);
   PutVec3d(w, room.origin);
   w.Array(room.vertices);
-  w.Array(room.triangles);
+  if (NarrowVertexIndices(room.vertices.size())) {
+    w.U32(uint32_t(room.triangles.size()));
+    std::vector<uint16_t> narrow(room.triangles.size() * 3);
+    for (size_t i = 0; i < room.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        narrow[3 * i + k] = uint16_t(std::min<uint32_t>(room.triangles[i].v[k], 0xFFFF));
+      }
+    }
+    w.Raw(narrow.data(), narrow.size() * sizeof(uint16_t));
+  } else {
+    w.Array(room.triangles);
+  }
   w.Array(room.triangle_material);
   w.U32(uint32_t(room.materials.size()));
   for (const Material& m : room.materials) {
@@ -494,8 +527,8 @@ void EncodeRoom(const Room& room, std::string* out) {
   for (const Light& l : room.lights) PutLight(w, l);
 }
 
-Status DecodeRoom(ByteView payload, Room* room) {
-  CELLAR_RETURN_IF_ERROR(DecodeRoomFields(payload, room));
+Status DecodeRoom(ByteView payload, Room* room, uint16_t version) {
+  CELLAR_RETURN_IF_ERROR(DecodeRoomFields(payload, room, version));
   return room->Validate();
 }
 
@@ -510,14 +543,18 @@ RoomFingerprint FingerprintOf(const Room& room) {
   return f;
 }
 
-Status DecodeRoomFields(ByteView payload, Room* room) {
+Status DecodeRoomFields(ByteView payload, Room* room, uint16_t version) {
   ByteReader r(payload);
   room->id = r.U32();
   room->name = r.String();
   room->floor = r.U32();
   room->origin = GetVec3d(r);
   r.Array(&room->vertices);
-  r.Array(&room->triangles);
+  if (version >= 2 && NarrowVertexIndices(room->vertices.size())) {
+    ReadNarrowTriangles(r, &room->triangles);
+  } else {
+    r.Array(&room->triangles);
+  }
   r.Array(&room->triangle_material);
   uint32_t materials = r.U32();
   if (!r.ok() || materials > r.remaining()) return Malformed("room");

@@ -332,8 +332,9 @@ struct EmissionProgress {
 //
 // The two cell arrays lie in one buffer of the grid's own. A decoded grid keeps the record's
 // payload where the LZ4 decoder wrote it (DecodeRoomGrid(DecodeScratch*, ...)): a grid read at a
-// room load is 37 bytes per triangle on the Tower's rooms, and copying it out was a large part
-// of a tail visit of a few photons. A built grid is laid out into it once (SetCells).
+// room load was 37 bytes per triangle on the Tower's rooms (at density 1.5; about 13 at 0.75),
+// and copying it out was a large part of a tail visit of a few photons. A built grid is laid out
+// into it once (SetCells).
 inline constexpr uint32_t kMaxGridResolution = 512;  // cells per axis a reader accepts
 struct RoomGrid {
   uint32_t room = 0;
@@ -410,8 +411,13 @@ Status DecodeBuildingMeta(ByteView payload, BuildingMeta* m);
 void EncodeRoom(const Room& r, std::string* out);
 // Decodes a room and checks it with Room::Validate. DecodeRoomFields skips the check: only for a
 // payload whose bytes are those of a room that passed it (see ValidatedRooms).
-Status DecodeRoom(ByteView payload, Room* r);
-Status DecodeRoomFields(ByteView payload, Room* r);
+// `version` is the record's format version (1 stores every vertex index as u32; 2 as u16 when
+// the room has fewer than 65,536 vertices, NarrowVertexIndices).
+Status DecodeRoom(ByteView payload, Room* r, uint16_t version = 2);
+Status DecodeRoomFields(ByteView payload, Room* r, uint16_t version = 2);
+// Strictly fewer than 65,536: an index the encoder cannot narrow (only an invalid room has one)
+// is written as 0xFFFF, which is then out of range too, and Validate still refuses the room.
+inline bool NarrowVertexIndices(size_t vertex_count) { return vertex_count < 65536; }
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
 Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
 void EncodeRoomStats(const RoomStats& s, std::string* out);

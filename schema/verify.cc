@@ -228,9 +228,10 @@ void Verifier::CheckRooms() {
     if (ParseRoomFactsKey(key, &id)) return CheckRoomFacts(key, value, where, id);
     if (!RoomOfKey(t, key, false, &id)) return;
     ByteView payload;
-    if (!Decode(t, where, value, kRoomFormat, &payload)) return;
+    uint16_t version = 0;
+    if (!Decode(t, where, value, kRoomFormat, &payload, &version)) return;
     Room room;
-    Status s = DecodeRoom(payload, &room);  // Validate() included
+    Status s = DecodeRoom(payload, &room, version);  // Validate() included
     if (!s.ok()) return Problem(t, where, s);
     if (room.id != id) return Problem(t, where, "holds room " + Num(room.id));
     if (!Finite(room.origin)) return Problem(t, where, "room origin is not finite");

@@ -423,7 +423,7 @@ class Tracer {
   uint32_t room_count_ = 0;
   std::vector<uint64_t> pending_;     // photons waiting in pending blocks, per room
   std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
-  std::vector<uint32_t> room_bytes_;  // decoded size of each room record (the cost of a load)
+  std::vector<uint32_t> room_bytes_;  // payload size of each room record (the cost of a load)
   std::vector<bool> has_grid_;        // the room has a stored grid (and it has not failed)
   std::vector<std::vector<uint32_t>> neighbours_;  // per room, through its portals (facts)
   uint64_t total_paths_ = 0;          // photons_per_light * lights
@@ -548,7 +548,8 @@ Status Tracer::LoadWork() {
       total_paths_ += config_.photons_per_light;
     }
   }
-  // Room sizes: only the record headers are read (the decoded payload size).
+  // Room sizes: only the record headers are read (the decoded payload's size, which is what a
+  // load decodes; the room in memory is larger by 6 bytes a triangle when its indices are u16).
   room_bytes_.assign(room_count_, 0);
   {
     Cursor rc;

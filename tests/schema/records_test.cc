@@ -537,6 +537,61 @@ TEST(Schema, RoomPayloadRoundTripsAndRefusesDamage) {
   EXPECT_TRUE(DecodeRoom(huge, &out).IsCorruption());
 }
 
+// Format 2 narrows a small room's vertex indices to u16; format 1 (every index u32) still reads.
+TEST(Schema, RoomVertexIndicesAreNarrowBelow65536VerticesAndVersion1StillReads) {
+  const Room room = SampleRoom();
+  ASSERT_TRUE(NarrowVertexIndices(room.vertices.size()));
+  std::string v2;
+  EncodeRoom(room, &v2);
+  // The same payload as format 1 wrote it: the triangle array widened to u32, in place.
+  const size_t at = 4 + 4 + room.name.size() + 4 + 24 + 4 + room.vertices.size() * sizeof(Vec3f);
+  const size_t n = room.triangles.size();
+  std::string v1 = v2.substr(0, at + 4);
+  v1.append(reinterpret_cast<const char*>(room.triangles.data()), n * sizeof(Triangle));
+  v1.append(v2.substr(at + 4 + n * 6));
+  EXPECT_EQ(v1.size(), v2.size() + n * 6);
+
+  Room back;
+  ASSERT_OK(DecodeRoom(v2, &back, 2));
+  ExpectRoomEq(room, back);
+  back = Room();
+  ASSERT_OK(DecodeRoom(v1, &back, 1));
+  ExpectRoomEq(room, back);
+  // Read at the wrong version, neither parses.
+  EXPECT_TRUE(DecodeRoom(v1, &back, 2).IsCorruption());
+  EXPECT_TRUE(DecodeRoom(v2, &back, 1).IsCorruption());
+
+  // An index the encoder cannot narrow stays out of range: the room is refused, not wrapped
+  // around to vertex 70,000 - 65,536 = 4464 or to any valid vertex.
+  Room bad = SampleRoom();
+  bad.triangles[3].v[1] = 70000;
+  std::string payload;
+  EncodeRoom(bad, &payload);
+  Status s = DecodeRoom(payload, &back);
+  ASSERT_TRUE(s.IsCorruption());
+  EXPECT_NE(s.message().find("uses vertex 65535"), std::string::npos) << s.message();
+}
+
+TEST(Schema, RoomOf65536VerticesKeepsU32Indices) {
+  Room room = SampleRoom();
+  const size_t base = room.vertices.size();
+  while (room.vertices.size() < 65536) {
+    const float x = float(room.vertices.size() % 1000) * 0.001f;
+    const float z = float(room.vertices.size() / 1000) * 0.001f;
+    room.vertices.push_back({x, 1.5f, z});
+  }
+  ASSERT_FALSE(NarrowVertexIndices(room.vertices.size()));
+  // A surface triangle on the new vertices, with an index no u16 holds.
+  room.triangles.push_back({{uint32_t(base), uint32_t(base) + 1, 65535}});
+  room.triangle_material.push_back(0);
+  std::string payload;
+  EncodeRoom(room, &payload);
+  Room back;
+  ASSERT_OK(DecodeRoom(payload, &back));
+  ExpectRoomEq(room, back);
+  EXPECT_EQ(back.triangles.back().v[2], 65535u);
+}
+
 TEST(Schema, LightVisibilityRefusesUnknownKindsAndHugeCounts) {
   std::vector<VisibleLight> v = SampleVisibleLights();
   v[1].light.kind = LightKind(9);
