@@ -126,7 +126,7 @@ Status BuildGrids(BuildingDb& db, const std::function<void(uint32_t, uint32_t)>&
     }));
     for (const RoomGrid& g : grids) {
       summary->cells += g.cell_offsets().size() - 1;
-      summary->triangle_references += g.triangle_indices().size();
+      summary->triangle_references += g.reference_count();
     }
     summary->rooms += uint32_t(batch.size());
     summary->stored_bytes += bytes;

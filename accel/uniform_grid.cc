@@ -242,7 +242,10 @@ std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, Roo
   g->triangles_ = room.triangles.data();
   g->triangle_count_ = room.triangles.size();
   g->cell_offsets_ = std::as_const(grid).cell_offsets().data();
-  g->cell_triangles_ = std::as_const(grid).triangle_indices().data();
+  g->narrow_indices_ = grid.index_bytes() == 2;
+  g->cell_triangles_ = g->narrow_indices_
+                           ? static_cast<const void*>(grid.triangle_indices<uint16_t>().data())
+                           : static_cast<const void*>(grid.triangle_indices<uint32_t>().data());
   g->cells_ = grid.ReleaseCells();
   g->lo_ = grid.bounds_lo;
   g->hi_ = grid.bounds_hi;
@@ -257,7 +260,7 @@ std::unique_ptr<UniformGridAccel> UniformGridAccel::Create(const Room& room, Roo
 
 size_t UniformGridAccel::MemoryBytes() const { return cells_.capacity() + sizeof(*this); }
 
-template <bool kAny>
+template <bool kAny, typename Index>
 bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, float* t_hit,
                                 uint32_t* triangle) const {
   if (triangle_count_ == 0 || !(t_near <= t_far)) return false;
@@ -304,6 +307,7 @@ bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, flo
   }
 
   const WatertightRay ray(o, d);
+  const Index* cell_triangles = static_cast<const Index*>(cell_triangles_);
   float best = t_far;
   bool found = false;
   // The cell's linear number moves by a fixed stride per step along each axis.
@@ -312,7 +316,7 @@ bool UniformGridAccel::Traverse(Vec3f o, Vec3f d, float t_near, float t_far, flo
   for (;;) {
     const uint32_t end = cell_offsets_[c + 1];
     for (uint32_t i = cell_offsets_[c]; i < end; ++i) {
-      const uint32_t tri = cell_triangles_[i];
+      const uint32_t tri = cell_triangles[i];
       float t;
       const Triangle& v = triangles_[tri];
       if (ray.Hit(vertices_[v.v[0]], vertices_[v.v[1]], vertices_[v.v[2]], t_near, best, &t)) {
@@ -341,7 +345,9 @@ std::optional<RayHit> UniformGridAccel::Intersect(Vec3f o, Vec3f d, float t_near
                                                   float t_far) const {
   float t;
   uint32_t tri = 0;
-  if (!Traverse<false>(o, d, t_near, t_far, &t, &tri)) return std::nullopt;
+  const bool hit = narrow_indices_ ? Traverse<false, uint16_t>(o, d, t_near, t_far, &t, &tri)
+                                   : Traverse<false, uint32_t>(o, d, t_near, t_far, &t, &tri);
+  if (!hit) return std::nullopt;
   const Triangle& v = triangles_[tri];
   const Vec3f v0 = vertices_[v.v[0]], v1 = vertices_[v.v[1]], v2 = vertices_[v.v[2]];
   const Vec3f n = Cross(v1 - v0, v2 - v0);
@@ -352,7 +358,8 @@ std::optional<RayHit> UniformGridAccel::Intersect(Vec3f o, Vec3f d, float t_near
 bool UniformGridAccel::Occluded(Vec3f o, Vec3f d, float t_near, float t_far) const {
   float t;
   uint32_t tri;
-  return Traverse<true>(o, d, t_near, t_far, &t, &tri);
+  return narrow_indices_ ? Traverse<true, uint16_t>(o, d, t_near, t_far, &t, &tri)
+                         : Traverse<true, uint32_t>(o, d, t_near, t_far, &t, &tri);
 }
 
 }  // namespace cellar

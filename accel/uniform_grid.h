@@ -75,8 +75,9 @@ class UniformGridAccel final : public RoomAccel {
 
  private:
   UniformGridAccel() = default;
-  // Walks the cells along the ray; `any` stops at the first hit in range.
-  template <bool kAny>
+  // Walks the cells along the ray; `kAny` stops at the first hit in range. `Index`: the width of
+  // the grid's triangle indices (RoomGrid::index_bytes).
+  template <bool kAny, typename Index>
   bool Traverse(Vec3f origin, Vec3f dir, float t_near, float t_far, float* t_hit,
                 uint32_t* triangle) const;
 
@@ -87,7 +88,8 @@ class UniformGridAccel final : public RoomAccel {
   // The grid's cells, read where they lie in `cells_` (RoomGrid::ReleaseCells).
   DecodeScratch cells_;
   const uint32_t* cell_offsets_ = nullptr;
-  const uint32_t* cell_triangles_ = nullptr;
+  const void* cell_triangles_ = nullptr;  // uint16_t when narrow_indices_, else uint32_t
+  bool narrow_indices_ = false;
   Vec3f lo_, hi_;
   Vec3f cell_size_, inv_cell_size_;
   uint32_t res_[3] = {1, 1, 1};

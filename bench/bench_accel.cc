@@ -191,11 +191,11 @@ void BM_BuildGrid(benchmark::State& state, std::string which) {
   RoomGrid grid;
   for (auto _ : state) {
     BuildRoomGrid(room, &grid);
-    benchmark::DoNotOptimize(grid.triangle_indices().data());
+    benchmark::DoNotOptimize(grid.cell_offsets().data());
   }
   state.counters["triangles"] = double(room.triangles.size());
   state.counters["cells"] = double(grid.cell_offsets().size() - 1);
-  state.counters["references"] = double(grid.triangle_indices().size());
+  state.counters["references"] = double(grid.reference_count());
 }
 
 void BM_Rays(benchmark::State& state, AccelKind kind, std::string which) {
@@ -239,7 +239,7 @@ void BM_GridDensity(benchmark::State& state, double density, std::string which) 
   EncodeRecord(uint16_t(kGridFormat.type), kGridFormat.version, kGridFormat.codec, payload,
                &framed);
   const double cells = double(grid.cell_offsets().size() - 1);
-  const double references = double(grid.triangle_indices().size());
+  const double references = double(grid.reference_count());
   std::unique_ptr<UniformGridAccel> accel = UniformGridAccel::Create(room, std::move(grid));
   const std::vector<std::pair<Vec3f, Vec3f>> rays = RandomRaysInside(room);
   uint64_t hits = 0;

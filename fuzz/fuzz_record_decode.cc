@@ -79,7 +79,7 @@ void DecodePayload(int which, ByteView payload, uint16_t version) {
     }
     case 11: {
       RoomGrid g;
-      (void)DecodeRoomGrid(payload, &g);
+      (void)DecodeRoomGrid(payload, &g, version);
       break;
     }
   }

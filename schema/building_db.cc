@@ -262,11 +262,13 @@ Status DecodeRoomGridRecord(ByteView framed, const std::string& where, RoomGrid*
   // straight into it; a raw one's payload is a view of `framed`, which the grid must not keep.
   DecodeScratch scratch;
   ByteView payload;
-  CELLAR_RETURN_IF_ERROR(DecodeRecord(framed, kGridFormat.expect, where, &scratch, &payload));
+  uint16_t version = 0;
+  CELLAR_RETURN_IF_ERROR(
+      DecodeRecord(framed, kGridFormat.expect, where, &scratch, &payload, &version));
   if (payload.data() != scratch.data() || payload.size() != scratch.size()) {
     scratch.assign(payload.data(), payload.data() + payload.size());
   }
-  Status s = DecodeRoomGrid(&scratch, out);
+  Status s = DecodeRoomGrid(&scratch, out, version);
   if (!s.ok()) return s.WithContext(where);
   if (checksum == nullptr) return Status::OK();
   RecordHeader h;

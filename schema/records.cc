@@ -107,7 +107,7 @@ const RecordFormat kTraceConfigFormat =
 const RecordFormat kEmissionProgressFormat =
     MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
 const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
-const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 1, Codec::kLz4, "grid");
+const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 2, Codec::kLz4, "grid");
 const RecordFormat kRoomFactsFormat =
     MakeFormat(RecordType::kRoomFacts, 1, Codec::kRaw, "room facts");
 
@@ -768,20 +768,27 @@ Status DecodeView(ByteView payload, View* v) {
 
 void RoomGrid::SetCells(const std::vector<uint32_t>& offsets,
                         const std::vector<uint32_t>& indices) {
-  bytes_.resize((offsets.size() + indices.size()) * sizeof(uint32_t));
+  index_bytes_ = NarrowGridIndices(triangle_count) ? 2 : 4;
+  bytes_.resize(offsets.size() * sizeof(uint32_t) + indices.size() * index_bytes_);
   offsets_at_ = 0;
   offsets_count_ = offsets.size();
-  indices_at_ = offsets.size();
+  indices_at_ = offsets.size() * sizeof(uint32_t);
   indices_count_ = indices.size();
-  std::span<uint32_t> o = cell_offsets(), t = triangle_indices();
-  std::copy(offsets.begin(), offsets.end(), o.begin());
-  std::copy(indices.begin(), indices.end(), t.begin());
+  std::copy(offsets.begin(), offsets.end(), cell_offsets().begin());
+  if (index_bytes_ == 4) {
+    std::copy(indices.begin(), indices.end(), triangle_indices<uint32_t>().begin());
+    return;
+  }
+  // Out-of-range indices stay out of range (see EncodeRoomGrid).
+  std::transform(indices.begin(), indices.end(), triangle_indices<uint16_t>().begin(),
+                 [](uint32_t t) { return uint16_t(std::min<uint32_t>(t, 0xFFFF)); });
 }
 
 DecodeScratch RoomGrid::ReleaseCells() {
   DecodeScratch out = std::move(bytes_);
   bytes_ = DecodeScratch();
   offsets_at_ = offsets_count_ = indices_at_ = indices_count_ = 0;
+  index_bytes_ = 4;
   return out;
 }
 
@@ -793,13 +800,31 @@ void EncodeRoomGrid(const RoomGrid& g, std::string* out) {
   PutVec3f(w, g.bounds_lo);
   PutVec3f(w, g.bounds_hi);
   for (uint32_t r : g.resolution) w.U32(r);
-  for (std::span<const uint32_t> cells : {g.cell_offsets(), g.triangle_indices()}) {
-    w.U32(uint32_t(cells.size()));
-    w.Raw(cells.data(), cells.size_bytes());
+  const std::span<const uint32_t> offsets = g.cell_offsets();
+  w.U32(uint32_t(offsets.size()));
+  w.Raw(offsets.data(), offsets.size_bytes());
+  // The width format 2 gives the room's triangle count, whatever the grid holds.
+  w.U32(uint32_t(g.reference_count()));
+  const bool narrow = NarrowGridIndices(g.triangle_count);
+  if (narrow && g.index_bytes() == 2) {
+    w.Raw(g.triangle_indices<uint16_t>().data(), g.reference_count() * 2);
+  } else if (!narrow && g.index_bytes() == 4) {
+    w.Raw(g.triangle_indices<uint32_t>().data(), g.reference_count() * 4);
+  } else {
+    // Held at another width (a grid read from format 1, or whose triangle_count changed).
+    for (size_t i = 0; i < g.reference_count(); ++i) {
+      const uint32_t t = g.triangle_index(i);
+      // An index no u16 holds (only in a grid whose indices are out of range) stays out of range.
+      if (narrow) {
+        w.U16(uint16_t(std::min<uint32_t>(t, 0xFFFF)));
+      } else {
+        w.U32(t);
+      }
+    }
   }
 }
 
-Status RoomGrid::Parse() {
+Status RoomGrid::Parse(uint16_t version) {
   RoomGrid* g = this;
   const ByteView payload(g->bytes_.data(), g->bytes_.size());
   ByteReader r(payload);
@@ -813,15 +838,16 @@ Status RoomGrid::Parse() {
     res = r.U32();
     cells *= std::max<uint32_t>(res, 1);
   }
-  // Each array: its u32 count, then its words, which lie at 4-byte offsets of the payload.
-  auto array = [&](size_t* at, size_t* count) {
+  // Each array: its u32 count, then its elements, which lie at 4-byte offsets of the payload.
+  auto array = [&](size_t element_bytes, size_t* at, size_t* count) {
     const uint32_t n = r.U32();
-    const ByteView words = r.View(size_t(n) * sizeof(uint32_t));
-    *at = r.ok() ? size_t(words.data() - payload.data()) / sizeof(uint32_t) : 0;
+    const ByteView elements = r.View(size_t(n) * element_bytes);
+    *at = r.ok() ? size_t(elements.data() - payload.data()) : 0;
     *count = r.ok() ? n : 0;
   };
-  array(&g->offsets_at_, &g->offsets_count_);
-  array(&g->indices_at_, &g->indices_count_);
+  g->index_bytes_ = version >= 2 && NarrowGridIndices(g->triangle_count) ? 2 : 4;
+  array(sizeof(uint32_t), &g->offsets_at_, &g->offsets_count_);
+  array(g->index_bytes_, &g->indices_at_, &g->indices_count_);
   if (!r.Done()) return Malformed("grid");
   for (uint32_t res : g->resolution) {
     if (res == 0 || res > kMaxGridResolution) {
@@ -833,26 +859,30 @@ Status RoomGrid::Parse() {
   // Every grid load runs these checks over the whole grid (a tail visit of a few photons too), so
   // they are branch-free passes the compiler vectorizes; only a failure looks for the culprit.
   const std::span<const uint32_t> offsets = std::as_const(*g).cell_offsets();
-  const std::span<const uint32_t> indices = std::as_const(*g).triangle_indices();
+  const size_t references = g->indices_count_;
   bool descending = false;
   for (size_t i = 1; i < offsets.size(); ++i) descending |= offsets[i - 1] > offsets[i];
-  if (offsets.size() != cells + 1 || offsets.front() != 0 || offsets.back() != indices.size() ||
+  if (offsets.size() != cells + 1 || offsets.front() != 0 || offsets.back() != references ||
       descending) {
     return Status::Corruption("grid of room " + std::to_string(g->room) +
                               ": cell offsets do not describe " + std::to_string(cells) +
-                              " cells of " + std::to_string(indices.size()) +
-                              " triangle references");
+                              " cells of " + std::to_string(references) + " triangle references");
   }
-  uint32_t largest = 0;
-  for (uint32_t t : indices) largest = std::max(largest, t);
-  if (!indices.empty() && largest >= g->triangle_count) {
+  auto check_indices = [g](auto indices) {
+    uint32_t largest = 0;
+    for (uint32_t t : indices) largest = std::max(largest, t);
+    if (indices.empty() || largest < g->triangle_count) return Status::OK();
     for (uint32_t t : indices) {
       if (t >= g->triangle_count) {
         return Status::Corruption("grid of room " + std::to_string(g->room) + ": triangle index " +
                                   std::to_string(t) + " of " + std::to_string(g->triangle_count));
       }
     }
-  }
+    return Status::OK();
+  };
+  CELLAR_RETURN_IF_ERROR(g->index_bytes_ == 2
+                             ? check_indices(std::as_const(*g).triangle_indices<uint16_t>())
+                             : check_indices(std::as_const(*g).triangle_indices<uint32_t>()));
   for (int a = 0; a < 3; ++a) {
     if (!(g->bounds_lo[a] <= g->bounds_hi[a]) || !std::isfinite(g->bounds_lo[a]) ||
         !std::isfinite(g->bounds_hi[a])) {
@@ -862,16 +892,16 @@ Status RoomGrid::Parse() {
   return Status::OK();
 }
 
-Status DecodeRoomGrid(ByteView payload, RoomGrid* g) {
+Status DecodeRoomGrid(ByteView payload, RoomGrid* g, uint16_t version) {
   DecodeScratch copy(payload.data(), payload.data() + payload.size());
-  return DecodeRoomGrid(&copy, g);
+  return DecodeRoomGrid(&copy, g, version);
 }
 
-Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g) {
+Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g, uint16_t version) {
   *g = RoomGrid();
   g->bytes_ = std::move(*payload);
   *payload = DecodeScratch();
-  Status s = g->Parse();
+  Status s = g->Parse(version);
   if (!s.ok()) *g = RoomGrid();
   return s;
 }

@@ -294,9 +294,10 @@ void Verifier::CheckGrids() {
     uint32_t id;
     if (!RoomOfKey(t, key, false, &id)) return;
     ByteView payload;
-    if (!Decode(t, where, value, kGridFormat, &payload)) return;
+    uint16_t version = 0;
+    if (!Decode(t, where, value, kGridFormat, &payload, &version)) return;
     RoomGrid g;
-    Status s = DecodeRoomGrid(payload, &g);
+    Status s = DecodeRoomGrid(payload, &g, version);
     if (!s.ok()) return Problem(t, where, s);
     if (g.room != id) return Problem(t, where, "holds the grid of room " + Num(g.room));
     if (rooms_[id].present && g.triangle_count != rooms_[id].triangles) {

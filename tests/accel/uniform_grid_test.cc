@@ -124,8 +124,8 @@ TEST(UniformGrid, SameNearestHitAsEmbreeInLShapeAndBox) {
       // The cells are counted (the room's arrays are the room's, read in place).
       RoomGrid built;
       BuildRoomGrid(room, &built);
-      EXPECT_GE(stored->MemoryBytes(),
-                sizeof(uint32_t) * (built.cell_offsets().size() + built.triangle_indices().size()));
+      EXPECT_GE(stored->MemoryBytes(), sizeof(uint32_t) * built.cell_offsets().size() +
+                                           built.index_bytes() * built.reference_count());
     }
   }
 }
@@ -435,8 +435,8 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   EncodeRoomGrid(grid, &payload);
   ASSERT_TRUE(db->env()
                   .Update([&](WriteTransaction& t) {
-                    return t.PutRecord(db->tables().grids, key, uint16_t(RecordType::kGrid), 1,
-                                       Codec::kLz4, payload);
+                    return t.PutRecord(db->tables().grids, key, uint16_t(RecordType::kGrid),
+                                       kGridFormat.version, Codec::kLz4, payload);
                   })
                   .ok());
   s = LoadGrid(*db, &room, &accel);
@@ -446,7 +446,8 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
     std::string p;
     EncodeRoomGrid(g, &p);
     return db->env().Update([&](WriteTransaction& t) {
-      return t.PutRecord(db->tables().grids, key, uint16_t(RecordType::kGrid), 1, Codec::kLz4, p);
+      return t.PutRecord(db->tables().grids, key, uint16_t(RecordType::kGrid), kGridFormat.version,
+                         Codec::kLz4, p);
     });
   };
   // Offsets that add up but go backwards between two cells.
@@ -464,8 +465,9 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   // A cell that lists a triangle the room does not have.
   {
     RoomGrid g = grid;
-    ASSERT_FALSE(g.triangle_indices().empty());
-    g.triangle_indices()[g.triangle_indices().size() / 2] = g.triangle_count;
+    ASSERT_EQ(g.index_bytes(), 2u);  // a room of fewer than 65,536 triangles
+    ASSERT_GT(g.reference_count(), 0u);
+    g.triangle_indices<uint16_t>()[g.reference_count() / 2] = uint16_t(g.triangle_count);
     ASSERT_TRUE(put_grid(g).ok());
     s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();

@@ -681,11 +681,12 @@ TEST(RoomGridRecord, CellsRoundTripAndAreOwnedByEachGrid) {
   g.resolution[0] = 2;
   const std::vector<uint32_t> offsets = {0, 2, 3}, indices = {0, 2, 1};
   g.SetCells(offsets, indices);
-  auto equal = [](std::span<const uint32_t> a, const std::vector<uint32_t>& b) {
+  auto equal = [](auto a, const std::vector<uint32_t>& b) {
     return std::equal(a.begin(), a.end(), b.begin(), b.end());
   };
+  ASSERT_EQ(g.index_bytes(), 2u);
   EXPECT_TRUE(equal(std::as_const(g).cell_offsets(), offsets));
-  EXPECT_TRUE(equal(std::as_const(g).triangle_indices(), indices));
+  EXPECT_TRUE(equal(std::as_const(g).triangle_indices<uint16_t>(), indices));
 
   std::string payload;
   EncodeRoomGrid(g, &payload);
@@ -700,21 +701,69 @@ TEST(RoomGridRecord, CellsRoundTripAndAreOwnedByEachGrid) {
     EXPECT_EQ(d.geometry_hash, 0x1234u);
     EXPECT_EQ(d.resolution[0], 2u);
     EXPECT_TRUE(equal(std::as_const(d).cell_offsets(), offsets));
-    EXPECT_TRUE(equal(std::as_const(d).triangle_indices(), indices));
+    EXPECT_TRUE(equal(std::as_const(d).triangle_indices<uint16_t>(), indices));
     RoomGrid copy = d;
-    copy.triangle_indices()[0] = 2;
-    EXPECT_EQ(d.triangle_indices()[0], 0u);
-    const uint32_t* first = std::as_const(d).triangle_indices().data();
+    copy.triangle_indices<uint16_t>()[0] = 2;
+    EXPECT_EQ(d.triangle_index(0), 0u);
+    const uint16_t* first = std::as_const(d).triangle_indices<uint16_t>().data();
     const DecodeScratch cells = d.ReleaseCells();
-    EXPECT_TRUE(d.cell_offsets().empty() && d.triangle_indices().empty());
-    EXPECT_GE(first, reinterpret_cast<const uint32_t*>(cells.data()));
+    EXPECT_TRUE(d.cell_offsets().empty() && d.reference_count() == 0);
+    EXPECT_GE(reinterpret_cast<const uint8_t*>(first), cells.data());
     EXPECT_EQ(first[1], 2u);
   }
   // A payload whose cells do not add up is refused and leaves no cells behind.
   RoomGrid bad;
   std::string cut = payload.substr(0, payload.size() - 4);
   EXPECT_TRUE(DecodeRoomGrid(ByteView(cut), &bad).IsCorruption());
-  EXPECT_TRUE(bad.cell_offsets().empty() && bad.triangle_indices().empty());
+  EXPECT_TRUE(bad.cell_offsets().empty() && bad.reference_count() == 0);
+}
+
+// Format 2 narrows the triangle indices of a grid of fewer than 65,536 triangles to u16; format 1
+// (every index u32) still reads; a larger room's grid keeps u32.
+TEST(RoomGridRecord, IndicesAreNarrowBelow65536TrianglesAndVersion1StillReads) {
+  RoomGrid g;
+  g.room = 4;
+  g.triangle_count = 3;
+  g.bounds_hi = {1, 1, 1};
+  g.resolution[0] = 2;
+  const std::vector<uint32_t> offsets = {0, 2, 3}, indices = {0, 2, 1};
+  g.SetCells(offsets, indices);
+  std::string v2;
+  EncodeRoomGrid(g, &v2);
+  // Format 1's payload: the same, with the indices as u32.
+  std::string v1 = v2.substr(0, v2.size() - indices.size() * 2);
+  v1.append(reinterpret_cast<const char*>(indices.data()), indices.size() * 4);
+  RoomGrid d;
+  ASSERT_OK(DecodeRoomGrid(ByteView(v1), &d, 1));
+  EXPECT_EQ(d.index_bytes(), 4u);
+  for (size_t i = 0; i < indices.size(); ++i) EXPECT_EQ(d.triangle_index(i), indices[i]) << i;
+  std::string again;
+  EncodeRoomGrid(d, &again);  // written back at format 2's width
+  EXPECT_EQ(again, v2);
+  EXPECT_TRUE(DecodeRoomGrid(ByteView(v1), &d, 2).IsCorruption());
+
+  // An index no u16 holds is refused as out of range, not wrapped around.
+  RoomGrid wild = g;
+  std::vector<uint32_t> out_of_range = indices;
+  out_of_range[1] = 70000;
+  wild.SetCells(offsets, out_of_range);
+  std::string payload;
+  EncodeRoomGrid(wild, &payload);
+  Status s = DecodeRoomGrid(ByteView(payload), &d);
+  ASSERT_TRUE(s.IsCorruption());
+  EXPECT_NE(s.message().find("triangle index 65535 of 3"), std::string::npos) << s.ToString();
+
+  RoomGrid large = g;
+  large.triangle_count = 65536;
+  const std::vector<uint32_t> wide = {0, 65535, 40000};
+  large.SetCells(offsets, wide);
+  EXPECT_EQ(large.index_bytes(), 4u);
+  payload.clear();
+  EncodeRoomGrid(large, &payload);
+  EXPECT_EQ(payload.size(), v2.size() + wide.size() * 2);
+  ASSERT_OK(DecodeRoomGrid(ByteView(payload), &d));
+  EXPECT_EQ(d.index_bytes(), 4u);
+  for (size_t i = 0; i < wide.size(); ++i) EXPECT_EQ(d.triangle_index(i), wide[i]) << i;
 }
 
 }  // namespace
