@@ -65,6 +65,11 @@ bool GetLight(ByteReader& r, Light* l) {
   return kind <= uint8_t(LightKind::kRect);
 }
 
+// An index written as u16 (room and grid format 2, where every valid index fits): one that does
+// not fit, which only an invalid room or grid holds, becomes 0xFFFF, out of range in turn, so the
+// reader still refuses it instead of reading another, valid index.
+uint16_t NarrowIndex(uint32_t index) { return uint16_t(std::min<uint32_t>(index, 0xFFFF)); }
+
 // Room format 2: a room of fewer than 65,536 vertices (nearly every room) stores its vertex indices
 // as u16, 6 bytes a triangle instead of 12, which takes about a quarter off the bytes a room load
 // decodes (12 + 8 + 2 bytes a triangle on the presets: indices, vertices, material). They are
@@ -507,7 +512,7 @@ void EncodeRoom(const Room& room, std::string* out) {
     std::vector<uint16_t> narrow(room.triangles.size() * 3);
     for (size_t i = 0; i < room.triangles.size(); ++i) {
       for (int k = 0; k < 3; ++k) {
-        narrow[3 * i + k] = uint16_t(std::min<uint32_t>(room.triangles[i].v[k], 0xFFFF));
+        narrow[3 * i + k] = NarrowIndex(room.triangles[i].v[k]);
       }
     }
     w.Raw(narrow.data(), narrow.size() * sizeof(uint16_t));
@@ -779,9 +784,7 @@ void RoomGrid::SetCells(const std::vector<uint32_t>& offsets,
     std::copy(indices.begin(), indices.end(), triangle_indices<uint32_t>().begin());
     return;
   }
-  // Out-of-range indices stay out of range (see EncodeRoomGrid).
-  std::transform(indices.begin(), indices.end(), triangle_indices<uint16_t>().begin(),
-                 [](uint32_t t) { return uint16_t(std::min<uint32_t>(t, 0xFFFF)); });
+  std::transform(indices.begin(), indices.end(), triangle_indices<uint16_t>().begin(), NarrowIndex);
 }
 
 DecodeScratch RoomGrid::ReleaseCells() {
@@ -813,12 +816,10 @@ void EncodeRoomGrid(const RoomGrid& g, std::string* out) {
   } else {
     // Held at another width (a grid read from format 1, or whose triangle_count changed).
     for (size_t i = 0; i < g.reference_count(); ++i) {
-      const uint32_t t = g.triangle_index(i);
-      // An index no u16 holds (only in a grid whose indices are out of range) stays out of range.
       if (narrow) {
-        w.U16(uint16_t(std::min<uint32_t>(t, 0xFFFF)));
+        w.U16(NarrowIndex(g.triangle_index(i)));
       } else {
-        w.U32(t);
+        w.U32(g.triangle_index(i));
       }
     }
   }
