@@ -38,10 +38,11 @@ namespace cellar {
 // its cost is the grid's bytes, not its rays. bench_accel BM_GridDensity on L-Shape's rooms, k =
 // 0.75 against 1.5: 0.90 against 2.47 MB decoded at 68 K triangles, 0.24 against 0.70 MB at 25 K,
 // and 1.22 against 1.41 M rays/s, 1.61 against 2.20 M (1.5 casts the fastest rays of 0.5 to 3).
-// Tower with 4 floors at 2,200 photons per light traced 4 to 5% faster with k = 0.5 to 0.75 than
-// with 1.5 (the same impacts, the same digest), Octagon and Z-Building in the same times or less,
-// all with 5 to 16 MiB less RssAnon; `--accel grid` on Tower with 4 floors, where every ray goes
-// through the grid, took 6% longer with 0.75 and 25% longer with 0.6 (docs/results.md).
+// Tower with 4 floors at 2,200 photons per light traced 3.5 to 6.7% faster with k = 0.75 than
+// with 1.5 in nine alternating pairs (the same impacts, the same digest; 0.5 and 0.6 within 1% of
+// 0.75), Octagon and Z-Building in the same times or less, all with 5 to 16 MiB less RssAnon;
+// `--accel grid` on Tower with 4 floors, where every ray goes through the grid, took 1 and 12%
+// longer with 0.75 and 19 and 33% longer with 0.6 (two pairs each; docs/results.md).
 inline constexpr double kGridDensity = 0.75;
 inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
 inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;

@@ -508,13 +508,12 @@ void EncodeRoom(const Room& room, std::string* out) {
   PutVec3d(w, room.origin);
   w.Array(room.vertices);
   if (NarrowVertexIndices(room.vertices.size())) {
-    w.U32(uint32_t(room.triangles.size()));
-    std::vector<uint16_t> narrow(room.triangles.size() * 3);
-    for (size_t i = 0; i < room.triangles.size(); ++i) {
-      for (int k = 0; k < 3; ++k) {
-        narrow[3 * i + k] = NarrowIndex(room.triangles[i].v[k]);
-      }
+    std::vector<uint16_t> narrow;
+    narrow.reserve(room.triangles.size() * 3);
+    for (const Triangle& t : room.triangles) {
+      for (uint32_t v : t.v) narrow.push_back(NarrowIndex(v));
     }
+    w.U32(uint32_t(room.triangles.size()));
     w.Raw(narrow.data(), narrow.size() * sizeof(uint16_t));
   } else {
     w.Array(room.triangles);
