@@ -530,19 +530,19 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   std::string asked_about;
   o.free_space = [&](const std::string& path, uint64_t* free_bytes) {
     asked_about = path;
-    *free_bytes = 5'200'000'000;
+    *free_bytes = 2'000'000'000;
     return Status::OK();
   };
   uint64_t needed = 0;
   ASSERT_TRUE(EstimateDatabaseBytes(o, &needed).ok());
-  // Tower_100: about 1.074 billion triangles at ~11 bytes each.
-  EXPECT_NEAR(double(needed), 1.074e9 * 11.25, 0.05 * 1.074e9 * 11.25);
+  // Tower_100: about 1.074 billion triangles at about 4.25 bytes each.
+  EXPECT_NEAR(double(needed), 1.074e9 * 4.25, 0.05 * 1.074e9 * 4.25);
   char gb[32];
   std::snprintf(gb, sizeof(gb), "%.1f GB", needed / 1e9);
   Status s = Generate(o, db.get());
   EXPECT_EQ(s.code(), StatusCode::kNoSpace) << s.ToString();
   EXPECT_EQ(s.message(), "tower --floors 100 needs about " + std::string(gb) +
-                             ", only 5.2 GB free on " + dir.Sub("db"));
+                             ", only 2.0 GB free on " + dir.Sub("db"));
   EXPECT_EQ(asked_about, dir.Sub("db"));
   ExpectNothingWritten(*db);
 
@@ -555,7 +555,7 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   // With the room, the same check lets a small building through.
   o = Preset("zbuilding");
   o.free_space = [](const std::string&, uint64_t* free_bytes) {
-    *free_bytes = 5'200'000'000;
+    *free_bytes = 2'000'000'000;
     return Status::OK();
   };
   EXPECT_TRUE(Generate(o, db.get()).ok());

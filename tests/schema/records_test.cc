@@ -538,26 +538,46 @@ TEST(Schema, RoomPayloadRoundTripsAndRefusesDamage) {
 }
 
 // Format 2 narrows a small room's vertex indices to u16; format 1 (every index u32) still reads.
-TEST(Schema, RoomVertexIndicesAreNarrowBelow65536VerticesAndVersion1StillReads) {
+TEST(Schema, RoomIndicesAreNarrowDifferencesAndVersions1And2StillRead) {
   const Room room = SampleRoom();
   ASSERT_TRUE(NarrowVertexIndices(room.vertices.size()));
-  std::string v2;
-  EncodeRoom(room, &v2);
-  // The same payload as format 1 wrote it: the triangle array widened to u32, in place.
+  std::string v3;
+  EncodeRoom(room, &v3);
   const size_t at = 4 + 4 + room.name.size() + 4 + 24 + 4 + room.vertices.size() * sizeof(Vec3f);
   const size_t n = room.triangles.size();
-  std::string v1 = v2.substr(0, at + 4);
+  // Format 3: u16 differences, each index less the one before (the first less 0), modulo 2^16.
+  uint16_t last = 0;
+  for (size_t i = 0; i < 3 * n; ++i) {
+    const uint16_t index = uint16_t(room.triangles[i / 3].v[i % 3]);
+    uint16_t stored;
+    std::memcpy(&stored, v3.data() + at + 4 + 2 * i, 2);
+    EXPECT_EQ(stored, uint16_t(index - last)) << i;
+    last = index;
+  }
+  // The same payload as format 2 wrote it (plain u16 indices) and as format 1 did (plain u32).
+  std::string v2 = v3.substr(0, at + 4), v1 = v3.substr(0, at + 4);
+  for (const Triangle& t : room.triangles) {
+    for (uint32_t v : t.v) {
+      const uint16_t narrow = uint16_t(v);
+      v2.append(reinterpret_cast<const char*>(&narrow), 2);
+    }
+  }
   v1.append(reinterpret_cast<const char*>(room.triangles.data()), n * sizeof(Triangle));
-  v1.append(v2.substr(at + 4 + n * 6));
-  EXPECT_EQ(v1.size(), v2.size() + n * 6);
+  v2.append(v3.substr(at + 4 + n * 6));
+  v1.append(v3.substr(at + 4 + n * 6));
+  EXPECT_EQ(v2.size(), v3.size());
+  EXPECT_EQ(v1.size(), v3.size() + n * 6);
 
   Room back;
+  ASSERT_OK(DecodeRoom(v3, &back));
+  ExpectRoomEq(room, back);
+  back = Room();
   ASSERT_OK(DecodeRoom(v2, &back, 2));
   ExpectRoomEq(room, back);
   back = Room();
   ASSERT_OK(DecodeRoom(v1, &back, 1));
   ExpectRoomEq(room, back);
-  // Read at the wrong version, neither parses.
+  // Read at the wrong width, neither parses.
   EXPECT_TRUE(DecodeRoom(v1, &back, 2).IsCorruption());
   EXPECT_TRUE(DecodeRoom(v2, &back, 1).IsCorruption());
 
