@@ -125,10 +125,10 @@ int RunGenerate(const GenerateArgs& a) {
   o.floors = a.floors;
   o.albedo = a.albedo;
   o.light_offset = a.light_offset;
-  // The uniform grids built after the rooms take about 6.4 bytes per triangle (measured on the
-  // tower: 262.7 MiB of grids for 42.95 M triangles, grid format 2 at density 0.75); the disk
+  // The uniform grids built after the rooms take about 2 bytes per triangle (measured on the
+  // tower: 81.0 MiB of grids for 42.95 M triangles, grid format 3 at density 0.75); the disk
   // check counts them.
-  o.extra_bytes_per_triangle = 6.5;
+  o.extra_bytes_per_triangle = 2;
   const bool tty = isatty(STDERR_FILENO);
   auto t0 = std::chrono::steady_clock::now();
   s = Generate(o, db.get(), [&](uint32_t done, uint32_t total) {

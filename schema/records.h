@@ -471,11 +471,12 @@ Status DecodeView(ByteView payload, View* v);
 // it matches its room is the loader's business (accel/).
 void EncodeRoomGrid(const RoomGrid& g, std::string* out);
 // Decodes a copy of `payload`. `version` is the record's format version (1: every triangle
-// index u32; 2: u16 when NarrowGridIndices).
-Status DecodeRoomGrid(ByteView payload, RoomGrid* g, uint16_t version = 2);
+// index u32; 2: u16 when NarrowGridIndices; 3: at 2's widths, offsets and indices each stored as
+// its difference from the one before).
+Status DecodeRoomGrid(ByteView payload, RoomGrid* g, uint16_t version = 3);
 // Decodes the payload in *payload (as DecodeRecord left it), which the grid takes as its
 // buffer: nothing is copied. *payload is left empty.
-Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g, uint16_t version = 2);
+Status DecodeRoomGrid(DecodeScratch* payload, RoomGrid* g, uint16_t version = 3);
 
 // Photon map payload: the 32-byte header (so the nodes behind it stay 8-byte aligned), then the
 // nodes. PhotonMapPayload gives the same bytes as two parts, for a writer that frames them in

@@ -740,7 +740,7 @@ TEST(RoomGridRecord, CellsRoundTripAndAreOwnedByEachGrid) {
 
 // Format 2 narrows the triangle indices of a grid of fewer than 65,536 triangles to u16; format 1
 // (every index u32) still reads; a larger room's grid keeps u32.
-TEST(RoomGridRecord, IndicesAreNarrowBelow65536TrianglesAndVersion1StillReads) {
+TEST(RoomGridRecord, CellsAreNarrowDifferencesAndVersions1And2StillRead) {
   RoomGrid g;
   g.room = 4;
   g.triangle_count = 3;
@@ -748,18 +748,38 @@ TEST(RoomGridRecord, IndicesAreNarrowBelow65536TrianglesAndVersion1StillReads) {
   g.resolution[0] = 2;
   const std::vector<uint32_t> offsets = {0, 2, 3}, indices = {0, 2, 1};
   g.SetCells(offsets, indices);
-  std::string v2;
-  EncodeRoomGrid(g, &v2);
-  // Format 1's payload: the same, with the indices as u32.
-  std::string v1 = v2.substr(0, v2.size() - indices.size() * 2);
+  std::string v3;
+  EncodeRoomGrid(g, &v3);
+  // Format 3 stores each offset and each index less the one before it, modulo the width.
+  const size_t cells_at = v3.size() - indices.size() * 2 - 4 - offsets.size() * 4;
+  std::vector<uint32_t> stored_offsets(offsets.size());
+  std::memcpy(stored_offsets.data(), v3.data() + cells_at, offsets.size() * 4);
+  EXPECT_EQ(stored_offsets, (std::vector<uint32_t>{0, 2, 1}));
+  std::vector<uint16_t> stored_indices(indices.size());
+  std::memcpy(stored_indices.data(), v3.data() + v3.size() - indices.size() * 2,
+              indices.size() * 2);
+  EXPECT_EQ(stored_indices, (std::vector<uint16_t>{0, 2, 0xFFFF}));
+  // Format 2's payload: the values themselves; format 1's: the same, with the indices as u32.
+  std::string v2 = v3.substr(0, cells_at);
+  v2.append(reinterpret_cast<const char*>(offsets.data()), offsets.size() * 4);
+  v2.append(v3.substr(cells_at + offsets.size() * 4, 4));
+  std::string v1 = v2;
+  for (uint32_t i : indices) {
+    const uint16_t narrow = uint16_t(i);
+    v2.append(reinterpret_cast<const char*>(&narrow), 2);
+  }
   v1.append(reinterpret_cast<const char*>(indices.data()), indices.size() * 4);
   RoomGrid d;
-  ASSERT_OK(DecodeRoomGrid(ByteView(v1), &d, 1));
-  EXPECT_EQ(d.index_bytes(), 4u);
-  for (size_t i = 0; i < indices.size(); ++i) EXPECT_EQ(d.triangle_index(i), indices[i]) << i;
-  std::string again;
-  EncodeRoomGrid(d, &again);  // written back at format 2's width
-  EXPECT_EQ(again, v2);
+  for (const auto& [payload, version] :
+       {std::pair<const std::string&, uint16_t>{v3, 3}, {v2, 2}, {v1, 1}}) {
+    ASSERT_OK(DecodeRoomGrid(ByteView(payload), &d, version));
+    EXPECT_EQ(d.index_bytes(), version == 1 ? 4u : 2u);
+    for (size_t i = 0; i < offsets.size(); ++i) EXPECT_EQ(d.cell_offsets()[i], offsets[i]) << i;
+    for (size_t i = 0; i < indices.size(); ++i) EXPECT_EQ(d.triangle_index(i), indices[i]) << i;
+    std::string again;
+    EncodeRoomGrid(d, &again);  // written back as format 3
+    EXPECT_EQ(again, v3) << "version " << version;
+  }
   EXPECT_TRUE(DecodeRoomGrid(ByteView(v1), &d, 2).IsCorruption());
 
   // An index no u16 holds is refused as out of range, not wrapped around.
