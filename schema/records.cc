@@ -106,10 +106,14 @@ template <typename Index>
 void ReadIndices(ByteReader& r, bool differences, std::vector<Triangle>* out) {
   const uint32_t n = r.U32();
   const ByteView bytes = r.View(size_t(n) * 3 * sizeof(Index));
-  out->clear();
-  if (!r.ok()) return;
-  // Reserved, then appended: resizing first would zero every triangle before writing it.
-  out->reserve(n);
+  if (!r.ok()) {
+    out->clear();
+    return;
+  }
+  // Resized (zeroed) first, then written through a pointer: appending instead kept the vector's
+  // end in memory, a store and a reload per triangle that cost more than the zeroing.
+  out->resize(n);
+  Triangle* t = out->data();
   const uint8_t* p = bytes.data();
   Index last = 0;
   for (uint32_t i = 0; i < n; ++i, p += 3 * sizeof(Index)) {
@@ -121,7 +125,7 @@ void ReadIndices(ByteReader& r, bool differences, std::vector<Triangle>* out) {
       v[2] = Index(v[1] + v[2]);
       last = v[2];
     }
-    out->push_back(Triangle{{v[0], v[1], v[2]}});
+    t[i] = Triangle{{v[0], v[1], v[2]}};
   }
 }
 
