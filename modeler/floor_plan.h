@@ -125,7 +125,7 @@ struct StackedPlan {
   BookshelfSpec library_shelf{1.0, 0.34, 2.2, 6, 0};
   // The database bytes one triangle takes (LZ4 room records and LMDB pages), measured on a few
   // floors of the preset: the size estimate that generation checks against the free disk space.
-  double bytes_per_triangle = 11.0;
+  double bytes_per_triangle = 3.0;
   // Views of floor 0, in world coordinates; View::room is the room's id (== its index on floor 0).
   std::vector<View> views;
   // Lines of sight of the views, kept free of furniture: (room id on floor 0, world box).

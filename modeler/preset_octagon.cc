@@ -235,7 +235,7 @@ Status MakeOctagonPlan(uint32_t floors, StackedPlan* plan) {
   *plan = StackedPlan();
   plan->preset = "octagon";
   plan->storey = kStorey;
-  plan->bytes_per_triangle = 4.33;  // measured: database file bytes / triangles
+  plan->bytes_per_triangle = 2.98;  // measured: database file bytes / triangles
   plan->ground = OctagonFloor(true).Make(&plan->views, &plan->view_zones);
   std::vector<View> upper_views;
   std::vector<std::pair<uint32_t, Box3>> upper_zones;

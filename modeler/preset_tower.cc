@@ -176,7 +176,7 @@ Status MakeTowerPlan(uint32_t floors, StackedPlan* plan) {
   *plan = StackedPlan();
   plan->preset = "tower";
   plan->storey = kStorey;
-  plan->bytes_per_triangle = 4.25;  // measured: database file bytes / triangles
+  plan->bytes_per_triangle = 3.05;  // measured: database file bytes / triangles
   // Taller shelves than the other presets: the tower's rooms are its most furnished on average.
   plan->office_shelf = BookshelfSpec{1.0, 0.34, 2.4, 7, 0};
   plan->library_shelf = BookshelfSpec{1.0, 0.34, 2.4, 7, 0};

@@ -133,7 +133,7 @@ Status MakeZBuildingPlan(uint32_t floors, StackedPlan* plan) {
   *plan = StackedPlan();
   plan->preset = "zbuilding";
   plan->storey = kStorey;
-  plan->bytes_per_triangle = 4.36;  // measured: database file bytes / triangles
+  plan->bytes_per_triangle = 3.13;  // measured: database file bytes / triangles
   // Every floor is the same plan with the same budgets; the budgets are shared out on one floor.
   plan->floors = 1;
   plan->ground = MakeFloor(&plan->views, &plan->view_zones);

@@ -39,7 +39,7 @@ inline constexpr uint32_t kLShapeDefaultFloors = 2;
 inline constexpr uint32_t kLShapeMaxFloors = 100;
 // For the disk check: the database bytes one lshape triangle takes (LZ4 records and LMDB pages) and
 // the triangles each floor beyond the first two adds, measured on 2, 3 and 20 floors.
-inline constexpr double kLShapeBytesPerTriangle = 4.44;
+inline constexpr double kLShapeBytesPerTriangle = 2.98;
 inline constexpr uint64_t kLShapeTrianglesPerUpperFloor = 146'000;
 
 // The stacked presets: each makes its plan for `floors` floors, triangle budgets included, and

@@ -535,8 +535,8 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   };
   uint64_t needed = 0;
   ASSERT_TRUE(EstimateDatabaseBytes(o, &needed).ok());
-  // Tower_100: about 1.074 billion triangles at about 4.25 bytes each.
-  EXPECT_NEAR(double(needed), 1.074e9 * 4.25, 0.05 * 1.074e9 * 4.25);
+  // Tower_100: about 1.074 billion triangles at about 3.05 bytes each.
+  EXPECT_NEAR(double(needed), 1.074e9 * 3.05, 0.05 * 1.074e9 * 3.05);
   char gb[32];
   std::snprintf(gb, sizeof(gb), "%.1f GB", needed / 1e9);
   Status s = Generate(o, db.get());

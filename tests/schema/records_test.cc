@@ -538,12 +538,27 @@ TEST(Schema, RoomPayloadRoundTripsAndRefusesDamage) {
 }
 
 // Format 2 narrows a small room's vertex indices to u16; format 1 (every index u32) still reads.
-TEST(Schema, RoomIndicesAreNarrowDifferencesAndVersions1And2StillRead) {
+TEST(Schema, RoomVerticesAreColumnsIndicesNarrowDifferencesAndEarlierVersionsStillRead) {
   const Room room = SampleRoom();
   ASSERT_TRUE(NarrowVertexIndices(room.vertices.size()));
-  std::string v3;
-  EncodeRoom(room, &v3);
-  const size_t at = 4 + 4 + room.name.size() + 4 + 24 + 4 + room.vertices.size() * sizeof(Vec3f);
+  std::string v4;
+  EncodeRoom(room, &v4);
+  // Format 4 stores the vertices as columns: every x, then every y, then every z.
+  const size_t vertices_at = 4 + 4 + room.name.size() + 4 + 24 + 4;
+  const size_t nv = room.vertices.size();
+  for (size_t i = 0; i < nv; ++i) {
+    for (size_t k = 0; k < 3; ++k) {
+      float stored;
+      std::memcpy(&stored, v4.data() + vertices_at + (k * nv + i) * sizeof(float), sizeof(float));
+      EXPECT_EQ(stored, room.vertices[i][int(k)]) << i << " " << k;
+    }
+  }
+  // Format 3: the same with the vertices as they lie in memory.
+  std::string v3 = v4.substr(0, vertices_at);
+  v3.append(reinterpret_cast<const char*>(room.vertices.data()), nv * sizeof(Vec3f));
+  v3.append(v4.substr(vertices_at + nv * sizeof(Vec3f)));
+  ASSERT_EQ(v3.size(), v4.size());
+  const size_t at = vertices_at + nv * sizeof(Vec3f);
   const size_t n = room.triangles.size();
   // Format 3: u16 differences, each index less the one before (the first less 0), modulo 2^16.
   uint16_t last = 0;
@@ -569,7 +584,10 @@ TEST(Schema, RoomIndicesAreNarrowDifferencesAndVersions1And2StillRead) {
   EXPECT_EQ(v1.size(), v3.size() + n * 6);
 
   Room back;
-  ASSERT_OK(DecodeRoom(v3, &back));
+  ASSERT_OK(DecodeRoom(v4, &back));
+  ExpectRoomEq(room, back);
+  back = Room();
+  ASSERT_OK(DecodeRoom(v3, &back, 3));
   ExpectRoomEq(room, back);
   back = Room();
   ASSERT_OK(DecodeRoom(v2, &back, 2));
