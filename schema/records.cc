@@ -888,7 +888,7 @@ void EncodeRoomGrid(const RoomGrid& g, std::string* out) {
   PutVec3f(w, g.bounds_hi);
   for (uint32_t r : g.resolution) w.U32(r);
   // Format 3: each offset and each index as its difference from the one before it (modulo 2^32
-  // or the indices' width; see StoredDifferences), the indices at the width format 2 gives the
+  // or the indices' width; see StoreDifferences), the indices at the width format 2 gives the
   // room's triangle count, whatever the grid holds (format 1's u32 when read from it).
   const std::span<const uint32_t> offsets = g.cell_offsets();
   std::vector<uint32_t> offset_differences(offsets.begin(), offsets.end());
