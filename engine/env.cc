@@ -550,6 +550,22 @@ void CountThreadTransaction(const Environment* env, int delta) {
 
 }  // namespace
 
+int TransactionsOpenInThisThread() {
+  int open = 0;
+  for (const ThreadTransactions& t : thread_transactions) open += t.open;
+  return open;
+}
+
+void CheckNoTransactionHeld(const char* wait) {
+  if (const int open = TransactionsOpenInThisThread(); open != 0) {
+    std::fprintf(stderr,
+                 "cellar: internal error: waiting for %s while holding %d transaction(s): a map "
+                 "growth there would wait for them forever\n",
+                 wait, open);
+    std::abort();
+  }
+}
+
 int Environment::ThreadOpenTransactions() const {
   for (const ThreadTransactions& t : thread_transactions) {
     if (t.env == this) return t.open;
@@ -568,9 +584,11 @@ void Environment::TransactionEnded() {
 
 Status Environment::Begin(unsigned flags, MDB_txn** txn) {
   {
-    // Counted before LMDB begins it, so that a Grow of another thread waits for it.
+    // Counted before LMDB begins it, so that a Grow of another thread waits for it. A thread
+    // that already holds a transaction is not held back: the growth waits for that one too, so
+    // waiting here would wait on itself.
     std::unique_lock<std::mutex> l(txn_mu_);
-    txn_cv_.wait(l, [&] { return !growing_; });
+    if (ThreadOpenTransactions() == 0) txn_cv_.wait(l, [&] { return !growing_; });
     if (unusable_) {
       return Status::IOError(path_ +
                              ": the memory map could not be restored after a failed "

@@ -13,6 +13,12 @@
 // transactions may run beside it, in this process or in others. When Update must grow the map
 // while other threads of this process hold transactions, it waits for them to end (and holds
 // back new ones meanwhile), since LMDB can only remap with no transaction open.
+//
+// The rule that keeps that wait from waiting on itself (docs/architecture.md, "No wait on
+// itself"): a thread that holds a transaction never waits for another thread that may begin one
+// or wait for one to end (a commit, a writer's queue). Such waits call CheckNoTransactionHeld,
+// which stops the process when the rule is broken; a thread that holds a transaction and begins
+// another is never held back by a growth (the growth waits for both to end).
 #pragma once
 
 #include <atomic>
@@ -345,5 +351,14 @@ class Environment {
 
 // "mdb_put: MDB_MAP_FULL: Environment mapsize limit reached": names the LMDB call and its error.
 std::string LmdbError(const char* call, int rc);
+
+// Transactions of any Environment open in the calling thread.
+int TransactionsOpenInThisThread();
+
+// Called before the calling thread waits for another thread that may begin a transaction or wait
+// for one to end (a commit in flight, a writer's queue): when the calling thread holds a
+// transaction, prints an internal error naming `wait` and stops the process, since a growth of the
+// map in the awaited thread would wait for that transaction forever.
+void CheckNoTransactionHeld(const char* wait);
 
 }  // namespace cellar

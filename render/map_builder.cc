@@ -220,6 +220,7 @@ class MapBuildRun {
       }
     }
     const uint64_t bytes = JobBytes(*job);
+    CheckNoTransactionHeld("room in the map writer's queue");
     std::unique_lock<std::mutex> lock(queue_mutex_);
     queue_space_.wait(lock, [&] {
       return rooms_with_writer_ < kWaitingRooms || with_writer_ + bytes <= kWaitingBytes;
@@ -265,6 +266,7 @@ class MapBuildRun {
       closed_ = true;
       queue_ready_.notify_one();
     }
+    CheckNoTransactionHeld("the map writer's last commit");
     if (writer_.joinable()) writer_.join();
   }
 

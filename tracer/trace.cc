@@ -187,7 +187,9 @@ struct VisitWrite {
 // One room decoded and its BVH built by a task of the tracer's arena while the scheduler's
 // thread goes on: with the propagation of the visit before it, or with that visit's commit. The
 // task is one more item of work for the arena's threads, so it never takes a core from the
-// propagation's chunks beyond its own share. Start and Take are called from one thread.
+// propagation's chunks beyond its own share. Start and Take are called from one thread. The task
+// works on a copy of the room's record and never begins a transaction, so a thread holding one
+// may wait for it (Take).
 class RoomPrefetch {
  public:
   RoomPrefetch() = default;
@@ -275,8 +277,11 @@ class CommitThread {
     busy_ = true;
     cv_.notify_all();
   }
-  // Waits for the job started last and returns its outcome. REQUIRES: busy().
+  // Waits for the job started last and returns its outcome. REQUIRES: busy(), and the calling
+  // thread holds no transaction (the job may have to grow the map, which waits for every
+  // transaction of the process: CheckNoTransactionHeld).
   Status Wait() {
+    CheckNoTransactionHeld("the commit of the visit in flight");
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait(lock, [&] { return done_; });
     busy_ = false;
@@ -356,9 +361,13 @@ class Tracer {
   // Traces one chunk of a visit into *out (cleared first).
   void TraceChunk(const RoomContext& ctx, const WorkChunk& w, ChunkResult* out) const;
   uint64_t Work(uint32_t room) const { return pending_[room] + unemitted_[room]; }
+  uint64_t MaxVisitPhotons() const { return std::max<uint64_t>(options_.max_photons_per_visit, 1); }
   // The photons a visit of `room` would trace now.
-  uint64_t VisitPhotons(uint32_t room) const {
-    return std::min(Work(room), std::max<uint64_t>(options_.max_photons_per_visit, 1));
+  uint64_t VisitPhotons(uint32_t room) const { return std::min(Work(room), MaxVisitPhotons()); }
+  // At least the photons PlanVisit will take for `room`, known before reading anything: it takes
+  // whole pending blocks, so the last one may pass VisitPhotons by less than a block.
+  uint64_t MaxPlannedPhotons(uint32_t room) const {
+    return VisitPhotons(room) + (pending_[room] > 0 ? largest_pending_block_ : 0);
   }
   // After a visit's results: unless the room the scheduler will pick next was guessed (or is
   // cached), copies its record and starts decoding and building it (Prefetch), dropping a wrong
@@ -421,12 +430,13 @@ class Tracer {
   // loaders the batch tasks call add to.
   mutable ValidatedRooms validated_;
   uint32_t room_count_ = 0;
-  std::vector<uint64_t> pending_;     // photons waiting in pending blocks, per room
-  std::vector<uint64_t> unemitted_;   // photons not yet emitted by the room's lights
-  std::vector<uint32_t> room_bytes_;  // payload size of each room record (the cost of a load)
-  std::vector<bool> has_grid_;        // the room has a stored grid (and it has not failed)
+  std::vector<uint64_t> pending_;       // photons waiting in pending blocks, per room
+  uint64_t largest_pending_block_ = 0;  // photons of the largest pending block seen this run
+  std::vector<uint64_t> unemitted_;     // photons not yet emitted by the room's lights
+  std::vector<uint32_t> room_bytes_;    // payload size of each room record (the cost of a load)
+  std::vector<bool> has_grid_;          // the room has a stored grid (and it has not failed)
   std::vector<std::vector<uint32_t>> neighbours_;  // per room, through its portals (facts)
-  uint64_t total_paths_ = 0;          // photons_per_light * lights
+  uint64_t total_paths_ = 0;                       // photons_per_light * lights
   uint64_t done_paths_at_start_ = 0;
   // Chunk results, two buffers: a visit fills one while the other may still be being written.
   std::vector<ChunkResult> result_buffers_[2];
@@ -611,6 +621,8 @@ Status Tracer::LoadWork() {
     CELLAR_RETURN_IF_ERROR(
         DecodeRecordHeader(c.value().bytes(), kPendingBlockFormat.expect, where, &h));
     pending_[room] += h.raw_size / sizeof(PendingPhoton);
+    largest_pending_block_ =
+        std::max<uint64_t>(largest_pending_block_, h.raw_size / sizeof(PendingPhoton));
     CELLAR_RETURN_IF_ERROR(c.Next());
   }
   c.Close();
@@ -790,7 +802,10 @@ VisitWrite Tracer::MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
 void Tracer::ApplyToSchedule(const VisitWrite& w) {
   unemitted_[w.room] -= w.emitted;
   pending_[w.room] -= w.consumed;
-  for (const PendingPhotonBlock& b : w.blocks) pending_[b.room] += b.photons.size();
+  for (const PendingPhotonBlock& b : w.blocks) {
+    pending_[b.room] += b.photons.size();
+    largest_pending_block_ = std::max<uint64_t>(largest_pending_block_, b.photons.size());
+  }
 }
 
 void Tracer::CountVisit(const RoomStats& delta, bool from_disk) {
@@ -846,8 +861,13 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   // group's write transaction, which holds what the group's earlier visits wrote.
   ReadTransaction own;
   if (group == nullptr) {
-    // What this visit reads must include the write in flight when that write changed it.
-    if (writer_.busy() && in_flight_.Touches(id)) {
+    // What this visit reads must include the write in flight when that write changed it. And
+    // this visit's photons and those of the write in flight share the bound of one visit
+    // (max_photons_per_visit): their results are in memory together. Both waits come before the
+    // read transaction begins: the write may have to grow the map, which waits for every
+    // transaction to end (CheckNoTransactionHeld).
+    if (writer_.busy() && (in_flight_.Touches(id) ||
+                           in_flight_.photons + MaxPlannedPhotons(id) > MaxVisitPhotons())) {
       const Clock::time_point wait = Clock::now();
       CELLAR_RETURN_IF_ERROR(FinishWrite());
       summary_->commit_seconds += since(wait);
@@ -884,15 +904,6 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
 
   summary_->load_seconds += since(phase);
   phase = Clock::now();
-
-  // This visit's photons and those of the write in flight share the bound of one visit
-  // (max_photons_per_visit): their results are in memory together.
-  if (writer_.busy() &&
-      in_flight_.photons + plan.photons() > std::max<uint64_t>(options_.max_photons_per_visit, 1)) {
-    CELLAR_RETURN_IF_ERROR(FinishWrite());
-    summary_->commit_seconds += since(phase);
-    phase = Clock::now();
-  }
 
   // The next room, guessed as the scheduler would pick it if this visit sent no photons to the
   // others, is decoded and built while this visit propagates. A wrong guess only costs the

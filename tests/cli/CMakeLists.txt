@@ -6,3 +6,7 @@ target_compile_definitions(cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar
 cellar_test(probe_cli_test SOURCES probe_test.cc DEPS nlohmann_json::nlohmann_json)
 add_dependencies(probe_cli_test cellar)
 target_compile_definitions(probe_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
+# The command on databases whose map grows while it runs, under a watchdog.
+cellar_test(growth_cli_test SOURCES growth_test.cc DEPS cellar_engine nlohmann_json::nlohmann_json)
+add_dependencies(growth_cli_test cellar)
+target_compile_definitions(growth_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")

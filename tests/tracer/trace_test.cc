@@ -502,6 +502,39 @@ TEST(Tracer, MapGrowsDuringATraceAndStoresTheSame) {
   EXPECT_EQ(t.emitted_paths, t.absorbed_paths + t.escaped_paths + t.capped_paths);
 }
 
+// The map grows while the scheduler's thread would wait for the write in flight: a visit whose
+// photons and the in-flight write's pass max_photons_per_visit waits for that write, so that two
+// visits' results are never in memory together, and the write may be growing the map, which waits
+// for every transaction to end. The wait must come before the visit's read transaction, or each
+// waits for the other. With 50,000 photons per light and visits of at most 60,000, most visits
+// take a lit room's lights whole, the next visit is of another room, and the map grows from
+// about 10 MiB to 128 MiB meanwhile; under a watchdog the trace ends and stores what a trace with
+// room to spare stores.
+TEST(Tracer, NoHangWhenTheMapGrowsWhileAVisitWaitsForTheWriteInFlight) {
+  TempDir tmp;
+  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
+  auto small = MakeBuilding(tmp.Sub("small"), "lshape");
+  small.reset();
+  BuildingOpenOptions tiny;
+  tiny.initial_map_bytes = 1 << 20;
+  ASSERT_OK(BuildingDb::Open(tmp.Sub("small"), tiny, &small));
+  TraceOptions o;
+  o.photons_per_light = 50000;
+  o.threads = 2;
+  o.max_photons_per_visit = 60000;
+  TraceSummary sr, ss;
+  ASSERT_OK(TraceBuilding(*reference, o, &sr));
+  {
+    Watchdog watchdog(120, "a trace whose map grows during its visits");
+    ASSERT_OK(TraceBuilding(*small, o, &ss));
+  }
+  EXPECT_GE(small->env().growths(), 2);
+  BuildingDigest a, b;
+  ASSERT_OK(ComputeDigest(*reference, &a));
+  ASSERT_OK(ComputeDigest(*small, &b));
+  EXPECT_EQ(a.ToString(), b.ToString());
+}
+
 TEST(Tracer, LedgerIsExactOnLShape) {
   TempDir tmp;
   auto db = MakeBuilding(tmp.Sub("lshape"), "lshape");
