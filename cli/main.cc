@@ -346,6 +346,16 @@ int RunMaps(const std::string& path, const MapBuildOptions& options, const Stora
   }
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
+  if (sum.preview) {
+    std::printf(
+        "preview maps, from an unfinished trace: `cellar trace %s` finishes it, then "
+        "`cellar maps %s` replaces the maps of the rooms it adds photons to\n",
+        path.c_str(), path.c_str());
+  }
+  if (sum.rooms_replaced > 0) {
+    std::printf("%s rooms had maps built from other impacts: built again\n",
+                Thousands(sum.rooms_replaced).c_str());
+  }
   std::printf(
       "built %s photon maps (%s skipped, already built): %s photons in %s, %s photons/s; %s\n",
       Thousands(sum.rooms_built).c_str(), Thousands(sum.rooms_skipped).c_str(),
@@ -386,19 +396,6 @@ int RunRender(RenderArgs& a) {
     return Fail(Status::NotFound("room " + std::to_string(a.options.camera.room) +
                                  " does not exist (the building has " +
                                  std::to_string(db->meta().room_count) + " rooms)"));
-  }
-  {
-    ReadTransaction rt;
-    s = db->env().BeginRead(&rt);
-    if (!s.ok()) return Fail(s);
-    uint64_t maps = 0;
-    s = rt.Count(db->tables().maps, &maps);
-    if (!s.ok()) return Fail(s);
-    if (maps == 0 && a.options.indirect) {
-      return Fail(Status::InvalidArgument(a.db +
-                                          " has no photon maps: run `cellar trace` and "
-                                          "`cellar maps` first (or render with --no-indirect)"));
-    }
   }
   Image image;
   RenderSummary sum;
@@ -728,6 +725,10 @@ int main(int argc, char** argv) {
   mp->add_option("DB", db_path, "Database directory")->required();
   mp->add_option("--threads", mopt.threads, "Threads (0: every core)")->capture_default_str();
   mp->add_flag("--rebuild", mopt.rebuild, "Rebuild maps that already exist");
+  mp->add_flag("--preview", mopt.preview,
+               "Build maps from an unfinished trace (refused without it): preview maps, which a "
+               "resumed trace deletes room by room, and which render and probe read only with "
+               "--preview");
   bool no_caustic_map = false;
   mp->add_flag("--no-caustic-map", no_caustic_map,
                "Keep caustic photons (light, mirrors, diffuse surface) in the global map instead "
@@ -780,6 +781,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   rd->add_flag("--no-direct", no_direct, "Leave out direct light (shadow rays)");
   rd->add_flag("--no-indirect", no_indirect, "Leave out indirect light (photon maps)");
+  rd->add_flag("--preview", ra.options.preview,
+               "Render an unfinished trace, or rooms without photon maps (refused without it)");
   rd->add_option("--out", ra.out, "PNG file to write")->required();
   add_accel_options(rd, &render_accel, &render_cache_mb);
 

@@ -119,6 +119,8 @@ CLI::App* AddProbeCommand(CLI::App* app, ProbeArgs* a) {
                 "uniform grids)")
       ->capture_default_str();
   p->add_flag("--json", a->json, "Print JSON");
+  p->add_flag("--preview", a->options.preview,
+              "Probe an unfinished trace or a room without a photon map (refused without it)");
   return p;
 }
 

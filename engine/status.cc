@@ -20,6 +20,8 @@ const char* StatusCodeName(StatusCode code) {
       return "busy";
     case StatusCode::kVersionMismatch:
       return "version mismatch";
+    case StatusCode::kNotReady:
+      return "not ready";
   }
   return "unknown";
 }

@@ -22,6 +22,7 @@ enum class StatusCode : unsigned char {
   kNoSpace,          // the disk or the configured size limit is full
   kBusy,             // another process holds what we need (for example the tracer lock)
   kVersionMismatch,  // written by a newer format than this build reads
+  kNotReady,         // an earlier stage is unfinished, or a derived record does not match it
 };
 
 class [[nodiscard]] Status {
@@ -41,11 +42,13 @@ class [[nodiscard]] Status {
   static Status VersionMismatch(std::string msg) {
     return Status(StatusCode::kVersionMismatch, std::move(msg));
   }
+  static Status NotReady(std::string msg) { return Status(StatusCode::kNotReady, std::move(msg)); }
 
   bool ok() const { return code_ == StatusCode::kOk; }
   bool IsNotFound() const { return code_ == StatusCode::kNotFound; }
   bool IsCorruption() const { return code_ == StatusCode::kCorruption; }
   bool IsNoSpace() const { return code_ == StatusCode::kNoSpace; }
+  bool IsNotReady() const { return code_ == StatusCode::kNotReady; }
   StatusCode code() const { return code_; }
   const std::string& message() const { return message_; }
 

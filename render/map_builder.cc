@@ -59,6 +59,7 @@ struct RoomJob {
   // What Write counted against the writer's bound when it queued the job; the writer gives back
   // the same amount.
   uint64_t queued_bytes = 0;
+  bool replace = false;  // the room has maps that do not match its impacts: they go
 
   PhotonImpact* impact_data() { return static_cast<PhotonImpact*>(impacts.data()); }
   const PhotonImpact* tree_data() const { return static_cast<const PhotonImpact*>(trees.data()); }
@@ -156,17 +157,28 @@ class MapBuildRun {
     const BuildingTables& t = db_.tables();
     for (; next_room_ < room_count_; ++next_room_) {
       const uint32_t room = next_room_;
+      // A room's maps are kept only when they hold exactly its impacts; others (built by an
+      // older build from an interrupted trace since resumed) are built again and replaced.
+      bool replace = false;
       if (!options_.rebuild) {
-        MappedBytes existing;
-        s = txn.Get(t.maps, RoomKey(room), &existing);
-        if (s.ok()) {
-          rooms_skipped_++;
-          continue;
+        uint64_t in_maps;
+        bool has_map;
+        s = CountMapPhotons(txn, t, room, &in_maps, &has_map);
+        if (!s.ok()) return Fail(room, s);
+        if (has_map || in_maps > 0) {
+          s = CheckRoomMaps(txn, t, room, db_.path(), false);
+          if (s.ok()) {
+            rooms_skipped_++;
+            continue;
+          }
+          if (!s.IsNotReady()) return Fail(room, s);
+          replace = true;
+          rooms_replaced_++;
         }
-        if (!s.IsNotFound()) return Fail(room, s);
       }
       RoomJob* job = TakeJob();
       job->room = room;
+      job->replace = replace;
       size_t count;
       s = GatherImpacts(txn, t, room, &job->impacts, &count);
       if (!s.ok()) {
@@ -214,7 +226,7 @@ class MapBuildRun {
     }
     if (job->empty()) {
       summary_.rooms_without_impacts++;
-      if (!options_.rebuild) {  // nothing to write: the room was read, found empty
+      if (!options_.rebuild && !job->replace) {  // nothing to write: the room was read, empty
         ReturnJob(job);
         return;
       }
@@ -274,7 +286,7 @@ class MapBuildRun {
   void CommitBatch(const std::vector<RoomJob*>& batch) {
     if (stop_.load()) return;
     const BuildingTables& t = db_.tables();
-    // A rebuild drops the maps a room no longer has photons for.
+    // A rebuild, or a replacement, drops the maps a room no longer has photons for.
     auto drop = [&](WriteTransaction& txn, const std::string& key) -> Status {
       Status d = txn.Delete(t.maps, key);
       return d.IsNotFound() ? Status::OK() : d;
@@ -339,6 +351,7 @@ class MapBuildRun {
     summary_.commits = written_.commits;
     summary_.seconds = Seconds();
     summary_.rooms_skipped = rooms_skipped_;
+    summary_.rooms_replaced = rooms_replaced_;
     if (options_.progress) {
       char line[128];
       std::snprintf(line, sizeof(line),
@@ -396,10 +409,11 @@ class MapBuildRun {
   const MapBuildOptions options_;
   const uint32_t room_count_;
   const std::chrono::steady_clock::time_point start_;
-  uint32_t next_room_ = 0;      // stage 1 only
-  uint64_t rooms_skipped_ = 0;  // stage 1 only
-  MapBuildSummary summary_;     // stage 3 only, until Finish
-  MapBuildSummary written_;     // the writer thread's counts, until Finish
+  uint32_t next_room_ = 0;       // stage 1 only
+  uint64_t rooms_skipped_ = 0;   // stage 1 only
+  uint64_t rooms_replaced_ = 0;  // stage 1 only
+  MapBuildSummary summary_;      // stage 3 only, until Finish
+  MapBuildSummary written_;      // the writer thread's counts, until Finish
   std::mutex queue_mutex_;
   std::condition_variable queue_ready_;  // a room queued, or closed_
   std::condition_variable queue_space_;  // with_writer_ went down
@@ -422,12 +436,26 @@ class MapBuildRun {
 Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildSummary* summary) {
   if (summary != nullptr) *summary = MapBuildSummary();
   BuildingMeta meta;
+  bool preview = false;
   {
     ReadTransaction txn;
     CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
     Status s = ReadBuildingMeta(txn, db.tables(), &meta);
     if (s.IsNotFound()) return Status::NotFound(db.path() + ": no building meta");
     CELLAR_RETURN_IF_ERROR(s);
+    // Maps come from a finished trace; a preview's from an unfinished one, which deletes a
+    // room's maps when it stores more photons there.
+    TraceState trace;
+    CELLAR_RETURN_IF_ERROR(ReadTraceState(txn, db.tables(), meta.room_count, &trace));
+    if (!options.preview || !trace.configured) {
+      s = RequireFinishedTrace(trace, db.path(), "cellar maps");
+      if (!s.ok()) {
+        if (!trace.configured) return s;
+        return Status::NotReady(s.message() + ", or build preview maps with `cellar maps " +
+                                db.path() + " --preview`");
+      }
+    }
+    preview = !trace.finished();
   }
   MapBuildRun run(db, options, meta.room_count);
   run.StartWriter();
@@ -453,7 +481,9 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
             tbb::make_filter<RoomJob*, void>(tbb::filter_mode::serial_in_order, write));
   });
   run.StopWriter();
-  return run.Finish(summary);
+  Status s = run.Finish(summary);
+  if (summary != nullptr) summary->preview = preview;
+  return s;
 }
 
 }  // namespace cellar

@@ -3,7 +3,8 @@
 // For each room, the impact blocks (impacts table) are gathered from the memory map, organized as
 // a left-balanced kd-tree (render/photon_map.h) and stored as one record in the maps table. Each
 // room's map is committed in its own write transaction, so an interrupted run leaves complete maps
-// of some rooms and nothing of the others; the next run skips the rooms that have a map.
+// of some rooms and nothing of the others; the next run skips the rooms whose maps hold exactly
+// their impacts, and builds the others again.
 //
 // Thread safety: BuildPhotonMaps uses the database's environment exclusively while it runs; the
 // caller must hold no transaction on it and run no other writer in this process.
@@ -23,28 +24,35 @@ struct MapBuildOptions {
   // Put caustic photons (kImpactCausticFlag) into a caustic map of their own; false leaves every
   // photon in the global map (the renderer then estimates caustics with the global k and radius).
   bool caustic_map = true;
+  // Build maps from an unfinished trace: a preview. Without it an unfinished trace is refused
+  // (NotReady). A resumed trace deletes a room's maps when it stores more photons there, and
+  // render and probe read maps of an unfinished trace only when asked for a preview.
+  bool preview = false;
 };
 
 struct MapBuildSummary {
-  uint64_t rooms_built = 0;    // rooms given a map (those with impacts)
-  uint64_t rooms_skipped = 0;  // had a map already (and !rebuild)
-  uint64_t photons = 0;        // in the maps built by this run (global and caustic)
+  uint64_t rooms_built = 0;            // rooms given a map (those with impacts)
+  uint64_t rooms_skipped = 0;          // had maps that hold exactly their impacts (and !rebuild)
+  uint64_t rooms_replaced = 0;         // had maps that did not (built from another trace): rebuilt
+  bool preview = false;                // built from an unfinished trace
+  uint64_t photons = 0;                // in the maps built by this run (global and caustic)
   uint64_t rooms_without_impacts = 0;  // rooms read and found empty: no map written
   uint64_t caustic_maps = 0;           // rooms given a caustic map (they have caustic photons)
   uint64_t caustic_photons = 0;        // of `photons`, in caustic maps
-  double seconds = 0;          // wall time of the run
-  uint64_t bytes_written = 0;  // framed map records stored by this run
-  uint64_t commits = 0;        // write transactions (several rooms each when the writer lags)
+  double seconds = 0;                  // wall time of the run
+  uint64_t bytes_written = 0;          // framed map records stored by this run
+  uint64_t commits = 0;  // write transactions (several rooms each when the writer lags)
 };
 
 // Builds the photon map of every room 0..room_count-1 (room_count from the building meta stored in
-// the database). A room without impacts gets no map (ReadPhotonMap says NotFound, which the
-// renderer reads as an empty map; a later run looks at the room again, a cursor seek). The
-// impacts flagged kImpactCausticFlag go into the room's caustic map (WriteCausticMap), written in
-// the same transaction and only for rooms that have such photons; the global map holds the rest,
-// so no photon is in both. Rooms are read, built in parallel
-// on options.threads threads and written in room order; at most a few rooms' photons are in memory
-// at once. The next room is read while an earlier one is written.
+// the database). Refuses, with NotReady, a database whose trace is unfinished (unless
+// options.preview) or that was never traced. A room without impacts gets no map (ReadPhotonMap says
+// NotFound, which the renderer reads as an empty map; a later run looks at the room again, a cursor
+// seek). The impacts flagged kImpactCausticFlag go into the room's caustic map (WriteCausticMap),
+// written in the same transaction and only for rooms that have such photons; the global map holds
+// the rest, so no photon is in both. Rooms are read, built in parallel on options.threads threads
+// and written in room order; at most a few rooms' photons are in memory at once. The next room is
+// read while an earlier one is written.
 //
 // Errors: a damaged impact block gives a Corruption naming the table and key ("impacts key
 // 00000003.00000000.00000001: ..."), as does an impact with a non-finite position; a room with more

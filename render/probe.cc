@@ -66,6 +66,13 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     out[i].point = points[i];
     out[i].local = local.ToFloat();
   }
+  // The light visibility and the photon maps come from the trace: a finished one, or a preview.
+  if (!options.preview) {
+    TraceState trace;
+    CELLAR_RETURN_IF_ERROR(ReadTraceState(txn, t, rooms, &trace));
+    CELLAR_RETURN_IF_ERROR(RequireFinishedTrace(trace, db.path(), "cellar probe"));
+  }
+  CELLAR_RETURN_IF_ERROR(CheckRoomMaps(txn, t, room_id, db.path(), options.preview));
 
   std::vector<PhotonImpact> fallback, caustic_fallback;
   PhotonMapView view, caustic_view;

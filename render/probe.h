@@ -39,7 +39,9 @@ struct ProbeOptions {
   IrradianceOptions irradiance;
   DirectMethod direct = DirectMethod::kPhotons;
   AccelKind accel = AccelKind::kEmbree;  // the shadow rays' structure (kRays only)
-  uint32_t rect_light_samples = 16;      // n: n x n points per rectangular light (kRays only)
+  // Probe an unfinished trace, or a room without maps (a preview); see RenderOptions::preview.
+  bool preview = false;
+  uint32_t rect_light_samples = 16;  // n: n x n points per rectangular light (kRays only)
   // A point may lie this far (metres) outside the bounding box of the room's vertices: a point
   // on a wall, given to a millimetre, is still in its room.
   double bounds_slack = 1e-3;

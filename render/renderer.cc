@@ -487,6 +487,12 @@ class RenderRun {
     {
       ReadTransaction txn;
       CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
+      // Light visibility and photon maps come from the trace: a finished one, or a preview.
+      if (!opt_.preview) {
+        TraceState trace;
+        CELLAR_RETURN_IF_ERROR(ReadTraceState(txn, t_, db_.meta().room_count, &trace));
+        CELLAR_RETURN_IF_ERROR(RequireFinishedTrace(trace, db_.path(), "cellar render"));
+      }
       Room room;
       CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t_, opt_.camera.room, &room));
       CELLAR_RETURN_IF_ERROR(MakeCameraFrame(opt_, room, &camera_));
@@ -533,6 +539,7 @@ class RenderRun {
   }
 
   Status LoadRoom(const ReadTransaction& txn, uint32_t id, LoadedRoom* lr) {
+    if (opt_.indirect) CELLAR_RETURN_IF_ERROR(CheckRoomMaps(txn, t_, id, db_.path(), opt_.preview));
     lr->geometry = cache_.Get(id);
     if (!lr->geometry) {
       auto fresh = std::make_shared<LoadedRoomGeometry>();

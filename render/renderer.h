@@ -67,6 +67,10 @@ struct RenderOptions {
   uint32_t max_depth = 8;           // mirror bounces + portal crossings per camera path
   uint64_t seed = 1;
   bool progress = false;  // one line per room visit on stderr
+  // Render from an unfinished trace, or a room without maps (a preview). Without it, an
+  // unfinished trace and a room whose impacts have no photon map are refused (NotReady); maps
+  // that do not hold exactly their room's impacts are refused either way.
+  bool preview = false;
   // Rays traced per batch (one read + one write transaction). Each camera ray can queue one ray
   // per light plus itself, so a batch takes max(rays_per_batch / (lights + 1), one block) rays and
   // memory stays near rays_per_batch * 64 bytes whatever the room.

@@ -3,7 +3,10 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <string>
 #include <type_traits>
+
+#include "schema/impact_layouts.h"
 
 namespace cellar {
 namespace {
@@ -531,5 +534,139 @@ Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::
 }
 
 }  // namespace
+
+Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t room) {
+  for (const std::string& key : {RoomKey(room), CausticMapKey(room)}) {
+    Status s = txn.Delete(t.maps, key);
+    if (!s.ok() && !s.IsNotFound()) return s;
+  }
+  return Status::OK();
+}
+
+namespace {
+
+std::string WithThousands(uint64_t n) {
+  std::string digits = std::to_string(n), out;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i && (digits.size() - i) % 3 == 0) out.push_back(',');
+    out.push_back(digits[i]);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string TraceState::Remaining() const {
+  std::string out;
+  if (unemitted_paths > 0) out = WithThousands(unemitted_paths) + " photons not yet emitted";
+  if (pending_photons > 0) {
+    out += (out.empty() ? "" : ", ") + WithThousands(pending_photons) + " waiting at portals";
+  }
+  if (out.empty()) return "nothing left";
+  return out + ", in " + WithThousands(rooms_with_work) +
+         (rooms_with_work == 1 ? " room" : " rooms");
+}
+
+Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t room_count,
+                      TraceState* out) {
+  *out = TraceState();
+  TraceConfig config;
+  Status s = ReadTraceConfig(txn, t, &config);
+  if (s.IsNotFound()) return Status::OK();
+  CELLAR_RETURN_IF_ERROR(s);
+  out->configured = true;
+  out->photons_per_light = config.photons_per_light;
+  std::vector<bool> has_work(room_count, false);
+  for (uint32_t r = 0; r < room_count; ++r) {
+    EmissionProgress e;
+    CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(txn, t, r, &e));
+    for (uint32_t emitted : e.emitted) {
+      const uint64_t left = config.photons_per_light - std::min(emitted, config.photons_per_light);
+      out->unemitted_paths += left;
+      if (left > 0) has_work[r] = true;
+    }
+  }
+  Cursor c;
+  CELLAR_RETURN_IF_ERROR(txn.OpenCursor(t.pending, &c));
+  CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
+  for (; c.Valid();) {
+    uint32_t room;
+    uint64_t seq;
+    const std::string where = Transaction::Where(t.pending, c.key());
+    if (!ParseRoomSeqKey(c.key(), &room, &seq) || room >= room_count) {
+      return Status::Corruption(where + ": not a pending block of a room of this building");
+    }
+    RecordHeader h;
+    CELLAR_RETURN_IF_ERROR(
+        DecodeRecordHeader(c.value().bytes(), kPendingBlockFormat.expect, where, &h));
+    out->pending_photons += h.raw_size / sizeof(PendingPhoton);
+    has_work[room] = true;
+    CELLAR_RETURN_IF_ERROR(c.Next());
+  }
+  out->rooms_with_work = uint32_t(std::count(has_work.begin(), has_work.end(), true));
+  return Status::OK();
+}
+
+Status RequireFinishedTrace(const TraceState& state, const std::string& path,
+                            const std::string& stage) {
+  if (!state.configured) {
+    return Status::NotReady(path + " has not been traced: run `cellar trace " + path +
+                            "` before `" + stage + "`");
+  }
+  if (!state.finished()) {
+    return Status::NotReady(path + ": the trace is unfinished (" + state.Remaining() +
+                            "): finish it with `cellar trace " + path + "` before `" + stage + "`");
+  }
+  return Status::OK();
+}
+
+Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        uint64_t* count) {
+  *count = 0;
+  return ForEachRoomBlock(txn, t.impacts, room,
+                          [&](uint64_t, ByteView value, const std::string& where) -> Status {
+                            uint64_t n;
+                            CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &n));
+                            *count += n;
+                            return Status::OK();
+                          });
+}
+
+Status CountMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                       uint64_t* photons, bool* has_map) {
+  *photons = 0;
+  *has_map = false;
+  std::vector<PhotonImpact> fallback;
+  PhotonMapView view;
+  Status s = ReadPhotonMap(txn, t, room, &fallback, &view);
+  if (s.IsNotFound()) return Status::OK();
+  CELLAR_RETURN_IF_ERROR(s);
+  *has_map = true;
+  *photons = view.header.count;
+  s = ReadCausticMap(txn, t, room, &fallback, &view);
+  if (s.IsNotFound()) return Status::OK();
+  CELLAR_RETURN_IF_ERROR(s);
+  *photons += view.header.count;
+  return Status::OK();
+}
+
+Status CheckRoomMaps(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     const std::string& path, bool allow_missing) {
+  uint64_t impacts = 0, in_maps = 0;
+  bool has_map = false;
+  CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, t, room, &impacts));
+  CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, t, room, &in_maps, &has_map));
+  if (in_maps == impacts && (has_map || impacts == 0)) return Status::OK();
+  if (!has_map && allow_missing) return Status::OK();
+  const std::string rebuild = ": run `cellar maps " + path + "`";
+  if (!has_map) {
+    return Status::NotReady(path + ": room " + std::to_string(room) + " has " +
+                            WithThousands(impacts) + " photon impacts and no photon map" + rebuild);
+  }
+  return Status::NotReady(path + ": room " + std::to_string(room) + "'s photon maps hold " +
+                          WithThousands(in_maps) + " photons and its impacts " +
+                          WithThousands(impacts) +
+                          ": they were built from another trace, or an unfinished one" + rebuild);
+}
 
 }  // namespace cellar

@@ -258,4 +258,50 @@ Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t 
 Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
                       std::vector<PhotonImpact>* fallback, PhotonMapView* view);
 
+// Removes `room`'s photon maps (global and caustic), if it has any.
+Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t room);
+
+// --- Stages
+// ---------------------------------------------------------------------------------------
+//
+// A derived record is read only when the stage it derives from is finished and it matches what
+// that stage stored: photon maps and light visibility come from a finished trace, a room's maps
+// hold exactly the photons of its impact blocks (docs/architecture.md, "Stages").
+
+// Where the trace stands, from durable state only (the trace config, every room's emission
+// progress, the pending blocks' headers).
+struct TraceState {
+  bool configured = false;  // a trace was started (its config is stored)
+  uint32_t photons_per_light = 0;
+  uint64_t unemitted_paths = 0;  // photons the lights have still to emit
+  uint64_t pending_photons = 0;  // photons waiting at portals, in pending blocks
+  uint32_t rooms_with_work = 0;  // rooms with either
+  bool finished() const { return configured && unemitted_paths == 0 && pending_photons == 0; }
+  // What is left, for messages: "1,200 photons not yet emitted, 345 waiting at portals, in 4
+  // rooms".
+  std::string Remaining() const;
+};
+Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t room_count,
+                      TraceState* out);
+
+// NotReady unless the trace of the database at `path` is finished, naming what is left and the
+// command that finishes it; `stage` is the command that needs it ("cellar maps").
+Status RequireFinishedTrace(const TraceState& state, const std::string& path,
+                            const std::string& stage);
+
+// Photons in `room`'s impact blocks (their headers only).
+Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        uint64_t* count);
+
+// Photons in `room`'s photon maps, global and caustic (0 and *has_map false when it has none).
+Status CountMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                       uint64_t* photons, bool* has_map);
+
+// Whether `room`'s maps were built from exactly its stored impacts: OK when they were (or when
+// the room has neither), NotReady naming the room and `path` otherwise: a map built from other
+// impacts (an interrupted trace, since resumed), or impacts without a map (`cellar maps` not run,
+// or interrupted). With allow_missing, a room with impacts and no map is OK (a preview).
+Status CheckRoomMaps(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     const std::string& path, bool allow_missing);
+
 }  // namespace cellar

@@ -993,6 +993,8 @@ Status Tracer::WriteVisit(WriteTransaction& txn, const VisitWrite& w) {
     CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
                                             staged_impacts_.size(), impact_coding));
   }
+  // Maps a preview built from the trace so far no longer hold all the room's photons.
+  if (w.impacts > 0) CELLAR_RETURN_IF_ERROR(DeletePhotonMaps(txn, t_, id));
   // Pending blocks for the neighbours: each room's sequence numbers continue from its last.
   std::vector<std::pair<uint32_t, uint64_t>> next_seqs;  // (room, next seq), few per visit
   for (const PendingPhotonBlock& b : w.blocks) {

@@ -10,3 +10,7 @@ target_compile_definitions(probe_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:
 cellar_test(growth_cli_test SOURCES growth_test.cc DEPS cellar_engine nlohmann_json::nlohmann_json)
 add_dependencies(growth_cli_test cellar)
 target_compile_definitions(growth_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
+# Results never come from, or outlive, an unfinished stage.
+cellar_test(stages_cli_test SOURCES stages_test.cc DEPS cellar_engine)
+add_dependencies(stages_cli_test cellar)
+target_compile_definitions(stages_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")

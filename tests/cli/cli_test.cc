@@ -143,7 +143,7 @@ TEST_F(CliTest, ImpossibleParameters) {
   ExpectOneLineError(Run("render " + db + " --width 0 --out " + Path("x.png")), "--width");
   ExpectOneLineError(Run("trace --no-such-option " + db), "--no-such-option");
   ExpectOneLineError(Run("probe " + db + " --room 0 --point 1 2"), "--point");
-  ExpectOneLineError(Run("render " + db + " --out " + Path("x.png")), "no photon maps");
+  ExpectOneLineError(Run("render " + db + " --out " + Path("x.png")), "has not been traced");
   ExpectOneLineError(Run("trace --sync always " + db),
                      "--sync takes full, ordered, periodic or none");
 }

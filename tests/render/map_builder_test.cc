@@ -65,6 +65,8 @@ class MapBuilder : public ::testing::Test {
       BuildingMeta meta;
       meta.room_count = uint32_t(rooms.size());
       CELLAR_RETURN_IF_ERROR(WriteBuildingMeta(txn, db_->tables(), meta));
+      // The impacts below stand for a finished trace's (no emission progress, no pending block).
+      CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, db_->tables(), TraceConfig()));
       for (uint32_t room = 0; room < rooms.size(); ++room) {
         for (uint64_t seq = 0; seq < rooms[room].size(); ++seq) {
           const std::vector<PhotonImpact>& block = rooms[room][seq];

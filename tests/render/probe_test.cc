@@ -167,8 +167,9 @@ TEST(Probe, Errors) {
   std::vector<ProbeResult> r;
   const std::vector<ProbePoint> floor{{{2, 2, 0}, {0, 0, 1}}};
   Status s = ProbeRoom(*db, 0, floor, ProbeOptions(), &r);
-  EXPECT_TRUE(s.IsNotFound()) << s.ToString();
-  EXPECT_NE(s.ToString().find("cellar maps"), std::string::npos) << s.ToString();
+  EXPECT_TRUE(s.IsNotReady()) << s.ToString();
+  EXPECT_NE(s.ToString().find("has not been traced: run `cellar trace"), std::string::npos)
+      << s.ToString();
   s = ProbeRoom(*db, 3, floor, ProbeOptions(), &r);
   EXPECT_NE(s.ToString().find("room 3 does not exist"), std::string::npos) << s.ToString();
   s = ProbeRoom(*db, 0, {{{2, 2, -0.01}, {0, 0, 1}}}, ProbeOptions(), &r);

@@ -70,6 +70,9 @@ Status WriteBuilding(BuildingDb& db, std::vector<Room>& rooms,
     for (size_t i = 0; i < lightvis.size(); ++i) {
       CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, db.tables(), uint32_t(i), lightvis[i]));
     }
+    // A finished trace that stored no photon (no emission progress, no pending block): the light
+    // visibility above stands for what it found. Tests that store photons write their impacts.
+    CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, db.tables(), TraceConfig()));
     return WriteBuildingMeta(txn, db.tables(), meta);
   });
 }
@@ -216,6 +219,7 @@ TEST(Renderer, BoxDirectLightMatchesAnalyticRadiance) {
   o.height = 25;
   o.spp = 64;
   o.indirect = false;
+  o.preview = true;  // the box untraced: its own light, by shadow rays
   Image image;
   RenderSummary summary;
   ASSERT_OK(RenderImage(*db, o, &image, &summary));
@@ -476,8 +480,9 @@ TEST(Renderer, CameraRaysCrossingADoorAtItsEdgesHitTheNextRoom) {
 TEST(Renderer, ShadowRaysCrossingADoorJustAboveItsThresholdMeetTheFloor) {
   TempDir dir;
   auto db = test_building::TwoRoomsOverALight(dir.Sub("two"));
-  for (const double y : {2.0, 3.0 * kDoorY0 - 4.0}) {          // crossing at y = 2 and at the jamb
-    const RenderOptions o = NarrowView({2, y, 2}, {0, y, 2});  // crosses the door plane at h = 0
+  for (const double y : {2.0, 3.0 * kDoorY0 - 4.0}) {    // crossing at y = 2 and at the jamb
+    RenderOptions o = NarrowView({2, y, 2}, {0, y, 2});  // crosses the door plane at h = 0
+    o.preview = true;  // untraced: the light through the door is the test building's own record
     Image image;
     RenderSummary summary;
     ASSERT_OK(RenderImage(*db, o, &image, &summary));
@@ -494,7 +499,9 @@ TEST(Renderer, ShadowRaysCrossingADoorJustAboveItsThresholdMeetTheFloor) {
 // Photons laid on a regular 200 x 200 grid on the floor z = 0 of a 4 x 4 m room (room-local),
 // bounce 1, facing up, and stored as the room's photon map. Direct-light photons (bounce 0) and
 // photons on the floor's underside (normal -z) with large powers are mixed in: the estimate must
-// leave them out. Returns the flux density of the counted photons (W/m^2), after RGBE rounding.
+// leave them out. The photons are stored as the room's impacts too, with a trace config, as a
+// finished trace and `cellar maps` would leave them. Returns the flux density of the counted
+// photons (W/m^2), after RGBE rounding.
 double WriteLatticeFloorMap(BuildingDb& db, uint32_t room) {
   const int n = 200;  // 2500 photons per m^2
   const float photon_power = 0.004f;
@@ -521,6 +528,10 @@ double WriteLatticeFloorMap(BuildingDb& db, uint32_t room) {
       }
     }
   }
+  EXPECT_OK(db.env().Update([&](WriteTransaction& txn) -> Status {
+    CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, db.tables(), TraceConfig()));
+    return WriteImpactBlock(txn, db.tables(), room, 0, photons.data(), photons.size());
+  }));
   PhotonMapHeader header;
   BuildLeftBalancedKdTree(&photons, &header);
   EXPECT_OK(db.env().Update([&](WriteTransaction& txn) {
