@@ -3,10 +3,14 @@
 // Anonymous memory (RssAnon) is what the process allocated; file-backed memory (RssFile) is mostly
 // pages of the memory-mapped database, which belong to the kernel's page cache and are reclaimable.
 // Cellar's memory targets are stated on RssAnon; RssFile is reported beside it.
+//
+// ReadMemoryHeadroom says how much more memory the process can still have, so that a command can
+// refuse a job that cannot fit before it starts, rather than fail half-way.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 namespace cellar {
 
@@ -14,10 +18,30 @@ struct ProcessMemory {
   uint64_t anon_bytes = 0;      // RssAnon
   uint64_t file_bytes = 0;      // RssFile
   uint64_t peak_rss_bytes = 0;  // VmHWM (anonymous and file-backed together)
+  uint64_t virtual_bytes = 0;   // VmSize: the address space mapped, what RLIMIT_AS limits
+  uint64_t data_bytes = 0;      // VmData: private writable mappings, what RLIMIT_DATA limits
 };
 
 // Zeros when /proc is unavailable.
 ProcessMemory ReadProcessMemory();
+
+// The bytes of memory this process can still allocate before some limit refuses them, and that
+// limit: the smallest of
+//  - RLIMIT_AS minus VmSize ("ulimit -v") and RLIMIT_DATA minus VmData ("ulimit -d"), when set;
+//  - for each cgroup from the process's own up to the root that sets a memory limit, the limit
+//    minus what the cgroup uses, its reclaimable page cache (inactive file pages) not counted:
+//    cgroup v2's memory.max and memory.current ("cgroup memory.max"), or v1's
+//    memory.limit_in_bytes and memory.usage_in_bytes ("cgroup memory.limit_in_bytes");
+//  - MemAvailable of /proc/meminfo, the kernel's estimate of what it can hand out without
+//    swapping ("MemAvailable").
+// The address-space limits count mappings, the others resident memory: an estimate of what a job
+// allocates and fills is compared with all of them. bytes is UINT64_MAX and limited_by empty when
+// none of them can be read.
+struct MemoryHeadroom {
+  uint64_t bytes = UINT64_MAX;
+  std::string limited_by;  // "ulimit -v", "ulimit -d", "cgroup memory.max", ... (see above)
+};
+MemoryHeadroom ReadMemoryHeadroom();
 
 // Keeps the high-water marks of repeated readings.
 struct PeakMemory {

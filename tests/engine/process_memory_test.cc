@@ -1,10 +1,11 @@
 // ReadProcessMemory reads this process's own /proc/self/status: memory it touches shows up as
 // RssAnon, and the peak (VmHWM) never falls below what is resident. PrepareProcessHeap (run in a
 // child process, so that the other tests keep the usual heap) serves the blocks allocated after it
-// from a range advised for huge pages.
+// from a range advised for huge pages. ReadMemoryHeadroom names the limit that binds.
 #include "engine/process_memory.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,20 +19,10 @@
 #include <sstream>
 #include <string>
 
+#include "tests/engine/test_util.h"
+
 namespace cellar {
 namespace {
-
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kUnderAddressSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kUnderAddressSanitizer = true;
-#else
-constexpr bool kUnderAddressSanitizer = false;
-#endif
-#else
-constexpr bool kUnderAddressSanitizer = false;
-#endif
 
 TEST(ProcessMemory, TouchedMemoryShowsAsAnonymousAndThePeakCoversIt) {
   const ProcessMemory before = ReadProcessMemory();
@@ -48,6 +39,30 @@ TEST(ProcessMemory, TouchedMemoryShowsAsAnonymousAndThePeakCoversIt) {
   PeakMemory peak;
   peak.Sample();
   EXPECT_GE(peak.anon_bytes, after.anon_bytes - (size_t(4) << 20));
+}
+
+TEST(ProcessMemory, HeadroomIsBoundedByWhatTheKernelCanHandOut) {
+  const MemoryHeadroom headroom = ReadMemoryHeadroom();
+  EXPECT_GT(headroom.bytes, 0u);
+  EXPECT_LT(headroom.bytes, UINT64_MAX) << "MemAvailable is always there";
+  EXPECT_FALSE(headroom.limited_by.empty());
+}
+
+// An address-space limit 64 MiB above what the process maps leaves it at most 64 MiB, whatever
+// the machine has (the limit is set for the length of one reading, then restored).
+TEST(ProcessMemory, HeadroomUnderUlimitVIsTheLimitLessTheMappings) {
+  struct rlimit saved;
+  ASSERT_EQ(getrlimit(RLIMIT_AS, &saved), 0);
+  if (saved.rlim_max != RLIM_INFINITY) GTEST_SKIP() << "the hard RLIMIT_AS is already set";
+  constexpr uint64_t kMargin = uint64_t(64) << 20;
+  struct rlimit tight = saved;
+  tight.rlim_cur = ReadProcessMemory().virtual_bytes + kMargin;
+  ASSERT_EQ(setrlimit(RLIMIT_AS, &tight), 0);
+  const MemoryHeadroom headroom = ReadMemoryHeadroom();
+  ASSERT_EQ(setrlimit(RLIMIT_AS, &saved), 0);
+  EXPECT_EQ(headroom.limited_by, "ulimit -v");
+  EXPECT_LE(headroom.bytes, kMargin);
+  EXPECT_GE(headroom.bytes, kMargin / 2) << "the reading itself maps little";
 }
 
 // Whether the mapping of this process that holds `p` has the huge-page advice (VmFlags "hg").

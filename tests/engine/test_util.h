@@ -1,6 +1,6 @@
 // Helpers the engine and schema tests share: TempDir, a fresh directory under /tmp for one test's
-// databases (removed with everything in it when the object goes out of scope), file helpers, and
-// ASSERT_OK / EXPECT_OK, which print the Status when it is not OK.
+// databases (removed with everything in it when the object goes out of scope), file helpers,
+// ASSERT_OK / EXPECT_OK, which print the Status when it is not OK, and kUnderAddressSanitizer.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -15,6 +15,21 @@
 #include "engine/status.h"
 
 namespace cellar {
+
+// True in the sanitized build (-DCELLAR_SANITIZE=address,...; GCC defines __SANITIZE_ADDRESS__,
+// clang answers __has_feature): its allocator replaces glibc's heap and it reserves terabytes of
+// address space, so tests of the heap or of an address-space limit (ulimit -v) skip there.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kUnderAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kUnderAddressSanitizer = true;
+#else
+inline constexpr bool kUnderAddressSanitizer = false;
+#endif
+#else
+inline constexpr bool kUnderAddressSanitizer = false;
+#endif
 
 class TempDir {
  public:
