@@ -3,11 +3,9 @@
 #include <png.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <csetjmp>
 #include <cstdio>
-#include <cstring>
 
 namespace cellar {
 namespace {
@@ -71,7 +69,8 @@ void ToneMapToSrgb8(const Image& image, float exposure, std::vector<uint8_t>* rg
   }
 }
 
-Status WritePng(const Image& image, float exposure, const std::string& path) {
+Status WritePng(const Image& image, float exposure, OutputFile* out) {
+  const std::string& path = out->path();
   if (image.width <= 0 || image.height <= 0) {
     return Status::InvalidArgument("cannot write " + path + ": empty image (" +
                                    std::to_string(image.width) + "x" +
@@ -83,13 +82,11 @@ Status WritePng(const Image& image, float exposure, const std::string& path) {
                                    std::to_string(image.width) + "x" +
                                    std::to_string(image.height) + " pixels");
   }
+  if (out->stream() == nullptr) return Status::IOError(path + ": not open for writing");
   std::vector<uint8_t> rgb8;
   ToneMapToSrgb8(image, exposure, &rgb8);
   std::vector<png_bytep> rows(size_t(image.height));
   for (int y = 0; y < image.height; ++y) rows[y] = rgb8.data() + 3 * size_t(image.width) * y;
-
-  FILE* file = std::fopen(path.c_str(), "wb");
-  if (!file) return Status::IOError(path + ": cannot open for writing: " + std::strerror(errno));
 
   PngErrorState state;
   png_structp png =
@@ -97,16 +94,17 @@ Status WritePng(const Image& image, float exposure, const std::string& path) {
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info) {
     png_destroy_write_struct(&png, nullptr);
-    std::fclose(file);
     return Status::IOError(path + ": png_create_write_struct failed");
   }
   // Nothing with a destructor may be created between setjmp and the last libpng call.
   if (setjmp(state.jump)) {
     png_destroy_write_struct(&png, &info);
-    std::fclose(file);
+    // A failed write ("Write Error" to libpng) is named by the file, with its errno.
+    Status written = out->Finish();
+    if (!written.ok()) return written;
     return Status::IOError(path + ": libpng: " + state.message);
   }
-  png_init_io(png, file);
+  png_init_io(png, out->stream());
   png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), 8,
                PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
@@ -114,15 +112,23 @@ Status WritePng(const Image& image, float exposure, const std::string& path) {
   png_set_rows(png, info, rows.data());
   png_write_png(png, info, PNG_TRANSFORM_IDENTITY, nullptr);
   png_destroy_write_struct(&png, &info);
-  // A full disk shows up at fflush/fclose, not in libpng.
-  const bool flushed = std::fflush(file) == 0;
-  const int saved_errno = errno;
-  const bool closed = std::fclose(file) == 0;
-  if (!flushed || !closed) {
-    return Status::IOError(path +
-                           ": write failed: " + std::strerror(flushed ? errno : saved_errno));
-  }
-  return Status::OK();
+  // A full disk shows up when the buffer is flushed, not in libpng.
+  return out->Finish();
+}
+
+Status WritePng(const Image& image, float exposure, const std::string& path) {
+  OutputFile out;
+  CELLAR_RETURN_IF_ERROR(out.Open(path));
+  CELLAR_RETURN_IF_ERROR(WritePng(image, exposure, &out));
+  return out.Commit();
+}
+
+uint64_t PngWriteMemoryBytes(int width, int height) {
+  const uint64_t row_bytes = 3 * uint64_t(std::max(width, 0)) + 1;  // a filter byte per row
+  const uint64_t rows = uint64_t(std::max(height, 0));
+  // libpng keeps the row being written, the previous one and those of the filters it tries;
+  // zlib's deflate state at the default level is about 256 KiB.
+  return (row_bytes - 1) * rows + sizeof(png_bytep) * rows + 5 * row_bytes + (uint64_t(1) << 20);
 }
 
 }  // namespace cellar

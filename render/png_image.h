@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/output_file.h"
 #include "engine/status.h"
 #include "render/renderer.h"
 
@@ -28,8 +29,19 @@ float AutoExposure(const Image& image);
 // exposure <= 0 selects AutoExposure.
 void ToneMapToSrgb8(const Image& image, float exposure, std::vector<uint8_t>* rgb8);
 
-// Tone maps and writes an 8-bit RGB PNG to `path`. IOError naming `path` when the file cannot be
-// written; InvalidArgument for an empty image or one whose rgb size does not match.
+// Tone maps and writes an 8-bit RGB PNG into `out`, open and not committed yet: the caller
+// commits it (OutputFile::Commit), so a failure leaves the destination as it was. IOError naming
+// out->path() when a write fails ("PATH: write failed: REASON"); InvalidArgument for an empty
+// image or one whose rgb size does not match.
+Status WritePng(const Image& image, float exposure, OutputFile* out);
+
+// The same into the file at `path`, opened as an OutputFile and committed: the file is replaced
+// only by a whole image. IOError naming `path` when it cannot be written (OutputFile::Open).
 Status WritePng(const Image& image, float exposure, const std::string& path);
+
+// The bytes WritePng allocates for a width x height image: the 8-bit image (3 bytes a pixel),
+// a pointer per row, and libpng's rows and zlib's tables (about 1 MiB for the image widths the
+// renderer takes).
+uint64_t PngWriteMemoryBytes(int width, int height);
 
 }  // namespace cellar

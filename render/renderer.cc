@@ -770,4 +770,22 @@ Status RenderImage(BuildingDb& db, const RenderOptions& options, Image* image,
   return s;
 }
 
+uint64_t RenderMemoryBytes(const RenderOptions& options, uint64_t largest_room_triangles) {
+  const uint64_t pixels =
+      uint64_t(std::max(options.width, 0)) * uint64_t(std::max(options.height, 0));
+  // PixelSums (3 fixed-point sums a pixel) and the Image (3 floats a pixel) it is copied into.
+  uint64_t bytes = pixels * (3 * sizeof(int64_t) + 3 * sizeof(float));
+  // The rays a batch queues for the neighbours, in vectors that grow by doubling, and the blocks
+  // it reads when they cannot be viewed in place: about rays_per_batch rays each.
+  bytes += 3 * uint64_t(options.rays_per_batch) * sizeof(QueuedRay);
+  const uint64_t threads =
+      uint64_t(options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency());
+  bytes += threads * std::max(options.k_nearest, options.caustic_k_nearest) * sizeof(FoundPhoton);
+  // A room decoded with its Embree BVH takes about 85 bytes a triangle (docs/architecture.md,
+  // "Acceleration structures and the room cache"); the cache keeps others up to its budget.
+  constexpr uint64_t kLoadedRoomBytesPerTriangle = 85;
+  bytes += largest_room_triangles * kLoadedRoomBytesPerTriangle + options.cache_bytes;
+  return bytes;
+}
+
 }  // namespace cellar

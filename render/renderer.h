@@ -109,4 +109,12 @@ Status CameraFromView(BuildingDb& db, const std::string& view_name, CameraSpec* 
 Status RenderImage(BuildingDb& db, const RenderOptions& options, Image* image,
                    RenderSummary* summary);
 
+// The memory RenderImage allocates and fills for `options` in a building whose largest room has
+// `largest_room_triangles`, in bytes: an estimate for the caller to compare with what the process
+// can still have before it starts (ReadMemoryHeadroom, engine/process_memory.h). It counts the
+// per-pixel sums and the image, which are held together at the end, a batch's rays, the threads'
+// photon scratch, and a loaded room with its acceleration structure plus the cache's budget; not
+// the address space Embree reserves and leaves untouched, nor the thread stacks.
+uint64_t RenderMemoryBytes(const RenderOptions& options, uint64_t largest_room_triangles);
+
 }  // namespace cellar
