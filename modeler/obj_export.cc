@@ -1,52 +1,35 @@
 #include "modeler/obj_export.h"
 
-#include <cerrno>
 #include <cstdarg>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <set>
 #include <tuple>
 #include <vector>
 
+#include "engine/output_file.h"
+
 namespace cellar {
 namespace {
 
-// A FILE* that remembers the first write error, so the caller checks once at the end.
+// An OutputFile written with printf: the stream keeps the first write error, reported by Finish.
 class TextFile {
  public:
   explicit TextFile(std::string path) : path_(std::move(path)) {}
-  ~TextFile() {
-    if (file_) std::fclose(file_);
-  }
-  Status Open() {
-    file_ = std::fopen(path_.c_str(), "w");
-    if (!file_) return Status::IOError(path_ + ": cannot create: " + std::strerror(errno));
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
-    return Status::OK();
-  }
+  Status Open() { return file_.Open(path_); }
   void Printf(const char* format, ...) __attribute__((format(printf, 2, 3))) {
     va_list args;
     va_start(args, format);
-    if (std::vfprintf(file_, format, args) < 0 && error_ == 0) error_ = errno ? errno : EIO;
+    std::vfprintf(file_.stream(), format, args);
     va_end(args);
   }
-  Status Close() {
-    const bool write_failed = error_ != 0 || std::ferror(file_);
-    const int close_rc = std::fclose(file_);
-    file_ = nullptr;
-    if (write_failed || close_rc != 0) {
-      const int e = error_ ? error_ : (errno ? errno : EIO);
-      return Status::IOError(path_ + ": write failed: " + std::strerror(e));
-    }
-    return Status::OK();
-  }
+  Status Finish() { return file_.Finish(); }
+  Status Commit() { return file_.Commit(); }
 
  private:
   std::string path_;
-  FILE* file_ = nullptr;
-  int error_ = 0;
+  OutputFile file_;
 };
 
 // Room and material names as OBJ identifiers: no white space.
@@ -162,6 +145,9 @@ Status ExportObj(BuildingDb& db, const std::string& obj_path, std::optional<uint
   Status s = ReadBuildingMeta(txn, db.tables(), &meta);
   if (!s.ok() && !s.IsNotFound()) return s;
 
+  if (mtl_path == std::filesystem::path(obj_path)) {
+    return Status::InvalidArgument(obj_path + ": the OBJ file and its MTL file would be one file");
+  }
   CELLAR_RETURN_IF_ERROR(obj.Open());
   CELLAR_RETURN_IF_ERROR(mtl.Open());
   obj.Printf("# Cellar building '%s' (%s) exported from %s\n", meta.generator.c_str(),
@@ -192,8 +178,11 @@ Status ExportObj(BuildingDb& db, const std::string& obj_path, std::optional<uint
       CELLAR_RETURN_IF_ERROR(c.Next());
     }
   }
-  CELLAR_RETURN_IF_ERROR(obj.Close());
-  CELLAR_RETURN_IF_ERROR(mtl.Close());
+  // Both written out before either replaces its destination.
+  CELLAR_RETURN_IF_ERROR(obj.Finish());
+  CELLAR_RETURN_IF_ERROR(mtl.Finish());
+  CELLAR_RETURN_IF_ERROR(obj.Commit());
+  CELLAR_RETURN_IF_ERROR(mtl.Commit());
   if (summary) *summary = sum;
   return Status::OK();
 }

@@ -25,9 +25,12 @@ struct ObjExportSummary {
   uint64_t lights = 0;
 };
 
-// Writes `obj_path` and, beside it, the same name with the extension ".mtl". `room` limits the
-// export to one room (NotFound "room N does not exist" when absent). A file that cannot be
-// written fails with IOError naming it. *summary (when not null) receives what was written.
+// Writes `obj_path` and, beside it, the same name with the extension ".mtl", each through an
+// OutputFile (engine/output_file.h): both are opened before any room is read, and both replace
+// their destinations only once both are written, so a failure leaves the files as they were.
+// `room` limits the export to one room (NotFound "room N does not exist" when absent). A file
+// that cannot be written fails with IOError naming it; InvalidArgument when `obj_path` ends in
+// ".mtl" (the two would be one file). *summary (when not null) receives what was written.
 Status ExportObj(BuildingDb& db, const std::string& obj_path, std::optional<uint32_t> room,
                  ObjExportSummary* summary);
 
