@@ -1,11 +1,14 @@
 // The `cellar` command: generate a building, trace its photons room by room, build the photon
-// maps, render, and query statistics. Every failure prints one line, "cellar: <what went wrong>",
-// and exits non-zero; nothing half-done is left in the database.
+// maps, render, and query statistics. Every failure prints one line, "cellar: <what went wrong>"
+// ("cellar COMMAND: ..." where the command is named), and exits non-zero; nothing half-done is left
+// in the database.
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -617,7 +620,9 @@ int RunVerify(const std::string& path, bool as_json) {
 }  // namespace
 }  // namespace cellar
 
-int main(int argc, char** argv) {
+// The command line's work, called by main(), which turns what it throws into one line. *command
+// receives the subcommand's name once the command line is parsed.
+static int RunCommandLine(int argc, char** argv, std::string* command) {
   using namespace cellar;
   // Room visits and map builds allocate and free buffers of many megabytes over and over: keep
   // them in one heap, faulted in as huge pages (engine/process_memory.h). 256 MiB covers what
@@ -815,6 +820,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cellar: %s (see cellar --help)\n", e.what());
     return e.get_exit_code();
   }
+  *command = app.get_subcommands().front()->get_name();
   if (*g) return RunGenerate(gen);
   if (*info) return RunInfo(db_path, as_json);
   if (*ex) return RunExport(db_path, obj, room);
@@ -849,4 +855,30 @@ int main(int argc, char** argv) {
   if (*pr) return RunProbe(probe);
   if (*pl) return RunPlanCommand(plan_args);
   return 2;
+}
+
+int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) makes the write that meets it fail with EFBIG, reported as an
+  // error like a full disk, rather than killing the process half-way through a file.
+  std::signal(SIGXFSZ, SIG_IGN);
+  // engine/ and schema/ return Status and throw nothing; what escapes a command is an allocation
+  // that failed (std::bad_alloc, from the standard library or a dependency) or a bug, and is one
+  // line naming the command, exit 1, like every other error, never an abort. The destructors of
+  // the command's objects have run: transactions aborted, temporary files removed.
+  std::string command;
+  try {
+    return RunCommandLine(argc, argv, &command);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "cellar%s%s: out of memory (std::bad_alloc)\n", command.empty() ? "" : " ",
+                 command.c_str());
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    std::fprintf(stderr, "cellar%s%s: internal error, an uncaught exception: %s\n",
+                 command.empty() ? "" : " ", command.c_str(), what.c_str());
+  } catch (...) {
+    std::fprintf(stderr, "cellar%s%s: internal error, an uncaught exception of unknown type\n",
+                 command.empty() ? "" : " ", command.c_str());
+  }
+  return 1;
 }

@@ -1,7 +1,7 @@
 // Running the real `cellar` command from a test, as a user runs it: one run's exit code and
-// everything it wrote, through the shell (RunCellar) or with an exact argument list and an
-// optional SIGKILL (RunCellarArgv), and the check that a failure was reported the way every
-// command reports one (ExpectOneLineError).
+// everything it wrote, through the shell (RunCellar, RunCellarLimited under ulimit) or with an
+// exact argument list and an optional SIGKILL (RunCellarArgv), and the check that a failure was
+// reported the way every command reports one (ExpectOneLineError).
 //
 // REQUIRES: CELLAR_COMMAND is defined as the path of the `cellar` binary (the test's CMake target
 // defines it).
@@ -32,17 +32,25 @@ struct CommandResult {
 };
 
 // Runs `cellar <args>` through the shell (`args` is one command line: words split, redirections
-// allowed) and waits for it. stdout and stderr go through the files `stdout` and `stderr` in
-// `scratch_dir`, which each run overwrites.
-inline CommandResult RunCellar(const std::string& scratch_dir, const std::string& args) {
+// allowed) and waits for it, after the shell commands `limits` (say "ulimit -v 3000000", which
+// then applies to this run alone; empty for none). stdout and stderr go through the files
+// `stdout` and `stderr` in `scratch_dir`, which each run overwrites.
+inline CommandResult RunCellarLimited(const std::string& scratch_dir, const std::string& limits,
+                                      const std::string& args) {
   const std::string out = scratch_dir + "/stdout", err = scratch_dir + "/stderr";
-  const std::string cmd = std::string(CELLAR_COMMAND) + " " + args + " >" + out + " 2>" + err;
+  const std::string cmd = (limits.empty() ? "" : limits + "; ") + std::string(CELLAR_COMMAND) +
+                          " " + args + " >" + out + " 2>" + err;
   const int rc = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   r.out = ReadFileBytes(out);
   r.err = ReadFileBytes(err);
   return r;
+}
+
+// RunCellarLimited without limits.
+inline CommandResult RunCellar(const std::string& scratch_dir, const std::string& args) {
+  return RunCellarLimited(scratch_dir, "", args);
 }
 
 // Runs `cellar` with exactly `args` (no shell) and waits for it; when kill_after_ms >= 0 and it
