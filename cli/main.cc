@@ -20,6 +20,8 @@
 #include "cli/format.h"
 #include "cli/plan_command.h"
 #include "cli/probe_command.h"
+#include "cli/render_checks.h"
+#include "engine/output_file.h"
 #include "engine/process_memory.h"
 #include "modeler/generate.h"
 #include "modeler/obj_export.h"
@@ -38,6 +40,12 @@ using nlohmann::json;
 
 int Fail(const Status& s) {
   std::fprintf(stderr, "cellar: %s\n", s.ToString().c_str());
+  return 1;
+}
+
+// A refusal that names its command: "cellar render: MESSAGE".
+int FailIn(const char* command, const Status& s) {
+  std::fprintf(stderr, "cellar %s: %s\n", command, s.message().c_str());
   return 1;
 }
 
@@ -373,11 +381,17 @@ struct RenderArgs {
 };
 
 int RunRender(RenderArgs& a) {
+  // Before the database is opened: an image that cannot be saved is not rendered.
+  OutputFile out;
+  Status s = OpenRenderOutput(a.out, &out);
+  if (!s.ok()) return FailIn("render", s);
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Open(a.db, BuildingOpenOptions(), &db);
+  s = BuildingDb::Open(a.db, BuildingOpenOptions(), &db);
   if (!s.ok()) return Fail(s);
   s = db->env().LockForJob("cellar render");
   if (!s.ok()) return Fail(s);
+  s = CheckRenderMemory(a.options, db->meta().largest_room_triangles);
+  if (!s.ok()) return FailIn("render", s);
   if (!a.camera.empty()) {
     s = ParseCameraArgs(a.camera, &a.options.camera);
     if (!s.ok()) return Fail(s);
@@ -407,7 +421,8 @@ int RunRender(RenderArgs& a) {
   RenderSummary sum;
   s = RenderImage(*db, a.options, &image, &sum);
   if (!s.ok()) return Fail(s);
-  s = WritePng(image, a.exposure, a.out);
+  s = WritePng(image, a.exposure, &out);
+  if (s.ok()) s = out.Commit();
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
   std::printf(
