@@ -12,6 +12,7 @@
 #include <set>
 #include <string>
 
+#include "engine/process_memory.h"
 #include "tests/cli/cli_test_util.h"
 
 namespace cellar {
@@ -70,7 +71,10 @@ TEST_F(ResourceErrorsTest, RenderThatCannotFitInMemoryIsRefusedBeforeItStarts) {
   ExpectOneLineError(r, "cellar render: a 16384x16384 image at 1 sample per pixel needs about ");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(" GiB of memory; "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(" are available (ulimit -v)"), std::string::npos) << r.err;
+  // The ulimit binds, unless the machine itself has less to give.
+  if (ReadMemoryHeadroom().bytes > (uint64_t(3) << 30)) {
+    EXPECT_NE(r.err.find(" are available (ulimit -v)"), std::string::npos) << r.err;
+  }
   EXPECT_TRUE(ReadFileBytes(Path("big.png")) == "an earlier image") << "big.png was replaced";
   EXPECT_TRUE(ReadFileBytes(db + "/data.mdb") == before) << "the database changed";
   EXPECT_EQ(Entries(), (std::set<std::string>{"b", "big.png"}));
@@ -86,12 +90,14 @@ TEST_F(ResourceErrorsTest, RenderToAnUnwritableOutputIsRefusedBeforeItStarts) {
   const std::string db = TracedDatabase();
   const std::string before = ReadFileBytes(db + "/data.mdb");
   fs::create_directory(Path("image.png"));
-  // Root writes into a directory whatever its mode; sysfs refuses even root a new file.
-  std::string unwritable = "/sys/fs";
+  // Root writes into a directory whatever its mode; sysfs refuses even root a new file (EACCES,
+  // or EROFS where it is mounted read-only).
+  std::string unwritable = "/sys/fs", refusal;
   if (::geteuid() != 0) {
     unwritable = Path("read-only");
     fs::create_directory(unwritable);
     ::chmod(unwritable.c_str(), 0555);
+    refusal = "Permission denied";
   }
   struct Case {
     std::string out, reason;
@@ -100,7 +106,7 @@ TEST_F(ResourceErrorsTest, RenderToAnUnwritableOutputIsRefusedBeforeItStarts) {
       {Path("missing/x.png"),
        "cannot create a file in " + Path("missing") + ": No such file or directory"},
       {Path("image.png"), "Is a directory"},
-      {unwritable + "/x.png", "cannot create a file in " + unwritable + ": Permission denied"},
+      {unwritable + "/x.png", "cannot create a file in " + unwritable + ": " + refusal},
   };
   for (const Case& c : cases) {
     // Were the render run first, its batches would commit to the database: it stays as it was.

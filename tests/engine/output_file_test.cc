@@ -73,12 +73,14 @@ TEST(OutputFile, RefusesWhatCannotBeWrittenBeforeAnyWrite) {
   };
   std::filesystem::create_directory(dir.Sub("sub"));
   WriteFile(dir.Sub("file"), "x");
-  // Root writes into any directory whatever its mode; sysfs refuses even root a new file.
-  std::string unwritable = "/sys/fs";
+  // Root writes into any directory whatever its mode; sysfs refuses even root a new file (EACCES,
+  // or EROFS where it is mounted read-only).
+  std::string unwritable = "/sys/fs", refusal;
   if (::geteuid() != 0) {
     unwritable = dir.Sub("read-only");
     std::filesystem::create_directory(unwritable);
     ::chmod(unwritable.c_str(), 0555);
+    refusal = "Permission denied";
   }
   const std::vector<Case> cases = {
       {dir.Sub("missing/x.png"),
@@ -87,7 +89,7 @@ TEST(OutputFile, RefusesWhatCannotBeWrittenBeforeAnyWrite) {
       {dir.Sub("sub/"), "names a directory"},
       {dir.Sub("file/x.png"), "Not a directory"},
       {"/dev/null", "not a regular file"},
-      {unwritable + "/x.png", "cannot create a file in " + unwritable + ": Permission denied"},
+      {unwritable + "/x.png", "cannot create a file in " + unwritable + ": " + refusal},
   };
   for (const Case& c : cases) {
     OutputFile out;
