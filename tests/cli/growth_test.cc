@@ -15,11 +15,7 @@ namespace cellar {
 namespace {
 
 // Sanitized builds run the command several times slower.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kSlowdown = 6;
-#else
-constexpr int kSlowdown = 1;
-#endif
+constexpr int kSlowdown = kUnderAddressSanitizer ? 6 : 1;
 
 uint64_t DataFileBytes(const std::string& db) {
   struct stat st;

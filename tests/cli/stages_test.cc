@@ -12,11 +12,7 @@
 namespace cellar {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kSlowdown = 6;
-#else
-constexpr int kSlowdown = 1;
-#endif
+constexpr int kSlowdown = kUnderAddressSanitizer ? 6 : 1;
 
 // Runs `cellar args` under a watchdog of `seconds` (times kSlowdown).
 CommandResult RunWatched(const TempDir& tmp, const std::vector<std::string>& args,

@@ -1,7 +1,7 @@
 // Helpers the engine and schema tests share: TempDir, a fresh directory under /tmp for one test's
 // databases (removed with everything in it when the object goes out of scope), file helpers,
-// ASSERT_OK / EXPECT_OK, which print the Status when it is not OK, and Watchdog, which fails a
-// test that hangs instead of letting it hang CI.
+// ASSERT_OK / EXPECT_OK, which print the Status when it is not OK, kUnderAddressSanitizer, and
+// Watchdog, which fails a test that hangs instead of letting it hang CI.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -21,6 +21,21 @@
 #include "engine/status.h"
 
 namespace cellar {
+
+// True in the sanitized build (-DCELLAR_SANITIZE=address,...; GCC defines __SANITIZE_ADDRESS__,
+// clang answers __has_feature): its allocator replaces glibc's heap and it reserves terabytes of
+// address space, so tests of the heap or of an address-space limit (ulimit -v) skip there.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kUnderAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kUnderAddressSanitizer = true;
+#else
+inline constexpr bool kUnderAddressSanitizer = false;
+#endif
+#else
+inline constexpr bool kUnderAddressSanitizer = false;
+#endif
 
 class TempDir {
  public:
