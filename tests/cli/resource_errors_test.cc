@@ -156,12 +156,12 @@ TEST_F(ResourceErrorsTest, ExportChecksBothFilesBeforeWritingEither) {
 // A write that meets the file size limit (ulimit -f) fails the render with one line, after the
 // render, and the image the render would have replaced is still the old one.
 TEST_F(ResourceErrorsTest, AFailedWriteLeavesTheEarlierImage) {
-  // Direct light only, so that no photon maps are needed: the database stays small.
+  // The box untraced, direct light only (--preview): no photons, so the database stays small.
   const std::string db = Path("box");
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
   const std::string out = Path("image.png");
   const std::string render =
-      "render " + db + " --no-indirect --width 1024 --height 1024 " + "--spp 1 --out " + out;
+      "render " + db + " --preview --no-indirect --width 1024 --height 1024 --spp 1 --out " + out;
   // 96 KiB (the shell counts 512-byte blocks): more than the database file, whose writes must go
   // through, less than the image (about 130 KiB).
   constexpr uint64_t kLimitBytes = 96 << 10;
