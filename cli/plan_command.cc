@@ -4,6 +4,8 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "cli/common_options.h"
+#include "cli/errors.h"
 #include "cli/format.h"
 #include "schema/building_db.h"
 #include "tracer/plan.h"
@@ -27,28 +29,25 @@ json RoomEffects(const ScenePlan& plan, const RoomPlan& r) {
 
 }  // namespace
 
-CLI::App* AddPlanCommand(CLI::App* app, PlanCommandArgs* args) {
-  CLI::App* cmd = app->add_subcommand(
+void SetupPlanCommand(CLI::App& app) {
+  auto args = std::make_shared<PlanCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
       "plan",
       "What a trace and a render will simulate, and why: the rooms light can reach through the "
       "portals (the others are never loaded), mirror paths, caustic photon maps, indirect light "
       "(read-only; reads each room once)");
-  cmd->add_option("DB", args->db, "Database directory")->required();
+  AddDatabaseArgument(*cmd, &args->db);
   cmd->add_flag("--json", args->json, "Print JSON, with one entry per room");
-  return cmd;
+  cmd->callback([args] { ExitWith(RunPlanCommand(*args)); });
 }
 
-int RunPlanCommand(const PlanCommandArgs& args) {
-  auto fail = [](const Status& s) {
-    std::fprintf(stderr, "cellar: %s\n", s.ToString().c_str());
-    return 1;
-  };
+int RunPlanCommand(const PlanCommandOptions& args) {
   std::unique_ptr<BuildingDb> db;
   Status s = BuildingDb::Open(args.db, BuildingOpenOptions{.read_only = true}, &db);
-  if (!s.ok()) return fail(s);
+  if (!s.ok()) return Fail(s);
   ScenePlan plan;
   s = ComputeScenePlan(*db, &plan);
-  if (!s.ok()) return fail(s);
+  if (!s.ok()) return Fail(s);
   const uint32_t rooms = uint32_t(plan.rooms.size());
   uint64_t mirror_triangles = 0;
   for (const RoomPlan& r : plan.rooms) mirror_triangles += r.mirror_triangles;
@@ -59,15 +58,15 @@ int RunPlanCommand(const PlanCommandArgs& args) {
   {
     ReadTransaction rt;
     s = db->env().BeginRead(&rt);
-    if (!s.ok()) return fail(s);
+    if (!s.ok()) return Fail(s);
     TraceConfig config;
     s = ReadTraceConfig(rt, db->tables(), &config);
-    if (!s.ok() && !s.IsNotFound()) return fail(s);
+    if (!s.ok() && !s.IsNotFound()) return Fail(s);
     traced = s.ok();
     for (uint32_t r = 0; traced && r < rooms; ++r) {
       RoomStats st;
       s = ReadRoomStats(rt, db->tables(), r, &st);
-      if (!s.ok()) return fail(s);
+      if (!s.ok()) return Fail(s);
       loaded_rooms += st.loads > 0 ? 1 : 0;
     }
   }
@@ -113,7 +112,7 @@ int RunPlanCommand(const PlanCommandArgs& args) {
     if (traced)
       j["trace"] = {{"rooms_loaded", loaded_rooms}, {"rooms_never_loaded", rooms - loaded_rooms}};
     std::printf("%s\n", j.dump(2).c_str());
-    return 0;
+    return kExitSuccess;
   }
 
   std::printf("plan of %s (%s): %s, %s lights (%s of non-zero power)\n", args.db.c_str(),
@@ -166,7 +165,7 @@ int RunPlanCommand(const PlanCommandArgs& args) {
         Rooms(rooms).c_str(), Duration(plan.seconds).c_str(), Rooms(plan.decoded_rooms).c_str(),
         Bytes(plan.decoded_bytes).c_str(), Bytes(plan.compressed_bytes).c_str());
   }
-  return 0;
+  return kExitSuccess;
 }
 
 }  // namespace cellar

@@ -7,15 +7,16 @@
 
 namespace cellar {
 
-struct PlanCommandArgs {
+struct PlanCommandOptions {
   std::string db;
   bool json = false;
 };
 
-// Registers the `plan` subcommand on `app`, filling *args when it is parsed.
-CLI::App* AddPlanCommand(CLI::App* app, PlanCommandArgs* args);
+// Registers `plan` on `app`: its options and the callback that runs it.
+void SetupPlanCommand(CLI::App& app);
 
-// Runs it: prints the plan, returns the exit code (1 with a one-line error on failure).
-int RunPlanCommand(const PlanCommandArgs& args);
+// Runs it (read-only): prints the plan; the exit code (cli/errors.h), after one line on stderr
+// when it is not 0.
+int RunPlanCommand(const PlanCommandOptions& args);
 
 }  // namespace cellar

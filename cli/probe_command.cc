@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli/common_options.h"
+#include "cli/errors.h"
 #include "cli/probe_args.h"
 #include "schema/building_db.h"
 
@@ -16,41 +18,11 @@ namespace {
 
 using nlohmann::json;
 
-int Fail(const Status& s) {
-  std::fprintf(stderr, "cellar: %s\n", s.ToString().c_str());
-  return 1;
-}
-
-Status ParseWhole(const std::string& option, const std::string& w, double lo, double hi,
-                  double* v) {
-  if (!probe_args_internal::ParseFinite(w, v) || *v != std::floor(*v) || *v < lo || *v > hi) {
-    char range[96];
-    std::snprintf(range, sizeof range, "%.0f to %.0f", lo, hi);
-    return Status::InvalidArgument(option + " must be a whole number from " + range + ", not '" +
-                                   w + "'");
-  }
-  return Status::OK();
-}
-
-Status ParseNumbers(ProbeArgs* a) {
-  double v;
-  CELLAR_RETURN_IF_ERROR(ParseWhole("--room", a->room_word, 0, 4294967295.0, &v));
-  a->room = uint32_t(v);
-  CELLAR_RETURN_IF_ERROR(ParseWhole("--k", a->k_word, 1, kMaxIrradianceK, &v));
-  a->options.irradiance.k = uint32_t(v);
-  if (!probe_args_internal::ParseFinite(a->max_radius_word, &v) || !(v > 0) || v > 1e6) {
-    return Status::InvalidArgument("--max-radius must be a positive number of metres, not '" +
-                                   a->max_radius_word + "'");
-  }
-  a->options.irradiance.max_radius = float(v);
-  if (!probe_args_internal::ParseFinite(a->min_normal_cos_word, &v) || v > 1) {
-    return Status::InvalidArgument("--min-normal-cos must be a number <= 1, not '" +
-                                   a->min_normal_cos_word + "'");
-  }
-  a->options.irradiance.min_normal_cos = float(std::max(v, -2.0));
-  CELLAR_RETURN_IF_ERROR(ParseWhole("--light-samples", a->light_samples_word, 1, 1024, &v));
-  a->options.rect_light_samples = uint32_t(v);
-  return Status::OK();
+const Choices<DirectMethod>& DirectChoices() {
+  static const Choices<DirectMethod> choices = {
+      {DirectMethodName(DirectMethod::kPhotons), DirectMethod::kPhotons},
+      {DirectMethodName(DirectMethod::kRays), DirectMethod::kRays}};
+  return choices;
 }
 
 Status ReadPointsFile(const std::string& path, std::vector<ProbePoint>* points) {
@@ -68,8 +40,9 @@ json Rgb(Vec3f v) { return json::array({v.x, v.y, v.z}); }
 
 }  // namespace
 
-CLI::App* AddProbeCommand(CLI::App* app, ProbeArgs* a) {
-  auto* p = app->add_subcommand(
+void SetupProbeCommand(CLI::App& app) {
+  auto a = std::make_shared<ProbeCommandOptions>();
+  CLI::App* p = app.add_subcommand(
       "probe",
       "Irradiance (W/m^2, RGB) and illuminance (lux) at surface points of one room, from its "
       "photon map (run `cellar trace` and `cellar maps` first); direct light (photons straight "
@@ -87,8 +60,10 @@ CLI::App* AddProbeCommand(CLI::App* app, ProbeArgs* a) {
       "Estimate: the k nearest photons within --max-radius whose surface faces the normal, "
       "weighted by --filter over the disc they span (constant: power / (pi r^2), the paper's). "
       "lux = 683 * (0.2126 R + 0.7152 G + 0.0722 B); for white light 683 * E.");
-  p->add_option("DB", a->db, "Database directory")->required();
-  p->add_option("--room", a->room_word, "The room the points are in")->required();
+  AddDatabaseArgument(*p, &a->db);
+  p->add_option("--room", a->room, "The room the points are in")
+      ->required()
+      ->check(IntegerBetween(0, UINT32_MAX));
   p->add_option("--point", a->point_words, "X Y Z NX NY NZ: a point and its surface normal")
       ->expected(6)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -96,48 +71,40 @@ CLI::App* AddProbeCommand(CLI::App* app, ProbeArgs* a) {
   p->add_option("--plane", a->plane_words,
                 "OX OY OZ UX UY UZ VX VY VZ NU NV: NU x NV points on a rectangle")
       ->expected(11);
-  p->add_option("--k", a->k_word, "Photons per estimate, at most")->capture_default_str();
-  p->add_option("--max-radius", a->max_radius_word, "Largest search radius, metres")
-      ->capture_default_str();
-  p->add_option("--filter", a->filter,
-                "Kernel: constant (the paper's), cone (Jensen's, k = 1) or epanechnikov")
-      ->capture_default_str();
-  p->add_option("--min-normal-cos", a->min_normal_cos_word,
+  IrradianceOptions& io = a->options.irradiance;
+  AddEstimateOptions(*p, &io.k, &io.max_radius);
+  AddChoiceOption(*p, "--filter", &io.filter, FilterChoices(),
+                  "Kernel: constant (the paper's), cone (Jensen's, k = 1) or epanechnikov",
+                  IrradianceFilterName(io.filter));
+  p->add_option("--min-normal-cos", io.min_normal_cos,
                 "Leave out photons whose surface normal makes a cosine below this with the "
                 "point's normal (-1: keep all)")
-      ->capture_default_str();
-  p->add_option("--direct", a->direct,
-                "Direct part from: photons (bounce-0 photons of the estimate) or rays (shadow "
-                "rays to the room's lights and those seen through portals; exact for point "
-                "lights, --light-samples^2 points per rectangular light)")
-      ->capture_default_str();
-  p->add_option("--light-samples", a->light_samples_word,
+      ->capture_default_str()
+      ->check(NumberBetween(-1, 1));
+  AddChoiceOption(*p, "--direct", &a->options.direct, DirectChoices(),
+                  "Direct part from: photons (bounce-0 photons of the estimate) or rays (shadow "
+                  "rays to the room's lights and those seen through portals; exact for point "
+                  "lights, --light-samples^2 points per rectangular light)",
+                  DirectMethodName(a->options.direct));
+  p->add_option("--light-samples", a->options.rect_light_samples,
                 "--direct rays: n, for n x n points per rectangular light")
-      ->capture_default_str();
-  p->add_option("--accel", a->accel,
-                "--direct rays: ray casting by embree (BVH built at load) or grid (the stored "
-                "uniform grids)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(IntegerBetween(1, 1024));
+  AddAccelOption(*p, &a->options.accel,
+                 "--direct rays: ray casting by embree (BVH built at load) or grid (the stored "
+                 "uniform grids)");
   p->add_flag("--json", a->json, "Print JSON");
   p->add_flag("--preview", a->options.preview,
               "Probe an unfinished trace or a room without a photon map (refused without it)");
-  return p;
+  p->callback([a] { ExitWith(RunProbeCommand(*a)); });
 }
 
-int RunProbe(ProbeArgs& a) {
-  Status s = ParseNumbers(&a);
-  if (!s.ok()) return Fail(s);
-  s = ParseIrradianceFilter(a.filter, &a.options.irradiance.filter);
-  if (!s.ok()) return Fail(s);
-  s = ParseDirectMethod(a.direct, &a.options.direct);
-  if (!s.ok()) return Fail(s);
-  s = ParseAccelKind(a.accel, &a.options.accel);
-  if (!s.ok()) return Fail(s);
-
+int RunProbeCommand(const ProbeCommandOptions& a) {
+  Status s;
   std::vector<ProbePoint> points;
   if (!a.point_words.empty()) {
     s = ParseProbePointArgs(a.point_words, &points);
-    if (!s.ok()) return Fail(s);
+    if (!s.ok()) return FailUsage("probe", s.message());
   }
   if (!a.points_file.empty()) {
     s = ReadPointsFile(a.points_file, &points);
@@ -145,11 +112,10 @@ int RunProbe(ProbeArgs& a) {
   }
   if (!a.plane_words.empty()) {
     s = ParseProbePlaneArgs(a.plane_words, &points);
-    if (!s.ok()) return Fail(s);
+    if (!s.ok()) return FailUsage("probe", s.message());
   }
-  if (points.empty()) {
-    return Fail(Status::InvalidArgument("no point to probe: give --point, --points or --plane"));
-  }
+  if (points.empty())
+    return FailUsage("probe", "no point to probe: give --point, --points or --plane");
 
   std::unique_ptr<BuildingDb> db;
   s = BuildingDb::Open(a.db, BuildingOpenOptions{.read_only = true}, &db);
@@ -190,7 +156,7 @@ int RunProbe(ProbeArgs& a) {
               {"luminous_weights", Rgb(kLuminousWeights)},
               {"points", jp}};
     std::printf("%s\n", j.dump(2).c_str());
-    return 0;
+    return kExitSuccess;
   }
   std::printf(
       "probe of room %u: %zu points, k %u, max radius %g m, %s filter, direct from %s; "
@@ -213,7 +179,7 @@ int RunProbe(ProbeArgs& a) {
                 rgb(r.direct).c_str(), rgb(r.indirect).c_str(), rgb(r.total).c_str(),
                 double(Illuminance(r.total)), r.photons.photons, double(r.photons.radius));
   }
-  return 0;
+  return kExitSuccess;
 }
 
 }  // namespace cellar

@@ -119,7 +119,8 @@ TEST_F(CliTest, DirectoryThatIsNotADatabase) {
 }
 
 TEST_F(CliTest, UnknownPreset) {
-  ExpectOneLineError(Run("generate --preset castle " + Path("c")), "unknown preset 'castle'");
+  ExpectUsageError(Run("generate --preset castle " + Path("c")), "generate",
+                   "--preset: 'castle' is not one of lshape, box, ");
   EXPECT_FALSE(fs::exists(Path("c") + "/data.mdb"));
 }
 
@@ -144,8 +145,8 @@ TEST_F(CliTest, ImpossibleParameters) {
   ExpectOneLineError(Run("trace --no-such-option " + db), "--no-such-option");
   ExpectOneLineError(Run("probe " + db + " --room 0 --point 1 2"), "--point");
   ExpectOneLineError(Run("render " + db + " --out " + Path("x.png")), "has not been traced");
-  ExpectOneLineError(Run("trace --sync always " + db),
-                     "--sync takes full, ordered, periodic or none");
+  ExpectUsageError(Run("trace --sync always " + db), "trace",
+                   "--sync: 'always' is not one of full, ordered, periodic, none");
 }
 
 // Every --sync mode traces and builds the maps of the same building to the same digest.

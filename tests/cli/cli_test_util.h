@@ -1,7 +1,8 @@
 // Running the real `cellar` command from a test, as a user runs it: one run's exit code and
 // everything it wrote, through the shell (RunCellar, RunCellarLimited under ulimit) or with an
-// exact argument list and an optional SIGKILL (RunCellarArgv), and the check that a failure was
-// reported the way every command reports one (ExpectOneLineError).
+// exact argument list and an optional SIGKILL (RunCellarArgv), and the checks that a failure was
+// reported the way every command reports one (ExpectOneLineError; ExpectUsageError for a wrong
+// command line).
 //
 // REQUIRES: CELLAR_COMMAND is defined as the path of the `cellar` binary (the test's CMake target
 // defines it).
@@ -102,6 +103,19 @@ inline void ExpectOneLineError(const CommandResult& r, const std::string& needle
   EXPECT_NE(r.exit_code, 0) << context;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << context << r.err;
   EXPECT_NE(r.err.find(needle), std::string::npos) << context << r.err;
+}
+
+// Expects a usage error (cli/errors.h): exit code 2 and exactly one line on stderr, which
+// contains `needle` and ends by pointing to the help of `command` ("(see cellar render --help)";
+// "(see cellar --help)" when `command` is empty).
+inline void ExpectUsageError(const CommandResult& r, const std::string& command,
+                             const std::string& needle, const std::string& context = "") {
+  ExpectOneLineError(r, needle, context);
+  EXPECT_EQ(r.exit_code, 2) << context << r.err;
+  const std::string see =
+      std::string("(see cellar") + (command.empty() ? "" : " " + command) + " --help)\n";
+  EXPECT_TRUE(r.err.size() >= see.size() && r.err.substr(r.err.size() - see.size()) == see)
+      << context << r.err;
 }
 
 }  // namespace cellar

@@ -59,6 +59,10 @@ class ProbeCliTest : public ::testing::Test {
   void ExpectOneLineError(const std::string& args, const std::string& needle) {
     cellar::ExpectOneLineError(Run(args), needle, args + "\n");
   }
+  // The same for a usage error of `cellar probe`: exit code 2, the line pointing to its help.
+  void ExpectUsageError(const std::string& args, const std::string& needle) {
+    cellar::ExpectUsageError(Run(args), "probe", needle, args + "\n");
+  }
 
   static std::string* dir_;
   static bool traced_;
@@ -181,15 +185,16 @@ TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   const std::string before = ReadFileBytes(Db() + "/data.mdb");
   const std::string p = "probe " + Db() + " ";
   ExpectOneLineError(p + "--room 7 --point 2 2 0 0 0 1", "room 7 does not exist");
-  ExpectOneLineError(p + "--room -1 --point 2 2 0 0 0 1", "--room must be a whole number");
+  ExpectUsageError(p + "--room -1 --point 2 2 0 0 0 1",
+                   "--room: -1 is not between 0 and 4294967295");
   ExpectOneLineError(p + "--room 0 --point 10 2 0 0 0 1",
                      "point 1 (10.000, 2.000, 0.000) is outside room 0");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 0", "the normal (NX NY NZ) is zero");
-  ExpectOneLineError(p + "--room 0 --point 2 2 x 0 0 1", "Z must be a finite number, not 'x'");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --point 2 2 0 0 nan 1",
-                     "--point 2: NY must be a finite number");
-  ExpectOneLineError(p + "--room 0 --point 2 2 1e999 0 0 1", "Z must be a finite number");
-  ExpectOneLineError(p + "--room 0", "no point to probe");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 0", "the normal (NX NY NZ) is zero");
+  ExpectUsageError(p + "--room 0 --point 2 2 x 0 0 1", "Z must be a finite number, not 'x'");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --point 2 2 0 0 nan 1",
+                   "--point 2: NY must be a finite number");
+  ExpectUsageError(p + "--room 0 --point 2 2 1e999 0 0 1", "Z must be a finite number");
+  ExpectUsageError(p + "--room 0", "no point to probe");
   ExpectOneLineError(p + "--room 0 --points " + Path("missing.txt"), "cannot read points file");
   {
     std::ofstream f(Path("bad.txt"));
@@ -207,15 +212,19 @@ TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
     f << "# nothing\n";
   }
   ExpectOneLineError(p + "--room 0 --points " + Path("empty.txt"), "no point in the file");
-  ExpectOneLineError(p + "--room 0 --plane 0 0 0 4 0 0 0 4 0 0 2", "NU must be a whole number");
-  ExpectOneLineError(p + "--room 0 --plane 0 0 0 4 0 0 8 0 0 2 2", "U and V are parallel");
-  ExpectOneLineError(p + "--room 0 --plane 0 0 0 4 0 0 0 4 0 2000 2000", "more than 1000000");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --k abc", "--k must be a whole number");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --k 0", "--k must be a whole number");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --max-radius -1", "--max-radius must be");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --filter gauss", "--filter takes");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --direct magic", "--direct takes");
-  ExpectOneLineError(p + "--room 0 --point 2 2 0 0 0 1 --accel bvh", "--accel takes");
+  ExpectUsageError(p + "--room 0 --plane 0 0 0 4 0 0 0 4 0 0 2", "NU must be a whole number");
+  ExpectUsageError(p + "--room 0 --plane 0 0 0 4 0 0 8 0 0 2 2", "U and V are parallel");
+  ExpectUsageError(p + "--room 0 --plane 0 0 0 4 0 0 0 4 0 2000 2000", "more than 1000000");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --k abc", "--k: abc is not an integer");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --k 0", "--k: 0 is not between 1 and 100000");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --max-radius -1",
+                   "--max-radius: -1 is not between 0 and 1000000");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --filter gauss",
+                   "--filter: 'gauss' is not one of constant, cone, epanechnikov");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --direct magic",
+                   "--direct: 'magic' is not one of photons, rays");
+  ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --accel bvh",
+                   "--accel: 'bvh' is not one of embree, grid");
   ExpectOneLineError("probe " + Untraced() + " --room 0 --point 2 2 0 0 0 1", "run `cellar trace");
   ExpectOneLineError("probe " + Path("nowhere") + " --room 0 --point 2 2 0 0 0 1",
                      "no such database directory");

@@ -1,0 +1,124 @@
+#include "cli/generate_command.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "cli/common_options.h"
+#include "cli/errors.h"
+#include "cli/format.h"
+#include "modeler/generate.h"
+#include "schema/building_db.h"
+
+namespace cellar {
+namespace {
+
+// Kept beside modeler/generate.h's preset list ("floors: 0: the preset's default (lshape 2,
+// zbuilding 1, octagon 3, tower 100); box and the two-rooms presets ignore it").
+const std::vector<std::string>& PresetsWithFloors() {
+  static const std::vector<std::string> presets = {"lshape", "zbuilding", "octagon", "tower"};
+  return presets;
+}
+
+std::string Joined(const std::vector<std::string>& words) {
+  std::string out;
+  for (const std::string& w : words) out += (out.empty() ? "" : ", ") + w;
+  return out;
+}
+
+}  // namespace
+
+bool PresetTakesFloors(const std::string& preset) {
+  const std::vector<std::string>& p = PresetsWithFloors();
+  return std::find(p.begin(), p.end(), preset) != p.end();
+}
+
+void SetupGenerateCommand(CLI::App& app) {
+  auto o = std::make_shared<GenerateCommandOptions>();
+  CLI::App* cmd =
+      app.add_subcommand("generate", "Generate a built-in building into a new database");
+  AddDatabaseArgument(*cmd, &o->db, "Database directory to create");
+  Choices<std::string> presets;
+  for (const std::string& p : PresetNames()) presets.emplace_back(p, p);
+  AddChoiceOption(*cmd, "--preset", &o->preset, presets,
+                  "Building: lshape, zbuilding, octagon, tower (the paper's buildings), box, "
+                  "sphere, two-rooms, two-rooms-merged (test scenes with known answers)")
+      ->required();
+  cmd->add_option("--seed", o->seed, "Seed of the furniture placement")
+      ->capture_default_str()
+      ->check(UnsignedInteger());
+  cmd->add_option("--floors", o->floors,
+                  "Floors, for the presets that stack floors (" + Joined(PresetsWithFloors()) +
+                      "; default: the preset's own)")
+      ->check(IntegerBetween(1, 10000));
+  cmd->add_option("--albedo", o->albedo, "sphere: the wall's albedo, in [0, 0.99] (default 0.5)")
+      ->check(FiniteNumber());
+  cmd->add_option("--light-offset", o->light_offset,
+                  "sphere: the light's distance from the centre along +x, metres, in [0, 0.9] "
+                  "(default 0)")
+      ->check(FiniteNumber());
+  cmd->callback([o] { ExitWith(RunGenerateCommand(*o)); });
+}
+
+int RunGenerateCommand(const GenerateCommandOptions& a) {
+  if (a.floors && !PresetTakesFloors(a.preset)) {
+    return FailUsage("generate", "--floors: " + a.preset +
+                                     " has one layout; the presets with floors are " +
+                                     Joined(PresetsWithFloors()));
+  }
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Create(a.db, BuildingOpenOptions(), &db);
+  if (!s.ok()) return Fail(s);
+  GenerateOptions o;
+  o.preset = a.preset;
+  o.seed = a.seed;
+  o.floors = a.floors.value_or(0);
+  o.albedo = a.albedo;
+  o.light_offset = a.light_offset;
+  // The uniform grids built after the rooms take about 2 bytes per triangle (measured on the
+  // tower: 81.0 MiB of grids for 42.95 M triangles, grid format 3 at density 0.75); the disk
+  // check counts them.
+  o.extra_bytes_per_triangle = 2;
+  const bool tty = isatty(STDERR_FILENO);
+  auto t0 = std::chrono::steady_clock::now();
+  s = Generate(o, db.get(), [&](uint32_t done, uint32_t total) {
+    if (tty) std::fprintf(stderr, "\rgenerate: %u/%u rooms", done, total);
+  });
+  if (tty) std::fputc('\n', stderr);
+  // The paper's uniform grids are built once, here, for `--accel grid`.
+  GridBuildSummary grids;
+  if (s.ok()) {
+    s = BuildGrids(
+        *db,
+        [&](uint32_t done, uint32_t total) {
+          if (tty) std::fprintf(stderr, "\rgrids: %u/%u rooms", done, total);
+        },
+        &grids);
+    if (tty) std::fputc('\n', stderr);
+  }
+  if (!s.ok()) {
+    db.reset();
+    // A generation that failed leaves no half-built database behind.
+    std::remove((a.db + "/data.mdb").c_str());
+    std::remove((a.db + "/lock.mdb").c_str());
+    ::rmdir(a.db.c_str());
+    return Fail(s);
+  }
+  double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::unique_ptr<BuildingDb> check;
+  s = BuildingDb::Open(a.db, BuildingOpenOptions{.read_only = true}, &check);
+  if (!s.ok()) return Fail(s);
+  const BuildingMeta& m = check->meta();
+  std::printf("generated %s: %u rooms, %u lights, %u floors, %s triangles, grids %s in %s -> %s\n",
+              m.generator.c_str(), m.room_count, m.light_count, m.floor_count,
+              Thousands(m.triangle_count).c_str(), Bytes(grids.stored_bytes).c_str(),
+              Duration(secs).c_str(), a.db.c_str());
+  return kExitSuccess;
+}
+
+}  // namespace cellar

@@ -1,0 +1,31 @@
+// `cellar generate --preset NAME [--floors N] [--seed S] [--albedo A] [--light-offset D] DB`:
+// a built-in building (modeler/generate.h) into a new database, with the uniform grids of its
+// rooms.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace cellar {
+
+struct GenerateCommandOptions {
+  std::string db, preset;
+  uint64_t seed = 1;
+  std::optional<uint32_t> floors;  // unset: the preset's default
+  std::optional<float> albedo;
+  std::optional<double> light_offset;
+};
+
+// The presets whose floor count --floors sets (modeler/generate.h: the others have one layout).
+bool PresetTakesFloors(const std::string& preset);
+
+// Registers `generate` on `app`: its options and the callback that runs it.
+void SetupGenerateCommand(CLI::App& app);
+
+// Runs it: the exit code (cli/errors.h), after one line on stderr when it is not 0. A generation
+// that fails removes the database it created.
+int RunGenerateCommand(const GenerateCommandOptions& options);
+
+}  // namespace cellar

@@ -1,0 +1,99 @@
+#include "cli/info_command.h"
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli/common_options.h"
+#include "cli/errors.h"
+#include "cli/format.h"
+#include "schema/building_db.h"
+
+namespace cellar {
+
+void SetupInfoCommand(CLI::App& app) {
+  auto o = std::make_shared<InfoCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "info",
+      "The building's figures (the paper's Tables 1 and 2) and the database file's space: live "
+      "bytes (the two meta pages and every table's branch, leaf and overflow pages), free "
+      "pages, and file/live");
+  AddDatabaseArgument(*cmd, &o->db);
+  cmd->add_flag("--json", o->json, "Print JSON");
+  cmd->callback([o] { ExitWith(RunInfoCommand(*o)); });
+}
+
+int RunInfoCommand(const InfoCommandOptions& a) {
+  using nlohmann::json;
+  const std::string& path = a.db;
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  if (!s.ok()) return Fail(s);
+  const BuildingMeta& m = db->meta();
+  const double avg = m.room_count ? double(m.triangle_count) / m.room_count : 0;
+  SpaceUsage space;
+  s = db->env().MeasureSpace(&space);
+  if (!s.ok()) return Fail(s);
+  if (a.json) {
+    json tables = json::object();
+    for (const TableSpace& t : space.tables) {
+      tables[t.name] = {{"entries", t.entries},
+                        {"branch_pages", t.branch_pages},
+                        {"leaf_pages", t.leaf_pages},
+                        {"overflow_pages", t.overflow_pages},
+                        {"bytes", t.pages() * space.page_bytes}};
+    }
+    json j = {{"path", path},
+              {"generator", m.generator},
+              {"generator_params", json::parse(m.generator_params, nullptr, false)},
+              {"format_version", m.format_version},
+              {"units", m.units},
+              {"rooms", m.room_count},
+              {"lights", m.light_count},
+              {"floors", m.floor_count},
+              {"triangles", m.triangle_count},
+              {"average_room_triangles", avg},
+              {"largest_room_triangles", m.largest_room_triangles},
+              {"largest_room", m.largest_room},
+              {"bounds",
+               {{"min", {m.bounds_lo.x, m.bounds_lo.y, m.bounds_lo.z}},
+                {"max", {m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z}}}},
+              {"uncompressed_room_bytes", m.uncompressed_room_bytes},
+              {"compressed_room_bytes", m.compressed_room_bytes},
+              {"database_file_bytes", space.file_bytes},
+              {"storage",
+               {{"file_bytes", space.file_bytes},
+                {"live_bytes", space.live_bytes},
+                {"free_page_bytes", space.free_bytes},
+                {"freelist_bytes", space.freelist_bytes},
+                {"tail_bytes", space.tail_bytes},
+                {"page_bytes", space.page_bytes},
+                {"file_to_live_ratio", space.ratio()},
+                {"tables", tables}}}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return kExitSuccess;
+  }
+  std::printf("building        %s %s\n", m.generator.c_str(), m.generator_params.c_str());
+  std::printf("triangles       %s\n", Thousands(m.triangle_count).c_str());
+  std::printf("rooms           %u\n", m.room_count);
+  std::printf("lights          %u\n", m.light_count);
+  std::printf("floors          %u\n", m.floor_count);
+  std::printf("avg per room    %s triangles\n", Thousands(uint64_t(std::llround(avg))).c_str());
+  std::printf("largest room    %s triangles (room %u)\n",
+              Thousands(m.largest_room_triangles).c_str(), m.largest_room);
+  std::printf("rooms on disk   %s uncompressed, %s with LZ4\n",
+              Bytes(m.uncompressed_room_bytes).c_str(), Bytes(m.compressed_room_bytes).c_str());
+  std::printf(
+      "database file   %s: %s live, %s free pages, %s freelist, %s past the last page; "
+      "file/live %.3f\n",
+      Bytes(space.file_bytes).c_str(), Bytes(space.live_bytes).c_str(),
+      Bytes(space.free_bytes).c_str(), Bytes(space.freelist_bytes).c_str(),
+      Bytes(space.tail_bytes).c_str(), space.ratio());
+  std::printf("bounds          (%.2f, %.2f, %.2f) - (%.2f, %.2f, %.2f) %s\n", m.bounds_lo.x,
+              m.bounds_lo.y, m.bounds_lo.z, m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z,
+              m.units.c_str());
+  return kExitSuccess;
+}
+
+}  // namespace cellar
