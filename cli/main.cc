@@ -80,7 +80,19 @@ int RunCommandLine(int argc, char** argv, std::string* command) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
     // Everything else is a usage error, named by the subcommand it was found in.
     const std::vector<CLI::App*> parsed = app.get_subcommands();
-    return FailUsage(parsed.empty() ? "" : parsed.front()->get_name(), e.what());
+    if (!parsed.empty()) return FailUsage(parsed.front()->get_name(), e.what());
+    // CLI11 reports a first word that is no command as a missing command: name the word.
+    if (argc > 1 && argv[1][0] != '-') {
+      std::string commands;
+      const CLI::App& registered = app;
+      for (const CLI::App* sub :
+           registered.get_subcommands([](const CLI::App* a) { return !a->get_name().empty(); })) {
+        commands += (commands.empty() ? "" : ", ") + sub->get_name();
+      }
+      return FailUsage(
+          "", "'" + std::string(argv[1]) + "' is not a command; the commands are " + commands);
+    }
+    return FailUsage("", e.what());
   }
   return kExitSuccess;
 }
