@@ -1,8 +1,9 @@
 cellar_test(cli_test SOURCES cli_test.cc resume_test.cc storage_bound_test.cc plan_command_test.cc
-            resource_errors_test.cc DEPS cellar_schema)
-# The tests run the real command.
+            resource_errors_test.cc command_line_test.cc DEPS cellar_schema)
+# The tests run the real command; `cellar --version` prints the project's version.
 add_dependencies(cli_test cellar)
-target_compile_definitions(cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
+target_compile_definitions(cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>"
+                           CELLAR_VERSION="${PROJECT_VERSION}")
 cellar_test(probe_cli_test SOURCES probe_test.cc DEPS nlohmann_json::nlohmann_json)
 add_dependencies(probe_cli_test cellar)
 target_compile_definitions(probe_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
