@@ -1,7 +1,6 @@
 #include "cli/probe_command.h"
 
 #include <cerrno>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
