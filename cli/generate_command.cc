@@ -1,11 +1,16 @@
 #include "cli/generate_command.h"
 
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <vector>
 
@@ -23,6 +28,44 @@ namespace {
 const std::vector<std::string>& PresetsWithFloors() {
   static const std::vector<std::string> presets = {"lshape", "zbuilding", "octagon", "tower"};
   return presets;
+}
+
+// `parent/.name.generating` for DB `parent/name`: on the same filesystem, so the final rename is
+// atomic.
+std::string StagingPathOf(std::string db) {
+  while (db.size() > 1 && db.back() == '/') db.pop_back();
+  const size_t slash = db.rfind('/');
+  const std::string parent = slash == std::string::npos ? "" : db.substr(0, slash + 1);
+  const std::string name = slash == std::string::npos ? db : db.substr(slash + 1);
+  return parent + "." + name + ".generating";
+}
+
+// Removes a database directory's LMDB files and the directory, if empty; missing ones are fine.
+void RemoveDatabaseFiles(const std::string& dir) {
+  std::remove((dir + "/data.mdb").c_str());
+  std::remove((dir + "/lock.mdb").c_str());
+  ::rmdir(dir.c_str());
+}
+
+bool IsEmptyDirectory(const std::string& dir) {
+  DIR* d = ::opendir(dir.c_str());
+  if (d == nullptr) return false;
+  bool empty = true;
+  while (const dirent* e = ::readdir(d)) {
+    if (std::strcmp(e->d_name, ".") != 0 && std::strcmp(e->d_name, "..") != 0) empty = false;
+  }
+  ::closedir(d);
+  return empty;
+}
+
+// Whether a running generate holds the staging database's job lock (Environment::LockForJob:
+// flock on its data file).
+bool StagingInUse(const std::string& staging) {
+  const int fd = ::open((staging + "/data.mdb").c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool busy = ::flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);
+  return busy;
 }
 
 std::string Joined(const std::vector<std::string>& words) {
@@ -71,8 +114,29 @@ int RunGenerateCommand(const GenerateCommandOptions& a) {
                                      " has one layout; the presets with floors are " +
                                      Joined(PresetsWithFloors()));
   }
+  // The building is written into a staging directory beside DB and renamed to DB once its rooms,
+  // grids and meta are all committed: a generate killed at any moment leaves no database at DB
+  // (only the staging directory, which the next generate of DB removes), never one that opens
+  // with rooms or grids missing.
+  struct stat st;
+  if (::stat((a.db + "/data.mdb").c_str(), &st) == 0) {
+    return Fail(Status::InvalidArgument(a.db + ": already holds a database (remove it first)"));
+  }
+  if (::stat(a.db.c_str(), &st) == 0 && (!S_ISDIR(st.st_mode) || !IsEmptyDirectory(a.db))) {
+    return Fail(Status::InvalidArgument(a.db + ": exists and is not an empty directory"));
+  }
+  const std::string staging = StagingPathOf(a.db);
+  // What an interrupted generate of DB left, unless a generate of DB is running (its job lock).
+  if (::stat((staging + "/data.mdb").c_str(), &st) == 0) {
+    if (StagingInUse(staging)) {
+      return Fail(
+          Status::Busy(a.db + ": another `cellar generate` is writing it (" + staging + ")"));
+    }
+    RemoveDatabaseFiles(staging);
+  }
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Create(a.db, BuildingOpenOptions(), &db);
+  Status s = BuildingDb::Create(staging, BuildingOpenOptions(), &db);
+  if (s.ok()) s = db->env().LockForJob("cellar generate of " + a.db);
   if (!s.ok()) return Fail(s);
   GenerateOptions o;
   o.preset = a.preset;
@@ -101,12 +165,14 @@ int RunGenerateCommand(const GenerateCommandOptions& a) {
         &grids);
     if (tty) std::fputc('\n', stderr);
   }
+  db.reset();  // closed and its job lock released before it is renamed
+  if (s.ok() && ::rename(staging.c_str(), a.db.c_str()) != 0) {
+    s = Status::IOError(a.db + ": cannot move the generated building there from " + staging + ": " +
+                        std::strerror(errno));
+  }
   if (!s.ok()) {
-    db.reset();
     // A generation that failed leaves no half-built database behind.
-    std::remove((a.db + "/data.mdb").c_str());
-    std::remove((a.db + "/lock.mdb").c_str());
-    ::rmdir(a.db.c_str());
+    RemoveDatabaseFiles(staging);
     return Fail(s);
   }
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

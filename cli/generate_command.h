@@ -24,8 +24,9 @@ bool PresetTakesFloors(const std::string& preset);
 // Registers `generate` on `app`: its options and the callback that runs it.
 void SetupGenerateCommand(CLI::App& app);
 
-// Runs it: the exit code (cli/errors.h), after one line on stderr when it is not 0. A generation
-// that fails removes the database it created.
+// Runs it: the exit code (cli/errors.h), after one line on stderr when it is not 0. The building
+// appears at DB only once complete (written beside it and renamed): a generation that fails, or is
+// killed, leaves no database at DB.
 int RunGenerateCommand(const GenerateCommandOptions& options);
 
 }  // namespace cellar

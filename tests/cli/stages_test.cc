@@ -4,6 +4,7 @@
 // run.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -126,6 +127,32 @@ TEST(StagesCli, ReindexDuringAnUnfinishedTraceChangesNothing) {
   ExpectOk(RunWatched(tmp, {"reindex", db}), "reindex");
   ExpectOk(RunWatched(tmp, {"trace", db, "--photons-per-light", "5000"}), "the resumed trace");
   EXPECT_EQ(DigestOf(tmp, db), DigestOf(tmp, ref));
+}
+
+// A generate killed at any moment leaves no database at its path, or a complete one: the building
+// is written beside it and renamed when its rooms, grids and meta are committed. The next generate
+// of the path removes what the killed one left, and its building verifies clean. On 4403fd9 a
+// generate killed among the grids left a database that opened, verified clean with most grids
+// missing, refused a second generate, and traced other impacts than a complete one.
+TEST(StagesCli, KilledGenerateLeavesNoHalfBuiltDatabase) {
+  TempDir tmp;
+  const std::string db = tmp.Sub("octagon.db");
+  for (const int kill_ms : {30, 120, 250, 400, 550}) {
+    CommandResult r =
+        RunCellarArgv(tmp.path(), {"generate", "--preset", "octagon", db}, kill_ms * kSlowdown);
+    if (PathExists(db)) {
+      ASSERT_TRUE(PathExists(db + "/data.mdb")) << "killed at " << kill_ms << " ms";
+      ExpectOk(RunWatched(tmp, {"verify", db}), "verify of a generated building");
+      CommandResult info = RunWatched(tmp, {"info", db});
+      EXPECT_NE(info.out.find("232"), std::string::npos) << info.out;
+      std::filesystem::remove_all(db);
+    }
+    ExpectOk(RunWatched(tmp, {"generate", "--preset", "octagon", db}),
+             "generate after one killed at " + std::to_string(kill_ms) + " ms");
+    ExpectOk(RunWatched(tmp, {"verify", db}), "verify");
+    std::filesystem::remove_all(db);
+    EXPECT_FALSE(PathExists(tmp.Sub(".octagon.db.generating"))) << "staging directory left";
+  }
 }
 
 }  // namespace
