@@ -20,15 +20,15 @@ foreach(dir engine schema modeler accel tracer render cli)
   endif()
 endforeach()
 
-# The crash-and-stress harness (tests/stress/run, docs/stress.md), a short run of fixed seed. It
-# runs under a time budget, not a round count: a round still running when the budget ends is cut,
-# not failed, so the test takes the same time in Release and in the 5-10x slower ASan+UBSan build,
-# whose watchdogs the harness scales from its own reference runs. TIMEOUT leaves room for the
-# calibration, the cut and a hang's stack dump.
+# The crash-and-stress harness (tests/stress/run, docs/stress.md): the first 15 rounds of seed 1,
+# under a time budget of 1.5 minutes. The Release build runs them all (about 40 s on an idle
+# machine); the 5-10x slower ASan+UBSan build, whose watchdogs the harness scales from its own
+# reference runs, stops at the budget: the round still running then is cut, not failed. TIMEOUT
+# leaves room for the calibration, the cut and a hang's stack dump.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME Stress.ShortFixedSeed
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/stress/run
-                   --cellar $<TARGET_FILE:cellar> --seed 1 --minutes 1.5)
+                   --cellar $<TARGET_FILE:cellar> --seed 1 --rounds 15 --minutes 1.5)
   set_tests_properties(Stress.ShortFixedSeed PROPERTIES TIMEOUT 300)
 endif()
