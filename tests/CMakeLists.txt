@@ -21,8 +21,8 @@ foreach(dir engine schema modeler accel tracer render cli)
 endforeach()
 
 # The crash-and-stress harness (tests/stress/run, docs/stress.md): the first 15 rounds of seed 1,
-# under a time budget of 1.5 minutes. The Release build runs them all (about 40 s on an idle
-# machine); the 5-10x slower ASan+UBSan build, whose watchdogs the harness scales from its own
+# under a time budget of 1.5 minutes. The Release build runs them all on an idle machine; the
+# 5-10x slower ASan+UBSan build, whose watchdogs the harness scales from its own
 # reference runs, stops at the budget: the round still running then is cut, not failed. TIMEOUT
 # leaves room for the calibration, the cut and a hang's stack dump.
 find_package(Python3 COMPONENTS Interpreter)
