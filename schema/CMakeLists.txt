@@ -1,3 +1,3 @@
 cellar_library(cellar_schema
-  SOURCES records.cc impact_layouts.cc building_db.cc digest.cc verify.cc
+  SOURCES records.cc impact_layouts.cc building_db.cc room_work.cc digest.cc verify.cc
   DEPS cellar_engine)

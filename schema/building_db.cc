@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "schema/impact_layouts.h"
+#include "schema/room_work.h"
 
 namespace cellar {
 namespace {
@@ -576,34 +577,13 @@ Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t 
   CELLAR_RETURN_IF_ERROR(s);
   out->configured = true;
   out->photons_per_light = config.photons_per_light;
-  std::vector<bool> has_work(room_count, false);
-  for (uint32_t r = 0; r < room_count; ++r) {
-    EmissionProgress e;
-    CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(txn, t, r, &e));
-    for (uint32_t emitted : e.emitted) {
-      const uint64_t left = config.photons_per_light - std::min(emitted, config.photons_per_light);
-      out->unemitted_paths += left;
-      if (left > 0) has_work[r] = true;
-    }
+  std::vector<RoomWork> rooms;
+  CELLAR_RETURN_IF_ERROR(ScanRoomWork(txn, t, config, room_count, &rooms));
+  for (const RoomWork& w : rooms) {
+    out->unemitted_paths += w.unemitted_photons;
+    out->pending_photons += w.pending_photons;
+    out->rooms_with_work += w.has_work() ? 1 : 0;
   }
-  Cursor c;
-  CELLAR_RETURN_IF_ERROR(txn.OpenCursor(t.pending, &c));
-  CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
-  for (; c.Valid();) {
-    uint32_t room;
-    uint64_t seq;
-    const std::string where = Transaction::Where(t.pending, c.key());
-    if (!ParseRoomSeqKey(c.key(), &room, &seq) || room >= room_count) {
-      return Status::Corruption(where + ": not a pending block of a room of this building");
-    }
-    RecordHeader h;
-    CELLAR_RETURN_IF_ERROR(
-        DecodeRecordHeader(c.value().bytes(), kPendingBlockFormat.expect, where, &h));
-    out->pending_photons += h.raw_size / sizeof(PendingPhoton);
-    has_work[room] = true;
-    CELLAR_RETURN_IF_ERROR(c.Next());
-  }
-  out->rooms_with_work = uint32_t(std::count(has_work.begin(), has_work.end(), true));
   return Status::OK();
 }
 

@@ -268,8 +268,8 @@ Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t
 // that stage stored: photon maps and light visibility come from a finished trace, a room's maps
 // hold exactly the photons of its impact blocks (docs/architecture.md, "Stages").
 
-// Where the trace stands, from durable state only (the trace config, every room's emission
-// progress, the pending blocks' headers).
+// Where the trace stands, from durable state only: the trace config and every room's work
+// (ScanRoomWork, schema/room_work.h: emission progress, the pending blocks' headers).
 struct TraceState {
   bool configured = false;  // a trace was started (its config is stored)
   uint32_t photons_per_light = 0;

@@ -3,8 +3,7 @@
 #include <chrono>
 #include <deque>
 
-#include "engine/record.h"
-#include "schema/keys.h"
+#include "schema/room_work.h"
 
 namespace cellar {
 namespace {
@@ -56,16 +55,10 @@ Status ComputeScenePlan(const Transaction& txn, const BuildingTables& t, uint32_
     Status s = ReadRoomFacts(txn, t, r, &facts);
     if (s.IsNotFound()) {
       // A database generated before rooms had facts: decode the room itself.
-      MappedBytes stored;
-      const std::string key = RoomKey(r);
-      s = txn.Get(t.rooms, key, &stored);
-      if (s.IsNotFound()) return Status::NotFound("room " + std::to_string(r) + " does not exist");
-      CELLAR_RETURN_IF_ERROR(s);
-      RecordHeader h;
-      CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(stored.bytes(), kRoomFormat.expect,
-                                                Transaction::Where(t.rooms, key), &h));
-      plan->compressed_bytes += stored.size();
-      plan->decoded_bytes += h.raw_size;
+      RoomRecordSize size;
+      CELLAR_RETURN_IF_ERROR(ReadRoomRecordSize(txn, t, r, &size));
+      plan->compressed_bytes += size.stored_bytes;
+      plan->decoded_bytes += size.decoded_bytes;
       plan->decoded_rooms++;
       Room room;
       CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t, r, &room));
