@@ -1,3 +1,4 @@
 cellar_library(cellar_tracer
-  SOURCES trace.cc propagate.cc portal_queue.cc plan.cc
+  SOURCES trace.cc visit_scheduler.cc visit_accel.cc visit_records.cc room_prefetch.cc
+          commit_thread.cc propagate.cc portal_queue.cc plan.cc
   DEPS cellar_accel cellar_schema TBB::tbb)

@@ -11,309 +11,42 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
-#include <deque>
-#include <functional>
 #include <memory>
-#include <mutex>
-#include <thread>
 
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
 #include "engine/process_memory.h"
+#include "schema/room_work.h"
+#include "tracer/commit_thread.h"
 #include "tracer/plan.h"
 #include "tracer/portal_queue.h"
 #include "tracer/propagate.h"
+#include "tracer/room_prefetch.h"
+#include "tracer/visit_accel.h"
+#include "tracer/visit_records.h"
+#include "tracer/visit_scheduler.h"
 
 namespace cellar {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Photons per parallel work item. Fixed (not derived from the thread count) so that the merged
-// output is the same for any number of threads.
-constexpr uint32_t kChunkPhotons = 512;
 // A buffer of chunk results of more chunks than this (about 130,000 photons) is freed once its
 // visit is written, so that a large visit's memory does not stay with the process.
 constexpr size_t kKeptResultChunks = 256;
-// Impacts per impact record: 1.5 MB, well inside LMDB's overflow pages (8-byte aligned).
-constexpr size_t kImpactBlockPhotons = 65536;
-
-// The scheduler's cost model of a visit, in seconds on the 2-core development machine (the
-// trace summary's split on Octagon: about 2.4 ms of commit per visit, Embree building about 7.7
-// M triangles/s from rooms of about 21 decoded bytes per triangle, 0.4 us per photon traced).
-// Only the ratios matter.
-constexpr double kVisitSeconds = 3e-3;
-constexpr double kLoadSecondsPerByte = 6e-9;
-constexpr double kPhotonSeconds = 0.4e-6;
-
-// A visit of fewer photons than this costs less to trace than to commit (about 1.5 ms): such
-// visits, which make most of the tail of a trace (photons bouncing between rooms, a few at a
-// time), are grouped into one transaction, up to kGroupVisits visits or kGroupPhotons photons.
-// The group holds the same records the visits would have committed one by one; a crash loses
-// the whole group, which the resumed run redoes identically.
-constexpr uint64_t kSmallVisitPhotons = 4096;
+// Visits of fewer than kSmallVisitPhotons (visit_scheduler.h) share one write transaction, up to
+// kGroupVisits visits or kGroupPhotons photons. The group holds the same records the visits would
+// have committed one by one; a crash loses the whole group, which the resumed run redoes
+// identically.
 constexpr uint32_t kGroupVisits = 64;
 constexpr uint64_t kGroupPhotons = 65536;
-
-// The choice of Embree builder per visit (ChooseBvhBuild), from bench_tracer on the Tower's
-// typical room (57,236 triangles) and Octagon's largest (451,598), 2-core machine, with the BVH
-// over quads (accel/room_accel.cc): the fast builder saves 43 to 48 ns of build per triangle and
-// costs 67 to 164 ns more per impact traced on two threads (BM_BuildBvh, BM_RawEmbree against
-// BM_RawEmbreeFastBuild, medians of 5). It pays below about 0.26 (Octagon) to 0.72 (Tower)
-// impacts per triangle; a path stores about 3 impacts (2.9 to 3.3 on the presets). Octagon
-// traced in the same time with 0.5 and with 0.8 (the bound when the BVH was over triangles,
-// whose builds cost about twice as much).
-constexpr double kFastBuildImpactsPerTriangle = 0.5;
-constexpr double kImpactsPerPhoton = 3.0;
-
-BvhBuild ChooseBvhBuild(uint64_t photons, size_t triangles) {
-  return kImpactsPerPhoton * double(photons) < kFastBuildImpactsPerTriangle * double(triangles)
-             ? BvhBuild::kFastBuild
-             : BvhBuild::kFastTraversal;
-}
-
-// With `--accel embree`, a visit of so few photons that even Embree's fast builder costs more
-// than tracing them through the room's stored uniform grid reads the grid instead (a grid is
-// decoded, never built; its rays are about twice as slow): the tail of a trace is made of such
-// visits, a few photons bouncing between rooms, each of which used to pay a whole BVH build.
-// Measured on Tower with 4 floors at 2,200 photons per light (1,759 visits, 1,017 of them under
-// the bound at 0.1): 0.05, 0.1 and 0.15 took 6% less time than no grid, 0.3 2% (the grid's slow
-// rays); Octagon and Z-Building were unchanged within the machine's noise. That was with the BVH
-// over triangles. Over quads, whose fast build costs about 40% less, 0.1, 0.03 and 0 (no
-// grid) traced in the same times on Tower with 4 floors (7.9 to 9.0 s) and Z-Building (0.62 to
-// 0.67 s), alternating runs.
-constexpr double kGridImpactsPerTriangle = 0.1;
-
-// How a visit casts its rays: a grid, or an Embree BVH and its builder.
-struct VisitAccel {
-  AccelKind kind = AccelKind::kEmbree;
-  BvhBuild build = BvhBuild::kFastTraversal;
-  bool operator==(const VisitAccel&) const = default;
-};
-
-// A pure function of the visit's photons and the durable state (the option, whether the room
-// has a grid), so that a resumed run casts every ray through the same structure.
-VisitAccel ChooseVisitAccel(AccelKind option, bool has_grid, uint64_t photons, size_t triangles) {
-  if (option == AccelKind::kGrid) return {AccelKind::kGrid, BvhBuild::kFastTraversal};
-  if (has_grid &&
-      kImpactsPerPhoton * double(photons) < kGridImpactsPerTriangle * double(triangles)) {
-    return {AccelKind::kGrid, BvhBuild::kFastTraversal};
-  }
-  return {AccelKind::kEmbree, ChooseBvhBuild(photons, triangles)};
-}
-
-VisitAccel AccelOf(const LoadedRoomGeometry& g) { return {g.kind, g.build}; }
 
 // See TrimHeapIfGrown.
 constexpr uint64_t kTrimGrowthBytes = uint64_t(64) << 20;
 
 // Rooms decoded and built ahead of their visits, on guesses of the scheduler's next picks.
 constexpr size_t kPrefetchedRooms = 2;
-
-// Small visits of rooms that share no portal are traced together, one room per task, so that
-// the tail of a trace (hundreds of visits of a few photons, each of which decodes its room and
-// reads its grid on one thread) keeps every core busy. Such visits cannot feed one another, so a
-// batch stores exactly what the same visits one after the other would. At most kBatchRooms
-// rooms, chosen among the scheduler's first kMaxPicks picks, and kBatchRoomBytes of decoded
-// rooms (the batch's rooms and structures are in memory together). On Tower with 4 floors at
-// 2,200 photons per light, when every batch faulted its memory in page by page: 8 rooms and
-// 8 MiB 8.15 to 8.28 s, 4 rooms 8.37 to 8.95 s, 16 rooms and 16 MiB 9.68 to 10.44 s. Since the
-// heap keeps its pages (engine/process_memory.h), 16 rooms and 16 MiB against 8 and 8 MiB:
-// 9.24 / 8.85 / 8.52 s against 9.36 / 9.16 / 9.28 s, Octagon 5.00 / 4.96 / 4.87 s against
-// 5.15 / 5.01 / 4.89 s, Z-Building unchanged, 30 to 38 MiB more RssAnon (alternating runs).
-constexpr size_t kMaxPicks = 16;
-constexpr size_t kBatchRooms = 16;
-constexpr uint64_t kBatchRoomBytes = uint64_t(16) << 20;
-
-// One parallel work item of a visit: either a run of a light's photons or a run of pending ones.
-struct WorkChunk {
-  bool emission;
-  uint32_t light_index;          // emission
-  uint32_t first, count;         // emission
-  const PendingPhoton* pending;  // pending: points into the map (valid while the read txn lives)
-  size_t pending_count;
-};
-
-// What a visit traces and what it read, gathered before any photon moves. Pending photons are
-// views into the transaction's pages (valid until its next write), or copies of blocks that were
-// not aligned.
-struct VisitPlan {
-  EmissionProgress progress;  // as it will be after this visit's emission
-  std::vector<VisibleLight> visible;
-  std::vector<WorkChunk> chunks;
-  std::vector<uint64_t> consumed_seqs;  // pending blocks to delete
-  std::deque<std::vector<PendingPhoton>> misaligned;
-  RoomStats delta;  // photons in, per neighbour
-  uint64_t emitted_now = 0;
-  uint64_t consumed_photons = 0;
-  uint64_t photons() const { return emitted_now + consumed_photons; }
-};
-
-// Everything a visit writes, owned, so that its transaction can run on the writer thread while
-// the next visit traces. `results` is the buffer of chunk results the visit filled; it stays
-// untouched until the write is done.
-struct VisitWrite {
-  uint32_t room = 0;
-  uint64_t photons = 0;                 // traced by the visit: emitted + consumed
-  uint64_t emitted = 0;                 // from the room's lights
-  uint64_t consumed = 0;                // from its pending blocks
-  std::vector<uint64_t> consumed_seqs;  // pending blocks of `room` to delete
-  const std::vector<ChunkResult>* results = nullptr;
-  size_t chunk_count = 0;
-  uint64_t impacts = 0;
-  std::vector<PendingPhotonBlock> blocks;  // for the neighbours
-  RoomStats delta;
-  bool write_progress = false;  // the room has lights
-  EmissionProgress progress;
-  // Lights that reached a neighbour unreflected, by neighbour: (neighbour, light as seen from it).
-  std::vector<std::pair<uint32_t, VisibleLight>> visibility;
-
-  // Whether a visit of `other` reads anything this write changes (its pending blocks, emission
-  // progress or light visibility).
-  bool Touches(uint32_t other) const {
-    if (other == room) return true;
-    for (const PendingPhotonBlock& b : blocks) {
-      if (b.room == other) return true;
-    }
-    for (const auto& v : visibility) {
-      if (v.first == other) return true;
-    }
-    return false;
-  }
-};
-
-// One room decoded and its BVH built by a task of the tracer's arena while the scheduler's
-// thread goes on: with the propagation of the visit before it, or with that visit's commit. The
-// task is one more item of work for the arena's threads, so it never takes a core from the
-// propagation's chunks beyond its own share. Start and Take are called from one thread. The task
-// works on a copy of the room's record and never begins a transaction, so a thread holding one
-// may wait for it (Take).
-class RoomPrefetch {
- public:
-  RoomPrefetch() = default;
-  RoomPrefetch(const RoomPrefetch&) = delete;
-  RoomPrefetch& operator=(const RoomPrefetch&) = delete;
-  ~RoomPrefetch() { Wait(); }
-
-  bool active() const { return arena_ != nullptr; }
-  uint32_t room() const { return room_; }
-
-  // REQUIRES: !active(). Decodes `stored` on `arena` and, when a visit of `photons` photons
-  // would build a BVH (ChooseVisitAccel), builds it; a room whose visit reads its grid is handed
-  // over decoded, without `accel`: the grid is read through the visit's transaction.
-  void Start(tbb::task_arena* arena, RayDevice* device, ValidatedRooms* validated, uint32_t room,
-             std::shared_ptr<const StoredRoom> stored, uint64_t photons, bool has_grid) {
-    arena_ = arena;
-    room_ = room;
-    loaded_ = std::make_shared<LoadedRoomGeometry>();
-    status_ = Status::OK();
-    arena->execute([&] {
-      group_.run([this, device, validated, stored, photons, has_grid] {
-        status_ = DecodeStoredRoom(*stored, &loaded_->room, validated, &loaded_->record_checksum);
-        if (!status_.ok()) return;
-        const VisitAccel want =
-            ChooseVisitAccel(AccelKind::kEmbree, has_grid, photons, loaded_->room.triangles.size());
-        loaded_->kind = want.kind;
-        loaded_->build = want.build;
-        if (want.kind != AccelKind::kEmbree) return;
-        status_ =
-            EmbreeRoomAccel::BuildSharing(*device, &loaded_->room, &loaded_->accel, want.build);
-      });
-    });
-  }
-
-  // Waits for the task and hands over its room (null when it failed); inactive afterwards.
-  Status Take(std::shared_ptr<LoadedRoomGeometry>* out) {
-    Wait();
-    Status s = std::move(status_);
-    *out = s.ok() ? std::move(loaded_) : nullptr;
-    loaded_.reset();
-    return s;
-  }
-
- private:
-  void Wait() {
-    if (arena_ == nullptr) return;
-    arena_->execute([&] { group_.wait(); });
-    arena_ = nullptr;
-  }
-
-  tbb::task_arena* arena_ = nullptr;  // non-null while a task was started and not taken
-  tbb::task_group group_;
-  uint32_t room_ = 0;
-  std::shared_ptr<LoadedRoomGeometry> loaded_;
-  Status status_;
-};
-
-// The thread that commits the visits' write transactions, one at a time, started once per run:
-// a thread per commit cost a clone, its stack and its start-up at every visit (1,759 on Tower with
-// 4 floors at 2,200 photons per light, 22,000 on Tower_040). Start and Wait are called from one
-// thread, alternately.
-class CommitThread {
- public:
-  CommitThread() : thread_([this] { Loop(); }) {}
-  CommitThread(const CommitThread&) = delete;
-  CommitThread& operator=(const CommitThread&) = delete;
-  // Finishes the job in flight, if any, then stops the thread.
-  ~CommitThread() {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      stop_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-  }
-
-  bool busy() const { return busy_; }
-  // REQUIRES: !busy().
-  void Start(std::function<Status()> job) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      job_ = std::move(job);
-      done_ = false;
-    }
-    busy_ = true;
-    cv_.notify_all();
-  }
-  // Waits for the job started last and returns its outcome. REQUIRES: busy(), and the calling
-  // thread holds no transaction (the job may have to grow the map, which waits for every
-  // transaction of the process: CheckNoTransactionHeld).
-  Status Wait() {
-    CheckNoTransactionHeld("the commit of the visit in flight");
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait(lock, [&] { return done_; });
-    busy_ = false;
-    return std::move(result_);
-  }
-
- private:
-  void Loop() {
-    std::unique_lock<std::mutex> lock(mu_);
-    for (;;) {
-      cv_.wait(lock, [&] { return job_ != nullptr || stop_; });
-      if (job_ == nullptr) return;  // stopped, nothing left to do
-      std::function<Status()> job = std::move(job_);
-      job_ = nullptr;
-      lock.unlock();
-      Status s = job();
-      lock.lock();
-      result_ = std::move(s);
-      done_ = true;
-      cv_.notify_all();
-    }
-  }
-
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::function<Status()> job_;  // guarded by mu_
-  Status result_;                // guarded by mu_
-  bool done_ = false;            // guarded by mu_
-  bool stop_ = false;            // guarded by mu_
-  bool busy_ = false;            // the caller's thread only
-  std::thread thread_;           // last: starts after the members above exist
-};
 
 class Tracer {
  public:
@@ -329,46 +62,36 @@ class Tracer {
 
  private:
   Status PrepareRun();
+  // The scheduler and the rooms' grids, from the database's work (ScanRoomWork).
   Status LoadWork();
   // One visit of `room`: alone (its own read transaction and commit) or as part of `group`, a
   // write transaction that holds several small visits and is committed by the caller.
   Status VisitRoom(uint32_t room, WriteTransaction* group);
   // Visits rooms while the scheduler keeps picking small ones, all in one transaction.
   Status VisitSmallRooms(uint32_t first_room);
-  // `first_room` (the scheduler's pick) and the small visits that may share its batch: among the
-  // next picks, rooms with no portal to a room already in it, within the batch bounds and
-  // `max_visits` and `max_photons`.
-  std::vector<uint32_t> PickBatch(uint32_t first_room, uint32_t max_visits,
-                                  uint64_t max_photons) const;
   // The visits of `rooms` (two or more, no two of them neighbours) in `group`: read in turn,
   // decoded, built and traced together (a task per room), written in turn.
   Status VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& group);
-  // Reads what a visit of `id` traces (its lights' next photons, its pending blocks, at most
-  // max_photons_per_visit) and what it needs to write (emission progress, lights seen).
-  Status PlanVisit(const Transaction& txn, uint32_t id, VisitPlan* plan);
-  // The visit's results merged in chunk order into what it writes (w.results left unset); the
-  // outgoing photons go through the portal queue into blocks for the neighbours.
+  // PlanVisit (visit_records.h) with the trace's settings.
+  Status PlanVisit(const Transaction& txn, uint32_t id, VisitPlan* plan) const {
+    return cellar::PlanVisit(txn, t_, config_.photons_per_light, options_.max_photons_per_visit, id,
+                             plan);
+  }
+  // MergeVisit (visit_records.h) through the tracer's portal queue, counting caustic impacts.
   VisitWrite MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
-                        const std::vector<ChunkResult>& results, bool from_disk);
-  // Rooms that share a portal (from the facts records; empty for a database without them, whose
-  // small visits then go one at a time).
-  bool Adjacent(uint32_t a, uint32_t b) const;
+                        const std::vector<ChunkResult>& results, bool from_disk) {
+    return cellar::MergeVisit(id, room, std::move(plan), results, from_disk, &queue_,
+                              &summary_->caustic_impacts);
+  }
   // The scheduler's view after the visit `w` (its work done, its neighbours' work added).
-  void ApplyToSchedule(const VisitWrite& w);
+  void ApplyToSchedule(const VisitWrite& w) {
+    schedule_.ApplyVisit(w.room, w.emitted, w.consumed, w.blocks);
+  }
   // Adds a visit to the run's summary.
   void CountVisit(const RoomStats& delta, bool from_disk);
   RoomContext ContextOf(const Room& room, const RoomAccel& accel) const;
   // Traces one chunk of a visit into *out (cleared first).
   void TraceChunk(const RoomContext& ctx, const WorkChunk& w, ChunkResult* out) const;
-  uint64_t Work(uint32_t room) const { return pending_[room] + unemitted_[room]; }
-  uint64_t MaxVisitPhotons() const { return std::max<uint64_t>(options_.max_photons_per_visit, 1); }
-  // The photons a visit of `room` would trace now.
-  uint64_t VisitPhotons(uint32_t room) const { return std::min(Work(room), MaxVisitPhotons()); }
-  // At least the photons PlanVisit will take for `room`, known before reading anything: it takes
-  // whole pending blocks, so the last one may pass VisitPhotons by less than a block.
-  uint64_t MaxPlannedPhotons(uint32_t room) const {
-    return VisitPhotons(room) + (pending_[room] > 0 ? largest_pending_block_ : 0);
-  }
   // After a visit's results: unless the room the scheduler will pick next was guessed (or is
   // cached), copies its record and starts decoding and building it (Prefetch), dropping a wrong
   // guess if both slots are taken. `group`: the transaction of the group the current visit
@@ -393,10 +116,12 @@ class Tracer {
   // way. Thread-safe for distinct rooms (a visit of a batch runs it on its task).
   Status GiveStructure(uint32_t room, VisitAccel want, ByteView record, const std::string& where,
                        LoadedRoomGeometry* g, bool* grid_failed) const;
-  // The visit's transaction body: deletes the consumed pending blocks, writes the impact blocks,
-  // the neighbours' pending blocks, the room's statistics, emission progress and the neighbours'
-  // light visibility.
-  Status WriteVisit(WriteTransaction& txn, const VisitWrite& w);
+  // WriteVisit (visit_records.h) in the trace's impact coding. One write at a time: on the
+  // writer thread, or on this one in a group once the write in flight has ended.
+  Status WriteVisit(WriteTransaction& txn, const VisitWrite& w) {
+    return cellar::WriteVisit(txn, t_, {config_.impact_layout, config_.impact_codec}, w,
+                              &staged_impacts_);
+  }
   // Commits `w` on the writer thread, after the write before it has ended.
   Status StartWrite(VisitWrite&& w);
   // Waits for the write in flight, if any; its error, if it failed.
@@ -404,17 +129,6 @@ class Tracer {
   // Returns the allocator's free memory to the system when the process has grown.
   void TrimHeapIfGrown();
   uint64_t anon_after_trim_ = 0;
-  // The room to visit next, or -1 when no work is left.
-  int PickRoom() const {
-    int pick = -1;
-    PickRooms(0, 0, &pick, 1);
-    return pick;
-  }
-  // The scheduler's next `k` (at most kMaxPicks) picks, best first, into picks[0..k) (-1
-  // past the rooms with work), with `taken` photons of `room`'s work counted as done and as if
-  // no visit sent photons to the others: the guess, made while a visit of `room` is under way,
-  // of the visits after it.
-  void PickRooms(uint32_t room, uint64_t taken, int* picks, size_t k) const;
   void ReportProgress(bool final_line);
 
   BuildingDb& db_;
@@ -430,13 +144,10 @@ class Tracer {
   // loaders the batch tasks call add to.
   mutable ValidatedRooms validated_;
   uint32_t room_count_ = 0;
-  std::vector<uint64_t> pending_;       // photons waiting in pending blocks, per room
-  uint64_t largest_pending_block_ = 0;  // photons of the largest pending block seen this run
-  std::vector<uint64_t> unemitted_;     // photons not yet emitted by the room's lights
-  std::vector<uint32_t> room_bytes_;    // payload size of each room record (the cost of a load)
-  std::vector<bool> has_grid_;          // the room has a stored grid (and it has not failed)
-  std::vector<std::vector<uint32_t>> neighbours_;  // per room, through its portals (facts)
-  uint64_t total_paths_ = 0;                       // photons_per_light * lights
+  // Which room to visit next: fed only by the scan of the durable state and the visits' outcomes.
+  VisitScheduler schedule_;
+  std::vector<bool> has_grid_;  // the room has a stored grid (and it has not failed)
+  uint64_t total_paths_ = 0;    // photons_per_light * lights
   uint64_t done_paths_at_start_ = 0;
   // Chunk results, two buffers: a visit fills one while the other may still be being written.
   std::vector<ChunkResult> result_buffers_[2];
@@ -545,128 +256,20 @@ Status Tracer::PrepareRun() {
 }
 
 Status Tracer::LoadWork() {
-  pending_.assign(room_count_, 0);
-  unemitted_.assign(room_count_, 0);
+  std::vector<RoomWork> rooms;
+  {
+    ReadTransaction rt;
+    CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+    CELLAR_RETURN_IF_ERROR(ScanRoomWork(rt, t_, config_, room_count_, &rooms));
+  }
   total_paths_ = 0;
-  ReadTransaction rt;
-  CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
-  for (uint32_t r = 0; r < room_count_; ++r) {
-    EmissionProgress e;
-    CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, r, &e));
-    for (uint32_t emitted : e.emitted) {
-      unemitted_[r] += config_.photons_per_light - std::min(emitted, config_.photons_per_light);
-      total_paths_ += config_.photons_per_light;
-    }
-  }
-  // Room sizes: only the record headers are read (the decoded payload's size, which is what a
-  // load decodes; the room in memory is larger by 6 bytes a triangle when its indices are u16).
-  room_bytes_.assign(room_count_, 0);
-  {
-    Cursor rc;
-    CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.rooms, &rc));
-    CELLAR_RETURN_IF_ERROR(rc.SeekToFirst());
-    for (; rc.Valid();) {
-      uint32_t room;
-      if (ParseRoomFactsKey(rc.key(), &room)) {  // beside its room record
-        CELLAR_RETURN_IF_ERROR(rc.Next());
-        continue;
-      }
-      const std::string where = Transaction::Where(t_.rooms, rc.key());
-      if (!ParseRoomKey(rc.key(), &room) || room >= room_count_) {
-        return Status::Corruption(where + ": not a room of this building");
-      }
-      RecordHeader h;
-      CELLAR_RETURN_IF_ERROR(DecodeRecordHeader(rc.value().bytes(), kRoomFormat.expect, where, &h));
-      room_bytes_[room] = h.raw_size;
-      CELLAR_RETURN_IF_ERROR(rc.Next());
-    }
-  }
-  // Which rooms have a stored grid: only the keys are read.
   has_grid_.assign(room_count_, false);
-  {
-    Cursor gc;
-    CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.grids, &gc));
-    CELLAR_RETURN_IF_ERROR(gc.SeekToFirst());
-    for (; gc.Valid();) {
-      uint32_t room;
-      if (ParseRoomKey(gc.key(), &room) && room < room_count_) has_grid_[room] = true;
-      CELLAR_RETURN_IF_ERROR(gc.Next());
-    }
-  }
-  // Which rooms share a portal, from the facts records (a few dozen bytes per room). A database
-  // written before facts existed has none: its small visits are not batched.
-  neighbours_.assign(room_count_, {});
   for (uint32_t r = 0; r < room_count_; ++r) {
-    RoomFacts facts;
-    Status s = ReadRoomFacts(rt, t_, r, &facts);
-    if (s.IsNotFound()) {
-      neighbours_.clear();
-      break;
-    }
-    CELLAR_RETURN_IF_ERROR(s);
-    neighbours_[r] = std::move(facts.portal_neighbours);
+    total_paths_ += uint64_t(config_.photons_per_light) * rooms[r].emitting_lights;
+    has_grid_[r] = rooms[r].has_grid;
   }
-  // Pending blocks: only their headers are read (the photon count is the payload size / 64).
-  Cursor c;
-  CELLAR_RETURN_IF_ERROR(rt.OpenCursor(t_.pending, &c));
-  CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
-  for (; c.Valid();) {
-    uint32_t room;
-    uint64_t seq;
-    const std::string where = Transaction::Where(t_.pending, c.key());
-    if (!ParseRoomSeqKey(c.key(), &room, &seq) || room >= room_count_) {
-      return Status::Corruption(where + ": not a pending block of a room of this building");
-    }
-    RecordHeader h;
-    CELLAR_RETURN_IF_ERROR(
-        DecodeRecordHeader(c.value().bytes(), kPendingBlockFormat.expect, where, &h));
-    pending_[room] += h.raw_size / sizeof(PendingPhoton);
-    largest_pending_block_ =
-        std::max<uint64_t>(largest_pending_block_, h.raw_size / sizeof(PendingPhoton));
-    CELLAR_RETURN_IF_ERROR(c.Next());
-  }
-  c.Close();
-  uint64_t left = 0;
-  for (uint32_t r = 0; r < room_count_; ++r) left += unemitted_[r];
-  done_paths_at_start_ = total_paths_ - left;
-  return Status::OK();
-}
-
-void Tracer::PickRooms(uint32_t room, uint64_t taken, int* picks, size_t k) const {
-  // The room whose visit moves the most photons per second of expected cost: a fixed cost per
-  // visit (its commit), loading the room (decoding and building its BVH, in proportion to its
-  // size), and tracing its photons. A large room with a few photons waiting is left until its
-  // neighbours have sent it more, or nothing better is left. The choice depends only on the
-  // durable state (work per room, room sizes), so a resumed run makes the same choices as an
-  // uninterrupted one. Of equal rates the lowest room number comes first.
-  k = std::min(k, kMaxPicks);
-  std::fill(picks, picks + k, -1);
-  double rates[kMaxPicks] = {};
-  for (uint32_t r = 0; r < room_count_; ++r) {
-    const uint64_t w = Work(r) - (r == room ? taken : 0);
-    if (w == 0) continue;
-    const double cost =
-        kVisitSeconds + kLoadSecondsPerByte * double(room_bytes_[r]) + kPhotonSeconds * double(w);
-    const double rate = double(w) / cost;
-    size_t at = k;
-    while (at > 0 && (picks[at - 1] < 0 || rate > rates[at - 1])) --at;
-    if (at == k) continue;
-    for (size_t j = k - 1; j > at; --j) {
-      picks[j] = picks[j - 1];
-      rates[j] = rates[j - 1];
-    }
-    picks[at] = int(r);
-    rates[at] = rate;
-  }
-}
-
-// A room's emission progress must list one count per light.
-Status CheckEmissionProgress(uint32_t id, const EmissionProgress& progress, const Room& room) {
-  if (progress.emitted.size() != room.lights.size()) {
-    return Status::Corruption("run key emit/" + std::to_string(id) + ": emission progress for " +
-                              std::to_string(progress.emitted.size()) + " lights, room has " +
-                              std::to_string(room.lights.size()));
-  }
+  schedule_ = VisitScheduler(std::move(rooms), options_.max_photons_per_visit);
+  done_paths_at_start_ = total_paths_ - schedule_.UnemittedPhotons();
   return Status::OK();
 }
 
@@ -689,125 +292,6 @@ void Tracer::TraceChunk(const RoomContext& ctx, const WorkChunk& w, ChunkResult*
   }
 }
 
-Status Tracer::PlanVisit(const Transaction& rt, uint32_t id, VisitPlan* plan) {
-  CELLAR_RETURN_IF_ERROR(ReadEmissionProgress(rt, t_, id, &plan->progress));
-  CELLAR_RETURN_IF_ERROR(ReadLightVisibility(rt, t_, id, &plan->visible));
-  // This visit's photons, bounded by max_photons_per_visit: lights first, then pending blocks in
-  // key order.
-  uint64_t budget = std::max<uint64_t>(options_.max_photons_per_visit, 1);
-  EmissionProgress& progress = plan->progress;
-  for (uint32_t l = 0; l < progress.emitted.size() && budget > 0; ++l) {
-    uint32_t done = progress.emitted[l];
-    uint32_t take = uint32_t(std::min<uint64_t>(config_.photons_per_light - done, budget));
-    for (uint32_t first = done; first < done + take; first += kChunkPhotons) {
-      uint32_t n = std::min(kChunkPhotons, done + take - first);
-      plan->chunks.push_back(WorkChunk{true, l, first, n, nullptr, 0});
-    }
-    progress.emitted[l] = done + take;
-    budget -= take;
-    plan->emitted_now += take;
-  }
-  return ForEachRoomBlock(
-      rt, t_.pending, id, [&](uint64_t seq, ByteView value, const std::string& where) -> Status {
-        if (budget == 0) return Status::OK();
-        plan->misaligned.emplace_back();
-        MappedArray<PendingPhoton> block;
-        CELLAR_RETURN_IF_ERROR(
-            DecodeBlock(value, kPendingBlockFormat, where, &plan->misaligned.back(), &block));
-        plan->consumed_seqs.push_back(seq);
-        for (size_t first = 0; first < block.size(); first += kChunkPhotons) {
-          size_t n = std::min<size_t>(kChunkPhotons, block.size() - first);
-          plan->chunks.push_back(WorkChunk{false, 0, 0, 0, block.data() + first, n});
-        }
-        for (const PendingPhoton& p : block) plan->delta.Neighbour(p.from_room).photons_in++;
-        plan->consumed_photons += block.size();
-        budget -= std::min<uint64_t>(budget, block.size());
-        return Status::OK();
-      });
-}
-
-VisitWrite Tracer::MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
-                              const std::vector<ChunkResult>& results, bool from_disk) {
-  RoomStats delta = std::move(plan.delta);
-  delta.loads = 1;
-  delta.disk_loads = from_disk ? 1 : 0;
-  uint64_t visit_impacts = 0;
-  std::vector<std::pair<uint32_t, uint32_t>> new_visibility;  // (neighbour, light id)
-  for (size_t i = 0; i < plan.chunks.size(); ++i) {
-    const ChunkResult& r = results[i];
-    const ChunkCounters& c = r.counters;
-    delta.emitted_paths += c.emitted;
-    delta.photons_in += c.entered;
-    delta.photons_out += c.portal_out;
-    delta.impacts += c.impacts;
-    summary_->caustic_impacts += c.caustic_impacts;
-    delta.absorbed_paths += c.absorbed;
-    delta.escaped_paths += c.escaped;
-    delta.capped_paths += c.capped;
-    for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
-    for (int k = 0; k < kPathHitsHistogramSize; ++k) {
-      delta.path_hits_histogram[k] += c.path_hits_histogram[k];
-    }
-    for (int k = 0; k < kBounceHistogramSize; ++k)
-      delta.bounce_histogram[k] += c.bounce_histogram[k];
-    visit_impacts += r.impacts.size();
-    for (const OutgoingPhoton& o : r.outgoing) {
-      queue_.Add(o.to_room, o.photon);
-      delta.Neighbour(o.to_room).photons_out++;
-      if (o.photon.flags & kPendingPrimary) new_visibility.emplace_back(o.to_room, o.light_id);
-    }
-  }
-  queue_.FlushAll();
-  std::sort(new_visibility.begin(), new_visibility.end());
-  new_visibility.erase(std::unique(new_visibility.begin(), new_visibility.end()),
-                       new_visibility.end());
-
-  // The lights of this room or of rooms seen through it, as records for the neighbours.
-  auto find_light = [&](uint32_t light_id, VisibleLight* out) {
-    for (const Light& l : room.lights) {
-      if (l.id == light_id) {
-        *out = VisibleLight{id, room.origin, l};
-        return true;
-      }
-    }
-    for (const VisibleLight& v : plan.visible) {
-      if (v.light.id == light_id) {
-        *out = v;
-        return true;
-      }
-    }
-    return false;
-  };
-
-  VisitWrite w;
-  w.room = id;
-  w.photons = plan.photons();
-  w.emitted = plan.emitted_now;
-  w.consumed = plan.consumed_photons;
-  w.consumed_seqs = std::move(plan.consumed_seqs);
-  w.chunk_count = plan.chunks.size();
-  w.impacts = visit_impacts;
-  w.blocks = std::move(queue_.finished());
-  queue_.finished().clear();
-  w.delta = std::move(delta);
-  w.write_progress = !room.lights.empty();
-  w.progress = std::move(plan.progress);
-  for (const auto& [neighbour, light_id] : new_visibility) {
-    VisibleLight v;
-    if (find_light(light_id, &v)) w.visibility.emplace_back(neighbour, v);
-  }
-  return w;
-}
-
-void Tracer::ApplyToSchedule(const VisitWrite& w) {
-  unemitted_[w.room] -= w.emitted;
-  pending_[w.room] -= w.consumed;
-  for (const PendingPhotonBlock& b : w.blocks) {
-    pending_[b.room] += b.photons.size();
-    largest_pending_block_ = std::max<uint64_t>(largest_pending_block_, b.photons.size());
-  }
-}
-
 void Tracer::CountVisit(const RoomStats& delta, bool from_disk) {
   summary_->room_visits++;
   summary_->room_loads += from_disk ? 1 : 0;
@@ -825,7 +309,8 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   // never on what the cache or the prefetch happen to hold, so a resumed run casts the same rays
   // through the same structures.
   auto accel_for = [&](const Room& room) {
-    return ChooseVisitAccel(options_.accel, has_grid_[id], VisitPhotons(id), room.triangles.size());
+    return ChooseVisitAccel(options_.accel, has_grid_[id], schedule_.VisitPhotons(id),
+                            room.triangles.size());
   };
   std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
   // A cached room whose structure is not this visit's keeps its geometry; only the structure is
@@ -866,8 +351,9 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
     // (max_photons_per_visit): their results are in memory together. Both waits come before the
     // read transaction begins: the write may have to grow the map, which waits for every
     // transaction to end (CheckNoTransactionHeld).
-    if (writer_.busy() && (in_flight_.Touches(id) ||
-                           in_flight_.photons + MaxPlannedPhotons(id) > MaxVisitPhotons())) {
+    if (writer_.busy() &&
+        (in_flight_.Touches(id) ||
+         in_flight_.photons + schedule_.MaxPlannedPhotons(id) > schedule_.MaxVisitPhotons())) {
       const Clock::time_point wait = Clock::now();
       CELLAR_RETURN_IF_ERROR(FinishWrite());
       summary_->commit_seconds += since(wait);
@@ -910,7 +396,7 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   // work: the visit after this one checks the room and its builder.
   if (options_.accel == AccelKind::kEmbree) {
     std::array<int, kPrefetchedRooms> guesses;
-    PickRooms(id, plan.photons(), guesses.data(), guesses.size());
+    schedule_.PickRooms(id, plan.photons(), guesses.data(), guesses.size());
     auto guessed = [&](uint32_t room) {
       return std::find(guesses.begin(), guesses.end(), int(room)) != guesses.end();
     };
@@ -962,80 +448,6 @@ Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
   return Status::OK();
 }
 
-Status Tracer::WriteVisit(WriteTransaction& txn, const VisitWrite& w) {
-  const uint32_t id = w.room;
-  for (uint64_t seq : w.consumed_seqs) {
-    CELLAR_RETURN_IF_ERROR(txn.Delete(t_.pending, RoomSeqKey(id, seq)));
-  }
-  // The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts concatenated in
-  // chunk order, staged one block at a time.
-  uint64_t seq;
-  CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.impacts, id, &seq));
-  const ImpactBlockCoding impact_coding{config_.impact_layout, config_.impact_codec};
-  staged_impacts_.clear();
-  staged_impacts_.reserve(std::min<uint64_t>(kImpactBlockPhotons, w.impacts));
-  for (size_t i = 0; i < w.chunk_count; ++i) {
-    const std::vector<PhotonImpact>& impacts = (*w.results)[i].impacts;
-    for (size_t first = 0; first < impacts.size();) {
-      const size_t n =
-          std::min(impacts.size() - first, kImpactBlockPhotons - staged_impacts_.size());
-      staged_impacts_.insert(staged_impacts_.end(), impacts.begin() + ptrdiff_t(first),
-                             impacts.begin() + ptrdiff_t(first + n));
-      first += n;
-      if (staged_impacts_.size() == kImpactBlockPhotons) {
-        CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
-                                                staged_impacts_.size(), impact_coding));
-        staged_impacts_.clear();
-      }
-    }
-  }
-  if (!staged_impacts_.empty()) {
-    CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t_, id, seq++, staged_impacts_.data(),
-                                            staged_impacts_.size(), impact_coding));
-  }
-  // Maps a preview built from the trace so far no longer hold all the room's photons.
-  if (w.impacts > 0) CELLAR_RETURN_IF_ERROR(DeletePhotonMaps(txn, t_, id));
-  // Pending blocks for the neighbours: each room's sequence numbers continue from its last.
-  std::vector<std::pair<uint32_t, uint64_t>> next_seqs;  // (room, next seq), few per visit
-  for (const PendingPhotonBlock& b : w.blocks) {
-    auto it = std::find_if(next_seqs.begin(), next_seqs.end(),
-                           [&](const auto& e) { return e.first == b.room; });
-    if (it == next_seqs.end()) {
-      uint64_t first;
-      CELLAR_RETURN_IF_ERROR(NextBlockSequence(txn, t_.pending, b.room, &first));
-      it = next_seqs.emplace(next_seqs.end(), b.room, first);
-    }
-    CELLAR_RETURN_IF_ERROR(
-        WritePendingBlock(txn, t_, b.room, it->second++, b.photons.data(), b.photons.size()));
-  }
-  RoomStats stats;
-  CELLAR_RETURN_IF_ERROR(ReadRoomStats(txn, t_, id, &stats));
-  stats.Add(w.delta);
-  CELLAR_RETURN_IF_ERROR(WriteRoomStats(txn, t_, id, stats));
-  if (w.write_progress) CELLAR_RETURN_IF_ERROR(WriteEmissionProgress(txn, t_, id, w.progress));
-  // The lights of this room or of rooms seen through it, as records for the neighbours.
-  for (size_t i = 0; i < w.visibility.size();) {
-    const uint32_t room = w.visibility[i].first;
-    std::vector<VisibleLight> list;
-    CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, room, &list));
-    const size_t before = list.size();
-    for (; i < w.visibility.size() && w.visibility[i].first == room; ++i) {
-      const VisibleLight& v = w.visibility[i].second;
-      if (std::none_of(list.begin(), list.end(),
-                       [&](const VisibleLight& k) { return k.light.id == v.light.id; })) {
-        list.push_back(v);
-      }
-    }
-    if (list.size() != before) {
-      std::sort(list.begin(), list.end(), [](const VisibleLight& a, const VisibleLight& b) {
-        return a.light.id < b.light.id;
-      });
-      CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, t_, room, list));
-    }
-  }
-  return Status::OK();
-}
-
 Status Tracer::FinishWrite() {
   if (!writer_.busy()) return Status::OK();
   Status s = writer_.Wait();
@@ -1069,7 +481,7 @@ void Tracer::StartPrefetch(uint32_t current, const Transaction* group) {
   // while a transaction is open); decoding it and building its BVH run on the arena, with no
   // transaction.
   if (options_.accel != AccelKind::kEmbree) return;
-  const int next = PickRoom();
+  const int next = schedule_.PickRoom();
   if (next < 0 || uint32_t(next) == current || cache_.Contains(uint32_t(next))) return;
   if (PrefetchOf(uint32_t(next)) != nullptr) return;  // guessed right
   // A wrong guess makes room (the first slot: the guess of the nearest visit).
@@ -1123,7 +535,8 @@ Status Tracer::GiveStructure(uint32_t room, VisitAccel want, ByteView record,
     }
     if (options_.accel != AccelKind::kEmbree) return s;
     *grid_failed = true;
-    want = ChooseVisitAccel(options_.accel, false, VisitPhotons(room), g->room.triangles.size());
+    want = ChooseVisitAccel(options_.accel, false, schedule_.VisitPhotons(room),
+                            g->room.triangles.size());
   }
   g->kind = want.kind;
   g->build = want.build;
@@ -1142,46 +555,11 @@ void Tracer::Prefetch(uint32_t next, const Transaction* txn) {
   summary_->load_seconds += std::chrono::duration<double>(Clock::now() - start).count();
   for (RoomPrefetch& p : prefetch_) {
     if (!p.active()) {
-      p.Start(arena_.get(), device_.get(), &validated_, next, std::move(stored), VisitPhotons(next),
-              has_grid_[next]);
+      p.Start(arena_.get(), device_.get(), &validated_, next, std::move(stored),
+              schedule_.VisitPhotons(next), has_grid_[next]);
       return;
     }
   }
-}
-
-bool Tracer::Adjacent(uint32_t a, uint32_t b) const {
-  auto lists = [&](uint32_t x, uint32_t y) {
-    const std::vector<uint32_t>& n = neighbours_[x];
-    return std::find(n.begin(), n.end(), y) != n.end();
-  };
-  return lists(a, b) || lists(b, a);
-}
-
-std::vector<uint32_t> Tracer::PickBatch(uint32_t first_room, uint32_t max_visits,
-                                        uint64_t max_photons) const {
-  std::vector<uint32_t> batch{first_room};
-  if (neighbours_.empty()) return batch;
-  // From the durable state only (work, room sizes, portals), like every pick: a resumed run
-  // forms the same batches.
-  int picks[kMaxPicks];
-  PickRooms(0, 0, picks, kMaxPicks);
-  uint64_t bytes = room_bytes_[first_room], photons = Work(first_room);
-  const size_t most = std::min<size_t>(kBatchRooms, max_visits);
-  for (int pick : picks) {
-    if (pick < 0 || batch.size() >= most) break;
-    const uint32_t r = uint32_t(pick);
-    if (r == first_room || Work(r) >= kSmallVisitPhotons || photons + Work(r) > max_photons ||
-        bytes + room_bytes_[r] > kBatchRoomBytes) {
-      continue;
-    }
-    if (std::any_of(batch.begin(), batch.end(), [&](uint32_t b) { return Adjacent(b, r); })) {
-      continue;
-    }
-    batch.push_back(r);
-    bytes += room_bytes_[r];
-    photons += Work(r);
-  }
-  return batch;
 }
 
 Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& group) {
@@ -1261,8 +639,8 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
     }
     m.status = CheckEmissionProgress(m.id, m.plan.progress, *room);
     if (!m.status.ok()) return;
-    VisitAccel want = ChooseVisitAccel(options_.accel, has_grid_[m.id], VisitPhotons(m.id),
-                                       room->triangles.size());
+    VisitAccel want = ChooseVisitAccel(options_.accel, has_grid_[m.id],
+                                       schedule_.VisitPhotons(m.id), room->triangles.size());
     if (m.given && m.given->accel && AccelOf(*m.given) == want) {
       m.loaded = m.given;
     } else {
@@ -1322,27 +700,26 @@ Status Tracer::VisitSmallRooms(uint32_t first_room) {
   }
   // Retried from the start when the map must grow: the scheduler's view and the summary are
   // put back as they were (the cache may keep rooms loaded meanwhile; it holds no results).
-  const std::vector<uint64_t> pending = pending_, unemitted = unemitted_;
+  const VisitScheduler::Counters counters = schedule_.counters();
   const TraceSummary summary = *summary_;
   const Clock::time_point start = Clock::now();
   Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
-    pending_ = pending;
-    unemitted_ = unemitted;
+    schedule_.Restore(counters);
     *summary_ = summary;
     uint64_t photons = 0;
     int room = int(first_room);
     for (uint32_t visits = 0; visits < kGroupVisits && photons < kGroupPhotons;) {
       const std::vector<uint32_t> batch =
-          PickBatch(uint32_t(room), kGroupVisits - visits, kGroupPhotons - photons);
-      for (uint32_t r : batch) photons += Work(r);
+          schedule_.PickBatch(uint32_t(room), kGroupVisits - visits, kGroupPhotons - photons);
+      for (uint32_t r : batch) photons += schedule_.Work(r);
       if (batch.size() == 1) {
         CELLAR_RETURN_IF_ERROR(VisitRoom(batch[0], &txn));
       } else {
         CELLAR_RETURN_IF_ERROR(VisitBatch(batch, txn));
       }
       visits += uint32_t(batch.size());
-      room = PickRoom();
-      if (room < 0 || Work(uint32_t(room)) >= kSmallVisitPhotons) break;
+      room = schedule_.PickRoom();
+      if (room < 0 || schedule_.Work(uint32_t(room)) >= kSmallVisitPhotons) break;
     }
     return Status::OK();
   });
@@ -1359,11 +736,11 @@ Status Tracer::VisitSmallRooms(uint32_t first_room) {
 
 void Tracer::TrimHeapIfGrown() {
   // Rooms evicted from the cache in a different order than they were loaded leave free memory
-  // scattered through the allocator's heaps, which it keeps resident: on Octagon that grew the
-  // process by about 190 MiB beyond what it held. Handing it back costs page faults, so only
-  // when the process has grown by kTrimGrowthBytes since the last time. Without a cache the
-  // heap's blocks are reused visit after visit, and a trim would only split its huge pages
-  // (engine/process_memory.h): Octagon's trace faulted 28,800 pages with it, 3,700 without.
+  // scattered through the allocator's heaps, which it keeps resident. Handing it back costs page
+  // faults, so only when the process has grown by kTrimGrowthBytes since the last time. Without a
+  // cache the heap's blocks are reused visit after visit, and a trim would only split its huge
+  // pages (engine/process_memory.h). The trace's summary counts the trims and its peak RssAnon
+  // (docs/results.md, "What was tried and did not pay").
   if (options_.cache_bytes == 0) return;
   const uint64_t anon = ReadProcessMemory().anon_bytes;
   if (anon < anon_after_trim_ + kTrimGrowthBytes) return;
@@ -1377,12 +754,8 @@ void Tracer::ReportProgress(bool final_line) {
   auto now = Clock::now();
   if (!final_line && now - last_progress_ < std::chrono::milliseconds(250)) return;
   last_progress_ = now;
-  uint64_t left = 0;
-  uint32_t rooms_with_work = 0;
-  for (uint32_t r = 0; r < room_count_; ++r) {
-    left += unemitted_[r];
-    rooms_with_work += (unemitted_[r] + pending_[r]) > 0;
-  }
+  const uint64_t left = schedule_.UnemittedPhotons();
+  const uint32_t rooms_with_work = schedule_.RoomsWithWork();
   double secs = std::chrono::duration<double>(now - start_).count();
   uint64_t done = total_paths_ - left - done_paths_at_start_;
   double rate = secs > 0 ? double(summary_->impacts) / secs : 0;
@@ -1405,9 +778,9 @@ Status Tracer::Run() {
   arena_ = std::make_unique<tbb::task_arena>(options_.threads > 0 ? options_.threads : concurrency);
   CELLAR_RETURN_IF_ERROR(LoadWork());
   validated_.Reserve(room_count_);
-  summary_->already_complete = PickRoom() < 0;
-  for (int room; (room = PickRoom()) >= 0;) {
-    if (Work(uint32_t(room)) < kSmallVisitPhotons) {
+  summary_->already_complete = schedule_.PickRoom() < 0;
+  for (int room; (room = schedule_.PickRoom()) >= 0;) {
+    if (schedule_.Work(uint32_t(room)) < kSmallVisitPhotons) {
       CELLAR_RETURN_IF_ERROR(VisitSmallRooms(uint32_t(room)));
     } else {
       CELLAR_RETURN_IF_ERROR(VisitRoom(uint32_t(room), nullptr));

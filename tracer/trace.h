@@ -42,9 +42,9 @@ struct TraceOptions {
   bool progress = false;                 // progress line on stderr
   AccelKind accel = AccelKind::kEmbree;  // grid: the stored grids (`cellar reindex`)
   // Loaded rooms kept between visits (accel/room_cache.h); 0 reloads every visit (the paper).
-  // Pays on a building that fits (Z-Building: 22 loads instead of 64, 15% less CPU); costs on
-  // one that does not (Octagon at 192 MiB: 11% fewer loads, 17% more CPU from page faults on
-  // fresh memory), hence off by default.
+  // Pays on a building that fits in it, costs on one that does not (page faults on fresh memory
+  // for every load), hence off by default; measured by bench/ab-trace with --cache-mb
+  // (docs/results.md).
   uint64_t cache_bytes = 0;
 };
 
