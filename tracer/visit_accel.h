@@ -22,10 +22,10 @@ namespace cellar {
 // of a visit, against which a structure's cost per triangle is weighed.
 inline constexpr double kImpactsPerPhoton = 3.0;
 // Under this many expected impacts per triangle a visit's BVH comes from Embree's Morton builder
-// (faster to build, slower rays) instead of its SAH builder: the builders' costs per triangle
-// built and per impact traced break even between 0.26 and 0.72 impacts per triangle on the
-// presets' rooms. Measured by bench/bench_tracer (BM_BuildBvh, BM_RawEmbree against
-// BM_RawEmbreeFastBuild) and, as whole traces, by bench/ab-trace (docs/results.md, "Room loads").
+// (faster to build, slower rays) instead of its SAH builder: what the Morton build saves per
+// triangle pays for what its rays cost per impact near this bound on the presets' rooms.
+// Measured by bench/bench_tracer (BM_BuildBvh, BM_RawEmbree against BM_RawEmbreeFastBuild) and,
+// as whole traces, by bench/ab-trace (docs/results.md, "Room loads").
 inline constexpr double kFastBuildImpactsPerTriangle = 0.5;
 // Under this many expected impacts per triangle (with `--accel embree`) a visit reads the room's
 // stored grid rather than build a BVH: a grid is decoded, never built, and its slower rays do not
