@@ -578,7 +578,8 @@ Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t 
   out->configured = true;
   out->photons_per_light = config.photons_per_light;
   std::vector<RoomWork> rooms;
-  CELLAR_RETURN_IF_ERROR(ScanRoomWork(txn, t, config, room_count, &rooms));
+  CELLAR_RETURN_IF_ERROR(
+      ScanRoomWork(txn, t, config, room_count, &rooms, RoomWorkScope::kPhotonsLeft));
   for (const RoomWork& w : rooms) {
     out->unemitted_paths += w.unemitted_photons;
     out->pending_photons += w.pending_photons;

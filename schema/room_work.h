@@ -6,8 +6,9 @@
 // lights' emission progress against the trace's photons per light, and the pending blocks'
 // headers (a block's payload is a whole number of PendingPhoton).
 //
-// Cost: the room and pending records' headers, the grid keys, each room's emission progress and
-// facts record (a few dozen bytes); no payload is decoded.
+// Cost: each room's emission progress and the pending records' headers; for every field also the
+// room records' headers, the grid keys and each room's facts record (a few dozen bytes). No
+// payload is decoded.
 //
 // Thread safety: ScanRoomWork only reads, through the caller's transaction.
 #pragma once
@@ -41,12 +42,18 @@ struct RoomWork {
   bool has_work() const { return unemitted_photons > 0 || pending_blocks > 0; }
 };
 
+// What ScanRoomWork reads: every field, or only the photons left (emission progress and pending
+// blocks: unemitted_photons, emitting_lights and the pending_ fields), which is all that where a
+// trace stands needs; the other fields then keep their defaults.
+enum class RoomWorkScope { kEverything, kPhotonsLeft };
+
 // Fills *rooms with the work of every room of a building of `room_count` rooms traced with
 // `config` (only its photons_per_light is read), indexed by room id. Corruption, naming the
-// record, for a key of `rooms` or `pending` that belongs to no room of the building, and for a
-// room, pending or facts record whose header (or facts payload) cannot be read.
+// record, for a key of `pending` (and, in kEverything, of `rooms`) that belongs to no room of the
+// building, and for a record of those (or a facts record) whose header or payload cannot be read.
 Status ScanRoomWork(const Transaction& txn, const BuildingTables& t, const TraceConfig& config,
-                    uint32_t room_count, std::vector<RoomWork>* rooms);
+                    uint32_t room_count, std::vector<RoomWork>* rooms,
+                    RoomWorkScope scope = RoomWorkScope::kEverything);
 
 // What one room's record costs to read: its bytes as stored and its payload after LZ4 (the
 // header's raw_size), from the header alone. NotFound: "room N does not exist".
