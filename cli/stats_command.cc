@@ -11,6 +11,7 @@
 #include "cli/format.h"
 #include "schema/building_db.h"
 #include "schema/keys.h"
+#include "schema/room_work.h"
 
 namespace cellar {
 namespace {
@@ -75,19 +76,13 @@ int RunStatsCommand(const StatsCommandOptions& a) {
   const bool traced = s.ok();
   if (!s.ok() && !s.IsNotFound()) return Fail(s);
 
-  // Photons still waiting in pending blocks, per room.
-  std::vector<uint64_t> waiting(rooms, 0);
-  s = rt.ForEachWithPrefix(
-      db->tables().pending, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
-        uint32_t room;
-        uint64_t seq;
-        if (!ParseRoomSeqKey(key, &room, &seq) || room >= rooms) return Status::OK();
-        waiting[room] += value.size() > kRecordHeaderSize
-                             ? (value.size() - kRecordHeaderSize) / sizeof(PendingPhoton)
-                             : 0;
-        return Status::OK();
-      });
+  // Photons still waiting in pending blocks, per room, counted as the tracer counts them.
+  std::vector<RoomWork> work;
+  s = ScanRoomWork(rt, db->tables(), traced ? config : TraceConfig(), rooms, &work,
+                   RoomWorkScope::kPhotonsLeft);
   if (!s.ok()) return Fail(s);
+  std::vector<uint64_t> waiting(rooms, 0);
+  for (uint32_t r = 0; r < rooms; ++r) waiting[r] = work[r].pending_photons;
 
   RoomStats total;
   uint64_t total_waiting = 0;

@@ -148,7 +148,6 @@ class Tracer {
   VisitScheduler schedule_;
   std::vector<bool> has_grid_;  // the room has a stored grid (and it has not failed)
   uint64_t total_paths_ = 0;    // photons_per_light * lights
-  uint64_t done_paths_at_start_ = 0;
   // Chunk results, two buffers: a visit fills one while the other may still be being written.
   std::vector<ChunkResult> result_buffers_[2];
   int fill_buffer_ = 0;
@@ -166,6 +165,7 @@ class Tracer {
   PeakMemory peak_;
   Clock::time_point start_;
   Clock::time_point last_progress_;
+  uint64_t traced_photons_ = 0;  // emitted and taken from pending blocks, this run (progress)
   bool tty_ = false;
   // The visit being committed on the writer thread, and its transaction's outcome. Declared last:
   // destroyed first, so that a write in flight ends before what it reads.
@@ -269,7 +269,6 @@ Status Tracer::LoadWork() {
     has_grid_[r] = rooms[r].has_grid;
   }
   schedule_ = VisitScheduler(std::move(rooms), options_.max_photons_per_visit);
-  done_paths_at_start_ = total_paths_ - schedule_.UnemittedPhotons();
   return Status::OK();
 }
 
@@ -298,6 +297,7 @@ void Tracer::CountVisit(const RoomStats& delta, bool from_disk) {
   summary_->emitted_paths += delta.emitted_paths;
   summary_->impacts += delta.impacts;
   summary_->portal_crossings += delta.photons_out;
+  traced_photons_ += delta.emitted_paths + delta.photons_in;
 }
 
 Status Tracer::VisitRoom(uint32_t id, WriteTransaction* group) {
@@ -757,9 +757,20 @@ void Tracer::ReportProgress(bool final_line) {
   const uint64_t left = schedule_.UnemittedPhotons();
   const uint32_t rooms_with_work = schedule_.RoomsWithWork();
   double secs = std::chrono::duration<double>(now - start_).count();
-  uint64_t done = total_paths_ - left - done_paths_at_start_;
   double rate = secs > 0 ? double(summary_->impacts) / secs : 0;
-  double eta = done > 0 ? secs * double(left) / double(done) : 0;
+  // What is left is every photon still to emit or waiting at a portal, and the crossings they
+  // will make: each photon traced so far sent `crossings` photons through a portal on average,
+  // so the work left is (unemitted + waiting) (1 + c + c^2 + ...) photon traces, at the rate of
+  // the traces so far. Emission alone would say nothing is left once every light has emitted,
+  // while photons still travel between rooms.
+  uint64_t waiting = 0;
+  for (uint32_t r = 0; r < room_count_; ++r) waiting += schedule_.pending(r);
+  const double crossings =
+      traced_photons_ > 0
+          ? std::min(0.9, double(summary_->portal_crossings) / double(traced_photons_))
+          : 0.0;
+  const double traces_left = double(left + waiting) / (1.0 - crossings);
+  double eta = traced_photons_ > 0 && secs > 0 ? traces_left / (double(traced_photons_) / secs) : 0;
   std::fprintf(stderr,
                "\rtrace: %llu visits, %u/%u rooms with work, %.1f%% emitted, %.2fM impacts/s, "
                "~%.0fs left   ",
