@@ -31,4 +31,7 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/stress/run
                    --cellar $<TARGET_FILE:cellar> --seed 1 --rounds 15 --minutes 1.5)
   set_tests_properties(Stress.ShortFixedSeed PROPERTIES TIMEOUT 300)
+  # Module boundaries: layer order and private headers (scripts/check-includes).
+  add_test(NAME IncludeOrder
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-includes)
 endif()
