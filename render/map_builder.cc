@@ -333,9 +333,20 @@ class MapBuildRun {
                                 j.caustic_header.count * sizeof(PhotonImpact);
     }
     if (options_.progress) {
-      char line[128];
-      std::snprintf(line, sizeof(line), "maps: room %u of %u, %llu photons, %.1f s", j.room + 1,
-                    room_count_, static_cast<unsigned long long>(written_.photons), Seconds());
+      // The ETA from the photons left at the rate of those built so far: a room's build costs
+      // in proportion to its photons, whatever the number of rooms.
+      const double secs = Seconds();
+      const uint64_t done = written_.photons;
+      const double percent =
+          total_photons_ > 0 ? 100.0 * double(done) / double(total_photons_) : 100.0;
+      const double eta = done > 0 && total_photons_ > done
+                             ? secs * double(total_photons_ - done) / double(done)
+                             : 0.0;
+      char line[160];
+      std::snprintf(line, sizeof(line),
+                    "maps: room %u of %u, %.1f%% of %llu photons, %.1f s, ~%.0f s left", j.room + 1,
+                    room_count_, percent, static_cast<unsigned long long>(total_photons_), secs,
+                    eta);
       Progress(line, false);
     }
   }
@@ -412,8 +423,15 @@ class MapBuildRun {
   uint32_t next_room_ = 0;       // stage 1 only
   uint64_t rooms_skipped_ = 0;   // stage 1 only
   uint64_t rooms_replaced_ = 0;  // stage 1 only
-  MapBuildSummary summary_;      // stage 3 only, until Finish
-  MapBuildSummary written_;      // the writer thread's counts, until Finish
+
+ public:
+  // Photons of every room's impacts, for the progress line's share and ETA (set before the run).
+  void SetTotalPhotons(uint64_t photons) { total_photons_ = photons; }
+
+ private:
+  uint64_t total_photons_ = 0;
+  MapBuildSummary summary_;  // stage 3 only, until Finish
+  MapBuildSummary written_;  // the writer thread's counts, until Finish
   std::mutex queue_mutex_;
   std::condition_variable queue_ready_;  // a room queued, or closed_
   std::condition_variable queue_space_;  // with_writer_ went down
@@ -458,6 +476,22 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
     preview = !trace.finished();
   }
   MapBuildRun run(db, options, meta.room_count);
+  if (options.progress) {
+    // The impact blocks' and maps' headers only: a few reads per room.
+    ReadTransaction txn;
+    CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
+    uint64_t total = 0;
+    for (uint32_t r = 0; r < meta.room_count; ++r) {
+      uint64_t n;
+      CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, db.tables(), r, &n));
+      // A room whose maps are kept is not built (ReadNext makes the same check).
+      if (!options.rebuild && n > 0 && CheckRoomMaps(txn, db.tables(), r, db.path(), false).ok()) {
+        continue;
+      }
+      total += n;
+    }
+    run.SetTotalPhotons(total);
+  }
   run.StartWriter();
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   arena.execute([&] {
