@@ -54,6 +54,7 @@ function(cellar_library name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE cellar_warnings cellar_opt)
 endfunction()
 
+add_subdirectory(base)
 add_subdirectory(engine)
 add_subdirectory(schema)
 add_subdirectory(modeler)
