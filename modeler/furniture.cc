@@ -4,10 +4,10 @@
 #include <cmath>
 #include <vector>
 
+#include "base/math.h"
+
 namespace cellar {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // A bar along local x from x0 to x1 at (y, z): handles, pipes, markers.
 void AddBarX(RoomBuilder& b, const Frame& f, double x0, double x1, double y, double z, double r,

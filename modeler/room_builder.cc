@@ -6,10 +6,10 @@
 #include <cstdio>
 #include <utility>
 
+#include "base/math.h"
+
 namespace cellar {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 double Coord(const Vec3d& p, int axis) { return axis == 0 ? p.x : (axis == 1 ? p.y : p.z); }
 

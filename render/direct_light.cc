@@ -4,15 +4,10 @@
 #include <set>
 
 #include "accel/portal_entry.h"
+#include "base/math.h"
 
 namespace cellar {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// A shadow ray ignores hits closer than this to its start, so it does not hit the surface it
-// leaves (the renderer's value: 0.1 mm, far above float precision at building scale).
-constexpr float kSurfaceEpsilon = 1e-4f;
 
 // The first segment, from the probed point, ignores hits closer than this: a point given to a
 // millimetre may lie that far behind its own surface (a wall measured by hand, a point on a

@@ -2,12 +2,10 @@
 
 #include <cmath>
 
+#include "base/math.h"
 #include "schema/records.h"
 
 namespace cellar {
-namespace {
-constexpr float kPi = 3.14159265358979323846f;
-}  // namespace
 
 const char* IrradianceFilterName(IrradianceFilter filter) {
   switch (filter) {
@@ -35,7 +33,7 @@ Status ParseIrradianceFilter(const std::string& name, IrradianceFilter* filter) 
 
 float IrradianceKernel(IrradianceFilter filter, float d2, float r2) {
   if (!(d2 <= r2) || !(r2 > 0)) return 0;
-  const float disc = kPi * r2;
+  const float disc = kPiF * r2;
   switch (filter) {
     case IrradianceFilter::kConstant:
       return 1.0f / disc;

@@ -20,16 +20,11 @@
 #include "accel/portal_entry.h"
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
+#include "base/math.h"
 #include "render/photon_map.h"
 
 namespace cellar {
 namespace {
-
-constexpr float kPi = 3.14159265358979323846f;
-
-// A ray leaving a surface (after a portal or a mirror) ignores hits closer than this, so it does
-// not hit the triangle it starts on; 0.1 mm is far above float precision at building scale.
-constexpr float kSurfaceEpsilon = 1e-4f;
 
 // Rays per stored block: 4096 * 64 bytes = 256 KiB, beyond LMDB's inline size, so full blocks
 // sit on 8-byte aligned overflow pages and are read in place.
@@ -160,10 +155,10 @@ ShadingLight PlaceLight(const Light& l, Vec3f offset) {
     const Vec3f n = Cross(l.edge_u, l.edge_v);
     const float len = Length(n);
     s.normal = len > 0 ? n / len : Vec3f{0, 0, 1};
-    s.scale = l.power / kPi;
+    s.scale = l.power / kPiF;
     if (!(len > 0)) s.scale = {0, 0, 0};  // a degenerate rectangle emits nothing
   } else {
-    s.scale = l.power / (4 * kPi);
+    s.scale = l.power / (4 * kPiF);
   }
   return s;
 }
@@ -295,7 +290,7 @@ class BatchTracer {
                     ThreadScratch* s) const {
     if (opt_.direct) sums_->Add(pixel, w * m.emission);
     if (!(MaxComponent(m.albedo) > 0)) return;  // a light panel: nothing is reflected
-    const Vec3f brdf_w = w * m.albedo / kPi;    // throughput times f_r
+    const Vec3f brdf_w = w * m.albedo / kPiF;   // throughput times f_r
     if (opt_.direct && !r_.lights.empty()) {
       const uint64_t key = SegmentKey(opt_.seed, pixel, d);
       for (const ShadingLight& light : r_.lights) {
@@ -356,7 +351,7 @@ class BatchTracer {
         const uint8_t* rgbe = nodes[s->found[i].index].power;
         flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
       }
-      sums_->Add(pixel, brdf_w * flux / (kPi * radius2));
+      sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
     }
   }
 
@@ -466,7 +461,7 @@ Status MakeCameraFrame(const RenderOptions& o, const Room& room, CameraFrame* ca
   }
   cam->right = Normalize(right);
   cam->up = Cross(cam->right, cam->forward);
-  cam->tan_half_fov = std::tan(o.camera.vertical_fov_degrees * kPi / 360.0f);
+  cam->tan_half_fov = std::tan(o.camera.vertical_fov_degrees * kPiF / 360.0f);
   cam->aspect = float(o.width) / float(o.height);
   return Status::OK();
 }

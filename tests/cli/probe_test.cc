@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "base/math.h"
 #include "tests/cli/cli_test_util.h"
 
 namespace cellar {
@@ -18,8 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-constexpr double kPi = 3.14159265358979323846;
 
 class ProbeCliTest : public ::testing::Test {
  protected:

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "base/math.h"
 #include "render/map_builder.h"
 #include "render/renderer.h"
 #include "schema/verify.h"
@@ -23,8 +24,6 @@ using test_building::ExpectVerifies;
 using test_building::FiveRooms;
 using test_building::RoomBuilder;
 using test_building::WriteBuilding;
-
-constexpr double kPi = 3.14159265358979323846;
 
 TraceSummary Trace(BuildingDb& db, uint32_t photons) {
   TraceOptions o;

@@ -12,10 +12,11 @@
 #include <random>
 #include <vector>
 
+#include "base/math.h"
+
 namespace cellar {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr IrradianceFilter kFilters[] = {IrradianceFilter::kConstant, IrradianceFilter::kCone,
                                          IrradianceFilter::kEpanechnikov};
 

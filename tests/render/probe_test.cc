@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "base/math.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "tests/engine/test_util.h"
@@ -13,8 +14,6 @@
 
 namespace cellar {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::unique_ptr<BuildingDb> Generated(const std::string& dir, const std::string& preset) {
   std::unique_ptr<BuildingDb> db;

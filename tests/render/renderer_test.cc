@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "accel/room_accel.h"
+#include "base/math.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/photon_map.h"
@@ -29,8 +30,6 @@
 
 namespace cellar {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // --- Hand-built buildings ------------------------------------------------------------------------
 

@@ -24,6 +24,7 @@
 
 #include <cmath>
 
+#include "base/math.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/probe.h"
@@ -33,7 +34,6 @@
 namespace cellar {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kR = 1.0, kPhi = 100.0, kRho = 0.5;
 constexpr uint32_t kPhotons = 200'000, kK = 200;
 constexpr int kPoints = 256;

@@ -15,14 +15,13 @@
 #include <utility>
 #include <vector>
 
+#include "base/math.h"
 #include "engine/coding.h"
 #include "tests/engine/test_util.h"
 #include "tests/schema/sample_records.h"
 
 namespace cellar {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // A direction uniformly distributed on the unit sphere.
 Vec3f RandomDirection(std::mt19937_64& rng) {

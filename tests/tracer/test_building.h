@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "base/math.h"
 #include "schema/building_db.h"
 #include "schema/verify.h"
 #include "tests/engine/test_util.h"
@@ -122,7 +123,6 @@ class RoomBuilder {
     l.edge_v = {sx, 0, 0};
     l.power = power;
     room_.lights.push_back(l);
-    constexpr double kPi = 3.14159265358979323846;
     const Vec3f radiance = power / float(kPi * sx * sy);
     const uint16_t panel = AddMaterial({0, 0, 0}, MaterialKind::kDiffuse, radiance);
     AxisQuad(2, z, x0, x0 + sx, y0, y0 + sy, panel);
