@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "base/mix.h"
+
 namespace cellar {
 namespace {
 
@@ -19,11 +21,9 @@ std::string TemporarySuffix() {
   static std::atomic<uint64_t> calls{0};
   struct timespec now;
   ::clock_gettime(CLOCK_REALTIME, &now);
-  uint64_t z = (uint64_t(now.tv_sec) * 1000000000ull + uint64_t(now.tv_nsec)) ^
-               (uint64_t(::getpid()) << 40) ^ (calls.fetch_add(1) * 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;  // SplitMix64's finalizer
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  z ^= z >> 31;
+  uint64_t z =
+      SplitMix64Finalize((uint64_t(now.tv_sec) * 1000000000ull + uint64_t(now.tv_nsec)) ^
+                         (uint64_t(::getpid()) << 40) ^ (calls.fetch_add(1) * kSplitMix64Gamma));
   static constexpr char kAlphabet[] =
       "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
   std::string s(6, 'A');

@@ -9,6 +9,8 @@
 
 #include <cstdint>
 
+#include "base/mix.h"
+
 namespace cellar {
 
 class SplitMix64 {
@@ -23,10 +25,8 @@ class SplitMix64 {
   }
 
   uint64_t Next() {
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
+    state_ += kSplitMix64Gamma;
+    return SplitMix64Finalize(state_);
   }
 
   // Uniform in [0, 1): the top 53 bits, exactly representable.

@@ -21,6 +21,7 @@
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
 #include "base/math.h"
+#include "base/mix.h"
 #include "render/photon_map.h"
 
 namespace cellar {
@@ -42,14 +43,8 @@ constexpr float kMaxContribution = 1e7f;
 
 // --- Counter-based random numbers ----------------------------------------------------------------
 
-inline uint64_t Mix64(uint64_t z) {  // SplitMix64's finalizer
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 inline uint64_t HashKey(uint64_t a, uint64_t b, uint64_t c, uint64_t d) {
-  return Mix64(a ^ Mix64(b ^ Mix64(c ^ Mix64(d))));
+  return SplitMix64Next(a ^ SplitMix64Next(b ^ SplitMix64Next(c ^ SplitMix64Next(d))));
 }
 inline float UnitFloat(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // [0, 1)
 
@@ -197,7 +192,7 @@ class BatchTracer {
     const uint32_t sample = uint32_t(index % uint64_t(opt_.spp));
     const uint32_t px = pixel % uint32_t(opt_.width), py = pixel / uint32_t(opt_.width);
     const uint64_t jitter = HashKey(opt_.seed, pixel, sample, kJitterStream);
-    const float jx = UnitFloat(jitter), jy = UnitFloat(Mix64(jitter));
+    const float jx = UnitFloat(jitter), jy = UnitFloat(SplitMix64Next(jitter));
     const float sx = (2.0f * (float(px) + jx) / float(opt_.width) - 1.0f) * cam_.aspect;
     const float sy = 1.0f - 2.0f * (float(py) + jy) / float(opt_.height);
     const Vec3f d = Normalize(cam_.forward + cam_.right * (sx * cam_.tan_half_fov) +
@@ -297,7 +292,7 @@ class BatchTracer {
         Vec3f p = light.position;
         if (light.rect) {
           const uint64_t u = HashKey(key, light.id, kLightStream, 0);
-          p += light.edge_u * UnitFloat(u) + light.edge_v * UnitFloat(Mix64(u));
+          p += light.edge_u * UnitFloat(u) + light.edge_v * UnitFloat(SplitMix64Next(u));
         }
         const Vec3f to = p - x;
         const float d2 = Dot(to, to);

@@ -9,21 +9,16 @@
 
 #include <cstdint>
 
-namespace cellar {
+#include "base/mix.h"
 
-// SplitMix64's finalizer: a bijective 64-bit mix with full avalanche.
-inline uint64_t Mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
+namespace cellar {
 
 // What the numbers of every event of one path share: (seed, path id), mixed. A photon computes it
 // once, so that each of its reflections pays one mix to start its numbers instead of three.
 struct PathKey {
   uint64_t bits;
   PathKey(uint64_t seed, uint64_t path_id)
-      : bits(Mix64(seed ^ 0x5851f42d4c957f2dull) ^ Mix64(path_id)) {}
+      : bits(SplitMix64Finalize(seed ^ 0x5851f42d4c957f2dull) ^ SplitMix64Finalize(path_id)) {}
 };
 
 class PathRandom {
@@ -34,11 +29,11 @@ class PathRandom {
       : PathRandom(PathKey(seed, path_id), event) {}
   // The same numbers as PathRandom(seed, path_id, event) for key = PathKey(seed, path_id).
   PathRandom(PathKey key, uint32_t event)
-      : state_(Mix64(key.bits ^ (uint64_t(event) * 0x9e3779b97f4a7c15ull))) {}
+      : state_(SplitMix64Finalize(key.bits ^ (uint64_t(event) * kSplitMix64Gamma))) {}
 
   uint64_t NextU64() {
-    state_ += 0x9e3779b97f4a7c15ull;
-    return Mix64(state_);
+    state_ += kSplitMix64Gamma;
+    return SplitMix64Finalize(state_);
   }
   // Uniform in [0, 1), 24 random bits (every float in the range is exactly representable).
   float Uniform() { return float(NextU64() >> 40) * (1.0f / 16777216.0f); }
