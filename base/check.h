@@ -1,8 +1,10 @@
 // Internal invariants: CELLAR_CHECK(cond) and CELLAR_CHECK_EQ/NE/LT/LE/GT/GE(a, b).
 //
-// A failed check is a bug in Cellar, never a property of its input (a bad database or argument is
-// a Status): it prints the file, the line, the condition's text and, for the comparisons, both
-// operands' values, then calls std::abort(). Each operand is evaluated exactly once.
+// A failed check is a bug in Cellar or a failure it cannot go on from and cannot report (memory
+// that cannot be had where no Status is returned), never a property of its input (a bad database
+// or argument is a Status): it prints the file, the line, the condition's text and, for the
+// comparisons, both operands' values, then calls std::abort(). Each operand is evaluated exactly
+// once.
 //
 // Every macro takes an optional printf-style message after its operands, printed on the same
 // line, e.g. CELLAR_CHECK_EQ(open, 0, "waiting for %s", what).

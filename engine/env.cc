@@ -10,9 +10,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cstring>
+
+#include "base/check.h"
 
 namespace cellar {
 namespace {
@@ -156,11 +156,7 @@ void Transaction::MoveFrom(Transaction&& other) noexcept {
 }
 
 void Transaction::CheckNoCursors(const char* what) const {
-  if (live_cursors_ != 0) {
-    std::fprintf(stderr, "cellar: internal error: %s with %d open cursor(s)\n", what,
-                 live_cursors_);
-    std::abort();
-  }
+  CELLAR_CHECK_EQ(live_cursors_, 0, "%s with %d open cursor(s)", what, live_cursors_);
 }
 
 void Transaction::End(bool /*commit_failed_already*/) {
@@ -557,13 +553,11 @@ int TransactionsOpenInThisThread() {
 }
 
 void CheckNoTransactionHeld(const char* wait) {
-  if (const int open = TransactionsOpenInThisThread(); open != 0) {
-    std::fprintf(stderr,
-                 "cellar: internal error: waiting for %s while holding %d transaction(s): a map "
-                 "growth there would wait for them forever\n",
-                 wait, open);
-    std::abort();
-  }
+  const int open = TransactionsOpenInThisThread();
+  CELLAR_CHECK_EQ(open, 0,
+                  "waiting for %s while holding %d transaction(s): a map growth there would wait "
+                  "for them forever",
+                  wait, open);
 }
 
 int Environment::ThreadOpenTransactions() const {

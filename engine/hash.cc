@@ -2,8 +2,7 @@
 
 #include <xxhash.h>
 
-#include <cstdio>
-#include <cstdlib>
+#include "base/check.h"
 
 #if defined(__x86_64__)
 // Redirects the XXH3 entry points to libxxhash's runtime dispatch, which runs the widest vector
@@ -40,10 +39,7 @@ uint64_t Xxh3(const void* data, size_t size, uint64_t seed) {
 }
 
 Xxh3Stream::Xxh3Stream() : state_(XXH3_createState()) {
-  if (state_ == nullptr) {
-    std::fputs("Xxh3Stream: out of memory\n", stderr);
-    std::abort();
-  }
+  CELLAR_CHECK_NE(state_, nullptr, "XXH3_createState: out of memory");
   XXH3_64bits_reset(state_);
 }
 

@@ -5,16 +5,17 @@
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cmath>
 #include <cstddef>
-#include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <utility>
 
 #if defined(__SSE4_1__)
 #include <smmintrin.h>
 #endif
+
+#include "base/check.h"
 
 namespace cellar {
 namespace {
@@ -393,10 +394,8 @@ void* HugePageBuffer::Reserve(size_t bytes) {
   const size_t size = (bytes + kHugePage - 1) / kHugePage * kHugePage;
   void* p =
       ::mmap(nullptr, size + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-  if (p == MAP_FAILED) {
-    std::fprintf(stderr, "HugePageBuffer: mmap of %zu bytes failed\n", size + kHugePage);
-    std::abort();
-  }
+  CELLAR_CHECK_NE(p, MAP_FAILED, "HugePageBuffer: mmap of %zu bytes: %s", size + kHugePage,
+                  std::strerror(errno));
   const uintptr_t start = reinterpret_cast<uintptr_t>(p);
   const uintptr_t aligned = (start + kHugePage - 1) / kHugePage * kHugePage;
   if (aligned > start) ::munmap(p, aligned - start);
@@ -453,11 +452,7 @@ void BuildInto(PhotonImpact* source, size_t n, PhotonImpact* tree, PhotonMapHead
 
 // Node indices are 32-bit: checked before any memory is reserved for the build.
 void CheckBuildSize(size_t n) {
-  if (n > UINT32_MAX) {
-    std::fprintf(stderr, "BuildLeftBalancedKdTree: %zu photons, at most %u supported\n", n,
-                 UINT32_MAX);
-    std::abort();
-  }
+  CELLAR_CHECK_LE(n, UINT32_MAX, "BuildLeftBalancedKdTree: photons (32-bit node indices)");
 }
 
 }  // namespace
