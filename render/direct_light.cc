@@ -1,10 +1,10 @@
 #include "render/direct_light.h"
 
 #include <cmath>
-#include <set>
 
 #include "accel/portal_entry.h"
 #include "base/math.h"
+#include "render/room_lights.h"
 
 namespace cellar {
 namespace {
@@ -13,9 +13,6 @@ namespace {
 // millimetre may lie that far behind its own surface (a wall measured by hand, a point on a
 // faceted sphere placed on the true sphere), which must not shadow it.
 constexpr float kPointTolerance = 1e-3f;
-
-// A shadow ray crosses at most this many portals.
-constexpr int kMaxCrossings = 1024;
 
 Vec3d Add(Vec3d a, Vec3d d, double t) { return {a.x + d.x * t, a.y + d.y * t, a.z + d.z * t}; }
 
@@ -35,19 +32,7 @@ Status DirectLightTracer::Load(uint32_t id, LoadedRoom** out) {
   auto lr = std::make_unique<LoadedRoom>();
   CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, tables_, id, &lr->room));
   CELLAR_RETURN_IF_ERROR(LoadRoomAccel(accel_, *device_, txn_, tables_, lr->room, &lr->accel));
-  std::set<uint32_t> ids;
-  for (const Light& l : lr->room.lights) {
-    if (!ids.insert(l.id).second) continue;
-    lr->lights.push_back(l);
-    lr->light_origins.push_back(lr->room.origin);
-  }
-  std::vector<VisibleLight> visible;
-  CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn_, tables_, id, &visible));
-  for (const VisibleLight& v : visible) {
-    if (!ids.insert(v.light.id).second) continue;
-    lr->lights.push_back(v.light);
-    lr->light_origins.push_back(v.room_origin);
-  }
+  CELLAR_RETURN_IF_ERROR(ReadRoomLights(txn_, tables_, id, lr->room, &lr->lights));
   *out = lr.get();
   rooms_[id] = std::move(lr);
   return Status::OK();
@@ -65,7 +50,7 @@ Status DirectLightTracer::Visible(uint32_t room, Vec3d from, Vec3d to, bool* vis
   double remaining = dist * (1.0 - 1e-4) - 1e-4;
   Vec3d start = from;  // world: the probed point, then each portal's crossing point
   uint32_t previous = room;
-  for (int crossing = 0; crossing <= kMaxCrossings; ++crossing) {
+  for (uint32_t crossing = 0; crossing <= kMaxShadowCrossings; ++crossing) {
     if (remaining <= kSurfaceEpsilon) return Status::OK();
     LoadedRoom* lr;
     CELLAR_RETURN_IF_ERROR(Load(room, &lr));
@@ -113,13 +98,12 @@ Status DirectLightTracer::Irradiance(uint32_t room, Vec3d point, Vec3f normal, V
   LoadedRoom* lr;
   CELLAR_RETURN_IF_ERROR(Load(room, &lr));
   // Copied: Visible may load rooms into rooms_ (a std::map: *lr stays valid, but keep it plain).
-  const std::vector<Light> lights = lr->lights;
-  const std::vector<Vec3d> origins = lr->light_origins;
+  const std::vector<RoomLight> lights = lr->lights;
   const Vec3d n{normal.x, normal.y, normal.z};
   double sum[3] = {0, 0, 0};
   for (size_t li = 0; li < lights.size(); ++li) {
-    const Light& l = lights[li];
-    const Vec3d corner = origins[li] + Vec3d(l.position);
+    const Light& l = lights[li].light;
+    const Vec3d corner = lights[li].origin + Vec3d(l.position);
     if (l.kind == LightKind::kPoint) {
       const Vec3d to = corner - point;
       const double d2 = to.x * to.x + to.y * to.y + to.z * to.z;

@@ -1,12 +1,12 @@
 // Direct irradiance at a surface point computed exactly, by shadow rays, instead of from the
 // photon map: what `cellar probe --direct rays` reports as the direct part.
 //
-// The lights are those the renderer shades with: the room's own and those that reached it
-// through portals (the light-to-room visibility the tracer records, ReadLightVisibility). A
-// point light of power Phi gives Phi / (4 pi) cos(theta) / d^2 when its shadow ray is free; a
-// rectangular light of power Phi and area A (radiance Phi / (pi A), one-sided along
-// Cross(edge_u, edge_v)) is integrated over an n x n grid of cell centres, (Phi / (pi n^2)) sum
-// cos(theta) cos(theta') / d^2 (midpoint rule: exact in the limit, deterministic). A shadow ray
+// The lights are those the renderer shades with, ReadRoomLights (render/room_lights.h): the
+// room's own and those that reached it through portals. A point light of power Phi gives
+// Phi / (4 pi) cos(theta) / d^2 when its shadow ray is free; a rectangular light of power Phi and
+// area A (radiance Phi / (pi A), one-sided along Cross(edge_u, edge_v)) is integrated over an
+// n x n grid of cell centres, (Phi / (pi n^2)) sum cos(theta) cos(theta') / d^2 (midpoint rule:
+// exact in the limit, deterministic). A shadow ray
 // that meets a portal continues in the neighbour room, which is loaded (geometry and the chosen
 // acceleration structure) and kept for the next rays, from the room's entry point
 // (accel/portal_entry.h: inside the room, the portal behind it); any other triangle occludes,
@@ -24,6 +24,7 @@
 #include "accel/room_accel.h"
 #include "accel/room_accel_loader.h"
 #include "engine/status.h"
+#include "render/room_lights.h"
 #include "schema/building_db.h"
 #include "schema/vec.h"
 
@@ -48,8 +49,7 @@ class DirectLightTracer {
   struct LoadedRoom {
     Room room;
     std::unique_ptr<RoomAccel> accel;
-    std::vector<Light> lights;  // own and visible, positions in world coordinates minus origin
-    std::vector<Vec3d> light_origins;  // the world origin each light's position is relative to
+    std::vector<RoomLight> lights;  // ReadRoomLights
   };
   Status Load(uint32_t room, LoadedRoom** out);
   // Whether the segment from `from` to `to` (world) is free, starting in `room`.

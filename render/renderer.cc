@@ -23,6 +23,7 @@
 #include "base/math.h"
 #include "base/mix.h"
 #include "render/photon_map.h"
+#include "render/room_lights.h"
 
 namespace cellar {
 namespace {
@@ -30,10 +31,6 @@ namespace {
 // Rays per stored block: 4096 * 64 bytes = 256 KiB, beyond LMDB's inline size, so full blocks
 // sit on 8-byte aligned overflow pages and are read in place.
 constexpr size_t kRayBlockRays = 4096;
-
-// A shadow ray crosses at most this many portals (its segment is finite; this only guards
-// against a degenerate building whose portals keep handing it back and forth).
-constexpr uint16_t kMaxShadowCrossings = 1024;
 
 // Pixel sums are 64-bit fixed point with 28 fraction bits: resolution 4e-9 W/m^2/sr, range
 // 3e10. Integer addition is associative, so the sums do not depend on the order in which
@@ -541,16 +538,12 @@ class RenderRun {
       ++summary_->room_loads;
     }
     const Room& room = lr->geometry->room;
+    std::vector<RoomLight> lights;
+    CELLAR_RETURN_IF_ERROR(ReadRoomLights(txn, t_, id, room, &lights));
     lr->lights.clear();
-    std::set<uint32_t> ids;
-    for (const Light& l : room.lights) {
-      if (ids.insert(l.id).second) lr->lights.push_back(PlaceLight(l, Vec3f{0, 0, 0}));
-    }
-    std::vector<VisibleLight> visible;
-    CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, id, &visible));
-    for (const VisibleLight& v : visible) {
-      if (!ids.insert(v.light.id).second) continue;
-      lr->lights.push_back(PlaceLight(v.light, (v.room_origin - room.origin).ToFloat()));
+    for (const RoomLight& l : lights) {
+      // The room's own lights: origin - room.origin is exactly 0.
+      lr->lights.push_back(PlaceLight(l.light, (l.origin - room.origin).ToFloat()));
     }
     return Status::OK();
   }
