@@ -20,24 +20,17 @@
 #include "accel/portal_entry.h"
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
+#include "base/math.h"
+#include "base/mix.h"
 #include "render/photon_map.h"
+#include "render/room_lights.h"
 
 namespace cellar {
 namespace {
 
-constexpr float kPi = 3.14159265358979323846f;
-
-// A ray leaving a surface (after a portal or a mirror) ignores hits closer than this, so it does
-// not hit the triangle it starts on; 0.1 mm is far above float precision at building scale.
-constexpr float kSurfaceEpsilon = 1e-4f;
-
 // Rays per stored block: 4096 * 64 bytes = 256 KiB, beyond LMDB's inline size, so full blocks
 // sit on 8-byte aligned overflow pages and are read in place.
 constexpr size_t kRayBlockRays = 4096;
-
-// A shadow ray crosses at most this many portals (its segment is finite; this only guards
-// against a degenerate building whose portals keep handing it back and forth).
-constexpr uint16_t kMaxShadowCrossings = 1024;
 
 // Pixel sums are 64-bit fixed point with 28 fraction bits: resolution 4e-9 W/m^2/sr, range
 // 3e10. Integer addition is associative, so the sums do not depend on the order in which
@@ -47,14 +40,8 @@ constexpr float kMaxContribution = 1e7f;
 
 // --- Counter-based random numbers ----------------------------------------------------------------
 
-inline uint64_t Mix64(uint64_t z) {  // SplitMix64's finalizer
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 inline uint64_t HashKey(uint64_t a, uint64_t b, uint64_t c, uint64_t d) {
-  return Mix64(a ^ Mix64(b ^ Mix64(c ^ Mix64(d))));
+  return SplitMix64Next(a ^ SplitMix64Next(b ^ SplitMix64Next(c ^ SplitMix64Next(d))));
 }
 inline float UnitFloat(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // [0, 1)
 
@@ -160,10 +147,10 @@ ShadingLight PlaceLight(const Light& l, Vec3f offset) {
     const Vec3f n = Cross(l.edge_u, l.edge_v);
     const float len = Length(n);
     s.normal = len > 0 ? n / len : Vec3f{0, 0, 1};
-    s.scale = l.power / kPi;
+    s.scale = l.power / kPiF;
     if (!(len > 0)) s.scale = {0, 0, 0};  // a degenerate rectangle emits nothing
   } else {
-    s.scale = l.power / (4 * kPi);
+    s.scale = l.power / (4 * kPiF);
   }
   return s;
 }
@@ -202,7 +189,7 @@ class BatchTracer {
     const uint32_t sample = uint32_t(index % uint64_t(opt_.spp));
     const uint32_t px = pixel % uint32_t(opt_.width), py = pixel / uint32_t(opt_.width);
     const uint64_t jitter = HashKey(opt_.seed, pixel, sample, kJitterStream);
-    const float jx = UnitFloat(jitter), jy = UnitFloat(Mix64(jitter));
+    const float jx = UnitFloat(jitter), jy = UnitFloat(SplitMix64Next(jitter));
     const float sx = (2.0f * (float(px) + jx) / float(opt_.width) - 1.0f) * cam_.aspect;
     const float sy = 1.0f - 2.0f * (float(py) + jy) / float(opt_.height);
     const Vec3f d = Normalize(cam_.forward + cam_.right * (sx * cam_.tan_half_fov) +
@@ -295,14 +282,14 @@ class BatchTracer {
                     ThreadScratch* s) const {
     if (opt_.direct) sums_->Add(pixel, w * m.emission);
     if (!(MaxComponent(m.albedo) > 0)) return;  // a light panel: nothing is reflected
-    const Vec3f brdf_w = w * m.albedo / kPi;    // throughput times f_r
+    const Vec3f brdf_w = w * m.albedo / kPiF;   // throughput times f_r
     if (opt_.direct && !r_.lights.empty()) {
       const uint64_t key = SegmentKey(opt_.seed, pixel, d);
       for (const ShadingLight& light : r_.lights) {
         Vec3f p = light.position;
         if (light.rect) {
           const uint64_t u = HashKey(key, light.id, kLightStream, 0);
-          p += light.edge_u * UnitFloat(u) + light.edge_v * UnitFloat(Mix64(u));
+          p += light.edge_u * UnitFloat(u) + light.edge_v * UnitFloat(SplitMix64Next(u));
         }
         const Vec3f to = p - x;
         const float d2 = Dot(to, to);
@@ -356,7 +343,7 @@ class BatchTracer {
         const uint8_t* rgbe = nodes[s->found[i].index].power;
         flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
       }
-      sums_->Add(pixel, brdf_w * flux / (kPi * radius2));
+      sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
     }
   }
 
@@ -466,7 +453,7 @@ Status MakeCameraFrame(const RenderOptions& o, const Room& room, CameraFrame* ca
   }
   cam->right = Normalize(right);
   cam->up = Cross(cam->right, cam->forward);
-  cam->tan_half_fov = std::tan(o.camera.vertical_fov_degrees * kPi / 360.0f);
+  cam->tan_half_fov = std::tan(o.camera.vertical_fov_degrees * kPiF / 360.0f);
   cam->aspect = float(o.width) / float(o.height);
   return Status::OK();
 }
@@ -551,16 +538,12 @@ class RenderRun {
       ++summary_->room_loads;
     }
     const Room& room = lr->geometry->room;
+    std::vector<RoomLight> lights;
+    CELLAR_RETURN_IF_ERROR(ReadRoomLights(txn, t_, id, room, &lights));
     lr->lights.clear();
-    std::set<uint32_t> ids;
-    for (const Light& l : room.lights) {
-      if (ids.insert(l.id).second) lr->lights.push_back(PlaceLight(l, Vec3f{0, 0, 0}));
-    }
-    std::vector<VisibleLight> visible;
-    CELLAR_RETURN_IF_ERROR(ReadLightVisibility(txn, t_, id, &visible));
-    for (const VisibleLight& v : visible) {
-      if (!ids.insert(v.light.id).second) continue;
-      lr->lights.push_back(PlaceLight(v.light, (v.room_origin - room.origin).ToFloat()));
+    for (const RoomLight& l : lights) {
+      // The room's own lights: origin - room.origin is exactly 0.
+      lr->lights.push_back(PlaceLight(l.light, (l.origin - room.origin).ToFloat()));
     }
     return Status::OK();
   }
