@@ -11,7 +11,7 @@
 
 #include <cstdint>
 
-#include "schema/records.h"
+#include "schema/room.h"
 #include "schema/vec.h"
 
 namespace cellar {

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "engine/status.h"
-#include "schema/records.h"
+#include "schema/room.h"
 #include "schema/vec.h"
 
 typedef struct RTCDeviceTy* RTCDevice;

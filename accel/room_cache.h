@@ -17,7 +17,7 @@
 
 #include "accel/room_accel.h"
 #include "accel/room_accel_loader.h"
-#include "schema/records.h"
+#include "schema/room.h"
 
 namespace cellar {
 

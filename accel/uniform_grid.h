@@ -28,7 +28,8 @@
 
 #include "accel/room_accel.h"
 #include "engine/status.h"
-#include "schema/records.h"
+#include "schema/room.h"
+#include "schema/room_grid_record.h"
 
 namespace cellar {
 

@@ -16,7 +16,7 @@
 namespace cellar {
 namespace {
 
-// What the columns of the table count (schema/records.h, RoomStats), printed under the table and
+// What the columns of the table count (schema/room_stats.h, RoomStats), printed under the table and
 // in `cellar stats --help`. A path ends in one room: absorbed, escaped or capped there.
 constexpr const char* kColumnLegend =
     "room      the room's id ('all': every room)\n"

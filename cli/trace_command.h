@@ -7,7 +7,7 @@
 #include <string>
 
 #include "cli/common_options.h"
-#include "schema/records.h"
+#include "schema/photon_packing.h"
 #include "tracer/trace.h"
 
 namespace cellar {

@@ -10,7 +10,15 @@
 
 #include "engine/record.h"
 #include "schema/building_db.h"
-#include "schema/records.h"
+#include "schema/meta_records.h"
+#include "schema/pending_records.h"
+#include "schema/photon_packing.h"
+#include "schema/record_format.h"
+#include "schema/room.h"
+#include "schema/room_codec.h"
+#include "schema/room_grid_record.h"
+#include "schema/room_stats.h"
+#include "schema/trace_records.h"
 
 namespace cellar {
 namespace {

@@ -21,7 +21,8 @@
 #include <vector>
 
 #include "schema/building_db.h"
-#include "schema/records.h"
+#include "schema/meta_records.h"
+#include "schema/room.h"
 
 namespace cellar {
 

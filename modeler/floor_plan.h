@@ -21,7 +21,8 @@
 #include "engine/status.h"
 #include "modeler/floor_space.h"
 #include "modeler/furniture.h"
-#include "schema/records.h"
+#include "schema/meta_records.h"
+#include "schema/room.h"
 #include "schema/vec.h"
 
 namespace cellar {

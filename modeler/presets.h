@@ -10,7 +10,7 @@
 #include "engine/status.h"
 #include "modeler/building_writer.h"
 #include "modeler/floor_plan.h"
-#include "schema/records.h"
+#include "schema/meta_records.h"
 
 namespace cellar {
 

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "engine/status.h"
-#include "schema/records.h"
+#include "schema/room.h"
 #include "schema/vec.h"
 
 namespace cellar {

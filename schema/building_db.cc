@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "schema/impact_layouts.h"
+#include "schema/room_codec.h"
 #include "schema/room_work.h"
 
 namespace cellar {

@@ -18,7 +18,15 @@
 #include "engine/env.h"
 #include "schema/impact_layouts.h"
 #include "schema/keys.h"
-#include "schema/records.h"
+#include "schema/meta_records.h"
+#include "schema/pending_records.h"
+#include "schema/photon_map_record.h"
+#include "schema/photon_packing.h"
+#include "schema/record_format.h"
+#include "schema/room.h"
+#include "schema/room_grid_record.h"
+#include "schema/room_stats.h"
+#include "schema/trace_records.h"
 
 namespace cellar {
 

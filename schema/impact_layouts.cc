@@ -14,7 +14,7 @@ constexpr RecordFormat MakeImpactFormat(RecordType type, const char* name) {
 }
 
 // The on-disk elements. Plain structs of bytes in little-endian order (like every hot record,
-// they are written as laid out in memory on a little-endian machine; see records.h).
+// they are written as laid out in memory on a little-endian machine; see photon_packing.h).
 struct Jensen20Impact {
   float position[3];
   uint8_t power[4];  // RGBE

@@ -37,7 +37,8 @@
 #include "engine/bytes.h"
 #include "engine/record.h"
 #include "engine/status.h"
-#include "schema/records.h"
+#include "schema/photon_packing.h"
+#include "schema/record_format.h"
 
 namespace cellar {
 

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "engine/coding.h"
+#include "schema/room_codec.h"
 
 namespace cellar {
 namespace {

@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "schema/records.h"
+#include "schema/pending_records.h"
 
 namespace cellar {
 

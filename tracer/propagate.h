@@ -17,7 +17,10 @@
 #include <vector>
 
 #include "accel/room_accel.h"
-#include "schema/records.h"
+#include "schema/pending_records.h"
+#include "schema/photon_packing.h"
+#include "schema/room.h"
+#include "schema/room_stats.h"
 
 namespace cellar {
 

@@ -11,7 +11,8 @@
 
 #include "modeler/generate.h"
 #include "schema/building_db.h"
-#include "schema/records.h"
+#include "schema/meta_records.h"
+#include "schema/room.h"
 
 namespace cellar::testing {
 

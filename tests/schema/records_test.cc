@@ -1,6 +1,6 @@
-// Tests of schema/records.h: photon packing error bounds, room validation, and every payload codec.
-#include "schema/records.h"
-
+// Tests of the record headers of schema/ (photon_packing.h, room.h, room_codec.h,
+// room_grid_record.h and the other codecs): photon packing error bounds, room validation, and every
+// payload codec.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,6 +16,14 @@
 #include <vector>
 
 #include "engine/coding.h"
+#include "schema/meta_records.h"
+#include "schema/photon_map_record.h"
+#include "schema/photon_packing.h"
+#include "schema/room.h"
+#include "schema/room_codec.h"
+#include "schema/room_grid_record.h"
+#include "schema/room_stats.h"
+#include "schema/trace_records.h"
 #include "tests/engine/test_util.h"
 #include "tests/schema/sample_records.h"
 

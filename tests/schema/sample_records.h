@@ -9,7 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "schema/records.h"
+#include "schema/meta_records.h"
+#include "schema/pending_records.h"
+#include "schema/photon_packing.h"
+#include "schema/room.h"
+#include "schema/room_stats.h"
+#include "schema/trace_records.h"
 
 namespace cellar {
 

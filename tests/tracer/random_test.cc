@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "schema/records.h"
+#include "schema/pending_records.h"
 
 namespace cellar {
 namespace {

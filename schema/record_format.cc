@@ -1,0 +1,37 @@
+#include "schema/record_format.h"
+
+namespace cellar {
+
+namespace {
+
+constexpr RecordFormat MakeFormat(RecordType type, uint16_t version, Codec codec,
+                                  const char* name) {
+  return RecordFormat{type, version, codec, RecordExpectation{uint16_t(type), 1, version, name}};
+}
+
+}  // namespace
+
+const RecordFormat kBuildingMetaFormat =
+    MakeFormat(RecordType::kBuildingMeta, 1, Codec::kRaw, "building meta");
+const RecordFormat kRoomFormat = MakeFormat(RecordType::kRoom, 4, Codec::kLz4, "room");
+const RecordFormat kPendingBlockFormat =
+    MakeFormat(RecordType::kPendingBlock, 1, Codec::kRaw, "pending photon block");
+const RecordFormat kImpactBlockFormat =
+    MakeFormat(RecordType::kImpactBlock, 1, Codec::kRaw, "impact block");
+const RecordFormat kPhotonMapFormat =
+    MakeFormat(RecordType::kPhotonMap, 1, Codec::kRaw, "photon map");
+const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec::kRaw, "ray block");
+const RecordFormat kLightVisibilityFormat =
+    MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");
+const RecordFormat kRoomStatsFormat =
+    MakeFormat(RecordType::kRoomStats, 3, Codec::kRaw, "room statistics");
+const RecordFormat kTraceConfigFormat =
+    MakeFormat(RecordType::kTraceConfig, 2, Codec::kRaw, "trace configuration");
+const RecordFormat kEmissionProgressFormat =
+    MakeFormat(RecordType::kEmissionProgress, 1, Codec::kRaw, "emission progress");
+const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
+const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 3, Codec::kLz4, "grid");
+const RecordFormat kRoomFactsFormat =
+    MakeFormat(RecordType::kRoomFacts, 1, Codec::kRaw, "room facts");
+
+}  // namespace cellar
