@@ -60,6 +60,7 @@ add_subdirectory(modeler)
 add_subdirectory(accel)
 add_subdirectory(tracer)
 add_subdirectory(render)
+add_subdirectory(audit)
 add_subdirectory(cli)
 
 include(CTest)

@@ -8,7 +8,7 @@
 #include "cli/errors.h"
 #include "cli/format.h"
 #include "schema/building_db.h"
-#include "schema/verify.h"
+#include "audit/verify.h"
 
 namespace cellar {
 

@@ -1,5 +1,5 @@
 // `cellar verify DB [--json]`: every record decoded and every invariant the writers keep checked
-// (schema/verify.h); read-only, one snapshot, so it runs beside a trace.
+// (audit/verify.h); read-only, one snapshot, so it runs beside a trace.
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -10,7 +10,7 @@
 
 #include "render/map_builder.h"
 #include "render/renderer.h"
-#include "schema/verify.h"
+#include "audit/verify.h"
 #include "tests/engine/test_util.h"
 #include "tests/tracer/test_building.h"
 #include "tracer/trace.h"

@@ -16,7 +16,7 @@
 #include "schema/building_db.h"
 #include "schema/digest.h"
 #include "schema/keys.h"
-#include "schema/verify.h"
+#include "audit/verify.h"
 #include "tests/engine/test_util.h"
 #include "tracer/trace.h"
 

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "schema/verify.h"
+#include "audit/verify.h"
 #include "tests/engine/test_util.h"
 #include "tests/tracer/test_building.h"
 #include "tracer/trace.h"

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "schema/building_db.h"
-#include "schema/verify.h"
+#include "audit/verify.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar::test_building {

@@ -1,4 +1,6 @@
-// VerifyBuilding: `cellar verify`, a check of every record of a building database.
+// VerifyBuilding: `cellar verify`, a check of every record of a building database. It lies in
+// audit/, above tracer/ and render/, whose rules (the path ledger, the kd-tree order) it checks,
+// and below cli/.
 //
 // Every value of every table is decoded (framing and checksum, then its payload) and checked
 // against the invariants the writers keep:

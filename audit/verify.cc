@@ -1,4 +1,4 @@
-#include "schema/verify.h"
+#include "audit/verify.h"
 
 #include <algorithm>
 #include <cmath>

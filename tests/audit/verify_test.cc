@@ -1,9 +1,9 @@
-// Tests of schema/verify.h on a traced two-rooms database: it verifies clean, and each kind of
+// Tests of audit/verify.h on a traced two-rooms database: it verifies clean, and each kind of
 // damage (a flipped byte, a truncated value, a NaN behind a valid checksum, a broken ledger, an
 // asymmetric portal, a map that is not a kd-tree) is reported with its table and key. Then random
 // byte flips in the database file: `cellar verify`, `cellar stats` and `cellar trace` exit with
 // a one-line error or succeed, and never crash.
-#include "schema/verify.h"
+#include "audit/verify.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
