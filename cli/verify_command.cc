@@ -4,11 +4,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "audit/verify.h"
 #include "cli/common_options.h"
 #include "cli/errors.h"
 #include "cli/format.h"
 #include "schema/building_db.h"
-#include "audit/verify.h"
 
 namespace cellar {
 

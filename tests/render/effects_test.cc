@@ -8,9 +8,9 @@
 #include <cmath>
 #include <numeric>
 
+#include "audit/verify.h"
 #include "render/map_builder.h"
 #include "render/renderer.h"
-#include "audit/verify.h"
 #include "tests/engine/test_util.h"
 #include "tests/tracer/test_building.h"
 #include "tracer/trace.h"

@@ -10,13 +10,13 @@
 #include <filesystem>
 #include <random>
 
+#include "audit/verify.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/photon_map.h"
 #include "schema/building_db.h"
 #include "schema/digest.h"
 #include "schema/keys.h"
-#include "audit/verify.h"
 #include "tests/engine/test_util.h"
 #include "tracer/trace.h"
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "schema/building_db.h"
 #include "audit/verify.h"
+#include "schema/building_db.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar::test_building {
