@@ -8,10 +8,10 @@
 #include <cmath>
 #include <numeric>
 
+#include "audit/verify.h"
 #include "base/math.h"
 #include "render/map_builder.h"
 #include "render/renderer.h"
-#include "schema/verify.h"
 #include "tests/engine/test_util.h"
 #include "tests/tracer/test_building.h"
 #include "tracer/trace.h"

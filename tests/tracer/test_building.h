@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "audit/verify.h"
 #include "base/math.h"
 #include "schema/building_db.h"
-#include "schema/verify.h"
 #include "tests/engine/test_util.h"
 
 namespace cellar::test_building {

@@ -1,4 +1,4 @@
-#include "schema/verify.h"
+#include "audit/verify.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "engine/coding.h"
+#include "schema/room_codec.h"
 
 namespace cellar {
 namespace {
