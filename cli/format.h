@@ -5,17 +5,9 @@
 #include <cstdio>
 #include <string>
 
-namespace cellar {
+#include "base/format.h"  // Thousands
 
-// 1234567 -> "1,234,567".
-inline std::string Thousands(uint64_t n) {
-  std::string digits = std::to_string(n), out;
-  for (size_t i = 0; i < digits.size(); ++i) {
-    if (i && (digits.size() - i) % 3 == 0) out.push_back(',');
-    out.push_back(digits[i]);
-  }
-  return out;
-}
+namespace cellar {
 
 // Bytes with a binary unit: "3.5 MiB".
 inline std::string Bytes(uint64_t n) {

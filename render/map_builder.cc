@@ -161,17 +161,16 @@ class MapBuildRun {
       // older build from an interrupted trace since resumed) are built again and replaced.
       bool replace = false;
       if (!options_.rebuild) {
-        uint64_t in_maps;
+        uint64_t in_maps, impacts;
         bool has_map;
         s = CountMapPhotons(txn, t, room, &in_maps, &has_map);
+        if (s.ok() && has_map) s = CountRoomImpacts(txn, t, room, &impacts);
         if (!s.ok()) return Fail(room, s);
-        if (has_map || in_maps > 0) {
-          s = CheckRoomMaps(txn, t, room, db_.path(), false);
-          if (s.ok()) {
-            rooms_skipped_++;
-            continue;
-          }
-          if (!s.IsNotReady()) return Fail(room, s);
+        if (has_map && in_maps == impacts) {
+          rooms_skipped_++;
+          continue;
+        }
+        if (has_map) {
           replace = true;
           rooms_replaced_++;
         }
@@ -465,13 +464,11 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
     // room's maps when it stores more photons there.
     TraceState trace;
     CELLAR_RETURN_IF_ERROR(ReadTraceState(txn, db.tables(), meta.room_count, &trace));
-    if (!options.preview || !trace.configured) {
-      s = RequireFinishedTrace(trace, db.path(), "cellar maps");
-      if (!s.ok()) {
-        if (!trace.configured) return s;
-        return Status::NotReady(s.message() + ", or build preview maps with `cellar maps " +
-                                db.path() + " --preview`");
-      }
+    s = RequireFinishedTrace(trace, db.path(), "cellar maps");
+    if (!s.ok() && (!trace.configured || !options.preview)) {
+      if (!trace.configured) return s;  // a preview needs a trace too
+      return Status::NotReady(s.message() + ", or build preview maps with `cellar maps " +
+                              db.path() + " --preview`");
     }
     preview = !trace.finished();
   }
@@ -482,12 +479,12 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
     CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
     uint64_t total = 0;
     for (uint32_t r = 0; r < meta.room_count; ++r) {
-      uint64_t n;
+      uint64_t n, in_maps;
+      bool has_map;
       CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, db.tables(), r, &n));
+      CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, db.tables(), r, &in_maps, &has_map));
       // A room whose maps are kept is not built (ReadNext makes the same check).
-      if (!options.rebuild && n > 0 && CheckRoomMaps(txn, db.tables(), r, db.path(), false).ok()) {
-        continue;
-      }
+      if (!options.rebuild && has_map && in_maps == n) continue;
       total += n;
     }
     run.SetTotalPhotons(total);

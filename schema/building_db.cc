@@ -6,6 +6,7 @@
 #include <string>
 #include <type_traits>
 
+#include "base/format.h"
 #include "schema/impact_layouts.h"
 #include "schema/room_codec.h"
 #include "schema/room_work.h"
@@ -545,28 +546,14 @@ Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t
   return Status::OK();
 }
 
-namespace {
-
-std::string WithThousands(uint64_t n) {
-  std::string digits = std::to_string(n), out;
-  for (size_t i = 0; i < digits.size(); ++i) {
-    if (i && (digits.size() - i) % 3 == 0) out.push_back(',');
-    out.push_back(digits[i]);
-  }
-  return out;
-}
-
-}  // namespace
-
 std::string TraceState::Remaining() const {
   std::string out;
-  if (unemitted_paths > 0) out = WithThousands(unemitted_paths) + " photons not yet emitted";
+  if (unemitted_paths > 0) out = Thousands(unemitted_paths) + " photons not yet emitted";
   if (pending_photons > 0) {
-    out += (out.empty() ? "" : ", ") + WithThousands(pending_photons) + " waiting at portals";
+    out += (out.empty() ? "" : ", ") + Thousands(pending_photons) + " waiting at portals";
   }
   if (out.empty()) return "nothing left";
-  return out + ", in " + WithThousands(rooms_with_work) +
-         (rooms_with_work == 1 ? " room" : " rooms");
+  return out + ", in " + Thousands(rooms_with_work) + (rooms_with_work == 1 ? " room" : " rooms");
 }
 
 Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t room_count,
@@ -642,12 +629,11 @@ Status CheckRoomMaps(const Transaction& txn, const BuildingTables& t, uint32_t r
   if (!has_map && allow_missing) return Status::OK();
   const std::string rebuild = ": run `cellar maps " + path + "`";
   if (!has_map) {
-    return Status::NotReady(path + ": room " + std::to_string(room) + " has " +
-                            WithThousands(impacts) + " photon impacts and no photon map" + rebuild);
+    return Status::NotReady(path + ": room " + std::to_string(room) + " has " + Thousands(impacts) +
+                            " photon impacts and no photon map" + rebuild);
   }
   return Status::NotReady(path + ": room " + std::to_string(room) + "'s photon maps hold " +
-                          WithThousands(in_maps) + " photons and its impacts " +
-                          WithThousands(impacts) +
+                          Thousands(in_maps) + " photons and its impacts " + Thousands(impacts) +
                           ": they were built from another trace, or an unfinished one" + rebuild);
 }
 
