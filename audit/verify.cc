@@ -10,6 +10,10 @@
 
 #include "engine/coding.h"
 #include "schema/room_codec.h"
+// schema/ lets verify read its private key and record layouts (scripts/check-includes, FRIENDS).
+#include "schema/block_scan.h"
+#include "schema/keys.h"
+#include "schema/record_format.h"
 
 namespace cellar {
 namespace {

@@ -29,6 +29,8 @@
 #include "accel/uniform_grid.h"
 #include "modeler/generate.h"
 #include "schema/building_db.h"
+#include "schema/keys.h"
+#include "schema/record_format.h"
 
 namespace cellar {
 namespace {

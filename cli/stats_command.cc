@@ -10,7 +10,6 @@
 #include "cli/errors.h"
 #include "cli/format.h"
 #include "schema/building_db.h"
-#include "schema/keys.h"
 #include "schema/room_work.h"
 
 namespace cellar {

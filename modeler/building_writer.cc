@@ -7,7 +7,6 @@
 #include <thread>
 #include <utility>
 
-#include "schema/keys.h"
 
 namespace cellar {
 

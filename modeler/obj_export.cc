@@ -160,22 +160,12 @@ Status ExportObj(BuildingDb& db, const std::string& obj_path, std::optional<uint
   if (room) {
     CELLAR_RETURN_IF_ERROR(WriteRoomObj(one, obj, mtl, materials, &next_vertex, &sum));
   } else {
-    Cursor c;
-    CELLAR_RETURN_IF_ERROR(txn.OpenCursor(db.tables().rooms, &c));
-    CELLAR_RETURN_IF_ERROR(c.SeekToFirst());
-    while (c.Valid()) {
-      uint32_t id;
-      // A room's facts record sits beside its room record: nothing to draw.
-      if (!ParseRoomFactsKey(c.key(), &id)) {
-        if (!ParseRoomKey(c.key(), &id)) {
-          return Status::Corruption(Transaction::Where(db.tables().rooms, c.key()) +
-                                    ": not a room key");
-        }
-        Room r;
-        CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db.tables(), id, &r));
-        CELLAR_RETURN_IF_ERROR(WriteRoomObj(r, obj, mtl, materials, &next_vertex, &sum));
-      }
-      CELLAR_RETURN_IF_ERROR(c.Next());
+    std::vector<uint32_t> ids;
+    CELLAR_RETURN_IF_ERROR(ListRooms(txn, db.tables(), &ids));
+    for (uint32_t id : ids) {
+      Room r;
+      CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db.tables(), id, &r));
+      CELLAR_RETURN_IF_ERROR(WriteRoomObj(r, obj, mtl, materials, &next_vertex, &sum));
     }
   }
   // Both written out before either replaces its destination.

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "base/math.h"
-#include "schema/records.h"
 
 namespace cellar {
 

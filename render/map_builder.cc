@@ -16,7 +16,6 @@
 #include <vector>
 
 #include "render/photon_map.h"
-#include "schema/keys.h"
 
 namespace cellar {
 namespace {
@@ -96,8 +95,8 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
                      HugePageBuffer* out, size_t* count) {
   *count = 0;
   uint64_t total = 0;
-  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
-      txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
+  CELLAR_RETURN_IF_ERROR(ForEachImpactBlock(
+      txn, t, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
         uint64_t block_count;
         CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &block_count));
         total += block_count;
@@ -111,8 +110,8 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
   PhotonImpact* dest = static_cast<PhotonImpact*>(out->Reserve(total * sizeof(PhotonImpact)));
   size_t filled = 0;
   ImpactBlockScratch scratch;
-  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
-      txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
+  CELLAR_RETURN_IF_ERROR(ForEachImpactBlock(
+      txn, t, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
         MappedArray<PhotonImpact> items;
         CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &items));
         for (size_t i = 0; i < items.size(); ++i) {
@@ -286,16 +285,11 @@ class MapBuildRun {
     if (stop_.load()) return;
     const BuildingTables& t = db_.tables();
     // A rebuild, or a replacement, drops the maps a room no longer has photons for.
-    auto drop = [&](WriteTransaction& txn, const std::string& key) -> Status {
-      Status d = txn.Delete(t.maps, key);
-      return d.IsNotFound() ? Status::OK() : d;
-    };
     Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
       for (const RoomJob* job : batch) {
         const RoomJob& j = *job;
         if (j.empty()) {
-          CELLAR_RETURN_IF_ERROR(drop(txn, RoomKey(j.room)));
-          CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
+          CELLAR_RETURN_IF_ERROR(DeletePhotonMaps(txn, t, j.room));
           continue;
         }
         const PhotonImpact* tree = j.tree_data();
@@ -304,7 +298,7 @@ class MapBuildRun {
           CELLAR_RETURN_IF_ERROR(
               WriteCausticMap(txn, t, j.room, j.caustic_header, tree + j.photons));
         } else {
-          CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
+          CELLAR_RETURN_IF_ERROR(DeleteCausticMap(txn, t, j.room));
         }
       }
       return Status::OK();
@@ -323,13 +317,11 @@ class MapBuildRun {
     if (j.empty()) return;
     written_.rooms_built++;
     written_.photons += j.header.count + j.caustic_header.count;
-    written_.bytes_written +=
-        kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
+    written_.bytes_written += PhotonMapRecordBytes(j.header.count);
     if (j.caustic > 0) {
       written_.caustic_maps++;
       written_.caustic_photons += j.caustic_header.count;
-      written_.bytes_written += kRecordHeaderSize + sizeof(PhotonMapHeader) +
-                                j.caustic_header.count * sizeof(PhotonImpact);
+      written_.bytes_written += PhotonMapRecordBytes(j.caustic_header.count);
     }
     if (options_.progress) {
       // The ETA from the photons left at the rate of those built so far: a room's build costs

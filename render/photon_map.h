@@ -15,7 +15,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "schema/records.h"
+#include "schema/photon_map_record.h"
+#include "schema/photon_packing.h"
 #include "schema/vec.h"
 
 namespace cellar {

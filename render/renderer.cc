@@ -587,20 +587,11 @@ class RenderRun {
       std::vector<uint64_t> seqs;
       std::vector<MappedArray<QueuedRay>> blocks;
       std::vector<size_t> block_start;
-      std::deque<std::vector<QueuedRay>> fallbacks;  // stable addresses
+      MisalignedBlocks<QueuedRay> fallbacks;
       size_t from_blocks = 0;
-      CELLAR_RETURN_IF_ERROR(txn.ForEachWithPrefix(
-          t_.rays, RoomKey(id), [&](ByteView key, MappedBytes value, bool* stop) -> Status {
-            uint32_t r;
-            uint64_t seq;
-            const std::string where = Transaction::Where(t_.rays, key);
-            if (!ParseRoomSeqKey(key, &r, &seq)) {
-              return Status::Corruption(where + ": not a room+sequence key");
-            }
-            fallbacks.emplace_back();
-            MappedArray<QueuedRay> items;
-            CELLAR_RETURN_IF_ERROR(
-                DecodeBlock(value.bytes(), kRayBlockFormat, where, &fallbacks.back(), &items));
+      CELLAR_RETURN_IF_ERROR(ForEachRayBlock(
+          txn, t_, id, &fallbacks,
+          [&](uint64_t seq, MappedArray<QueuedRay> items, bool* stop) -> Status {
             seqs.push_back(seq);
             block_start.push_back(from_blocks);
             blocks.push_back(items);
@@ -677,7 +668,7 @@ class RenderRun {
     // Runs again from the start after a map growth: it only reads `consumed` and the queues.
     CELLAR_RETURN_IF_ERROR(db_.env().Update([&](WriteTransaction& txn) -> Status {
       for (uint64_t seq : consumed) {
-        CELLAR_RETURN_IF_ERROR(txn.Delete(t_.rays, RoomSeqKey(room, seq)));
+        CELLAR_RETURN_IF_ERROR(DeleteRayBlock(txn, t_, room, seq));
       }
       for (uint32_t n : neighbours) {
         uint64_t seq;

@@ -7,7 +7,9 @@
 #include <type_traits>
 
 #include "base/format.h"
+#include "schema/block_scan.h"
 #include "schema/impact_layouts.h"
+#include "schema/keys.h"
 #include "schema/room_codec.h"
 #include "schema/room_work.h"
 
@@ -456,6 +458,91 @@ Status ForEachRoomBlock(
       });
 }
 
+namespace {
+
+template <typename T>
+Status ForEachTypedBlock(
+    const Transaction& txn, const Table& table, const RecordFormat& format, uint32_t room,
+    MisalignedBlocks<T>* copies,
+    const std::function<Status(uint64_t seq, MappedArray<T> block, bool* stop)>& fn) {
+  return txn.ForEachWithPrefix(
+      table, RoomKey(room), [&](ByteView key, MappedBytes value, bool* stop) -> Status {
+        uint32_t r;
+        uint64_t seq;
+        const std::string where = Transaction::Where(table, key);
+        if (!ParseRoomSeqKey(key, &r, &seq)) {
+          return Status::Corruption(where + ": not a room+sequence key");
+        }
+        copies->emplace_back();
+        MappedArray<T> block;
+        CELLAR_RETURN_IF_ERROR(DecodeBlock(value.bytes(), format, where, &copies->back(), &block));
+        if (copies->back().empty()) copies->pop_back();  // in place: nothing to keep
+        return fn(seq, block, stop);
+      });
+}
+
+Status DeleteBlock(WriteTransaction& txn, const Table& table, uint32_t room, uint64_t seq) {
+  return txn.Delete(table, RoomSeqKey(room, seq));
+}
+
+}  // namespace
+
+Status ForEachPendingBlock(
+    const Transaction& txn, const BuildingTables& t, uint32_t room,
+    MisalignedBlocks<PendingPhoton>* copies,
+    const std::function<Status(uint64_t seq, MappedArray<PendingPhoton> block, bool* stop)>& fn) {
+  return ForEachTypedBlock(txn, t.pending, kPendingBlockFormat, room, copies, fn);
+}
+
+Status ForEachRayBlock(
+    const Transaction& txn, const BuildingTables& t, uint32_t room,
+    MisalignedBlocks<QueuedRay>* copies,
+    const std::function<Status(uint64_t seq, MappedArray<QueuedRay> block, bool* stop)>& fn) {
+  return ForEachTypedBlock(txn, t.rays, kRayBlockFormat, room, copies, fn);
+}
+
+Status ForEachImpactBlock(
+    const Transaction& txn, const BuildingTables& t, uint32_t room,
+    const std::function<Status(uint64_t seq, ByteView value, const std::string& where)>& fn) {
+  return ForEachRoomBlock(txn, t.impacts, room, fn);
+}
+
+Status DeletePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                          uint64_t seq) {
+  return DeleteBlock(txn, t.pending, room, seq);
+}
+
+Status DeleteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq) {
+  return DeleteBlock(txn, t.rays, room, seq);
+}
+
+Status GetRoomRecord(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     MappedBytes* record, std::string* where) {
+  const std::string key = RoomKey(room);
+  *where = Transaction::Where(t.rooms, key);
+  return txn.Get(t.rooms, key, record);
+}
+
+Status GetRoomGridRecord(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                         MappedBytes* record, std::string* where) {
+  const std::string key = RoomKey(room);
+  *where = Transaction::Where(t.grids, key);
+  return txn.Get(t.grids, key, record);
+}
+
+Status ListRooms(const Transaction& txn, const BuildingTables& t, std::vector<uint32_t>* ids) {
+  ids->clear();
+  return txn.ForEachWithPrefix(t.rooms, ByteView(), [&](ByteView key, MappedBytes, bool*) {
+    uint32_t id;
+    if (ParseRoomFactsKey(key, &id)) return Status::OK();  // a room's facts, beside its record
+    if (!ParseRoomKey(key, &id)) {
+      return Status::Corruption(Transaction::Where(t.rooms, key) + ": not a room key");
+    }
+    ids->push_back(id);
+    return Status::OK();
+  });
+}
+
 Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t room,
                          uint64_t* next) {
   *next = 0;
@@ -544,6 +631,15 @@ Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t
     if (!s.ok() && !s.IsNotFound()) return s;
   }
   return Status::OK();
+}
+
+Status DeleteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room) {
+  Status s = txn.Delete(t.maps, CausticMapKey(room));
+  return s.IsNotFound() ? Status::OK() : s;
+}
+
+uint64_t PhotonMapRecordBytes(uint64_t photons) {
+  return kRecordHeaderSize + sizeof(PhotonMapHeader) + photons * sizeof(PhotonImpact);
 }
 
 std::string TraceState::Remaining() const {

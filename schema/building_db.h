@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -17,12 +18,10 @@
 
 #include "engine/env.h"
 #include "schema/impact_layouts.h"
-#include "schema/keys.h"
 #include "schema/meta_records.h"
 #include "schema/pending_records.h"
 #include "schema/photon_map_record.h"
 #include "schema/photon_packing.h"
-#include "schema/record_format.h"
 #include "schema/room.h"
 #include "schema/room_grid_record.h"
 #include "schema/room_stats.h"
@@ -214,34 +213,49 @@ Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t
 Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
                      const QueuedRay* items, size_t count);
 
-// Checks a block record and returns its items in *items: in place in the map when the payload is
-// aligned for T, otherwise copied into *fallback (small values live inline in LMDB pages, which
-// only guarantees 2-byte alignment).
+// A block's items are viewed in place in the map, except when its value is misaligned for them
+// (small values live inline in LMDB pages, which only guarantees 2-byte alignment): those blocks
+// are copied here. The deque keeps every copy at a stable address, so a view into it stays valid
+// while the deque lives (and the transaction, for the views into the map).
 template <typename T>
-Status DecodeBlock(ByteView value, const RecordFormat& format, const std::string& where,
-                   std::vector<T>* fallback, MappedArray<T>* items) {
-  DecodeScratch unused;  // blocks are raw; DecodeRecord only fills this for LZ4
-  ByteView payload;
-  CELLAR_RETURN_IF_ERROR(DecodeRecord(value, format.expect, where, &unused, &payload));
-  if (!unused.empty() || payload.size() % sizeof(T) != 0) {
-    return Status::Corruption(where + ": " + format.expect.type_name + " of " +
-                              std::to_string(payload.size()) + " bytes is not a whole number of " +
-                              std::to_string(sizeof(T)) + "-byte items");
-  }
-  if (MappedArray<T>::FromBytes(payload, items)) return Status::OK();
-  fallback->resize(payload.size() / sizeof(T));
-  if (!payload.empty()) std::memcpy(fallback->data(), payload.data(), payload.size());
-  MappedArray<T>::FromBytes(ByteView(fallback->data(), payload.size()), items);
-  return Status::OK();
-}
+using MisalignedBlocks = std::deque<std::vector<T>>;
 
-// Visits every block of `room` in `table` in sequence order: fn(seq, raw value, where).
-Status ForEachRoomBlock(
-    const Transaction& txn, const Table& table, uint32_t room,
+// Visit `room`'s pending (ray) blocks in sequence order, each checked and given as a view; fn sets
+// *stop to end the visit after the block it was given. Corruption names the record.
+Status ForEachPendingBlock(
+    const Transaction& txn, const BuildingTables& t, uint32_t room,
+    MisalignedBlocks<PendingPhoton>* copies,
+    const std::function<Status(uint64_t seq, MappedArray<PendingPhoton> block, bool* stop)>& fn);
+Status ForEachRayBlock(
+    const Transaction& txn, const BuildingTables& t, uint32_t room,
+    MisalignedBlocks<QueuedRay>* copies,
+    const std::function<Status(uint64_t seq, MappedArray<QueuedRay> block, bool* stop)>& fn);
+// Impact blocks come in several layouts (schema/impact_layouts.h): fn gets each block's stored
+// value, for DecodeImpactBlock or PeekImpactBlockCount; `where` names the record in errors.
+Status ForEachImpactBlock(
+    const Transaction& txn, const BuildingTables& t, uint32_t room,
     const std::function<Status(uint64_t seq, ByteView value, const std::string& where)>& fn);
+
+// Delete one block (NotFound when it is not there).
+Status DeletePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                          uint64_t seq);
+Status DeleteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq);
 
 // The sequence number after the last block of `room` in `table` (0 when it has none).
 Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t room, uint64_t* next);
+
+// --- Records read in place ----------------------------------------------------------------------
+
+// `room`'s room record (`rooms`) or grid record (`grids`) as stored, a view into the map valid while
+// `txn` lives, for DecodeRoomRecord / DecodeRoomGridRecord on another thread or later; *where names
+// the record. NotFound (plain) when the room has no such record.
+Status GetRoomRecord(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     MappedBytes* record, std::string* where);
+Status GetRoomGridRecord(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                         MappedBytes* record, std::string* where);
+
+// The ids of the rooms stored in `rooms`, ascending. Corruption names a key that is no room's.
+Status ListRooms(const Transaction& txn, const BuildingTables& t, std::vector<uint32_t>* ids);
 
 // --- Photon maps ---------------------------------------------------------------------------------
 
@@ -268,6 +282,10 @@ Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t 
 
 // Removes `room`'s photon maps (global and caustic), if it has any.
 Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t room);
+// Deletes `room`'s caustic map only (OK when it has none).
+Status DeleteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room);
+// What a photon map record of `photons` nodes takes in the table: header, map header, nodes.
+uint64_t PhotonMapRecordBytes(uint64_t photons);
 
 // --- Stages
 // ---------------------------------------------------------------------------------------

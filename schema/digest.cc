@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "engine/hash.h"
+#include "schema/block_scan.h"
 
 namespace cellar {
 

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "engine/coding.h"
+#include "schema/record_format.h"
 
 namespace cellar {
 namespace {

@@ -38,9 +38,10 @@
 #include "engine/record.h"
 #include "engine/status.h"
 #include "schema/photon_packing.h"
-#include "schema/record_format.h"
 
 namespace cellar {
+
+struct RecordFormat;  // schema/record_format.h, private to schema/
 
 extern const RecordFormat kImpactBlockJensen20Format;     // type 13
 extern const RecordFormat kImpactBlockQuantized16Format;  // type 14

@@ -5,6 +5,7 @@
 
 #include "engine/record.h"
 #include "schema/keys.h"
+#include "schema/record_format.h"
 
 namespace cellar {
 

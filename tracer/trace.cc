@@ -514,9 +514,7 @@ Status Tracer::LoadAccel(uint32_t room, VisitAccel want, const Transaction& txn,
 
 Status Tracer::ReadGridRecord(const Transaction& txn, uint32_t room, MappedBytes* record,
                               std::string* where) const {
-  const std::string key = RoomKey(room);
-  *where = Transaction::Where(t_.grids, key);
-  Status s = txn.Get(t_.grids, key, record);
+  Status s = GetRoomGridRecord(txn, t_, room, record, where);
   if (s.ok() || s.IsNotFound() || options_.accel == AccelKind::kEmbree) return Status::OK();
   return s;
 }
@@ -608,14 +606,12 @@ Status Tracer::VisitBatch(const std::vector<uint32_t>& rooms, WriteTransaction& 
       m.given = cache_.Get(m.id);
       m.from_disk = m.given == nullptr;
     }
-    const std::string key = RoomKey(m.id);
     if (m.given == nullptr) {
-      Status s = group.Get(t_.rooms, key, &m.room_record);
+      Status s = GetRoomRecord(group, t_, m.id, &m.room_record, &m.room_where);
       if (s.IsNotFound()) {
         return Status::NotFound("room " + std::to_string(m.id) + " does not exist");
       }
       CELLAR_RETURN_IF_ERROR(s);
-      m.room_where = Transaction::Where(t_.rooms, key);
     }
     if (has_grid_[m.id] || options_.accel == AccelKind::kGrid) {
       CELLAR_RETURN_IF_ERROR(ReadGridRecord(group, m.id, &m.grid_record, &m.grid_where));

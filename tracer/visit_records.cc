@@ -39,13 +39,10 @@ Status PlanVisit(const Transaction& txn, const BuildingTables& t, uint32_t photo
     budget -= take;
     plan->emitted_now += take;
   }
-  return ForEachRoomBlock(
-      txn, t.pending, id, [&](uint64_t seq, ByteView value, const std::string& where) -> Status {
-        if (budget == 0) return Status::OK();
-        plan->misaligned.emplace_back();
-        MappedArray<PendingPhoton> block;
-        CELLAR_RETURN_IF_ERROR(
-            DecodeBlock(value, kPendingBlockFormat, where, &plan->misaligned.back(), &block));
+  if (budget == 0) return Status::OK();
+  return ForEachPendingBlock(
+      txn, t, id, &plan->misaligned,
+      [&](uint64_t seq, MappedArray<PendingPhoton> block, bool* stop) -> Status {
         plan->consumed_seqs.push_back(seq);
         for (size_t first = 0; first < block.size(); first += kChunkPhotons) {
           size_t n = std::min<size_t>(kChunkPhotons, block.size() - first);
@@ -54,6 +51,7 @@ Status PlanVisit(const Transaction& txn, const BuildingTables& t, uint32_t photo
         for (const PendingPhoton& p : block) plan->delta.Neighbour(p.from_room).photons_in++;
         plan->consumed_photons += block.size();
         budget -= std::min<uint64_t>(budget, block.size());
+        *stop = budget == 0;
         return Status::OK();
       });
 }
@@ -136,7 +134,7 @@ Status WriteVisit(WriteTransaction& txn, const BuildingTables& t, const ImpactBl
                   const VisitWrite& w, std::vector<PhotonImpact>* staged) {
   const uint32_t id = w.room;
   for (uint64_t seq : w.consumed_seqs) {
-    CELLAR_RETURN_IF_ERROR(txn.Delete(t.pending, RoomSeqKey(id, seq)));
+    CELLAR_RETURN_IF_ERROR(DeletePendingBlock(txn, t, id, seq));
   }
   // The impacts go out in blocks of kImpactBlockPhotons, the chunks' impacts concatenated in
   // chunk order, staged one block at a time.

@@ -41,7 +41,7 @@ struct VisitPlan {
   std::vector<VisibleLight> visible;
   std::vector<WorkChunk> chunks;
   std::vector<uint64_t> consumed_seqs;  // pending blocks to delete
-  std::deque<std::vector<PendingPhoton>> misaligned;
+  MisalignedBlocks<PendingPhoton> misaligned;
   RoomStats delta;  // photons in, per neighbour
   uint64_t emitted_now = 0;
   uint64_t consumed_photons = 0;

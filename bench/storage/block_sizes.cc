@@ -22,7 +22,9 @@
 
 #include "bench/storage/storage_fixture.h"
 #include "schema/building_db.h"
+#include "schema/block_scan.h"
 #include "schema/keys.h"
+#include "schema/record_format.h"
 #include "tracer/trace.h"
 
 namespace cellar::bench {

@@ -21,7 +21,9 @@
 
 #include "bench/storage/storage_fixture.h"
 #include "schema/building_db.h"
+#include "schema/block_scan.h"
 #include "schema/keys.h"
+#include "schema/record_format.h"
 
 namespace cellar::bench {
 namespace {

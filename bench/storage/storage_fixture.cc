@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "modeler/generate.h"
+#include "schema/block_scan.h"
 #include "schema/impact_layouts.h"
 #include "tracer/trace.h"
 

@@ -12,6 +12,8 @@
 
 #include "accel/room_accel_loader.h"
 #include "modeler/generate.h"
+#include "schema/keys.h"
+#include "schema/record_format.h"
 #include "tests/accel/accel_test_util.h"
 #include "tracer/trace.h"
 

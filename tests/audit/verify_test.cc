@@ -21,6 +21,7 @@
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "schema/keys.h"
+#include "schema/record_format.h"
 #include "schema/room_codec.h"
 #include "tests/engine/test_util.h"
 #include "tracer/trace.h"

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "schema/building_db.h"
+#include "schema/keys.h"
 #include "tests/cli/cli_test_util.h"
 
 namespace cellar {

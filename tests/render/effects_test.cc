@@ -60,11 +60,11 @@ std::vector<PhotonImpact> Impacts(BuildingDb& db, uint32_t room) {
   std::vector<PhotonImpact> out;
   ReadTransaction rt;
   EXPECT_OK(db.env().BeginRead(&rt));
-  EXPECT_OK(ForEachRoomBlock(
-      rt, db.tables().impacts, room, [&](uint64_t, ByteView value, const std::string& where) {
-        std::vector<PhotonImpact> fallback;
+  EXPECT_OK(ForEachImpactBlock(
+      rt, db.tables(), room, [&](uint64_t, ByteView value, const std::string& where) {
+        ImpactBlockScratch scratch;
         MappedArray<PhotonImpact> block;
-        CELLAR_RETURN_IF_ERROR(DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+        CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &block));
         out.insert(out.end(), block.begin(), block.end());
         return Status::OK();
       }));

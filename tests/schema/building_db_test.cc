@@ -15,6 +15,7 @@
 
 #include "engine/env.h"
 #include "engine/record.h"
+#include "schema/block_scan.h"
 #include "schema/keys.h"
 #include "schema/meta_records.h"
 #include "schema/pending_records.h"

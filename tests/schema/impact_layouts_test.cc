@@ -16,7 +16,9 @@
 #include "render/photon_map.h"
 #include "schema/building_db.h"
 #include "schema/digest.h"
+#include "schema/block_scan.h"
 #include "schema/keys.h"
+#include "schema/record_format.h"
 #include "tests/engine/test_util.h"
 #include "tracer/trace.h"
 

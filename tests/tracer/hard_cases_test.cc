@@ -58,11 +58,11 @@ std::vector<StoredImpact> AllImpacts(BuildingDb& db) {
   ReadTransaction rt;
   EXPECT_OK(db.env().BeginRead(&rt));
   for (uint32_t r = 0; r < db.meta().room_count; ++r) {
-    EXPECT_OK(ForEachRoomBlock(
-        rt, db.tables().impacts, r, [&](uint64_t, ByteView value, const std::string& where) {
-          std::vector<PhotonImpact> fallback;
+    EXPECT_OK(ForEachImpactBlock(
+        rt, db.tables(), r, [&](uint64_t, ByteView value, const std::string& where) {
+          ImpactBlockScratch scratch;
           MappedArray<PhotonImpact> block;
-          CELLAR_RETURN_IF_ERROR(DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+          CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &block));
           for (const PhotonImpact& p : block) {
             out.push_back(StoredImpact{
                 r, {p.position[0], p.position[1], p.position[2]}, DecodeRgbe(p.power), p});

@@ -62,11 +62,11 @@ std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
   for (uint32_t r = 0; r < db.meta().room_count; ++r) {
     Room room;
     EXPECT_TRUE(ReadRoom(rt, db.tables(), r, &room).ok());
-    Status s = ForEachRoomBlock(
-        rt, db.tables().impacts, r, [&](uint64_t, ByteView value, const std::string& where) {
-          std::vector<PhotonImpact> fallback;
+    Status s = ForEachImpactBlock(
+        rt, db.tables(), r, [&](uint64_t, ByteView value, const std::string& where) {
+          ImpactBlockScratch scratch;
           MappedArray<PhotonImpact> block;
-          CELLAR_RETURN_IF_ERROR(DecodeBlock(value, kImpactBlockFormat, where, &fallback, &block));
+          CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &block));
           for (const PhotonImpact& p : block) {
             Vec3d w = room.origin + Vec3d(Vec3f(p.position[0], p.position[1], p.position[2]));
             out.push_back(WorldImpact{r, w, DecodeRgbe(p.power), DecodeOctahedral(p.normal), p});
