@@ -6,7 +6,7 @@
 
 #include "modeler/palette.h"
 #include "modeler/presets.h"
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
 #include "modeler/room_builder.h"
 #include "modeler/room_furnisher.h"
 #include "modeler/stairwell.h"

@@ -13,7 +13,7 @@
 #include <optional>
 #include <vector>
 
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
 #include "modeler/room_builder.h"
 #include "schema/vec.h"
 

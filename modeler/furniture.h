@@ -11,7 +11,7 @@
 #include <cstdint>
 
 #include "modeler/palette.h"
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
 #include "modeler/room_builder.h"
 
 namespace cellar {

@@ -169,4 +169,55 @@ Status Generate(const GenerateOptions& options, BuildingDb* db, const GeneratePr
   return writer.Finish(options.preset, params.dump(), options.seed, result.floors, result.views);
 }
 
+
+struct PresetRooms::Impl {
+  StackedPlan plan;
+  uint64_t seed = 1;
+};
+
+PresetRooms::PresetRooms(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PresetRooms::~PresetRooms() = default;
+
+Status PresetRooms::Plan(const GenerateOptions& options, std::unique_ptr<PresetRooms>* out) {
+  CELLAR_RETURN_IF_ERROR(CheckKnown(options.preset));
+  const StackedPreset* sp = FindStacked(options.preset);
+  if (sp == nullptr) {
+    return Status::InvalidArgument("preset '" + options.preset +
+                                   "' is not built from a floor plan (zbuilding, octagon, tower)");
+  }
+  uint32_t floors;
+  CELLAR_RETURN_IF_ERROR(ChooseFloors(options, sp->default_floors, sp->max_floors, &floors));
+  auto impl = std::make_unique<Impl>();
+  CELLAR_RETURN_IF_ERROR(sp->make_plan(floors, &impl->plan));
+  impl->seed = options.seed;
+  std::unique_ptr<PresetRooms> rooms(new PresetRooms(std::move(impl)));
+  const StackedPlan& plan = rooms->impl_->plan;
+  for (uint32_t f = 0; f < plan.floors; ++f) {
+    const std::vector<PlannedRoom>& on_floor = plan.PlanOf(f).rooms();
+    for (uint32_t i = 0; i < on_floor.size(); ++i) {
+      rooms->rooms_.push_back(Entry{plan.FirstRoomOf(f) + i, f, on_floor[i].name});
+    }
+  }
+  *out = std::move(rooms);
+  return Status::OK();
+}
+
+Status PresetRooms::Find(uint32_t floor, const std::string& name, uint32_t* id) const {
+  for (const Entry& e : rooms_) {
+    if (e.floor == floor && e.name == name) {
+      *id = e.id;
+      return Status::OK();
+    }
+  }
+  return Status::NotFound("no room '" + name + "' on floor " + std::to_string(floor));
+}
+
+Status PresetRooms::Build(uint32_t id, Room* out) const {
+  if (id >= rooms_.size()) {
+    return Status::InvalidArgument("room " + std::to_string(id) + " is not in the plan (" +
+                                   std::to_string(rooms_.size()) + " rooms)");
+  }
+  return BuildPlannedRoom(impl_->plan, id, impl_->seed, out);
+}
+
 }  // namespace cellar

@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -84,5 +85,31 @@ Status EstimateDatabaseBytes(const GenerateOptions& options, uint64_t* bytes);
 // should remove it.
 Status Generate(const GenerateOptions& options, BuildingDb* db,
                 const GenerateProgress& progress = {});
+
+// The rooms of a stacked preset (zbuilding, octagon, tower) one at a time, each built as
+// Generate builds it for the same options (preset, floors, seed), without the rest of the
+// building: for tests and tools that need a few rooms of a large building.
+class PresetRooms {
+ public:
+  struct Entry {
+    uint32_t id = 0, floor = 0;
+    std::string name;  // Room::name
+  };
+  // InvalidArgument for a preset that is not stacked, an unknown one, or floors out of range.
+  static Status Plan(const GenerateOptions& options, std::unique_ptr<PresetRooms>* out);
+  ~PresetRooms();
+
+  const std::vector<Entry>& rooms() const { return rooms_; }
+  // NotFound for no room called `name` on `floor`.
+  Status Find(uint32_t floor, const std::string& name, uint32_t* id) const;
+  // Builds room `id` (InvalidArgument when id >= rooms().size()). Thread-safe.
+  Status Build(uint32_t id, Room* out) const;
+
+ private:
+  struct Impl;
+  explicit PresetRooms(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  std::vector<Entry> rooms_;
+};
 
 }  // namespace cellar

@@ -14,7 +14,7 @@
 #include "modeler/floor_space.h"
 #include "modeler/furniture.h"
 #include "modeler/palette.h"
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
 #include "modeler/room_builder.h"
 
 namespace cellar {

@@ -11,7 +11,7 @@
 #include <set>
 
 #include "accel/room_accel.h"
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
 #include "tests/modeler/building_test_util.h"
 
 namespace cellar {

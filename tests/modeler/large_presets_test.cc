@@ -18,7 +18,7 @@
 #include "engine/process_memory.h"
 #include "modeler/generate.h"
 #include "modeler/presets.h"
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
 #include "tests/modeler/building_test_util.h"
 
 namespace cellar {

@@ -19,9 +19,8 @@
 #include <vector>
 
 #include "accel/room_accel.h"
-#include "modeler/floor_plan.h"
-#include "modeler/presets.h"
-#include "modeler/rng.h"
+#include "base/split_mix64.h"
+#include "modeler/generate.h"
 
 namespace cellar {
 namespace {
@@ -30,17 +29,19 @@ namespace {
 class TowerRooms {
  public:
   TowerRooms() {
-    EXPECT_TRUE(MakeTowerPlan(2, &plan_).ok());
+    GenerateOptions o;
+    o.preset = "tower";
+    o.floors = 2;
+    o.seed = 1;
+    EXPECT_TRUE(PresetRooms::Plan(o, &plan_).ok());
     EXPECT_TRUE(RayDevice::Create(&device_).ok());
   }
 
   uint32_t Id(uint32_t floor, const std::string& name) const {
-    const std::vector<PlannedRoom>& rooms = plan_.PlanOf(floor).rooms();
-    for (uint32_t i = 0; i < rooms.size(); ++i) {
-      if (rooms[i].name == name) return plan_.FirstRoomOf(floor) + i;
-    }
-    ADD_FAILURE() << "no room '" << name << "' on floor " << floor;
-    return 0;
+    uint32_t id = 0;
+    Status s = plan_->Find(floor, name, &id);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    return id;
   }
 
   struct Loaded {
@@ -51,7 +52,7 @@ class TowerRooms {
     std::unique_ptr<Loaded>& l = loaded_[id];
     if (!l) {
       l = std::make_unique<Loaded>();
-      EXPECT_TRUE(BuildPlannedRoom(plan_, id, /*seed=*/1, &l->room).ok());
+      EXPECT_TRUE(plan_->Build(id, &l->room).ok());
       EXPECT_TRUE(EmbreeRoomAccel::Build(*device_, l->room, &l->accel).ok());
     }
     return *l;
@@ -66,7 +67,7 @@ class TowerRooms {
   }
 
  private:
-  StackedPlan plan_;
+  std::unique_ptr<PresetRooms> plan_;
   std::unique_ptr<RayDevice> device_;
   std::map<uint32_t, std::unique_ptr<Loaded>> loaded_;
 };

@@ -1,7 +1,8 @@
-// SplitMix64: the modeler's random numbers.
+// SplitMix64: a generator whose numbers are the same on every build (the modeler's, for buildings;
+// tests that draw reproducible points).
 //
 // Generated buildings must be the same bytes for the same seed on every build, so the modeler
-// uses its own generator and its own integer-to-float conversions instead of std:: distributions,
+// uses this generator and its own integer-to-float conversions instead of std:: distributions,
 // whose algorithms are left to each standard library.
 //
 // Thread safety: a SplitMix64 is a value; use one per thread.
