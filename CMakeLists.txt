@@ -46,11 +46,47 @@ target_compile_options(cellar_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 add_library(cellar_opt INTERFACE)
 target_compile_options(cellar_opt INTERFACE $<$<CONFIG:Release>:-O3 -march=x86-64-v2>)
 
-# Include paths are root-relative: #include "engine/env.h".
+# Include paths hold the module boundaries by construction (docs/architecture.md, Modules;
+# scripts/check-includes states the same rules and names each breach). Includes are written
+# root-relative (#include "engine/env.h"), but no target has the source root on its path: each
+# module M gets two folders of links in the build tree,
+#   include/public/M/M/<each header listed in M/PUBLIC_HEADERS>   on M's PUBLIC include path,
+#   include/private/M/M -> M/                                      on M's PRIVATE include path,
+# so code outside M that includes a private header of M, or a module it does not link, does not
+# compile, and a public header that includes a private one fails in its first outside user.
+set(CELLAR_INCLUDE_ROOT ${PROJECT_BINARY_DIR}/include)
+function(cellar_module_includes module)
+  set(src ${PROJECT_SOURCE_DIR}/${module})
+  set(pub ${CELLAR_INCLUDE_ROOT}/public/${module})
+  set(priv ${CELLAR_INCLUDE_ROOT}/private/${module})
+  file(REMOVE_RECURSE ${pub} ${priv})
+  file(MAKE_DIRECTORY ${pub}/${module} ${priv})
+  file(CREATE_LINK ${src} ${priv}/${module} SYMBOLIC)
+  file(STRINGS ${src}/PUBLIC_HEADERS lines)
+  foreach(line IN LISTS lines)
+    string(REGEX REPLACE "#.*" "" header "${line}")
+    string(STRIP "${header}" header)
+    if(header)
+      file(CREATE_LINK ${src}/${header} ${pub}/${module}/${header} SYMBOLIC)
+    endif()
+  endforeach()
+  set_property(DIRECTORY ${PROJECT_SOURCE_DIR} APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+               ${src}/PUBLIC_HEADERS)
+endfunction()
+
+# cellar_library(NAME SOURCES ... DEPS ... [FRIEND_OF MODULE...]): the library of the module in
+# the current folder. FRIEND_OF grants the private headers of another module (scripts/check-includes,
+# FRIENDS, says which and why).
 function(cellar_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;FRIEND_OF" ${ARGN})
+  get_filename_component(module ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  cellar_module_includes(${module})
   add_library(${name} STATIC ${ARG_SOURCES})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(${name} PUBLIC ${CELLAR_INCLUDE_ROOT}/public/${module}
+                             PRIVATE ${CELLAR_INCLUDE_ROOT}/private/${module})
+  foreach(friend IN LISTS ARG_FRIEND_OF)
+    target_include_directories(${name} PRIVATE ${CELLAR_INCLUDE_ROOT}/private/${friend})
+  endforeach()
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE cellar_warnings cellar_opt)
 endfunction()
 

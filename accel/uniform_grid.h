@@ -36,14 +36,11 @@ namespace cellar {
 // k: cells per axis = k * N^(1/3) for a cube. The grids are chosen for the tracer's default
 // (`--accel embree`), where only visits of a few photons read a grid (tracer/trace.cc,
 // kGridImpactsPerTriangle): such a visit casts a few hundred rays and decodes the whole grid, so
-// its cost is the grid's bytes, not its rays. bench_accel BM_GridDensity on L-Shape's rooms, k =
-// 0.75 against 1.5: 0.90 against 2.47 MB decoded at 68 K triangles, 0.24 against 0.70 MB at 25 K,
-// and 1.22 against 1.41 M rays/s, 1.61 against 2.20 M (1.5 casts the fastest rays of 0.5 to 3).
-// Tower with 4 floors at 2,200 photons per light traced 3.5 to 6.7% faster with k = 0.75 than
-// with 1.5 in nine alternating pairs (the same impacts, the same digest; 0.5 and 0.6 within 1% of
-// 0.75), Octagon and Z-Building in the same times or less, all with 5 to 16 MiB less RssAnon;
-// `--accel grid` on Tower with 4 floors, where every ray goes through the grid, took 1 and 12%
-// longer with 0.75 and 19 and 33% longer with 0.6 (two pairs each; docs/results.md).
+// its cost is the grid's bytes, not its rays. A coarser grid (0.75 rather than the fastest-ray
+// 1.5) decodes about a third of the bytes for rays about 15% slower, which makes whole traces a
+// few percent faster and smaller in memory; below 0.75, `--accel grid` (every ray through the
+// grid) slows down markedly. Measured by bench_accel BM_GridDensity and whole traces
+// (docs/results.md, "Design figures").
 inline constexpr double kGridDensity = 0.75;
 inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
 inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;

@@ -1,4 +1,5 @@
 # The bottom layer: constants, integer mixing and invariant checks (header-only). It includes
 # nothing of the project; every other module may include it.
 add_library(cellar_base INTERFACE)
-target_include_directories(cellar_base INTERFACE ${PROJECT_SOURCE_DIR})
+cellar_module_includes(base)
+target_include_directories(cellar_base INTERFACE ${CELLAR_INCLUDE_ROOT}/public/base)

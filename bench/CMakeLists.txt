@@ -1,4 +1,14 @@
-# Google Benchmark suites; the binaries land in build/bench/.
+# Google Benchmark suites; the binaries land in build/bench/. Benchmarks measure internals on
+# purpose: they see every module's private headers, and bench/'s own helpers.
+file(MAKE_DIRECTORY ${CELLAR_INCLUDE_ROOT}/bench)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/bench ${CELLAR_INCLUDE_ROOT}/bench/bench SYMBOLIC)
+add_library(cellar_bench_includes INTERFACE)
+target_include_directories(cellar_bench_includes INTERFACE ${CELLAR_INCLUDE_ROOT}/bench)
+foreach(module base engine schema accel modeler tracer render audit)
+  target_include_directories(cellar_bench_includes INTERFACE
+                             ${CELLAR_INCLUDE_ROOT}/private/${module})
+endforeach()
+link_libraries(cellar_bench_includes)
 add_executable(bench_kdtree bench_kdtree.cc)
 target_link_libraries(bench_kdtree PRIVATE cellar_render benchmark::benchmark cellar_warnings
                       cellar_opt)

@@ -4,6 +4,8 @@ add_executable(cellar main.cc errors.cc common_options.cc generate_command.cc in
                verify_command.cc reindex_command.cc)
 target_link_libraries(cellar PRIVATE cellar_modeler cellar_tracer cellar_render cellar_audit CLI11::CLI11
                       nlohmann_json::nlohmann_json cellar_warnings cellar_opt)
+cellar_module_includes(cli)
+target_include_directories(cellar PRIVATE ${CELLAR_INCLUDE_ROOT}/private/cli)
 # `cellar --version` prints the project's version (project() in the top CMakeLists.txt).
 target_compile_definitions(cellar PRIVATE CELLAR_VERSION="${PROJECT_VERSION}")
 # The command lands at build/cellar.

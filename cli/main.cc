@@ -36,7 +36,7 @@ namespace {
 int RunCommandLine(int argc, char** argv, std::string* command) {
   // Room visits and map builds allocate and free buffers of many megabytes over and over: keep
   // them in one heap, faulted in as huge pages (engine/process_memory.h). 256 MiB covers what
-  // `cellar trace` allocates on every preset (at most 199.2 MiB, Tower_040, docs/results.md).
+  // `cellar trace` allocates on every preset (the peaks in docs/results.md, Table 3).
   PrepareProcessHeap(size_t(256) << 20);
   // Named here, not from argv[0], so that the usage lines read "cellar render ...".
   CLI::App app{

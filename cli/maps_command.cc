@@ -1,7 +1,5 @@
 #include "cli/maps_command.h"
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <memory>
 
@@ -13,7 +11,7 @@ namespace cellar {
 
 void SetupMapsCommand(CLI::App& app) {
   auto o = std::make_shared<MapsCommandOptions>();
-  o->build.progress = isatty(STDERR_FILENO);
+  o->build.progress = true;  // a line rewritten on a terminal, one every 10 s in a log
   CLI::App* cmd = app.add_subcommand("maps", "Build one kd-tree photon map per room (resumable)");
   AddDatabaseArgument(*cmd, &o->db);
   AddThreadsOption(*cmd, &o->build.threads, "Threads that build the maps");

@@ -1,7 +1,5 @@
 #include "cli/render_command.h"
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <memory>
 
@@ -37,7 +35,7 @@ Status CameraFromNamedView(BuildingDb& db, const std::string& view, CameraSpec* 
 
 void SetupRenderCommand(CLI::App& app) {
   auto o = std::make_shared<RenderCommandOptions>();
-  o->render.progress = isatty(STDERR_FILENO);
+  o->render.progress = true;  // a line rewritten on a terminal, one every 10 s in a log
   CLI::App* cmd = app.add_subcommand("render", "Render an image room by room through the portals");
   AddDatabaseArgument(*cmd, &o->db);
   cmd->add_option("--view", o->view, "Named view stored by the generator")->capture_default_str();

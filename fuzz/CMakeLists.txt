@@ -12,18 +12,25 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "CELLAR_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
+# A harness sees the public headers of what it links, their private headers too (it tests
+# them), and cli/'s header-only parsers.
 function(cellar_fuzzer name)
   add_executable(${name} ${name}.cc)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_libraries(${name} PRIVATE ${ARGN} cellar_warnings)
+  target_include_directories(${name} PRIVATE ${CELLAR_INCLUDE_ROOT}/public/cli)
+  foreach(lib IN LISTS ARGN)
+    string(REGEX REPLACE "^cellar_" "" module ${lib})
+    target_include_directories(${name} PRIVATE ${CELLAR_INCLUDE_ROOT}/private/${module})
+  endforeach()
 endfunction()
 
 # The libraries the harnesses reach get coverage instrumentation too.
-foreach(lib cellar_engine cellar_schema)
+foreach(lib cellar_engine cellar_schema cellar_accel cellar_render)
   target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
 endforeach()
 
 cellar_fuzzer(fuzz_record_decode cellar_schema)
-cellar_fuzzer(fuzz_camera_args cellar_schema)  # cli/camera_args.h is header-only
-cellar_fuzzer(fuzz_probe_args cellar_schema)  # cli/probe_args.h is header-only
+cellar_fuzzer(fuzz_camera_args cellar_render)  # cli/camera_args.h: header-only, render's CameraSpec
+cellar_fuzzer(fuzz_probe_args cellar_render)  # cli/probe_args.h: header-only, render's ProbePoint

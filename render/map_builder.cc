@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/progress.h"
 #include "render/photon_map.h"
 
 namespace cellar {
@@ -323,7 +324,7 @@ class MapBuildRun {
       written_.caustic_photons += j.caustic_header.count;
       written_.bytes_written += PhotonMapRecordBytes(j.caustic_header.count);
     }
-    if (options_.progress) {
+    if (progress_.Due(false)) {
       // The ETA from the photons left at the rate of those built so far: a room's build costs
       // in proportion to its photons, whatever the number of rooms.
       const double secs = Seconds();
@@ -335,10 +336,10 @@ class MapBuildRun {
                              : 0.0;
       char line[160];
       std::snprintf(line, sizeof(line),
-                    "maps: room %u of %u, %.1f%% of %llu photons, %.1f s, ~%.0f s left", j.room + 1,
-                    room_count_, percent, static_cast<unsigned long long>(total_photons_), secs,
-                    eta);
-      Progress(line, false);
+                    "room %u of %u, %.1f%% of %llu photons, %.1f s, %s", j.room + 1, room_count_,
+                    percent, static_cast<unsigned long long>(total_photons_), secs,
+                    FormatTimeLeft(eta).c_str());
+      progress_.Show(line, false);
     }
   }
 
@@ -354,14 +355,14 @@ class MapBuildRun {
     summary_.seconds = Seconds();
     summary_.rooms_skipped = rooms_skipped_;
     summary_.rooms_replaced = rooms_replaced_;
-    if (options_.progress) {
+    if (progress_.Due(true)) {
       char line[128];
       std::snprintf(line, sizeof(line),
-                    "maps: %llu rooms built, %llu skipped, %llu photons, %.2f s",
+                    "%llu rooms built, %llu skipped, %llu photons, %.2f s",
                     static_cast<unsigned long long>(summary_.rooms_built),
                     static_cast<unsigned long long>(summary_.rooms_skipped),
                     static_cast<unsigned long long>(summary_.photons), summary_.seconds);
-      Progress(line, true);
+      progress_.Show(line, true);
     }
     if (summary != nullptr) *summary = summary_;
     return error_;
@@ -369,10 +370,6 @@ class MapBuildRun {
 
  private:
   // Rewrites the progress line in place (padded, so a shorter line hides a longer one).
-  static void Progress(const char* line, bool last) {
-    std::fprintf(stderr, "\r%-72s%s", line, last ? "\n" : "");
-  }
-
   static uint64_t JobBytes(const RoomJob& job) {
     return (job.photons + job.caustic) * kJobBytesPerPhoton;
   }
@@ -411,6 +408,7 @@ class MapBuildRun {
   const MapBuildOptions options_;
   const uint32_t room_count_;
   const std::chrono::steady_clock::time_point start_;
+  ProgressReporter progress_{"maps", options_.progress};  // the writer thread's, after Start
   uint32_t next_room_ = 0;       // stage 1 only
   uint64_t rooms_skipped_ = 0;   // stage 1 only
   uint64_t rooms_replaced_ = 0;  // stage 1 only

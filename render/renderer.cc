@@ -22,6 +22,7 @@
 #include "accel/room_cache.h"
 #include "base/math.h"
 #include "base/mix.h"
+#include "base/progress.h"
 #include "render/photon_map.h"
 #include "render/room_lights.h"
 
@@ -491,7 +492,7 @@ class RenderRun {
 
     uint32_t room;
     while (PickRoom(&room)) CELLAR_RETURN_IF_ERROR(Visit(room));
-    if (opt_.progress) std::fprintf(stderr, "\n");
+    ReportProgress(true);
 
     image->width = opt_.width;
     image->height = opt_.height;
@@ -641,19 +642,36 @@ class RenderRun {
       }
       generated_ += from_camera;
       ++summary_->batches;
-      if (opt_.progress) {
-        uint64_t waiting = 0;
-        for (const auto& [r, n] : queued_) waiting += n;
-        std::fprintf(stderr,
-                     "\rrender: visit %llu (room %u, %zu lights): %zu rays traced; camera samples "
-                     "%llu of %llu; %llu rays waiting in %zu rooms   ",
-                     (unsigned long long)summary_->room_visits, id, lr.lights.size(), items,
-                     (unsigned long long)generated_, (unsigned long long)total_samples_,
-                     (unsigned long long)waiting, queued_.size());
-      }
+      traced_items_ += items;
+      ReportProgress(false);
       if (Work(id) == 0) break;
     }
     return Status::OK();
+  }
+
+  // The share of the work done and the time left. Every camera sample has cost, so far,
+  // traced_items_ / generated_ rays (its own and the rays it queued in other rooms), so the work
+  // left is the samples not yet generated at that cost plus the rays waiting, at the rate of the
+  // rays traced so far.
+  void ReportProgress(bool final_line) {
+    if (!progress_.Due(final_line)) return;
+    uint64_t waiting = 0;
+    for (const auto& [r, n] : queued_) waiting += n;
+    const double secs = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double per_sample = generated_ > 0 ? double(traced_items_) / double(generated_) : 1.0;
+    const double left = double(total_samples_ - generated_) * per_sample + double(waiting);
+    const double done = double(traced_items_);
+    const double percent = done + left > 0 ? 100.0 * done / (done + left) : 100.0;
+    const double eta = done > 0 && secs > 0 ? left / (done / secs) : -1.0;
+    char line[200];
+    std::snprintf(line, sizeof(line),
+                  "%.1f%%, %llu room visits, camera samples %llu of %llu, %llu rays waiting in "
+                  "%zu rooms, %s",
+                  final_line ? 100.0 : percent, (unsigned long long)summary_->room_visits,
+                  (unsigned long long)generated_, (unsigned long long)total_samples_,
+                  (unsigned long long)waiting, queued_.size(),
+                  FormatTimeLeft(final_line ? 0 : eta).c_str());
+    progress_.Show(line, final_line);
   }
 
   // Deletes the consumed blocks of `room` and appends every thread's queued rays to the rooms
@@ -710,6 +728,10 @@ class RenderRun {
   RenderSummary* summary_;
   PixelSums sums_;
   const uint64_t total_samples_;
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start_ = Clock::now();
+  ProgressReporter progress_{"render", opt_.progress};
+  uint64_t traced_items_ = 0;  // rays traced so far, stored and camera (progress)
   uint64_t generated_ = 0;               // camera samples traced so far
   std::map<uint32_t, uint64_t> queued_;  // rays waiting in the rays table, per room
   std::set<uint32_t> touched_;

@@ -75,8 +75,8 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 // The room records a process has decoded and found valid, by room id and record checksum. A
 // reader that loads rooms again and again (a trace loads most rooms two or three times, most of
 // them for a visit of a few photons) passes one to the room decoders below, which then run
-// Room::Validate once per record instead of at every load: the check reads every triangle and is
-// about 40% of a 60,000-triangle room's decode (half a millisecond). Sound because the decoders
+// Room::Validate once per record instead of at every load: the check reads every triangle, a large
+// share of a room's decode (bench_tracer BM_DecodeRoom measures it). Sound because the decoders
 // verify every record's checksum against its bytes first: a record whose room and checksum are
 // listed has the bytes of a record that passed. Only a record that passed is listed.
 //

@@ -7,12 +7,27 @@ function(cellar_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main
                         cellar_warnings cellar_opt)
-  # Test helpers are included root-relative too: #include "tests/engine/test_util.h".
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  # The tests of module M (tests/M/) see M's private headers, the helpers under tests/
+  # (#include "tests/engine/test_util.h"), and the few private headers any test may include;
+  # the tests of a friend module share its grants (scripts/check-includes: TEST_VISIBLE, FRIENDS).
+  get_filename_component(module ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  target_include_directories(${name} PRIVATE ${CELLAR_INCLUDE_ROOT}/private/${module}
+                             ${CELLAR_INCLUDE_ROOT}/tests ${CELLAR_INCLUDE_ROOT}/test-visible)
+  foreach(friend IN LISTS CELLAR_FRIENDS_OF_${module})
+    target_include_directories(${name} PRIVATE ${CELLAR_INCLUDE_ROOT}/private/${friend})
+  endforeach()
   target_compile_definitions(${name} PRIVATE CELLAR_BINARY_DIR="${PROJECT_BINARY_DIR}"
                              CELLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
+
+file(MAKE_DIRECTORY ${CELLAR_INCLUDE_ROOT}/tests ${CELLAR_INCLUDE_ROOT}/test-visible/schema)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/tests ${CELLAR_INCLUDE_ROOT}/tests/tests SYMBOLIC)
+foreach(header keys.h record_format.h)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/schema/${header}
+       ${CELLAR_INCLUDE_ROOT}/test-visible/schema/${header} SYMBOLIC)
+endforeach()
+set(CELLAR_FRIENDS_OF_audit schema)
 
 foreach(dir base engine schema modeler accel tracer render audit cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

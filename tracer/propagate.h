@@ -6,9 +6,8 @@
 // adjacent room (the caller queues it). An impact whose path went from the light through mirrors
 // only is flagged as a caustic photon (kImpactCausticFlag); the flag travels across portals in
 // PendingPhoton::flags (kPendingCaustic). A chunk keeps kRayLanes photons in flight and casts
-// their rays together (RoomAccel::IntersectLanes, one Embree packet): Octagon's trace 9% faster,
-// and the same digest as with the rays cast one at a time on every preset compared
-// (docs/results.md). Everything a chunk produces goes into its ChunkResult, so chunks can run on
+// their rays together (RoomAccel::IntersectLanes, one Embree packet): faster than rays cast one at
+// a time, with the same digest on every preset compared (docs/results.md, "Design figures"). Everything a chunk produces goes into its ChunkResult, so chunks can run on
 // any thread and their results are merged in chunk order: the output does not depend on the
 // number of threads.
 #pragma once

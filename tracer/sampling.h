@@ -1,9 +1,8 @@
 // The directions of photon paths: a uniform sphere for point lights, a cosine-weighted hemisphere
 // for area lights and diffuse bounces. Shared by the tracer and bench_tracer's bare-Embree
 // baseline, so that both sample alike. The azimuth comes from polynomials instead of libm's
-// sincosf (CosineHemisphere and sincosf were 4.2% and 1.7% of Tower_040's trace): 32.5 against
-// 37.4 ns per direction when each depends on the one before (a throwaway loop, 2^20 directions),
-// within the noise of whole traces, and 4 times closer to the exact circle (CirclePoint below).
+// sincosf, which showed in profiles of whole traces: a little faster per direction and closer to
+// the exact circle (CirclePoint below; docs/results.md, "Design figures").
 #pragma once
 
 #include <algorithm>

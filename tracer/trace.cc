@@ -16,6 +16,7 @@
 
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
+#include "base/progress.h"
 #include "engine/process_memory.h"
 #include "schema/room_work.h"
 #include "tracer/commit_thread.h"
@@ -164,9 +165,8 @@ class Tracer {
   }
   PeakMemory peak_;
   Clock::time_point start_;
-  Clock::time_point last_progress_;
+  ProgressReporter progress_{"trace", options_.progress};
   uint64_t traced_photons_ = 0;  // emitted and taken from pending blocks, this run (progress)
-  bool tty_ = false;
   // The visit being committed on the writer thread, and its transaction's outcome. Declared last:
   // destroyed first, so that a write in flight ends before what it reads.
   VisitWrite in_flight_;
@@ -746,10 +746,8 @@ void Tracer::TrimHeapIfGrown() {
 }
 
 void Tracer::ReportProgress(bool final_line) {
-  if (!tty_) return;
+  if (!progress_.Due(final_line)) return;
   auto now = Clock::now();
-  if (!final_line && now - last_progress_ < std::chrono::milliseconds(250)) return;
-  last_progress_ = now;
   const uint64_t left = schedule_.UnemittedPhotons();
   const uint32_t rooms_with_work = schedule_.RoomsWithWork();
   double secs = std::chrono::duration<double>(now - start_).count();
@@ -767,18 +765,17 @@ void Tracer::ReportProgress(bool final_line) {
           : 0.0;
   const double traces_left = double(left + waiting) / (1.0 - crossings);
   double eta = traced_photons_ > 0 && secs > 0 ? traces_left / (double(traced_photons_) / secs) : 0;
-  std::fprintf(stderr,
-               "\rtrace: %llu visits, %u/%u rooms with work, %.1f%% emitted, %.2fM impacts/s, "
-               "~%.0fs left   ",
-               (unsigned long long)summary_->room_visits, rooms_with_work, room_count_,
-               total_paths_ ? 100.0 * double(total_paths_ - left) / double(total_paths_) : 100.0,
-               rate / 1e6, eta);
-  if (final_line) std::fputc('\n', stderr);
+  char line[160];
+  std::snprintf(line, sizeof(line),
+                "%llu visits, %u/%u rooms with work, %.1f%% emitted, %.2fM impacts/s, %s",
+                (unsigned long long)summary_->room_visits, rooms_with_work, room_count_,
+                total_paths_ ? 100.0 * double(total_paths_ - left) / double(total_paths_) : 100.0,
+                rate / 1e6, FormatTimeLeft(final_line ? 0 : eta).c_str());
+  progress_.Show(line, final_line);
 }
 
 Status Tracer::Run() {
-  start_ = last_progress_ = Clock::now();
-  tty_ = options_.progress && isatty(STDERR_FILENO);
+  start_ = Clock::now();
   CELLAR_RETURN_IF_ERROR(PrepareRun());
   CELLAR_RETURN_IF_ERROR(RayDevice::Create(&device_));
   const int concurrency = tbb::task_arena::automatic;  // a copy: the constant has no definition

@@ -4,7 +4,7 @@ cellar_test(cli_test SOURCES cli_test.cc resume_test.cc storage_bound_test.cc pl
 add_dependencies(cli_test cellar)
 target_compile_definitions(cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>"
                            CELLAR_VERSION="${PROJECT_VERSION}")
-cellar_test(probe_cli_test SOURCES probe_test.cc DEPS nlohmann_json::nlohmann_json)
+cellar_test(probe_cli_test SOURCES probe_test.cc DEPS cellar_engine nlohmann_json::nlohmann_json)
 add_dependencies(probe_cli_test cellar)
 target_compile_definitions(probe_cli_test PRIVATE CELLAR_COMMAND="$<TARGET_FILE:cellar>")
 # The command on databases whose map grows while it runs, under a watchdog.
