@@ -5,14 +5,18 @@ include(GoogleTest)
 function(cellar_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main
-                        cellar_warnings cellar_opt)
-  # Test helpers are included root-relative too: #include "tests/engine/test_util.h".
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} cellar_test_support GTest::gtest
+                        GTest::gtest_main cellar_warnings cellar_opt)
+  # Test helpers are included root-relative too: #include "tests/support/temp_dir.h".
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE CELLAR_BINARY_DIR="${PROJECT_BINARY_DIR}"
                              CELLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
+
+# The helpers every test shares (tests/support/): cellar_test_support, linked by every test
+# above, and cellar_test_buildings for the tests that write buildings.
+add_subdirectory(support)
 
 foreach(dir base engine schema modeler accel tracer render audit cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

@@ -12,6 +12,7 @@
 #include "render/map_builder.h"
 #include "render/renderer.h"
 #include "schema/digest.h"
+#include "tests/support/temp_dir.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -82,8 +83,8 @@ std::string Digest(BuildingDb& db) {
 // L-Shape traced with and without a cache: identical results, fewer loads from disk, and the
 // visits counted the same.
 TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
-  char tmpl[] = "/tmp/cellar-cache-test-XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
+  TempDir tmp;
+  const std::string& dir = tmp.path();
   std::unique_ptr<BuildingDb> db;
   ASSERT_TRUE(BuildingDb::Create(dir + "/db", BuildingOpenOptions(), &db).ok());
   GenerateOptions g;
@@ -132,7 +133,6 @@ TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
     EXPECT_EQ(visits, with.room_visits);
   }
   db.reset();
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
@@ -161,8 +161,8 @@ TEST(RoomCache, StatisticsOfVersion2ReadDiskLoadsAsLoads) {
 // Rendering two-rooms through the portal with either accel, with and without the cache: the
 // cache changes nothing, and the grid's image is Embree's up to the last bits of a few hits.
 TEST(RoomCache, RenderIsIdenticalWithTheCacheAndCloseWithTheGrid) {
-  char tmpl[] = "/tmp/cellar-cache-render-XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
+  TempDir tmp;
+  const std::string& dir = tmp.path();
   std::unique_ptr<BuildingDb> db;
   ASSERT_TRUE(BuildingDb::Create(dir + "/db", BuildingOpenOptions(), &db).ok());
   GenerateOptions g;
@@ -205,7 +205,6 @@ TEST(RoomCache, RenderIsIdenticalWithTheCacheAndCloseWithTheGrid) {
   ASSERT_GT(sum, 0);
   EXPECT_LT(diff / sum, 0.01) << "mean relative difference of the grid's image";
   db.reset();
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -13,35 +13,18 @@
 #include "accel/room_accel_loader.h"
 #include "modeler/generate.h"
 #include "tests/accel/accel_test_util.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/cellar-accel-test-XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
-
 // A generated building with its grids, opened writable.
 std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::string& preset) {
-  std::unique_ptr<BuildingDb> db;
-  EXPECT_TRUE(BuildingDb::Create(dir, BuildingOpenOptions(), &db).ok());
-  GenerateOptions g;
-  g.preset = preset;
-  Status s = Generate(g, db.get());
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  db.reset();
-  EXPECT_TRUE(BuildingDb::Open(dir, BuildingOpenOptions(), &db).ok());
-  s = BuildGrids(*db, nullptr);
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir, preset);
+  if (db == nullptr) return nullptr;
+  Status s = BuildGrids(*db, nullptr);
   EXPECT_TRUE(s.ok()) << s.ToString();
   return db;
 }

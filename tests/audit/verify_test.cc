@@ -6,7 +6,6 @@
 #include "audit/verify.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -22,7 +21,11 @@
 #include "render/map_builder.h"
 #include "schema/keys.h"
 #include "schema/room_codec.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -32,15 +35,8 @@ constexpr uint32_t kPhotonsPerLight = 3000;
 
 // A generated two-rooms building, traced and mapped, reopened writable.
 std::unique_ptr<BuildingDb> MakeTracedTwoRooms(const std::string& dir) {
-  std::unique_ptr<BuildingDb> db;
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(dir, o, &db));
-  GenerateOptions g;
-  g.preset = "two-rooms";
-  EXPECT_OK(Generate(g, db.get()));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, o, &db));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir, "two-rooms");
+  if (db == nullptr) return nullptr;
   TraceOptions t;
   t.photons_per_light = kPhotonsPerLight;
   TraceSummary ts;
@@ -350,23 +346,6 @@ TEST(Verify, ImpactOutsideItsRoomIsReported) {
 
 // --- Random byte flips in the database file, through the command ---------------------------------
 
-struct CommandRun {
-  bool signaled;
-  int exit_code;
-  std::string err;
-};
-
-CommandRun RunCommand(const std::string& args, const std::string& dir) {
-  const std::string err = dir + "/stderr";
-  const std::string cmd = std::string(CELLAR_COMMAND) + " " + args + " >/dev/null 2>" + err;
-  int rc = std::system(cmd.c_str());
-  CommandRun r;
-  r.signaled = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) >= 126);  // shell: 128 + sig
-  r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.err = ReadFileBytes(err);
-  return r;
-}
-
 // Byte ranges of data.mdb that hold our values (found by searching the file for each value's
 // bytes), as opposed to LMDB's own page structure. Values on overflow pages are contiguous in the
 // file; small ones inside leaf pages too (a node's data follows its key).
@@ -396,7 +375,7 @@ void ExpectNoCrash(const std::string& db_dir, const std::string& work, const std
   for (const std::string& args : {"verify " + db_dir, "stats " + db_dir,
                                   "trace --photons-per-light " + std::to_string(kPhotonsPerLight) +
                                       " --sync none " + db_dir}) {
-    CommandRun r = RunCommand(args, work);
+    CommandResult r = RunCellar(work, args);
     ASSERT_FALSE(r.signaled) << "cellar " << args << " crashed after " << what << ": " << r.err;
     // verify lists problems on stdout and exits 1; a command that fails prints one line.
     if (r.exit_code != 0 && !r.err.empty()) {
@@ -420,7 +399,7 @@ TEST(Verify, RandomByteFlipsInValuesGiveErrorsNotCrashes) {
   }
   ASSERT_GE(ranges.size(), 5u);
   // The clean copy passes.
-  CommandRun clean = RunCommand("verify " + tmp.Sub("db"), tmp.path());
+  CommandResult clean = RunCellar(tmp.path(), "verify " + tmp.Sub("db"));
   ASSERT_EQ(clean.exit_code, 0) << clean.err;
 
   std::mt19937_64 rng(20051);
@@ -440,7 +419,7 @@ TEST(Verify, RandomByteFlipsInValuesGiveErrorsNotCrashes) {
       what.append(" ").append(std::to_string(pos));
     }
     std::ofstream(dir + "/data.mdb", std::ios::binary) << bytes;
-    CommandRun v = RunCommand("verify " + dir, tmp.path());
+    CommandResult v = RunCellar(tmp.path(), "verify " + dir);
     reported += v.exit_code != 0;
     ASSERT_NO_FATAL_FAILURE(ExpectNoCrash(dir, tmp.path(), what));
   }

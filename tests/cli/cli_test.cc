@@ -9,7 +9,9 @@
 #include <string>
 
 #include "schema/building_db.h"
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
@@ -18,16 +20,10 @@ namespace fs = std::filesystem;
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/cellar-cli-test-XXXXXX";
-    dir_ = mkdtemp(tmpl);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  CommandResult Run(const std::string& args) { return RunCellar(tmp_.path(), args); }
+  std::string Path(const std::string& name) const { return tmp_.Sub(name); }
 
-  CommandResult Run(const std::string& args) { return RunCellar(dir_, args); }
-  std::string Path(const std::string& name) const { return dir_ + "/" + name; }
-
-  std::string dir_;
+  TempDir tmp_;
 };
 
 TEST_F(CliTest, WholePipelineOnTwoRooms) {

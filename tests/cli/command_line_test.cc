@@ -6,7 +6,8 @@
 #include <filesystem>
 #include <string>
 
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

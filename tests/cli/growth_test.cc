@@ -1,5 +1,5 @@
 // The real command on databases whose memory map must grow while it runs, each under a watchdog
-// (RunCellarArgv's SIGKILL) that fails the test instead of letting a hang stop CI. A growth waits
+// (RunCellarWatched) that fails the test instead of letting a hang stop CI. A growth waits
 // for every transaction of the process to end, so a thread that waited for a commit while it held
 // one would wait on itself (docs/architecture.md, "No wait on itself").
 #include <gtest/gtest.h>
@@ -9,13 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
-
-// Sanitized builds run the command several times slower.
-constexpr int kSlowdown = kUnderAddressSanitizer ? 6 : 1;
 
 uint64_t DataFileBytes(const std::string& db) {
   struct stat st;
@@ -27,9 +26,8 @@ uint64_t DataFileBytes(const std::string& db) {
 void ExpectFinishes(const TempDir& tmp, const std::vector<std::string>& args, int seconds) {
   std::string line = "cellar";
   for (const std::string& a : args) line += " " + a;
-  CommandResult r = RunCellarArgv(tmp.path(), args, seconds * kSlowdown * 1000);
-  ASSERT_FALSE(r.killed) << line << " did not finish within " << seconds * kSlowdown
-                         << " s: it hangs";
+  CommandResult r = RunCellarWatched(tmp.path(), args, seconds);
+  ASSERT_FALSE(r.killed) << line;
   ASSERT_EQ(r.exit_code, 0) << line << ": " << r.err;
 }
 
@@ -43,7 +41,7 @@ TEST(GrowthCli, TraceOfAMillionPhotonsPerLightFromAFreshMapFinishes) {
   ExpectFinishes(tmp, {"generate", "--preset", "lshape", db}, 120);
   ExpectFinishes(tmp, {"trace", db, "--photons-per-light", "1000000", "--threads", "2"}, 400);
   EXPECT_GT(DataFileBytes(db), uint64_t(1) << 30) << "the map was expected to grow past 1 GiB";
-  CommandResult r = RunCellarArgv(tmp.path(), {"stats", db, "--json"}, 120 * kSlowdown * 1000);
+  CommandResult r = RunCellarWatched(tmp.path(), {"stats", db, "--json"}, 120);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json stats = nlohmann::json::parse(r.out);
   EXPECT_TRUE(stats["traced"].get<bool>());

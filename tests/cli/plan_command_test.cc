@@ -7,25 +7,20 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
 
 class PlanCommand : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/cellar-plan-test-XXXXXX";
-    dir_ = mkdtemp(tmpl);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  CommandResult Run(const std::string& args) { return RunCellar(dir_, args); }
-  std::string dir_;
+  CommandResult Run(const std::string& args) { return RunCellar(tmp_.path(), args); }
+  TempDir tmp_;
 };
 
 TEST_F(PlanCommand, PrintsWhatWillBeSimulated) {
-  const std::string db = dir_ + "/b";
+  const std::string db = tmp_.Sub("b");
   ASSERT_EQ(Run("generate --preset two-rooms " + db).exit_code, 0);
   CommandResult r = Run("plan --json " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -57,7 +52,7 @@ TEST_F(PlanCommand, PrintsWhatWillBeSimulated) {
 }
 
 TEST_F(PlanCommand, BadInputGetsOneLine) {
-  CommandResult r = Run("plan " + dir_ + "/missing");
+  CommandResult r = Run("plan " + tmp_.Sub("missing"));
   ExpectOneLineError(r, "no such database");
   r = Run("plan --help");
   EXPECT_EQ(r.exit_code, 0);

@@ -12,7 +12,9 @@
 #include <string>
 
 #include "base/math.h"
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
@@ -22,10 +24,7 @@ using nlohmann::json;
 
 class ProbeCliTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    char tmpl[] = "/tmp/cellar-probe-test-XXXXXX";
-    dir_ = new std::string(mkdtemp(tmpl));
-  }
+  static void SetUpTestSuite() { tmp_ = new TempDir; }
   // The traced box, made once by the first test that needs it (tracing it is the slow part).
   static void TraceBox() {
     if (traced_) return;
@@ -38,15 +37,12 @@ class ProbeCliTest : public ::testing::Test {
     r = Run("maps " + Db());
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete tmp_; }
 
-  static CommandResult Run(const std::string& args) { return RunCellar(*dir_, args); }
-  static std::string Db() { return *dir_ + "/box"; }
-  static std::string Untraced() { return *dir_ + "/untraced"; }
-  static std::string Path(const std::string& name) { return *dir_ + "/" + name; }
+  static CommandResult Run(const std::string& args) { return RunCellar(tmp_->path(), args); }
+  static std::string Db() { return tmp_->Sub("box"); }
+  static std::string Untraced() { return tmp_->Sub("untraced"); }
+  static std::string Path(const std::string& name) { return tmp_->Sub(name); }
 
   static json ProbeJson(const std::string& args) {
     CommandResult r = Run("probe " + Db() + " --room 0 --json " + args);
@@ -63,11 +59,11 @@ class ProbeCliTest : public ::testing::Test {
     cellar::ExpectUsageError(Run(args), "probe", needle, args + "\n");
   }
 
-  static std::string* dir_;
+  static TempDir* tmp_;
   static bool traced_;
 };
 
-std::string* ProbeCliTest::dir_ = nullptr;
+TempDir* ProbeCliTest::tmp_ = nullptr;
 bool ProbeCliTest::traced_ = false;
 
 TEST_F(ProbeCliTest, HelpDocumentsThePointsAndThePlane) {

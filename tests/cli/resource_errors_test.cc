@@ -13,7 +13,10 @@
 #include <string>
 
 #include "engine/process_memory.h"
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/sanitizers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
@@ -27,14 +30,8 @@ constexpr const char* kAddressSpaceLimit = "ulimit -v 3000000";
 
 class ResourceErrorsTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/cellar-resource-test-XXXXXX";
-    dir_ = mkdtemp(tmpl);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  CommandResult Run(const std::string& args) { return RunCellar(dir_, args); }
-  std::string Path(const std::string& name) const { return dir_ + "/" + name; }
+  CommandResult Run(const std::string& args) { return RunCellar(tmp_.path(), args); }
+  std::string Path(const std::string& name) const { return tmp_.Sub(name); }
 
   // Two rooms traced and mapped: a render crosses the portal, so it commits to the database.
   std::string TracedDatabase() {
@@ -48,14 +45,14 @@ class ResourceErrorsTest : public ::testing::Test {
   // The names in the test's directory, but the captured stdout and stderr.
   std::set<std::string> Entries() const {
     std::set<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir_)) {
+    for (const auto& e : fs::directory_iterator(tmp_.path())) {
       const std::string name = e.path().filename().string();
       if (name != "stdout" && name != "stderr") names.insert(name);
     }
     return names;
   }
 
-  std::string dir_;
+  TempDir tmp_;
 };
 
 TEST_F(ResourceErrorsTest, RenderThatCannotFitInMemoryIsRefusedBeforeItStarts) {
@@ -66,7 +63,7 @@ TEST_F(ResourceErrorsTest, RenderThatCannotFitInMemoryIsRefusedBeforeItStarts) {
   const std::string before = ReadFileBytes(db + "/data.mdb");
   std::ofstream(Path("big.png")) << "an earlier image";
   const CommandResult r = RunCellarLimited(
-      dir_, kAddressSpaceLimit,
+      tmp_.path(), kAddressSpaceLimit,
       "render " + db + " --width 16384 --height 16384 --spp 1 --out " + Path("big.png"));
   ExpectOneLineError(r, "cellar render: a 16384x16384 image at 1 sample per pixel needs about ");
   EXPECT_EQ(r.exit_code, 1);
@@ -81,7 +78,7 @@ TEST_F(ResourceErrorsTest, RenderThatCannotFitInMemoryIsRefusedBeforeItStarts) {
 
   // The estimate refuses what cannot fit, not what can: a small image renders under that limit.
   const CommandResult small = RunCellarLimited(
-      dir_, kAddressSpaceLimit,
+      tmp_.path(), kAddressSpaceLimit,
       "render " + db + " --width 64 --height 48 --spp 1 --out " + Path("small.png"));
   EXPECT_EQ(small.exit_code, 0) << small.err;
 }
@@ -168,7 +165,7 @@ TEST_F(ResourceErrorsTest, AFailedWriteLeavesTheEarlierImage) {
   ASSERT_LT(fs::file_size(db + "/data.mdb"), kLimitBytes);
   std::ofstream(out) << "an earlier image";
   const CommandResult r =
-      RunCellarLimited(dir_, "ulimit -f " + std::to_string(kLimitBytes / 512), render);
+      RunCellarLimited(tmp_.path(), "ulimit -f " + std::to_string(kLimitBytes / 512), render);
   ExpectOneLineError(r, out + ": write failed: File too large");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(ReadFileBytes(out) == "an earlier image") << out << " was replaced";
@@ -191,8 +188,8 @@ TEST_F(ResourceErrorsTest, AFailedAllocationIsOneLineNamingTheCommand) {
   }
   const std::string db = TracedDatabase();
   const std::string before = ReadFileBytes(db + "/data.mdb");
-  const CommandResult r =
-      RunCellarLimited(dir_, kAddressSpaceLimit, "trace --restart --portal-rows 4000000000 " + db);
+  const CommandResult r = RunCellarLimited(tmp_.path(), kAddressSpaceLimit,
+                                           "trace --restart --portal-rows 4000000000 " + db);
   ExpectOneLineError(r, "cellar trace: out of memory (std::bad_alloc)");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(ReadFileBytes(db + "/data.mdb") == before) << "the database changed";

@@ -12,7 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
@@ -21,16 +22,10 @@ namespace fs = std::filesystem;
 
 class ResumeTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/cellar-resume-test-XXXXXX";
-    dir_ = mkdtemp(tmpl);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // Runs `cellar args...`; when kill_after_ms >= 0, sends SIGKILL after that delay if it is still
   // running.
   CommandResult Run(const std::vector<std::string>& args, int kill_after_ms = -1) {
-    return RunCellarArgv(dir_, args, kill_after_ms);
+    return RunCellarArgv(tmp_.path(), args, kill_after_ms);
   }
 
   std::string Digest(const std::string& db) {
@@ -65,11 +60,11 @@ class ResumeTest : public ::testing::Test {
     for (const auto& [edge, count] : out) EXPECT_EQ(count, in[edge]);
   }
 
-  std::string dir_;
+  TempDir tmp_;
 };
 
 TEST_F(ResumeTest, KilledTraceAndMapsResumeToTheSameResult) {
-  const std::string clean = dir_ + "/clean", crashed = dir_ + "/crashed";
+  const std::string clean = tmp_.Sub("clean"), crashed = tmp_.Sub("crashed");
   ASSERT_EQ(Run({"generate", "--preset", "lshape", clean}).exit_code, 0);
   fs::copy(clean, crashed, fs::copy_options::recursive);
   const std::vector<std::string> trace = {"trace", "--photons-per-light", "20000"};
@@ -112,7 +107,7 @@ TEST_F(ResumeTest, KilledTraceAndMapsResumeToTheSameResult) {
 }
 
 TEST_F(ResumeTest, SizeLimitStopsCleanlyAndTheRunResumes) {
-  const std::string clean = dir_ + "/clean", small = dir_ + "/small";
+  const std::string clean = tmp_.Sub("clean"), small = tmp_.Sub("small");
   ASSERT_EQ(Run({"generate", "--preset", "lshape", clean}).exit_code, 0);
   fs::copy(clean, small, fs::copy_options::recursive);
   ASSERT_EQ(Run({"trace", "--photons-per-light", "20000", clean}).exit_code, 0);
@@ -140,7 +135,7 @@ TEST_F(ResumeTest, SizeLimitStopsCleanlyAndTheRunResumes) {
 }
 
 TEST_F(ResumeTest, RestartGivesTheSameResultAgain) {
-  const std::string db = dir_ + "/b";
+  const std::string db = tmp_.Sub("b");
   ASSERT_EQ(Run({"generate", "--preset", "two-rooms", db}).exit_code, 0);
   ASSERT_EQ(Run({"trace", "--photons-per-light", "20000", "--threads", "1", db}).exit_code, 0);
   const std::string first = Digest(db);

@@ -8,19 +8,16 @@
 #include <string>
 #include <vector>
 
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
 
-constexpr int kSlowdown = kUnderAddressSanitizer ? 6 : 1;
-
-// Runs `cellar args` under a watchdog of `seconds` (times kSlowdown).
-CommandResult RunWatched(const TempDir& tmp, const std::vector<std::string>& args,
-                         int seconds = 120) {
-  CommandResult r = RunCellarArgv(tmp.path(), args, seconds * kSlowdown * 1000);
-  EXPECT_FALSE(r.killed) << "cellar " << args[0] << " hung";
-  return r;
+// Runs `cellar args` under a watchdog of 120 s (times kSlowdown).
+CommandResult RunWatched(const TempDir& tmp, const std::vector<std::string>& args) {
+  return RunCellarWatched(tmp.path(), args, 120);
 }
 
 void ExpectOk(const CommandResult& r, const std::string& what) {

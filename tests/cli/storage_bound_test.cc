@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "tests/cli/cli_test_util.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

@@ -23,7 +23,9 @@
 #include "engine/bytes.h"
 #include "engine/record.h"
 #include "engine/status.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/files.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

@@ -14,7 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "tests/engine/test_util.h"
+#include "tests/support/files.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

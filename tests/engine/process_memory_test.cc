@@ -19,7 +19,7 @@
 #include <sstream>
 #include <string>
 
-#include "tests/engine/test_util.h"
+#include "tests/support/sanitizers.h"
 
 namespace cellar {
 namespace {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "engine/coding.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
 
 namespace cellar {
 namespace {

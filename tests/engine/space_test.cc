@@ -17,7 +17,8 @@
 #include <string>
 
 #include "engine/env.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

@@ -1,7 +1,6 @@
 #include "tests/modeler/building_test_util.h"
 
 #include <gtest/gtest.h>
-#include <stdlib.h>
 #include <xxhash.h>
 
 #include <algorithm>
@@ -13,36 +12,12 @@
 
 namespace cellar::testing {
 
-TempDir::TempDir() {
-  char pattern[] = "/tmp/cellar-modeler-test-XXXXXX";
-  const char* made = ::mkdtemp(pattern);
-  EXPECT_NE(made, nullptr) << "mkdtemp failed";
-  path_ = made ? made : "/tmp";
-}
-
-TempDir::~TempDir() {
-  std::error_code ec;
-  if (path_ != "/tmp") std::filesystem::remove_all(path_, ec);
-}
-
 GenerateOptions Preset(const std::string& name, uint64_t seed, uint32_t floors) {
   GenerateOptions o;
   o.preset = name;
   o.seed = seed;
   o.floors = floors;
   return o;
-}
-
-std::unique_ptr<BuildingDb> Generated(const std::string& dir, const GenerateOptions& options) {
-  BuildingOpenOptions open;
-  open.sync = SyncMode::kNone;
-  std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Create(dir, open, &db);
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  if (!s.ok()) return nullptr;
-  s = Generate(options, db.get());
-  EXPECT_TRUE(s.ok()) << options.preset << ": " << s.ToString();
-  return db;
 }
 
 std::vector<Room> ReadRooms(BuildingDb& db) {

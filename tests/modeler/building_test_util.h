@@ -1,5 +1,5 @@
-// Helpers shared by the modeler tests: scratch directories, generated buildings, and rooms read
-// back in world coordinates.
+// Helpers of the modeler tests: preset options, and rooms read back in world coordinates (the
+// helpers every test shares are in tests/support/).
 #pragma once
 
 #include <array>
@@ -16,22 +16,6 @@
 
 namespace cellar::testing {
 
-// A fresh directory under /tmp, removed with everything in it on destruction.
-class TempDir {
- public:
-  TempDir();
-  ~TempDir();
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::string& path() const { return path_; }
-  std::string Sub(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
-
-// Creates a database in `dir` and generates `options` into it; fails the test on error.
-std::unique_ptr<BuildingDb> Generated(const std::string& dir, const GenerateOptions& options);
 GenerateOptions Preset(const std::string& name, uint64_t seed = 1, uint32_t floors = 0);
 
 std::vector<Room> ReadRooms(BuildingDb& db);

@@ -13,18 +13,18 @@
 #include "accel/room_accel.h"
 #include "modeler/rng.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 
 namespace cellar {
 namespace {
 
 using testing::CanonicalTriangle;
-using testing::Generated;
 using testing::Preset;
 using testing::ReadMeta;
 using testing::ReadRooms;
 using testing::RoomBounds;
 using testing::SameTriangle;
-using testing::TempDir;
 using testing::WorldTriangle;
 using testing::WorldVertex;
 
@@ -85,7 +85,7 @@ TEST(Modeler, UnknownPresetIsInvalidArgument) {
 
 TEST(Modeler, RefusesADatabaseThatHoldsABuilding) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   Status s = Generate(Preset("box"), db.get());
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
@@ -95,7 +95,7 @@ TEST(Modeler, EveryPresetGeneratesValidRooms) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset));
     ASSERT_NE(db, nullptr);
     const std::vector<Room> rooms = ReadRooms(*db);
     ASSERT_FALSE(rooms.empty());
@@ -136,7 +136,7 @@ TEST(Modeler, MetaCountsMatchTheRooms) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 5));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset, 5));
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     const std::vector<Room> rooms = ReadRooms(*db);
@@ -198,7 +198,7 @@ TEST(Modeler, MetaCountsMatchTheRooms) {
 TEST(Modeler, LShapeMatchesThePapersFigures) {
   TempDir dir;
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape"));
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_NE(db, nullptr);
@@ -280,7 +280,7 @@ TEST(Modeler, LShapeMatchesThePapersFigures) {
 TEST(Modeler, LShapeFloorsOption) {
   TempDir dir;
   {
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("one"), Preset("lshape", 1, 1));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("one"), Preset("lshape", 1, 1));
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     EXPECT_EQ(meta.room_count, 16u);
@@ -288,7 +288,7 @@ TEST(Modeler, LShapeFloorsOption) {
     EXPECT_EQ(meta.light_count, 15u);
   }
   {
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("three"), Preset("lshape", 1, 3));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("three"), Preset("lshape", 1, 3));
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     EXPECT_EQ(meta.room_count, 38u);
@@ -309,8 +309,9 @@ TEST(Modeler, LShapeFloorsOption) {
 
 TEST(Modeler, TwoRoomsAndTheMergedRoomHoldTheSameSurfaces) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> split = Generated(dir.Sub("split"), Preset("two-rooms"));
-  std::unique_ptr<BuildingDb> merged = Generated(dir.Sub("merged"), Preset("two-rooms-merged"));
+  std::unique_ptr<BuildingDb> split = GeneratedBuilding(dir.Sub("split"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> merged =
+      GeneratedBuilding(dir.Sub("merged"), Preset("two-rooms-merged"));
   ASSERT_NE(split, nullptr);
   ASSERT_NE(merged, nullptr);
   const std::vector<Room> a = ReadRooms(*split), b = ReadRooms(*merged);
@@ -380,7 +381,7 @@ TEST(Modeler, TwoRoomsAndTheMergedRoomHoldTheSameSurfaces) {
 
 TEST(Modeler, TwoRoomsDoorIsCoveredByPortalsInBothRooms) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("two-rooms"));
   ASSERT_NE(db, nullptr);
   const std::vector<Room> rooms = ReadRooms(*db);
   ASSERT_EQ(rooms.size(), 2u);
@@ -410,7 +411,7 @@ TEST(Modeler, TwoRoomsDoorIsCoveredByPortalsInBothRooms) {
 
 TEST(Modeler, BoxIsTheAnalyticScene) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::vector<Room> rooms = ReadRooms(*db);
   ASSERT_EQ(rooms.size(), 1u);
@@ -465,7 +466,7 @@ TEST(Modeler, PortalsAreSymmetric) {
   for (const char* preset : {"two-rooms", "lshape"}) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 1, 3));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset, 1, 3));
     ASSERT_NE(db, nullptr);
     ExpectSymmetricPortals(ReadRooms(*db));
   }
@@ -479,7 +480,7 @@ TEST(Modeler, EveryRoomIsClosed) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset));
     ASSERT_NE(db, nullptr);
     SplitMix64 rng(12345);
     for (const Room& r : ReadRooms(*db)) {
@@ -509,7 +510,7 @@ TEST(Modeler, WallsFaceIntoTheirRoom) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset));
     ASSERT_NE(db, nullptr);
     for (const Room& r : ReadRooms(*db)) {
       Vec3d lo, hi;
@@ -537,7 +538,7 @@ TEST(Modeler, ShellsAreWatertight) {
   for (const char* preset : {"box", "two-rooms", "lshape"}) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 1, 3));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset, 1, 3));
     ASSERT_NE(db, nullptr);
     for (const Room& r : ReadRooms(*db)) {
       Vec3d lo, hi;
@@ -557,7 +558,7 @@ TEST(Modeler, ShellsAreWatertight) {
 // of a slab around every portal: portals stay unobstructed.
 TEST(Modeler, FurnitureStaysInsideAndClearOfPortals) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape", 3, 3));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape", 3, 3));
   ASSERT_NE(db, nullptr);
   for (const Room& r : ReadRooms(*db)) {
     SCOPED_TRACE(r.name);
@@ -629,8 +630,8 @@ TEST(Modeler, GenerationIsDeterministic) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> a = Generated(dir.Sub("a"), Preset(preset, 42));
-    std::unique_ptr<BuildingDb> b = Generated(dir.Sub("b"), Preset(preset, 42));
+    std::unique_ptr<BuildingDb> a = GeneratedBuilding(dir.Sub("a"), Preset(preset, 42));
+    std::unique_ptr<BuildingDb> b = GeneratedBuilding(dir.Sub("b"), Preset(preset, 42));
     ASSERT_NE(a, nullptr);
     ASSERT_NE(b, nullptr);
     const std::vector<std::string> da = Dump(*a), db = Dump(*b);
@@ -639,8 +640,8 @@ TEST(Modeler, GenerationIsDeterministic) {
   }
   // Another seed furnishes the building differently.
   TempDir dir;
-  std::unique_ptr<BuildingDb> a = Generated(dir.Sub("a"), Preset("lshape", 42));
-  std::unique_ptr<BuildingDb> b = Generated(dir.Sub("b"), Preset("lshape", 43));
+  std::unique_ptr<BuildingDb> a = GeneratedBuilding(dir.Sub("a"), Preset("lshape", 42));
+  std::unique_ptr<BuildingDb> b = GeneratedBuilding(dir.Sub("b"), Preset("lshape", 43));
   ASSERT_NE(a, nullptr);
   ASSERT_NE(b, nullptr);
   EXPECT_NE(Dump(*a), Dump(*b));

@@ -20,6 +20,8 @@
 #include "modeler/presets.h"
 #include "modeler/rng.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 
 namespace cellar {
 namespace {
@@ -27,12 +29,10 @@ namespace {
 using testing::CanonicalTriangle;
 using testing::FileDigest;
 using testing::ForEachRoom;
-using testing::Generated;
 using testing::Preset;
 using testing::ReadMeta;
 using testing::RoomBounds;
 using testing::SameTriangle;
-using testing::TempDir;
 using testing::WorldTriangle;
 using testing::WorldVertex;
 
@@ -305,7 +305,7 @@ uint64_t Estimate(const std::string& preset, uint32_t floors) {
 TEST(Modeler, ZBuildingMatchesThePapersFigures) {
   TempDir dir;
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("zbuilding"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("zbuilding"));
   const double seconds = Seconds(start);
   ASSERT_NE(db, nullptr);
   const BuildingMeta meta = ReadMeta(*db);
@@ -332,7 +332,7 @@ TEST(Modeler, ZBuildingMatchesThePapersFigures) {
 
 TEST(Modeler, ZBuildingFloorsAreStackedCopies) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("zbuilding", 1, 2));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("zbuilding", 1, 2));
   ASSERT_NE(db, nullptr);
   const BuildingMeta meta = ReadMeta(*db);
   EXPECT_EQ(meta.room_count, 44u);
@@ -357,7 +357,7 @@ TEST(Modeler, ZBuildingFloorsAreStackedCopies) {
 TEST(Modeler, OctagonMatchesThePapersFigures) {
   TempDir dir;
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("octagon"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("octagon"));
   const double seconds = Seconds(start);
   ASSERT_NE(db, nullptr);
   const BuildingMeta meta = ReadMeta(*db);
@@ -390,7 +390,7 @@ TEST(Modeler, TowerFloorMatchesThePapersFigures) {
   const auto start = std::chrono::steady_clock::now();
   GenerateOptions two_threads = Preset("tower", 1, 1);
   two_threads.threads = 2;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), two_threads);
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), two_threads);
   const double seconds = Seconds(start);
   ASSERT_NE(db, nullptr);
   const BuildingMeta meta = ReadMeta(*db);
@@ -423,7 +423,7 @@ TEST(Modeler, TowerFloorMatchesThePapersFigures) {
   db.reset();
   GenerateOptions one_thread = Preset("tower", 1, 1);
   one_thread.threads = 1;
-  ASSERT_NE(Generated(dir.Sub("one thread"), one_thread), nullptr);
+  ASSERT_NE(GeneratedBuilding(dir.Sub("one thread"), one_thread), nullptr);
   EXPECT_EQ(FileDigest(dir.Sub("db") + "/data.mdb"),
             FileDigest(dir.Sub("one thread") + "/data.mdb"));
 }
@@ -467,7 +467,7 @@ void ExpectSameBytesWhateverTheThreads(const std::string& preset, uint32_t floor
     o.threads = threads;
     const std::string path = dir.Sub(threads == 1 ? "one" : "two");
     const auto start = std::chrono::steady_clock::now();
-    std::unique_ptr<BuildingDb> db = Generated(path, o);
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(path, o);
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     std::printf("%s --floors %u on %d thread(s): %.2f s, %.1f M triangles/s\n", preset.c_str(),
@@ -483,8 +483,8 @@ TEST(Modeler, ZBuildingIsDeterministicWhateverTheThreads) {
   ExpectSameBytesWhateverTheThreads("zbuilding", 2);
   // Another seed furnishes the building differently.
   TempDir dir;
-  std::unique_ptr<BuildingDb> a = Generated(dir.Sub("a"), Preset("zbuilding", 42));
-  std::unique_ptr<BuildingDb> b = Generated(dir.Sub("b"), Preset("zbuilding", 43));
+  std::unique_ptr<BuildingDb> a = GeneratedBuilding(dir.Sub("a"), Preset("zbuilding", 42));
+  std::unique_ptr<BuildingDb> b = GeneratedBuilding(dir.Sub("b"), Preset("zbuilding", 43));
   ASSERT_NE(a, nullptr);
   ASSERT_NE(b, nullptr);
   a.reset();
@@ -564,7 +564,7 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
 // The estimate the disk check uses holds for the small presets too.
 TEST(Modeler, LShapeDatabaseEstimateIsClose) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape", 1, 3));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape", 1, 3));
   ASSERT_NE(db, nullptr);
   EXPECT_NEAR(double(db->env().FileBytes()), double(Estimate("lshape", 3)),
               0.1 * double(db->env().FileBytes()));

@@ -11,14 +11,14 @@
 #include <sstream>
 
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 
 namespace cellar {
 namespace {
 
-using testing::Generated;
 using testing::Preset;
 using testing::ReadRooms;
-using testing::TempDir;
 
 struct ObjFace {
   int v[3];
@@ -106,7 +106,7 @@ std::map<std::string, std::vector<std::string>> ParseMtl(const std::string& path
 
 TEST(Modeler, ObjExportWritesParseableObj) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("two-rooms"));
   ASSERT_NE(db, nullptr);
   ObjExportSummary summary;
   const std::string path = dir.Sub("two-rooms.obj");
@@ -159,7 +159,7 @@ TEST(Modeler, ObjExportWritesParseableObj) {
 
 TEST(Modeler, ObjExportOfOneRoomUsesWorldCoordinates) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("two-rooms"));
   ASSERT_NE(db, nullptr);
   ObjExportSummary summary;
   const std::string path = dir.Sub("room1.obj");
@@ -185,7 +185,7 @@ TEST(Modeler, ObjExportOfOneRoomUsesWorldCoordinates) {
 // The OBJ keeps the winding: the box's faces all face its centre.
 TEST(Modeler, ObjExportNormalsFaceIntoTheBox) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("box.obj");
   ASSERT_TRUE(ExportObj(*db, path, std::nullopt, nullptr).ok());
@@ -205,7 +205,7 @@ TEST(Modeler, ObjExportNormalsFaceIntoTheBox) {
 
 TEST(Modeler, ObjExportWritesMaterialsAndLightsOfLShape) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("lshape.obj");
   ObjExportSummary summary;
@@ -238,7 +238,7 @@ TEST(Modeler, ObjExportWritesMaterialsAndLightsOfLShape) {
 
 TEST(Modeler, ObjExportOfAMissingRoomIsNotFound) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("none.obj");
   Status s = ExportObj(*db, path, 99u, nullptr);
@@ -249,7 +249,7 @@ TEST(Modeler, ObjExportOfAMissingRoomIsNotFound) {
 
 TEST(Modeler, ObjExportReportsIoErrorsNamingTheFile) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("no-such-dir/box.obj");
   Status s = ExportObj(*db, path, std::nullopt, nullptr);

@@ -6,8 +6,9 @@
 
 #include <cstdio>
 
-#include "tests/engine/test_util.h"
-#include "tests/tracer/test_building.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 
 namespace cellar {
 namespace {

@@ -12,15 +12,16 @@
 #include "base/math.h"
 #include "render/map_builder.h"
 #include "render/renderer.h"
-#include "tests/engine/test_util.h"
-#include "tests/tracer/test_building.h"
+#include "tests/support/expect_verifies.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
 using test_building::ClosedBox;
-using test_building::ExpectVerifies;
 using test_building::FiveRooms;
 using test_building::RoomBuilder;
 using test_building::WriteBuilding;

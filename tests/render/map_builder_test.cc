@@ -15,7 +15,8 @@
 #include "render/photon_map.h"
 #include "schema/building_db.h"
 #include "schema/keys.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

@@ -9,24 +9,13 @@
 #include "base/math.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
-
-std::unique_ptr<BuildingDb> Generated(const std::string& dir, const std::string& preset) {
-  std::unique_ptr<BuildingDb> db;
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(dir, o, &db));
-  GenerateOptions g;
-  g.preset = preset;
-  EXPECT_OK(Generate(g, db.get(), nullptr));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, o, &db));
-  return db;
-}
 
 // A copy of `src`'s rooms (not traced) with every room origin moved by `offset`.
 std::unique_ptr<BuildingDb> Translated(BuildingDb& src, const std::string& dir, Vec3d offset) {
@@ -83,7 +72,7 @@ std::vector<ProbePoint> FloorAndWallPoints(BuildingDb& db, uint32_t room_id) {
 // double before going to float, or at 10^6 m a float's spacing (6 cm) would move every point.
 TEST(Probe, BuildingFarFromTheOriginGivesTheSameIrradiance) {
   TempDir tmp;
-  auto near = Generated(tmp.Sub("near"), "two-rooms");
+  auto near = GeneratedBuilding(tmp.Sub("near"), "two-rooms");
   const Vec3d offset{1e6, -2e6, 1e6};
   auto far = Translated(*near, tmp.Sub("far"), offset);
   TraceAndMap(*near, 50000);
@@ -114,7 +103,7 @@ TEST(Probe, BuildingFarFromTheOriginGivesTheSameIrradiance) {
 // estimate agrees within its statistics.
 TEST(Probe, DirectRaysCrossPortals) {
   TempDir tmp;
-  auto db = Generated(tmp.Sub("b"), "two-rooms");
+  auto db = GeneratedBuilding(tmp.Sub("b"), "two-rooms");
   TraceAndMap(*db, 50000);
   ReadTransaction txn;
   ASSERT_OK(db->env().BeginRead(&txn));
@@ -162,7 +151,7 @@ TEST(Probe, DirectRaysCrossPortals) {
 
 TEST(Probe, Errors) {
   TempDir tmp;
-  auto db = Generated(tmp.Sub("b"), "box");
+  auto db = GeneratedBuilding(tmp.Sub("b"), "box");
   std::vector<ProbeResult> r;
   const std::vector<ProbePoint> floor{{{2, 2, 0}, {0, 0, 1}}};
   Status s = ProbeRoom(*db, 0, floor, ProbeOptions(), &r);

@@ -2,7 +2,7 @@
 // by a portal render like the same geometry as one room), the rays table's life cycle, thread
 // independence, and PNG output.
 //
-// The buildings here are built by hand (tests/tracer/test_building.h), so every number the tests
+// The buildings here are built by hand (tests/support/test_buildings.h), so every number the tests
 // compare against can be derived from the geometry below.
 #include "render/renderer.h"
 
@@ -24,8 +24,9 @@
 #include "render/map_builder.h"
 #include "render/photon_map.h"
 #include "render/png_image.h"
-#include "tests/engine/test_util.h"
-#include "tests/tracer/test_building.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -39,62 +40,28 @@ using test_building::kDoorZ1;
 using test_building::RoomBuilder;
 using test_building::WallWithDoor;
 
-// Walls of the axis-aligned box [lo, hi] (room-local), all with `mat`, except the faces listed in
-// `skip_x_hi` / `skip_x_lo`, which the caller builds (a wall with a door). The faces come in this
-// order: floor, ceiling, y = lo.y, y = hi.y, x = lo.x, x = hi.x (RoomBuilder::Box's order
-// differs, and these tests were written on this one).
-void BoxWalls(RoomBuilder* b, Vec3f lo, Vec3f hi, uint16_t mat, bool skip_x_lo = false,
-              bool skip_x_hi = false) {
-  b->AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, mat);  // floor
-  b->AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, mat);  // ceiling
-  b->AxisQuad(1, lo.y, lo.z, hi.z, lo.x, hi.x, mat);
-  b->AxisQuad(1, hi.y, lo.z, hi.z, lo.x, hi.x, mat);
-  if (!skip_x_lo) b->AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, mat);
-  if (!skip_x_hi) b->AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, mat);
-}
-
-Status WriteBuilding(BuildingDb& db, std::vector<Room>& rooms,
-                     const std::vector<std::vector<VisibleLight>>& lightvis) {
-  return db.env().Update([&](WriteTransaction& txn) -> Status {
-    BuildingMeta meta;
-    meta.room_count = uint32_t(rooms.size());
-    meta.bounds_lo = {0, 0, 0};
-    meta.bounds_hi = {8, 4, 3};
-    meta.generator = "renderer_test";
-    for (Room& r : rooms) {
-      CELLAR_RETURN_IF_ERROR(r.Validate());
-      CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db.tables(), r));
-      meta.light_count += uint32_t(r.lights.size());
-    }
-    for (size_t i = 0; i < lightvis.size(); ++i) {
-      CELLAR_RETURN_IF_ERROR(WriteLightVisibility(txn, db.tables(), uint32_t(i), lightvis[i]));
-    }
-    // A finished trace that stored no photon (no emission progress, no pending block): the light
-    // visibility above stands for what it found. Tests that store photons write their impacts.
-    CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, db.tables(), TraceConfig()));
-    return WriteBuildingMeta(txn, db.tables(), meta);
-  });
-}
-
-std::unique_ptr<BuildingDb> CreateDb(const std::string& dir) {
-  std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Create(dir, BuildingOpenOptions{.sync = SyncMode::kNone}, &db);
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  return db;
+// The rooms written as a building whose trace finished without storing a photon: `vis` (room i's
+// light visibility) stands for what it found. Every room must pass Room::Validate.
+std::unique_ptr<BuildingDb> WriteTraced(const std::string& dir, const std::vector<Room>& rooms,
+                                        std::vector<std::vector<VisibleLight>> vis = {}) {
+  test_building::BuildingContents contents;
+  contents.validate = true;
+  contents.light_visibility = std::move(vis);
+  contents.traced = true;
+  contents.bounds_lo = {0, 0, 0};
+  contents.bounds_hi = {8, 4, 3};
+  return test_building::WriteBuilding(dir, rooms, contents);
 }
 
 // The `box` building: one closed room 4 x 4 x 3 m, albedo 0.5, a 100 W point light at the centre.
 const Vec3f kBoxLight{2, 2, 1.5f};
 constexpr float kBoxPower = 100;
 std::unique_ptr<BuildingDb> MakeBox(const std::string& dir) {
-  auto db = CreateDb(dir);
   RoomBuilder b(0, {0, 0, 0});
   const uint16_t grey = b.AddMaterial({0.5f, 0.5f, 0.5f});
-  BoxWalls(&b, {0, 0, 0}, {4, 4, 3}, grey);
+  b.Box({0, 0, 0}, {4, 4, 3}, grey);
   b.PointLight(0, kBoxLight, {kBoxPower, kBoxPower, kBoxPower});
-  std::vector<Room> rooms = {b.room()};
-  EXPECT_OK(WriteBuilding(*db, rooms, {}));
-  return db;
+  return WriteTraced(dir, {b.room()});
 }
 
 // Two rooms 4 x 4 x 3 m side by side along x, joined by a door in the wall x = 4 (world), or the
@@ -105,29 +72,26 @@ const Vec3f kPointLightWorld{2, 2, 2.5f};
 constexpr float kRectX0 = 5.5f, kRectY0 = 1.5f, kRectZ = 2.95f;
 std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged,
                                          bool point_light = true) {
-  auto db = CreateDb(dir);
   const Vec3f point_power{100, 90, 80}, rect_power{40, 50, 60};
   if (merged) {
     RoomBuilder b(0, {0, 0, 0});
     const uint16_t grey = b.AddMaterial({0.6f, 0.5f, 0.4f});
-    BoxWalls(&b, {0, 0, 0}, {8, 4, 3}, grey);
+    b.Box({0, 0, 0}, {8, 4, 3}, grey);
     WallWithDoor(&b, 4, grey);
     if (point_light) b.PointLight(0, kPointLightWorld, point_power);
     b.CeilingRectLight(1, kRectX0, kRectY0, kRectZ, 1, 1, rect_power);
-    std::vector<Room> rooms = {b.room()};
-    EXPECT_OK(WriteBuilding(*db, rooms, {}));
-    return db;
+    return WriteTraced(dir, {b.room()});
   }
   RoomBuilder a(0, {0, 0, 0});
   const uint16_t grey_a = a.AddMaterial({0.6f, 0.5f, 0.4f});
-  BoxWalls(&a, {0, 0, 0}, {4, 4, 3}, grey_a, false, true);
+  a.Box({0, 0, 0}, {4, 4, 3}, grey_a, grey_a, grey_a, {.x_hi = true});
   WallWithDoor(&a, 4, grey_a);
   if (point_light) a.PointLight(0, kPointLightWorld, point_power);
   a.Portal(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
 
   RoomBuilder b(1, {4, 0, 0});
   const uint16_t grey_b = b.AddMaterial({0.6f, 0.5f, 0.4f});
-  BoxWalls(&b, {0, 0, 0}, {4, 4, 3}, grey_b, true, false);
+  b.Box({0, 0, 0}, {4, 4, 3}, grey_b, grey_b, grey_b, {.x_lo = true});
   WallWithDoor(&b, 0, grey_b);
   b.CeilingRectLight(1, kRectX0 - 4, kRectY0, kRectZ, 1, 1, rect_power);
   b.Portal(0, 0, kDoorY0, kDoorY1, 0, kDoorZ1, 0);
@@ -136,8 +100,7 @@ std::unique_ptr<BuildingDb> MakeTwoRooms(const std::string& dir, bool merged,
   std::vector<std::vector<VisibleLight>> vis(2);
   vis[0].push_back(VisibleLight{1, rooms[1].origin, rooms[1].lights[0]});
   if (point_light) vis[1].push_back(VisibleLight{0, rooms[0].origin, rooms[0].lights[0]});
-  EXPECT_OK(WriteBuilding(*db, rooms, vis));
-  return db;
+  return WriteTraced(dir, rooms, std::move(vis));
 }
 
 // Looks from room 0 through the door into room 1.
@@ -176,19 +139,6 @@ Vec3d CameraDirection(const RenderOptions& o, double sx, double sy) {
   return {f.x + nx * r.x + ny * u.x, f.y + nx * r.y + ny * u.y, f.z + nx * r.z + ny * u.z};
 }
 
-// A generated building (modeler/generate.h), reopened so that its meta is loaded.
-std::unique_ptr<BuildingDb> MakePreset(const std::string& dir, const std::string& preset) {
-  std::unique_ptr<BuildingDb> db = CreateDb(dir);
-  GenerateOptions g;
-  g.preset = preset;
-  Status s = Generate(g, db.get());
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  db.reset();
-  s = BuildingDb::Open(dir, BuildingOpenOptions{.sync = SyncMode::kNone}, &db);
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  return db;
-}
-
 // Traces the building's photons and builds its photon maps.
 void TraceAndMap(BuildingDb& db, uint32_t photons_per_light) {
   TraceOptions t;
@@ -209,7 +159,7 @@ void TraceAndMap(BuildingDb& db, uint32_t photons_per_light) {
 // 64 jittered samples can fall anywhere in it) plus 0.1% for float arithmetic.
 TEST(Renderer, BoxDirectLightMatchesAnalyticRadiance) {
   TempDir dir;
-  auto db = MakePreset(dir.Sub("box"), "box");
+  auto db = GeneratedBuilding(dir.Sub("box"), "box");
   RenderOptions o;
   o.camera.room = 0;
   o.camera.eye = {2, 0.5, 1.5};
@@ -602,7 +552,6 @@ TEST(Renderer, IndirectThroughPortalUsesTheNeighboursMap) {
 // the mirror's reflectance; with max_depth 0 the mirror shows black.
 TEST(Renderer, MirrorReflectsAndCountsTowardsDepth) {
   TempDir dir;
-  auto db = CreateDb(dir.Sub("mirror"));
   RoomBuilder b(0, {0, 0, 0});
   const uint16_t grey = b.AddMaterial({0.5f, 0.5f, 0.5f});
   const uint16_t mirror = b.AddMaterial({0.8f, 0.8f, 0.8f}, MaterialKind::kMirror);
@@ -613,8 +562,8 @@ TEST(Renderer, MirrorReflectsAndCountsTowardsDepth) {
   b.AxisQuad(0, 0, 0, 4, 0, 3, grey);
   b.AxisQuad(0, 4, 0, 4, 0, 3, grey);
   b.PointLight(0, kBoxLight, {kBoxPower, kBoxPower, kBoxPower});
-  std::vector<Room> rooms = {b.room()};
-  ASSERT_OK(WriteBuilding(*db, rooms, {}));
+  auto db = WriteTraced(dir.Sub("mirror"), {b.room()});
+  ASSERT_NE(db, nullptr);
 
   RenderOptions o;
   o.camera.eye = {2, 1, 1.5};
@@ -716,8 +665,8 @@ void PixelsAwayFromPortal(BuildingDb& two, BuildingDb& merged, const RenderOptio
 // into room 1.
 TEST(Renderer, TwoRoomsRenderLikeTheMergedRoom) {
   TempDir dir;
-  auto two = MakePreset(dir.Sub("two"), "two-rooms");
-  auto one = MakePreset(dir.Sub("one"), "two-rooms-merged");
+  auto two = GeneratedBuilding(dir.Sub("two"), "two-rooms");
+  auto one = GeneratedBuilding(dir.Sub("one"), "two-rooms-merged");
   TraceAndMap(*two, 100000);
   TraceAndMap(*one, 100000);
   RenderOptions o;
@@ -825,7 +774,7 @@ TEST(Renderer, TwoRoomsRenderLikeTheMergedRoom) {
 // With photon maps too: 1 or 2 threads, whole batches or small ones, the same bits.
 TEST(Renderer, FullImageDoesNotDependOnThreads) {
   TempDir dir;
-  auto db = MakePreset(dir.Sub("two"), "two-rooms");
+  auto db = GeneratedBuilding(dir.Sub("two"), "two-rooms");
   TraceAndMap(*db, 20000);
   RenderOptions o;
   ASSERT_OK(CameraFromView(*db, "default", &o.camera));

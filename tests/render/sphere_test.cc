@@ -28,7 +28,8 @@
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/probe.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 #include "tracer/trace.h"
 
 namespace cellar {

@@ -25,8 +25,10 @@
 #include "schema/room_codec.h"
 #include "schema/room_stats.h"
 #include "schema/trace_records.h"
-#include "tests/engine/test_util.h"
 #include "tests/schema/sample_records.h"
+#include "tests/support/files.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

@@ -17,7 +17,8 @@
 #include "schema/building_db.h"
 #include "schema/digest.h"
 #include "schema/keys.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 #include "tracer/trace.h"
 
 namespace cellar {

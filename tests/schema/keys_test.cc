@@ -14,7 +14,8 @@
 #include <vector>
 
 #include "engine/env.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {

@@ -25,8 +25,8 @@
 #include "schema/room_grid_record.h"
 #include "schema/room_stats.h"
 #include "schema/trace_records.h"
-#include "tests/engine/test_util.h"
 #include "tests/schema/sample_records.h"
+#include "tests/support/status_matchers.h"
 
 namespace cellar {
 namespace {

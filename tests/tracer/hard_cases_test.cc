@@ -1,4 +1,4 @@
-// Hard cases of the tracer, each on a building written by hand (tests/tracer/test_building.h)
+// Hard cases of the tracer, each on a building written by hand (tests/support/test_buildings.h)
 // so that every expected number follows from the geometry here:
 // a building 10^6 m from the origin, a closed box over 10^7 photons, photons on a portal's plane,
 // albedo 0.999 without a bounce limit, albedo 0, a light of zero power, a light shut in a piece of
@@ -7,7 +7,6 @@
 // database must pass VerifyBuilding (no NaN or Inf anywhere, the ledger exact).
 #include <gtest/gtest.h>
 #include <stdlib.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
@@ -17,14 +16,16 @@
 #include <vector>
 
 #include "audit/verify.h"
-#include "tests/engine/test_util.h"
-#include "tests/tracer/test_building.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/expect_verifies.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
-using test_building::ExpectVerifies;
 using test_building::kDoorY0;
 using test_building::kDoorY1;
 using test_building::kDoorZ1;
@@ -100,7 +101,7 @@ TraceSummary Trace(BuildingDb& db, uint32_t photons, uint32_t max_bounces = 64) 
 std::vector<Room> TwoRooms(Vec3d at, Vec3f light = {2, 2, 2.5f}) {
   RoomBuilder a(0, at);
   const uint16_t ga = a.AddMaterial({0.6f, 0.5f, 0.4f});
-  a.Box({0, 0, 0}, {4, 4, 3}, ga, ga, ga, /*skip_x_hi=*/true);
+  a.Box({0, 0, 0}, {4, 4, 3}, ga, ga, ga, {.x_hi = true});
   WallWithDoor(&a, 4, ga);
   a.PointLight(0, light, {100, 100, 100});
   a.Portal(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, 1);
@@ -377,13 +378,10 @@ TEST(HardCases, BrokenGeometryAndLightsAreRefusedByCellarTrace) {
       EXPECT_FALSE(s.ok()) << c.what;
       EXPECT_NE(s.message().find(c.message), std::string::npos) << s.ToString();
     }
-    const std::string err = tmp.Sub("stderr");
-    const std::string cmd = std::string(CELLAR_COMMAND) + " trace --photons-per-light 100 " + dir +
-                            " >/dev/null 2>" + err;
-    const int rc = std::system(cmd.c_str());
-    ASSERT_TRUE(WIFEXITED(rc)) << c.what;
-    EXPECT_NE(WEXITSTATUS(rc), 0) << c.what;
-    const std::string text = ReadFileBytes(err);
+    const CommandResult run = RunCellar(tmp.path(), "trace --photons-per-light 100 " + dir);
+    ASSERT_NE(run.exit_code, -1) << c.what;  // the shell exited
+    EXPECT_NE(run.exit_code, 0) << c.what;
+    const std::string& text = run.err;
     EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
     EXPECT_NE(text.find(std::string("room 0 (closet): ") + c.message), std::string::npos)
         << c.what << ": " << text;

@@ -16,7 +16,9 @@
 #include "modeler/generate.h"
 #include "schema/digest.h"
 #include "schema/keys.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/watchdog.h"
 
 namespace cellar {
 namespace {

@@ -1,20 +1,31 @@
-// Hand-built buildings for the tracer's and the renderer's tests: a room builder (axis-aligned
-// quads, boxes, portals, point and rect lights) and a writer that stores the rooms as a building
-// database, so that every expected number follows from geometry written in the test.
+// Small buildings written by hand or generated, for the tests of every module above schema/: a
+// room builder (axis-aligned quads, boxes, portals, point and rect lights) whose rooms
+// WriteBuilding stores as a building database, so that every expected number follows from
+// geometry written in the test, and GeneratedBuilding, a preset of the modeler in a fresh database.
+//
+// (modeler/room_builder.h is the modeler's own builder, in world coordinates with shared vertices;
+// this one writes each quad's four vertices as given, in the room's frame, so that a test controls
+// every triangle.)
 #pragma once
 
-#include <gtest/gtest.h>
-
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "audit/verify.h"
 #include "base/math.h"
+#include "modeler/generate.h"
 #include "schema/building_db.h"
-#include "tests/engine/test_util.h"
+#include "schema/room.h"
+#include "schema/trace_records.h"
 
 namespace cellar::test_building {
+
+// The walls x = lo.x and x = hi.x that RoomBuilder::Box leaves out.
+struct BoxOpenings {
+  bool x_lo = false;
+  bool x_hi = false;
+};
 
 // Builds one room in its local frame. Each quad is two triangles, (a, b, c) and (a, c, d).
 class RoomBuilder {
@@ -76,19 +87,19 @@ class RoomBuilder {
 
   // The faces of the box [lo, hi], each cut into cuts x cuts quads, in this order: floor
   // (z = lo.z), ceiling (z = hi.z), then the walls x = lo.x, y = lo.y, y = hi.y and x = hi.x.
-  // `skip_x_hi` leaves the wall x = hi.x to the caller.
+  // The walls `open` names are left to the caller (a wall with a door, say).
   void Box(Vec3f lo, Vec3f hi, uint16_t floor, uint16_t ceiling, uint16_t walls,
-           bool skip_x_hi = false, int cuts = 1) {
+           BoxOpenings open = {}, int cuts = 1) {
     AxisQuad(2, lo.z, lo.x, hi.x, lo.y, hi.y, floor, cuts);
     AxisQuad(2, hi.z, lo.x, hi.x, lo.y, hi.y, ceiling, cuts);
-    AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, walls, cuts);
+    if (!open.x_lo) AxisQuad(0, lo.x, lo.y, hi.y, lo.z, hi.z, walls, cuts);
     AxisQuad(1, lo.y, lo.z, hi.z, lo.x, hi.x, walls, cuts);
     AxisQuad(1, hi.y, lo.z, hi.z, lo.x, hi.x, walls, cuts);
-    if (!skip_x_hi) AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, walls, cuts);
+    if (!open.x_hi) AxisQuad(0, hi.x, lo.y, hi.y, lo.z, hi.z, walls, cuts);
   }
   // The same six faces, all of one material.
   void Box(Vec3f lo, Vec3f hi, uint16_t material, int cuts = 1) {
-    Box(lo, hi, material, material, material, /*skip_x_hi=*/false, cuts);
+    Box(lo, hi, material, material, material, BoxOpenings{}, cuts);
   }
 
   // A portal to room `to` over the rectangle of AxisQuad. Portal triangles must be contiguous and
@@ -140,77 +151,37 @@ constexpr float kDoorY0 = 1.5f, kDoorY1 = 2.5f, kDoorZ1 = 2.1f;
 
 // The wall x = `at` of such a room around the door, which is left open (the caller adds a portal
 // or nothing).
-inline void WallWithDoor(RoomBuilder* b, float at, uint16_t mat) {
-  b->AxisQuad(0, at, 0, kDoorY0, 0, 3, mat);
-  b->AxisQuad(0, at, kDoorY1, 4, 0, 3, mat);
-  b->AxisQuad(0, at, kDoorY0, kDoorY1, kDoorZ1, 3, mat);
-}
+void WallWithDoor(RoomBuilder* b, float at, uint16_t mat);
 
 // A 4 x 4 x 3 m room at `origin` with a door (y in [1.5, 2.5], z in [0, 2.1]) to `to` in its wall
 // x = 4 when `door_at_x_hi`, in its wall x = 0 otherwise (then the wall x = 4 is closed).
-inline RoomBuilder RoomWithDoor(uint32_t id, Vec3d origin, uint32_t to, bool door_at_x_hi,
-                                Vec3f albedo) {
-  RoomBuilder b(id, origin);
-  const uint16_t m = b.AddMaterial(albedo);
-  const float x = door_at_x_hi ? 4.0f : 0.0f;
-  b.AxisQuad(2, 0, 0, 4, 0, 4, m);
-  b.AxisQuad(2, 3, 0, 4, 0, 4, m);
-  b.AxisQuad(1, 0, 0, 3, 0, 4, m);
-  b.AxisQuad(1, 4, 0, 3, 0, 4, m);
-  b.AxisQuad(0, door_at_x_hi ? 0.0f : 4.0f, 0, 4, 0, 3, m);
-  WallWithDoor(&b, x, m);
-  b.Portal(0, x, kDoorY0, kDoorY1, 0, kDoorZ1, to);
-  return b;
-}
+RoomBuilder RoomWithDoor(uint32_t id, Vec3d origin, uint32_t to, bool door_at_x_hi, Vec3f albedo);
 
 // A closed 3 m box at `origin` with one material.
-inline RoomBuilder ClosedBox(uint32_t id, Vec3d origin, Vec3f albedo) {
-  RoomBuilder b(id, origin);
-  const uint16_t m = b.AddMaterial(albedo);
-  b.Box({0, 0, 0}, {3, 3, 3}, m);
-  return b;
-}
+RoomBuilder ClosedBox(uint32_t id, Vec3d origin, Vec3f albedo);
 
 // Five rooms: 0 (a 100 W light and a floor mirror) joined by a door to 1 (dark); 2 closed, dark,
 // with a mirror; 3 closed with a light of zero power; 4 closed with a 50 W light, no mirror.
-inline std::vector<Room> FiveRooms() {
-  RoomBuilder r0 = RoomWithDoor(0, {0, 0, 0}, 1, /*door_at_x_hi=*/true, {0.5f, 0.5f, 0.5f});
-  const uint16_t mirror = r0.AddMaterial({0.9f, 0.9f, 0.9f}, MaterialKind::kMirror);
-  r0.AxisQuad(2, 0.01f, 1.5f, 2.5f, 1.5f, 2.5f, mirror);
-  r0.PointLight(0, {2, 2, 2.5f}, {100, 100, 100});
-  RoomBuilder r1 = RoomWithDoor(1, {4, 0, 0}, 0, /*door_at_x_hi=*/false, {0.5f, 0.5f, 0.5f});
-  RoomBuilder r2 = ClosedBox(2, {20, 0, 0}, {0.5f, 0.5f, 0.5f});
-  const uint16_t m2 = r2.AddMaterial({0.9f, 0.9f, 0.9f}, MaterialKind::kMirror);
-  r2.AxisQuad(2, 0.01f, 1, 2, 1, 2, m2);
-  RoomBuilder r3 = ClosedBox(3, {40, 0, 0}, {0.5f, 0.5f, 0.5f});
-  r3.PointLight(1, {1.5f, 1.5f, 1.5f}, {0, 0, 0});
-  RoomBuilder r4 = ClosedBox(4, {60, 0, 0}, {0.5f, 0.5f, 0.5f});
-  r4.PointLight(2, {1.5f, 1.5f, 1.5f}, {50, 50, 50});
-  return {r0.room(), r1.room(), r2.room(), r3.room(), r4.room()};
-}
+std::vector<Room> FiveRooms();
 
-// Writes the rooms as a building (ids must be 0..n-1 in order), without validating them (a test
-// of broken rooms needs the loader to refuse them), and opens it again.
-inline std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir,
-                                                 const std::vector<Room>& rooms) {
-  std::unique_ptr<BuildingDb> db;
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(dir, o, &db));
-  EXPECT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
-    BuildingMeta meta;
-    meta.room_count = uint32_t(rooms.size());
-    meta.generator = "test_building";
-    for (const Room& r : rooms) {
-      CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db->tables(), r));
-      meta.light_count += uint32_t(r.lights.size());
-    }
-    return WriteBuildingMeta(txn, db->tables(), meta);
-  }));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, o, &db));
-  return db;
-}
+// What WriteBuilding stores beside the rooms.
+struct BuildingContents {
+  // Each room is checked by Room::Validate first, and nothing is written when one fails. Off by
+  // default: a test of broken rooms needs the loader to refuse them.
+  bool validate = false;
+  // The light-visibility record of room i (rooms without one get none), as if a trace had found it.
+  std::vector<std::vector<VisibleLight>> light_visibility;
+  // A finished trace that stored no photon (a default TraceConfig, no emission progress, no
+  // pending block): the light visibility above stands for what it found.
+  bool traced = false;
+  // The building's bounds in its meta record.
+  Vec3d bounds_lo{0, 0, 0}, bounds_hi{0, 0, 0};
+};
+
+// Writes the rooms as a building (ids must be 0..n-1 in order) in a new database at `dir` and
+// opens it again; nullptr (and a failed test) on error.
+std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir, const std::vector<Room>& rooms,
+                                          const BuildingContents& contents = {});
 
 // Rooms 0 and 1 of RoomWithDoor side by side (room 1's frame at x = 4), dark, written as a
 // building, and a 100 W point light 1 m under room 1's floor, at (6, 2, -1), in room 0's
@@ -220,31 +191,17 @@ inline std::unique_ptr<BuildingDb> WriteBuilding(const std::string& dir,
 // room 0's wall x = 0 the segment crosses the door plane at ((y + 4) / 3, h): a point with h just
 // above 0 sends its shadow ray over the threshold, heading down to room 1's floor.
 constexpr float kLightUnderTheFloorPower = 100;
-inline std::unique_ptr<BuildingDb> TwoRoomsOverALight(const std::string& dir) {
-  const Vec3f grey{0.5f, 0.5f, 0.5f};
-  std::unique_ptr<BuildingDb> db =
-      WriteBuilding(dir, {RoomWithDoor(0, {0, 0, 0}, 1, /*door_at_x_hi=*/true, grey).room(),
-                          RoomWithDoor(1, {4, 0, 0}, 0, /*door_at_x_hi=*/false, grey).room()});
-  VisibleLight v;
-  v.room = 1;
-  v.room_origin = {4, 0, 0};
-  v.light.id = 0;
-  v.light.kind = LightKind::kPoint;
-  v.light.position = {2, 2, -1};
-  v.light.power = {kLightUnderTheFloorPower, kLightUnderTheFloorPower, kLightUnderTheFloorPower};
-  EXPECT_OK(db->env().Update(
-      [&](WriteTransaction& txn) { return WriteLightVisibility(txn, db->tables(), 0, {v}); }));
-  return db;
-}
-
-// The whole database passes `cellar verify`'s checks; *report (when not null) receives the report.
-inline void ExpectVerifies(BuildingDb& db, VerifyReport* report = nullptr) {
-  VerifyReport r;
-  ASSERT_OK(VerifyBuilding(db, &r));
-  std::string lines;
-  for (const VerifyProblem& p : r.problems) lines += p.ToString() + "\n";
-  EXPECT_TRUE(r.ok()) << lines;
-  if (report != nullptr) *report = r;
-}
+std::unique_ptr<BuildingDb> TwoRoomsOverALight(const std::string& dir);
 
 }  // namespace cellar::test_building
+
+namespace cellar {
+
+// `options` generated into a new database at `dir` (SyncMode::kNone), reopened so that its meta is
+// loaded; nullptr (and a failed test) when the database cannot be created or opened.
+std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir,
+                                              const GenerateOptions& options);
+// The preset `preset` with the default seed and floors.
+std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir, const std::string& preset);
+
+}  // namespace cellar
