@@ -13,6 +13,7 @@
 #include "render/renderer.h"
 #include "schema/digest.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -85,13 +86,8 @@ std::string Digest(BuildingDb& db) {
 TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
   TempDir tmp;
   const std::string& dir = tmp.path();
-  std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir + "/db", BuildingOpenOptions(), &db).ok());
-  GenerateOptions g;
-  g.preset = "lshape";
-  ASSERT_TRUE(Generate(g, db.get()).ok());
-  db.reset();
-  ASSERT_TRUE(BuildingDb::Open(dir + "/db", BuildingOpenOptions(), &db).ok());
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir + "/db", "lshape");
+  ASSERT_NE(db, nullptr);
   ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
 
   TraceOptions o;
@@ -163,13 +159,8 @@ TEST(RoomCache, StatisticsOfVersion2ReadDiskLoadsAsLoads) {
 TEST(RoomCache, RenderIsIdenticalWithTheCacheAndCloseWithTheGrid) {
   TempDir tmp;
   const std::string& dir = tmp.path();
-  std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir + "/db", BuildingOpenOptions(), &db).ok());
-  GenerateOptions g;
-  g.preset = "two-rooms";
-  ASSERT_TRUE(Generate(g, db.get()).ok());
-  db.reset();
-  ASSERT_TRUE(BuildingDb::Open(dir + "/db", BuildingOpenOptions(), &db).ok());
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir + "/db", "two-rooms");
+  ASSERT_NE(db, nullptr);
   ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
   TraceOptions t;
   t.photons_per_light = 20000;

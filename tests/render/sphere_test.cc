@@ -30,6 +30,7 @@
 #include "render/probe.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -47,16 +48,11 @@ struct Sphere {
 
 std::unique_ptr<Sphere> TracedSphere(double light_offset) {
   auto s = std::make_unique<Sphere>();
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(s->tmp.Sub("sphere"), o, &s->db));
   GenerateOptions g;
   g.preset = "sphere";
   g.albedo = float(kRho);
   g.light_offset = light_offset;
-  EXPECT_OK(Generate(g, s->db.get(), nullptr));
-  s->db.reset();  // reopened, so that meta() holds the generated building
-  EXPECT_OK(BuildingDb::Open(s->tmp.Sub("sphere"), o, &s->db));
+  s->db = GeneratedBuilding(s->tmp.Sub("sphere"), g);
   TraceOptions t;
   t.photons_per_light = kPhotons;
   t.max_bounces = 1000;  // rho^1000: no path is capped

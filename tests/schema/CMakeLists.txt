@@ -3,4 +3,4 @@ cellar_test(schema_test
   DEPS cellar_schema)
 # Impact layouts: round trips, and traces in each layout read by maps, verify and digest.
 cellar_test(impact_layouts_test SOURCES impact_layouts_test.cc
-            DEPS cellar_schema cellar_tracer cellar_modeler cellar_render cellar_audit)
+            DEPS cellar_test_buildings cellar_schema cellar_tracer cellar_modeler cellar_render cellar_audit)

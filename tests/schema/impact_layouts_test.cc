@@ -19,6 +19,7 @@
 #include "schema/keys.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -323,11 +324,7 @@ class ImpactLayoutTrace : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir();
-    std::unique_ptr<BuildingDb> db;
-    ASSERT_OK(BuildingDb::Create(dir_->Sub("generated"), BuildingOpenOptions(), &db));
-    GenerateOptions g;
-    g.preset = "two-rooms";
-    ASSERT_OK(Generate(g, db.get()));
+    ASSERT_NE(GeneratedBuilding(dir_->Sub("generated"), "two-rooms"), nullptr);
   }
   static void TearDownTestSuite() {
     delete dir_;

@@ -117,6 +117,7 @@ std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir,
   if (!s.ok()) return nullptr;
   s = Generate(options, db.get());
   EXPECT_TRUE(s.ok()) << options.preset << ": " << s.ToString();
+  if (!s.ok()) return nullptr;
   db.reset();
   s = BuildingDb::Open(dir, open, &db);
   EXPECT_OK(s);

@@ -198,7 +198,7 @@ std::unique_ptr<BuildingDb> TwoRoomsOverALight(const std::string& dir);
 namespace cellar {
 
 // `options` generated into a new database at `dir` (SyncMode::kNone), reopened so that its meta is
-// loaded; nullptr (and a failed test) when the database cannot be created or opened.
+// loaded; nullptr (and a failed test) when it cannot be created, generated or opened.
 std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir,
                                               const GenerateOptions& options);
 // The preset `preset` with the default seed and floors.

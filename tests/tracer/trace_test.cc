@@ -18,22 +18,11 @@
 #include "schema/keys.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tests/support/watchdog.h"
 
 namespace cellar {
 namespace {
-
-std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::string& preset) {
-  std::unique_ptr<BuildingDb> db;
-  EXPECT_TRUE(BuildingDb::Create(dir, BuildingOpenOptions(), &db).ok());
-  GenerateOptions g;
-  g.preset = preset;
-  Status s = Generate(g, db.get());
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  db.reset();
-  EXPECT_TRUE(BuildingDb::Open(dir, BuildingOpenOptions(), &db).ok());
-  return db;
-}
 
 RoomStats TotalStats(BuildingDb& db, std::vector<RoomStats>* per_room = nullptr) {
   ReadTransaction rt;
@@ -107,7 +96,7 @@ uint64_t PendingRecords(BuildingDb& db) {
 // and standard deviation Phi/N * sqrt(N Var[K]). We allow 5 standard deviations.
 TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
   TempDir tmp;
-  auto db = MakeBuilding(tmp.Sub("box"), "box");
+  auto db = GeneratedBuilding(tmp.Sub("box"), "box");
   TraceOptions o;
   o.photons_per_light = 200000;
   o.max_bounces = 200;  // truncation bias rho^200: nil
@@ -152,7 +141,7 @@ TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
 // point at height d: Omega = 4 atan(a b / (d sqrt(d^2 + a^2 + b^2))). The count is binomial.
 TEST(Tracer, BoxDirectImpactsFollowSolidAngle) {
   TempDir tmp;
-  auto db = MakeBuilding(tmp.Sub("box"), "box");
+  auto db = GeneratedBuilding(tmp.Sub("box"), "box");
   TraceOptions o;
   o.photons_per_light = 100000;
   TraceSummary sum;
@@ -189,8 +178,8 @@ TEST(Tracer, BoxDirectImpactsFollowSolidAngle) {
 // compound Poisson sum).
 TEST(Tracer, PortalIsTransparent) {
   TempDir tmp;
-  auto split = MakeBuilding(tmp.Sub("split"), "two-rooms");
-  auto merged = MakeBuilding(tmp.Sub("merged"), "two-rooms-merged");
+  auto split = GeneratedBuilding(tmp.Sub("split"), "two-rooms");
+  auto merged = GeneratedBuilding(tmp.Sub("merged"), "two-rooms-merged");
   ASSERT_EQ(split->meta().room_count, 2u);
   ASSERT_EQ(merged->meta().room_count, 1u);
   TraceOptions o;
@@ -260,8 +249,8 @@ TEST(Tracer, PortalIsTransparent) {
 // visits (small visits force many transactions and several loads per room).
 TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   TempDir tmp;
-  auto one = MakeBuilding(tmp.Sub("one"), "two-rooms");
-  auto two = MakeBuilding(tmp.Sub("two"), "two-rooms");
+  auto one = GeneratedBuilding(tmp.Sub("one"), "two-rooms");
+  auto two = GeneratedBuilding(tmp.Sub("two"), "two-rooms");
   TraceOptions o;
   o.photons_per_light = 20000;
   o.threads = 1;
@@ -284,8 +273,8 @@ TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
 // of a run whose visits are all large, and every visit is counted in the rooms' statistics.
 TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
   TempDir tmp;
-  auto grouped = MakeBuilding(tmp.Sub("grouped"), "lshape");
-  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
+  auto grouped = GeneratedBuilding(tmp.Sub("grouped"), "lshape");
+  auto reference = GeneratedBuilding(tmp.Sub("reference"), "lshape");
   TraceOptions o;
   o.photons_per_light = 2000;
   o.threads = 2;
@@ -312,7 +301,7 @@ void ExpectEveryPathEndedInside(BuildingDb& db) {
 
 // L-Shape with its uniform grids stored, as `cellar generate` leaves it.
 std::unique_ptr<BuildingDb> LShapeWithGrids(const std::string& dir) {
-  auto db = MakeBuilding(dir, "lshape");
+  auto db = GeneratedBuilding(dir, "lshape");
   EXPECT_OK(BuildGrids(*db, nullptr));
   return db;
 }
@@ -325,7 +314,7 @@ TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   TempDir tmp;
   auto with_grids = [&](const std::string& name) { return LShapeWithGrids(tmp.Sub(name)); };
   auto one = with_grids("one"), two = with_grids("two"), damaged = with_grids("damaged");
-  auto none = MakeBuilding(tmp.Sub("none"), "lshape");
+  auto none = GeneratedBuilding(tmp.Sub("none"), "lshape");
   // Every grid record of `damaged` keeps its length and loses its checksum.
   ASSERT_OK(damaged->env().Update([&](WriteTransaction& txn) -> Status {
     for (uint32_t r = 0; r < damaged->meta().room_count; ++r) {
@@ -478,8 +467,8 @@ TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
 // spare stores.
 TEST(Tracer, MapGrowsDuringATraceAndStoresTheSame) {
   TempDir tmp;
-  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
-  auto small = MakeBuilding(tmp.Sub("small"), "lshape");
+  auto reference = GeneratedBuilding(tmp.Sub("reference"), "lshape");
+  auto small = GeneratedBuilding(tmp.Sub("small"), "lshape");
   small.reset();
   BuildingOpenOptions tiny;
   tiny.initial_map_bytes = 1 << 20;  // the file's size and a half win: about 10 MiB for L-Shape
@@ -514,8 +503,8 @@ TEST(Tracer, MapGrowsDuringATraceAndStoresTheSame) {
 // room to spare stores.
 TEST(Tracer, NoHangWhenTheMapGrowsWhileAVisitWaitsForTheWriteInFlight) {
   TempDir tmp;
-  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
-  auto small = MakeBuilding(tmp.Sub("small"), "lshape");
+  auto reference = GeneratedBuilding(tmp.Sub("reference"), "lshape");
+  auto small = GeneratedBuilding(tmp.Sub("small"), "lshape");
   small.reset();
   BuildingOpenOptions tiny;
   tiny.initial_map_bytes = 1 << 20;
@@ -539,7 +528,7 @@ TEST(Tracer, NoHangWhenTheMapGrowsWhileAVisitWaitsForTheWriteInFlight) {
 
 TEST(Tracer, LedgerIsExactOnLShape) {
   TempDir tmp;
-  auto db = MakeBuilding(tmp.Sub("lshape"), "lshape");
+  auto db = GeneratedBuilding(tmp.Sub("lshape"), "lshape");
   TraceOptions o;
   o.photons_per_light = 5000;
   TraceSummary sum;
