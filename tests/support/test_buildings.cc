@@ -18,11 +18,7 @@ RoomBuilder RoomWithDoor(uint32_t id, Vec3d origin, uint32_t to, bool door_at_x_
   RoomBuilder b(id, origin);
   const uint16_t m = b.AddMaterial(albedo);
   const float x = door_at_x_hi ? 4.0f : 0.0f;
-  b.AxisQuad(2, 0, 0, 4, 0, 4, m);
-  b.AxisQuad(2, 3, 0, 4, 0, 4, m);
-  b.AxisQuad(1, 0, 0, 3, 0, 4, m);
-  b.AxisQuad(1, 4, 0, 3, 0, 4, m);
-  b.AxisQuad(0, door_at_x_hi ? 0.0f : 4.0f, 0, 4, 0, 3, m);
+  b.Box({0, 0, 0}, {4, 4, 3}, m, m, m, {.x_lo = !door_at_x_hi, .x_hi = door_at_x_hi});
   WallWithDoor(&b, x, m);
   b.Portal(0, x, kDoorY0, kDoorY1, 0, kDoorZ1, to);
   return b;
