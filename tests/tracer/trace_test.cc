@@ -387,8 +387,6 @@ TEST(Tracer, BatchedSmallVisitsStoreWhatVisitsOneAtATimeStore) {
 // we allow 5 standard deviations.
 TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
   TempDir tmp;
-  std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(tmp.Sub("floor"), BuildingOpenOptions(), &db).ok());
   const float half = 50.0f, height = 10.0f, light_z = 2.0f;
   Room room;
   room.id = 0;
@@ -416,20 +414,8 @@ TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
   light.position = {half, half, light_z};
   light.power = {100, 100, 100};
   room.lights = {light};
-  BuildingMeta meta;
-  meta.room_count = 1;
-  meta.light_count = 1;
-  meta.floor_count = 1;
-  meta.triangle_count = room.triangles.size();
-  meta.generator = "test";
-  ASSERT_TRUE(db->env()
-                  .Update([&](WriteTransaction& txn) -> Status {
-                    CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db->tables(), room));
-                    return WriteBuildingMeta(txn, db->tables(), meta);
-                  })
-                  .ok());
-  db.reset();
-  ASSERT_TRUE(BuildingDb::Open(tmp.Sub("floor"), BuildingOpenOptions(), &db).ok());
+  std::unique_ptr<BuildingDb> db = test_building::WriteBuilding(tmp.Sub("floor"), {room});
+  ASSERT_NE(db, nullptr);
   TraceOptions o;
   o.photons_per_light = 400000;
   TraceSummary sum;
