@@ -11,6 +11,7 @@
 #include <random>
 
 #include "tests/accel/accel_test_util.h"
+#include "tests/support/status_matchers.h"
 
 namespace cellar {
 namespace {
@@ -22,7 +23,7 @@ TEST(EmbreeRoomAccel, ReportsTheGeometricNormalAndOccludesLikeTheGrid) {
   room.triangles = {{{0, 1, 2}}};
   room.triangle_material = {0};
   std::unique_ptr<RoomAccel> embree;
-  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &embree).ok());
+  ASSERT_OK(EmbreeRoomAccel::Build(Device(), room, &embree));
   std::unique_ptr<RoomAccel> grid = GridOf(room);
   for (const RoomAccel* a : {embree.get(), grid.get()}) {
     const std::optional<RayHit> down = a->Intersect({0.25f, 0.25f, 2}, {0, 0, -1}, 0, INFINITY);
@@ -112,8 +113,8 @@ TEST(RoomAccel, LanesFindWhatEachRayFindsAlone) {
   }
   room.triangle_material.assign(room.triangles.size(), 0);
   std::unique_ptr<RoomAccel> fast_traversal, fast_build;
-  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &fast_traversal).ok());
-  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &fast_build, BvhBuild::kFastBuild).ok());
+  ASSERT_OK(EmbreeRoomAccel::Build(Device(), room, &fast_traversal));
+  ASSERT_OK(EmbreeRoomAccel::Build(Device(), room, &fast_build, BvhBuild::kFastBuild));
   std::unique_ptr<RoomAccel> grid = GridOf(room);
   std::uniform_real_distribution<float> u01(0, 1);
   for (const RoomAccel* a : {fast_traversal.get(), fast_build.get(), grid.get()}) {

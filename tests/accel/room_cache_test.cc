@@ -12,6 +12,7 @@
 #include "render/map_builder.h"
 #include "render/renderer.h"
 #include "schema/digest.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
@@ -77,7 +78,7 @@ TEST(RoomCache, BytesCountTheRoomAndItsAccel) {
 
 std::string Digest(BuildingDb& db) {
   BuildingDigest d;
-  EXPECT_TRUE(ComputeDigest(db, &d).ok());
+  EXPECT_OK(ComputeDigest(db, &d));
   return d.ToString();
 }
 
@@ -88,14 +89,14 @@ TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
   const std::string& dir = tmp.path();
   std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir + "/db", "lshape");
   ASSERT_NE(db, nullptr);
-  ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
+  ASSERT_OK(BuildGrids(*db, nullptr));
 
   TraceOptions o;
   o.photons_per_light = 3000;
   o.threads = 2;
   o.max_photons_per_visit = 20000;  // several visits per lit room, so the cache has work
   TraceSummary without;
-  ASSERT_TRUE(TraceBuilding(*db, o, &without).ok());
+  ASSERT_OK(TraceBuilding(*db, o, &without));
   const std::string digest = Digest(*db);
   EXPECT_EQ(without.room_loads, without.room_visits);
 
@@ -104,7 +105,7 @@ TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
     o.accel = kind;
     o.cache_bytes = uint64_t(256) << 20;
     TraceSummary with;
-    ASSERT_TRUE(TraceBuilding(*db, o, &with).ok());
+    ASSERT_OK(TraceBuilding(*db, o, &with));
     // The grid's hit distances differ from Embree's in the last bits, so its trace (and the
     // scheduler's order) may differ slightly; with Embree it is the same trace.
     if (kind == AccelKind::kEmbree) {
@@ -117,10 +118,10 @@ TEST(RoomCache, TraceIsIdenticalWithAndWithoutTheCache) {
     }
     uint64_t disk = 0, visits = 0;
     ReadTransaction rt;
-    ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+    ASSERT_OK(db->env().BeginRead(&rt));
     for (uint32_t r = 0; r < db->meta().room_count; ++r) {
       RoomStats s;
-      ASSERT_TRUE(ReadRoomStats(rt, db->tables(), r, &s).ok());
+      ASSERT_OK(ReadRoomStats(rt, db->tables(), r, &s));
       EXPECT_LE(s.disk_loads, 1u) << "room " << r;
       disk += s.disk_loads;
       visits += s.loads;
@@ -144,11 +145,11 @@ TEST(RoomCache, StatisticsOfVersion2ReadDiskLoadsAsLoads) {
   std::string v3;
   EncodeRoomStats(s, &v3);
   RoomStats back;
-  ASSERT_TRUE(DecodeRoomStats(v3, &back, 3).ok());
+  ASSERT_OK(DecodeRoomStats(v3, &back, 3));
   EXPECT_EQ(back.disk_loads, 3u);
   // Version 2 is version 3 without the trailing disk_loads: every visit was a load.
   const std::string v2 = v3.substr(0, v3.size() - 8);
-  ASSERT_TRUE(DecodeRoomStats(v2, &back, 2).ok());
+  ASSERT_OK(DecodeRoomStats(v2, &back, 2));
   EXPECT_EQ(back.loads, 7u);
   EXPECT_EQ(back.disk_loads, 7u);
   EXPECT_FALSE(DecodeRoomStats(v2, &back, 3).ok());
@@ -161,31 +162,31 @@ TEST(RoomCache, RenderIsIdenticalWithTheCacheAndCloseWithTheGrid) {
   const std::string& dir = tmp.path();
   std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir + "/db", "two-rooms");
   ASSERT_NE(db, nullptr);
-  ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
+  ASSERT_OK(BuildGrids(*db, nullptr));
   TraceOptions t;
   t.photons_per_light = 20000;
   TraceSummary ts;
-  ASSERT_TRUE(TraceBuilding(*db, t, &ts).ok());
+  ASSERT_OK(TraceBuilding(*db, t, &ts));
   MapBuildSummary ms;
-  ASSERT_TRUE(BuildPhotonMaps(*db, MapBuildOptions(), &ms).ok());
+  ASSERT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
 
   RenderOptions o;
-  ASSERT_TRUE(CameraFromView(*db, "default", &o.camera).ok());
+  ASSERT_OK(CameraFromView(*db, "default", &o.camera));
   o.width = 64;
   o.height = 48;
   o.spp = 2;
   Image embree, embree_cached, grid, grid_cached;
   RenderSummary rs;
-  ASSERT_TRUE(RenderImage(*db, o, &embree, &rs).ok());
+  ASSERT_OK(RenderImage(*db, o, &embree, &rs));
   EXPECT_EQ(rs.room_loads, rs.room_visits);
   o.cache_bytes = uint64_t(64) << 20;
-  ASSERT_TRUE(RenderImage(*db, o, &embree_cached, &rs).ok());
+  ASSERT_OK(RenderImage(*db, o, &embree_cached, &rs));
   EXPECT_LE(rs.room_loads, rs.rooms_touched);
   o.accel = AccelKind::kGrid;
-  ASSERT_TRUE(RenderImage(*db, o, &grid_cached, &rs).ok());
+  ASSERT_OK(RenderImage(*db, o, &grid_cached, &rs));
   o.cache_bytes = 0;
   Status s = RenderImage(*db, o, &grid, &rs);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
   EXPECT_EQ(embree.rgb, embree_cached.rgb);
   EXPECT_EQ(grid.rgb, grid_cached.rgb);
   double sum = 0, diff = 0;

@@ -13,6 +13,7 @@
 #include "accel/room_accel_loader.h"
 #include "modeler/generate.h"
 #include "tests/accel/accel_test_util.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
@@ -25,7 +26,7 @@ std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::stri
   std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir, preset);
   if (db == nullptr) return nullptr;
   Status s = BuildGrids(*db, nullptr);
-  EXPECT_TRUE(s.ok()) << s.ToString();
+  EXPECT_OK(s);
   return db;
 }
 
@@ -40,7 +41,7 @@ Vec3f RandomDirection(std::mt19937& rng) {
 // Random rays from random points of the room's bounds: the grid's nearest hit is Embree's.
 void CompareWithEmbree(const Room& room, int rays, uint64_t seed) {
   std::unique_ptr<RoomAccel> embree;
-  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &embree).ok());
+  ASSERT_OK(EmbreeRoomAccel::Build(Device(), room, &embree));
   std::unique_ptr<RoomAccel> grid = GridOf(room);
   Bounds3f b;
   for (const Vec3f& v : room.vertices) b.Extend(v);
@@ -91,19 +92,19 @@ TEST(UniformGrid, SameNearestHitAsEmbreeInLShapeAndBox) {
   for (const std::string preset : {"box", "lshape"}) {
     std::unique_ptr<BuildingDb> db = MakeBuilding(tmp.Sub(preset), preset);
     ReadTransaction rt;
-    ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+    ASSERT_OK(db->env().BeginRead(&rt));
     const uint32_t rooms = db->meta().room_count;
     // Every room of the box; on L-Shape the largest room and a few others.
     std::vector<uint32_t> pick = {0};
     if (rooms > 1) pick = {db->meta().largest_room, 1, rooms / 2, rooms - 1};
     for (uint32_t r : pick) {
       Room room;
-      ASSERT_TRUE(ReadRoom(rt, db->tables(), r, &room).ok());
+      ASSERT_OK(ReadRoom(rt, db->tables(), r, &room));
       CompareWithEmbree(room, preset == "box" ? 20000 : 12000, 7 + r);
       // The stored grid is the one built here.
       std::unique_ptr<RoomAccel> stored;
       Status s = LoadRoomAccel(AccelKind::kGrid, Device(), rt, db->tables(), room, &stored);
-      ASSERT_TRUE(s.ok()) << s.ToString();
+      ASSERT_OK(s);
       // The cells are counted (the room's arrays are the room's, read in place).
       RoomGrid built;
       BuildRoomGrid(room, &built);
@@ -181,11 +182,11 @@ TEST(UniformGrid, WatertightInTheBoxRoom) {
   TempDir tmp;
   std::unique_ptr<BuildingDb> db = MakeBuilding(tmp.Sub("box"), "box");
   ReadTransaction rt;
-  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  ASSERT_OK(db->env().BeginRead(&rt));
   Room room;
-  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  ASSERT_OK(ReadRoom(rt, db->tables(), 0, &room));
   std::unique_ptr<RoomAccel> grid;
-  ASSERT_TRUE(LoadRoomAccel(AccelKind::kGrid, Device(), rt, db->tables(), room, &grid).ok());
+  ASSERT_OK(LoadRoomAccel(AccelKind::kGrid, Device(), rt, db->tables(), room, &grid));
   Bounds3f b;
   for (const Vec3f& v : room.vertices) b.Extend(v);
   std::mt19937 rng(5);
@@ -235,7 +236,7 @@ TEST(UniformGrid, FindsLargeFacesJustAheadOfTheRay) {
   const Room room = CorridorBox();
   std::unique_ptr<RoomAccel> grid = GridOf(room);
   std::unique_ptr<RoomAccel> embree;
-  ASSERT_TRUE(EmbreeRoomAccel::Build(Device(), room, &embree).ok());
+  ASSERT_OK(EmbreeRoomAccel::Build(Device(), room, &embree));
   const Vec3f lo{0, 0, 0}, hi{157.0f, 2.5f, 3.0f};
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(0, 1);
@@ -273,8 +274,8 @@ void AddTriangle(BuildingDb& db) {
   Room room;
   {
     ReadTransaction rt;
-    ASSERT_TRUE(db.env().BeginRead(&rt).ok());
-    ASSERT_TRUE(ReadRoom(rt, db.tables(), 0, &room).ok());
+    ASSERT_OK(db.env().BeginRead(&rt));
+    ASSERT_OK(ReadRoom(rt, db.tables(), 0, &room));
   }
   room.triangles.push_back(room.triangles[0]);
   room.triangle_material.push_back(room.triangle_material[0]);
@@ -296,7 +297,7 @@ TEST(UniformGrid, StaleGridIsRefusedNamingTheRoomUntilReindexed) {
   std::unique_ptr<BuildingDb> db = MakeBuilding(tmp.Sub("box"), "box");
   Room room;  // outlives the grid, which reads its arrays
   std::unique_ptr<RoomAccel> accel;
-  ASSERT_TRUE(LoadGrid(*db, &room, &accel).ok());
+  ASSERT_OK(LoadGrid(*db, &room, &accel));
   AddTriangle(*db);
   accel.reset();
   Status s = LoadGrid(*db, &room, &accel);
@@ -306,8 +307,8 @@ TEST(UniformGrid, StaleGridIsRefusedNamingTheRoomUntilReindexed) {
             std::string::npos)
       << s.ToString();
   EXPECT_EQ(accel, nullptr);
-  ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
-  EXPECT_TRUE(LoadGrid(*db, &room, &accel).ok());
+  ASSERT_OK(BuildGrids(*db, nullptr));
+  EXPECT_OK(LoadGrid(*db, &room, &accel));
 }
 
 TEST(UniformGrid, MovedGeometryIsRefused) {
@@ -316,8 +317,8 @@ TEST(UniformGrid, MovedGeometryIsRefused) {
   Room room;
   {
     ReadTransaction rt;
-    ASSERT_TRUE(db->env().BeginRead(&rt).ok());
-    ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+    ASSERT_OK(db->env().BeginRead(&rt));
+    ASSERT_OK(ReadRoom(rt, db->tables(), 0, &room));
   }
   room.vertices[0].x += 0.25f;  // same triangle count, other geometry
   ASSERT_TRUE(db->env()
@@ -350,7 +351,7 @@ TEST(UniformGrid, GridMatchedOnceIsCheckedAgainWithAnotherRoomRecord) {
     return LoadGridFromRecord(grid.bytes(), "grid", room, out, &validated, room_checksum);
   };
   std::unique_ptr<RoomAccel> accel;
-  ASSERT_TRUE(load(&accel).ok());
+  ASSERT_OK(load(&accel));
   EXPECT_TRUE(validated.ContainsGrid(0, room_checksum, grid_checksum));
   const uint64_t matched_room_checksum = room_checksum;
   ASSERT_TRUE(load(&accel).ok());  // the same records again: listed, not checked
@@ -376,9 +377,9 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   std::string value;
   {
     ReadTransaction rt;
-    ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+    ASSERT_OK(db->env().BeginRead(&rt));
     MappedBytes v;
-    ASSERT_TRUE(rt.Get(db->tables().grids, key, &v).ok());
+    ASSERT_OK(rt.Get(db->tables().grids, key, &v));
     value = v.bytes().ToString();
   }
   Room room;  // outlives the grid, which reads its arrays
@@ -398,8 +399,8 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   {
     Room stored;
     ReadTransaction rt;
-    ASSERT_TRUE(db->env().BeginRead(&rt).ok());
-    ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &stored).ok());
+    ASSERT_OK(db->env().BeginRead(&rt));
+    ASSERT_OK(ReadRoom(rt, db->tables(), 0, &stored));
     BuildRoomGrid(stored, &grid);
   }
   std::string payload;
@@ -440,7 +441,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
     while (i + 1 < g.cell_offsets().size() && g.cell_offsets()[i] == g.cell_offsets()[i + 1]) ++i;
     ASSERT_LT(i + 1, g.cell_offsets().size());
     g.cell_offsets()[i] = g.cell_offsets()[i + 1] + 1;
-    ASSERT_TRUE(put_grid(g).ok());
+    ASSERT_OK(put_grid(g));
     s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();
     EXPECT_NE(s.message().find("cell offsets do not describe"), std::string::npos) << s.ToString();
@@ -451,7 +452,7 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
     ASSERT_EQ(g.index_bytes(), 2u);  // a room of fewer than 65,536 triangles
     ASSERT_GT(g.reference_count(), 0u);
     g.triangle_indices<uint16_t>()[g.reference_count() / 2] = uint16_t(g.triangle_count);
-    ASSERT_TRUE(put_grid(g).ok());
+    ASSERT_OK(put_grid(g));
     s = LoadGrid(*db, &room, &accel);
     EXPECT_TRUE(s.IsCorruption()) << s.ToString();
     EXPECT_NE(s.message().find("triangle index " + std::to_string(g.triangle_count) + " of " +
@@ -474,18 +475,18 @@ TEST(UniformGrid, CorruptMissingOrNewerGridIsRefused) {
   TraceSummary sum;
   s = TraceBuilding(*db, o, &sum);
   EXPECT_TRUE(s.IsNotFound()) << s.ToString();
-  ASSERT_TRUE(BuildGrids(*db, nullptr).ok());
+  ASSERT_OK(BuildGrids(*db, nullptr));
   o.restart = true;
   s = TraceBuilding(*db, o, &sum);
-  EXPECT_TRUE(s.ok()) << s.ToString();
+  EXPECT_OK(s);
 }
 
 std::vector<RoomStats> Stats(BuildingDb& db) {
   std::vector<RoomStats> out(db.meta().room_count);
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   for (uint32_t r = 0; r < out.size(); ++r) {
-    EXPECT_TRUE(ReadRoomStats(rt, db.tables(), r, &out[r]).ok());
+    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &out[r]));
   }
   return out;
 }
@@ -505,12 +506,12 @@ TEST(UniformGrid, TraceGivesTheSamePerRoomImpactsAsEmbree) {
   o.photons_per_light = 2000;
   o.threads = 2;
   TraceSummary sum;
-  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
   const std::vector<RoomStats> embree = Stats(*db);
   o.accel = AccelKind::kGrid;
   o.restart = true;
   Status s = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
   const std::vector<RoomStats> grid = Stats(*db);
   uint64_t total_e = 0, total_g = 0;
   for (size_t r = 0; r < embree.size(); ++r) {

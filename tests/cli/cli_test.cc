@@ -11,6 +11,7 @@
 #include "schema/building_db.h"
 #include "tests/support/cellar_command.h"
 #include "tests/support/files.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 
 namespace cellar {
@@ -166,7 +167,7 @@ TEST_F(CliTest, NewerFormatVersion) {
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
   {
     std::unique_ptr<BuildingDb> b;
-    ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
+    ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions(), &b));
     BuildingMeta m = b->meta();
     m.format_version = kBuildingFormatVersion + 1;
     ASSERT_TRUE(
@@ -186,7 +187,7 @@ TEST_F(CliTest, CorruptedRecord) {
   ASSERT_EQ(Run("generate --preset two-rooms " + db).exit_code, 0);
   {
     std::unique_ptr<BuildingDb> b;
-    ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
+    ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions(), &b));
     ASSERT_TRUE(b->env()
                     .Update([&](WriteTransaction& txn) -> Status {
                       MappedBytes v;
@@ -202,11 +203,11 @@ TEST_F(CliTest, CorruptedRecord) {
   EXPECT_NE(r.err.find("checksum"), std::string::npos);
   // Nothing of the failed trace was committed beyond its configuration: no impacts, no stats.
   std::unique_ptr<BuildingDb> b;
-  ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions{.read_only = true}, &b).ok());
+  ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions{.read_only = true}, &b));
   ReadTransaction rt;
-  ASSERT_TRUE(b->env().BeginRead(&rt).ok());
+  ASSERT_OK(b->env().BeginRead(&rt));
   uint64_t n = 1;
-  ASSERT_TRUE(rt.Count(b->tables().impacts, &n).ok());
+  ASSERT_OK(rt.Count(b->tables().impacts, &n));
   EXPECT_EQ(n, 0u);
 }
 
@@ -216,7 +217,7 @@ TEST_F(CliTest, TruncatedRecord) {
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
   {
     std::unique_ptr<BuildingDb> b;
-    ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
+    ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions(), &b));
     ASSERT_TRUE(b->env()
                     .Update([&](WriteTransaction& txn) -> Status {
                       MappedBytes v;

@@ -1,4 +1,5 @@
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
 
 #include <gtest/gtest.h>
 #include <xxhash.h>
@@ -23,20 +24,20 @@ GenerateOptions Preset(const std::string& name, uint64_t seed, uint32_t floors) 
 std::vector<Room> ReadRooms(BuildingDb& db) {
   std::vector<Room> rooms;
   ReadTransaction txn;
-  EXPECT_TRUE(db.env().BeginRead(&txn).ok());
+  EXPECT_OK(db.env().BeginRead(&txn));
   const BuildingMeta meta = [&] {
     BuildingMeta m;
     Status s = ReadBuildingMeta(txn, db.tables(), &m);
-    EXPECT_TRUE(s.ok()) << s.ToString();
+    EXPECT_OK(s);
     return m;
   }();
   uint64_t entries = 0;
-  EXPECT_TRUE(txn.Count(db.tables().rooms, &entries).ok());
+  EXPECT_OK(txn.Count(db.tables().rooms, &entries));
   EXPECT_EQ(entries, 2 * uint64_t(meta.room_count));  // each room's record and its facts
   for (uint32_t id = 0; id < meta.room_count; ++id) {
     Room r;
     Status s = ReadRoom(txn, db.tables(), id, &r);
-    EXPECT_TRUE(s.ok()) << s.ToString();
+    EXPECT_OK(s);
     rooms.push_back(std::move(r));
   }
   return rooms;
@@ -44,13 +45,13 @@ std::vector<Room> ReadRooms(BuildingDb& db) {
 
 void ForEachRoom(BuildingDb& db, const std::function<void(const Room&)>& fn) {
   ReadTransaction txn;
-  ASSERT_TRUE(db.env().BeginRead(&txn).ok());
+  ASSERT_OK(db.env().BeginRead(&txn));
   BuildingMeta meta;
-  ASSERT_TRUE(ReadBuildingMeta(txn, db.tables(), &meta).ok());
+  ASSERT_OK(ReadBuildingMeta(txn, db.tables(), &meta));
   for (uint32_t id = 0; id < meta.room_count; ++id) {
     Room r;
     Status s = ReadRoom(txn, db.tables(), id, &r);
-    ASSERT_TRUE(s.ok()) << s.ToString();
+    ASSERT_OK(s);
     fn(r);
   }
 }
@@ -72,10 +73,10 @@ uint64_t FileDigest(const std::string& path) {
 
 BuildingMeta ReadMeta(BuildingDb& db) {
   ReadTransaction txn;
-  EXPECT_TRUE(db.env().BeginRead(&txn).ok());
+  EXPECT_OK(db.env().BeginRead(&txn));
   BuildingMeta m;
   Status s = ReadBuildingMeta(txn, db.tables(), &m);
-  EXPECT_TRUE(s.ok()) << s.ToString();
+  EXPECT_OK(s);
   return m;
 }
 

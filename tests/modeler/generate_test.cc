@@ -13,6 +13,7 @@
 #include "accel/room_accel.h"
 #include "modeler/rng.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
 
@@ -69,7 +70,7 @@ TEST(Modeler, PresetNamesListEveryPreset) {
 TEST(Modeler, UnknownPresetIsInvalidArgument) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
   Status s = Generate(Preset("castle"), db.get());
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(s.message(),
@@ -77,9 +78,9 @@ TEST(Modeler, UnknownPresetIsInvalidArgument) {
             "octagon, tower, sphere)");
   // Nothing was written.
   ReadTransaction txn;
-  ASSERT_TRUE(db->env().BeginRead(&txn).ok());
+  ASSERT_OK(db->env().BeginRead(&txn));
   uint64_t rooms = 1;
-  ASSERT_TRUE(txn.Count(db->tables().rooms, &rooms).ok());
+  ASSERT_OK(txn.Count(db->tables().rooms, &rooms));
   EXPECT_EQ(rooms, 0u);
 }
 
@@ -181,10 +182,10 @@ TEST(Modeler, MetaCountsMatchTheRooms) {
 
     // The default view looks from inside the room it names.
     ReadTransaction txn;
-    ASSERT_TRUE(db->env().BeginRead(&txn).ok());
+    ASSERT_OK(db->env().BeginRead(&txn));
     View view;
     Status s = ReadView(txn, db->tables(), "default", &view);
-    ASSERT_TRUE(s.ok()) << s.ToString();
+    ASSERT_OK(s);
     ASSERT_LT(view.room, rooms.size());
     Vec3d rlo, rhi;
     RoomBounds(rooms[view.room], &rlo, &rhi);
@@ -268,9 +269,9 @@ TEST(Modeler, LShapeMatchesThePapersFigures) {
   EXPECT_TRUE(stairwell) << "a portal connects the floors";
 
   ReadTransaction txn;
-  ASSERT_TRUE(db->env().BeginRead(&txn).ok());
+  ASSERT_OK(db->env().BeginRead(&txn));
   View view;
-  ASSERT_TRUE(ReadView(txn, db->tables(), "default", &view).ok());
+  ASSERT_OK(ReadView(txn, db->tables(), "default", &view));
   const Room& seen_from = rooms[view.room];
   EXPECT_EQ(seen_from.floor, 0u);
   EXPECT_EQ(seen_from.lights.size(), 1u) << "the default view is in a lit room";
@@ -296,14 +297,14 @@ TEST(Modeler, LShapeFloorsOption) {
     const std::vector<Room> rooms = ReadRooms(*db);
     int between_floors = 0;
     for (const Room& r : rooms) {
-      EXPECT_TRUE(r.Validate().ok());
+      EXPECT_OK(r.Validate());
       for (const Portal& p : r.portals) between_floors += rooms[p.neighbour].floor != r.floor;
     }
     // Two stairwells, each seen from both of its rooms.
     EXPECT_EQ(between_floors, 4);
   }
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("tall"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("tall"), {}, &db));
   EXPECT_EQ(Generate(Preset("lshape", 1, 101), db.get()).code(), StatusCode::kInvalidArgument);
 }
 
@@ -365,13 +366,13 @@ TEST(Modeler, TwoRoomsAndTheMergedRoomHoldTheSameSurfaces) {
   View va, vb;
   {
     ReadTransaction txn;
-    ASSERT_TRUE(split->env().BeginRead(&txn).ok());
-    ASSERT_TRUE(ReadView(txn, split->tables(), "default", &va).ok());
+    ASSERT_OK(split->env().BeginRead(&txn));
+    ASSERT_OK(ReadView(txn, split->tables(), "default", &va));
   }
   {
     ReadTransaction txn;
-    ASSERT_TRUE(merged->env().BeginRead(&txn).ok());
-    ASSERT_TRUE(ReadView(txn, merged->tables(), "default", &vb).ok());
+    ASSERT_OK(merged->env().BeginRead(&txn));
+    ASSERT_OK(ReadView(txn, merged->tables(), "default", &vb));
   }
   EXPECT_EQ(va.room, 0u);
   EXPECT_EQ(vb.room, 0u);
@@ -476,7 +477,7 @@ TEST(Modeler, PortalsAreSymmetric) {
 // triangle (a wall, a piece or a portal), or the room has a hole.
 TEST(Modeler, EveryRoomIsClosed) {
   std::unique_ptr<RayDevice> device;
-  ASSERT_TRUE(RayDevice::Create(&device).ok());
+  ASSERT_OK(RayDevice::Create(&device));
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
@@ -486,7 +487,7 @@ TEST(Modeler, EveryRoomIsClosed) {
     for (const Room& r : ReadRooms(*db)) {
       SCOPED_TRACE(r.name);
       std::unique_ptr<RoomAccel> accel;
-      ASSERT_TRUE(EmbreeRoomAccel::Build(*device, r, &accel).ok());
+      ASSERT_OK(EmbreeRoomAccel::Build(*device, r, &accel));
       Vec3d lo, hi;
       RoomBounds(r, &lo, &hi);
       const Vec3f size = (hi - lo).ToFloat();
@@ -611,16 +612,16 @@ TEST(Modeler, FurnitureStaysInsideAndClearOfPortals) {
 std::vector<std::string> Dump(BuildingDb& db) {
   std::vector<std::string> out;
   ReadTransaction txn;
-  EXPECT_TRUE(db.env().BeginRead(&txn).ok());
+  EXPECT_OK(db.env().BeginRead(&txn));
   const BuildingTables& t = db.tables();
   for (const Table* table : {&t.meta, &t.rooms, &t.grids, &t.pending, &t.impacts, &t.maps, &t.rays,
                              &t.lightvis, &t.stats, &t.run}) {
     Cursor c;
-    EXPECT_TRUE(txn.OpenCursor(*table, &c).ok());
-    EXPECT_TRUE(c.SeekToFirst().ok());
+    EXPECT_OK(txn.OpenCursor(*table, &c));
+    EXPECT_OK(c.SeekToFirst());
     while (c.Valid()) {
       out.push_back(table->name() + "/" + c.key().ToString() + "=" + c.value().bytes().ToString());
-      EXPECT_TRUE(c.Next().ok());
+      EXPECT_OK(c.Next());
     }
   }
   return out;
@@ -650,7 +651,7 @@ TEST(Modeler, GenerationIsDeterministic) {
 TEST(Modeler, ProgressReportsEveryRoom) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
   std::vector<std::pair<uint32_t, uint32_t>> calls;
   ASSERT_TRUE(Generate(Preset("lshape", 1, 1), db.get(), [&](uint32_t done, uint32_t total) {
                 calls.push_back({done, total});

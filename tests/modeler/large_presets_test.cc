@@ -20,6 +20,7 @@
 #include "modeler/presets.h"
 #include "modeler/rng.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
 
@@ -194,7 +195,7 @@ BuildingSurvey SurveyBuilding(BuildingDb& db, RayDevice& device) {
           r.triangle_material[t] == kPortalMaterial ? 0 : r.triangle_material[t]);
     }
     std::unique_ptr<RoomAccel> accel;
-    ASSERT_TRUE(EmbreeRoomAccel::Build(device, bare, &accel).ok());
+    ASSERT_OK(EmbreeRoomAccel::Build(device, bare, &accel));
     const Vec3f size = (hi - lo).ToFloat();
     int misses = 0;
     for (int point = 0; point < 2; ++point) {
@@ -264,11 +265,11 @@ void ExpectMetaAndPortalsMatch(BuildingDb& db, const BuildingSurvey& s, const st
 // thing along the line of sight is a portal.
 void ExpectDefaultViewThroughADoor(BuildingDb& db, RayDevice& device) {
   ReadTransaction txn;
-  ASSERT_TRUE(db.env().BeginRead(&txn).ok());
+  ASSERT_OK(db.env().BeginRead(&txn));
   View view;
-  ASSERT_TRUE(ReadView(txn, db.tables(), "default", &view).ok());
+  ASSERT_OK(ReadView(txn, db.tables(), "default", &view));
   Room r;
-  ASSERT_TRUE(ReadRoom(txn, db.tables(), view.room, &r).ok());
+  ASSERT_OK(ReadRoom(txn, db.tables(), view.room, &r));
   SCOPED_TRACE(r.name);
   EXPECT_EQ(r.floor, 0u);
   EXPECT_FALSE(r.lights.empty()) << "the view's room is lit";
@@ -280,7 +281,7 @@ void ExpectDefaultViewThroughADoor(BuildingDb& db, RayDevice& device) {
     EXPECT_LT(Coord(view.eye, axis), Coord(hi, axis));
   }
   std::unique_ptr<RoomAccel> accel;
-  ASSERT_TRUE(EmbreeRoomAccel::Build(device, r, &accel).ok());
+  ASSERT_OK(EmbreeRoomAccel::Build(device, r, &accel));
   const Vec3f eye = (view.eye - r.origin).ToFloat();
   const Vec3f dir = Normalize((view.target - view.eye).ToFloat());
   std::optional<RayHit> hit = accel->Intersect(eye, dir, 0.0f, INFINITY);
@@ -290,13 +291,13 @@ void ExpectDefaultViewThroughADoor(BuildingDb& db, RayDevice& device) {
 
 std::unique_ptr<RayDevice> Device() {
   std::unique_ptr<RayDevice> device;
-  EXPECT_TRUE(RayDevice::Create(&device).ok());
+  EXPECT_OK(RayDevice::Create(&device));
   return device;
 }
 
 uint64_t Estimate(const std::string& preset, uint32_t floors) {
   uint64_t bytes = 0;
-  EXPECT_TRUE(EstimateDatabaseBytes(Preset(preset, 1, floors), &bytes).ok());
+  EXPECT_OK(EstimateDatabaseBytes(Preset(preset, 1, floors), &bytes));
   return bytes;
 }
 
@@ -434,9 +435,9 @@ TEST(Modeler, TowerFloorsScaleAndStayValid) {
   PeakMemory peak;
   peak.Sample();
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {.sync = SyncMode::kNone}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {.sync = SyncMode::kNone}, &db));
   const auto start = std::chrono::steady_clock::now();
-  ASSERT_TRUE(Generate(options, db.get(), [&](uint32_t, uint32_t) { peak.Sample(); }).ok());
+  ASSERT_OK(Generate(options, db.get(), [&](uint32_t, uint32_t) { peak.Sample(); }));
   const double seconds = Seconds(start);
   const BuildingMeta meta = ReadMeta(*db);
   PrintFigures("tower --floors 2", meta, seconds, db->env().FileBytes());
@@ -504,7 +505,7 @@ TEST(Modeler, LargePresetsRefuseTooManyFloors) {
     SCOPED_TRACE(preset);
     TempDir dir;
     std::unique_ptr<BuildingDb> db;
-    ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+    ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
     Status s = Generate(Preset(preset, 1, floors), db.get());
     EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
     EXPECT_NE(s.message().find("floors requested"), std::string::npos) << s.message();
@@ -514,10 +515,10 @@ TEST(Modeler, LargePresetsRefuseTooManyFloors) {
 // Nothing at all was written: no room, no meta.
 void ExpectNothingWritten(BuildingDb& db) {
   ReadTransaction txn;
-  ASSERT_TRUE(db.env().BeginRead(&txn).ok());
+  ASSERT_OK(db.env().BeginRead(&txn));
   uint64_t rooms = 1, meta = 1;
-  ASSERT_TRUE(txn.Count(db.tables().rooms, &rooms).ok());
-  ASSERT_TRUE(txn.Count(db.tables().meta, &meta).ok());
+  ASSERT_OK(txn.Count(db.tables().rooms, &rooms));
+  ASSERT_OK(txn.Count(db.tables().meta, &meta));
   EXPECT_EQ(rooms, 0u);
   EXPECT_EQ(meta, 0u);
 }
@@ -525,7 +526,7 @@ void ExpectNothingWritten(BuildingDb& db) {
 TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
   GenerateOptions o = Preset("tower", 1, 100);
   std::string asked_about;
   o.free_space = [&](const std::string& path, uint64_t* free_bytes) {
@@ -534,7 +535,7 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
     return Status::OK();
   };
   uint64_t needed = 0;
-  ASSERT_TRUE(EstimateDatabaseBytes(o, &needed).ok());
+  ASSERT_OK(EstimateDatabaseBytes(o, &needed));
   // Tower_100: about 1.074 billion triangles at about 3.05 bytes each.
   EXPECT_NEAR(double(needed), 1.074e9 * 3.05, 0.05 * 1.074e9 * 3.05);
   char gb[32];
@@ -549,7 +550,7 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
   // What the caller adds after generation (the CLI's grids) counts too.
   uint64_t with_grids = 0;
   o.extra_bytes_per_triangle = 16;
-  ASSERT_TRUE(EstimateDatabaseBytes(o, &with_grids).ok());
+  ASSERT_OK(EstimateDatabaseBytes(o, &with_grids));
   EXPECT_NEAR(double(with_grids - needed), 16 * 1.074e9, 0.01 * 16 * 1.074e9);
 
   // With the room, the same check lets a small building through.
@@ -558,7 +559,7 @@ TEST(Modeler, RefusesABuildingTheDiskCannotHold) {
     *free_bytes = 2'000'000'000;
     return Status::OK();
   };
-  EXPECT_TRUE(Generate(o, db.get()).ok());
+  EXPECT_OK(Generate(o, db.get()));
 }
 
 // The estimate the disk check uses holds for the small presets too.
@@ -569,7 +570,7 @@ TEST(Modeler, LShapeDatabaseEstimateIsClose) {
   EXPECT_NEAR(double(db->env().FileBytes()), double(Estimate("lshape", 3)),
               0.1 * double(db->env().FileBytes()));
   uint64_t box = 0;
-  EXPECT_TRUE(EstimateDatabaseBytes(Preset("box"), &box).ok());
+  EXPECT_OK(EstimateDatabaseBytes(Preset("box"), &box));
   EXPECT_GT(box, 0u);
   EXPECT_EQ(EstimateDatabaseBytes(Preset("castle"), &box).code(), StatusCode::kInvalidArgument);
 }
@@ -577,10 +578,10 @@ TEST(Modeler, LShapeDatabaseEstimateIsClose) {
 TEST(Modeler, RefusesABuildingLargerThanTheRealDisk) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
   const GenerateOptions o = Preset("tower", 1, kTowerMaxFloors);
   uint64_t needed = 0;
-  ASSERT_TRUE(EstimateDatabaseBytes(o, &needed).ok());
+  ASSERT_OK(EstimateDatabaseBytes(o, &needed));
   struct statvfs vfs;
   ASSERT_EQ(::statvfs(dir.path().c_str(), &vfs), 0);
   if (uint64_t(vfs.f_bavail) * vfs.f_frsize >= needed) {
@@ -596,18 +597,18 @@ TEST(Modeler, RefusesABuildingLargerThanTheRealDisk) {
 // The plans behind the presets: every floor the same counts, stair cores in place, a long corridor.
 TEST(Modeler, StackedPlansHoldThePapersCountsPerFloor) {
   StackedPlan z, o, t;
-  ASSERT_TRUE(MakeZBuildingPlan(101, &z).ok());
+  ASSERT_OK(MakeZBuildingPlan(101, &z));
   EXPECT_EQ(z.room_count(), 101 * 22u);
   EXPECT_EQ(z.light_count(), 101 * 15u);
-  ASSERT_TRUE(MakeOctagonPlan(3, &o).ok());
+  ASSERT_OK(MakeOctagonPlan(3, &o));
   EXPECT_EQ(o.room_count(), 232u);
   EXPECT_EQ(o.light_count(), 155u);
   EXPECT_NEAR(double(o.PlannedTriangles()), 5.25e6, 0.001 * 5.25e6);
-  ASSERT_TRUE(MakeTowerPlan(100, &t).ok());
+  ASSERT_OK(MakeTowerPlan(100, &t));
   EXPECT_EQ(t.room_count(), 17'800u);
   EXPECT_EQ(t.light_count(), 61'000u);
   EXPECT_NEAR(double(t.PlannedTriangles()), 1.074e9, 0.001 * 1.074e9);
-  ASSERT_TRUE(MakeTowerPlan(24, &t).ok());
+  ASSERT_OK(MakeTowerPlan(24, &t));
   EXPECT_EQ(t.room_count(), 24 * 178u);
   // Tower_024: "257.385 million triangles" in the paper's text; a 24-floor cut of ours.
   EXPECT_NEAR(double(t.PlannedTriangles()), 24 * 10.74e6, 0.001 * 24 * 10.74e6);

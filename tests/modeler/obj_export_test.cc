@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
 
@@ -111,7 +112,7 @@ TEST(Modeler, ObjExportWritesParseableObj) {
   ObjExportSummary summary;
   const std::string path = dir.Sub("two-rooms.obj");
   Status s = ExportObj(*db, path, std::nullopt, &summary);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
 
   const std::vector<Room> rooms = ReadRooms(*db);
   uint64_t vertices = 0, triangles = 0, surface = 0;
@@ -163,7 +164,7 @@ TEST(Modeler, ObjExportOfOneRoomUsesWorldCoordinates) {
   ASSERT_NE(db, nullptr);
   ObjExportSummary summary;
   const std::string path = dir.Sub("room1.obj");
-  ASSERT_TRUE(ExportObj(*db, path, 1u, &summary).ok());
+  ASSERT_OK(ExportObj(*db, path, 1u, &summary));
   const Room room1 = ReadRooms(*db)[1];
   const ParsedObj obj = ParseObj(path);
   ASSERT_TRUE(obj.ok) << obj.error;
@@ -188,7 +189,7 @@ TEST(Modeler, ObjExportNormalsFaceIntoTheBox) {
   std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("box.obj");
-  ASSERT_TRUE(ExportObj(*db, path, std::nullopt, nullptr).ok());
+  ASSERT_OK(ExportObj(*db, path, std::nullopt, nullptr));
   const ParsedObj obj = ParseObj(path);
   ASSERT_TRUE(obj.ok) << obj.error;
   ASSERT_EQ(obj.faces.size(), 12u);
@@ -209,7 +210,7 @@ TEST(Modeler, ObjExportWritesMaterialsAndLightsOfLShape) {
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("lshape.obj");
   ObjExportSummary summary;
-  ASSERT_TRUE(ExportObj(*db, path, std::nullopt, &summary).ok());
+  ASSERT_OK(ExportObj(*db, path, std::nullopt, &summary));
   EXPECT_EQ(summary.rooms, 27u);
   EXPECT_EQ(summary.lights, 24u);
   EXPECT_EQ(summary.triangles, testing::ReadMeta(*db).triangle_count);

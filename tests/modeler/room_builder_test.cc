@@ -6,6 +6,7 @@
 #include <map>
 
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
 
 namespace cellar {
 namespace {
@@ -43,9 +44,9 @@ TEST(Modeler, ShellWithOpeningsIsWatertight) {
       {ShellFace::kCeiling, {11, 13, 21, 23.5, 4u}},  // a stairwell
       {ShellFace::kFloor, {14, 15, 22, 24, 5u}},      // and one below
   };
-  ASSERT_TRUE(b.AddShell(lo, hi, {m, m, m, m, m, m}, holes).ok());
+  ASSERT_OK(b.AddShell(lo, hi, {m, m, m, m, m, m}, holes));
   const Room r = b.Finish();
-  ASSERT_TRUE(r.Validate().ok());
+  ASSERT_OK(r.Validate());
   ASSERT_EQ(r.portals.size(), holes.size());
   for (const Portal& p : r.portals) EXPECT_EQ(p.triangle_count, 2u);
   // Walls and portals together close the box exactly.
@@ -95,7 +96,7 @@ TEST(Modeler, WallRefusesAVertexSplittingAPortalEdge) {
   // A face meeting this wall at its floor edge has a vertex under the door.
   Status s = b.AddWallWithOpenings(w, {Vec3d{1.5, 0, 0}});
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
-  EXPECT_TRUE(b.AddWallWithOpenings(w, {Vec3d{2.5, 0, 0}}).ok());
+  EXPECT_OK(b.AddWallWithOpenings(w, {Vec3d{2.5, 0, 0}}));
 }
 
 TEST(Modeler, PrimitivesAreClosedAndFaceOutward) {

@@ -92,7 +92,7 @@ TraceSummary Trace(BuildingDb& db, uint32_t photons, uint32_t max_bounces = 64) 
   o.max_bounces = max_bounces;
   TraceSummary sum;
   Status s = TraceBuilding(db, o, &sum);
-  EXPECT_TRUE(s.ok()) << s.ToString();
+  EXPECT_OK(s);
   return sum;
 }
 

@@ -26,11 +26,11 @@ namespace {
 
 RoomStats TotalStats(BuildingDb& db, std::vector<RoomStats>* per_room = nullptr) {
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   RoomStats total;
   for (uint32_t r = 0; r < db.meta().room_count; ++r) {
     RoomStats s;
-    EXPECT_TRUE(ReadRoomStats(rt, db.tables(), r, &s).ok());
+    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &s));
     total.Add(s);
     if (per_room) per_room->push_back(s);
   }
@@ -49,10 +49,10 @@ struct WorldImpact {
 std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
   std::vector<WorldImpact> out;
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   for (uint32_t r = 0; r < db.meta().room_count; ++r) {
     Room room;
-    EXPECT_TRUE(ReadRoom(rt, db.tables(), r, &room).ok());
+    EXPECT_OK(ReadRoom(rt, db.tables(), r, &room));
     Status s = ForEachRoomBlock(
         rt, db.tables().impacts, r, [&](uint64_t, ByteView value, const std::string& where) {
           std::vector<PhotonImpact> fallback;
@@ -64,7 +64,7 @@ std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
           }
           return Status::OK();
         });
-    EXPECT_TRUE(s.ok()) << s.ToString();
+    EXPECT_OK(s);
   }
   return out;
 }
@@ -83,9 +83,9 @@ std::vector<std::string> CanonicalImpacts(BuildingDb& db) {
 
 uint64_t PendingRecords(BuildingDb& db) {
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   uint64_t n = 0;
-  EXPECT_TRUE(rt.Count(db.tables().pending, &n).ok());
+  EXPECT_OK(rt.Count(db.tables().pending, &n));
   return n;
 }
 
@@ -102,12 +102,12 @@ TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
   o.max_bounces = 200;  // truncation bias rho^200: nil
   TraceSummary sum;
   Status s = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
 
   ReadTransaction rt;
-  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  ASSERT_OK(db->env().BeginRead(&rt));
   Room room;
-  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  ASSERT_OK(ReadRoom(rt, db->tables(), 0, &room));
   rt.Close();
   ASSERT_EQ(room.lights.size(), 1u);
   const double rho = 0.5;
@@ -145,11 +145,11 @@ TEST(Tracer, BoxDirectImpactsFollowSolidAngle) {
   TraceOptions o;
   o.photons_per_light = 100000;
   TraceSummary sum;
-  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
   ReadTransaction rt;
-  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  ASSERT_OK(db->env().BeginRead(&rt));
   Room room;
-  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  ASSERT_OK(ReadRoom(rt, db->tables(), 0, &room));
   rt.Close();
   Bounds3f b;
   for (Vec3f v : room.vertices) b.Extend(v);
@@ -185,9 +185,9 @@ TEST(Tracer, PortalIsTransparent) {
   TraceOptions o;
   o.photons_per_light = 100000;
   TraceSummary sum;
-  ASSERT_TRUE(TraceBuilding(*split, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*split, o, &sum));
   ASSERT_GT(sum.portal_crossings, 0u);
-  ASSERT_TRUE(TraceBuilding(*merged, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*merged, o, &sum));
 
   // Patches: 0.5 m cells of the surfaces, keyed by the cell of the position and the normal.
   struct Patch {
@@ -255,12 +255,12 @@ TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   o.photons_per_light = 20000;
   o.threads = 1;
   TraceSummary s1, s2;
-  ASSERT_TRUE(TraceBuilding(*one, o, &s1).ok());
+  ASSERT_OK(TraceBuilding(*one, o, &s1));
   o.threads = 2;
   o.max_photons_per_visit = 3000;
   o.pending_block_photons = 100;
   o.portal_rows = 1;
-  ASSERT_TRUE(TraceBuilding(*two, o, &s2).ok());
+  ASSERT_OK(TraceBuilding(*two, o, &s2));
   EXPECT_GT(s2.room_visits, s1.room_visits);
   EXPECT_EQ(CanonicalImpacts(*one), CanonicalImpacts(*two));
   RoomStats t = TotalStats(*two);
@@ -420,7 +420,7 @@ TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
   o.photons_per_light = 400000;
   TraceSummary sum;
   Status st = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(st.ok()) << st.ToString();
+  ASSERT_OK(st);
 
   const double h = light_z, n = o.photons_per_light;
   const double edges[] = {0, 0.5, 1, 2, 3, 5, 8, 12, 20, 35};
@@ -519,7 +519,7 @@ TEST(Tracer, LedgerIsExactOnLShape) {
   o.photons_per_light = 5000;
   TraceSummary sum;
   Status s = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
   std::vector<RoomStats> rooms;
   RoomStats total = TotalStats(*db, &rooms);
   EXPECT_EQ(total.emitted_paths, uint64_t(o.photons_per_light) * db->meta().light_count);
@@ -537,7 +537,7 @@ TEST(Tracer, LedgerIsExactOnLShape) {
     }
   }
   // A second run finds nothing left to do.
-  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
   EXPECT_TRUE(sum.already_complete);
   // Other settings without --restart are refused, and nothing changes.
   o.photons_per_light = 6000;
