@@ -16,6 +16,7 @@
 
 namespace cellar::testing {
 
+// The options of preset `name` with `seed` and `floors` (0: the preset's default).
 GenerateOptions Preset(const std::string& name, uint64_t seed = 1, uint32_t floors = 0);
 
 std::vector<Room> ReadRooms(BuildingDb& db);
