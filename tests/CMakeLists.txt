@@ -5,10 +5,10 @@ include(GoogleTest)
 function(cellar_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main
-                        cellar_warnings cellar_opt)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} cellar_test_support GTest::gtest
+                        GTest::gtest_main cellar_warnings cellar_opt)
   # The tests of module M (tests/M/) see M's private headers, the helpers under tests/
-  # (#include "tests/engine/test_util.h"), and the few private headers any test may include;
+  # (#include "tests/support/temp_dir.h"), and the few private headers any test may include;
   # the tests of a friend module share its grants (scripts/check-includes: TEST_VISIBLE, FRIENDS).
   get_filename_component(module ${CMAKE_CURRENT_SOURCE_DIR} NAME)
   target_include_directories(${name} PRIVATE ${CELLAR_INCLUDE_ROOT}/private/${module}
@@ -28,6 +28,10 @@ foreach(header keys.h record_format.h)
        ${CELLAR_INCLUDE_ROOT}/test-visible/schema/${header} SYMBOLIC)
 endforeach()
 set(CELLAR_FRIENDS_OF_audit schema)
+
+# The helpers every test shares (tests/support/): cellar_test_support, linked by every test
+# above, and cellar_test_buildings for the tests that write buildings.
+add_subdirectory(support)
 
 foreach(dir base engine schema modeler accel tracer render audit cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

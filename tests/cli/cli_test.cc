@@ -10,7 +10,10 @@
 
 #include "schema/building_db.h"
 #include "schema/keys.h"
-#include "tests/cli/cli_test_util.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/files.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace cellar {
 namespace {
@@ -19,16 +22,10 @@ namespace fs = std::filesystem;
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    char tmpl[] = "/tmp/cellar-cli-test-XXXXXX";
-    dir_ = mkdtemp(tmpl);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  CommandResult Run(const std::string& args) { return RunCellar(tmp_.path(), args); }
+  std::string Path(const std::string& name) const { return tmp_.Sub(name); }
 
-  CommandResult Run(const std::string& args) { return RunCellar(dir_, args); }
-  std::string Path(const std::string& name) const { return dir_ + "/" + name; }
-
-  std::string dir_;
+  TempDir tmp_;
 };
 
 TEST_F(CliTest, WholePipelineOnTwoRooms) {
@@ -171,7 +168,7 @@ TEST_F(CliTest, NewerFormatVersion) {
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
   {
     std::unique_ptr<BuildingDb> b;
-    ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
+    ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions(), &b));
     BuildingMeta m = b->meta();
     m.format_version = kBuildingFormatVersion + 1;
     ASSERT_TRUE(
@@ -191,7 +188,7 @@ TEST_F(CliTest, CorruptedRecord) {
   ASSERT_EQ(Run("generate --preset two-rooms " + db).exit_code, 0);
   {
     std::unique_ptr<BuildingDb> b;
-    ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
+    ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions(), &b));
     ASSERT_TRUE(b->env()
                     .Update([&](WriteTransaction& txn) -> Status {
                       MappedBytes v;
@@ -207,11 +204,11 @@ TEST_F(CliTest, CorruptedRecord) {
   EXPECT_NE(r.err.find("checksum"), std::string::npos);
   // Nothing of the failed trace was committed beyond its configuration: no impacts, no stats.
   std::unique_ptr<BuildingDb> b;
-  ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions{.read_only = true}, &b).ok());
+  ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions{.read_only = true}, &b));
   ReadTransaction rt;
-  ASSERT_TRUE(b->env().BeginRead(&rt).ok());
+  ASSERT_OK(b->env().BeginRead(&rt));
   uint64_t n = 1;
-  ASSERT_TRUE(rt.Count(b->tables().impacts, &n).ok());
+  ASSERT_OK(rt.Count(b->tables().impacts, &n));
   EXPECT_EQ(n, 0u);
 }
 
@@ -221,7 +218,7 @@ TEST_F(CliTest, TruncatedRecord) {
   ASSERT_EQ(Run("generate --preset box " + db).exit_code, 0);
   {
     std::unique_ptr<BuildingDb> b;
-    ASSERT_TRUE(BuildingDb::Open(db, BuildingOpenOptions(), &b).ok());
+    ASSERT_OK(BuildingDb::Open(db, BuildingOpenOptions(), &b));
     ASSERT_TRUE(b->env()
                     .Update([&](WriteTransaction& txn) -> Status {
                       MappedBytes v;

@@ -13,18 +13,19 @@
 #include "accel/room_accel.h"
 #include "base/split_mix64.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 
 namespace cellar {
 namespace {
 
 using testing::CanonicalTriangle;
-using testing::Generated;
 using testing::Preset;
 using testing::ReadMeta;
 using testing::ReadRooms;
 using testing::RoomBounds;
 using testing::SameTriangle;
-using testing::TempDir;
 using testing::WorldTriangle;
 using testing::WorldVertex;
 
@@ -69,7 +70,7 @@ TEST(Modeler, PresetNamesListEveryPreset) {
 TEST(Modeler, UnknownPresetIsInvalidArgument) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
   Status s = Generate(Preset("castle"), db.get());
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(s.message(),
@@ -77,15 +78,15 @@ TEST(Modeler, UnknownPresetIsInvalidArgument) {
             "octagon, tower, sphere)");
   // Nothing was written.
   ReadTransaction txn;
-  ASSERT_TRUE(db->env().BeginRead(&txn).ok());
+  ASSERT_OK(db->env().BeginRead(&txn));
   uint64_t rooms = 1;
-  ASSERT_TRUE(txn.Count(db->tables().rooms, &rooms).ok());
+  ASSERT_OK(txn.Count(db->tables().rooms, &rooms));
   EXPECT_EQ(rooms, 0u);
 }
 
 TEST(Modeler, RefusesADatabaseThatHoldsABuilding) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   Status s = Generate(Preset("box"), db.get());
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
@@ -95,7 +96,7 @@ TEST(Modeler, EveryPresetGeneratesValidRooms) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset));
     ASSERT_NE(db, nullptr);
     const std::vector<Room> rooms = ReadRooms(*db);
     ASSERT_FALSE(rooms.empty());
@@ -136,7 +137,7 @@ TEST(Modeler, MetaCountsMatchTheRooms) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 5));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset, 5));
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     const std::vector<Room> rooms = ReadRooms(*db);
@@ -181,10 +182,10 @@ TEST(Modeler, MetaCountsMatchTheRooms) {
 
     // The default view looks from inside the room it names.
     ReadTransaction txn;
-    ASSERT_TRUE(db->env().BeginRead(&txn).ok());
+    ASSERT_OK(db->env().BeginRead(&txn));
     View view;
     Status s = ReadView(txn, db->tables(), "default", &view);
-    ASSERT_TRUE(s.ok()) << s.ToString();
+    ASSERT_OK(s);
     ASSERT_LT(view.room, rooms.size());
     Vec3d rlo, rhi;
     RoomBounds(rooms[view.room], &rlo, &rhi);
@@ -198,7 +199,7 @@ TEST(Modeler, MetaCountsMatchTheRooms) {
 TEST(Modeler, LShapeMatchesThePapersFigures) {
   TempDir dir;
   const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape"));
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_NE(db, nullptr);
@@ -268,9 +269,9 @@ TEST(Modeler, LShapeMatchesThePapersFigures) {
   EXPECT_TRUE(stairwell) << "a portal connects the floors";
 
   ReadTransaction txn;
-  ASSERT_TRUE(db->env().BeginRead(&txn).ok());
+  ASSERT_OK(db->env().BeginRead(&txn));
   View view;
-  ASSERT_TRUE(ReadView(txn, db->tables(), "default", &view).ok());
+  ASSERT_OK(ReadView(txn, db->tables(), "default", &view));
   const Room& seen_from = rooms[view.room];
   EXPECT_EQ(seen_from.floor, 0u);
   EXPECT_EQ(seen_from.lights.size(), 1u) << "the default view is in a lit room";
@@ -280,7 +281,7 @@ TEST(Modeler, LShapeMatchesThePapersFigures) {
 TEST(Modeler, LShapeFloorsOption) {
   TempDir dir;
   {
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("one"), Preset("lshape", 1, 1));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("one"), Preset("lshape", 1, 1));
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     EXPECT_EQ(meta.room_count, 16u);
@@ -288,7 +289,7 @@ TEST(Modeler, LShapeFloorsOption) {
     EXPECT_EQ(meta.light_count, 15u);
   }
   {
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("three"), Preset("lshape", 1, 3));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("three"), Preset("lshape", 1, 3));
     ASSERT_NE(db, nullptr);
     const BuildingMeta meta = ReadMeta(*db);
     EXPECT_EQ(meta.room_count, 38u);
@@ -296,21 +297,22 @@ TEST(Modeler, LShapeFloorsOption) {
     const std::vector<Room> rooms = ReadRooms(*db);
     int between_floors = 0;
     for (const Room& r : rooms) {
-      EXPECT_TRUE(r.Validate().ok());
+      EXPECT_OK(r.Validate());
       for (const Portal& p : r.portals) between_floors += rooms[p.neighbour].floor != r.floor;
     }
     // Two stairwells, each seen from both of its rooms.
     EXPECT_EQ(between_floors, 4);
   }
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("tall"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("tall"), {}, &db));
   EXPECT_EQ(Generate(Preset("lshape", 1, 101), db.get()).code(), StatusCode::kInvalidArgument);
 }
 
 TEST(Modeler, TwoRoomsAndTheMergedRoomHoldTheSameSurfaces) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> split = Generated(dir.Sub("split"), Preset("two-rooms"));
-  std::unique_ptr<BuildingDb> merged = Generated(dir.Sub("merged"), Preset("two-rooms-merged"));
+  std::unique_ptr<BuildingDb> split = GeneratedBuilding(dir.Sub("split"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> merged =
+      GeneratedBuilding(dir.Sub("merged"), Preset("two-rooms-merged"));
   ASSERT_NE(split, nullptr);
   ASSERT_NE(merged, nullptr);
   const std::vector<Room> a = ReadRooms(*split), b = ReadRooms(*merged);
@@ -364,13 +366,13 @@ TEST(Modeler, TwoRoomsAndTheMergedRoomHoldTheSameSurfaces) {
   View va, vb;
   {
     ReadTransaction txn;
-    ASSERT_TRUE(split->env().BeginRead(&txn).ok());
-    ASSERT_TRUE(ReadView(txn, split->tables(), "default", &va).ok());
+    ASSERT_OK(split->env().BeginRead(&txn));
+    ASSERT_OK(ReadView(txn, split->tables(), "default", &va));
   }
   {
     ReadTransaction txn;
-    ASSERT_TRUE(merged->env().BeginRead(&txn).ok());
-    ASSERT_TRUE(ReadView(txn, merged->tables(), "default", &vb).ok());
+    ASSERT_OK(merged->env().BeginRead(&txn));
+    ASSERT_OK(ReadView(txn, merged->tables(), "default", &vb));
   }
   EXPECT_EQ(va.room, 0u);
   EXPECT_EQ(vb.room, 0u);
@@ -380,7 +382,7 @@ TEST(Modeler, TwoRoomsAndTheMergedRoomHoldTheSameSurfaces) {
 
 TEST(Modeler, TwoRoomsDoorIsCoveredByPortalsInBothRooms) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("two-rooms"));
   ASSERT_NE(db, nullptr);
   const std::vector<Room> rooms = ReadRooms(*db);
   ASSERT_EQ(rooms.size(), 2u);
@@ -410,7 +412,7 @@ TEST(Modeler, TwoRoomsDoorIsCoveredByPortalsInBothRooms) {
 
 TEST(Modeler, BoxIsTheAnalyticScene) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::vector<Room> rooms = ReadRooms(*db);
   ASSERT_EQ(rooms.size(), 1u);
@@ -465,7 +467,7 @@ TEST(Modeler, PortalsAreSymmetric) {
   for (const char* preset : {"two-rooms", "lshape"}) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 1, 3));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset, 1, 3));
     ASSERT_NE(db, nullptr);
     ExpectSymmetricPortals(ReadRooms(*db));
   }
@@ -475,17 +477,17 @@ TEST(Modeler, PortalsAreSymmetric) {
 // triangle (a wall, a piece or a portal), or the room has a hole.
 TEST(Modeler, EveryRoomIsClosed) {
   std::unique_ptr<RayDevice> device;
-  ASSERT_TRUE(RayDevice::Create(&device).ok());
+  ASSERT_OK(RayDevice::Create(&device));
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset));
     ASSERT_NE(db, nullptr);
     SplitMix64 rng(12345);
     for (const Room& r : ReadRooms(*db)) {
       SCOPED_TRACE(r.name);
       std::unique_ptr<RoomAccel> accel;
-      ASSERT_TRUE(EmbreeRoomAccel::Build(*device, r, &accel).ok());
+      ASSERT_OK(EmbreeRoomAccel::Build(*device, r, &accel));
       Vec3d lo, hi;
       RoomBounds(r, &lo, &hi);
       const Vec3f size = (hi - lo).ToFloat();
@@ -509,7 +511,7 @@ TEST(Modeler, WallsFaceIntoTheirRoom) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset));
     ASSERT_NE(db, nullptr);
     for (const Room& r : ReadRooms(*db)) {
       Vec3d lo, hi;
@@ -537,7 +539,7 @@ TEST(Modeler, ShellsAreWatertight) {
   for (const char* preset : {"box", "two-rooms", "lshape"}) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset(preset, 1, 3));
+    std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset(preset, 1, 3));
     ASSERT_NE(db, nullptr);
     for (const Room& r : ReadRooms(*db)) {
       Vec3d lo, hi;
@@ -557,7 +559,7 @@ TEST(Modeler, ShellsAreWatertight) {
 // of a slab around every portal: portals stay unobstructed.
 TEST(Modeler, FurnitureStaysInsideAndClearOfPortals) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape", 3, 3));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape", 3, 3));
   ASSERT_NE(db, nullptr);
   for (const Room& r : ReadRooms(*db)) {
     SCOPED_TRACE(r.name);
@@ -610,16 +612,16 @@ TEST(Modeler, FurnitureStaysInsideAndClearOfPortals) {
 std::vector<std::string> Dump(BuildingDb& db) {
   std::vector<std::string> out;
   ReadTransaction txn;
-  EXPECT_TRUE(db.env().BeginRead(&txn).ok());
+  EXPECT_OK(db.env().BeginRead(&txn));
   const BuildingTables& t = db.tables();
   for (const Table* table : {&t.meta, &t.rooms, &t.grids, &t.pending, &t.impacts, &t.maps, &t.rays,
                              &t.lightvis, &t.stats, &t.run}) {
     Cursor c;
-    EXPECT_TRUE(txn.OpenCursor(*table, &c).ok());
-    EXPECT_TRUE(c.SeekToFirst().ok());
+    EXPECT_OK(txn.OpenCursor(*table, &c));
+    EXPECT_OK(c.SeekToFirst());
     while (c.Valid()) {
       out.push_back(table->name() + "/" + c.key().ToString() + "=" + c.value().bytes().ToString());
-      EXPECT_TRUE(c.Next().ok());
+      EXPECT_OK(c.Next());
     }
   }
   return out;
@@ -629,8 +631,8 @@ TEST(Modeler, GenerationIsDeterministic) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
     TempDir dir;
-    std::unique_ptr<BuildingDb> a = Generated(dir.Sub("a"), Preset(preset, 42));
-    std::unique_ptr<BuildingDb> b = Generated(dir.Sub("b"), Preset(preset, 42));
+    std::unique_ptr<BuildingDb> a = GeneratedBuilding(dir.Sub("a"), Preset(preset, 42));
+    std::unique_ptr<BuildingDb> b = GeneratedBuilding(dir.Sub("b"), Preset(preset, 42));
     ASSERT_NE(a, nullptr);
     ASSERT_NE(b, nullptr);
     const std::vector<std::string> da = Dump(*a), db = Dump(*b);
@@ -639,8 +641,8 @@ TEST(Modeler, GenerationIsDeterministic) {
   }
   // Another seed furnishes the building differently.
   TempDir dir;
-  std::unique_ptr<BuildingDb> a = Generated(dir.Sub("a"), Preset("lshape", 42));
-  std::unique_ptr<BuildingDb> b = Generated(dir.Sub("b"), Preset("lshape", 43));
+  std::unique_ptr<BuildingDb> a = GeneratedBuilding(dir.Sub("a"), Preset("lshape", 42));
+  std::unique_ptr<BuildingDb> b = GeneratedBuilding(dir.Sub("b"), Preset("lshape", 43));
   ASSERT_NE(a, nullptr);
   ASSERT_NE(b, nullptr);
   EXPECT_NE(Dump(*a), Dump(*b));
@@ -649,7 +651,7 @@ TEST(Modeler, GenerationIsDeterministic) {
 TEST(Modeler, ProgressReportsEveryRoom) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(dir.Sub("db"), {}, &db).ok());
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), {}, &db));
   std::vector<std::pair<uint32_t, uint32_t>> calls;
   ASSERT_TRUE(Generate(Preset("lshape", 1, 1), db.get(), [&](uint32_t done, uint32_t total) {
                 calls.push_back({done, total});

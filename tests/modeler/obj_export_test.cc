@@ -11,14 +11,15 @@
 #include <sstream>
 
 #include "tests/modeler/building_test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 
 namespace cellar {
 namespace {
 
-using testing::Generated;
 using testing::Preset;
 using testing::ReadRooms;
-using testing::TempDir;
 
 struct ObjFace {
   int v[3];
@@ -106,12 +107,12 @@ std::map<std::string, std::vector<std::string>> ParseMtl(const std::string& path
 
 TEST(Modeler, ObjExportWritesParseableObj) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("two-rooms"));
   ASSERT_NE(db, nullptr);
   ObjExportSummary summary;
   const std::string path = dir.Sub("two-rooms.obj");
   Status s = ExportObj(*db, path, std::nullopt, &summary);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
 
   const std::vector<Room> rooms = ReadRooms(*db);
   uint64_t vertices = 0, triangles = 0, surface = 0;
@@ -159,11 +160,11 @@ TEST(Modeler, ObjExportWritesParseableObj) {
 
 TEST(Modeler, ObjExportOfOneRoomUsesWorldCoordinates) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("two-rooms"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("two-rooms"));
   ASSERT_NE(db, nullptr);
   ObjExportSummary summary;
   const std::string path = dir.Sub("room1.obj");
-  ASSERT_TRUE(ExportObj(*db, path, 1u, &summary).ok());
+  ASSERT_OK(ExportObj(*db, path, 1u, &summary));
   const Room room1 = ReadRooms(*db)[1];
   const ParsedObj obj = ParseObj(path);
   ASSERT_TRUE(obj.ok) << obj.error;
@@ -185,10 +186,10 @@ TEST(Modeler, ObjExportOfOneRoomUsesWorldCoordinates) {
 // The OBJ keeps the winding: the box's faces all face its centre.
 TEST(Modeler, ObjExportNormalsFaceIntoTheBox) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("box.obj");
-  ASSERT_TRUE(ExportObj(*db, path, std::nullopt, nullptr).ok());
+  ASSERT_OK(ExportObj(*db, path, std::nullopt, nullptr));
   const ParsedObj obj = ParseObj(path);
   ASSERT_TRUE(obj.ok) << obj.error;
   ASSERT_EQ(obj.faces.size(), 12u);
@@ -205,11 +206,11 @@ TEST(Modeler, ObjExportNormalsFaceIntoTheBox) {
 
 TEST(Modeler, ObjExportWritesMaterialsAndLightsOfLShape) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("lshape"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("lshape"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("lshape.obj");
   ObjExportSummary summary;
-  ASSERT_TRUE(ExportObj(*db, path, std::nullopt, &summary).ok());
+  ASSERT_OK(ExportObj(*db, path, std::nullopt, &summary));
   EXPECT_EQ(summary.rooms, 27u);
   EXPECT_EQ(summary.lights, 24u);
   EXPECT_EQ(summary.triangles, testing::ReadMeta(*db).triangle_count);
@@ -238,7 +239,7 @@ TEST(Modeler, ObjExportWritesMaterialsAndLightsOfLShape) {
 
 TEST(Modeler, ObjExportOfAMissingRoomIsNotFound) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("none.obj");
   Status s = ExportObj(*db, path, 99u, nullptr);
@@ -249,7 +250,7 @@ TEST(Modeler, ObjExportOfAMissingRoomIsNotFound) {
 
 TEST(Modeler, ObjExportReportsIoErrorsNamingTheFile) {
   TempDir dir;
-  std::unique_ptr<BuildingDb> db = Generated(dir.Sub("db"), Preset("box"));
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir.Sub("db"), Preset("box"));
   ASSERT_NE(db, nullptr);
   const std::string path = dir.Sub("no-such-dir/box.obj");
   Status s = ExportObj(*db, path, std::nullopt, nullptr);

@@ -16,30 +16,21 @@
 #include "modeler/generate.h"
 #include "schema/digest.h"
 #include "schema/keys.h"
-#include "tests/engine/test_util.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
+#include "tests/support/watchdog.h"
 
 namespace cellar {
 namespace {
 
-std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::string& preset) {
-  std::unique_ptr<BuildingDb> db;
-  EXPECT_TRUE(BuildingDb::Create(dir, BuildingOpenOptions(), &db).ok());
-  GenerateOptions g;
-  g.preset = preset;
-  Status s = Generate(g, db.get());
-  EXPECT_TRUE(s.ok()) << s.ToString();
-  db.reset();
-  EXPECT_TRUE(BuildingDb::Open(dir, BuildingOpenOptions(), &db).ok());
-  return db;
-}
-
 RoomStats TotalStats(BuildingDb& db, std::vector<RoomStats>* per_room = nullptr) {
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   RoomStats total;
   for (uint32_t r = 0; r < db.meta().room_count; ++r) {
     RoomStats s;
-    EXPECT_TRUE(ReadRoomStats(rt, db.tables(), r, &s).ok());
+    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &s));
     total.Add(s);
     if (per_room) per_room->push_back(s);
   }
@@ -58,10 +49,10 @@ struct WorldImpact {
 std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
   std::vector<WorldImpact> out;
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   for (uint32_t r = 0; r < db.meta().room_count; ++r) {
     Room room;
-    EXPECT_TRUE(ReadRoom(rt, db.tables(), r, &room).ok());
+    EXPECT_OK(ReadRoom(rt, db.tables(), r, &room));
     Status s = ForEachImpactBlock(
         rt, db.tables(), r, [&](uint64_t, ByteView value, const std::string& where) {
           ImpactBlockScratch scratch;
@@ -73,7 +64,7 @@ std::vector<WorldImpact> AllImpacts(BuildingDb& db) {
           }
           return Status::OK();
         });
-    EXPECT_TRUE(s.ok()) << s.ToString();
+    EXPECT_OK(s);
   }
   return out;
 }
@@ -92,9 +83,9 @@ std::vector<std::string> CanonicalImpacts(BuildingDb& db) {
 
 uint64_t PendingRecords(BuildingDb& db) {
   ReadTransaction rt;
-  EXPECT_TRUE(db.env().BeginRead(&rt).ok());
+  EXPECT_OK(db.env().BeginRead(&rt));
   uint64_t n = 0;
-  EXPECT_TRUE(rt.Count(db.tables().pending, &n).ok());
+  EXPECT_OK(rt.Count(db.tables().pending, &n));
   return n;
 }
 
@@ -105,18 +96,18 @@ uint64_t PendingRecords(BuildingDb& db) {
 // and standard deviation Phi/N * sqrt(N Var[K]). We allow 5 standard deviations.
 TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
   TempDir tmp;
-  auto db = MakeBuilding(tmp.Sub("box"), "box");
+  auto db = GeneratedBuilding(tmp.Sub("box"), "box");
   TraceOptions o;
   o.photons_per_light = 200000;
   o.max_bounces = 200;  // truncation bias rho^200: nil
   TraceSummary sum;
   Status s = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
 
   ReadTransaction rt;
-  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  ASSERT_OK(db->env().BeginRead(&rt));
   Room room;
-  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  ASSERT_OK(ReadRoom(rt, db->tables(), 0, &room));
   rt.Close();
   ASSERT_EQ(room.lights.size(), 1u);
   const double rho = 0.5;
@@ -150,15 +141,15 @@ TEST(Tracer, BoxStoresPhiOverOneMinusRho) {
 // point at height d: Omega = 4 atan(a b / (d sqrt(d^2 + a^2 + b^2))). The count is binomial.
 TEST(Tracer, BoxDirectImpactsFollowSolidAngle) {
   TempDir tmp;
-  auto db = MakeBuilding(tmp.Sub("box"), "box");
+  auto db = GeneratedBuilding(tmp.Sub("box"), "box");
   TraceOptions o;
   o.photons_per_light = 100000;
   TraceSummary sum;
-  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
   ReadTransaction rt;
-  ASSERT_TRUE(db->env().BeginRead(&rt).ok());
+  ASSERT_OK(db->env().BeginRead(&rt));
   Room room;
-  ASSERT_TRUE(ReadRoom(rt, db->tables(), 0, &room).ok());
+  ASSERT_OK(ReadRoom(rt, db->tables(), 0, &room));
   rt.Close();
   Bounds3f b;
   for (Vec3f v : room.vertices) b.Extend(v);
@@ -187,16 +178,16 @@ TEST(Tracer, BoxDirectImpactsFollowSolidAngle) {
 // compound Poisson sum).
 TEST(Tracer, PortalIsTransparent) {
   TempDir tmp;
-  auto split = MakeBuilding(tmp.Sub("split"), "two-rooms");
-  auto merged = MakeBuilding(tmp.Sub("merged"), "two-rooms-merged");
+  auto split = GeneratedBuilding(tmp.Sub("split"), "two-rooms");
+  auto merged = GeneratedBuilding(tmp.Sub("merged"), "two-rooms-merged");
   ASSERT_EQ(split->meta().room_count, 2u);
   ASSERT_EQ(merged->meta().room_count, 1u);
   TraceOptions o;
   o.photons_per_light = 100000;
   TraceSummary sum;
-  ASSERT_TRUE(TraceBuilding(*split, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*split, o, &sum));
   ASSERT_GT(sum.portal_crossings, 0u);
-  ASSERT_TRUE(TraceBuilding(*merged, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*merged, o, &sum));
 
   // Patches: 0.5 m cells of the surfaces, keyed by the cell of the position and the normal.
   struct Patch {
@@ -258,18 +249,18 @@ TEST(Tracer, PortalIsTransparent) {
 // visits (small visits force many transactions and several loads per room).
 TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
   TempDir tmp;
-  auto one = MakeBuilding(tmp.Sub("one"), "two-rooms");
-  auto two = MakeBuilding(tmp.Sub("two"), "two-rooms");
+  auto one = GeneratedBuilding(tmp.Sub("one"), "two-rooms");
+  auto two = GeneratedBuilding(tmp.Sub("two"), "two-rooms");
   TraceOptions o;
   o.photons_per_light = 20000;
   o.threads = 1;
   TraceSummary s1, s2;
-  ASSERT_TRUE(TraceBuilding(*one, o, &s1).ok());
+  ASSERT_OK(TraceBuilding(*one, o, &s1));
   o.threads = 2;
   o.max_photons_per_visit = 3000;
   o.pending_block_photons = 100;
   o.portal_rows = 1;
-  ASSERT_TRUE(TraceBuilding(*two, o, &s2).ok());
+  ASSERT_OK(TraceBuilding(*two, o, &s2));
   EXPECT_GT(s2.room_visits, s1.room_visits);
   EXPECT_EQ(CanonicalImpacts(*one), CanonicalImpacts(*two));
   RoomStats t = TotalStats(*two);
@@ -282,8 +273,8 @@ TEST(Tracer, ResultDoesNotDependOnThreadsOrVisitSize) {
 // of a run whose visits are all large, and every visit is counted in the rooms' statistics.
 TEST(Tracer, SmallVisitsShareTransactionsAndStoreTheSame) {
   TempDir tmp;
-  auto grouped = MakeBuilding(tmp.Sub("grouped"), "lshape");
-  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
+  auto grouped = GeneratedBuilding(tmp.Sub("grouped"), "lshape");
+  auto reference = GeneratedBuilding(tmp.Sub("reference"), "lshape");
   TraceOptions o;
   o.photons_per_light = 2000;
   o.threads = 2;
@@ -310,7 +301,7 @@ void ExpectEveryPathEndedInside(BuildingDb& db) {
 
 // L-Shape with its uniform grids stored, as `cellar generate` leaves it.
 std::unique_ptr<BuildingDb> LShapeWithGrids(const std::string& dir) {
-  auto db = MakeBuilding(dir, "lshape");
+  auto db = GeneratedBuilding(dir, "lshape");
   EXPECT_OK(BuildGrids(*db, nullptr));
   return db;
 }
@@ -323,7 +314,7 @@ TEST(Tracer, TinyVisitsReadTheStoredGridAndADamagedGridGivesWay) {
   TempDir tmp;
   auto with_grids = [&](const std::string& name) { return LShapeWithGrids(tmp.Sub(name)); };
   auto one = with_grids("one"), two = with_grids("two"), damaged = with_grids("damaged");
-  auto none = MakeBuilding(tmp.Sub("none"), "lshape");
+  auto none = GeneratedBuilding(tmp.Sub("none"), "lshape");
   // Every grid record of `damaged` keeps its length and loses its checksum.
   ASSERT_OK(damaged->env().Update([&](WriteTransaction& txn) -> Status {
     for (uint32_t r = 0; r < damaged->meta().room_count; ++r) {
@@ -396,8 +387,6 @@ TEST(Tracer, BatchedSmallVisitsStoreWhatVisitsOneAtATimeStore) {
 // we allow 5 standard deviations.
 TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
   TempDir tmp;
-  std::unique_ptr<BuildingDb> db;
-  ASSERT_TRUE(BuildingDb::Create(tmp.Sub("floor"), BuildingOpenOptions(), &db).ok());
   const float half = 50.0f, height = 10.0f, light_z = 2.0f;
   Room room;
   room.id = 0;
@@ -425,25 +414,13 @@ TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
   light.position = {half, half, light_z};
   light.power = {100, 100, 100};
   room.lights = {light};
-  BuildingMeta meta;
-  meta.room_count = 1;
-  meta.light_count = 1;
-  meta.floor_count = 1;
-  meta.triangle_count = room.triangles.size();
-  meta.generator = "test";
-  ASSERT_TRUE(db->env()
-                  .Update([&](WriteTransaction& txn) -> Status {
-                    CELLAR_RETURN_IF_ERROR(WriteRoom(txn, db->tables(), room));
-                    return WriteBuildingMeta(txn, db->tables(), meta);
-                  })
-                  .ok());
-  db.reset();
-  ASSERT_TRUE(BuildingDb::Open(tmp.Sub("floor"), BuildingOpenOptions(), &db).ok());
+  std::unique_ptr<BuildingDb> db = test_building::WriteBuilding(tmp.Sub("floor"), {room});
+  ASSERT_NE(db, nullptr);
   TraceOptions o;
   o.photons_per_light = 400000;
   TraceSummary sum;
   Status st = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(st.ok()) << st.ToString();
+  ASSERT_OK(st);
 
   const double h = light_z, n = o.photons_per_light;
   const double edges[] = {0, 0.5, 1, 2, 3, 5, 8, 12, 20, 35};
@@ -476,8 +453,8 @@ TEST(Tracer, PointLightOverAFloorFollowsInverseSquareCosine) {
 // spare stores.
 TEST(Tracer, MapGrowsDuringATraceAndStoresTheSame) {
   TempDir tmp;
-  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
-  auto small = MakeBuilding(tmp.Sub("small"), "lshape");
+  auto reference = GeneratedBuilding(tmp.Sub("reference"), "lshape");
+  auto small = GeneratedBuilding(tmp.Sub("small"), "lshape");
   small.reset();
   BuildingOpenOptions tiny;
   tiny.initial_map_bytes = 1 << 20;  // the file's size and a half win: about 10 MiB for L-Shape
@@ -512,8 +489,8 @@ TEST(Tracer, MapGrowsDuringATraceAndStoresTheSame) {
 // room to spare stores.
 TEST(Tracer, NoHangWhenTheMapGrowsWhileAVisitWaitsForTheWriteInFlight) {
   TempDir tmp;
-  auto reference = MakeBuilding(tmp.Sub("reference"), "lshape");
-  auto small = MakeBuilding(tmp.Sub("small"), "lshape");
+  auto reference = GeneratedBuilding(tmp.Sub("reference"), "lshape");
+  auto small = GeneratedBuilding(tmp.Sub("small"), "lshape");
   small.reset();
   BuildingOpenOptions tiny;
   tiny.initial_map_bytes = 1 << 20;
@@ -537,12 +514,12 @@ TEST(Tracer, NoHangWhenTheMapGrowsWhileAVisitWaitsForTheWriteInFlight) {
 
 TEST(Tracer, LedgerIsExactOnLShape) {
   TempDir tmp;
-  auto db = MakeBuilding(tmp.Sub("lshape"), "lshape");
+  auto db = GeneratedBuilding(tmp.Sub("lshape"), "lshape");
   TraceOptions o;
   o.photons_per_light = 5000;
   TraceSummary sum;
   Status s = TraceBuilding(*db, o, &sum);
-  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_OK(s);
   std::vector<RoomStats> rooms;
   RoomStats total = TotalStats(*db, &rooms);
   EXPECT_EQ(total.emitted_paths, uint64_t(o.photons_per_light) * db->meta().light_count);
@@ -560,7 +537,7 @@ TEST(Tracer, LedgerIsExactOnLShape) {
     }
   }
   // A second run finds nothing left to do.
-  ASSERT_TRUE(TraceBuilding(*db, o, &sum).ok());
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
   EXPECT_TRUE(sum.already_complete);
   // Other settings without --restart are refused, and nothing changes.
   o.photons_per_light = 6000;
