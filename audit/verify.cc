@@ -335,6 +335,19 @@ void Verifier::CheckRun() {
   ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
     const std::string k = key.ToString();
     if (k == kRunConfigKey) return;  // checked above
+    if (k == kLightRayProgressKey) {
+      ByteView payload;
+      if (!Decode(t, where, value, kLightRayProgressFormat, &payload)) return;
+      LightRayProgress p;
+      Status s = DecodeLightRayProgress(payload, &p);
+      if (!s.ok()) return Problem(t, where, s);
+      if (p.next_room > room_count_) {
+        return Problem(t, where,
+                       "light rays traced up to room " + Num(p.next_room) + " of " +
+                           Num(room_count_));
+      }
+      return;
+    }
     if (k.size() != emit_prefix.size() + kRoomKeySize || k.compare(0, 5, emit_prefix) != 0) {
       return Problem(t, where, "unknown key");
     }

@@ -11,4 +11,8 @@ add_executable(bench_accel bench_accel.cc)
 target_link_libraries(bench_accel PRIVATE cellar_accel cellar_modeler benchmark::benchmark
                       cellar_warnings cellar_opt)
 
+add_executable(bench_render bench_render.cc)
+target_link_libraries(bench_render PRIVATE cellar_render cellar_tracer cellar_modeler
+                      benchmark::benchmark cellar_warnings cellar_opt)
+
 add_subdirectory(storage)

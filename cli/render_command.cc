@@ -68,6 +68,11 @@ void SetupRenderCommand(CLI::App& app) {
   cmd->add_option("--exposure", o->exposure, "Exposure multiplier (0: automatic)")
       ->capture_default_str()
       ->check(NumberAbove(0, /*inclusive=*/true));
+  cmd->add_option("--shadow-rays", o->render.shadow_rays_per_hit,
+                  "Shadow rays per diffuse hit, to lights drawn by their estimated contribution "
+                  "(0: one to every light the room sees)")
+      ->capture_default_str()
+      ->check(IntegerBetween(0, 1024));
   cmd->add_flag("--no-direct", o->no_direct, "Leave out direct light (shadow rays)");
   cmd->add_flag("--no-indirect", o->no_indirect, "Leave out indirect light (photon maps)");
   cmd->add_flag("--preview", o->render.preview,

@@ -69,6 +69,12 @@ void SetupTraceCommand(CLI::App& app) {
   AddChoiceOption(*cmd, "--impact-blocks", &o->impact_codec, ImpactCodecChoices(),
                   std::string("Impact blocks stored raw or LZ4-compressed; default ") +
                       ImpactCodecName(kDefaultImpactBlockCoding.codec));
+  cmd->add_option("--light-samples", o->trace.light_samples_per_portal,
+                  "Light visibility rays aimed at each portal per light and room it reaches, "
+                  "after the photons (0: only what unreflected photons record); a resumed trace "
+                  "keeps its own")
+      ->capture_default_str()
+      ->check(IntegerBetween(0, 4096));
   cmd->add_flag("--restart", o->trace.restart, "Discard an earlier trace and start over");
   AddAccelOptions(*cmd, &o->accel);
   AddStorageOptions(*cmd, &o->storage);
@@ -118,6 +124,14 @@ int RunTraceCommand(const TraceCommandOptions& a) {
       Thousands(sum.commits).c_str(), Thousands(sum.prefetched_loads).c_str(),
       Thousands(sum.dropped_prefetches).c_str(), Thousands(sum.grid_loads).c_str(),
       Thousands(sum.batched_visits).c_str(), Thousands(sum.batches).c_str());
+  if (sum.light_ray_loads > 0) {
+    std::printf(
+        "light visibility: %s rays in %s room loads found %s (light, room) pairs, %s of them "
+        "not found by photons, in %s\n",
+        Thousands(sum.light_rays).c_str(), Thousands(sum.light_ray_loads).c_str(),
+        Thousands(sum.light_ray_pairs).c_str(), Thousands(sum.light_ray_pairs_added).c_str(),
+        Duration(sum.light_ray_seconds).c_str());
+  }
   return kExitSuccess;
 }
 

@@ -1,4 +1,4 @@
 cellar_library(cellar_render
   SOURCES photon_map.cc map_builder.cc renderer.cc png_image.cc irradiance.cc probe.cc direct_light.cc
-          room_lights.cc
+          room_lights.cc light_sampler.cc
   DEPS cellar_accel cellar_schema TBB::tbb PkgConfig::PNG)

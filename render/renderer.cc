@@ -22,6 +22,7 @@
 #include "accel/room_cache.h"
 #include "base/math.h"
 #include "base/mix.h"
+#include "render/light_sampler.h"
 #include "render/photon_map.h"
 #include "render/room_lights.h"
 
@@ -45,7 +46,7 @@ inline uint64_t HashKey(uint64_t a, uint64_t b, uint64_t c, uint64_t d) {
 }
 inline float UnitFloat(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // [0, 1)
 
-enum Stream : uint64_t { kJitterStream = 0x6a, kLightStream = 0x1c };
+enum Stream : uint64_t { kJitterStream = 0x6a };  // the lights' streams: light_sampler.h
 
 // The random stream of a camera-ray segment: a hash of its pixel and its direction's bits. The
 // direction is a pure function of (seed, pixel, sample, mirror bounces) and a portal crossing
@@ -59,19 +60,6 @@ inline uint64_t SegmentKey(uint64_t seed, uint32_t pixel, Vec3f d) {
 
 // --- Per-render state
 // ------------------------------------------------------------------------------
-
-// A light placed in the frame of the room being shaded.
-struct ShadingLight {
-  uint32_t id = 0;  // building-wide: the random stream of its samples
-  bool rect = false;
-  Vec3f position;  // point: the point; rect: the corner
-  Vec3f edge_u, edge_v;
-  Vec3f normal;  // rect: unit Cross(edge_u, edge_v), the side it emits to
-  // Radiance at distance d from the light = scale * cos_surface * cos_light / d^2 (cos_light = 1
-  // for a point): power / (4 pi) for a point (its intensity), power / pi for a rect (radiance
-  // times area, with the area-sampling pdf 1 / area folded in).
-  Vec3f scale;
-};
 
 struct CameraFrame {
   Vec3f eye;  // room-local in the camera's room
@@ -128,32 +116,13 @@ class PixelSums {
 // the whole visit; the photon map view only for one batch's read transaction.
 struct LoadedRoom {
   std::shared_ptr<const LoadedRoomGeometry> geometry;  // room and accel, maybe from the cache
-  std::vector<ShadingLight> lights;
+  LightSampler lights;  // the room's lights and how a hit picks among them
   PhotonMap photons;
   PhotonMap caustics;  // empty when the room has no caustic map
   // The global map holds a photon reflected at least once: without one the indirect estimate is
   // zero everywhere in the room and is not made. Set at the visit's first batch.
   bool indirect_photons = false;
 };
-
-ShadingLight PlaceLight(const Light& l, Vec3f offset) {
-  ShadingLight s;
-  s.id = l.id;
-  s.rect = l.kind == LightKind::kRect;
-  s.position = l.position + offset;
-  s.edge_u = l.edge_u;
-  s.edge_v = l.edge_v;
-  if (s.rect) {
-    const Vec3f n = Cross(l.edge_u, l.edge_v);
-    const float len = Length(n);
-    s.normal = len > 0 ? n / len : Vec3f{0, 0, 1};
-    s.scale = l.power / kPiF;
-    if (!(len > 0)) s.scale = {0, 0, 0};  // a degenerate rectangle emits nothing
-  } else {
-    s.scale = l.power / (4 * kPiF);
-  }
-  return s;
-}
 
 // DecodeRgbe as a table lookup: mantissa times rgbe_scale[exponent]. The estimate decodes k
 // photons per camera hit, and std::ldexp per photon showed in profiles.
@@ -283,33 +252,18 @@ class BatchTracer {
     if (opt_.direct) sums_->Add(pixel, w * m.emission);
     if (!(MaxComponent(m.albedo) > 0)) return;  // a light panel: nothing is reflected
     const Vec3f brdf_w = w * m.albedo / kPiF;   // throughput times f_r
-    if (opt_.direct && !r_.lights.empty()) {
-      const uint64_t key = SegmentKey(opt_.seed, pixel, d);
-      for (const ShadingLight& light : r_.lights) {
-        Vec3f p = light.position;
-        if (light.rect) {
-          const uint64_t u = HashKey(key, light.id, kLightStream, 0);
-          p += light.edge_u * UnitFloat(u) + light.edge_v * UnitFloat(SplitMix64Next(u));
-        }
-        const Vec3f to = p - x;
-        const float d2 = Dot(to, to);
-        if (!(d2 > 1e-12f)) continue;
-        const float dist = std::sqrt(d2);
-        const Vec3f wi = to / dist;
-        const float cos_surface = Dot(n, wi);
-        if (!(cos_surface > 0)) continue;
-        const float cos_light = light.rect ? -Dot(light.normal, wi) : 1.0f;
-        if (!(cos_light > 0)) continue;  // behind a one-sided rectangle
-        const Vec3f contribution = brdf_w * light.scale * (cos_surface * cos_light / d2);
-        if (!(MaxComponent(contribution) > 0)) continue;
+    if (opt_.direct) {
+      r_.lights.Sample(x, n, SegmentKey(opt_.seed, pixel, d), [&](Vec3f wi, float dist, Vec3f l) {
+        const Vec3f contribution = brdf_w * l;
+        if (!(MaxComponent(contribution) > 0)) return;
         // Stop short of the light so that a rect light's own panel does not occlude it.
         const float t_max = dist * (1.0f - 1e-4f) - 1e-4f;
         if (t_max <= kSurfaceEpsilon) {
           sums_->Add(pixel, contribution);
-          continue;
+          return;
         }
         TraceShadowFrom(x, wi, kSurfaceEpsilon, t_max, contribution, pixel, 0, s);
-      }
+      });
     }
     if (opt_.indirect && r_.indirect_photons) {
       ++s->indirect_gathers;
@@ -540,11 +494,14 @@ class RenderRun {
     const Room& room = lr->geometry->room;
     std::vector<RoomLight> lights;
     CELLAR_RETURN_IF_ERROR(ReadRoomLights(txn, t_, id, room, &lights));
-    lr->lights.clear();
+    std::vector<ShadingLight> placed;
     for (const RoomLight& l : lights) {
       // The room's own lights: origin - room.origin is exactly 0.
-      lr->lights.push_back(PlaceLight(l.light, (l.origin - room.origin).ToFloat()));
+      placed.push_back(PlaceLight(l.light, (l.origin - room.origin).ToFloat()));
     }
+    Vec3f lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+    for (Vec3f v : room.vertices) lo = Min(lo, v), hi = Max(hi, v);
+    lr->lights.Reset(std::move(placed), lo, hi, opt_.shadow_rays_per_hit);
     return Status::OK();
   }
 
@@ -557,7 +514,7 @@ class RenderRun {
     CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
     CELLAR_RETURN_IF_ERROR(LoadRoom(txn, id, &lr));
     const size_t budget =
-        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.size() + 1));
+        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.lights().size() + 1));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
       std::vector<PhotonImpact> map_fallback, caustic_fallback;
@@ -656,7 +613,7 @@ class RenderRun {
         std::fprintf(stderr,
                      "\rrender: visit %llu (room %u, %zu lights): %zu rays traced; camera samples "
                      "%llu of %llu; %llu rays waiting in %zu rooms   ",
-                     (unsigned long long)summary_->room_visits, id, lr.lights.size(), items,
+                     (unsigned long long)summary_->room_visits, id, lr.lights.lights().size(), items,
                      (unsigned long long)generated_, (unsigned long long)total_samples_,
                      (unsigned long long)waiting, queued_.size());
       }

@@ -10,8 +10,10 @@
 // the rays queued for neighbours), so a room with very many waiting rays is processed in bounded
 // memory.
 //
-// Shading at a diffuse hit: emitted radiance; direct light by one shadow ray per light that can
-// reach the room (its own lights and those of ReadLightVisibility; one area sample per rect light);
+// Shading at a diffuse hit: emitted radiance; direct light by shadow rays to the lights that can
+// reach the room (its own lights and those of ReadLightVisibility; one area sample per ray to a
+// rect light): one per light, or shadow_rays_per_hit drawn by estimated contribution
+// (render/light_sampler.h);
 // indirect light from the room's photon map with Jensen's constant-kernel estimate over photons
 // reflected at least once (bounce-0 photons are direct light, already counted by the shadow
 // rays), made only when the map holds such photons; caustics from the room's caustic map, when it
@@ -64,6 +66,9 @@ struct RenderOptions {
   float caustic_max_radius = 0.1f;  // metres
   bool direct = true;               // emission seen by the camera and shadow rays to the lights
   bool indirect = true;             // photon-map estimate
+  // Shadow rays per diffuse hit, to lights drawn in proportion to their estimated contribution
+  // (render/light_sampler.h); 0, or a room with no more lights: one ray to every light.
+  uint32_t shadow_rays_per_hit = 4;
   uint32_t max_depth = 8;           // mirror bounces + portal crossings per camera path
   uint64_t seed = 1;
   bool progress = false;  // one line per room visit on stderr

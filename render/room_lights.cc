@@ -2,7 +2,28 @@
 
 #include <set>
 
+#include "base/math.h"
+
 namespace cellar {
+
+ShadingLight PlaceLight(const Light& l, Vec3f offset) {
+  ShadingLight s;
+  s.id = l.id;
+  s.rect = l.kind == LightKind::kRect;
+  s.position = l.position + offset;
+  s.edge_u = l.edge_u;
+  s.edge_v = l.edge_v;
+  if (s.rect) {
+    const Vec3f n = Cross(l.edge_u, l.edge_v);
+    const float len = Length(n);
+    s.normal = len > 0 ? n / len : Vec3f{0, 0, 1};
+    s.scale = l.power / kPiF;
+    if (!(len > 0)) s.scale = {0, 0, 0};  // a degenerate rectangle emits nothing
+  } else {
+    s.scale = l.power / (4 * kPiF);
+  }
+  return s;
+}
 
 Status ReadRoomLights(const Transaction& txn, const BuildingTables& tables, uint32_t room_id,
                       const Room& room, std::vector<RoomLight>* lights) {

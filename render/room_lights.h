@@ -27,6 +27,22 @@ struct RoomLight {
   Vec3d origin;  // the world origin of the light's own room
 };
 
+// A light placed in the frame of the room being shaded.
+struct ShadingLight {
+  uint32_t id = 0;  // building-wide: the random stream of its samples
+  bool rect = false;
+  Vec3f position;  // point: the point; rect: the corner
+  Vec3f edge_u, edge_v;
+  Vec3f normal;  // rect: unit Cross(edge_u, edge_v), the side it emits to
+  // Radiance at distance d from the light = scale * cos_surface * cos_light / d^2 (cos_light = 1
+  // for a point): power / (4 pi) for a point (its intensity), power / pi for a rect (radiance
+  // times area, with the area-sampling pdf 1 / area folded in).
+  Vec3f scale;
+};
+
+// `l` placed `offset` from its own room's origin (the frame of the room shaded).
+ShadingLight PlaceLight(const Light& l, Vec3f offset);
+
 // Sets *lights to the lights room `room_id` (`room`, as read from the same snapshot) is shaded
 // with: its own lights in their order, then those ReadLightVisibility lists in its order, each
 // light id once (its first occurrence kept).

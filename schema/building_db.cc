@@ -374,6 +374,20 @@ Status WriteLightVisibility(WriteTransaction& txn, const BuildingTables& t, uint
   return PutFormatted(txn, t.lightvis, RoomKey(room), kLightVisibilityFormat, payload);
 }
 
+Status ReadLightRayProgress(const Transaction& txn, const BuildingTables& t,
+                            LightRayProgress* out) {
+  return ReadFormatted(txn, t.run, std::string(kLightRayProgressKey), kLightRayProgressFormat,
+                       [&](ByteView p) { return DecodeLightRayProgress(p, out); });
+}
+
+Status WriteLightRayProgress(WriteTransaction& txn, const BuildingTables& t,
+                             const LightRayProgress& p) {
+  std::string payload;
+  EncodeLightRayProgress(p, &payload);
+  return PutFormatted(txn, t.run, std::string(kLightRayProgressKey), kLightRayProgressFormat,
+                      payload);
+}
+
 Status ReadTraceConfig(const Transaction& txn, const BuildingTables& t, TraceConfig* out) {
   return ReadFormatted(txn, t.run, std::string(kRunConfigKey), kTraceConfigFormat,
                        [&](ByteView p, uint16_t v) { return DecodeTraceConfig(p, out, v); });
@@ -552,8 +566,14 @@ std::string TraceState::Remaining() const {
   if (pending_photons > 0) {
     out += (out.empty() ? "" : ", ") + Thousands(pending_photons) + " waiting at portals";
   }
-  if (out.empty()) return "nothing left";
-  return out + ", in " + Thousands(rooms_with_work) + (rooms_with_work == 1 ? " room" : " rooms");
+  if (!out.empty()) {
+    out += ", in " + Thousands(rooms_with_work) + (rooms_with_work == 1 ? " room" : " rooms");
+  }
+  if (light_ray_rooms > 0) {
+    out += std::string(out.empty() ? "" : "; ") + "the light rays of " +
+           Thousands(light_ray_rooms) + (light_ray_rooms == 1 ? " room" : " rooms");
+  }
+  return out.empty() ? "nothing left" : out;
 }
 
 Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t room_count,
@@ -572,6 +592,13 @@ Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t 
     out->unemitted_paths += w.unemitted_photons;
     out->pending_photons += w.pending_photons;
     out->rooms_with_work += w.has_work() ? 1 : 0;
+  }
+  LightRayProgress rays;
+  s = ReadLightRayProgress(txn, t, &rays);
+  if (s.ok()) {
+    out->light_ray_rooms = rays.next_room < room_count ? room_count - rays.next_room : 0;
+  } else if (!s.IsNotFound()) {
+    return s;
   }
   return Status::OK();
 }

@@ -179,6 +179,12 @@ Status ReadLightVisibility(const Transaction& txn, const BuildingTables& t, uint
 Status WriteLightVisibility(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                             const std::vector<VisibleLight>& lights);
 
+// NotFound when the trace traces no light rays (LightRayProgress).
+Status ReadLightRayProgress(const Transaction& txn, const BuildingTables& t,
+                            LightRayProgress* out);
+Status WriteLightRayProgress(WriteTransaction& txn, const BuildingTables& t,
+                             const LightRayProgress& p);
+
 // NotFound when no trace has been configured.
 Status ReadTraceConfig(const Transaction& txn, const BuildingTables& t, TraceConfig* out);
 Status WriteTraceConfig(WriteTransaction& txn, const BuildingTables& t, const TraceConfig& c);
@@ -276,15 +282,20 @@ Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t
 // that stage stored: photon maps and light visibility come from a finished trace, a room's maps
 // hold exactly the photons of its impact blocks (docs/architecture.md, "Stages").
 
-// Where the trace stands, from durable state only: the trace config and every room's work
-// (ScanRoomWork, schema/room_work.h: emission progress, the pending blocks' headers).
+// Where the trace stands, from durable state only: the trace config, every room's work
+// (ScanRoomWork, schema/room_work.h: emission progress, the pending blocks' headers) and the
+// light rays' progress.
 struct TraceState {
   bool configured = false;  // a trace was started (its config is stored)
   uint32_t photons_per_light = 0;
   uint64_t unemitted_paths = 0;  // photons the lights have still to emit
   uint64_t pending_photons = 0;  // photons waiting at portals, in pending blocks
   uint32_t rooms_with_work = 0;  // rooms with either
-  bool finished() const { return configured && unemitted_paths == 0 && pending_photons == 0; }
+  // Rooms whose lights' visibility rays are still to trace (LightRayProgress; 0 without one).
+  uint32_t light_ray_rooms = 0;
+  bool finished() const {
+    return configured && unemitted_paths == 0 && pending_photons == 0 && light_ray_rooms == 0;
+  }
   // What is left, for messages: "1,200 photons not yet emitted, 345 waiting at portals, in 4
   // rooms".
   std::string Remaining() const;

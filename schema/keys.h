@@ -74,6 +74,7 @@ inline bool ParseRoomSeqKey(ByteView key, uint32_t* room, uint64_t* seq) {
 // Fixed names in meta and run.
 inline constexpr const char* kBuildingMetaKey = "building";
 inline constexpr const char* kRunConfigKey = "trace-config";
+inline constexpr const char* kLightRayProgressKey = "lightrays";
 // run: emission progress of one room's lights is under "emit/" + RoomKey(room).
 // meta: named camera views under "view/" + name.
 inline std::string ViewKey(const std::string& name) { return "view/" + name; }

@@ -33,5 +33,7 @@ const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "
 const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 3, Codec::kLz4, "grid");
 const RecordFormat kRoomFactsFormat =
     MakeFormat(RecordType::kRoomFacts, 1, Codec::kRaw, "room facts");
+const RecordFormat kLightRayProgressFormat =
+    MakeFormat(RecordType::kLightRayProgress, 1, Codec::kRaw, "light ray progress");
 
 }  // namespace cellar

@@ -30,6 +30,7 @@ enum class RecordType : uint16_t {
   kImpactBlockJensen20 = 13,     // impact block, 20-byte Jensen layout (schema/impact_layouts.h)
   kImpactBlockQuantized16 = 14,  // impact block, 16-byte quantized layout
   kRoomFacts = 15,
+  kLightRayProgress = 16,
 };
 
 struct RecordFormat {
@@ -51,5 +52,6 @@ extern const RecordFormat kEmissionProgressFormat;
 extern const RecordFormat kViewFormat;
 extern const RecordFormat kGridFormat;
 extern const RecordFormat kRoomFactsFormat;
+extern const RecordFormat kLightRayProgressFormat;
 
 }  // namespace cellar

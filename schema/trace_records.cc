@@ -30,6 +30,20 @@ Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v) {
   return Status::OK();
 }
 
+void EncodeLightRayProgress(const LightRayProgress& p, std::string* out) {
+  ByteWriter w(out);
+  w.U32(p.samples_per_portal);
+  w.U32(p.next_room);
+}
+
+Status DecodeLightRayProgress(ByteView payload, LightRayProgress* p) {
+  ByteReader r(payload);
+  p->samples_per_portal = r.U32();
+  p->next_room = r.U32();
+  if (!r.Done() || p->samples_per_portal == 0) return Malformed("light ray progress");
+  return Status::OK();
+}
+
 void EncodeTraceConfig(const TraceConfig& c, std::string* out) {
   ByteWriter w(out);
   w.U64(c.seed);

@@ -25,6 +25,15 @@ struct VisibleLight {
   Light light;
 };
 
+// run: how far the trace's light rays have come (tracer/light_visibility.h). The rays of the
+// lights of rooms [0, next_room) have been traced and their rooms merged into `lightvis`; the
+// pass is done when next_room is the building's room count. A trace without this record (one
+// made with --light-samples 0, or before the pass existed) has photon visibility only.
+struct LightRayProgress {
+  uint32_t samples_per_portal = 0;  // rays per (light, portal of a room it reaches); >= 1
+  uint32_t next_room = 0;
+};
+
 // ---------------------------------------------------------------------------------------------
 // run: the trace's configuration and per-room emission progress
 
@@ -46,6 +55,8 @@ struct EmissionProgress {
 
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
 Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
+void EncodeLightRayProgress(const LightRayProgress& p, std::string* out);
+Status DecodeLightRayProgress(ByteView payload, LightRayProgress* p);
 void EncodeTraceConfig(const TraceConfig& c, std::string* out);
 // `version` is the record's format version (1 has no impact layout and codec).
 Status DecodeTraceConfig(ByteView payload, TraceConfig* c, uint16_t version = 2);

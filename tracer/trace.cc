@@ -19,6 +19,7 @@
 #include "engine/process_memory.h"
 #include "schema/room_work.h"
 #include "tracer/commit_thread.h"
+#include "tracer/light_visibility.h"
 #include "tracer/plan.h"
 #include "tracer/portal_queue.h"
 #include "tracer/propagate.h"
@@ -246,6 +247,10 @@ Status Tracer::PrepareRun() {
       CELLAR_RETURN_IF_ERROR(txn.Clear(*table));
     }
     CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, t_, config_));
+    if (options_.light_samples_per_portal > 0) {
+      CELLAR_RETURN_IF_ERROR(
+          WriteLightRayProgress(txn, t_, LightRayProgress{options_.light_samples_per_portal, 0}));
+    }
     for (auto [room, lights] : lit_rooms) {
       EmissionProgress e;
       e.emitted.assign(lights, 0);
@@ -789,7 +794,15 @@ Status Tracer::Run() {
   arena_ = std::make_unique<tbb::task_arena>(options_.threads > 0 ? options_.threads : concurrency);
   CELLAR_RETURN_IF_ERROR(LoadWork());
   validated_.Reserve(room_count_);
-  summary_->already_complete = schedule_.PickRoom() < 0;
+  {
+    ReadTransaction rt;
+    CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&rt));
+    LightRayProgress rays;
+    Status s = ReadLightRayProgress(rt, t_, &rays);
+    if (!s.ok() && !s.IsNotFound()) return s;
+    const bool rays_left = s.ok() && rays.next_room < room_count_;
+    summary_->already_complete = schedule_.PickRoom() < 0 && !rays_left;
+  }
   for (int room; (room = schedule_.PickRoom()) >= 0;) {
     if (schedule_.Work(uint32_t(room)) < kSmallVisitPhotons) {
       CELLAR_RETURN_IF_ERROR(VisitSmallRooms(uint32_t(room)));
@@ -806,6 +819,21 @@ Status Tracer::Run() {
     summary_->commit_seconds += std::chrono::duration<double>(Clock::now() - wait).count();
   }
   ReportProgress(true);
+  // Light visibility by rays, once every photon is stored (the pass reads only rooms).
+  {
+    LightRayOptions lo;
+    lo.seed = config_.seed;
+    lo.accel = options_.accel;
+    LightRaySummary ls;
+    Status s;
+    arena_->execute([&] { s = RunLightRayPass(db_, lo, &ls); });
+    CELLAR_RETURN_IF_ERROR(s);
+    summary_->light_rays = ls.rays;
+    summary_->light_ray_loads = ls.room_loads;
+    summary_->light_ray_pairs = ls.pairs_found;
+    summary_->light_ray_pairs_added = ls.pairs_added;
+    summary_->light_ray_seconds = ls.seconds;
+  }
   summary_->seconds = std::chrono::duration<double>(Clock::now() - start_).count();
   summary_->peak_anon_bytes = peak_.anon_bytes;
   summary_->peak_file_bytes = peak_.file_bytes;

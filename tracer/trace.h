@@ -46,6 +46,10 @@ struct TraceOptions {
   // for every load), hence off by default; measured by bench/ab-trace with --cache-mb
   // (docs/results.md).
   uint64_t cache_bytes = 0;
+  // Light-to-room visibility by rays after the photons (tracer/light_visibility.h): rays aimed at
+  // each portal per (light, room reached); 0: a new trace keeps the photons' visibility only. A
+  // resumed trace keeps the value it was started with.
+  uint32_t light_samples_per_portal = 16;  // kDefaultLightSamplesPerPortal
 };
 
 struct TraceSummary {
@@ -76,6 +80,13 @@ struct TraceSummary {
   double accel_seconds = 0;      // waiting for a room's decoding and acceleration structure
   double propagate_seconds = 0;  // tracing photons on every thread
   double commit_seconds = 0;     // merging results, waiting for the writer thread
+  // The light rays of this run (tracer/light_visibility.h): segments cast, rooms loaded, (light,
+  // room) pairs found and of those the ones photons had not found, time.
+  uint64_t light_rays = 0;
+  uint64_t light_ray_loads = 0;
+  uint64_t light_ray_pairs = 0;
+  uint64_t light_ray_pairs_added = 0;
+  double light_ray_seconds = 0;
 };
 
 Status TraceBuilding(BuildingDb& db, const TraceOptions& options, TraceSummary* summary);
