@@ -15,4 +15,8 @@ add_executable(bench_render bench_render.cc)
 target_link_libraries(bench_render PRIVATE cellar_render cellar_tracer cellar_modeler
                       benchmark::benchmark cellar_warnings cellar_opt)
 
+# Lights per room from each light-visibility method (docs/results.md, Light visibility).
+add_executable(light_visibility_counts light_visibility_counts.cc)
+target_link_libraries(light_visibility_counts PRIVATE cellar_tracer cellar_warnings cellar_opt)
+
 add_subdirectory(storage)

@@ -14,6 +14,7 @@
 #include "base/math.h"
 #include "tracer/plan.h"
 #include "tracer/random.h"
+#include "tracer/visit_accel.h"
 
 namespace cellar {
 namespace {
@@ -147,9 +148,20 @@ class RayPass {
   Status Visit(uint32_t id) {
     Room room;
     CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room));
+    // The structure a tracer visit of as many impacts as rays waiting would take: mostly the
+    // stored grid (decoded, never built), since a room's rays are few against its triangles.
+    const uint64_t waiting = queues_[id].size();
+    const VisitAccel va = ChooseVisitAccel(
+        o_.accel, true, uint64_t(std::ceil(double(waiting) / kImpactsPerPhoton)),
+        room.triangles.size());
     std::unique_ptr<RoomAccel> accel;
-    CELLAR_RETURN_IF_ERROR(LoadRoomAccel(o_.accel, *device_, txn_, t_, room, &accel));
+    Status s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &accel, va.build);
+    if (s.IsNotFound() && va.kind == AccelKind::kGrid && o_.accel == AccelKind::kEmbree) {
+      s = LoadRoomAccelSharing(AccelKind::kEmbree, *device_, txn_, t_, &room, &accel, va.build);
+    }
+    CELLAR_RETURN_IF_ERROR(s);
     ++summary_->room_loads;
+    summary_->grid_loads += va.kind == AccelKind::kGrid ? 1 : 0;
     // Rays aimed from a light of this room while its queue is worked join the queue: loop.
     while (true) {
       auto it = queues_.find(id);

@@ -13,9 +13,12 @@
 //
 // Out of core like the photons: rays wait in one queue per room (in memory: a batch of source
 // rooms' lights at a time), and one room is loaded at a time, the one with the most rays
-// waiting; its rays are cast (in parallel, TBB) and those that cross a portal join the
-// neighbour's queue. Random numbers are a pure function of (seed, light, room aimed at, portal,
-// sample), so the pairs found do not depend on batching, threads or interruptions.
+// waiting, with the structure a tracer visit of as many impacts would take (ChooseVisitAccel:
+// mostly the stored grid, as a room's rays are few against its triangles); its rays are cast (in
+// parallel, TBB) and those that cross a portal join the neighbour's queue. Random numbers are a
+// pure function of (seed, light, room aimed at, portal, sample) and the order of visits a function
+// of the batch, so the pairs found do not depend on threads or interruptions (the structures
+// may disagree on a hit in the last bits, so a different batch size may change a rare pair).
 //
 // Resumable: each batch of source rooms is one write transaction that merges its rooms' new
 // lights into `lightvis` and advances LightRayProgress (schema/trace_records.h) in `run`; a killed
@@ -56,6 +59,7 @@ struct LightRayOptions {
 struct LightRaySummary {
   uint64_t rays = 0;         // ray segments cast (one per room crossed)
   uint64_t room_loads = 0;   // rooms decoded with their structure
+  uint64_t grid_loads = 0;   // of which read the room's stored grid (ChooseVisitAccel)
   uint64_t pairs_found = 0;  // (light, room) pairs the rays found, own rooms excluded
   uint64_t pairs_added = 0;  // of which `lightvis` did not already hold
   uint32_t batches = 0;

@@ -18,7 +18,10 @@ namespace {
 
 struct Rng {
   uint64_t s;
-  float Next() { return float(SplitMix64Next(s) >> 40) * 0x1p-24f; }
+  float Next() {
+    s += kSplitMix64Gamma;
+    return float(SplitMix64Finalize(s) >> 40) * 0x1p-24f;
+  }
 };
 
 // Lights scattered in and around the box [0,4]x[0,4]x[0,3]: point lights and ceiling panels
@@ -100,7 +103,9 @@ void ExpectUnbiased(int lights_count, uint32_t rays_per_hit, bool expect_every_l
                 expect_every_light ? "every light" : per_hit ? "per hit" : "per room", mean,
                 exact, tolerance, double(rays) / kHits);
     EXPECT_NEAR(mean, exact, tolerance);
-    if (!expect_every_light) EXPECT_LE(double(rays) / kHits, double(rays_per_hit));
+    if (!expect_every_light) {
+      EXPECT_LE(double(rays) / kHits, double(rays_per_hit));
+    }
   }
   (void)per_hit;
 }

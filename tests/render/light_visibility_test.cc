@@ -18,6 +18,7 @@
 #include "modeler/generate.h"
 #include "render/room_lights.h"
 #include "tests/engine/test_util.h"
+#include "tests/tracer/test_building.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -87,7 +88,10 @@ int FirstHitRoom(const WholeBuilding& b, uint32_t room, Vec3d p, Vec3f d) {
 
 struct Uniform {
   uint64_t state;
-  double Next() { return double(SplitMix64Next(state) >> 11) * 0x1p-53; }
+  double Next() {
+    state += kSplitMix64Gamma;
+    return double(SplitMix64Finalize(state) >> 11) * 0x1p-53;
+  }
 };
 
 // flux[room][light id]: rays of each light (N per light, each carrying power/N, summed over RGB)
@@ -221,6 +225,113 @@ TEST_P(LightVisibility, NoLightAboveOnePercentOfARoomsDirectFluxIsMissing) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, LightVisibility, ::testing::Values("lshape", "octagon"));
+
+std::vector<std::vector<uint32_t>> LightIds(BuildingDb& db) {
+  ReadTransaction rt;
+  EXPECT_OK(db.env().BeginRead(&rt));
+  std::vector<std::vector<uint32_t>> out(db.meta().room_count);
+  for (uint32_t r = 0; r < out.size(); ++r) {
+    std::vector<VisibleLight> v;
+    EXPECT_OK(ReadLightVisibility(rt, db.tables(), r, &v));
+    for (const VisibleLight& l : v) out[r].push_back(l.light.id);
+  }
+  return out;
+}
+
+TraceState StateOf(BuildingDb& db) {
+  ReadTransaction rt;
+  EXPECT_OK(db.env().BeginRead(&rt));
+  TraceState state;
+  EXPECT_OK(ReadTraceState(rt, db.tables(), db.meta().room_count, &state));
+  return state;
+}
+
+// A trace whose light rays are not done is unfinished; `cellar trace` then runs them (from where
+// the progress record says) and stores what a trace that ran them at once stores.
+TEST(LightVisibilityStages, ATraceWithLightRaysLeftIsUnfinishedAndResumes) {
+  TempDir dir;
+  auto fresh = MakeBuilding(dir.Sub("a"), "lshape", 1);
+  TraceSummary sum;
+  Trace(*fresh, 300, 16, &sum);
+  EXPECT_TRUE(StateOf(*fresh).finished());
+  EXPECT_GT(sum.light_ray_pairs_added, 0u);
+
+  auto resumed = MakeBuilding(dir.Sub("b"), "lshape", 1);
+  Trace(*resumed, 300, 0, &sum);
+  EXPECT_TRUE(StateOf(*resumed).finished());  // no light rays asked for: photons only
+  ASSERT_OK(resumed->env().Update([&](WriteTransaction& txn) {
+    return WriteLightRayProgress(txn, resumed->tables(), LightRayProgress{16, 0});
+  }));
+  const TraceState left = StateOf(*resumed);
+  EXPECT_FALSE(left.finished());
+  EXPECT_EQ(left.light_ray_rooms, resumed->meta().room_count);
+  EXPECT_NE(left.Remaining().find("light rays"), std::string::npos) << left.Remaining();
+  Trace(*resumed, 300, 16, &sum);
+  EXPECT_TRUE(StateOf(*resumed).finished());
+  EXPECT_EQ(sum.emitted_paths, 0u);
+  EXPECT_EQ(LightIds(*resumed), LightIds(*fresh));
+  test_building::ExpectVerifies(*resumed);
+}
+
+// An enfilade: kRooms rooms in a row along x, each joined to the next by a door (y in [1.5, 2.5],
+// z in [0, 2.1]) in line with the others, one 100 W point light in room 0 in line with the doors.
+// Every other room is lit by it alone, through 1 to kRooms - 1 doors: the last sees it through a
+// window of about 0.05% of its photons, which 300 photons per light do not cross.
+TEST(LightVisibilityEnfilade, RoomsSeveralDoorsAwayListTheLight) {
+  constexpr uint32_t kRooms = 6;
+  const Vec3f grey{0.5f, 0.5f, 0.5f};
+  std::vector<Room> rooms;
+  for (uint32_t id = 0; id < kRooms; ++id) {
+    test_building::RoomBuilder b(id, {4.0 * id, 0, 0});
+    const uint16_t m = b.AddMaterial(grey);
+    b.AxisQuad(2, 0, 0, 4, 0, 4, m);
+    b.AxisQuad(2, 3, 0, 4, 0, 4, m);
+    b.AxisQuad(1, 0, 0, 3, 0, 4, m);
+    b.AxisQuad(1, 4, 0, 3, 0, 4, m);
+    if (id == 0) {
+      b.AxisQuad(0, 0, 0, 4, 0, 3, m);
+    } else {
+      test_building::WallWithDoor(&b, 0, m);
+    }
+    if (id + 1 == kRooms) {
+      b.AxisQuad(0, 4, 0, 4, 0, 3, m);
+    } else {
+      test_building::WallWithDoor(&b, 4, m);
+    }
+    using test_building::kDoorY0, test_building::kDoorY1, test_building::kDoorZ1;
+    if (id > 0) b.Portal(0, 0, kDoorY0, kDoorY1, 0, kDoorZ1, id - 1);
+    if (id + 1 < kRooms) b.Portal(0, 4, kDoorY0, kDoorY1, 0, kDoorZ1, id + 1);
+    if (id == 0) b.PointLight(0, {1, 2, 1.2f}, {100, 100, 100});
+    rooms.push_back(b.room());
+  }
+  TempDir dir;
+  auto db = test_building::WriteBuilding(dir.Sub("b"), rooms);
+  WholeBuilding b;
+  ASSERT_OK(LoadAll(*db, &b));
+  const DirectFlux flux = BruteForce(b, 400000);
+  for (uint32_t r = 0; r < kRooms; ++r) {
+    std::printf("room %u: %llu rays of the light\n", r,
+                (unsigned long long)(flux.hits[r].count(0) ? flux.hits[r].at(0) : 0));
+  }
+
+  TraceSummary sum;
+  Trace(*db, 300, 0, &sum);
+  const Missing without = CheckAgainst(*db, flux);
+  TraceOptions o;
+  o.photons_per_light = 300;
+  o.threads = 2;
+  o.restart = true;
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
+  const Missing with = CheckAgainst(*db, flux);
+  std::printf("enfilade of %u rooms: %d rooms lit above 1%% by the light; photons only miss %d, "
+              "with rays %d (%llu rays)\n",
+              kRooms, with.lights_over_1_percent, without.missing, with.missing,
+              (unsigned long long)sum.light_rays);
+  EXPECT_EQ(with.lights_over_1_percent, int(kRooms));  // every room, shown by the brute force
+  EXPECT_GT(without.missing, 0);                       // photons alone miss the far rooms
+  EXPECT_EQ(with.missing, 0);
+  test_building::ExpectVerifies(*db);
+}
 
 }  // namespace
 }  // namespace cellar
