@@ -156,12 +156,16 @@ class RayPass {
         room.triangles.size());
     std::unique_ptr<RoomAccel> accel;
     Status s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &accel, va.build);
-    if (s.IsNotFound() && va.kind == AccelKind::kGrid && o_.accel == AccelKind::kEmbree) {
+    bool grid = va.kind == AccelKind::kGrid;
+    if (!s.ok() && grid && o_.accel == AccelKind::kEmbree) {
+      // No grid, or one that cannot be read (`cellar verify` reports it): the BVH, as a tracer
+      // visit does.
+      grid = false;
       s = LoadRoomAccelSharing(AccelKind::kEmbree, *device_, txn_, t_, &room, &accel, va.build);
     }
     CELLAR_RETURN_IF_ERROR(s);
     ++summary_->room_loads;
-    summary_->grid_loads += va.kind == AccelKind::kGrid ? 1 : 0;
+    summary_->grid_loads += grid ? 1 : 0;
     // Rays aimed from a light of this room while its queue is worked join the queue: loop.
     while (true) {
       auto it = queues_.find(id);
