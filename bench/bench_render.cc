@@ -42,7 +42,7 @@
 namespace cellar {
 namespace {
 
-constexpr int kWidth = 320, kHeight = 180;
+constexpr int kWidth = 640, kHeight = 360;
 constexpr uint32_t kPhotonsPerLight = 20000;
 
 struct Scene {
@@ -74,6 +74,8 @@ Scene* LoadScene(const std::string& preset, uint32_t floors, const std::string& 
     g.preset = preset;
     g.floors = floors;
     if (s.ok()) s = Generate(g, out->db.get());
+    out->db.reset();  // the meta Generate wrote is read at open
+    if (s.ok()) s = BuildingDb::Open(out->dir, BuildingOpenOptions(), &out->db);
     TraceOptions t;
     t.photons_per_light = kPhotonsPerLight;
     TraceSummary ts;
@@ -217,7 +219,7 @@ void BM_RawEmbreeCameraLanes(benchmark::State& state, const std::string& preset,
 }
 
 void BM_RenderRoom(benchmark::State& state, const std::string& preset, uint32_t floors,
-                   const std::string& view, uint32_t shadow_rays_per_hit) {
+                   const std::string& view, uint32_t shadow_rays_per_hit, bool indirect) {
   Scene* sc = LoadScene(preset, floors, view);
   if (!sc->error.empty()) return state.SkipWithError(sc->error.c_str());
   RenderOptions o;
@@ -225,6 +227,8 @@ void BM_RenderRoom(benchmark::State& state, const std::string& preset, uint32_t 
   o.height = kHeight;
   o.spp = 1;
   o.shadow_rays_per_hit = shadow_rays_per_hit;
+  o.indirect = indirect;
+  o.threads = 1;  // one thread, as the raw benchmarks
   Status s = CameraFromView(*sc->db, view, &o.camera);
   if (!s.ok()) return state.SkipWithError(s.ToString().c_str());
   uint64_t rays = 0, camera = 0, shadow = 0, rooms = 0, frames = 0;
@@ -264,25 +268,32 @@ int Register() {
                                  [=](benchmark::State& st) {
                                    BM_RawEmbreeCamera(st, preset, floors, view);
                                  })
-        ->Unit(benchmark::kMillisecond);
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::RegisterBenchmark(("BM_RawEmbreeCameraLanes/" + name).c_str(),
                                  [=](benchmark::State& st) {
                                    BM_RawEmbreeCameraLanes(st, preset, floors, view);
                                  })
-        ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("BM_RenderRoom/" + name).c_str(),
-                                 [=](benchmark::State& st) {
-                                   BM_RenderRoom(st, preset, floors, view,
-                                                 RenderOptions().shadow_rays_per_hit);
-                                 })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_RenderRoomEveryLight/" + name).c_str(),
-                                 [=](benchmark::State& st) {
-                                   BM_RenderRoom(st, preset, floors, view, 0);
-                                 })
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
+    const uint32_t rays = RenderOptions().shadow_rays_per_hit;
+    const struct {
+      const char* name;
+      uint32_t shadow_rays;
+      bool indirect;
+    } renders[] = {{"BM_RenderRoom/", rays, true},
+                   {"BM_RenderRoomEveryLight/", 0, true},
+                   {"BM_RenderRoomDirectOnly/", rays, false}};
+    for (const auto& r : renders) {
+      const uint32_t shadow_rays = r.shadow_rays;
+      const bool indirect = r.indirect;
+      benchmark::RegisterBenchmark((r.name + name).c_str(),
+                                   [=](benchmark::State& st) {
+                                     BM_RenderRoom(st, preset, floors, view, shadow_rays, indirect);
+                                   })
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
   }
   return 0;
 }
