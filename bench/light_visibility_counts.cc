@@ -6,7 +6,7 @@
 // with (its own lights and those of other rooms found to reach it) from what `lightvis` holds,
 // and, with SAMPLES, from the light rays alone (tracer/light_visibility.h with SAMPLES rays per
 // portal, traced here in memory, nothing written) and from both merged. Trace DB with
-// `--light-samples 0` for the photons' visibility alone in `lightvis`.
+// `--visibility-rays 0` for the photons' visibility alone in `lightvis`.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>

@@ -69,7 +69,7 @@ void SetupTraceCommand(CLI::App& app) {
   AddChoiceOption(*cmd, "--impact-blocks", &o->impact_codec, ImpactCodecChoices(),
                   std::string("Impact blocks stored raw or LZ4-compressed; default ") +
                       ImpactCodecName(kDefaultImpactBlockCoding.codec));
-  cmd->add_option("--light-samples", o->trace.light_samples_per_portal,
+  cmd->add_option("--visibility-rays", o->trace.light_samples_per_portal,
                   "Light visibility rays aimed at each portal per light and room it reaches, "
                   "after the photons (0: only what unreflected photons record); a resumed trace "
                   "keeps its own")

@@ -28,7 +28,7 @@ struct VisibleLight {
 // run: how far the trace's light rays have come (tracer/light_visibility.h). The rays of the
 // lights of rooms [0, next_room) have been traced and their rooms merged into `lightvis`; the
 // pass is done when next_room is the building's room count. A trace without this record (one
-// made with --light-samples 0, or before the pass existed) has photon visibility only.
+// made with --visibility-rays 0, or before the pass existed) has photon visibility only.
 struct LightRayProgress {
   uint32_t samples_per_portal = 0;  // rays per (light, portal of a room it reaches); >= 1
   uint32_t next_room = 0;

@@ -160,6 +160,14 @@ TEST_F(CommandLine, EnumeratedOptionsListTheirWords) {
                    "--accel: 'bvh' is not one of embree, grid");
 }
 
+TEST_F(CommandLine, RayCountsOutOfRangeGiveOneLine) {
+  const std::string db = Box();
+  ExpectUsageError(Run("trace --visibility-rays 5000 " + db), "trace",
+                   "--visibility-rays: 5000 is not between 0 and 4096");
+  ExpectUsageError(Run("render " + db + " --shadow-rays 2000 --out " + Path("x.png")), "render",
+                   "--shadow-rays: 2000 is not between 0 and 1024");
+}
+
 TEST_F(CommandLine, FloorsOnlyForPresetsWithFloors) {
   for (const char* preset : {"box", "two-rooms", "sphere"}) {
     const std::string db = Path(std::string("f-") + preset);
