@@ -56,6 +56,8 @@ class LightSampler {
 
   const std::vector<ShadingLight>& lights() const { return lights_; }
   bool every_light() const { return every_light_; }
+  // The most shadow rays one hit casts: the lights, or rays_per_hit when they are drawn.
+  size_t max_rays_per_hit() const { return every_light_ ? lights_.size() : rays_per_hit_; }
 
   // Calls emit(wi, dist, weight) for each shadow ray of a hit at x (unit normal n): wi the unit
   // direction to the light point, dist its distance, weight the radiance it brings if unoccluded

@@ -514,7 +514,7 @@ class RenderRun {
     CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
     CELLAR_RETURN_IF_ERROR(LoadRoom(txn, id, &lr));
     const size_t budget =
-        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.lights().size() + 1));
+        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.max_rays_per_hit() + 1));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
       std::vector<PhotonImpact> map_fallback, caustic_fallback;

@@ -77,8 +77,8 @@ struct RenderOptions {
   // that do not hold exactly their room's impacts are refused either way.
   bool preview = false;
   // Rays traced per batch (one read + one write transaction). Each camera ray can queue one ray
-  // per light plus itself, so a batch takes max(rays_per_batch / (lights + 1), one block) rays and
-  // memory stays near rays_per_batch * 64 bytes whatever the room.
+  // per shadow ray of its hit plus itself, so a batch takes max(rays_per_batch / (shadow rays per
+  // hit + 1), one block) rays and memory stays near rays_per_batch * 64 bytes whatever the room.
   uint32_t rays_per_batch = 1u << 18;
   AccelKind accel = AccelKind::kEmbree;  // grid: the stored grids (`cellar reindex`)
   // Loaded rooms kept between visits (accel/room_cache.h); 0 reloads every visit (the paper).

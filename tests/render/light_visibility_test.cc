@@ -247,7 +247,8 @@ TraceState StateOf(BuildingDb& db) {
 }
 
 // A trace whose light rays are not done is unfinished; `cellar trace` then runs them (from where
-// the progress record says) and stores what a trace that ran them at once stores.
+// the progress record says) and stores what a trace that ran them at once stores, on any number
+// of threads.
 TEST(LightVisibilityStages, ATraceWithLightRaysLeftIsUnfinishedAndResumes) {
   TempDir dir;
   auto fresh = MakeBuilding(dir.Sub("a"), "lshape", 1);
@@ -271,6 +272,14 @@ TEST(LightVisibilityStages, ATraceWithLightRaysLeftIsUnfinishedAndResumes) {
   EXPECT_EQ(sum.emitted_paths, 0u);
   EXPECT_EQ(LightIds(*resumed), LightIds(*fresh));
   test_building::ExpectVerifies(*resumed);
+
+  // The rays of one thread find what those of two find.
+  auto one_thread = MakeBuilding(dir.Sub("c"), "lshape", 1);
+  TraceOptions o;
+  o.photons_per_light = 300;
+  o.threads = 1;
+  ASSERT_OK(TraceBuilding(*one_thread, o, &sum));
+  EXPECT_EQ(LightIds(*one_thread), LightIds(*fresh));
 }
 
 // An enfilade: kRooms rooms in a row along x, each joined to the next by a door (y in [1.5, 2.5],
