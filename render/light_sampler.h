@@ -13,7 +13,10 @@
 //   contribution at its centre (power, distance, the cosines at both ends; a rect light's cosines
 //   and distance bounded away from 0 so that a light partly in front of the surface keeps w > 0,
 //   and 0 only where it cannot light the point: behind its plane, or wholly behind the surface's);
-//   a cost of a few dozen flops per light, bounded by the constant;
+//   a cost of about 20 flops per light, bounded by the constant (256 lights: about the cost of
+//   one shadow ray), which covers Tower's rooms (its corridors see up to 163 lights): drawn from
+//   a per-room estimate instead, a corridor's nearby lights were drawn as often as its far ones,
+//   and one sample per pixel showed their speckle;
 // - more lights: per room, once, power over the squared distance from the light to the room's
 //   box (at least kNearDistance), 0 for a rect light the whole box lies behind; a draw is a
 //   binary search, so a hit costs O(log lights) and rays_per_hit shadow rays, whatever the count.
@@ -36,7 +39,7 @@ namespace cellar {
 
 inline constexpr uint32_t kDefaultShadowRaysPerHit = 4;
 inline constexpr uint32_t kMaxShadowRaysPerHit = 1024;
-inline constexpr uint32_t kLightsEstimatedPerHit = 64;
+inline constexpr uint32_t kLightsEstimatedPerHit = 256;
 inline constexpr float kNearDistance = 0.5f;  // metres: lights inside the room weigh as at 0.5 m
 
 // The random stream of a light's area sample and of a draw: a hash of the hit's key (the camera
