@@ -1,4 +1,5 @@
 cellar_test(tracer_test SOURCES portal_queue_test.cc random_test.cc trace_test.cc plan_test.cc
+                              light_visibility_test.cc
                               sampling_test.cc visit_scheduler_test.cc visit_accel_test.cc
             DEPS cellar_tracer cellar_modeler cellar_audit)
 # Hard cases on hand-built buildings; also runs the real command on rooms it must refuse.

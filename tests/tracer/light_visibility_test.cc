@@ -1,0 +1,80 @@
+// RunLightRayPass (tracer/light_visibility.h), batch by batch: what a trace's light rays store
+// does not depend on the batches here, and a batch done again after an interruption (progress
+// set back) stores nothing new.
+#include "tracer/light_visibility.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "modeler/generate.h"
+#include "tests/engine/test_util.h"
+#include "tracer/trace.h"
+
+namespace cellar {
+namespace {
+
+std::unique_ptr<BuildingDb> LShape(const std::string& dir) {
+  std::unique_ptr<BuildingDb> db;
+  EXPECT_OK(BuildingDb::Create(dir, BuildingOpenOptions(), &db));
+  GenerateOptions g;
+  g.preset = "lshape";
+  g.floors = 1;
+  g.threads = 1;
+  EXPECT_OK(Generate(g, db.get()));
+  db.reset();
+  EXPECT_OK(BuildingDb::Open(dir, BuildingOpenOptions(), &db));
+  return db;
+}
+
+std::vector<std::vector<uint32_t>> LightIds(BuildingDb& db) {
+  ReadTransaction rt;
+  EXPECT_OK(db.env().BeginRead(&rt));
+  std::vector<std::vector<uint32_t>> out(db.meta().room_count);
+  for (uint32_t r = 0; r < out.size(); ++r) {
+    std::vector<VisibleLight> v;
+    EXPECT_OK(ReadLightVisibility(rt, db.tables(), r, &v));
+    for (const VisibleLight& l : v) out[r].push_back(l.light.id);
+  }
+  return out;
+}
+
+void SetProgress(BuildingDb& db, uint32_t next_room) {
+  ASSERT_OK(db.env().Update([&](WriteTransaction& txn) {
+    return WriteLightRayProgress(txn, db.tables(), LightRayProgress{16, next_room});
+  }));
+}
+
+TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
+  TempDir dir;
+  TraceOptions o;
+  o.photons_per_light = 300;
+  o.threads = 2;
+  auto whole = LShape(dir.Sub("whole"));
+  TraceSummary sum;
+  ASSERT_OK(TraceBuilding(*whole, o, &sum));
+
+  auto batched = LShape(dir.Sub("batched"));
+  o.light_samples_per_portal = 0;
+  ASSERT_OK(TraceBuilding(*batched, o, &sum));
+  SetProgress(*batched, 0);
+  LightRayOptions lo;
+  lo.seed = o.seed;
+  lo.batch_lights = 1;
+  LightRaySummary ls;
+  ASSERT_OK(RunLightRayPass(*batched, lo, &ls));
+  EXPECT_GT(ls.batches, 5u);
+  EXPECT_GT(ls.pairs_added, 0u);
+  EXPECT_EQ(LightIds(*batched), LightIds(*whole));
+
+  // Killed after the commit of the batch that started at room 3: it is done again.
+  SetProgress(*batched, 3);
+  LightRaySummary again;
+  ASSERT_OK(RunLightRayPass(*batched, lo, &again));
+  EXPECT_GT(again.pairs_found, 0u);
+  EXPECT_EQ(again.pairs_added, 0u);
+  EXPECT_EQ(LightIds(*batched), LightIds(*whole));
+}
+
+}  // namespace
+}  // namespace cellar
