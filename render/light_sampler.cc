@@ -44,29 +44,63 @@ void LightSampler::Reset(std::vector<ShadingLight> lights, Vec3f lo, Vec3f hi,
   per_hit_ = !every_light_ && lights_.size() <= kLightsEstimatedPerHit;
   cdf_.clear();
   if (every_light_ || per_hit_) return;
-  cdf_.reserve(lights_.size());
-  double sum = 0;
-  for (const ShadingLight& l : lights_) {
-    Vec3f at = l.position;
-    bool any_in_front = true;
-    if (l.rect) {
-      at = l.position + (l.edge_u + l.edge_v) * 0.5f;
-      any_in_front = false;
-      for (int k = 0; k < 8; ++k) {
-        const Vec3f c{(k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z};
-        any_in_front |= Dot(l.normal, c - l.position) > 0;
-      }
-    }
-    // Squared distance from the light to the room's box.
-    float d2 = 0;
+  // Cells along each axis: of at least kCellSize, the longest axes cut first, within the bounds.
+  const size_t max_cells =
+      std::max<size_t>(1, std::min<size_t>(kMaxCells, kMaxEstimates / lights_.size()));
+  for (int a = 0; a < 3; ++a) cells_[a] = 1;
+  for (;;) {
+    int best = -1;
+    float longest = 0;
     for (int a = 0; a < 3; ++a) {
-      const float e = std::max({lo[a] - at[a], 0.0f, at[a] - hi[a]});
-      d2 += e * e;
+      const float size = (hi[a] - lo[a]) / float(cells_[a] + 1);
+      if (size >= kCellSize && size > longest) longest = size, best = a;
     }
-    d2 = std::max(d2, kNearDistance * kNearDistance);
-    const float w = any_in_front ? Sum(l.scale) / d2 : 0.0f;
-    sum += double(std::max(w, 0.0f));
-    cdf_.push_back(sum);
+    const size_t count = size_t(cells_[0]) * size_t(cells_[1]) * size_t(cells_[2]);
+    if (best < 0 || count / size_t(cells_[best]) * size_t(cells_[best] + 1) > max_cells) break;
+    ++cells_[best];
+  }
+  lo_ = lo;
+  for (int a = 0; a < 3; ++a) {
+    const float size = (hi[a] - lo[a]) / float(cells_[a]);
+    inv_cell_[a] = size > 0 ? 1.0f / size : 0.0f;
+  }
+  const size_t count = size_t(cells_[0]) * size_t(cells_[1]) * size_t(cells_[2]);
+  cdf_.resize(count * lights_.size());
+  for (size_t c = 0; c < count; ++c) {
+    // The cell's box: c = (k * cells_[1] + j) * cells_[0] + i.
+    const int idx[3] = {int(c % size_t(cells_[0])), int(c / size_t(cells_[0]) % size_t(cells_[1])),
+                        int(c / size_t(cells_[0]) / size_t(cells_[1]))};
+    Vec3f clo, chi;
+    for (int a = 0; a < 3; ++a) {
+      const float size = (hi[a] - lo[a]) / float(cells_[a]);
+      clo[a] = lo[a] + size * float(idx[a]);
+      chi[a] = idx[a] + 1 == cells_[a] ? hi[a] : lo[a] + size * float(idx[a] + 1);
+    }
+    double sum = 0;
+    for (size_t li = 0; li < lights_.size(); ++li) {
+      const ShadingLight& l = lights_[li];
+      Vec3f at = l.position;
+      bool any_in_front = true;
+      if (l.rect) {
+        at = l.position + (l.edge_u + l.edge_v) * 0.5f;
+        any_in_front = false;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3f corner{(k & 1) ? chi.x : clo.x, (k & 2) ? chi.y : clo.y,
+                             (k & 4) ? chi.z : clo.z};
+          any_in_front |= Dot(l.normal, corner - l.position) > 0;
+        }
+      }
+      // Squared distance from the light to the cell.
+      float d2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        const float e = std::max({clo[a] - at[a], 0.0f, at[a] - chi[a]});
+        d2 += e * e;
+      }
+      d2 = std::max(d2, kNearDistance * kNearDistance);
+      const float w = any_in_front ? Sum(l.scale) / d2 : 0.0f;
+      sum += double(std::max(w, 0.0f));
+      cdf_[c * lights_.size() + li] = sum;
+    }
   }
 }
 

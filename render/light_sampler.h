@@ -17,9 +17,11 @@
 //   one shadow ray), which covers Tower's rooms (its corridors see up to 163 lights): drawn from
 //   a per-room estimate instead, a corridor's nearby lights were drawn as often as its far ones,
 //   and one sample per pixel showed their speckle;
-// - more lights: per room, once, power over the squared distance from the light to the room's
-//   box (at least kNearDistance), 0 for a rect light the whole box lies behind; a draw is a
-//   binary search, so a hit costs O(log lights) and rays_per_hit shadow rays, whatever the count.
+// - more lights: per cell of the room's box, once, power over the squared distance from the
+//   light to the cell (at least kNearDistance), 0 for a rect light the whole cell lies behind;
+//   cells of at least kCellSize metres, at most kMaxCells, and at most kMaxEstimates estimates
+//   in all (32 MiB), so near lights weigh more than far ones along a corridor; a draw is a binary
+//   search, so a hit costs O(log lights) and rays_per_hit shadow rays, whatever the count.
 // Fewer rays per hit trade noise for time: the variance of a draw grows with how far w is from
 // the real contribution (shadows, distance within the room), which more camera samples average.
 //
@@ -40,7 +42,10 @@ namespace cellar {
 inline constexpr uint32_t kDefaultShadowRaysPerHit = 4;
 inline constexpr uint32_t kMaxShadowRaysPerHit = 1024;
 inline constexpr uint32_t kLightsEstimatedPerHit = 256;
-inline constexpr float kNearDistance = 0.5f;  // metres: lights inside the room weigh as at 0.5 m
+inline constexpr float kNearDistance = 0.5f;  // metres: lights inside a cell weigh as at 0.5 m
+inline constexpr float kCellSize = 2.0f;
+inline constexpr int kMaxCells = 64;
+inline constexpr size_t kMaxEstimates = size_t(4) << 20;
 
 // The random stream of a light's area sample and of a draw: a hash of the hit's key (the camera
 // segment's), the light (or the draw), a stream number and the sample. For sample 0 it is the
@@ -85,7 +90,8 @@ class LightSampler {
       cdf = local;
       total = sum;
     } else {
-      total = cdf_.back();
+      cdf = cdf_.data() + CellOf(x) * lights_.size();
+      total = cdf[lights_.size() - 1];
     }
     if (!(total > 0)) return;
     const size_t count = lights_.size();
@@ -127,7 +133,20 @@ class LightSampler {
   }
 
   std::vector<ShadingLight> lights_;
-  std::vector<double> cdf_;  // room mode: running sums of the room's estimates
+  // Room mode: the room's box in cells_[0] x cells_[1] x cells_[2] cells, and for each cell the
+  // running sums of its estimates, lights_.size() per cell.
+  size_t CellOf(Vec3f x) const {
+    size_t c = 0;
+    for (int a = 2; a >= 0; --a) {
+      const float f = (x[a] - lo_[a]) * inv_cell_[a];
+      const int i = f > 0 ? std::min(int(f), cells_[a] - 1) : 0;
+      c = c * size_t(cells_[a]) + size_t(i);
+    }
+    return c;
+  }
+  std::vector<double> cdf_;
+  Vec3f lo_, inv_cell_;
+  int cells_[3] = {1, 1, 1};
   uint32_t rays_per_hit_ = 0;
   bool every_light_ = true;
   bool per_hit_ = false;

@@ -118,6 +118,41 @@ TEST(LightSampler, DrawsFromThePerRoomEstimateAreUnbiased) {
   ExpectUnbiased(300, 4, false, false);
 }
 
+// A corridor 40 m long under 300 lights: its box is cut into cells, each weighing its near
+// lights more; the draws stay unbiased at both ends and in the middle.
+TEST(LightSampler, DrawsInACorridorsCellsAreUnbiased) {
+  Rng r{3};
+  std::vector<ShadingLight> lights;
+  for (uint32_t i = 0; i < 300; ++i) {
+    Light l;
+    l.id = i;
+    const float p = 5 + 20 * r.Next();
+    l.power = {p, p, p};
+    l.position = {40 * r.Next(), 1 + 2 * r.Next(), 2.8f};
+    lights.push_back(PlaceLight(l, {0, 0, 0}));
+  }
+  LightSampler sampler;
+  sampler.Reset(lights, {0, 0, 0}, {40, 4, 3}, 4);
+  ASSERT_FALSE(sampler.every_light());
+  constexpr int kHits = 40000;
+  for (float x : {0.5f, 20.0f, 39.5f}) {
+    const Vec3f at{x, 2, 0}, n{0, 0, 1};
+    const double exact = Exact(lights, at, n);
+    double sum = 0, sum2 = 0;
+    for (int k = 0; k < kHits; ++k) {
+      double e = 0;
+      sampler.Sample(at, n, SplitMix64Finalize(uint64_t(k) + 7), [&](Vec3f, float, Vec3f w) {
+        e += double(w.x) + w.y + w.z;
+      });
+      sum += e;
+      sum2 += e * e;
+    }
+    const double mean = sum / kHits, sd = std::sqrt(std::max(0.0, sum2 / kHits - mean * mean));
+    std::printf("corridor x = %.1f: %.4f against %.4f (sd of a hit %.4f)\n", x, mean, exact, sd);
+    EXPECT_NEAR(mean, exact, 4 * sd / std::sqrt(double(kHits)));  // as ExpectUnbiased
+  }
+}
+
 TEST(LightSampler, ARoomWithNoMoreLightsThanRaysShadesEveryLight) {
   ExpectUnbiased(3, 4, true, false);
 }
