@@ -13,92 +13,10 @@
 #include <cstring>
 
 #include "base/check.h"
+#include "engine/lmdb_status.h"
 
 namespace cellar {
 namespace {
-
-// Below this much free space, a commit whose page write was cut short (EIO from LMDB) is taken for
-// a full disk: a write cut short leaves the disk full, to within the blocks being allocated.
-constexpr uint64_t kFullDiskBytes = uint64_t(64) << 20;
-
-const char* LmdbCodeName(int rc) {
-  switch (rc) {
-    case MDB_KEYEXIST:
-      return "MDB_KEYEXIST";
-    case MDB_NOTFOUND:
-      return "MDB_NOTFOUND";
-    case MDB_PAGE_NOTFOUND:
-      return "MDB_PAGE_NOTFOUND";
-    case MDB_CORRUPTED:
-      return "MDB_CORRUPTED";
-    case MDB_PANIC:
-      return "MDB_PANIC";
-    case MDB_VERSION_MISMATCH:
-      return "MDB_VERSION_MISMATCH";
-    case MDB_INVALID:
-      return "MDB_INVALID";
-    case MDB_MAP_FULL:
-      return "MDB_MAP_FULL";
-    case MDB_DBS_FULL:
-      return "MDB_DBS_FULL";
-    case MDB_READERS_FULL:
-      return "MDB_READERS_FULL";
-    case MDB_TXN_FULL:
-      return "MDB_TXN_FULL";
-    case MDB_CURSOR_FULL:
-      return "MDB_CURSOR_FULL";
-    case MDB_PAGE_FULL:
-      return "MDB_PAGE_FULL";
-    case MDB_MAP_RESIZED:
-      return "MDB_MAP_RESIZED";
-    case MDB_INCOMPATIBLE:
-      return "MDB_INCOMPATIBLE";
-    case MDB_BAD_RSLOT:
-      return "MDB_BAD_RSLOT";
-    case MDB_BAD_TXN:
-      return "MDB_BAD_TXN";
-    case MDB_BAD_VALSIZE:
-      return "MDB_BAD_VALSIZE";
-    case MDB_BAD_DBI:
-      return "MDB_BAD_DBI";
-    default:
-      return nullptr;
-  }
-}
-
-// Maps an LMDB return code to our status codes; the message keeps the failing call.
-Status FromLmdb(const char* call, int rc, const std::string& where) {
-  std::string msg = LmdbError(call, rc);
-  if (!where.empty()) msg = where + ": " + msg;
-  switch (rc) {
-    case MDB_NOTFOUND:
-      return Status::NotFound(msg);
-    case MDB_CORRUPTED:
-    case MDB_PAGE_NOTFOUND:
-    case MDB_INVALID:
-    case MDB_PANIC:
-      return Status::Corruption(msg);
-    case MDB_VERSION_MISMATCH:
-    case MDB_INCOMPATIBLE:
-      return Status::VersionMismatch(msg);
-    case MDB_MAP_FULL:
-    case ENOSPC:
-    case EDQUOT:
-    case EFBIG:  // the file-size limit (RLIMIT_FSIZE) is a space limit too
-      return Status::NoSpace(msg);
-    case EAGAIN:
-    case EBUSY:
-      return Status::Busy(msg);
-    case MDB_BAD_VALSIZE:
-    case EINVAL:
-      return Status::InvalidArgument(msg);
-    default:
-      return Status::IOError(msg);
-  }
-}
-
-MDB_val ToVal(ByteView b) { return MDB_val{b.size(), const_cast<uint8_t*>(b.data())}; }
-ByteView FromVal(const MDB_val& v) { return ByteView(v.mv_data, v.mv_size); }
 
 uint64_t RoundUpToMiB(uint64_t n) {
   const uint64_t mib = uint64_t(1) << 20;
@@ -106,270 +24,6 @@ uint64_t RoundUpToMiB(uint64_t n) {
 }
 
 }  // namespace
-
-std::string LmdbError(const char* call, int rc) {
-  std::string msg = call;
-  msg += ": ";
-  if (const char* name = LmdbCodeName(rc)) {
-    msg += name;
-  } else {
-    msg += mdb_strerror(rc);
-  }
-  return msg;
-}
-
-std::string HexString(ByteView bytes, size_t group) {
-  static const char kDigits[] = "0123456789abcdef";
-  std::string s;
-  for (size_t i = 0; i < bytes.size(); ++i) {
-    if (group && i && i % group == 0) s.push_back('.');
-    s.push_back(kDigits[bytes[i] >> 4]);
-    s.push_back(kDigits[bytes[i] & 15]);
-  }
-  return s;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Transaction
-
-Transaction::Transaction(Transaction&& other) noexcept
-    : env_(other.env_), txn_(other.txn_), live_cursors_(other.live_cursors_) {
-  // Open cursors point at `other`; moving would leave them dangling.
-  other.CheckNoCursors("transaction moved");
-  other.txn_ = nullptr;
-  other.env_ = nullptr;
-  other.live_cursors_ = 0;
-}
-
-Transaction::~Transaction() { End(false); }
-
-void Transaction::MoveFrom(Transaction&& other) noexcept {
-  if (this == &other) return;
-  other.CheckNoCursors("transaction moved");
-  End(false);
-  env_ = other.env_;
-  txn_ = other.txn_;
-  live_cursors_ = other.live_cursors_;
-  other.txn_ = nullptr;
-  other.env_ = nullptr;
-  other.live_cursors_ = 0;
-}
-
-void Transaction::CheckNoCursors(const char* what) const {
-  CELLAR_CHECK_EQ(live_cursors_, 0, "%s with %d open cursor(s)", what, live_cursors_);
-}
-
-void Transaction::End(bool /*commit_failed_already*/) {
-  if (!txn_) return;
-  CheckNoCursors("transaction ended");
-  mdb_txn_abort(txn_);
-  txn_ = nullptr;
-  env_->TransactionEnded();
-}
-
-std::string Transaction::Where(const Table& table, ByteView key) {
-  std::string s = table.valid() ? table.name() : std::string("?");
-  s += " key ";
-  // Keys are either text (meta, run) or big-endian numbers (room, room + sequence).
-  bool printable = !key.empty();
-  for (size_t i = 0; i < key.size(); ++i) printable &= key[i] >= 0x20 && key[i] < 0x7f;
-  if (printable) {
-    s.push_back('\'');
-    s.append(reinterpret_cast<const char*>(key.data()), key.size());
-    s.push_back('\'');
-  } else {
-    s += HexString(key, 4);
-  }
-  return s;
-}
-
-Status Transaction::Get(const Table& table, ByteView key, MappedBytes* value) const {
-  MDB_val k = ToVal(key), v{};
-  int rc = mdb_get(txn_, table.dbi_, &k, &v);
-  if (rc == MDB_NOTFOUND) return Status::NotFound(Where(table, key));
-  if (rc != 0) return FromLmdb("mdb_get", rc, Where(table, key));
-  *value = MappedBytes(FromVal(v));
-  return Status::OK();
-}
-
-Status Transaction::GetRecord(const Table& table, ByteView key, const RecordExpectation& expect,
-                              DecodeScratch* scratch, ByteView* payload, uint16_t* version) const {
-  MappedBytes raw;
-  CELLAR_RETURN_IF_ERROR(Get(table, key, &raw));
-  return DecodeRecord(raw.bytes(), expect, Where(table, key), scratch, payload, version);
-}
-
-Status Transaction::OpenCursor(const Table& table, Cursor* cursor) const {
-  cursor->Close();
-  MDB_cursor* c = nullptr;
-  int rc = mdb_cursor_open(txn_, table.dbi_, &c);
-  if (rc != 0) return FromLmdb("mdb_cursor_open", rc, table.name());
-  cursor->txn_ = this;
-  cursor->table_ = table;
-  cursor->cursor_ = c;
-  cursor->valid_ = false;
-  live_cursors_++;
-  return Status::OK();
-}
-
-Status Transaction::Count(const Table& table, uint64_t* entries) const {
-  MDB_stat st;
-  int rc = mdb_stat(txn_, table.dbi_, &st);
-  if (rc != 0) return FromLmdb("mdb_stat", rc, table.name());
-  *entries = st.ms_entries;
-  return Status::OK();
-}
-
-Status Transaction::ForEachWithPrefix(
-    const Table& table, ByteView prefix,
-    const std::function<Status(ByteView key, MappedBytes value, bool* stop)>& fn) const {
-  Cursor c;
-  CELLAR_RETURN_IF_ERROR(OpenCursor(table, &c));
-  CELLAR_RETURN_IF_ERROR(c.Seek(prefix));
-  for (; c.Valid();) {
-    ByteView k = c.key();
-    if (k.size() < prefix.size() || !(k.substr(0, prefix.size()) == prefix)) break;
-    bool stop = false;
-    CELLAR_RETURN_IF_ERROR(fn(k, c.value(), &stop));
-    if (stop) break;
-    CELLAR_RETURN_IF_ERROR(c.Next());
-  }
-  return Status::OK();
-}
-
-// ---------------------------------------------------------------------------------------------
-// WriteTransaction
-
-Status WriteTransaction::Fail(const char* call, int rc, const Table* table, ByteView key) {
-  if (rc == MDB_MAP_FULL) map_full_ = true;
-  return FromLmdb(call, rc, table ? Where(*table, key) : env_->path());
-}
-
-Status WriteTransaction::Put(const Table& table, ByteView key, ByteView value) {
-  MDB_val k = ToVal(key), v = ToVal(value);
-  int rc = mdb_put(txn_, table.dbi_, &k, &v, 0);
-  if (rc != 0) return Fail("mdb_put", rc, &table, key);
-  return Status::OK();
-}
-
-Status WriteTransaction::PutRecord(const Table& table, ByteView key, uint16_t type,
-                                   uint16_t version, Codec codec, ByteView payload) {
-  if (codec == Codec::kRaw) return PutRawRecord(table, key, type, version, {payload});
-  if (payload.size() > kMaxRecordRawSize) {
-    return Status::InvalidArgument(Where(table, key) + ": a record of " +
-                                   std::to_string(payload.size()) + " bytes exceeds the " +
-                                   std::to_string(kMaxRecordRawSize) + "-byte record limit");
-  }
-  std::string framed;
-  EncodeRecord(type, version, codec, payload, &framed);
-  return Put(table, key, framed);
-}
-
-Status WriteTransaction::PutRawRecord(const Table& table, ByteView key, uint16_t type,
-                                      uint16_t version, std::initializer_list<ByteView> parts) {
-  size_t size = 0;
-  for (ByteView part : parts) size += part.size();
-  if (size > kMaxRecordRawSize) {
-    return Status::InvalidArgument(Where(table, key) + ": a record of " + std::to_string(size) +
-                                   " bytes exceeds the " + std::to_string(kMaxRecordRawSize) +
-                                   "-byte record limit");
-  }
-  // One copy of the payload instead of two: it is framed in the page MDB_RESERVE hands back.
-  MDB_val k = ToVal(key), v{kRecordHeaderSize + size, nullptr};
-  int rc = mdb_put(txn_, table.dbi_, &k, &v, MDB_RESERVE);
-  if (rc != 0) return Fail("mdb_put", rc, &table, key);
-  EncodeRawRecordInto(type, version, parts, static_cast<uint8_t*>(v.mv_data));
-  return Status::OK();
-}
-
-Status WriteTransaction::Delete(const Table& table, ByteView key) {
-  MDB_val k = ToVal(key);
-  int rc = mdb_del(txn_, table.dbi_, &k, nullptr);
-  if (rc == MDB_NOTFOUND) return Status::NotFound(Where(table, key));
-  if (rc != 0) return Fail("mdb_del", rc, &table, key);
-  return Status::OK();
-}
-
-Status WriteTransaction::Clear(const Table& table) {
-  int rc = mdb_drop(txn_, table.dbi_, 0);
-  if (rc != 0) return Fail("mdb_drop", rc, &table, ByteView());
-  return Status::OK();
-}
-
-Status WriteTransaction::Commit() {
-  if (!txn_) return Status::InvalidArgument("commit of a transaction that is not active");
-  CheckNoCursors("transaction committed");
-  int rc = mdb_txn_commit(txn_);  // frees the transaction, success or not
-  txn_ = nullptr;
-  env_->TransactionEnded();
-  if (rc != 0) {
-    if (rc == MDB_MAP_FULL) map_full_ = true;
-    // LMDB reports a page write cut short as EIO (mdb_page_flush): that is how a disk that fills
-    // during the commit shows, so on a disk with almost nothing left it is a full disk. Nothing
-    // of the transaction is in the database either way (the meta page is written last).
-    if (rc == EIO && env_->AvailableDiskBytes() < kFullDiskBytes) {
-      return Status::NoSpace(env_->path() + ": mdb_txn_commit: a page write was cut short (" +
-                             std::string(std::strerror(rc)) + ")");
-    }
-    return FromLmdb("mdb_txn_commit", rc, env_->path());
-  }
-  return Status::OK();
-}
-
-// ---------------------------------------------------------------------------------------------
-// Cursor
-
-Cursor::Cursor(Cursor&& other) noexcept { *this = std::move(other); }
-
-Cursor& Cursor::operator=(Cursor&& other) noexcept {
-  if (this == &other) return *this;
-  Close();
-  txn_ = other.txn_;
-  table_ = other.table_;
-  cursor_ = other.cursor_;
-  valid_ = other.valid_;
-  key_ = other.key_;
-  value_ = other.value_;
-  other.cursor_ = nullptr;
-  other.txn_ = nullptr;
-  other.valid_ = false;
-  return *this;
-}
-
-void Cursor::Close() {
-  if (!cursor_) return;
-  mdb_cursor_close(cursor_);
-  cursor_ = nullptr;
-  valid_ = false;
-  txn_->live_cursors_--;
-  txn_ = nullptr;
-}
-
-Status Cursor::Step(int op, ByteView key) {
-  MDB_val k = ToVal(key), v{};
-  int rc = mdb_cursor_get(cursor_, &k, &v, MDB_cursor_op(op));
-  if (rc == MDB_NOTFOUND) {
-    valid_ = false;
-    return Status::OK();
-  }
-  if (rc != 0) {
-    valid_ = false;
-    return FromLmdb("mdb_cursor_get", rc, table_.name());
-  }
-  valid_ = true;
-  key_ = FromVal(k);
-  value_ = FromVal(v);
-  return Status::OK();
-}
-
-Status Cursor::Seek(ByteView key) {
-  if (key.empty()) return SeekToFirst();
-  return Step(MDB_SET_RANGE, key);
-}
-Status Cursor::SeekToFirst() { return Step(MDB_FIRST, ByteView()); }
-Status Cursor::SeekToLast() { return Step(MDB_LAST, ByteView()); }
-Status Cursor::Next() { return Step(MDB_NEXT, ByteView()); }
-Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
 
 // ---------------------------------------------------------------------------------------------
 // Environment
@@ -570,10 +224,10 @@ int Environment::ThreadOpenTransactions() const {
 void Environment::TransactionEnded() {
   CountThreadTransaction(this, -1);
   {
-    std::lock_guard<std::mutex> l(txn_mu_);
+    MutexLock l(&txn_mu_);
     open_txns_--;
   }
-  txn_cv_.notify_all();
+  txn_cv_.SignalAll();
 }
 
 Status Environment::Begin(unsigned flags, MDB_txn** txn) {
@@ -581,8 +235,10 @@ Status Environment::Begin(unsigned flags, MDB_txn** txn) {
     // Counted before LMDB begins it, so that a Grow of another thread waits for it. A thread
     // that already holds a transaction is not held back: the growth waits for that one too, so
     // waiting here would wait on itself.
-    std::unique_lock<std::mutex> l(txn_mu_);
-    if (ThreadOpenTransactions() == 0) txn_cv_.wait(l, [&] { return !growing_; });
+    MutexLock l(&txn_mu_);
+    if (ThreadOpenTransactions() == 0) {
+      while (growing_) txn_cv_.Wait(&txn_mu_);
+    }
     if (unusable_) {
       return Status::IOError(path_ +
                              ": the memory map could not be restored after a failed "
@@ -603,7 +259,7 @@ Status Environment::BeginCounted(unsigned flags, MDB_txn** txn) {
       // Another process grew the map: adopt its size and try again.
       rc = mdb_env_set_mapsize(env_, 0);
       if (rc != 0) {
-        std::lock_guard<std::mutex> l(txn_mu_);
+        MutexLock l(&txn_mu_);
         unusable_ = true;  // see Grow
         return FromLmdb("mdb_env_set_mapsize", rc, path_);
       }
@@ -641,17 +297,13 @@ Status Environment::Grow() {
   }
   // Other threads' transactions end by themselves: wait for them, and let no new one begin
   // until the map is grown.
-  std::unique_lock<std::mutex> l(txn_mu_);
+  MutexLock l(&txn_mu_);
   growing_ = true;
-  txn_cv_.wait(l, [&] { return open_txns_ == 0; });
-  struct Done {
-    Environment* env;
-    ~Done() {
-      env->growing_ = false;
-      env->txn_cv_.notify_all();
-    }
-  } done{this};
-  return GrowLocked();
+  while (open_txns_ != 0) txn_cv_.Wait(&txn_mu_);
+  Status s = GrowLocked();  // returns, never throws (no exception leaves engine/)
+  growing_ = false;
+  txn_cv_.SignalAll();
+  return s;
 }
 
 Status Environment::GrowLocked() {

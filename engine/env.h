@@ -22,16 +22,15 @@
 #pragma once
 
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "engine/bytes.h"
+#include "engine/mutex.h"
 #include "engine/record.h"
 #include "engine/status.h"
 
@@ -316,7 +315,8 @@ class Environment {
   friend class WriteTransaction;
   Environment() = default;
   Status Grow();
-  Status GrowLocked();  // REQUIRES: txn_mu_ held, no transaction open in this process
+  // REQUIRES: no transaction open in this process.
+  Status GrowLocked() CELLAR_REQUIRES(txn_mu_);
   Status BeginCounted(unsigned flags, MDB_txn** txn);
   // WRITEMAP: reserves the disk blocks of a map of map_bytes, so no page fault can hit a hole.
   Status ReserveMap(uint64_t map_bytes);
@@ -341,11 +341,11 @@ class Environment {
   int growths_ = 0;
   std::atomic<int> open_txns_{0};
   // Grow waits on txn_cv_ for open_txns_ to reach zero; while growing_, Begin waits.
-  std::mutex txn_mu_;
-  std::condition_variable txn_cv_;
-  bool growing_ = false;
+  Mutex txn_mu_;
+  CondVar txn_cv_;
+  bool growing_ CELLAR_GUARDED_BY(txn_mu_) = false;
   int job_lock_fd_ = -1;
-  bool unusable_ = false;         // a failed growth left no map (see Grow); under txn_mu_
+  bool unusable_ CELLAR_GUARDED_BY(txn_mu_) = false;  // a failed growth left no map (see Grow)
   double last_sync_seconds_ = 0;  // steady clock, for kPeriodic
 };
 

@@ -154,7 +154,7 @@ Status WriteBuildingMeta(WriteTransaction& txn, const BuildingTables& t, const B
 }
 
 void ValidatedRooms::Reserve(uint32_t room_count) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (rooms_.size() < room_count) rooms_.resize(room_count);
 }
 
@@ -175,12 +175,12 @@ const ValidatedRooms::Entry* ValidatedRooms::Listed(uint32_t room, uint64_t chec
 }
 
 bool ValidatedRooms::Contains(uint32_t room, uint64_t checksum) const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return Listed(room, checksum) != nullptr;
 }
 
 void ValidatedRooms::Add(uint32_t room, uint64_t checksum, const RoomFingerprint& fingerprint) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   Entry* e = At(room);
   if (e == nullptr) return;
   e->room_valid = true;
@@ -189,7 +189,7 @@ void ValidatedRooms::Add(uint32_t room, uint64_t checksum, const RoomFingerprint
 }
 
 bool ValidatedRooms::Fingerprint(uint32_t room, uint64_t checksum, RoomFingerprint* out) const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   const Entry* e = Listed(room, checksum);
   if (e != nullptr) *out = e->fingerprint;
   return e != nullptr;
@@ -197,7 +197,7 @@ bool ValidatedRooms::Fingerprint(uint32_t room, uint64_t checksum, RoomFingerpri
 
 bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
                                   uint64_t grid_checksum) const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (room >= rooms_.size()) return false;
   const Entry& e = rooms_[room];
   return e.grid_matched && e.grid_room_checksum == room_checksum &&
@@ -205,7 +205,7 @@ bool ValidatedRooms::ContainsGrid(uint32_t room, uint64_t room_checksum,
 }
 
 void ValidatedRooms::AddGrid(uint32_t room, uint64_t room_checksum, uint64_t grid_checksum) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   Entry* e = At(room);
   if (e == nullptr) return;
   e->grid_matched = true;

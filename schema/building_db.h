@@ -12,11 +12,11 @@
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include "engine/env.h"
+#include "engine/mutex.h"
 #include "schema/impact_layouts.h"
 #include "schema/meta_records.h"
 #include "schema/pending_records.h"
@@ -111,11 +111,11 @@ class ValidatedRooms {
     RoomFingerprint fingerprint;                         // of the room that record holds
     uint64_t grid_room_checksum = 0, grid_checksum = 0;  // the pair of records that matched
   };
-  Entry* At(uint32_t room);  // null for an id far past the table. REQUIRES: mu_ held
-  // The entry of a room whose record `checksum` passed, else null. REQUIRES: mu_ held
-  const Entry* Listed(uint32_t room, uint64_t checksum) const;
-  mutable std::mutex mu_;
-  std::vector<Entry> rooms_;
+  Entry* At(uint32_t room) CELLAR_REQUIRES(mu_);  // null for an id far past the table
+  // The entry of a room whose record `checksum` passed, else null.
+  const Entry* Listed(uint32_t room, uint64_t checksum) const CELLAR_REQUIRES(mu_);
+  mutable Mutex mu_;
+  std::vector<Entry> rooms_ CELLAR_GUARDED_BY(mu_);
 };
 
 // NotFound: "room N does not exist". `validated` (optional) as above; `checksum` (optional)
