@@ -24,6 +24,14 @@ const Choices<DirectMethod>& DirectChoices() {
   return choices;
 }
 
+const Choices<IndirectMethod>& IndirectChoices() {
+  static const Choices<IndirectMethod> choices = {
+      {IndirectMethodName(IndirectMethod::kAuto), IndirectMethod::kAuto},
+      {IndirectMethodName(IndirectMethod::kPhotons), IndirectMethod::kPhotons},
+      {IndirectMethodName(IndirectMethod::kGather), IndirectMethod::kGather}};
+  return choices;
+}
+
 Status ReadPointsFile(const std::string& path, std::vector<ProbePoint>* points) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
@@ -92,6 +100,19 @@ void SetupProbeCommand(CLI::App& app) {
   AddAccelOption(*p, &a->options.accel,
                  "--direct rays: ray casting by embree (BVH built at load) or grid (the stored "
                  "uniform grids)");
+  AddChoiceOption(*p, "--indirect", &a->options.indirect, IndirectChoices(),
+                  "Indirect part from: photons (the density estimate, for points on a surface), "
+                  "gather (--gather-rays rays from the point, the photon maps' radiance where "
+                  "they land, through portals; direct then by rays) or auto (photons on a "
+                  "surface, gather anywhere else: work planes, free space)",
+                  IndirectMethodName(a->options.indirect));
+  p->add_option("--gather-rays", a->options.gather_rays, "Hemisphere gathering: rays per point")
+      ->capture_default_str()
+      ->check(IntegerBetween(1, kMaxGatherRays));
+  p->add_flag(
+      "--portals,!--no-portals", a->options.through_portals,
+      "--no-portals: density estimates see only the room's own photons, not those its portals "
+      "show of the rooms behind them");
   p->add_flag("--json", a->json, "Print JSON");
   p->add_flag("--preview", a->options.preview,
               "Probe an unfinished trace or a room without a photon map (refused without it)");
@@ -120,8 +141,16 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
   s = BuildingDb::Open(a.db, BuildingOpenOptions{.read_only = true}, &db);
   if (!s.ok()) return Fail(s);
   std::vector<ProbeResult> results;
-  s = ProbeRoom(*db, a.room, points, a.options, &results);
+  ProbeOptions options = a.options;
+  // One point is answered or refused; in a grid a bad point is marked and counted.
+  options.mark_bad_points = points.size() > 1;
+  s = ProbeRoom(*db, a.room, points, options, &results);
   if (!s.ok()) return Fail(s);
+  size_t bad = 0, gathered = 0;
+  for (const ProbeResult& r : results) {
+    bad += r.problem != PointProblem::kNone;
+    gathered += r.gathered;
+  }
 
   const IrradianceOptions& io = a.options.irradiance;
   if (a.json) {
@@ -137,8 +166,11 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
                 {"indirect_lux", Illuminance(r.indirect)},
                 {"photons", r.photons.photons},
                 {"direct_photons", r.photons.direct_photons},
-                {"radius", r.photons.radius}};
-      if (a.options.direct == DirectMethod::kRays) {
+                {"radius", r.photons.radius},
+                {"indirect_from", r.gathered ? "gather" : "photons"}};
+      if (r.problem != PointProblem::kNone) j["problem"] = PointProblemName(r.problem);
+      if (r.gathered) j["gather_segments"] = r.gather_segments;
+      if (a.options.direct == DirectMethod::kRays || r.gathered) {
         j["direct_photon_estimate"] = Rgb(r.photons.direct);
         j["shadow_rays"] = r.shadow_rays;
       }
@@ -151,6 +183,11 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
               {"filter", IrradianceFilterName(io.filter)},
               {"min_normal_cos", io.min_normal_cos},
               {"direct_from", DirectMethodName(a.options.direct)},
+              {"indirect", IndirectMethodName(a.options.indirect)},
+              {"gather_rays", a.options.gather_rays},
+              {"through_portals", a.options.through_portals},
+              {"gathered_points", gathered},
+              {"bad_points", bad},
               {"units", {{"irradiance", "W/m^2"}, {"illuminance", "lux"}}},
               {"luminous_weights", Rgb(kLuminousWeights)},
               {"points", jp}};
@@ -159,9 +196,10 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
   }
   std::printf(
       "probe of room %u: %zu points, k %u, max radius %g m, %s filter, direct from %s; "
-      "irradiance in W/m^2 (R G B)\n",
+      "indirect %s (%zu points gathered, %u rays each); irradiance in W/m^2 (R G B)\n",
       a.room, results.size(), io.k, double(io.max_radius), IrradianceFilterName(io.filter),
-      DirectMethodName(a.options.direct));
+      DirectMethodName(a.options.direct), IndirectMethodName(a.options.indirect), gathered,
+      a.options.gather_rays);
   std::printf("%5s %32s  %-26s %-26s %-26s %10s %7s %8s\n", "point", "x y z (m)", "direct",
               "indirect", "total", "lux", "photons", "radius");
   auto rgb = [](Vec3f v) {
@@ -174,9 +212,23 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
     char pos[80];
     std::snprintf(pos, sizeof pos, "%.3f %.3f %.3f", r.point.position.x, r.point.position.y,
                   r.point.position.z);
+    if (r.problem != PointProblem::kNone) {
+      std::printf("%5zu %32s  -- %s: not probed\n", i + 1, pos, PointProblemName(r.problem));
+      continue;
+    }
+    if (r.gathered) {
+      std::printf("%5zu %32s  %-26s %-26s %-26s %10.1f  gathered\n", i + 1, pos,
+                  rgb(r.direct).c_str(), rgb(r.indirect).c_str(), rgb(r.total).c_str(),
+                  double(Illuminance(r.total)));
+      continue;
+    }
     std::printf("%5zu %32s  %-26s %-26s %-26s %10.1f %7u %8.4f\n", i + 1, pos,
                 rgb(r.direct).c_str(), rgb(r.indirect).c_str(), rgb(r.total).c_str(),
                 double(Illuminance(r.total)), r.photons.photons, double(r.photons.radius));
+  }
+  if (bad > 0) {
+    std::printf("%zu of %zu points not probed (outside room %u or inside a solid)\n", bad,
+                results.size(), a.room);
   }
   return kExitSuccess;
 }

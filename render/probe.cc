@@ -1,10 +1,17 @@
 #include "render/probe.h"
 
 #include <cstdio>
+#include <deque>
+#include <map>
 #include <optional>
 
+#include "accel/portal_entry.h"
+#include "accel/room_accel.h"
+#include "base/math.h"
+#include "base/mix.h"
 #include "render/direct_light.h"
 #include "render/photon_map.h"
+#include "render/portal_gather.h"
 
 namespace cellar {
 namespace {
@@ -15,7 +22,257 @@ std::string Format(Vec3d v) {
   return buf;
 }
 
+// A room loaded for hemisphere gathering: its geometry and acceleration structure, its maps and
+// its portal neighbours' maps viewed in the probe's read transaction.
+struct GatherRoom {
+  Room room;
+  std::unique_ptr<RoomAccel> accel;
+  PhotonMap map, caustics;
+  std::vector<PortalNeighbour> neighbours;
+  std::vector<PhotonImpact> fallback, caustic_fallback;
+  std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
+};
+
+// A gather ray waiting for a room: from `origin` (world), crossing into the room from `from_room`
+// (or starting there, from == the room itself, at a probed point).
+struct GatherRay {
+  Vec3d origin;
+  Vec3f dir;
+  Vec3f weight;  // pi / N times the mirrors' reflectances met so far
+  uint32_t point = 0;
+  uint32_t from_room = 0;
+  uint32_t depth = 0;
+  bool entered = false;  // crossed a portal: starts at the portal's entry point
+};
+
+inline float UnitFloat(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // [0, 1)
+
+// Direction j of N about `n`, cosine-distributed: stratified over a m x m grid (m = floor(sqrt N))
+// for the first m^2 rays, jittered by a hash of (seed, point, j); the rest unstratified.
+Vec3f GatherDirection(Vec3f n, uint64_t seed, uint32_t point, uint32_t j, uint32_t rays) {
+  const uint64_t h = SplitMix64Next(seed ^ SplitMix64Next((uint64_t(point) << 32) | j));
+  float u1 = UnitFloat(h), u2 = UnitFloat(SplitMix64Next(h));
+  const uint32_t m = uint32_t(std::sqrt(double(rays)));
+  if (m > 0 && j < m * m) {
+    u1 = (float(j % m) + u1) / float(m);
+    u2 = (float(j / m) + u2) / float(m);
+  }
+  const float r = std::sqrt(u1), phi = 2.0f * kPiF * u2;
+  const float z = std::sqrt(std::max(0.0f, 1.0f - u1));
+  Vec3f t, b;
+  OrthonormalBasis(n, &t, &b);
+  return Normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) + n * z);
+}
+
+Status LoadGatherRoom(const ReadTransaction& txn, const BuildingTables& t, uint32_t id,
+                      const ProbeOptions& o, RayDevice& device, std::map<uint32_t, Vec3d>* origins,
+                      GatherRoom* g) {
+  CELLAR_RETURN_IF_ERROR(ReadRoom(txn, t, id, &g->room));
+  CELLAR_RETURN_IF_ERROR(LoadRoomAccel(o.accel, device, txn, t, g->room, &g->accel));
+  PhotonMapView view;
+  Status s = ReadPhotonMap(txn, t, id, &g->fallback, &view);
+  if (s.ok()) {
+    g->map = PhotonMap(view.nodes.data(), view.nodes.size());
+  } else if (!s.IsNotFound()) {
+    return s;
+  }
+  s = ReadCausticMap(txn, t, id, &g->caustic_fallback, &view);
+  if (s.ok()) {
+    g->caustics = PhotonMap(view.nodes.data(), view.nodes.size());
+  } else if (!s.IsNotFound()) {
+    return s;
+  }
+  if (o.through_portals) {
+    CELLAR_RETURN_IF_ERROR(ReadPortalNeighbours(txn, t, g->room, origins, nullptr, &g->neighbours));
+    CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t, &g->neighbours, &g->neighbour_fallbacks));
+  }
+  return Status::OK();
+}
+
+// The radiance a diffuse surface at x (normal n facing the arriving ray) reflects, from the photon
+// maps: albedo / pi times the irradiance estimate (every bounce, caustics included).
+Vec3f MapRadiance(GatherRoom& g, PortalGather* gather, const IrradianceOptions& io,
+                  const Material& m, Vec3f x, Vec3f n) {
+  if (!(MaxComponent(m.albedo) > 0)) return {0, 0, 0};
+  Vec3f e =
+      EstimateThroughPortals(gather, io, g.map, g.neighbours, PortalGather::Maps::kGlobal, x, n)
+          .total;
+  bool caustics = g.caustics.size() > 0;
+  for (const PortalNeighbour& nb : g.neighbours) caustics |= nb.caustics.size() > 0;
+  if (caustics) {
+    e += EstimateThroughPortals(gather, io, g.caustics, g.neighbours, PortalGather::Maps::kCaustic,
+                                x, n)
+             .total;
+  }
+  return m.albedo * e / kPiF;
+}
+
+// Hemisphere gathering for a set of points, room by room: the rays of the room with the most
+// waiting are traced next; at most kCachedRooms rooms stay loaded.
+class Gatherer {
+ public:
+  Gatherer(const ReadTransaction& txn, const BuildingTables& t, const ProbeOptions& o,
+           RayDevice& device)
+      : txn_(txn), t_(t), o_(o), device_(device), gather_(o.irradiance.k) {}
+
+  // Adds each ray's radiance times its weight to (*sums)[ray.point], its segments to
+  // (*segments)[ray.point].
+  Status Run(uint32_t room, std::vector<GatherRay> rays, std::vector<Vec3d>* sums,
+             std::vector<uint64_t>* segments) {
+    std::map<uint32_t, std::vector<GatherRay>> waiting;
+    waiting[room] = std::move(rays);
+    while (!waiting.empty()) {
+      auto best = waiting.begin();
+      for (auto it = waiting.begin(); it != waiting.end(); ++it) {
+        if (it->second.size() > best->second.size()) best = it;
+      }
+      const uint32_t id = best->first;
+      std::vector<GatherRay> batch = std::move(best->second);
+      waiting.erase(best);
+      GatherRoom* g = nullptr;
+      CELLAR_RETURN_IF_ERROR(Load(id, &g));
+      for (const GatherRay& r : batch) Trace(*g, r, &waiting, sums, segments);
+    }
+    return Status::OK();
+  }
+
+  Status Load(uint32_t id, GatherRoom** out) {
+    auto it = rooms_.find(id);
+    if (it == rooms_.end()) {
+      if (rooms_.size() >= kCachedRooms) rooms_.erase(rooms_.begin());
+      auto g = std::make_unique<GatherRoom>();
+      CELLAR_RETURN_IF_ERROR(LoadGatherRoom(txn_, t_, id, o_, device_, &origins_, g.get()));
+      it = rooms_.emplace(id, std::move(g)).first;
+    }
+    *out = it->second.get();
+    return Status::OK();
+  }
+
+ private:
+  static constexpr size_t kCachedRooms = 4;
+
+  void Trace(GatherRoom& g, GatherRay r, std::map<uint32_t, std::vector<GatherRay>>* waiting,
+             std::vector<Vec3d>* sums, std::vector<uint64_t>* segments) {
+    const Room& room = g.room;
+    const Vec3d local = r.origin - room.origin;
+    Vec3f o = local.ToFloat();
+    float t_near = kSurfaceEpsilon;
+    if (r.entered) {
+      o = PortalEntryOnRay(room, r.from_room, local, r.dir, kSurfaceEpsilon);
+      t_near = 0;
+    }
+    Vec3f d = r.dir;
+    for (;;) {
+      ++(*segments)[r.point];
+      const std::optional<RayHit> hit = g.accel->Intersect(o, d, t_near, INFINITY);
+      if (!hit) return;
+      const Vec3f x = o + d * hit->t;
+      const uint16_t material = room.triangle_material[hit->triangle];
+      if (material == kPortalMaterial) {
+        const int portal = room.PortalOfTriangle(hit->triangle);
+        if (portal < 0 || r.depth >= o_.max_depth) return;
+        GatherRay next = r;
+        next.origin = room.origin + Vec3d(x);
+        next.dir = d;
+        next.from_room = room.id;
+        next.depth = r.depth + 1;
+        next.entered = true;
+        (*waiting)[room.portals[portal].neighbour].push_back(next);
+        return;
+      }
+      const Material& m = room.materials[material];
+      const Vec3f n = Dot(hit->normal, d) > 0 ? -hit->normal : hit->normal;
+      if (m.kind == MaterialKind::kMirror) {
+        if (r.depth >= o_.max_depth) return;
+        r.weight *= m.albedo;
+        if (!(MaxComponent(r.weight) > 0)) return;
+        d = Normalize(d - n * (2.0f * Dot(d, n)));
+        o = x;
+        t_near = kSurfaceEpsilon;
+        ++r.depth;
+        continue;
+      }
+      const Vec3f l = r.weight * MapRadiance(g, &gather_, o_.irradiance, m, x, n);
+      Vec3d& sum = (*sums)[r.point];
+      sum = sum + Vec3d(l);
+      return;
+    }
+  }
+
+  const ReadTransaction& txn_;
+  const BuildingTables& t_;
+  const ProbeOptions& o_;
+  RayDevice& device_;
+  PortalGather gather_;
+  std::map<uint32_t, Vec3d> origins_;
+  std::map<uint32_t, std::unique_ptr<GatherRoom>> rooms_;
+};
+
+// Whether a surface (not a portal) lies within kOnSurface behind p (or 1 mm in front of it).
+bool OnSurface(const GatherRoom& g, Vec3f p, Vec3f n) {
+  const std::optional<RayHit> hit = g.accel->Intersect(p + n * 1e-3f, -n, 0, 1e-3f + kOnSurface);
+  return hit && g.room.triangle_material[hit->triangle] != kPortalMaterial;
+}
+
+// Whether p lies inside a closed solid of the room (furniture): a ray from p crosses the room's
+// closed surfaces (portals included) an odd number of times from free space, an even number from
+// inside a solid. The majority of three directions, so that one ray through an edge does not
+// decide.
+bool InsideSolid(const GatherRoom& g, Vec3f p) {
+  static const Vec3f kDirs[3] = {Normalize(Vec3f{0.31f, 0.52f, 0.79f}),
+                                 Normalize(Vec3f{-0.67f, 0.21f, -0.41f}),
+                                 Normalize(Vec3f{0.13f, -0.83f, 0.29f})};
+  int even = 0;
+  for (const Vec3f& d : kDirs) {
+    int crossings = 0;
+    float t = 0;
+    for (int i = 0; i < 100000; ++i) {
+      const std::optional<RayHit> hit = g.accel->Intersect(p, d, t, INFINITY);
+      if (!hit) break;
+      ++crossings;
+      t = hit->t + 1e-5f * std::max(1.0f, hit->t);
+    }
+    even += crossings % 2 == 0;
+  }
+  return even >= 2;
+}
+
 }  // namespace
+
+const char* IndirectMethodName(IndirectMethod m) {
+  switch (m) {
+    case IndirectMethod::kAuto:
+      return "auto";
+    case IndirectMethod::kPhotons:
+      return "photons";
+    case IndirectMethod::kGather:
+      return "gather";
+  }
+  return "?";
+}
+
+Status ParseIndirectMethod(const std::string& name, IndirectMethod* m) {
+  for (IndirectMethod v :
+       {IndirectMethod::kAuto, IndirectMethod::kPhotons, IndirectMethod::kGather}) {
+    if (name == IndirectMethodName(v)) {
+      *m = v;
+      return Status::OK();
+    }
+  }
+  return Status::InvalidArgument("--indirect takes auto, photons or gather, not '" + name + "'");
+}
+
+const char* PointProblemName(PointProblem p) {
+  switch (p) {
+    case PointProblem::kNone:
+      return "";
+    case PointProblem::kOutsideRoom:
+      return "outside the room";
+    case PointProblem::kInsideSolid:
+      return "inside a solid";
+  }
+  return "?";
+}
 
 const char* DirectMethodName(DirectMethod m) {
   return m == DirectMethod::kRays ? "rays" : "photons";
@@ -35,6 +292,11 @@ Status ParseDirectMethod(const std::string& name, DirectMethod* m) {
 Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>& points,
                  const ProbeOptions& options, std::vector<ProbeResult>* results) {
   CELLAR_RETURN_IF_ERROR(CheckIrradianceOptions(options.irradiance));
+  if (options.gather_rays == 0 || options.gather_rays > kMaxGatherRays) {
+    return Status::InvalidArgument("--gather-rays must be in [1, " +
+                                   std::to_string(kMaxGatherRays) + "], not " +
+                                   std::to_string(options.gather_rays));
+  }
   const uint32_t rooms = db.meta().room_count;
   if (room_id >= rooms) {
     return Status::NotFound("room " + std::to_string(room_id) +
@@ -57,14 +319,18 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     const bool inside = !b.Empty() && local.x >= b.lo.x - slack && local.x <= b.hi.x + slack &&
                         local.y >= b.lo.y - slack && local.y <= b.hi.y + slack &&
                         local.z >= b.lo.z - slack && local.z <= b.hi.z + slack;
+    out[i].point = points[i];
+    out[i].local = local.ToFloat();
     if (!inside) {
+      if (options.mark_bad_points) {
+        out[i].problem = PointProblem::kOutsideRoom;
+        continue;
+      }
       return Status::InvalidArgument(
           "point " + std::to_string(i + 1) + " " + Format(points[i].position) +
           " is outside room " + std::to_string(room_id) + " '" + room.name + "' (bounds " +
           Format(room.origin + Vec3d(b.lo)) + " to " + Format(room.origin + Vec3d(b.hi)) + ")");
     }
-    out[i].point = points[i];
-    out[i].local = local.ToFloat();
   }
   // The light visibility and the photon maps come from the trace: a finished one, or a preview.
   if (!options.preview) {
@@ -73,52 +339,137 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     CELLAR_RETURN_IF_ERROR(RequireFinishedTrace(trace, db.path(), "cellar probe"));
   }
   CELLAR_RETURN_IF_ERROR(CheckRoomMaps(txn, t, room_id, db.path(), options.preview));
-
-  std::vector<PhotonImpact> fallback, caustic_fallback;
-  PhotonMapView view, caustic_view;
-  Status s = ReadPhotonMap(txn, t, room_id, &fallback, &view);
-  if (s.IsNotFound()) {
+  uint64_t maps = 0;
+  CELLAR_RETURN_IF_ERROR(txn.Count(t.maps, &maps));
+  if (maps == 0) {
     // `cellar maps` gives no map to a room without impacts: once any map exists, that is a
     // room no photon reached (irradiance zero), not a missing step.
-    uint64_t maps = 0;
-    CELLAR_RETURN_IF_ERROR(txn.Count(t.maps, &maps));
-    if (maps == 0) {
-      return Status::NotFound("room " + std::to_string(room_id) +
-                              " has no photon map: run `cellar trace " + db.path() +
-                              "` and `cellar maps " + db.path() + "` first");
-    }
-    view = PhotonMapView();
-  } else {
-    CELLAR_RETURN_IF_ERROR(s);
+    return Status::NotFound("room " + std::to_string(room_id) +
+                            " has no photon map: run `cellar trace " + db.path() +
+                            "` and `cellar maps " + db.path() + "` first");
   }
-  const PhotonMap map(view.nodes.data(), view.nodes.size());
-  // Caustic photons (light, mirrors, diffuse surface) are in the room's caustic map, when it has
-  // one, and in no other: their estimate is added to the indirect part.
-  s = ReadCausticMap(txn, t, room_id, &caustic_fallback, &caustic_view);
-  if (!s.ok() && !s.IsNotFound()) return s;
-  const PhotonMap caustics =
-      s.ok() ? PhotonMap(caustic_view.nodes.data(), caustic_view.nodes.size()) : PhotonMap();
 
-  IrradianceEstimator estimator(options.irradiance);
-  std::optional<DirectLightTracer> rays;
-  if (options.direct == DirectMethod::kRays) {
-    rays.emplace(txn, t, options.accel, options.rect_light_samples);
+  // The room with its maps and its neighbours' (and, for auto and gather, its geometry).
+  std::unique_ptr<RayDevice> device;
+  const bool need_geometry = options.indirect != IndirectMethod::kPhotons;
+  if (need_geometry) CELLAR_RETURN_IF_ERROR(RayDevice::Create(&device));
+  GatherRoom home;
+  std::map<uint32_t, Vec3d> origins;
+  if (need_geometry) {
+    CELLAR_RETURN_IF_ERROR(LoadGatherRoom(txn, t, room_id, options, *device, &origins, &home));
+  } else {
+    // Maps only: LoadGatherRoom without the geometry.
+    home.room = room;
+    PhotonMapView view;
+    Status s = ReadPhotonMap(txn, t, room_id, &home.fallback, &view);
+    if (s.ok()) {
+      home.map = PhotonMap(view.nodes.data(), view.nodes.size());
+    } else if (!s.IsNotFound()) {
+      return s;
+    }
+    // Caustic photons (light, mirrors, diffuse surface) are in the room's caustic map, when it
+    // has one, and in no other: their estimate is added to the indirect part.
+    s = ReadCausticMap(txn, t, room_id, &home.caustic_fallback, &view);
+    if (s.ok()) {
+      home.caustics = PhotonMap(view.nodes.data(), view.nodes.size());
+    } else if (!s.IsNotFound()) {
+      return s;
+    }
+    if (options.through_portals) {
+      CELLAR_RETURN_IF_ERROR(
+          ReadPortalNeighbours(txn, t, room, &origins, nullptr, &home.neighbours));
+      CELLAR_RETURN_IF_ERROR(
+          ViewNeighbourMaps(txn, t, &home.neighbours, &home.neighbour_fallbacks));
+    }
   }
+  bool any_caustics = home.caustics.size() > 0;
+  for (const PortalNeighbour& n : home.neighbours) any_caustics |= n.caustics.size() > 0;
+
+  // Which points gather, and the points inside furniture.
+  for (size_t i = 0; i < out.size(); ++i) {
+    ProbeResult& r = out[i];
+    if (r.problem != PointProblem::kNone) continue;
+    r.gathered =
+        options.indirect == IndirectMethod::kGather ||
+        (options.indirect == IndirectMethod::kAuto && !OnSurface(home, r.local, r.point.normal));
+    if (r.gathered && InsideSolid(home, r.local)) {
+      if (options.mark_bad_points) {
+        r.problem = PointProblem::kInsideSolid;
+        r.gathered = false;
+        continue;
+      }
+      return Status::InvalidArgument("point " + std::to_string(i + 1) + " " +
+                                     Format(r.point.position) + " is inside a solid of room " +
+                                     std::to_string(room_id) + " '" + room.name + "'");
+    }
+  }
+
+  PortalGather gather(options.irradiance.k);
+  std::optional<DirectLightTracer> rays;
+  auto direct_rays = [&]() -> DirectLightTracer& {
+    if (!rays) rays.emplace(txn, t, options.accel, options.rect_light_samples);
+    return *rays;
+  };
   for (ProbeResult& r : out) {
-    r.photons = estimator.Estimate(map, r.local, r.point.normal);
-    if (caustics.size() > 0) {
-      const Irradiance c = estimator.Estimate(caustics, r.local, r.point.normal);
+    if (r.problem != PointProblem::kNone || r.gathered) continue;
+    r.photons = EstimateThroughPortals(&gather, options.irradiance, home.map, home.neighbours,
+                                       PortalGather::Maps::kGlobal, r.local, r.point.normal);
+    if (any_caustics) {
+      const Irradiance c =
+          EstimateThroughPortals(&gather, options.irradiance, home.caustics, home.neighbours,
+                                 PortalGather::Maps::kCaustic, r.local, r.point.normal);
       r.photons.indirect += c.indirect;
       r.photons.direct += c.direct;  // zero: every caustic photon was reflected
       r.photons.total += c.total;
     }
     r.direct = r.photons.direct;
     r.indirect = r.photons.indirect;
-    if (rays) {
-      CELLAR_RETURN_IF_ERROR(
-          rays->Irradiance(room_id, r.point.position, r.point.normal, &r.direct, &r.shadow_rays));
+    if (options.direct == DirectMethod::kRays) {
+      CELLAR_RETURN_IF_ERROR(direct_rays().Irradiance(room_id, r.point.position, r.point.normal,
+                                                      &r.direct, &r.shadow_rays));
     }
     r.total = r.direct + r.indirect;
+  }
+
+  // Hemisphere gathering, in chunks of points of at most kGatherChunkRays rays.
+  constexpr uint64_t kGatherChunkRays = 1u << 20;
+  std::vector<size_t> gathered;
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (out[i].gathered) gathered.push_back(i);
+  }
+  if (!gathered.empty()) {
+    Gatherer gatherer(txn, t, options, *device);
+    const size_t chunk = std::max<size_t>(1, kGatherChunkRays / options.gather_rays);
+    const float weight = kPiF / float(options.gather_rays);
+    for (size_t c0 = 0; c0 < gathered.size(); c0 += chunk) {
+      const size_t c1 = std::min(gathered.size(), c0 + chunk);
+      std::vector<GatherRay> initial;
+      initial.reserve((c1 - c0) * options.gather_rays);
+      for (size_t c = c0; c < c1; ++c) {
+        const ProbeResult& r = out[gathered[c]];
+        for (uint32_t j = 0; j < options.gather_rays; ++j) {
+          GatherRay g;
+          g.origin = r.point.position;
+          g.dir = GatherDirection(r.point.normal, options.seed, uint32_t(gathered[c]), j,
+                                  options.gather_rays);
+          g.weight = {weight, weight, weight};
+          g.point = uint32_t(c - c0);
+          g.from_room = room_id;
+          initial.push_back(g);
+        }
+      }
+      std::vector<Vec3d> sums(c1 - c0);
+      std::vector<uint64_t> segments(c1 - c0, 0);
+      CELLAR_RETURN_IF_ERROR(gatherer.Run(room_id, std::move(initial), &sums, &segments));
+      for (size_t c = c0; c < c1; ++c) {
+        ProbeResult& r = out[gathered[c]];
+        r.indirect = sums[c - c0].ToFloat();
+        r.gather_segments = segments[c - c0];
+        CELLAR_RETURN_IF_ERROR(direct_rays().Irradiance(room_id, r.point.position, r.point.normal,
+                                                        &r.direct, &r.shadow_rays));
+        r.total = r.direct + r.indirect;
+      }
+    }
   }
   *results = std::move(out);
   return Status::OK();

@@ -23,6 +23,7 @@
 #include "base/math.h"
 #include "base/mix.h"
 #include "render/photon_map.h"
+#include "render/portal_gather.h"
 #include "render/room_lights.h"
 
 namespace cellar {
@@ -87,13 +88,14 @@ struct NeighbourQueue {
 
 // Reused from batch to batch: no allocation per ray.
 struct ThreadScratch {
-  std::vector<FoundPhoton> found;
+  PortalGather gather;
   std::vector<NeighbourQueue> queues;
   uint64_t camera_rays = 0;
   uint64_t shadow_rays = 0;
   uint64_t queued = 0;
   uint64_t indirect_gathers = 0;
   uint64_t caustic_gathers = 0;
+  uint64_t reported_neighbour_queries = 0;  // of gather.neighbour_queries(), in the summary
 
   std::vector<QueuedRay>& QueueFor(uint32_t room) {
     for (NeighbourQueue& q : queues) {
@@ -131,6 +133,9 @@ struct LoadedRoom {
   std::vector<ShadingLight> lights;
   PhotonMap photons;
   PhotonMap caustics;  // empty when the room has no caustic map
+  // The rooms behind its portals (through_portals), their maps viewed for one batch.
+  std::vector<PortalNeighbour> neighbours;
+  bool any_caustics = false;  // the room or a neighbour has a caustic map (this batch)
   // The global map holds a photon reflected at least once: without one the indirect estimate is
   // zero everywhere in the room and is not made. Set at the visit's first batch.
   bool indirect_photons = false;
@@ -314,19 +319,22 @@ class BatchTracer {
     if (opt_.indirect && r_.indirect_photons) {
       ++s->indirect_gathers;
       // bounce-0 photons are direct light, counted by the shadow rays
-      Estimate(r_.photons, x, n, opt_.k_nearest, opt_.max_radius, 1, brdf_w, pixel, s);
+      Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 1,
+               brdf_w, pixel, s);
     }
-    if (opt_.indirect && r_.caustics.size() > 0) {
+    if (opt_.indirect && r_.any_caustics) {
       ++s->caustic_gathers;
-      Estimate(r_.caustics, x, n, opt_.caustic_k_nearest, opt_.caustic_max_radius, 0, brdf_w, pixel,
-               s);
+      Estimate(r_.caustics, PortalGather::Maps::kCaustic, x, n, opt_.caustic_k_nearest,
+               opt_.caustic_max_radius, 0, brdf_w, pixel, s);
     }
   }
 
   // Jensen's constant-kernel estimate: the flux of the k nearest accepted photons over the disc
-  // that holds them, times the BRDF (in brdf_w).
-  void Estimate(const PhotonMap& map, Vec3f x, Vec3f n, uint32_t k, float max_radius,
-                uint8_t min_bounce, Vec3f brdf_w, uint32_t pixel, ThreadScratch* s) const {
+  // that holds them, times the BRDF (in brdf_w); near a portal with the neighbour's photons the
+  // portal lets x see (render/portal_gather.h).
+  void Estimate(const PhotonMap& map, PortalGather::Maps maps, Vec3f x, Vec3f n, uint32_t k,
+                float max_radius, uint8_t min_bounce, Vec3f brdf_w, uint32_t pixel,
+                ThreadScratch* s) const {
     PhotonQuery q;
     q.position = x;
     q.normal = n;
@@ -335,12 +343,12 @@ class BatchTracer {
     q.min_bounce = min_bounce;
     q.min_normal_cos = 0.5f;
     float radius2 = 0;
-    const size_t found = map.FindNearest(q, s->found.data(), &radius2);
+    const size_t found = s->gather.Find(map, r_.neighbours, maps, q, &radius2);
     if (found > 0 && radius2 > 0) {
       Vec3f flux{0, 0, 0};
-      const PhotonImpact* nodes = map.nodes();
+      const GatheredPhoton* photons = s->gather.found();
       for (size_t i = 0; i < found; ++i) {
-        const uint8_t* rgbe = nodes[s->found[i].index].power;
+        const uint8_t* rgbe = photons[i].photon->power;
         flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
       }
       sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
@@ -538,6 +546,11 @@ class RenderRun {
       ++summary_->room_loads;
     }
     const Room& room = lr->geometry->room;
+    lr->neighbours.clear();
+    if (opt_.indirect && opt_.through_portals) {
+      CELLAR_RETURN_IF_ERROR(
+          ReadPortalNeighbours(txn, t_, room, &origins_, &validated_, &lr->neighbours));
+    }
     std::vector<RoomLight> lights;
     CELLAR_RETURN_IF_ERROR(ReadRoomLights(txn, t_, id, room, &lights));
     lr->lights.clear();
@@ -576,10 +589,20 @@ class RenderRun {
         CELLAR_RETURN_IF_ERROR(s);
         lr.caustics = PhotonMap(caustic_map.nodes.data(), caustic_map.nodes.size());
       }
+      std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
+      CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t_, &lr.neighbours, &neighbour_fallbacks));
+      lr.any_caustics = lr.caustics.size() > 0;
+      for (const PortalNeighbour& n : lr.neighbours) lr.any_caustics |= n.caustics.size() > 0;
       if (first_batch) {  // the maps do not change during a render
-        lr.indirect_photons = false;
-        for (size_t i = 0; i < lr.photons.size() && !lr.indirect_photons; ++i) {
-          lr.indirect_photons = lr.photons.nodes()[i].bounce >= 1;
+        auto reflected = [](const PhotonMap& m) {
+          for (size_t i = 0; i < m.size(); ++i) {
+            if (m.nodes()[i].bounce >= 1) return true;
+          }
+          return false;
+        };
+        lr.indirect_photons = reflected(lr.photons);
+        for (const PortalNeighbour& n : lr.neighbours) {
+          lr.indirect_photons = lr.indirect_photons || reflected(n.map);
         }
       }
 
@@ -621,7 +644,7 @@ class RenderRun {
       auto trace_range = [&](const tbb::blocked_range<size_t>& range) {
         ThreadScratch& sc = scratch_.local();
         const size_t k = std::max(opt_.k_nearest, opt_.caustic_k_nearest);
-        if (sc.found.size() < k) sc.found.resize(k);
+        sc.gather.Reserve(k);
         // The block holding item i is the last one starting at or before i.
         size_t b = size_t(std::upper_bound(block_start.begin(), block_start.end(), range.begin()) -
                           block_start.begin());
@@ -638,6 +661,7 @@ class RenderRun {
           [&] { tbb::parallel_for(tbb::blocked_range<size_t>(0, items, 256), trace_range); });
       lr.photons = PhotonMap();
       lr.caustics = PhotonMap();
+      ForgetNeighbourMaps(&lr.neighbours);
       txn.Close();  // every view above is invalid from here on
       blocks.clear();
       fallbacks.clear();
@@ -704,6 +728,8 @@ class RenderRun {
       summary_->rays_through_portals += sc.queued;
       summary_->indirect_gathers += sc.indirect_gathers;
       summary_->caustic_gathers += sc.caustic_gathers;
+      summary_->neighbour_queries += sc.gather.neighbour_queries() - sc.reported_neighbour_queries;
+      sc.reported_neighbour_queries = sc.gather.neighbour_queries();
       sc.camera_rays = sc.shadow_rays = sc.queued = 0;
       sc.indirect_gathers = sc.caustic_gathers = 0;
     }
@@ -727,6 +753,7 @@ class RenderRun {
   RoomCache cache_{opt_.cache_bytes};
   // Rooms validated once per render: the views' rooms are loaded again and again.
   ValidatedRooms validated_;
+  std::map<uint32_t, Vec3d> origins_;  // rooms' origins, for the portal neighbours' frames
   tbb::task_arena arena_;
   tbb::enumerable_thread_specific<ThreadScratch> scratch_;
 };
@@ -770,7 +797,9 @@ uint64_t RenderMemoryBytes(const RenderOptions& options, uint64_t largest_room_t
   bytes += 3 * uint64_t(options.rays_per_batch) * sizeof(QueuedRay);
   const uint64_t threads =
       uint64_t(options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency());
-  bytes += threads * std::max(options.k_nearest, options.caustic_k_nearest) * sizeof(FoundPhoton);
+  // Each thread's PortalGather: two FoundPhoton arrays and the merged list for 8 neighbours.
+  bytes += threads * std::max(options.k_nearest, options.caustic_k_nearest) *
+           (2 * sizeof(FoundPhoton) + 9 * sizeof(GatheredPhoton));
   // A room decoded with its Embree BVH takes about 85 bytes a triangle (docs/architecture.md,
   // "Acceleration structures and the room cache"); the cache keeps others up to its budget.
   constexpr uint64_t kLoadedRoomBytesPerTriangle = 85;

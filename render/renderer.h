@@ -64,7 +64,10 @@ struct RenderOptions {
   float caustic_max_radius = 0.1f;  // metres
   bool direct = true;               // emission seen by the camera and shadow rays to the lights
   bool indirect = true;             // photon-map estimate
-  uint32_t max_depth = 8;           // mirror bounces + portal crossings per camera path
+  // Estimates near a portal also gather the photons of the room behind it that the portal lets
+  // the point see (render/portal_gather.h): no seam at a doorway. False: the room's own only.
+  bool through_portals = true;
+  uint32_t max_depth = 8;  // mirror bounces + portal crossings per camera path
   uint64_t seed = 1;
   bool progress = false;  // one line per room visit on stderr
   // Render from an unfinished trace, or a room without maps (a preview). Without it, an
@@ -98,6 +101,8 @@ struct RenderSummary {
   // e.g. every room of a building whose albedos are all zero) and in caustic maps.
   uint64_t indirect_gathers = 0;
   uint64_t caustic_gathers = 0;
+  // Queries of a neighbour room's map made by estimates near a portal (through_portals).
+  uint64_t neighbour_queries = 0;
   double seconds = 0;
 };
 
