@@ -822,6 +822,104 @@ TEST(Renderer, TwoRoomsRenderLikeTheMergedRoom) {
       compared, worst, sum_two, sum_one);
 }
 
+// The image strip around the doorway: pixels whose sample points (centre and corners) all land on
+// the floor within max_radius (0.3 m) of the door's plane, where a disc can reach through it,
+// across the door's width less max_radius on each side (nearer the door's jambs the merged room's
+// estimate also takes photons through the zero-thickness wall beside the door, which no portal
+// shows). Pixel by pixel, the two buildings agree within the noise of one estimate: its indirect
+// part sums k photons, relative standard deviation 1/sqrt(k); the maps are traced with the same
+// seed, so the two estimates share most photons and their difference is smaller than that
+// (portal_seam_test.cc says why). Allowed: 4.5 sigma of the indirect part, plus 0.1% of the direct
+// part (float rounding, as above). Without the neighbours' photons the strip is the seam the issue
+// saw: many pixels fail.
+TEST(Renderer, DoorwayStripHasNoSeam) {
+  TempDir dir;
+  auto two = MakePreset(dir.Sub("two"), "two-rooms");
+  auto one = MakePreset(dir.Sub("one"), "two-rooms-merged");
+  TraceAndMap(*two, 100000);
+  TraceAndMap(*one, 100000);
+  RenderOptions o;
+  // Looking down at the threshold from room 0.
+  o.camera.room = 0;
+  o.camera.eye = {2.6, 2.0, 1.6};
+  o.camera.target = {4.0, 2.0, 0.0};
+  o.width = 96;
+  o.height = 72;
+  o.spp = 4;
+  o.k_nearest = 400;  // sigma 5%: the seam (up to 50% at the threshold) stands out
+  Room m;
+  {
+    ReadTransaction txn;
+    ASSERT_OK(one->env().BeginRead(&txn));
+    ASSERT_OK(ReadRoom(txn, one->tables(), 0, &m));
+  }
+  std::unique_ptr<RayDevice> device;
+  ASSERT_OK(RayDevice::Create(&device));
+  std::unique_ptr<RoomAccel> accel;
+  ASSERT_OK(EmbreeRoomAccel::Build(*device, m, &accel));
+  const Vec3f eye = (o.camera.eye - m.origin).ToFloat();
+  auto in_strip = [&](double sx, double sy) {
+    const Vec3d dd = CameraDirection(o, sx, sy);
+    const double len = std::sqrt(dd.x * dd.x + dd.y * dd.y + dd.z * dd.z);
+    const Vec3f d = Vec3d(dd.x / len, dd.y / len, dd.z / len).ToFloat();
+    const std::optional<RayHit> hit = accel->Intersect(eye, d, 0, INFINITY);
+    if (!hit) return false;
+    const Vec3f p = eye + d * hit->t;
+    return p.z < 1e-3f && std::abs(p.x - 4.0f) < o.max_radius && p.y > 1.5f + o.max_radius &&
+           p.y < 2.5f - o.max_radius;
+  };
+  std::vector<bool> strip(size_t(o.width) * o.height, false);
+  int strip_pixels = 0;
+  for (int y = 0; y < o.height; ++y) {
+    for (int x = 0; x < o.width; ++x) {
+      if (in_strip(x + 0.5, y + 0.5) && in_strip(x, y) && in_strip(x + 1, y) &&
+          in_strip(x, y + 1) && in_strip(x + 1, y + 1)) {
+        strip[size_t(y) * o.width + x] = true;
+        ++strip_pixels;
+      }
+    }
+  }
+  ASSERT_GT(strip_pixels, 100);
+  o.indirect = false;
+  Image direct;
+  ASSERT_OK(RenderImage(*one, o, &direct, nullptr));
+  o.indirect = true;
+  Image merged, split, seam;
+  ASSERT_OK(RenderImage(*one, o, &merged, nullptr));
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*two, o, &split, &summary));
+  EXPECT_GT(summary.neighbour_queries, 0u);
+  o.through_portals = false;
+  ASSERT_OK(RenderImage(*two, o, &seam, nullptr));
+  auto outside = [&](const Image& a, bool report) {
+    int n = 0;
+    for (size_t i = 0; i < strip.size(); ++i) {
+      if (!strip[i]) continue;
+      double ea = 0, eb = 0, lit = 0;
+      for (int k = 0; k < 3; ++k) {
+        ea += a.rgb[3 * i + k];
+        eb += merged.rgb[3 * i + k];
+        lit += direct.rgb[3 * i + k];
+      }
+      const double indirect = std::max(0.0, eb - lit);
+      const double tolerance = 4.5 * indirect / std::sqrt(double(o.k_nearest)) + 1e-3 * lit + 1e-6;
+      if (std::abs(ea - eb) > tolerance) {
+        ++n;
+        if (report) {
+          ADD_FAILURE() << "pixel " << i % o.width << "," << i / o.width << ": " << ea << " vs "
+                        << eb << " merged (tolerance " << tolerance << ")";
+        }
+      }
+    }
+    return n;
+  };
+  EXPECT_EQ(outside(split, true), 0) << "of " << strip_pixels << " strip pixels";
+  const int seam_pixels = outside(seam, false);
+  EXPECT_GT(seam_pixels, strip_pixels / 10) << "of " << strip_pixels;
+  std::printf("doorway strip: %d pixels; without the neighbours' photons %d outside the noise\n",
+              strip_pixels, seam_pixels);
+}
+
 // With photon maps too: 1 or 2 threads, whole batches or small ones, the same bits.
 TEST(Renderer, FullImageDoesNotDependOnThreads) {
   TempDir dir;
