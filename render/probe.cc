@@ -118,7 +118,8 @@ class Gatherer {
   // Adds each ray's radiance times its weight to (*sums)[ray.point], its segments to
   // (*segments)[ray.point].
   Status Run(uint32_t room, std::vector<GatherRay> rays, std::vector<Vec3d>* sums,
-             std::vector<uint64_t>* segments) {
+             std::vector<double>* squares, std::vector<uint64_t>* segments) {
+    squares_ = squares;
     std::map<uint32_t, std::vector<GatherRay>> waiting;
     waiting[room] = std::move(rays);
     while (!waiting.empty()) {
@@ -195,6 +196,8 @@ class Gatherer {
       const Vec3f l = r.weight * MapRadiance(g, &gather_, o_.irradiance, m, x, n);
       Vec3d& sum = (*sums)[r.point];
       sum = sum + Vec3d(l);
+      const double y = Dot(kLuminousWeights, l);
+      (*squares_)[r.point] += y * y;
       return;
     }
   }
@@ -206,6 +209,7 @@ class Gatherer {
   PortalGather gather_;
   std::map<uint32_t, Vec3d> origins_;
   std::map<uint32_t, std::unique_ptr<GatherRoom>> rooms_;
+  std::vector<double>* squares_ = nullptr;
 };
 
 // Whether a surface (not a portal) lies within kOnSurface behind p (or 1 mm in front of it).
@@ -459,12 +463,18 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
         }
       }
       std::vector<Vec3d> sums(c1 - c0);
+      std::vector<double> squares(c1 - c0, 0);
       std::vector<uint64_t> segments(c1 - c0, 0);
-      CELLAR_RETURN_IF_ERROR(gatherer.Run(room_id, std::move(initial), &sums, &segments));
+      CELLAR_RETURN_IF_ERROR(gatherer.Run(room_id, std::move(initial), &sums, &squares, &segments));
       for (size_t c = c0; c < c1; ++c) {
         ProbeResult& r = out[gathered[c]];
         r.indirect = sums[c - c0].ToFloat();
         r.gather_segments = segments[c - c0];
+        // Each ray's value is X_j = N s_j (s_j its term of the sum E = mean of X): the sample
+        // variance of X is N (N sum s_j^2 - E^2) / (N - 1), and E's variance that over N.
+        const double n = options.gather_rays, e = Dot(kLuminousWeights, r.indirect);
+        const double var = n > 1 ? std::max(0.0, n * squares[c - c0] - e * e) / (n - 1) : 0;
+        r.gather_std_error = float(std::sqrt(var));
         CELLAR_RETURN_IF_ERROR(direct_rays().Irradiance(room_id, r.point.position, r.point.normal,
                                                         &r.direct, &r.shadow_rays));
         r.total = r.direct + r.indirect;

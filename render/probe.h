@@ -94,6 +94,11 @@ struct ProbeResult {
   PointProblem problem = PointProblem::kNone;  // with mark_bad_points (else an error)
   bool gathered = false;         // indirect from hemisphere gathering (direct then by rays)
   uint64_t gather_segments = 0;  // gather ray segments cast for this point (one per room)
+  // The gathered indirect part's standard error, from the spread of its rays' values (each
+  // ray: pi times the radiance it met), in W/m^2 of the luminance weighting
+  // (Dot(kLuminousWeights, indirect): the channel itself for grey light). Stratification makes
+  // it an upper bound of the true error. 683 times it is lux.
+  float gather_std_error = 0;
 };
 
 // Probes `points` in room `room`; results[i] belongs to points[i].

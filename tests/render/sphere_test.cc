@@ -23,8 +23,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "base/math.h"
+#include "base/mix.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/probe.h"
@@ -194,6 +196,61 @@ TEST(Sphere, LightOffCentreLeavesTheIndirectPartUniform) {
   // of the smallest sd.
   EXPECT_NEAR(z_sum / kPoints, 0,
               5 / std::sqrt(double(kPoints)) + faceting / std::sqrt(PartRelVar(1.0)));
+}
+
+// Hemisphere gathering at interior points (render/probe.h, IndirectMethod::kGather): every point
+// inside the sphere, whatever its normal, sees walls of uniform radiance rho E / pi, E the walls'
+// irradiance Phi / (4 pi R^2 (1 - rho)), so its indirect irradiance is rho E, and the centre
+// light adds Phi / (4 pi d^2) cos directly (by shadow rays, exact). The gather's radiance at a
+// hit is the Epanechnikov estimate (unbiased for a uniform density: render/irradiance.h) of all
+// photons there, so the expectation is rho E times the RGBE factor, with the faceting allowance
+// of the tests above. Noise: the probe's own standard error, from the spread of its rays' values;
+// the rays' discs (r ~ 4.5 cm) barely overlap (256 discs cover 13% of the wall), so the rays are
+// nearly independent samples and the error is fair. Each point at 6 of its standard errors.
+TEST(Sphere, GatherAtInteriorPointsGivesRhoPhiOver4PiR2OneMinusRhoAnyOrientation) {
+  auto s = TracedSphere(0);
+  const double faceting = 3 * s->facet_deficit;
+  const double q = RgbeFactor();
+  const double indirect = kRho * kPhi / (4 * kPi * kR * kR * (1 - kRho)) * q;
+  std::vector<ProbePoint> points;
+  uint64_t h = 12345;
+  auto next = [&h] {
+    h = SplitMix64Next(h);
+    return double(h >> 11) * 0x1p-53;
+  };
+  for (int i = 0; i < 24; ++i) {
+    // Inside a ball of radius 0.6 R, at least 0.1 R from the light; a normal on the unit sphere.
+    Vec3d p;
+    do {
+      p = {1.2 * next() - 0.6, 1.2 * next() - 0.6, 1.2 * next() - 0.6};
+    } while (p.x * p.x + p.y * p.y + p.z * p.z > 0.36 || p.x * p.x + p.y * p.y + p.z * p.z < 0.01);
+    const double z = 2 * next() - 1, phi = 2 * kPi * next(), rxy = std::sqrt(1 - z * z);
+    points.push_back({p, Vec3d(rxy * std::cos(phi), rxy * std::sin(phi), z).ToFloat()});
+  }
+  ProbeOptions o;
+  o.irradiance.k = kK;
+  o.irradiance.max_radius = 0.3f;
+  o.irradiance.filter = IrradianceFilter::kEpanechnikov;
+  o.indirect = IndirectMethod::kAuto;  // every point is off the wall: gathered
+  o.gather_rays = 256;
+  std::vector<ProbeResult> r;
+  ASSERT_OK(ProbeRoom(*s->db, 0, points, o, &r));
+  double worst = 0;
+  for (const ProbeResult& x : r) {
+    ASSERT_TRUE(x.gathered);
+    const Vec3d p = x.point.position;
+    const double d2 = p.x * p.x + p.y * p.y + p.z * p.z, d = std::sqrt(d2);
+    const Vec3d to{-p.x / d, -p.y / d, -p.z / d};
+    const double cos = to.x * x.point.normal.x + to.y * x.point.normal.y + to.z * x.point.normal.z;
+    const double exact_direct = kPhi / (4 * kPi) * std::max(0.0, cos) / d2;
+    EXPECT_NEAR(x.direct.x, exact_direct, 1e-4 * exact_direct + 1e-9);
+    ASSERT_GT(x.gather_std_error, 0);
+    const double z = std::abs(x.indirect.x - indirect) / (x.gather_std_error + faceting * indirect);
+    worst = std::max(worst, z);
+    EXPECT_LT(z, 6) << "at (" << p.x << ", " << p.y << ", " << p.z << "): " << x.indirect.x
+                    << " against " << indirect << ", standard error " << x.gather_std_error;
+  }
+  std::printf("sphere gather: 24 interior points, worst %.2f standard errors\n", worst);
 }
 
 }  // namespace
