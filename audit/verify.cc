@@ -583,7 +583,7 @@ void Verifier::CheckRays() {
       if (!Finite3(r.origin) || !Finite3(r.direction) || !Finite3(r.weight)) {
         return Problem(t, where, "ray " + Num(i) + " is not finite");
       }
-      if (r.kind > uint16_t(RayKind::kShadow) || r.from_room >= room_count_) {
+      if (r.kind > uint16_t(RayKind::kGather) || r.from_room >= room_count_) {
         return Problem(
             t, where,
             "ray " + Num(i) + " has kind " + Num(r.kind) + ", from room " + Num(r.from_room));

@@ -68,6 +68,14 @@ void SetupRenderCommand(CLI::App& app) {
   cmd->add_option("--exposure", o->exposure, "Exposure multiplier (0: automatic)")
       ->capture_default_str()
       ->check(NumberAbove(0, /*inclusive=*/true));
+  cmd->add_option("--final-gather", o->render.final_gather_rays,
+                  "Final gathering: rays per diffuse hit, shaded by the photon maps where they "
+                  "land (Jensen's two-pass method: no blotches); 0 reads the photon map at the hit")
+      ->capture_default_str()
+      ->check(IntegerBetween(0, kMaxFinalGatherRays));
+  cmd->add_flag("--portals,!--no-portals", o->render.through_portals,
+                "--no-portals: photon estimates see only their room's photons, not those its "
+                "portals show of the rooms behind (the paper's seam at doorways)");
   cmd->add_flag("--no-direct", o->no_direct, "Leave out direct light (shadow rays)");
   cmd->add_flag("--no-indirect", o->no_indirect, "Leave out indirect light (photon maps)");
   cmd->add_flag("--preview", o->render.preview,
@@ -120,12 +128,13 @@ int RunRenderCommand(const RenderCommandOptions& a) {
   ProcessMemory mem = ReadProcessMemory();
   std::printf(
       "rendered %dx%d, %d spp in %s: %s room visits (%s rooms, %s loads from disk), %s camera "
-      "rays, %s shadow rays, %s through portals; peak resident %s -> %s\n",
+      "rays, %s shadow rays, %s gather rays, %s through portals; peak resident %s -> %s\n",
       image.width, image.height, options.spp, Duration(sum.seconds).c_str(),
       Thousands(sum.room_visits).c_str(), Thousands(sum.rooms_touched).c_str(),
       Thousands(sum.room_loads).c_str(), Thousands(sum.camera_rays).c_str(),
-      Thousands(sum.shadow_rays).c_str(), Thousands(sum.rays_through_portals).c_str(),
-      Bytes(mem.peak_rss_bytes).c_str(), a.out.c_str());
+      Thousands(sum.shadow_rays).c_str(), Thousands(sum.gather_rays).c_str(),
+      Thousands(sum.rays_through_portals).c_str(), Bytes(mem.peak_rss_bytes).c_str(),
+      a.out.c_str());
   return kExitSuccess;
 }
 

@@ -46,7 +46,7 @@ inline uint64_t HashKey(uint64_t a, uint64_t b, uint64_t c, uint64_t d) {
 }
 inline float UnitFloat(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // [0, 1)
 
-enum Stream : uint64_t { kJitterStream = 0x6a, kLightStream = 0x1c };
+enum Stream : uint64_t { kJitterStream = 0x6a, kLightStream = 0x1c, kGatherStream = 0x3b };
 
 // The random stream of a camera-ray segment: a hash of its pixel and its direction's bits. The
 // direction is a pure function of (seed, pixel, sample, mirror bounces) and a portal crossing
@@ -95,6 +95,7 @@ struct ThreadScratch {
   uint64_t queued = 0;
   uint64_t indirect_gathers = 0;
   uint64_t caustic_gathers = 0;
+  uint64_t gather_rays = 0;
   uint64_t reported_neighbour_queries = 0;  // of gather.neighbour_queries(), in the summary
 
   std::vector<QueuedRay>& QueueFor(uint32_t room) {
@@ -136,6 +137,10 @@ struct LoadedRoom {
   // The rooms behind its portals (through_portals), their maps viewed for one batch.
   std::vector<PortalNeighbour> neighbours;
   bool any_caustics = false;  // the room or a neighbour has a caustic map (this batch)
+  bool any_photons = false;   // the room or a neighbour has a global map (this batch)
+  // precomputed_irradiance: the irradiance (W/m^2, every bounce, caustics included) at each
+  // photon of `photons`, by node index; computed at the visit's first batch.
+  std::vector<Vec3f> photon_irradiance;
   // The global map holds a photon reflected at least once: without one the indirect estimate is
   // zero everywhere in the room and is not made. Set at the visit's first batch.
   bool indirect_photons = false;
@@ -202,6 +207,21 @@ class BatchTracer {
     TraceCamera(cam_.eye, d, 0.0f, Vec3f{1, 1, 1}, pixel, 0, s);
   }
 
+  // The irradiance at photon i of the room's global map, from every photon
+  // (precomputed_irradiance).
+  Vec3f PhotonIrradiance(size_t i, ThreadScratch* s) const {
+    const PhotonImpact& p = r_.photons.nodes()[i];
+    const Vec3f x{p.position[0], p.position[1], p.position[2]};
+    const Vec3f n = HasNormal(p) ? DecodeOctahedral(p.normal) : -DecodeDirection(p.theta, p.phi);
+    Vec3f e = Irradiance(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest,
+                         opt_.max_radius, s);
+    if (r_.any_caustics) {
+      e += Irradiance(r_.caustics, PortalGather::Maps::kCaustic, x, n, opt_.caustic_k_nearest,
+                      opt_.caustic_max_radius, s);
+    }
+    return e;
+  }
+
   // A ray that entered this room through a portal.
   void TraceQueued(const QueuedRay& q, ThreadScratch* s) const {
     const Room& room = r_.geometry->room;
@@ -212,7 +232,10 @@ class BatchTracer {
     // the crossing point itself, rounded (it may lie below the floor under a door or beyond the
     // portal's edge) and with kSurfaceEpsilon skipped, a camera ray crossing just above a
     // threshold missed the floor and came back black, and a shadow ray passed under the floor.
-    if (q.kind == uint16_t(RayKind::kShadow)) {
+    if (q.kind == uint16_t(RayKind::kGather)) {
+      const Vec3f o = PortalEntryOnRay(room, q.from_room, local, d, kSurfaceEpsilon);
+      TraceGather(o, d, 0.0f, w, q.pixel, q.depth, s);
+    } else if (q.kind == uint16_t(RayKind::kShadow)) {
       // Its light lies t_max along d from the crossing point: the segment loses what the start
       // moved along d.
       const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
@@ -278,13 +301,70 @@ class BatchTracer {
         ++depth;
         continue;
       }
-      ShadeDiffuse(x, n, d, m, w, pixel, s);
+      ShadeDiffuse(x, n, d, m, w, pixel, depth, s);
+      return;
+    }
+  }
+
+  // A final-gather ray: mirrors in place, a portal queues it, at a diffuse surface the photon
+  // maps' reflected radiance (every bounce, caustics included) times its weight.
+  void TraceGather(Vec3f o, Vec3f d, float t_near, Vec3f w, uint32_t pixel, uint32_t depth,
+                   ThreadScratch* s) const {
+    for (;;) {
+      ++s->gather_rays;
+      const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, t_near, INFINITY);
+      if (!hit) return;
+      const Vec3f x = o + d * hit->t;
+      const uint16_t material = r_.geometry->room.triangle_material[hit->triangle];
+      if (material == kPortalMaterial) {
+        const int portal = r_.geometry->room.PortalOfTriangle(hit->triangle);
+        if (portal < 0 || depth >= opt_.max_depth) return;
+        Queue(r_.geometry->room.portals[portal].neighbour, x, d, w, pixel, INFINITY,
+              RayKind::kGather, depth + 1, s);
+        return;
+      }
+      const Material& m = r_.geometry->room.materials[material];
+      const Vec3f n = Dot(hit->normal, d) > 0 ? -hit->normal : hit->normal;
+      if (m.kind == MaterialKind::kMirror) {
+        if (depth >= opt_.max_depth) return;
+        w *= m.albedo;
+        if (!(MaxComponent(w) > 0)) return;
+        d = Normalize(d - n * (2.0f * Dot(d, n)));
+        o = x;
+        t_near = kSurfaceEpsilon;
+        ++depth;
+        continue;
+      }
+      if (!(MaxComponent(m.albedo) > 0)) return;
+      const Vec3f brdf_w = w * m.albedo / kPiF;
+      if (!r_.photon_irradiance.empty()) {
+        PhotonQuery q;
+        q.position = x;
+        q.normal = n;
+        q.max_radius = opt_.max_radius;
+        q.k = 1;
+        q.min_normal_cos = 0.5f;
+        FoundPhoton nearest;
+        float radius2 = 0;
+        if (r_.photons.FindNearest(q, &nearest, &radius2) == 1) {
+          sums_->Add(pixel, brdf_w * r_.photon_irradiance[nearest.index]);
+          return;
+        }
+      }
+      if (r_.any_photons) {
+        Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 0,
+                 brdf_w, pixel, s);
+      }
+      if (r_.any_caustics) {
+        Estimate(r_.caustics, PortalGather::Maps::kCaustic, x, n, opt_.caustic_k_nearest,
+                 opt_.caustic_max_radius, 0, brdf_w, pixel, s);
+      }
       return;
     }
   }
 
   void ShadeDiffuse(Vec3f x, Vec3f n, Vec3f d, const Material& m, Vec3f w, uint32_t pixel,
-                    ThreadScratch* s) const {
+                    uint32_t depth, ThreadScratch* s) const {
     if (opt_.direct) sums_->Add(pixel, w * m.emission);
     if (!(MaxComponent(m.albedo) > 0)) return;  // a light panel: nothing is reflected
     const Vec3f brdf_w = w * m.albedo / kPiF;   // throughput times f_r
@@ -316,7 +396,27 @@ class BatchTracer {
         TraceShadowFrom(x, wi, kSurfaceEpsilon, t_max, contribution, pixel, 0, s);
       }
     }
-    if (opt_.indirect && r_.indirect_photons) {
+    if (opt_.indirect && opt_.final_gather_rays > 0) {
+      // Cosine-distributed about n: E = pi / N sum L, so each ray carries brdf_w pi / N.
+      const uint32_t rays = opt_.final_gather_rays;
+      const Vec3f gw = brdf_w * (kPiF / float(rays));
+      const uint64_t key = HashKey(SegmentKey(opt_.seed, pixel, d), kGatherStream, 0, 0);
+      const uint32_t m_side = uint32_t(std::sqrt(double(rays)));
+      Vec3f t, b;
+      OrthonormalBasis(n, &t, &b);
+      for (uint32_t j = 0; j < rays; ++j) {
+        const uint64_t h = SplitMix64Next(key ^ (uint64_t(j) * kSplitMix64Gamma));
+        float u1 = UnitFloat(h), u2 = UnitFloat(SplitMix64Next(h));
+        if (j < m_side * m_side) {  // stratified over an m x m grid, then the rest at random
+          u1 = (float(j % m_side) + u1) / float(m_side);
+          u2 = (float(j / m_side) + u2) / float(m_side);
+        }
+        const float rr = std::sqrt(u1), phi = 2.0f * kPiF * u2;
+        const Vec3f dir = Normalize(t * (rr * std::cos(phi)) + b * (rr * std::sin(phi)) +
+                                    n * std::sqrt(std::max(0.0f, 1.0f - u1)));
+        TraceGather(x, dir, kSurfaceEpsilon, gw, pixel, depth, s);
+      }
+    } else if (opt_.indirect && r_.indirect_photons) {
       ++s->indirect_gathers;
       // bounce-0 photons are direct light, counted by the shadow rays
       Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 1,
@@ -353,6 +453,28 @@ class BatchTracer {
       }
       sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
     }
+  }
+
+  // The constant-kernel irradiance estimate of every photon (bounce >= 0) at x.
+  Vec3f Irradiance(const PhotonMap& map, PortalGather::Maps maps, Vec3f x, Vec3f n, uint32_t k,
+                   float max_radius, ThreadScratch* s) const {
+    PhotonQuery q;
+    q.position = x;
+    q.normal = n;
+    q.max_radius = max_radius;
+    q.k = k;
+    q.min_bounce = 0;
+    q.min_normal_cos = 0.5f;
+    float radius2 = 0;
+    const size_t found = s->gather.Find(map, r_.neighbours, maps, q, &radius2);
+    if (found == 0 || !(radius2 > 0)) return {0, 0, 0};
+    Vec3f flux{0, 0, 0};
+    const GatheredPhoton* photons = s->gather.found();
+    for (size_t i = 0; i < found; ++i) {
+      const uint8_t* rgbe = photons[i].photon->power;
+      flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
+    }
+    return flux / (kPiF * radius2);
   }
 
   // A shadow ray towards a light `t_max` away (short of it), from a surface point (t_near =
@@ -418,6 +540,11 @@ Status CheckOptions(const RenderOptions& o) {
   }
   if (!(o.caustic_max_radius > 0)) {
     return Status::InvalidArgument("caustic_max_radius must be positive");
+  }
+  if (o.final_gather_rays > kMaxFinalGatherRays) {
+    return Status::InvalidArgument("--final-gather takes 0 to " +
+                                   std::to_string(kMaxFinalGatherRays) + " rays, not " +
+                                   std::to_string(o.final_gather_rays));
   }
   if (o.max_depth > UINT16_MAX) {
     return Status::InvalidArgument("max_depth " + std::to_string(o.max_depth) + " exceeds " +
@@ -570,7 +697,8 @@ class RenderRun {
     CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
     CELLAR_RETURN_IF_ERROR(LoadRoom(txn, id, &lr));
     const size_t budget =
-        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.size() + 1));
+        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) /
+                                    (lr.lights.size() + 1 + size_t(opt_.final_gather_rays)));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
       std::vector<PhotonImpact> map_fallback, caustic_fallback;
@@ -592,7 +720,27 @@ class RenderRun {
       std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
       CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t_, &lr.neighbours, &neighbour_fallbacks));
       lr.any_caustics = lr.caustics.size() > 0;
-      for (const PortalNeighbour& n : lr.neighbours) lr.any_caustics |= n.caustics.size() > 0;
+      lr.any_photons = lr.photons.size() > 0;
+      for (const PortalNeighbour& n : lr.neighbours) {
+        lr.any_caustics |= n.caustics.size() > 0;
+        lr.any_photons |= n.map.size() > 0;
+      }
+      if (first_batch && opt_.indirect && opt_.final_gather_rays > 0 &&
+          opt_.precomputed_irradiance) {
+        BatchTracer tracer(lr, opt_, camera_, &sums_);
+        lr.photon_irradiance.assign(lr.photons.size(), Vec3f{0, 0, 0});
+        const size_t k = std::max(opt_.k_nearest, opt_.caustic_k_nearest);
+        arena_.execute([&] {
+          tbb::parallel_for(tbb::blocked_range<size_t>(0, lr.photons.size(), 1024),
+                            [&](const tbb::blocked_range<size_t>& range) {
+                              ThreadScratch& sc = scratch_.local();
+                              sc.gather.Reserve(uint32_t(k));
+                              for (size_t i = range.begin(); i < range.end(); ++i) {
+                                lr.photon_irradiance[i] = tracer.PhotonIrradiance(i, &sc);
+                              }
+                            });
+        });
+      }
       if (first_batch) {  // the maps do not change during a render
         auto reflected = [](const PhotonMap& m) {
           for (size_t i = 0; i < m.size(); ++i) {
@@ -728,6 +876,8 @@ class RenderRun {
       summary_->rays_through_portals += sc.queued;
       summary_->indirect_gathers += sc.indirect_gathers;
       summary_->caustic_gathers += sc.caustic_gathers;
+      summary_->gather_rays += sc.gather_rays;
+      sc.gather_rays = 0;
       summary_->neighbour_queries += sc.gather.neighbour_queries() - sc.reported_neighbour_queries;
       sc.reported_neighbour_queries = sc.gather.neighbour_queries();
       sc.camera_rays = sc.shadow_rays = sc.queued = 0;

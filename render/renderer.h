@@ -51,6 +51,8 @@ struct CameraSpec {
   float vertical_fov_degrees = 60;
 };
 
+inline constexpr uint32_t kMaxFinalGatherRays = 4096;
+
 struct RenderOptions {
   CameraSpec camera;
   int width = 640, height = 480;
@@ -67,6 +69,20 @@ struct RenderOptions {
   // Estimates near a portal also gather the photons of the room behind it that the portal lets
   // the point see (render/portal_gather.h): no seam at a doorway. False: the room's own only.
   bool through_portals = true;
+  // Final gathering (Jensen's two-pass method): 0 shades a diffuse hit's indirect light by the
+  // photon-map estimate there (fast, blotchy); N > 0 casts N cosine-distributed gather rays from
+  // the hit instead (stratified), each shaded where it lands by the photon maps' reflected
+  // radiance (albedo / pi times the estimate of every photon there, caustic map included).
+  // Gather rays follow mirrors and cross portals through the ray queue like camera rays.
+  // Caustics seen directly stay the caustic map's estimate at the hit; direct light stays the
+  // shadow rays.
+  uint32_t final_gather_rays = 0;
+  // Where a gather ray lands, the irradiance of the nearest photon (same-facing, within
+  // max_radius), computed once per room visit at every photon of the room's global map with the
+  // full estimate (Christensen's precomputed irradiance), instead of a k-photon estimate per
+  // gather ray; a hit with no photon near falls back to the estimate. docs/accuracy.md measures
+  // both.
+  bool precomputed_irradiance = true;
   uint32_t max_depth = 8;  // mirror bounces + portal crossings per camera path
   uint64_t seed = 1;
   bool progress = false;  // one line per room visit on stderr
@@ -101,6 +117,7 @@ struct RenderSummary {
   // e.g. every room of a building whose albedos are all zero) and in caustic maps.
   uint64_t indirect_gathers = 0;
   uint64_t caustic_gathers = 0;
+  uint64_t gather_rays = 0;  // final-gather ray segments cast
   // Queries of a neighbour room's map made by estimates near a portal (through_portals).
   uint64_t neighbour_queries = 0;
   double seconds = 0;

@@ -32,7 +32,8 @@ inline uint64_t MakePathId(uint32_t light, uint32_t photon) {
 // ---------------------------------------------------------------------------------------------
 // rays: camera and shadow rays waiting to enter a room (rendering), 64 bytes each
 
-enum class RayKind : uint16_t { kCamera = 0, kShadow = 1 };
+// kGather: a final-gather ray (render/renderer.h), shaded by the photon maps where it lands.
+enum class RayKind : uint16_t { kCamera = 0, kShadow = 1, kGather = 2 };
 
 struct QueuedRay {
   double origin[3];    // world coordinates
