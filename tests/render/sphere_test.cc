@@ -30,6 +30,7 @@
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/probe.h"
+#include "render/renderer.h"
 #include "tests/engine/test_util.h"
 #include "tracer/trace.h"
 
@@ -251,6 +252,54 @@ TEST(Sphere, GatherAtInteriorPointsGivesRhoPhiOver4PiR2OneMinusRhoAnyOrientation
                     << " against " << indirect << ", standard error " << x.gather_std_error;
   }
   std::printf("sphere gather: 24 interior points, worst %.2f standard errors\n", worst);
+}
+
+// Final gathering inside the sphere (render/renderer.h): every wall point reflects
+// rho / pi times Phi / (4 pi R^2 (1 - rho)), whatever the view. Direct light by shadow rays (exact
+// up to faceting); indirect by gather rays, each reading the precomputed irradiance of the
+// nearest photon: the constant kernel's estimate, mean k / (k - 1) times the truth (the same
+// photons carry the RGBE factor q), relative deviation 1 / sqrt(k - 2) per photon value. The
+// image mean averages 64 x 48 x 4 x 16 gather rays landing all over the sphere: at least its
+// 4 pi R^2 / (pi r^2) ~ 2000 disjoint discs (r ~ 4.5 cm) are independent, so the mean's
+// relative deviation is below 1 / sqrt(2000 (k - 2)); allowed 5 of them plus the faceting
+// allowance of the tests above. Pixel by pixel the final-gather image is smooth: no pixel
+// deviates from the mean by more than 5 of its own deviations (1 / sqrt(16 x 4) of the gather
+// plus the photon values').
+TEST(Sphere, FinalGatherRendersTheWallRadianceEverywhere) {
+  auto s = TracedSphere(0);
+  const double faceting = 3 * s->facet_deficit;
+  const double q = RgbeFactor();
+  const double e_direct = kPhi / (4 * kPi * kR * kR);
+  const double e_indirect = kRho * kPhi / (4 * kPi * kR * kR * (1 - kRho));
+  const double bias = double(kK) / (kK - 1);
+  const double expected = kRho / kPi * (e_direct + e_indirect * q * bias);
+  RenderOptions o;
+  o.camera.room = 0;
+  o.camera.eye = {0.1, 0.05, 0.0};
+  o.camera.target = {1.0, 0.2, 0.1};
+  o.width = 64;
+  o.height = 48;
+  o.spp = 4;
+  o.k_nearest = kK;
+  o.final_gather_rays = 16;
+  Image image;
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*s->db, o, &image, &summary));
+  EXPECT_GT(summary.gather_rays, uint64_t(o.width) * o.height * o.spp * 16 - 1);
+  double sum = 0;
+  for (size_t i = 0; i < image.rgb.size(); i += 3) sum += image.rgb[i];
+  const double pixels = double(image.rgb.size() / 3), mean = sum / pixels;
+  const double sd_mean = 1 / std::sqrt(2000.0 * (kK - 2));
+  EXPECT_NEAR(mean / expected, 1, 5 * sd_mean + faceting)
+      << "mean " << mean << " against " << expected;
+  const double sd_pixel = std::sqrt(1.0 / (16 * 4) + 1.0 / (kK - 2));
+  int rough = 0;
+  for (size_t i = 0; i < image.rgb.size(); i += 3) {
+    rough += std::abs(image.rgb[i] / mean - 1) > 5 * sd_pixel;
+  }
+  EXPECT_EQ(rough, 0);
+  std::printf("sphere final gather: mean %.5g against %.5g (%.2f%%)\n", mean, expected,
+              100 * (mean / expected - 1));
 }
 
 }  // namespace
