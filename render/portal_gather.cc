@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "base/math.h"
+
 namespace cellar {
 namespace {
 
@@ -219,6 +221,42 @@ Irradiance EstimateThroughPortals(PortalGather* gather, const IrradianceOptions&
     }
   }
   e.total = e.direct + e.indirect;
+  return e;
+}
+
+float CausticBandwidth(const PhotonMap& caustics, size_t i, uint32_t m, float max_h,
+                       FoundPhoton* scratch) {
+  const PhotonImpact& p = caustics.nodes()[i];
+  PhotonQuery q;
+  q.position = PhotonPosition(p);
+  q.normal = HasNormal(p) ? DecodeOctahedral(p.normal) : -DecodeDirection(p.theta, p.phi);
+  q.max_radius = max_h;
+  q.k = m + 1;  // itself, at distance 0, and m others
+  q.min_normal_cos = 0.5f;
+  float radius2 = 0;
+  caustics.FindNearest(q, scratch, &radius2);
+  return std::min(max_h, std::sqrt(radius2));
+}
+
+Vec3f CausticIrradiance(const PhotonMap& caustics, const float* h, float max_h, uint32_t cap,
+                        Vec3f x, Vec3f n, FoundPhoton* scratch) {
+  PhotonQuery q;
+  q.position = x;
+  q.normal = n;
+  q.max_radius = max_h;
+  q.k = cap;
+  q.min_normal_cos = 0.5f;
+  float radius2 = 0;
+  const size_t found = caustics.FindNearest(q, scratch, &radius2);
+  Vec3f e{0, 0, 0};
+  const PhotonImpact* nodes = caustics.nodes();
+  for (size_t j = 0; j < found; ++j) {
+    const float hi = h[scratch[j].index];
+    const float h2 = hi * hi;
+    if (!(scratch[j].distance2 < h2)) continue;
+    const float w = 2.0f * (1.0f - scratch[j].distance2 / h2) / (kPiF * h2);
+    e += DecodeRgbe(nodes[scratch[j].index].power) * w;
+  }
   return e;
 }
 

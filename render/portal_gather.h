@@ -120,4 +120,28 @@ Irradiance EstimateThroughPortals(PortalGather* gather, const IrradianceOptions&
                                   const std::vector<PortalNeighbour>& neighbours,
                                   PortalGather::Maps maps, Vec3f position, Vec3f normal);
 
+// --- Caustics: a sample-point estimate ----------------------------------------------------------
+//
+// A caustic map is dense in a caustic and sparse elsewhere, and the renderer's k-nearest estimate
+// over a small disc turns each isolated caustic photon into a bright disc of hard edge. Instead,
+// each caustic photon i spreads its power over a disc of its own, of radius h_i = the distance to
+// its m-th nearest same-facing caustic photon, at most max_h (sharp where the caustic is dense,
+// wide and dim where a photon is alone), with the Epanechnikov kernel 2 (1 - d^2/h^2) / (pi h^2),
+// which falls to 0 at the edge: E(x) = sum of P_i K_{h_i}(x - x_i). Each photon's kernel
+// integrates to 1 over its plane, so the caustic power adds up exactly on any flat surface that
+// holds the photons' discs, whatever the bandwidths (a k-nearest estimate only on average). The
+// room's own caustic photons only (a caustic is rarely at a doorway). Cost: one k = m + 1 search
+// per caustic photon once per room visit, then one search of at most `cap` photons within max_h
+// per estimate; in a dense caustic a photon beyond the cap nearest that still reaches x (a wide
+// disc among narrow ones) is missed.
+
+// h_i for photon i of `caustics` (see above). REQUIRES: scratch holds m + 1 entries.
+float CausticBandwidth(const PhotonMap& caustics, size_t i, uint32_t m, float max_h,
+                       FoundPhoton* scratch);
+
+// E(x) at x with unit normal n (photons facing within 60 degrees), h[i] each photon's bandwidth,
+// among the `cap` nearest within max_h. REQUIRES: scratch holds cap entries. No allocation.
+Vec3f CausticIrradiance(const PhotonMap& caustics, const float* h, float max_h, uint32_t cap,
+                        Vec3f x, Vec3f n, FoundPhoton* scratch);
+
 }  // namespace cellar

@@ -89,6 +89,7 @@ struct NeighbourQueue {
 // Reused from batch to batch: no allocation per ray.
 struct ThreadScratch {
   PortalGather gather;
+  std::vector<FoundPhoton> caustic_found;  // CausticBandwidth and CausticIrradiance
   std::vector<NeighbourQueue> queues;
   uint64_t camera_rays = 0;
   uint64_t shadow_rays = 0;
@@ -141,6 +142,9 @@ struct LoadedRoom {
   // precomputed_irradiance: the irradiance (W/m^2, every bounce, caustics included) at each
   // photon of `photons`, by node index; computed at the visit's first batch.
   std::vector<Vec3f> photon_irradiance;
+  // Each caustic photon's bandwidth (render/portal_gather.h, CausticBandwidth), by node index;
+  // computed at the visit's first batch.
+  std::vector<float> caustic_bandwidth;
   // The global map holds a photon reflected at least once: without one the indirect estimate is
   // zero everywhere in the room and is not made. Set at the visit's first batch.
   bool indirect_photons = false;
@@ -185,6 +189,9 @@ class RgbeScale {
   float scale_[256];
 };
 
+// Caustic photons an estimate weighs at most (CausticIrradiance's cap).
+uint32_t CausticCap(const RenderOptions& o) { return 4 * o.caustic_k_nearest; }
+
 // Traces the rays of one batch in one room. Const after construction; one instance is shared by
 // every thread of the batch, each with its own ThreadScratch.
 class BatchTracer {
@@ -215,10 +222,7 @@ class BatchTracer {
     const Vec3f n = HasNormal(p) ? DecodeOctahedral(p.normal) : -DecodeDirection(p.theta, p.phi);
     Vec3f e = Irradiance(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest,
                          opt_.max_radius, s);
-    if (r_.any_caustics) {
-      e += Irradiance(r_.caustics, PortalGather::Maps::kCaustic, x, n, opt_.caustic_k_nearest,
-                      opt_.caustic_max_radius, s);
-    }
+    if (r_.any_caustics) e += CausticEstimate(x, n, s);
     return e;
   }
 
@@ -355,10 +359,7 @@ class BatchTracer {
         Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 0,
                  brdf_w, pixel, s);
       }
-      if (r_.any_caustics) {
-        Estimate(r_.caustics, PortalGather::Maps::kCaustic, x, n, opt_.caustic_k_nearest,
-                 opt_.caustic_max_radius, 0, brdf_w, pixel, s);
-      }
+      if (r_.any_caustics) sums_->Add(pixel, brdf_w * CausticEstimate(x, n, s));
       return;
     }
   }
@@ -424,8 +425,7 @@ class BatchTracer {
     }
     if (opt_.indirect && r_.any_caustics) {
       ++s->caustic_gathers;
-      Estimate(r_.caustics, PortalGather::Maps::kCaustic, x, n, opt_.caustic_k_nearest,
-               opt_.caustic_max_radius, 0, brdf_w, pixel, s);
+      sums_->Add(pixel, brdf_w * CausticEstimate(x, n, s));
     }
   }
 
@@ -453,6 +453,12 @@ class BatchTracer {
       }
       sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
     }
+  }
+
+  // The caustic map's irradiance at x: the sample-point estimate of render/portal_gather.h.
+  Vec3f CausticEstimate(Vec3f x, Vec3f n, ThreadScratch* s) const {
+    return CausticIrradiance(r_.caustics, r_.caustic_bandwidth.data(), opt_.caustic_max_radius,
+                             CausticCap(opt_), x, n, s->caustic_found.data());
   }
 
   // The constant-kernel irradiance estimate of every photon (bounce >= 0) at x.
@@ -688,6 +694,12 @@ class RenderRun {
     return Status::OK();
   }
 
+  void ReserveScratch(ThreadScratch* sc) const {
+    sc->gather.Reserve(std::max(opt_.k_nearest, opt_.caustic_k_nearest));
+    const size_t caustic = std::max(CausticCap(opt_), opt_.caustic_k_nearest + 1);
+    if (sc->caustic_found.size() < caustic) sc->caustic_found.resize(caustic);
+  }
+
   // One room load: batches until the room has no ray waiting.
   Status Visit(uint32_t id) {
     ++summary_->room_visits;
@@ -719,22 +731,33 @@ class RenderRun {
       }
       std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
       CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t_, &lr.neighbours, &neighbour_fallbacks));
-      lr.any_caustics = lr.caustics.size() > 0;
+      lr.any_caustics = lr.caustics.size() > 0;  // the room's own (portal_gather.h)
       lr.any_photons = lr.photons.size() > 0;
-      for (const PortalNeighbour& n : lr.neighbours) {
-        lr.any_caustics |= n.caustics.size() > 0;
-        lr.any_photons |= n.map.size() > 0;
+      for (const PortalNeighbour& n : lr.neighbours) lr.any_photons |= n.map.size() > 0;
+      if (first_batch && opt_.indirect && lr.any_caustics) {
+        lr.caustic_bandwidth.assign(lr.caustics.size(), 0.0f);
+        arena_.execute([&] {
+          tbb::parallel_for(tbb::blocked_range<size_t>(0, lr.caustics.size(), 1024),
+                            [&](const tbb::blocked_range<size_t>& range) {
+                              ThreadScratch& sc = scratch_.local();
+                              ReserveScratch(&sc);
+                              for (size_t i = range.begin(); i < range.end(); ++i) {
+                                lr.caustic_bandwidth[i] = CausticBandwidth(
+                                    lr.caustics, i, opt_.caustic_k_nearest, opt_.caustic_max_radius,
+                                    sc.caustic_found.data());
+                              }
+                            });
+        });
       }
       if (first_batch && opt_.indirect && opt_.final_gather_rays > 0 &&
           opt_.precomputed_irradiance) {
         BatchTracer tracer(lr, opt_, camera_, &sums_);
         lr.photon_irradiance.assign(lr.photons.size(), Vec3f{0, 0, 0});
-        const size_t k = std::max(opt_.k_nearest, opt_.caustic_k_nearest);
         arena_.execute([&] {
           tbb::parallel_for(tbb::blocked_range<size_t>(0, lr.photons.size(), 1024),
                             [&](const tbb::blocked_range<size_t>& range) {
                               ThreadScratch& sc = scratch_.local();
-                              sc.gather.Reserve(uint32_t(k));
+                              ReserveScratch(&sc);
                               for (size_t i = range.begin(); i < range.end(); ++i) {
                                 lr.photon_irradiance[i] = tracer.PhotonIrradiance(i, &sc);
                               }
@@ -791,8 +814,7 @@ class RenderRun {
       const size_t items = from_blocks + size_t(from_camera);
       auto trace_range = [&](const tbb::blocked_range<size_t>& range) {
         ThreadScratch& sc = scratch_.local();
-        const size_t k = std::max(opt_.k_nearest, opt_.caustic_k_nearest);
-        sc.gather.Reserve(k);
+        ReserveScratch(&sc);
         // The block holding item i is the last one starting at or before i.
         size_t b = size_t(std::upper_bound(block_start.begin(), block_start.end(), range.begin()) -
                           block_start.begin());

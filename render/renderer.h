@@ -60,10 +60,12 @@ struct RenderOptions {
   int threads = 0;           // 0: every core
   uint32_t k_nearest = 100;  // photons per radiance estimate
   float max_radius = 0.3f;   // metres
-  // The caustic map's estimate (rooms that have one): caustics are concentrated, so fewer photons
-  // over a smaller disc keep them sharp.
+  // The caustic map's estimate (rooms that have one), a sample-point estimate
+  // (render/portal_gather.h): each caustic photon spreads its power over a disc reaching its
+  // caustic_k_nearest-th nearest caustic neighbour, at most caustic_max_radius wide, so a dense
+  // caustic stays sharp and an isolated photon is a faint, soft spot whose power still adds up.
   uint32_t caustic_k_nearest = 40;
-  float caustic_max_radius = 0.1f;  // metres
+  float caustic_max_radius = 0.3f;  // metres
   bool direct = true;               // emission seen by the camera and shadow rays to the lights
   bool indirect = true;             // photon-map estimate
   // Estimates near a portal also gather the photons of the room behind it that the portal lets

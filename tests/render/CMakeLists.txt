@@ -1,7 +1,7 @@
 cellar_test(photon_map_test SOURCES photon_map_test.cc map_builder_test.cc DEPS cellar_render)
 cellar_test(renderer_test SOURCES renderer_test.cc effects_test.cc
             DEPS cellar_render cellar_tracer cellar_modeler cellar_audit)
-cellar_test(irradiance_test SOURCES irradiance_test.cc DEPS cellar_render)
+cellar_test(irradiance_test SOURCES irradiance_test.cc caustic_estimate_test.cc DEPS cellar_render)
 cellar_test(probe_test SOURCES probe_test.cc direct_light_test.cc portal_seam_test.cc
             probe_gather_test.cc
             DEPS cellar_render cellar_tracer cellar_modeler cellar_audit)
