@@ -73,6 +73,11 @@ void SetupRenderCommand(CLI::App& app) {
                   "land (Jensen's two-pass method: no blotches); 0 reads the photon map at the hit")
       ->capture_default_str()
       ->check(IntegerBetween(0, kMaxFinalGatherRays));
+  cmd->add_flag("--precomputed-irradiance,!--no-precomputed-irradiance",
+                o->render.precomputed_irradiance,
+                "--final-gather: a gather ray reads the irradiance precomputed at the nearest "
+                "photon (default), or with --no-precomputed-irradiance a k-photon estimate of "
+                "its own (slower; docs/accuracy.md compares them)");
   cmd->add_flag("--portals,!--no-portals", o->render.through_portals,
                 "--no-portals: photon estimates see only their room's photons, not those its "
                 "portals show of the rooms behind (the paper's seam at doorways)");
