@@ -140,8 +140,13 @@ struct LoadedRoom {
   bool any_caustics = false;  // the room or a neighbour has a caustic map (this batch)
   bool any_photons = false;   // the room or a neighbour has a global map (this batch)
   // precomputed_irradiance: the irradiance (W/m^2, every bounce, caustics included) at each
-  // photon of `photons`, by node index; computed at the visit's first batch.
-  std::vector<Vec3f> photon_irradiance;
+  // photon of `photons`, by node index, computed the first time a gather ray lands nearest to
+  // the photon (a pure function of the photon, so whichever thread computes it stores the same
+  // value); state 0 not computed, 1 being stored, 2 stored. Allocated at the visit's first batch.
+  // Lazily: a room holds several photons per surface spot a camera sees, and precomputing every
+  // one took most of a final-gather render (docs/accuracy.md).
+  std::unique_ptr<Vec3f[]> photon_irradiance;
+  std::unique_ptr<std::atomic<uint8_t>[]> irradiance_state;
   // Each caustic photon's bandwidth (render/portal_gather.h, CausticBandwidth), by node index;
   // computed at the visit's first batch.
   std::vector<float> caustic_bandwidth;
@@ -341,7 +346,7 @@ class BatchTracer {
       }
       if (!(MaxComponent(m.albedo) > 0)) return;
       const Vec3f brdf_w = w * m.albedo / kPiF;
-      if (!r_.photon_irradiance.empty()) {
+      if (r_.photon_irradiance) {
         PhotonQuery q;
         q.position = x;
         q.normal = n;
@@ -351,7 +356,7 @@ class BatchTracer {
         FoundPhoton nearest;
         float radius2 = 0;
         if (r_.photons.FindNearest(q, &nearest, &radius2) == 1) {
-          sums_->Add(pixel, brdf_w * r_.photon_irradiance[nearest.index]);
+          sums_->Add(pixel, brdf_w * NearestIrradiance(nearest.index, s));
           return;
         }
       }
@@ -453,6 +458,19 @@ class BatchTracer {
       }
       sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
     }
+  }
+
+  // The precomputed irradiance of photon i, computed and stored on first use.
+  Vec3f NearestIrradiance(uint32_t i, ThreadScratch* s) const {
+    std::atomic<uint8_t>& state = r_.irradiance_state[i];
+    if (state.load(std::memory_order_acquire) == 2) return r_.photon_irradiance[i];
+    const Vec3f e = PhotonIrradiance(i, s);
+    uint8_t expected = 0;
+    if (state.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
+      r_.photon_irradiance[i] = e;
+      state.store(2, std::memory_order_release);
+    }
+    return e;
   }
 
   // The caustic map's irradiance at x: the sample-point estimate of render/portal_gather.h.
@@ -751,18 +769,8 @@ class RenderRun {
       }
       if (first_batch && opt_.indirect && opt_.final_gather_rays > 0 &&
           opt_.precomputed_irradiance) {
-        BatchTracer tracer(lr, opt_, camera_, &sums_);
-        lr.photon_irradiance.assign(lr.photons.size(), Vec3f{0, 0, 0});
-        arena_.execute([&] {
-          tbb::parallel_for(tbb::blocked_range<size_t>(0, lr.photons.size(), 1024),
-                            [&](const tbb::blocked_range<size_t>& range) {
-                              ThreadScratch& sc = scratch_.local();
-                              ReserveScratch(&sc);
-                              for (size_t i = range.begin(); i < range.end(); ++i) {
-                                lr.photon_irradiance[i] = tracer.PhotonIrradiance(i, &sc);
-                              }
-                            });
-        });
+        lr.photon_irradiance.reset(new Vec3f[lr.photons.size()]);
+        lr.irradiance_state.reset(new std::atomic<uint8_t>[lr.photons.size()]());
       }
       if (first_batch) {  // the maps do not change during a render
         auto reflected = [](const PhotonMap& m) {
@@ -972,6 +980,11 @@ uint64_t RenderMemoryBytes(const RenderOptions& options, uint64_t largest_room_t
   // Each thread's PortalGather: two FoundPhoton arrays and the merged list for 8 neighbours.
   bytes += threads * std::max(options.k_nearest, options.caustic_k_nearest) *
            (2 * sizeof(FoundPhoton) + 9 * sizeof(GatheredPhoton));
+  // And its caustic scratch. Not counted: a visit's per-photon arrays (a caustic photon's
+  // bandwidth, 4 bytes; with final gathering a photon's irradiance, 12 bytes), which scale with
+  // the room's map, not with the options.
+  bytes += threads * uint64_t(std::max(CausticCap(options), options.caustic_k_nearest + 1)) *
+           sizeof(FoundPhoton);
   // A room decoded with its Embree BVH takes about 85 bytes a triangle (docs/architecture.md,
   // "Acceleration structures and the room cache"); the cache keeps others up to its budget.
   constexpr uint64_t kLoadedRoomBytesPerTriangle = 85;

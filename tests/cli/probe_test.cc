@@ -179,6 +179,20 @@ TEST_F(ProbeCliTest, SpherePresetOptions) {
   EXPECT_FALSE(fs::exists(Path("s3") + "/data.mdb"));
 }
 
+// A grid that runs past the room: its points outside are marked and counted, the others answered;
+// a point in mid-air is gathered.
+TEST_F(ProbeCliTest, GridMarksAndCountsPointsOutsideTheRoom) {
+  TraceBox();
+  CommandResult r =
+      Run("probe " + Db() + " --room 0 --gather-rays 16 --plane -2 0.5 0.8 6 0 0 0 3 0 6 3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("6 of 18 points not probed (outside room 0 or inside a solid)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("-- outside the room: not probed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gathered"), std::string::npos) << r.out;
+}
+
 TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   TraceBox();
   const std::string before = ReadFileBytes(Db() + "/data.mdb");
@@ -224,6 +238,10 @@ TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
                    "--direct: 'magic' is not one of photons, rays");
   ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 1 --accel bvh",
                    "--accel: 'bvh' is not one of embree, grid");
+  ExpectUsageError(p + "--room 0 --point 2 2 1 0 0 1 --gather-rays 0",
+                   "--gather-rays: 0 is not between 1 and 1048576");
+  ExpectUsageError(p + "--room 0 --point 2 2 1 0 0 1 --indirect magic",
+                   "--indirect: 'magic' is not one of auto, photons, gather");
   ExpectOneLineError("probe " + Untraced() + " --room 0 --point 2 2 0 0 0 1", "run `cellar trace");
   ExpectOneLineError("probe " + Path("nowhere") + " --room 0 --point 2 2 0 0 0 1",
                      "no such database directory");
