@@ -51,8 +51,9 @@ void SetupProbeCommand(CLI::App& app) {
   auto a = std::make_shared<ProbeCommandOptions>();
   CLI::App* p = app.add_subcommand(
       "probe",
-      "Irradiance (W/m^2, RGB) and illuminance (lux) at surface points of one room, from its "
-      "photon map (run `cellar trace` and `cellar maps` first); direct light (photons straight "
+      "Irradiance (W/m^2, RGB) and illuminance (lux) at points of one room (on its surfaces, "
+      "or anywhere inside it with --indirect auto or gather), from its photon map (run `cellar "
+      "trace` and `cellar maps` first); direct light (photons straight "
       "from a light) and indirect light (reflected at least once) apart.\n"
       "Points are in world coordinates (metres), each with the normal of its surface pointing "
       "to the side the light arrives from:\n"

@@ -1,5 +1,8 @@
-// Irradiance at surface points of one room, read from a traced building's photon map: the library
-// side of `cellar probe` (the command parses the points, cli/probe_args.h, and prints).
+// Irradiance at points of one room, on its surfaces or anywhere inside it (work planes, free
+// space), from a traced building's photon maps: the library side of `cellar probe` (the command
+// parses the points, cli/probe_args.h, and prints). A point on a surface takes the density
+// estimate (through portals: render/portal_gather.h); any other point gathers the hemisphere
+// (IndirectMethod below) with the direct part by shadow rays.
 //
 // ProbeRoom takes points in world coordinates (doubles), turns each into the room's frame in
 // double (point - room origin) and only then into float, so a building far from the origin
