@@ -6,12 +6,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/portal_gather.h"
 #include "render/probe.h"
 #include "tests/engine/test_util.h"
+#include "tests/tracer/test_building.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -137,6 +139,173 @@ TEST(PortalGather, DoorwayMatchesTheMergedRoomPointByPoint) {
   // The test sees the seam: without the neighbours' photons the points at the threshold are off.
   const SeamCounts without = CompareWithMerged(*split, *merged, false);
   EXPECT_GT(without.outside_noise, 10) << "worst " << without.worst_sigmas << " sigmas";
+}
+
+// --- A portal in a corner, two portals close together -------------------------------------------
+
+using test_building::RoomBuilder;
+
+struct Door {
+  float y0, y1;  // along the wall, z from 0 to kDoorTop
+};
+constexpr float kDoorTop = 2.1f, kHeight = 3.0f;
+
+// The wall x = `at` over y in [lo, hi] with door holes (sorted, inside [lo, hi]).
+void WallWithDoors(RoomBuilder* b, float at, float lo, float hi, const std::vector<Door>& doors,
+                   uint16_t m) {
+  float y = lo;
+  for (const Door& d : doors) {
+    if (d.y0 > y) b->AxisQuad(0, at, y, d.y0, 0, kHeight, m);
+    b->AxisQuad(0, at, d.y0, d.y1, kDoorTop, kHeight, m);
+    y = d.y1;
+  }
+  if (hi > y) b->AxisQuad(0, at, y, hi, 0, kHeight, m);
+}
+
+// A box room [0, sx] x [0, sy] x [0, 3] at `origin` whose wall x = door_x holds `doors`, each a
+// portal to doors_to[i] (door coordinates in this room's frame).
+Room DoorRoom(uint32_t id, Vec3d origin, float sx, float sy, float door_x,
+              const std::vector<Door>& doors, const std::vector<uint32_t>& doors_to) {
+  RoomBuilder b(id, origin);
+  const uint16_t m = b.AddMaterial({0.6f, 0.6f, 0.6f});
+  b.AxisQuad(2, 0, 0, sx, 0, sy, m);
+  b.AxisQuad(2, kHeight, 0, sx, 0, sy, m);
+  b.AxisQuad(1, 0, 0, kHeight, 0, sx, m);
+  b.AxisQuad(1, sy, 0, kHeight, 0, sx, m);
+  b.AxisQuad(0, door_x == 0 ? sx : 0.0f, 0, sy, 0, kHeight, m);
+  WallWithDoors(&b, door_x, 0, sy, doors, m);
+  if (id == 0) b.PointLight(0, {2, 2, 2.5f}, {100, 100, 100});
+  for (size_t i = 0; i < doors.size(); ++i) {
+    b.Portal(0, door_x, doors[i].y0, doors[i].y1, 0, kDoorTop, doors_to[i]);
+  }
+  return b.room();
+}
+
+// The same triangles, materials and lights as one room in room 0's frame, portals left open.
+Room Merged(const std::vector<Room>& rooms) {
+  Room m;
+  m.id = 0;
+  m.name = "merged";
+  m.origin = rooms[0].origin;
+  for (const Room& r : rooms) {
+    const Vec3f offset = (r.origin - m.origin).ToFloat();
+    const uint32_t base = uint32_t(m.vertices.size());
+    const uint16_t materials = uint16_t(m.materials.size());
+    for (Vec3f v : r.vertices) m.vertices.push_back(v + offset);
+    for (const Material& mat : r.materials) m.materials.push_back(mat);
+    for (size_t t = 0; t < r.triangles.size(); ++t) {
+      if (r.triangle_material[t] == kPortalMaterial) continue;
+      const Triangle& tri = r.triangles[t];
+      m.triangles.push_back(Triangle{{tri.v[0] + base, tri.v[1] + base, tri.v[2] + base}});
+      m.triangle_material.push_back(uint16_t(r.triangle_material[t] + materials));
+    }
+    for (Light l : r.lights) {
+      l.position = l.position + offset;
+      m.lights.push_back(l);
+    }
+  }
+  return m;
+}
+
+std::unique_ptr<BuildingDb> TracedRooms(const std::string& dir, const std::vector<Room>& rooms,
+                                        uint32_t photons) {
+  auto db = test_building::WriteBuilding(dir, rooms);
+  TraceOptions t;
+  t.photons_per_light = photons;
+  TraceSummary ts;
+  EXPECT_OK(TraceBuilding(*db, t, &ts));
+  MapBuildSummary ms;
+  EXPECT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
+  return db;
+}
+
+// Probes `points` in the split building (each in the room `room_of` names) and in the merged one
+// and counts the points whose estimates differ by more than 4.5 sigma. The hand-built merged
+// room need not trace the same photon paths as the split one, so the estimates are taken as
+// independent: sigma^2 = a^2 / na + b^2 / nb (portal_seam tolerance above otherwise; 4.5 sigma:
+// below 6.8e-6 per point, 2e-3 for 300 points).
+int OutsideNoise(BuildingDb& split, BuildingDb& merged, const std::vector<ProbePoint>& points,
+                 const std::function<uint32_t(Vec3d)>& room_of, bool through_portals,
+                 double* worst) {
+  ProbeOptions o;
+  o.irradiance.k = 400;
+  o.through_portals = through_portals;
+  std::vector<ProbeResult> rm;
+  EXPECT_OK(ProbeRoom(merged, 0, points, o, &rm));
+  int outside = 0;
+  *worst = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    std::vector<ProbeResult> r;
+    EXPECT_OK(ProbeRoom(split, room_of(points[i].position), {points[i]}, o, &r));
+    const double ea = Illuminance(r[0].total), eb = Illuminance(rm[i].total);
+    const double na = std::max<uint32_t>(r[0].photons.photons, 1);
+    const double nb = std::max<uint32_t>(rm[i].photons.photons, 1);
+    const double sigma = std::sqrt(ea * ea / na + eb * eb / nb);
+    const double z = sigma > 0 ? std::fabs(ea - eb) / sigma : (ea == eb ? 0 : INFINITY);
+    *worst = std::max(*worst, z);
+    if (z > 4.5) {
+      ++outside;
+      if (through_portals) {
+        ADD_FAILURE() << "point (" << points[i].position.x << ", " << points[i].position.y << ", "
+                      << points[i].position.z << "): " << ea << " lux against " << eb << " merged";
+      }
+    }
+  }
+  return outside;
+}
+
+// Floor points within 0.5 m of the door wall x = 4 across each door's width.
+void AddFloorPoints(const Door& d, std::vector<ProbePoint>* p) {
+  for (int i = 0; i < 10; ++i) {
+    for (float y = d.y0 + 0.05f; y < d.y1; y += 0.1f) {
+      p->push_back({{3.55 + 0.1 * i, double(y), 0.0}, {0, 0, 1}});
+    }
+  }
+}
+
+// A door in the corner of room 0 (y in [0, 1] at x = 4): the floor by it and the wall y = 0
+// that runs on through the door into room 1.
+TEST(PortalGather, CornerPortalMatchesTheMergedRoom) {
+  TempDir tmp;
+  const Door door{0.0f, 1.0f};
+  const std::vector<Room> rooms = {DoorRoom(0, {0, 0, 0}, 4, 4, 4, {door}, {1}),
+                                   DoorRoom(1, {4, 0, 0}, 4, 4, 0, {door}, {0})};
+  auto split = TracedRooms(tmp.Sub("split"), rooms, 200000);
+  auto merged = TracedRooms(tmp.Sub("merged"), {Merged(rooms)}, 200000);
+  std::vector<ProbePoint> points;
+  AddFloorPoints(door, &points);
+  for (int i = 0; i < 10; ++i) {
+    for (double z : {0.5, 1.0, 1.5}) points.push_back({{3.55 + 0.1 * i, 1e-4, z}, {0, 1, 0}});
+  }
+  auto room_of = [](Vec3d p) { return p.x < 4 ? 0u : 1u; };
+  double worst = 0;
+  EXPECT_EQ(OutsideNoise(*split, *merged, points, room_of, true, &worst), 0);
+  std::printf("corner portal: %zu points, worst %.2f sigma", points.size(), worst);
+  const int seam = OutsideNoise(*split, *merged, points, room_of, false, &worst);
+  std::printf("; without the neighbours' photons %d outside the noise\n", seam);
+  EXPECT_GT(seam, 5);
+}
+
+// Two doors 0.2 m apart in room 0's wall x = 4, to two rooms side by side (y < 2 and y > 2):
+// points by the pillar between them see both neighbours.
+TEST(PortalGather, TwoClosePortalsMatchTheMergedRoom) {
+  TempDir tmp;
+  const Door d1{1.0f, 1.9f}, d2{2.1f, 3.0f};
+  const std::vector<Room> rooms = {
+      DoorRoom(0, {0, 0, 0}, 4, 4, 4, {d1, d2}, {1, 2}), DoorRoom(1, {4, 0, 0}, 4, 2, 0, {d1}, {0}),
+      DoorRoom(2, {4, 2, 0}, 4, 2, 0, {Door{d2.y0 - 2, d2.y1 - 2}}, {0})};
+  auto split = TracedRooms(tmp.Sub("split"), rooms, 200000);
+  auto merged = TracedRooms(tmp.Sub("merged"), {Merged(rooms)}, 200000);
+  std::vector<ProbePoint> points;
+  AddFloorPoints(d1, &points);
+  AddFloorPoints(d2, &points);
+  auto room_of = [](Vec3d p) { return p.x < 4 ? 0u : (p.y < 2 ? 1u : 2u); };
+  double worst = 0;
+  EXPECT_EQ(OutsideNoise(*split, *merged, points, room_of, true, &worst), 0);
+  std::printf("two close portals: %zu points, worst %.2f sigma", points.size(), worst);
+  const int seam = OutsideNoise(*split, *merged, points, room_of, false, &worst);
+  std::printf("; without the neighbours' photons %d outside the noise\n", seam);
+  EXPECT_GT(seam, 5);
 }
 
 }  // namespace
