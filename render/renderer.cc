@@ -25,6 +25,7 @@
 #include "base/progress.h"
 #include "render/light_sampler.h"
 #include "render/photon_map.h"
+#include "render/portal_gather.h"
 #include "render/room_lights.h"
 
 namespace cellar {
@@ -47,7 +48,7 @@ inline uint64_t HashKey(uint64_t a, uint64_t b, uint64_t c, uint64_t d) {
 }
 inline float UnitFloat(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // [0, 1)
 
-enum Stream : uint64_t { kJitterStream = 0x6a };  // the lights' streams: light_sampler.h
+enum Stream : uint64_t { kJitterStream = 0x6a, kGatherStream = 0x3b };  // lights: light_sampler.h
 
 // The random stream of a camera-ray segment: a hash of its pixel and its direction's bits. The
 // direction is a pure function of (seed, pixel, sample, mirror bounces) and a portal crossing
@@ -76,13 +77,16 @@ struct NeighbourQueue {
 
 // Reused from batch to batch: no allocation per ray.
 struct ThreadScratch {
-  std::vector<FoundPhoton> found;
+  PortalGather gather;
+  std::vector<FoundPhoton> caustic_found;  // CausticBandwidth and CausticIrradiance
   std::vector<NeighbourQueue> queues;
   uint64_t camera_rays = 0;
   uint64_t shadow_rays = 0;
   uint64_t queued = 0;
   uint64_t indirect_gathers = 0;
   uint64_t caustic_gathers = 0;
+  uint64_t gather_rays = 0;
+  uint64_t reported_neighbour_queries = 0;  // of gather.neighbour_queries(), in the summary
 
   std::vector<QueuedRay>& QueueFor(uint32_t room) {
     for (NeighbourQueue& q : queues) {
@@ -120,6 +124,21 @@ struct LoadedRoom {
   LightSampler lights;  // the room's lights and how a hit picks among them
   PhotonMap photons;
   PhotonMap caustics;  // empty when the room has no caustic map
+  // The rooms behind its portals (through_portals), their maps viewed for one batch.
+  std::vector<PortalNeighbour> neighbours;
+  bool any_caustics = false;  // the room or a neighbour has a caustic map (this batch)
+  bool any_photons = false;   // the room or a neighbour has a global map (this batch)
+  // precomputed_irradiance: the irradiance (W/m^2, every bounce, caustics included) at each
+  // photon of `photons`, by node index, computed the first time a gather ray lands nearest to
+  // the photon (a pure function of the photon, so whichever thread computes it stores the same
+  // value); state 0 not computed, 1 being stored, 2 stored. Allocated at the visit's first batch.
+  // Lazily: a room holds several photons per surface spot a camera sees, and precomputing every
+  // one took most of a final-gather render (docs/accuracy.md).
+  std::unique_ptr<Vec3f[]> photon_irradiance;
+  std::unique_ptr<std::atomic<uint8_t>[]> irradiance_state;
+  // Each caustic photon's bandwidth (render/portal_gather.h, CausticBandwidth), by node index;
+  // computed at the visit's first batch.
+  std::vector<float> caustic_bandwidth;
   // The global map holds a photon reflected at least once: without one the indirect estimate is
   // zero everywhere in the room and is not made. Set at the visit's first batch.
   bool indirect_photons = false;
@@ -145,6 +164,9 @@ class RgbeScale {
   float scale_[256];
 };
 
+// Caustic photons an estimate weighs at most (CausticIrradiance's cap).
+uint32_t CausticCap(const RenderOptions& o) { return 4 * o.caustic_k_nearest; }
+
 // Traces the rays of one batch in one room. Const after construction; one instance is shared by
 // every thread of the batch, each with its own ThreadScratch.
 class BatchTracer {
@@ -167,6 +189,18 @@ class BatchTracer {
     TraceCamera(cam_.eye, d, 0.0f, Vec3f{1, 1, 1}, pixel, 0, s);
   }
 
+  // The irradiance at photon i of the room's global map, from every photon
+  // (precomputed_irradiance).
+  Vec3f PhotonIrradiance(size_t i, ThreadScratch* s) const {
+    const PhotonImpact& p = r_.photons.nodes()[i];
+    const Vec3f x{p.position[0], p.position[1], p.position[2]};
+    const Vec3f n = HasNormal(p) ? DecodeOctahedral(p.normal) : -DecodeDirection(p.theta, p.phi);
+    Vec3f e = Irradiance(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest,
+                         opt_.max_radius, s);
+    if (r_.any_caustics) e += CausticEstimate(x, n, s);
+    return e;
+  }
+
   // A ray that entered this room through a portal.
   void TraceQueued(const QueuedRay& q, ThreadScratch* s) const {
     const Room& room = r_.geometry->room;
@@ -177,7 +211,10 @@ class BatchTracer {
     // the crossing point itself, rounded (it may lie below the floor under a door or beyond the
     // portal's edge) and with kSurfaceEpsilon skipped, a camera ray crossing just above a
     // threshold missed the floor and came back black, and a shadow ray passed under the floor.
-    if (q.kind == uint16_t(RayKind::kShadow)) {
+    if (q.kind == uint16_t(RayKind::kGather)) {
+      const Vec3f o = PortalEntryOnRay(room, q.from_room, local, d, kSurfaceEpsilon);
+      TraceGather(o, d, 0.0f, w, q.pixel, q.depth, s);
+    } else if (q.kind == uint16_t(RayKind::kShadow)) {
       // Its light lies t_max along d from the crossing point: the segment loses what the start
       // moved along d.
       const Vec3f o = PortalEntryPoint(room, q.from_room, local, d, kSurfaceEpsilon);
@@ -243,13 +280,67 @@ class BatchTracer {
         ++depth;
         continue;
       }
-      ShadeDiffuse(x, n, d, m, w, pixel, s);
+      ShadeDiffuse(x, n, d, m, w, pixel, depth, s);
+      return;
+    }
+  }
+
+  // A final-gather ray: mirrors in place, a portal queues it, at a diffuse surface the photon
+  // maps' reflected radiance (every bounce, caustics included) times its weight.
+  void TraceGather(Vec3f o, Vec3f d, float t_near, Vec3f w, uint32_t pixel, uint32_t depth,
+                   ThreadScratch* s) const {
+    for (;;) {
+      ++s->gather_rays;
+      const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, t_near, INFINITY);
+      if (!hit) return;
+      const Vec3f x = o + d * hit->t;
+      const uint16_t material = r_.geometry->room.triangle_material[hit->triangle];
+      if (material == kPortalMaterial) {
+        const int portal = r_.geometry->room.PortalOfTriangle(hit->triangle);
+        if (portal < 0 || depth >= opt_.max_depth) return;
+        Queue(r_.geometry->room.portals[portal].neighbour, x, d, w, pixel, INFINITY,
+              RayKind::kGather, depth + 1, s);
+        return;
+      }
+      const Material& m = r_.geometry->room.materials[material];
+      const Vec3f n = Dot(hit->normal, d) > 0 ? -hit->normal : hit->normal;
+      if (m.kind == MaterialKind::kMirror) {
+        if (depth >= opt_.max_depth) return;
+        w *= m.albedo;
+        if (!(MaxComponent(w) > 0)) return;
+        d = Normalize(d - n * (2.0f * Dot(d, n)));
+        o = x;
+        t_near = kSurfaceEpsilon;
+        ++depth;
+        continue;
+      }
+      if (!(MaxComponent(m.albedo) > 0)) return;
+      const Vec3f brdf_w = w * m.albedo / kPiF;
+      if (r_.photon_irradiance) {
+        PhotonQuery q;
+        q.position = x;
+        q.normal = n;
+        q.max_radius = opt_.max_radius;
+        q.k = 1;
+        q.min_normal_cos = 0.5f;
+        FoundPhoton nearest;
+        float radius2 = 0;
+        if (r_.photons.FindNearest(q, &nearest, &radius2) == 1) {
+          sums_->Add(pixel, brdf_w * NearestIrradiance(nearest.index, s));
+          return;
+        }
+      }
+      if (r_.any_photons) {
+        Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 0,
+                 brdf_w, pixel, s);
+      }
+      if (r_.any_caustics) sums_->Add(pixel, brdf_w * CausticEstimate(x, n, s));
       return;
     }
   }
 
   void ShadeDiffuse(Vec3f x, Vec3f n, Vec3f d, const Material& m, Vec3f w, uint32_t pixel,
-                    ThreadScratch* s) const {
+                    uint32_t depth, ThreadScratch* s) const {
     if (opt_.direct) sums_->Add(pixel, w * m.emission);
     if (!(MaxComponent(m.albedo) > 0)) return;  // a light panel: nothing is reflected
     const Vec3f brdf_w = w * m.albedo / kPiF;   // throughput times f_r
@@ -266,22 +357,44 @@ class BatchTracer {
         TraceShadowFrom(x, wi, kSurfaceEpsilon, t_max, contribution, pixel, 0, s);
       });
     }
-    if (opt_.indirect && r_.indirect_photons) {
+    if (opt_.indirect && opt_.final_gather_rays > 0) {
+      // Cosine-distributed about n: E = pi / N sum L, so each ray carries brdf_w pi / N.
+      const uint32_t rays = opt_.final_gather_rays;
+      const Vec3f gw = brdf_w * (kPiF / float(rays));
+      const uint64_t key = HashKey(SegmentKey(opt_.seed, pixel, d), kGatherStream, 0, 0);
+      const uint32_t m_side = uint32_t(std::sqrt(double(rays)));
+      Vec3f t, b;
+      OrthonormalBasis(n, &t, &b);
+      for (uint32_t j = 0; j < rays; ++j) {
+        const uint64_t h = SplitMix64Next(key ^ (uint64_t(j) * kSplitMix64Gamma));
+        float u1 = UnitFloat(h), u2 = UnitFloat(SplitMix64Next(h));
+        if (j < m_side * m_side) {  // stratified over an m x m grid, then the rest at random
+          u1 = (float(j % m_side) + u1) / float(m_side);
+          u2 = (float(j / m_side) + u2) / float(m_side);
+        }
+        const float rr = std::sqrt(u1), phi = 2.0f * kPiF * u2;
+        const Vec3f dir = Normalize(t * (rr * std::cos(phi)) + b * (rr * std::sin(phi)) +
+                                    n * std::sqrt(std::max(0.0f, 1.0f - u1)));
+        TraceGather(x, dir, kSurfaceEpsilon, gw, pixel, depth, s);
+      }
+    } else if (opt_.indirect && r_.indirect_photons) {
       ++s->indirect_gathers;
       // bounce-0 photons are direct light, counted by the shadow rays
-      Estimate(r_.photons, x, n, opt_.k_nearest, opt_.max_radius, 1, brdf_w, pixel, s);
+      Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 1,
+               brdf_w, pixel, s);
     }
-    if (opt_.indirect && r_.caustics.size() > 0) {
+    if (opt_.indirect && r_.any_caustics) {
       ++s->caustic_gathers;
-      Estimate(r_.caustics, x, n, opt_.caustic_k_nearest, opt_.caustic_max_radius, 0, brdf_w, pixel,
-               s);
+      sums_->Add(pixel, brdf_w * CausticEstimate(x, n, s));
     }
   }
 
   // Jensen's constant-kernel estimate: the flux of the k nearest accepted photons over the disc
-  // that holds them, times the BRDF (in brdf_w).
-  void Estimate(const PhotonMap& map, Vec3f x, Vec3f n, uint32_t k, float max_radius,
-                uint8_t min_bounce, Vec3f brdf_w, uint32_t pixel, ThreadScratch* s) const {
+  // that holds them, times the BRDF (in brdf_w); near a portal with the neighbour's photons the
+  // portal lets x see (render/portal_gather.h).
+  void Estimate(const PhotonMap& map, PortalGather::Maps maps, Vec3f x, Vec3f n, uint32_t k,
+                float max_radius, uint8_t min_bounce, Vec3f brdf_w, uint32_t pixel,
+                ThreadScratch* s) const {
     PhotonQuery q;
     q.position = x;
     q.normal = n;
@@ -290,16 +403,57 @@ class BatchTracer {
     q.min_bounce = min_bounce;
     q.min_normal_cos = 0.5f;
     float radius2 = 0;
-    const size_t found = map.FindNearest(q, s->found.data(), &radius2);
+    const size_t found = s->gather.Find(map, r_.neighbours, maps, q, &radius2);
     if (found > 0 && radius2 > 0) {
       Vec3f flux{0, 0, 0};
-      const PhotonImpact* nodes = map.nodes();
+      const GatheredPhoton* photons = s->gather.found();
       for (size_t i = 0; i < found; ++i) {
-        const uint8_t* rgbe = nodes[s->found[i].index].power;
+        const uint8_t* rgbe = photons[i].photon->power;
         flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
       }
       sums_->Add(pixel, brdf_w * flux / (kPiF * radius2));
     }
+  }
+
+  // The precomputed irradiance of photon i, computed and stored on first use.
+  Vec3f NearestIrradiance(uint32_t i, ThreadScratch* s) const {
+    std::atomic<uint8_t>& state = r_.irradiance_state[i];
+    if (state.load(std::memory_order_acquire) == 2) return r_.photon_irradiance[i];
+    const Vec3f e = PhotonIrradiance(i, s);
+    uint8_t expected = 0;
+    if (state.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
+      r_.photon_irradiance[i] = e;
+      state.store(2, std::memory_order_release);
+    }
+    return e;
+  }
+
+  // The caustic map's irradiance at x: the sample-point estimate of render/portal_gather.h.
+  Vec3f CausticEstimate(Vec3f x, Vec3f n, ThreadScratch* s) const {
+    return CausticIrradiance(r_.caustics, r_.caustic_bandwidth.data(), opt_.caustic_max_radius,
+                             CausticCap(opt_), x, n, s->caustic_found.data());
+  }
+
+  // The constant-kernel irradiance estimate of every photon (bounce >= 0) at x.
+  Vec3f Irradiance(const PhotonMap& map, PortalGather::Maps maps, Vec3f x, Vec3f n, uint32_t k,
+                   float max_radius, ThreadScratch* s) const {
+    PhotonQuery q;
+    q.position = x;
+    q.normal = n;
+    q.max_radius = max_radius;
+    q.k = k;
+    q.min_bounce = 0;
+    q.min_normal_cos = 0.5f;
+    float radius2 = 0;
+    const size_t found = s->gather.Find(map, r_.neighbours, maps, q, &radius2);
+    if (found == 0 || !(radius2 > 0)) return {0, 0, 0};
+    Vec3f flux{0, 0, 0};
+    const GatheredPhoton* photons = s->gather.found();
+    for (size_t i = 0; i < found; ++i) {
+      const uint8_t* rgbe = photons[i].photon->power;
+      flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
+    }
+    return flux / (kPiF * radius2);
   }
 
   // A shadow ray towards a light `t_max` away (short of it), from a surface point (t_near =
@@ -365,6 +519,11 @@ Status CheckOptions(const RenderOptions& o) {
   }
   if (!(o.caustic_max_radius > 0)) {
     return Status::InvalidArgument("caustic_max_radius must be positive");
+  }
+  if (o.final_gather_rays > kMaxFinalGatherRays) {
+    return Status::InvalidArgument("--final-gather takes 0 to " +
+                                   std::to_string(kMaxFinalGatherRays) + " rays, not " +
+                                   std::to_string(o.final_gather_rays));
   }
   if (o.max_depth > UINT16_MAX) {
     return Status::InvalidArgument("max_depth " + std::to_string(o.max_depth) + " exceeds " +
@@ -493,6 +652,11 @@ class RenderRun {
       ++summary_->room_loads;
     }
     const Room& room = lr->geometry->room;
+    lr->neighbours.clear();
+    if (opt_.indirect && opt_.through_portals) {
+      CELLAR_RETURN_IF_ERROR(
+          ReadPortalNeighbours(txn, t_, room, &origins_, &validated_, &lr->neighbours));
+    }
     std::vector<RoomLight> lights;
     CELLAR_RETURN_IF_ERROR(ReadRoomLights(txn, t_, id, room, &lights));
     std::vector<ShadingLight> placed;
@@ -506,6 +670,12 @@ class RenderRun {
     return Status::OK();
   }
 
+  void ReserveScratch(ThreadScratch* sc) const {
+    sc->gather.Reserve(std::max(opt_.k_nearest, opt_.caustic_k_nearest));
+    const size_t caustic = std::max(CausticCap(opt_), opt_.caustic_k_nearest + 1);
+    if (sc->caustic_found.size() < caustic) sc->caustic_found.resize(caustic);
+  }
+
   // One room load: batches until the room has no ray waiting.
   Status Visit(uint32_t id) {
     ++summary_->room_visits;
@@ -515,7 +685,8 @@ class RenderRun {
     CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
     CELLAR_RETURN_IF_ERROR(LoadRoom(txn, id, &lr));
     const size_t budget =
-        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.max_rays_per_hit() + 1));
+        std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.max_rays_per_hit() + 1 +
+                                                                 size_t(opt_.final_gather_rays)));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
       std::vector<PhotonImpact> map_fallback, caustic_fallback;
@@ -534,10 +705,41 @@ class RenderRun {
         CELLAR_RETURN_IF_ERROR(s);
         lr.caustics = PhotonMap(caustic_map.nodes.data(), caustic_map.nodes.size());
       }
+      std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
+      CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t_, &lr.neighbours, &neighbour_fallbacks));
+      lr.any_caustics = lr.caustics.size() > 0;  // the room's own (portal_gather.h)
+      lr.any_photons = lr.photons.size() > 0;
+      for (const PortalNeighbour& n : lr.neighbours) lr.any_photons |= n.map.size() > 0;
+      if (first_batch && opt_.indirect && lr.any_caustics) {
+        lr.caustic_bandwidth.assign(lr.caustics.size(), 0.0f);
+        arena_.execute([&] {
+          tbb::parallel_for(tbb::blocked_range<size_t>(0, lr.caustics.size(), 1024),
+                            [&](const tbb::blocked_range<size_t>& range) {
+                              ThreadScratch& sc = scratch_.local();
+                              ReserveScratch(&sc);
+                              for (size_t i = range.begin(); i < range.end(); ++i) {
+                                lr.caustic_bandwidth[i] = CausticBandwidth(
+                                    lr.caustics, i, opt_.caustic_k_nearest, opt_.caustic_max_radius,
+                                    sc.caustic_found.data());
+                              }
+                            });
+        });
+      }
+      if (first_batch && opt_.indirect && opt_.final_gather_rays > 0 &&
+          opt_.precomputed_irradiance) {
+        lr.photon_irradiance.reset(new Vec3f[lr.photons.size()]);
+        lr.irradiance_state.reset(new std::atomic<uint8_t>[lr.photons.size()]());
+      }
       if (first_batch) {  // the maps do not change during a render
-        lr.indirect_photons = false;
-        for (size_t i = 0; i < lr.photons.size() && !lr.indirect_photons; ++i) {
-          lr.indirect_photons = lr.photons.nodes()[i].bounce >= 1;
+        auto reflected = [](const PhotonMap& m) {
+          for (size_t i = 0; i < m.size(); ++i) {
+            if (m.nodes()[i].bounce >= 1) return true;
+          }
+          return false;
+        };
+        lr.indirect_photons = reflected(lr.photons);
+        for (const PortalNeighbour& n : lr.neighbours) {
+          lr.indirect_photons = lr.indirect_photons || reflected(n.map);
         }
       }
 
@@ -569,8 +771,7 @@ class RenderRun {
       const size_t items = from_blocks + size_t(from_camera);
       auto trace_range = [&](const tbb::blocked_range<size_t>& range) {
         ThreadScratch& sc = scratch_.local();
-        const size_t k = std::max(opt_.k_nearest, opt_.caustic_k_nearest);
-        if (sc.found.size() < k) sc.found.resize(k);
+        ReserveScratch(&sc);
         // The block holding item i is the last one starting at or before i.
         size_t b = size_t(std::upper_bound(block_start.begin(), block_start.end(), range.begin()) -
                           block_start.begin());
@@ -587,6 +788,7 @@ class RenderRun {
           [&] { tbb::parallel_for(tbb::blocked_range<size_t>(0, items, 256), trace_range); });
       lr.photons = PhotonMap();
       lr.caustics = PhotonMap();
+      ForgetNeighbourMaps(&lr.neighbours);
       txn.Close();  // every view above is invalid from here on
       blocks.clear();
       fallbacks.clear();
@@ -670,6 +872,10 @@ class RenderRun {
       summary_->rays_through_portals += sc.queued;
       summary_->indirect_gathers += sc.indirect_gathers;
       summary_->caustic_gathers += sc.caustic_gathers;
+      summary_->gather_rays += sc.gather_rays;
+      sc.gather_rays = 0;
+      summary_->neighbour_queries += sc.gather.neighbour_queries() - sc.reported_neighbour_queries;
+      sc.reported_neighbour_queries = sc.gather.neighbour_queries();
       sc.camera_rays = sc.shadow_rays = sc.queued = 0;
       sc.indirect_gathers = sc.caustic_gathers = 0;
     }
@@ -697,6 +903,7 @@ class RenderRun {
   RoomCache cache_{opt_.cache_bytes};
   // Rooms validated once per render: the views' rooms are loaded again and again.
   ValidatedRooms validated_;
+  std::map<uint32_t, Vec3d> origins_;  // rooms' origins, for the portal neighbours' frames
   tbb::task_arena arena_;
   tbb::enumerable_thread_specific<ThreadScratch> scratch_;
 };
@@ -740,7 +947,14 @@ uint64_t RenderMemoryBytes(const RenderOptions& options, uint64_t largest_room_t
   bytes += 3 * uint64_t(options.rays_per_batch) * sizeof(QueuedRay);
   const uint64_t threads =
       uint64_t(options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency());
-  bytes += threads * std::max(options.k_nearest, options.caustic_k_nearest) * sizeof(FoundPhoton);
+  // Each thread's PortalGather: two FoundPhoton arrays and the merged list for 8 neighbours.
+  bytes += threads * std::max(options.k_nearest, options.caustic_k_nearest) *
+           (2 * sizeof(FoundPhoton) + 9 * sizeof(GatheredPhoton));
+  // And its caustic scratch. Not counted: a visit's per-photon arrays (a caustic photon's
+  // bandwidth, 4 bytes; with final gathering a photon's irradiance, 12 bytes), which scale with
+  // the room's map, not with the options.
+  bytes += threads * uint64_t(std::max(CausticCap(options), options.caustic_k_nearest + 1)) *
+           sizeof(FoundPhoton);
   // A room decoded with its Embree BVH takes about 85 bytes a triangle (docs/architecture.md,
   // "Acceleration structures and the room cache"); the cache keeps others up to its budget.
   constexpr uint64_t kLoadedRoomBytesPerTriangle = 85;

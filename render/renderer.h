@@ -53,6 +53,8 @@ struct CameraSpec {
   float vertical_fov_degrees = 60;
 };
 
+inline constexpr uint32_t kMaxFinalGatherRays = 4096;
+
 struct RenderOptions {
   CameraSpec camera;
   int width = 640, height = 480;
@@ -60,16 +62,35 @@ struct RenderOptions {
   int threads = 0;           // 0: every core
   uint32_t k_nearest = 100;  // photons per radiance estimate
   float max_radius = 0.3f;   // metres
-  // The caustic map's estimate (rooms that have one): caustics are concentrated, so fewer photons
-  // over a smaller disc keep them sharp.
+  // The caustic map's estimate (rooms that have one), a sample-point estimate
+  // (render/portal_gather.h): each caustic photon spreads its power over a disc reaching its
+  // caustic_k_nearest-th nearest caustic neighbour, at most caustic_max_radius wide, so a dense
+  // caustic stays sharp and an isolated photon is a faint, soft spot whose power still adds up.
   uint32_t caustic_k_nearest = 40;
-  float caustic_max_radius = 0.1f;  // metres
+  float caustic_max_radius = 0.3f;  // metres
   bool direct = true;               // emission seen by the camera and shadow rays to the lights
   bool indirect = true;             // photon-map estimate
   // Shadow rays per diffuse hit, to lights drawn in proportion to their estimated contribution
   // (render/light_sampler.h); 0, or a room with no more lights: one ray to every light.
   uint32_t shadow_rays_per_hit = 4;
-  uint32_t max_depth = 8;           // mirror bounces + portal crossings per camera path
+  // Estimates near a portal also gather the photons of the room behind it that the portal lets
+  // the point see (render/portal_gather.h): no seam at a doorway. False: the room's own only.
+  bool through_portals = true;
+  // Final gathering (Jensen's two-pass method): 0 shades a diffuse hit's indirect light by the
+  // photon-map estimate there (fast, blotchy); N > 0 casts N cosine-distributed gather rays from
+  // the hit instead (stratified), each shaded where it lands by the photon maps' reflected
+  // radiance (albedo / pi times the estimate of every photon there, caustic map included).
+  // Gather rays follow mirrors and cross portals through the ray queue like camera rays.
+  // Caustics seen directly stay the caustic map's estimate at the hit; direct light stays the
+  // shadow rays.
+  uint32_t final_gather_rays = 0;
+  // Where a gather ray lands, the irradiance of the nearest photon (same-facing, within
+  // max_radius), computed once per room visit at every photon of the room's global map with the
+  // full estimate (Christensen's precomputed irradiance), instead of a k-photon estimate per
+  // gather ray; a hit with no photon near falls back to the estimate. docs/accuracy.md measures
+  // both.
+  bool precomputed_irradiance = true;
+  uint32_t max_depth = 8;  // mirror bounces + portal crossings per camera path
   uint64_t seed = 1;
   bool progress = false;  // one line per room visit on stderr
   // Render from an unfinished trace, or a room without maps (a preview). Without it, an
@@ -103,6 +124,9 @@ struct RenderSummary {
   // e.g. every room of a building whose albedos are all zero) and in caustic maps.
   uint64_t indirect_gathers = 0;
   uint64_t caustic_gathers = 0;
+  uint64_t gather_rays = 0;  // final-gather ray segments cast
+  // Queries of a neighbour room's map made by estimates near a portal (through_portals).
+  uint64_t neighbour_queries = 0;
   double seconds = 0;
 };
 

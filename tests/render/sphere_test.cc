@@ -23,11 +23,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "base/math.h"
+#include "base/mix.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
 #include "render/probe.h"
+#include "render/renderer.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
@@ -191,6 +194,109 @@ TEST(Sphere, LightOffCentreLeavesTheIndirectPartUniform) {
   // of the smallest sd.
   EXPECT_NEAR(z_sum / kPoints, 0,
               5 / std::sqrt(double(kPoints)) + faceting / std::sqrt(PartRelVar(1.0)));
+}
+
+// Hemisphere gathering at interior points (render/probe.h, IndirectMethod::kGather): every point
+// inside the sphere, whatever its normal, sees walls of uniform radiance rho E / pi, E the walls'
+// irradiance Phi / (4 pi R^2 (1 - rho)), so its indirect irradiance is rho E, and the centre
+// light adds Phi / (4 pi d^2) cos directly (by shadow rays, exact). The gather's radiance at a
+// hit is the Epanechnikov estimate (unbiased for a uniform density: render/irradiance.h) of all
+// photons there, so the expectation is rho E times the RGBE factor, with the faceting allowance
+// of the tests above. Noise: the probe's own standard error, from the spread of its rays' values;
+// the rays' discs (r ~ 4.5 cm) barely overlap (256 discs cover 13% of the wall), so the rays are
+// nearly independent samples and the error is fair. Each point at 6 of its standard errors.
+TEST(Sphere, GatherAtInteriorPointsGivesRhoPhiOver4PiR2OneMinusRhoAnyOrientation) {
+  auto s = TracedSphere(0);
+  const double faceting = 3 * s->facet_deficit;
+  const double q = RgbeFactor();
+  const double indirect = kRho * kPhi / (4 * kPi * kR * kR * (1 - kRho)) * q;
+  std::vector<ProbePoint> points;
+  uint64_t h = 12345;
+  auto next = [&h] {
+    h = SplitMix64Next(h);
+    return double(h >> 11) * 0x1p-53;
+  };
+  for (int i = 0; i < 24; ++i) {
+    // Inside a ball of radius 0.6 R, at least 0.1 R from the light; a normal on the unit sphere.
+    Vec3d p;
+    do {
+      p = {1.2 * next() - 0.6, 1.2 * next() - 0.6, 1.2 * next() - 0.6};
+    } while (p.x * p.x + p.y * p.y + p.z * p.z > 0.36 || p.x * p.x + p.y * p.y + p.z * p.z < 0.01);
+    const double z = 2 * next() - 1, phi = 2 * kPi * next(), rxy = std::sqrt(1 - z * z);
+    points.push_back({p, Vec3d(rxy * std::cos(phi), rxy * std::sin(phi), z).ToFloat()});
+  }
+  ProbeOptions o;
+  o.irradiance.k = kK;
+  o.irradiance.max_radius = 0.3f;
+  o.irradiance.filter = IrradianceFilter::kEpanechnikov;
+  o.indirect = IndirectMethod::kAuto;  // every point is off the wall: gathered
+  o.gather_rays = 256;
+  std::vector<ProbeResult> r;
+  ASSERT_OK(ProbeRoom(*s->db, 0, points, o, &r));
+  double worst = 0;
+  for (const ProbeResult& x : r) {
+    ASSERT_TRUE(x.gathered);
+    const Vec3d p = x.point.position;
+    const double d2 = p.x * p.x + p.y * p.y + p.z * p.z, d = std::sqrt(d2);
+    const Vec3d to{-p.x / d, -p.y / d, -p.z / d};
+    const double cos = to.x * x.point.normal.x + to.y * x.point.normal.y + to.z * x.point.normal.z;
+    const double exact_direct = kPhi / (4 * kPi) * std::max(0.0, cos) / d2;
+    EXPECT_NEAR(x.direct.x, exact_direct, 1e-4 * exact_direct + 1e-9);
+    ASSERT_GT(x.gather_std_error, 0);
+    const double z = std::abs(x.indirect.x - indirect) / (x.gather_std_error + faceting * indirect);
+    worst = std::max(worst, z);
+    EXPECT_LT(z, 6) << "at (" << p.x << ", " << p.y << ", " << p.z << "): " << x.indirect.x
+                    << " against " << indirect << ", standard error " << x.gather_std_error;
+  }
+  std::printf("sphere gather: 24 interior points, worst %.2f standard errors\n", worst);
+}
+
+// Final gathering inside the sphere (render/renderer.h): every wall point reflects
+// rho / pi times Phi / (4 pi R^2 (1 - rho)), whatever the view. Direct light by shadow rays (exact
+// up to faceting); indirect by gather rays, each reading the precomputed irradiance of the
+// nearest photon: the constant kernel's estimate, mean k / (k - 1) times the truth (the same
+// photons carry the RGBE factor q), relative deviation 1 / sqrt(k - 2) per photon value. The
+// image mean averages 64 x 48 x 4 x 16 gather rays landing all over the sphere: at least its
+// 4 pi R^2 / (pi r^2) ~ 2000 disjoint discs (r ~ 4.5 cm) are independent, so the mean's
+// relative deviation is below 1 / sqrt(2000 (k - 2)); allowed 5 of them plus the faceting
+// allowance of the tests above. Pixel by pixel the final-gather image is smooth: no pixel
+// deviates from the mean by more than 5 of its own deviations (1 / sqrt(16 x 4) of the gather
+// plus the photon values').
+TEST(Sphere, FinalGatherRendersTheWallRadianceEverywhere) {
+  auto s = TracedSphere(0);
+  const double faceting = 3 * s->facet_deficit;
+  const double q = RgbeFactor();
+  const double e_direct = kPhi / (4 * kPi * kR * kR);
+  const double e_indirect = kRho * kPhi / (4 * kPi * kR * kR * (1 - kRho));
+  const double bias = double(kK) / (kK - 1);
+  const double expected = kRho / kPi * (e_direct + e_indirect * q * bias);
+  RenderOptions o;
+  o.camera.room = 0;
+  o.camera.eye = {0.1, 0.05, 0.0};
+  o.camera.target = {1.0, 0.2, 0.1};
+  o.width = 64;
+  o.height = 48;
+  o.spp = 4;
+  o.k_nearest = kK;
+  o.final_gather_rays = 16;
+  Image image;
+  RenderSummary summary;
+  ASSERT_OK(RenderImage(*s->db, o, &image, &summary));
+  EXPECT_GT(summary.gather_rays, uint64_t(o.width) * o.height * o.spp * 16 - 1);
+  double sum = 0;
+  for (size_t i = 0; i < image.rgb.size(); i += 3) sum += image.rgb[i];
+  const double pixels = double(image.rgb.size() / 3), mean = sum / pixels;
+  const double sd_mean = 1 / std::sqrt(2000.0 * (kK - 2));
+  EXPECT_NEAR(mean / expected, 1, 5 * sd_mean + faceting)
+      << "mean " << mean << " against " << expected;
+  const double sd_pixel = std::sqrt(1.0 / (16 * 4) + 1.0 / (kK - 2));
+  int rough = 0;
+  for (size_t i = 0; i < image.rgb.size(); i += 3) {
+    rough += std::abs(image.rgb[i] / mean - 1) > 5 * sd_pixel;
+  }
+  EXPECT_EQ(rough, 0);
+  std::printf("sphere final gather: mean %.5g against %.5g (%.2f%%)\n", mean, expected,
+              100 * (mean / expected - 1));
 }
 
 }  // namespace
