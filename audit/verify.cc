@@ -135,8 +135,9 @@ class Verifier {
   DecodeScratch scratch_;
 
   std::vector<RoomSummary> rooms_;
-  std::vector<uint64_t> impacts_;  // per room, in impact blocks
+  std::vector<uint64_t> impacts_;          // per room, in impact blocks
   std::vector<uint64_t> caustic_impacts_;  // per room, of impacts_, flagged kImpactCausticFlag
+  std::vector<uint64_t> in_maps_;  // per room, photons in maps that consumed its impact blocks
   std::vector<uint64_t> pending_;  // per room, photons waiting to enter it
   std::map<std::pair<uint32_t, uint32_t>, uint64_t> waiting_;  // (to, from) -> photons
   std::vector<uint64_t> progress_;                             // per room, photons emitted
@@ -150,6 +151,7 @@ Status Verifier::Run() {
   rooms_.assign(room_count_, RoomSummary());
   impacts_.assign(room_count_, 0);
   caustic_impacts_.assign(room_count_, 0);
+  in_maps_.assign(room_count_, 0);
   pending_.assign(room_count_, 0);
   progress_.assign(room_count_, 0);
   has_progress_.assign(room_count_, false);
@@ -471,45 +473,42 @@ void Verifier::CheckImpacts() {
 // (render/photon_map.h), described in *what; true when there is none. Each node is checked against
 // the split planes of all its ancestors, which is the property itself, in O(n) time and O(depth)
 // memory.
-bool CheckKdTree(const PhotonImpact* nodes, uint64_t count, std::string* what) {
+bool CheckKdTree(const PhotonNode* nodes, uint64_t count, std::string* what) {
   for (uint64_t i = 0; i < count; ++i) {
     const bool leaf = 2 * i + 1 >= count;
-    const uint8_t axis = nodes[i].kd_axis;
-    if (leaf != (axis == kKdLeaf) || axis > kKdLeaf) {
+    const uint8_t axis = nodes[i].kd_axis();
+    if (leaf != (axis == kKdLeaf)) {
       *what = "node " + Num(i) + " has kd axis " + Num(axis) + " but is " +
               (leaf ? "a leaf" : "an inner node");
       return false;
     }
-    if (!Finite3(nodes[i].position)) {
-      *what = "node " + Num(i) + " has a non-finite position";
-      return false;
-    }
   }
+  // The order is checked on the quantized coordinates, which the decoded positions follow.
   struct Frame {
     uint64_t node;
-    float lo[3], hi[3];
+    uint32_t lo[3], hi[3];
   };
   std::vector<Frame> stack;
   if (count > 0)
-    stack.push_back(Frame{0, {-INFINITY, -INFINITY, -INFINITY}, {INFINITY, INFINITY, INFINITY}});
+    stack.push_back(Frame{0, {0, 0, 0}, {kNodeCoordMax, kNodeCoordMax, kNodeCoordMax}});
   while (!stack.empty()) {
     Frame f = stack.back();
     stack.pop_back();
-    const PhotonImpact& p = nodes[f.node];
+    const PhotonNode& p = nodes[f.node];
     for (int a = 0; a < 3; ++a) {
-      if (!(p.position[a] >= f.lo[a] && p.position[a] <= f.hi[a])) {
+      if (!(p.q(a) >= f.lo[a] && p.q(a) <= f.hi[a])) {
         *what = "node " + Num(f.node) + " lies on the wrong side of an ancestor's split on axis " +
                 Num(a) + " (not a kd-tree)";
         return false;
       }
     }
-    if (p.kd_axis == kKdLeaf) continue;
-    const int a = p.kd_axis;
+    if (p.kd_axis() == kKdLeaf) continue;
+    const int a = p.kd_axis();
     Frame left = f, right = f;
     left.node = 2 * f.node + 1;
-    left.hi[a] = p.position[a];
+    left.hi[a] = p.q(a);
     right.node = 2 * f.node + 2;
-    right.lo[a] = p.position[a];
+    right.lo[a] = p.q(a);
     if (right.node < count) stack.push_back(right);
     stack.push_back(left);
   }
@@ -535,14 +534,25 @@ void Verifier::CheckMaps() {
     }
     PhotonMapHeader h;
     std::memcpy(&h, payload.data(), sizeof h);
+    if (!FrameIsValid(h.frame)) return Problem(t, where, "quantization frame is not finite");
+    if ((h.flags & ~kMapConsumedImpacts) != 0) {
+      return Problem(t, where, "unknown flags " + Num(h.flags));
+    }
     ByteView nodes_bytes = payload.substr(sizeof h);
-    if (nodes_bytes.size() % sizeof(PhotonImpact) != 0 ||
-        nodes_bytes.size() / sizeof(PhotonImpact) != h.count) {
+    if (nodes_bytes.size() % sizeof(PhotonNode) != 0 ||
+        nodes_bytes.size() / sizeof(PhotonNode) != h.count) {
       return Problem(t, where,
                      "header says " + Num(h.count) + " photons, record holds " +
-                         Num(nodes_bytes.size() / sizeof(PhotonImpact)));
+                         Num(nodes_bytes.size() / sizeof(PhotonNode)));
     }
-    std::vector<PhotonImpact> nodes(h.count);
+    const bool consumed = (h.flags & kMapConsumedImpacts) != 0;
+    if (consumed) {
+      // The map holds the room's photons (its blocks were deleted when it was written): they
+      // count for the ledger whatever else is wrong with it.
+      in_maps_[room] += h.count;
+      report_->impacts += h.count;
+    }
+    std::vector<PhotonNode> nodes(h.count);
     if (h.count) std::memcpy(nodes.data(), nodes_bytes.data(), nodes_bytes.size());
     std::string what;
     if (!CheckKdTree(nodes.data(), h.count, &what)) return Problem(t, where, what);
@@ -550,19 +560,22 @@ void Verifier::CheckMaps() {
       if (!Finite(DecodeRgbe(nodes[i].power))) {
         return Problem(t, where, "node " + Num(i) + " has a non-finite power");
       }
-      for (int a = 0; a < 3; ++a) {
-        if (!(nodes[i].position[a] >= h.bounds_lo[a] && nodes[i].position[a] <= h.bounds_hi[a])) {
-          return Problem(t, where, "node " + Num(i) + " lies outside the map's bounds");
-        }
-      }
     }
-    const uint64_t expected =
-        caustic ? caustic_impacts_[room] : impacts_[room] - caustic_impacts_[room];
-    if (h.count != expected) {
-      return Problem(t, where,
-                     std::string(caustic ? "caustic" : "photon") + " map of " + Num(h.count) +
-                         " photons, room " + Num(room) + " has " + Num(expected) +
-                         (caustic ? " caustic impacts" : " impacts (caustic ones aside)"));
+    if (consumed) {
+      if (impacts_[room] != 0) {
+        return Problem(t, where,
+                       "map consumed its room's impacts, but room " + Num(room) + " has " +
+                           Num(impacts_[room]) + " in impact blocks");
+      }
+    } else {
+      const uint64_t expected =
+          caustic ? caustic_impacts_[room] : impacts_[room] - caustic_impacts_[room];
+      if (h.count != expected) {
+        return Problem(t, where,
+                       std::string(caustic ? "caustic" : "photon") + " map of " + Num(h.count) +
+                           " photons, room " + Num(room) + " has " + Num(expected) +
+                           (caustic ? " caustic impacts" : " impacts (caustic ones aside)"));
+      }
     }
     report_->maps++;
     report_->map_photons += h.count;
@@ -674,10 +687,10 @@ void Verifier::CheckStats() {
     if (!good[r]) continue;
     const RoomStats& st = stats[r];
     total.Add(st);
-    if (st.impacts != impacts_[r]) {
-      ProblemAtKey(
-          t, key,
-          "statistics say " + Num(st.impacts) + " impacts, impact blocks hold " + Num(impacts_[r]));
+    if (st.impacts != impacts_[r] + in_maps_[r]) {
+      ProblemAtKey(t, key,
+                   "statistics say " + Num(st.impacts) + " impacts, impact blocks hold " +
+                       Num(impacts_[r]) + " and maps that consumed them " + Num(in_maps_[r]));
     }
     if (st.emitted_paths != progress_[r]) {
       ProblemAtKey(t, key,

@@ -43,9 +43,9 @@ struct VerifyProblem {
 
 struct VerifyReport {
   std::vector<VerifyProblem> problems;
-  uint64_t records = 0;          // values read, every table
-  uint64_t rooms = 0;            // room records that decoded
-  uint64_t impacts = 0;          // photons in impact blocks
+  uint64_t records = 0;  // values read, every table
+  uint64_t rooms = 0;    // room records that decoded
+  uint64_t impacts = 0;  // photons stored: in impact blocks, and in maps that consumed theirs
   uint64_t pending_photons = 0;  // photons waiting in pending blocks
   uint64_t map_photons = 0;      // photons in photon maps
   uint64_t maps = 0;

@@ -59,16 +59,13 @@ std::vector<PhotonImpact> MakeRoomImpacts(size_t n, uint64_t seed) {
 void BM_BuildKdTree(benchmark::State& state) {
   const size_t n = size_t(state.range(0));
   const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
-  std::vector<PhotonImpact> work;
+  std::vector<PhotonNode> tree(n);
   PhotonMapHeader header;
   HugePageBuffer scratch;  // reused, as the map builder does: no page faults in the loop
   for (auto _ : state) {
-    state.PauseTiming();
-    work = photons;
-    state.ResumeTiming();
-    BuildLeftBalancedKdTree(&work, &header, KdTreeBuild::kSerial,
+    BuildLeftBalancedKdTree(photons.data(), n, tree.data(), &header, KdTreeBuild::kSerial,
                             state.range(1) ? &scratch : nullptr);
-    benchmark::DoNotOptimize(work.data());
+    benchmark::DoNotOptimize(tree.data());
   }
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(n));
 }
@@ -80,15 +77,13 @@ BENCHMARK(BM_BuildKdTree)
 void BM_BuildKdTreeParallel(benchmark::State& state) {
   const size_t n = size_t(state.range(0));
   const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
-  std::vector<PhotonImpact> work;
+  std::vector<PhotonNode> tree(n);
   PhotonMapHeader header;
   HugePageBuffer scratch;
   for (auto _ : state) {
-    state.PauseTiming();
-    work = photons;
-    state.ResumeTiming();
-    BuildLeftBalancedKdTree(&work, &header, KdTreeBuild::kParallel, &scratch);
-    benchmark::DoNotOptimize(work.data());
+    BuildLeftBalancedKdTree(photons.data(), n, tree.data(), &header, KdTreeBuild::kParallel,
+                            &scratch);
+    benchmark::DoNotOptimize(tree.data());
   }
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(n));
 }
@@ -97,16 +92,17 @@ BENCHMARK(BM_BuildKdTreeParallel)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->
 // k-nearest queries at photon positions of a 1M-photon room (the renderer's case: a camera ray
 // hits a surface that holds photons), default radius and normal filter; range(0) = k.
 void BM_FindNearest(benchmark::State& state) {
-  std::vector<PhotonImpact> tree = MakeRoomImpacts(1 << 20, 2);
+  const std::vector<PhotonImpact> photons = MakeRoomImpacts(1 << 20, 2);
+  std::vector<PhotonNode> tree;
   PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&tree, &header);
-  const PhotonMap map(tree.data(), tree.size());
+  BuildLeftBalancedKdTree(photons, &tree, &header);
+  const PhotonMap map(tree.data(), tree.size(), header.frame);
   std::mt19937_64 rng(3);
   std::vector<PhotonQuery> queries(4096);
   for (PhotonQuery& q : queries) {
-    const PhotonImpact& p = tree[rng() % tree.size()];
-    q.position = {p.position[0], p.position[1], p.position[2]};
-    q.normal = DecodeOctahedral(p.normal);
+    const size_t at = rng() % tree.size();
+    q.position = map.Position(at);
+    q.normal = DecodeNodeNormal(tree[at]);
     q.k = uint32_t(state.range(0));
     q.max_radius = 0.25f;
   }

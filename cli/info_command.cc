@@ -35,6 +35,36 @@ int RunInfoCommand(const InfoCommandOptions& a) {
   SpaceUsage space;
   s = db->env().MeasureSpace(&space);
   if (!s.ok()) return Fail(s);
+  // The photons stored (in impact blocks and in photon maps: `cellar maps` moves them from the
+  // first to the second), from the records' headers, and what the tables take per photon and per
+  // triangle (their pages, as counted above).
+  uint64_t block_photons = 0, map_photons = 0;
+  {
+    ReadTransaction txn;
+    s = db->env().BeginRead(&txn);
+    if (!s.ok()) return Fail(s);
+    for (uint32_t r = 0; r < m.room_count && s.ok(); ++r) {
+      uint64_t n = 0, in_maps = 0;
+      bool has_map = false;
+      s = CountRoomImpacts(txn, db->tables(), r, &n);
+      if (s.ok()) s = CountMapPhotons(txn, db->tables(), r, &in_maps, &has_map);
+      block_photons += n;
+      map_photons += in_maps;
+    }
+    if (!s.ok()) return Fail(s);
+  }
+  auto table_bytes = [&](const char* name) -> uint64_t {
+    for (const TableSpace& t : space.tables) {
+      if (t.name == name) return t.pages() * space.page_bytes;
+    }
+    return 0;
+  };
+  auto per = [](uint64_t bytes, uint64_t n) { return n > 0 ? double(bytes) / double(n) : 0.0; };
+  const uint64_t photons = block_photons + map_photons;
+  const double impact_bytes_per_photon = per(table_bytes("impacts"), photons);
+  const double map_bytes_per_photon = per(table_bytes("maps"), photons);
+  const double room_bytes_per_triangle = per(table_bytes("rooms"), m.triangle_count);
+  const double grid_bytes_per_triangle = per(table_bytes("grids"), m.triangle_count);
   if (a.json) {
     json tables = json::object();
     for (const TableSpace& t : space.tables) {
@@ -70,7 +100,16 @@ int RunInfoCommand(const InfoCommandOptions& a) {
                 {"tail_bytes", space.tail_bytes},
                 {"page_bytes", space.page_bytes},
                 {"file_to_live_ratio", space.ratio()},
-                {"tables", tables}}}};
+                {"tables", tables}}},
+              {"photons",
+               {{"in_impact_blocks", block_photons},
+                {"in_maps", map_photons},
+                {"impact_bytes_per_photon", impact_bytes_per_photon},
+                {"map_bytes_per_photon", map_bytes_per_photon},
+                {"bytes_per_photon", impact_bytes_per_photon + map_bytes_per_photon}}},
+              {"room_bytes_per_triangle", room_bytes_per_triangle},
+              {"grid_bytes_per_triangle", grid_bytes_per_triangle},
+              {"bytes_per_triangle", room_bytes_per_triangle + grid_bytes_per_triangle}};
     std::printf("%s\n", j.dump(2).c_str());
     return kExitSuccess;
   }
@@ -90,6 +129,15 @@ int RunInfoCommand(const InfoCommandOptions& a) {
       Bytes(space.file_bytes).c_str(), Bytes(space.live_bytes).c_str(),
       Bytes(space.free_bytes).c_str(), Bytes(space.freelist_bytes).c_str(),
       Bytes(space.tail_bytes).c_str(), space.ratio());
+  std::printf(
+      "photons         %s stored (%s in impact blocks, %s in maps): %.2f bytes each "
+      "(impacts %.2f, maps %.2f)\n",
+      Thousands(photons).c_str(), Thousands(block_photons).c_str(), Thousands(map_photons).c_str(),
+      impact_bytes_per_photon + map_bytes_per_photon, impact_bytes_per_photon,
+      map_bytes_per_photon);
+  std::printf("per triangle    %.2f bytes (rooms %.2f, grids %.2f)\n",
+              room_bytes_per_triangle + grid_bytes_per_triangle, room_bytes_per_triangle,
+              grid_bytes_per_triangle);
   std::printf("bounds          (%.2f, %.2f, %.2f) - (%.2f, %.2f, %.2f) %s\n", m.bounds_lo.x,
               m.bounds_lo.y, m.bounds_lo.z, m.bounds_hi.x, m.bounds_hi.y, m.bounds_hi.z,
               m.units.c_str());

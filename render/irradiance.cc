@@ -76,12 +76,12 @@ Irradiance IrradianceEstimator::Estimate(const PhotonMap& map, Vec3f position, V
   e.photons = uint32_t(n);
   e.radius = std::sqrt(radius2);
   if (n == 0 || !(radius2 > 0)) return e;
-  const PhotonImpact* nodes = map.nodes();
+  const PhotonNode* nodes = map.nodes();
   for (size_t i = 0; i < n; ++i) {
-    const PhotonImpact& p = nodes[found_[i].index];
+    const PhotonNode& p = nodes[found_[i].index];
     const float w = IrradianceKernel(options_.filter, found_[i].distance2, radius2);
     const Vec3f power = DecodeRgbe(p.power) * w;
-    if (p.bounce == 0) {
+    if (p.bounce() == 0) {
       e.direct += power;
       ++e.direct_photons;
     } else {

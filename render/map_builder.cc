@@ -37,11 +37,12 @@ constexpr size_t kRoomsInFlight = 2;
 constexpr size_t kWaitingRooms = 4;
 constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
 // A job's memory per photon: its impacts, its tree and the build's scratch.
-constexpr uint64_t kJobBytesPerPhoton = 2 * sizeof(PhotonImpact) + 21;
+constexpr uint64_t kJobBytesPerPhoton =
+    sizeof(PhotonImpact) + sizeof(PhotonNode) + kKdBuildBytesPerPhoton;
 
 // The largest photon count whose map record stays within the engine's record limit.
 constexpr uint64_t kMaxMapPhotons =
-    (kMaxRecordRawSize - sizeof(PhotonMapHeader)) / sizeof(PhotonImpact);
+    (kMaxRecordRawSize - sizeof(PhotonMapHeader)) / sizeof(PhotonNode);
 
 // One room on its way through the pipeline. Jobs are recycled, so their buffers keep their memory
 // (and its page tables) from room to room. The scratch belongs to the job, not to a thread: a
@@ -59,10 +60,12 @@ struct RoomJob {
   // What Write counted against the writer's bound when it queued the job; the writer gives back
   // the same amount.
   uint64_t queued_bytes = 0;
-  bool replace = false;  // the room has maps that do not match its impacts: they go
+  bool replace = false;        // the room has maps that do not match its impacts: they go
+  bool from_maps = false;      // rebuilt from its own maps (they consumed its impacts)
+  uint64_t block_impacts = 0;  // impacts read from the room's blocks (deleted when consuming)
 
   PhotonImpact* impact_data() { return static_cast<PhotonImpact*>(impacts.data()); }
-  const PhotonImpact* tree_data() const { return static_cast<const PhotonImpact*>(trees.data()); }
+  const PhotonNode* tree_data() const { return static_cast<const PhotonNode*>(trees.data()); }
   bool empty() const { return photons == 0 && caustic == 0; }
 };
 
@@ -136,15 +139,47 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
   return Status::OK();
 }
 
+// Reads the photons of `room`'s maps (global, then caustic, flagged kImpactCausticFlag) into *out
+// as impacts: what a rebuild starts from once the maps have consumed the room's impact blocks.
+Status GatherMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        HugePageBuffer* out, size_t* count) {
+  *count = 0;
+  std::vector<PhotonNode> fallback, caustic_fallback;
+  PhotonMapView global, caustic;
+  Status s = ReadPhotonMap(txn, t, room, &fallback, &global);
+  if (s.IsNotFound()) return Status::OK();
+  CELLAR_RETURN_IF_ERROR(s);
+  s = ReadCausticMap(txn, t, room, &caustic_fallback, &caustic);
+  if (s.IsNotFound()) {
+    caustic = PhotonMapView();
+  } else {
+    CELLAR_RETURN_IF_ERROR(s);
+  }
+  const size_t total = global.nodes.size() + caustic.nodes.size();
+  PhotonImpact* dest = static_cast<PhotonImpact*>(out->Reserve(total * sizeof(PhotonImpact)));
+  size_t filled = 0;
+  for (const PhotonNode& n : global.nodes) {
+    dest[filled] = DecodeNode(global.header.frame, n);
+    dest[filled++].kd_axis = kKdLeaf;
+  }
+  for (const PhotonNode& n : caustic.nodes) {
+    dest[filled] = DecodeNode(caustic.header.frame, n);
+    dest[filled++].kd_axis = kKdLeaf | kImpactCausticFlag;
+  }
+  *count = filled;
+  return Status::OK();
+}
+
 // What the pipeline's stages share. Reading the next room and writing an earlier one overlap: a
 // commit waiting for the disk holds up neither the reads nor the builds (Update, when it must
 // grow the map, waits for the read transaction to end).
 class MapBuildRun {
  public:
-  MapBuildRun(BuildingDb& db, const MapBuildOptions& options, uint32_t room_count)
+  MapBuildRun(BuildingDb& db, const MapBuildOptions& options, uint32_t room_count, bool consume)
       : db_(db),
         options_(options),
         room_count_(room_count),
+        consume_(consume),
         start_(std::chrono::steady_clock::now()) {}
 
   // Stage 1 (serial): the next room to build, with its impacts; nullptr when there is none left
@@ -159,14 +194,22 @@ class MapBuildRun {
       const uint32_t room = next_room_;
       // A room's maps are kept only when they hold exactly its impacts; others (built by an
       // older build from an interrupted trace since resumed) are built again and replaced.
-      bool replace = false;
+      bool replace = false, consumed = false, has_map = false;
+      uint64_t in_maps = 0, impacts = 0;
+      s = CountMapPhotons(txn, t, room, &in_maps, &has_map, &consumed);
+      if (s.ok()) s = CountRoomImpacts(txn, t, room, &impacts);
+      if (!s.ok()) return Fail(room, s);
+      if (consumed && impacts > 0) {
+        // Only a trace could have stored them, and it refuses rooms whose maps consumed theirs.
+        return Fail(room, Status::Corruption("room " + std::to_string(room) + " has " +
+                                             std::to_string(impacts) +
+                                             " impacts beside maps that consumed its impacts"));
+      }
+      // Maps that hold exactly the room's impacts are kept, unless they are a preview's copy and
+      // this run consumes the impacts. Others (built by an older build from an interrupted trace
+      // since resumed) are built again and replaced.
       if (!options_.rebuild) {
-        uint64_t in_maps, impacts;
-        bool has_map;
-        s = CountMapPhotons(txn, t, room, &in_maps, &has_map);
-        if (s.ok() && has_map) s = CountRoomImpacts(txn, t, room, &impacts);
-        if (!s.ok()) return Fail(room, s);
-        if (has_map && in_maps == impacts) {
+        if (MapsMatchImpacts(has_map, consumed, in_maps, impacts) && (consumed || !consume_)) {
           rooms_skipped_++;
           continue;
         }
@@ -178,8 +221,12 @@ class MapBuildRun {
       RoomJob* job = TakeJob();
       job->room = room;
       job->replace = replace;
+      job->from_maps = consumed;
       size_t count;
-      s = GatherImpacts(txn, t, room, &job->impacts, &count);
+      // A room whose maps consumed its impacts is rebuilt from its maps' photons.
+      s = consumed ? GatherMapPhotons(txn, t, room, &job->impacts, &count)
+                   : GatherImpacts(txn, t, room, &job->impacts, &count);
+      job->block_impacts = consumed ? 0 : count;
       if (!s.ok()) {
         ReturnJob(job);
         return Fail(room, s);
@@ -203,8 +250,8 @@ class MapBuildRun {
     job->header = PhotonMapHeader();
     job->caustic_header = PhotonMapHeader();
     if (job->empty()) return;
-    PhotonImpact* tree = static_cast<PhotonImpact*>(
-        job->trees.Reserve((job->photons + job->caustic) * sizeof(PhotonImpact)));
+    PhotonNode* tree = static_cast<PhotonNode*>(
+        job->trees.Reserve((job->photons + job->caustic) * sizeof(PhotonNode)));
     PhotonImpact* impacts = job->impact_data();
     if (job->photons > 0) {
       BuildLeftBalancedKdTree(impacts, job->photons, tree, &job->header, KdTreeBuild::kParallel,
@@ -298,17 +345,44 @@ class MapBuildRun {
           CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
           continue;
         }
-        const PhotonImpact* tree = j.tree_data();
-        CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, j.header, tree));
+        const PhotonNode* tree = j.tree_data();
+        PhotonMapHeader header = j.header, caustic_header = j.caustic_header;
+        if (consume_) {
+          header.flags |= kMapConsumedImpacts;
+          caustic_header.flags |= kMapConsumedImpacts;
+        }
+        CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, header, tree));
         if (j.caustic > 0) {
-          CELLAR_RETURN_IF_ERROR(
-              WriteCausticMap(txn, t, j.room, j.caustic_header, tree + j.photons));
+          CELLAR_RETURN_IF_ERROR(WriteCausticMap(txn, t, j.room, caustic_header, tree + j.photons));
         } else {
           CELLAR_RETURN_IF_ERROR(drop(txn, CausticMapKey(j.room)));
+        }
+        if (consume_) {
+          // The blocks the maps were built from go in the same transaction: a crash leaves
+          // either the blocks or the maps, never both and never neither.
+          uint64_t deleted;
+          CELLAR_RETURN_IF_ERROR(DeleteRoomImpacts(txn, t, j.room, &deleted));
+          if (deleted != j.block_impacts) {
+            return Status::Corruption("room " + std::to_string(j.room) + ": " +
+                                      std::to_string(deleted) + " impacts to delete, " +
+                                      std::to_string(j.block_impacts) + " read for its maps");
+          }
         }
       }
       return Status::OK();
     });
+    if (s.IsNoSpace()) {
+      // What the commit needed: the maps of its rooms (the blocks they consume are freed by it,
+      // and reused by later commits).
+      uint64_t bytes = 0;
+      for (const RoomJob* job : batch) {
+        bytes += 2 * (kRecordHeaderSize + sizeof(PhotonMapHeader)) +
+                 (job->photons + job->caustic) * sizeof(PhotonNode);
+      }
+      s = s.WithContext("the maps of rooms " + std::to_string(batch.front()->room) + " to " +
+                        std::to_string(batch.back()->room) + " need " +
+                        std::to_string((bytes >> 20) + 1) + " MiB");
+    }
     if (!s.ok()) {
       stop_.store(true);
       Fail(batch.front()->room, s);
@@ -324,12 +398,12 @@ class MapBuildRun {
     written_.rooms_built++;
     written_.photons += j.header.count + j.caustic_header.count;
     written_.bytes_written +=
-        kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonImpact);
+        kRecordHeaderSize + sizeof(PhotonMapHeader) + j.header.count * sizeof(PhotonNode);
     if (j.caustic > 0) {
       written_.caustic_maps++;
       written_.caustic_photons += j.caustic_header.count;
-      written_.bytes_written += kRecordHeaderSize + sizeof(PhotonMapHeader) +
-                                j.caustic_header.count * sizeof(PhotonImpact);
+      written_.bytes_written +=
+          kRecordHeaderSize + sizeof(PhotonMapHeader) + j.caustic_header.count * sizeof(PhotonNode);
     }
     if (options_.progress) {
       // The ETA from the photons left at the rate of those built so far: a room's build costs
@@ -418,6 +492,8 @@ class MapBuildRun {
   BuildingDb& db_;
   const MapBuildOptions options_;
   const uint32_t room_count_;
+  // Maps of a finished trace consume their room's impact blocks; a preview's are copies.
+  const bool consume_;
   const std::chrono::steady_clock::time_point start_;
   uint32_t next_room_ = 0;       // stage 1 only
   uint64_t rooms_skipped_ = 0;   // stage 1 only
@@ -472,7 +548,7 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
     }
     preview = !trace.finished();
   }
-  MapBuildRun run(db, options, meta.room_count);
+  MapBuildRun run(db, options, meta.room_count, !preview);
   if (options.progress) {
     // The impact blocks' and maps' headers only: a few reads per room.
     ReadTransaction txn;
@@ -480,12 +556,15 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
     uint64_t total = 0;
     for (uint32_t r = 0; r < meta.room_count; ++r) {
       uint64_t n, in_maps;
-      bool has_map;
+      bool has_map, consumed;
       CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, db.tables(), r, &n));
-      CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, db.tables(), r, &in_maps, &has_map));
+      CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, db.tables(), r, &in_maps, &has_map, &consumed));
       // A room whose maps are kept is not built (ReadNext makes the same check).
-      if (!options.rebuild && has_map && in_maps == n) continue;
-      total += n;
+      if (!options.rebuild && MapsMatchImpacts(has_map, consumed, in_maps, n) &&
+          (consumed || preview)) {
+        continue;
+      }
+      total += consumed ? in_maps : n;
     }
     run.SetTotalPhotons(total);
   }

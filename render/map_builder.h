@@ -1,10 +1,12 @@
 // The `cellar maps DB` job: turns every room's photon impacts into its photon map.
 //
 // For each room, the impact blocks (impacts table) are gathered from the memory map, organized as
-// a left-balanced kd-tree (render/photon_map.h) and stored as one record in the maps table. Each
-// room's map is committed in its own write transaction, so an interrupted run leaves complete maps
-// of some rooms and nothing of the others; the next run skips the rooms whose maps hold exactly
-// their impacts, and builds the others again.
+// a left-balanced kd-tree of 16-byte nodes (render/photon_map.h) and stored as one record in the
+// maps table. The maps of a finished trace consume the blocks: the transaction that writes a
+// room's maps deletes its blocks, so each photon is stored once and a crash leaves either the
+// blocks or the maps (docs/record-format.md, "A photon is stored once"). Rooms are committed
+// whole, so an interrupted run leaves complete maps of some rooms and the blocks of the others;
+// the next run skips the rooms whose maps match their impacts, and builds the others.
 //
 // Thread safety: BuildPhotonMaps uses the database's environment exclusively while it runs; the
 // caller must hold no transaction on it and run no other writer in this process.
@@ -50,9 +52,11 @@ struct MapBuildSummary {
 // NotFound, which the renderer reads as an empty map; a later run looks at the room again, a cursor
 // seek). The impacts flagged kImpactCausticFlag go into the room's caustic map (WriteCausticMap),
 // written in the same transaction and only for rooms that have such photons; the global map holds
-// the rest, so no photon is in both. Rooms are read, built in parallel on options.threads threads
-// and written in room order; at most a few rooms' photons are in memory at once. The next room is
-// read while an earlier one is written.
+// the rest, so no photon is in both. Unless the trace is unfinished (a preview: the maps are
+// copies), the same transaction deletes the room's impact blocks and the maps carry
+// kMapConsumedImpacts; a rebuild of such a room reads its photons back from its maps. Rooms are
+// read, built in parallel on options.threads threads and written in room order; at most a few
+// rooms' photons are in memory at once. The next room is read while an earlier one is written.
 //
 // Errors: a damaged impact block gives a Corruption naming the table and key ("impacts key
 // 00000003.00000000.00000001: ..."), as does an impact with a non-finite position; a room with more

@@ -20,9 +20,8 @@
 namespace cellar {
 namespace {
 
-// A photon during the build: its position as order-preserving unsigned integers (so that every
-// float, NaN included, has a place in one total order) and its index in the source array. The
-// selections move these 16-byte keys; the 24-byte photons move once, at the end.
+// A photon during the build: its quantized position (PhotonNode::q) and its index in the array of
+// encoded nodes. The selections move these 16-byte keys; the nodes move once, at the end.
 struct KdKey {
   uint32_t coord[3];
   uint32_t index;
@@ -73,12 +72,13 @@ KeyBounds BoundsOf(const KdKey* keys, size_t n) {
   return b;
 }
 
-// The axis of largest extent; ties go to the lower axis.
-int LargestAxis(const KeyBounds& b) {
+// The axis of largest extent in metres (quantized extent times the frame's step); ties go to the
+// lower axis.
+int LargestAxis(const KeyBounds& b, const PhotonFrame& f) {
   int axis = 0;
   double best = -1;
   for (int a = 0; a < 3; ++a) {
-    const double extent = double(FromOrderedBits(b.hi[a])) - double(FromOrderedBits(b.lo[a]));
+    const double extent = double(b.hi[a] - b.lo[a]) * double(f.step[a]);
     if (extent > best) {
       best = extent;
       axis = a;
@@ -97,20 +97,20 @@ size_t LeftSubtreeSize(size_t n) {
 }
 
 // The total order of the build along axis A: coordinate A, then the other two, then the bytes of
-// the photon (whose kd_axis has been zeroed). Equivalent keys stand for byte-identical photons, so
+// the node (whose kd bits have been zeroed). Equivalent keys stand for byte-identical photons, so
 // whichever of them lands where, the tree's bytes are the same. The first two coordinates form
 // one 64-bit key: photons on a floor or a wall share a coordinate exactly, and a tie there must
 // not cost a mispredicted branch.
 template <int A>
 struct AxisOrder {
   static constexpr int kB = (A + 1) % 3, kC = (A + 2) % 3;
-  const PhotonImpact* source;
+  const PhotonNode* source;
 
   static uint64_t Primary(const KdKey& k) { return (uint64_t(k.coord[A]) << 32) | k.coord[kB]; }
   // The order among keys of equal Primary(): -1, 0 or 1.
   int TieBreak(const KdKey& x, const KdKey& y) const {
     if (x.coord[kC] != y.coord[kC]) return x.coord[kC] < y.coord[kC] ? -1 : 1;
-    const int c = std::memcmp(source + x.index, source + y.index, sizeof(PhotonImpact));
+    const int c = std::memcmp(source + x.index, source + y.index, sizeof(PhotonNode));
     return (c > 0) - (c < 0);
   }
   int Compare(const KdKey& x, const KdKey& y) const {
@@ -250,7 +250,8 @@ constexpr size_t kParallelGrain = size_t(1) << 15;
 
 // The build decides, for each heap node, which source photon goes there and its split axis.
 struct BuildContext {
-  const PhotonImpact* source;
+  const PhotonNode* source;
+  PhotonFrame frame;
   uint32_t* source_of_node;
   uint8_t* axis_of_node;
   bool parallel;
@@ -263,7 +264,7 @@ void PlaceNode(const BuildContext& c, const KdKey& key, size_t node, uint8_t axi
 
 // Sorts two or three keys along `axis` (the small cases at the bottom of every tree, where the
 // general selection's overhead would dominate).
-void SortFew(KdKey* keys, size_t n, int axis, const PhotonImpact* source) {
+void SortFew(KdKey* keys, size_t n, int axis, const PhotonNode* source) {
   switch (axis) {
     case 0:
       InsertionSort(keys, n, AxisOrder<0>{source});
@@ -286,14 +287,14 @@ void BuildSubtree(const BuildContext& c, KdKey* keys, size_t n, size_t node, con
       PlaceNode(c, keys[0], node, kKdLeaf);
       return;
     }
-    const int axis = LargestAxis(BoundsOf(keys, n));
+    const int axis = LargestAxis(BoundsOf(keys, n), c.frame);
     SortFew(keys, n, axis, c.source);
     PlaceNode(c, keys[1], node, uint8_t(axis));
     PlaceNode(c, keys[0], 2 * node + 1, kKdLeaf);
     if (n == 3) PlaceNode(c, keys[2], 2 * node + 2, kKdLeaf);
     return;
   }
-  const int axis = LargestAxis(b);
+  const int axis = LargestAxis(b, c.frame);
   const size_t left = LeftSubtreeSize(n);
   switch (axis) {
     case 0:
@@ -410,43 +411,60 @@ void* HugePageBuffer::Reserve(size_t bytes) {
 
 namespace {
 
-// Bytes of build memory per photon: its key, the source index and the axis of its node.
-constexpr size_t kBuildBytesPerPhoton = sizeof(KdKey) + sizeof(uint32_t) + 1;
+// Bytes of build memory per photon: its encoded node, its key, the source index and the axis of
+// its node.
+constexpr size_t kBuildBytesPerPhoton = sizeof(PhotonNode) + sizeof(KdKey) + sizeof(uint32_t) + 1;
+static_assert(kBuildBytesPerPhoton == kKdBuildBytesPerPhoton);
 
-// The build of both BuildLeftBalancedKdTree: from source[0..n) (kd_axis zeroed) into tree[0..n),
-// with memory[0 .. n * kBuildBytesPerPhoton), 4-byte aligned.
-void BuildInto(PhotonImpact* source, size_t n, PhotonImpact* tree, PhotonMapHeader* header,
+// The build: from photons[0..n) into tree[0..n), with memory[0 .. n * kBuildBytesPerPhoton),
+// 16-byte aligned.
+void BuildInto(const PhotonImpact* photons, size_t n, PhotonNode* tree, PhotonMapHeader* header,
                KdTreeBuild mode, uint8_t* memory) {
   *header = PhotonMapHeader();
   header->count = n;
   if (n == 0) return;
-  static_assert(sizeof(KdKey) % 4 == 0);
-  KdKey* keys = reinterpret_cast<KdKey*>(memory);
+  PhotonNode* nodes = reinterpret_cast<PhotonNode*>(memory);
+  KdKey* keys = reinterpret_cast<KdKey*>(nodes + n);
   uint32_t* source_of_node = reinterpret_cast<uint32_t*>(keys + n);
   uint8_t* axis_of_node = reinterpret_cast<uint8_t*>(source_of_node + n);
 
+  // The frame over the photons' exact bounds, in the order of OrderedBits (-0 before +0), so it
+  // depends on the multiset alone.
+  uint32_t lo_bits[3], hi_bits[3];
+  for (int a = 0; a < 3; ++a) lo_bits[a] = hi_bits[a] = OrderedBits(photons[0].position[a]);
+  for (size_t i = 1; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const uint32_t o = OrderedBits(photons[i].position[a]);
+      lo_bits[a] = std::min(lo_bits[a], o);
+      hi_bits[a] = std::max(hi_bits[a], o);
+    }
+  }
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = FromOrderedBits(lo_bits[a]);
+    hi[a] = FromOrderedBits(hi_bits[a]);
+  }
+  header->frame = FrameOverBounds(lo, hi);
+  const PhotonFrame& frame = header->frame;
+
   for (size_t i = 0; i < n; ++i) {
-    source[i].kd_axis = 0;  // not part of a photon's identity
-    keys[i] = {{OrderedBits(source[i].position[0]), OrderedBits(source[i].position[1]),
-                OrderedBits(source[i].position[2])},
-               uint32_t(i)};
+    nodes[i] = EncodeNode(frame, photons[i]);
+    nodes[i].set_kd_axis(0);  // not part of a photon's identity
+    keys[i] = {{nodes[i].q(0), nodes[i].q(1), nodes[i].q(2)}, uint32_t(i)};
   }
   const KeyBounds bounds = BoundsOf(keys, n);
-  for (int a = 0; a < 3; ++a) {
-    header->bounds_lo[a] = FromOrderedBits(bounds.lo[a]);
-    header->bounds_hi[a] = FromOrderedBits(bounds.hi[a]);
-  }
-  const BuildContext context{source, source_of_node, axis_of_node, mode == KdTreeBuild::kParallel};
+  const BuildContext context{nodes, frame, source_of_node, axis_of_node,
+                             mode == KdTreeBuild::kParallel};
   BuildSubtree(context, keys, n, 0, bounds);
 
   // One gather in heap order; the reads are random, so they are prefetched well ahead.
   constexpr size_t kPrefetchDistance = 16;
   for (size_t i = 0; i < n; ++i) {
     if (i + kPrefetchDistance < n) {
-      __builtin_prefetch(source + source_of_node[i + kPrefetchDistance]);
+      __builtin_prefetch(nodes + source_of_node[i + kPrefetchDistance]);
     }
-    tree[i] = source[source_of_node[i]];
-    tree[i].kd_axis = axis_of_node[i];
+    tree[i] = nodes[source_of_node[i]];
+    tree[i].set_kd_axis(axis_of_node[i]);
   }
 }
 
@@ -457,7 +475,7 @@ void CheckBuildSize(size_t n) {
 
 }  // namespace
 
-void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree,
+void BuildLeftBalancedKdTree(const PhotonImpact* photons, size_t n, PhotonNode* tree,
                              PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch) {
   CheckBuildSize(n);
   HugePageBuffer own_scratch;
@@ -466,19 +484,11 @@ void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree
             static_cast<uint8_t*>(scratch->Reserve(n * kBuildBytesPerPhoton)));
 }
 
-void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
+void BuildLeftBalancedKdTree(const std::vector<PhotonImpact>& photons,
+                             std::vector<PhotonNode>* tree, PhotonMapHeader* header,
                              KdTreeBuild mode, HugePageBuffer* scratch) {
-  const size_t n = photons->size();
-  CheckBuildSize(n);
-  HugePageBuffer own_scratch;
-  if (scratch == nullptr) scratch = &own_scratch;
-  // A copy of the photons, then the build's memory.
-  static_assert(sizeof(PhotonImpact) % alignof(KdKey) == 0);
-  uint8_t* memory =
-      static_cast<uint8_t*>(scratch->Reserve(n * (sizeof(PhotonImpact) + kBuildBytesPerPhoton)));
-  PhotonImpact* source = reinterpret_cast<PhotonImpact*>(memory);
-  if (n > 0) std::memcpy(source, photons->data(), n * sizeof(PhotonImpact));
-  BuildInto(source, n, photons->data(), header, mode, memory + n * sizeof(PhotonImpact));
+  tree->resize(photons.size());
+  BuildLeftBalancedKdTree(photons.data(), photons.size(), tree->data(), header, mode, scratch);
 }
 
 size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* radius2) const {
@@ -490,19 +500,20 @@ size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* r
   const bool check_normal = q.min_normal_cos > -1.0f;
   const size_t count = count_;
 
+  const PhotonFrame& f = frame_;
   size_t n = 0;
   float r2 = max_r2;  // current search radius: max_r2 until the heap is full, then its top
-  auto consider = [&](uint32_t i, const PhotonImpact& p) {
-    if (p.bounce < q.min_bounce) return;
-    const float dx = p.position[0] - qp[0];
-    const float dy = p.position[1] - qp[1];
-    const float dz = p.position[2] - qp[2];
+  auto consider = [&](uint32_t i, const PhotonNode& p) {
+    if (p.bounce() < q.min_bounce) return;
+    const float dx = NodeCoord(f, 0, p.q(0)) - qp[0];
+    const float dy = NodeCoord(f, 1, p.q(1)) - qp[1];
+    const float dz = NodeCoord(f, 2, p.q(2)) - qp[2];
     const float d2 = dx * dx + dy * dy + dz * dz;
     if (!(d2 <= r2)) return;
     if (n == k && !FoundBefore(FoundPhoton{i, d2}, found[0].distance2, found[0].index)) return;
     if (check_normal) {
-      if (HasNormal(p)) {
-        if (Dot(DecodeOctahedral(p.normal), q.normal) < q.min_normal_cos) return;
+      if (NodeHasNormal(p)) {
+        if (Dot(DecodeNodeNormal(p), q.normal) < q.min_normal_cos) return;
       } else if (!(Dot(DecodeDirection(p.theta, p.phi), q.normal) < 0.0f)) {
         return;  // stored without a normal (jensen20): Jensen's direction test
       }
@@ -532,16 +543,16 @@ size_t PhotonMap::FindNearest(const PhotonQuery& q, FoundPhoton* found, float* r
   size_t node = 0;  // size_t: 2 * node + 2 must not wrap
   for (;;) {
     while (node < count) {
-      const PhotonImpact& p = nodes_[node];
-      const uint8_t axis = p.kd_axis;
+      const PhotonNode& p = nodes_[node];
+      const uint8_t axis = p.kd_axis();
       if (axis >= kKdLeaf) {
         consider(uint32_t(node), p);
         break;
       }
-      const float d = qp[axis] - p.position[axis];
+      const float d = qp[axis] - NodeCoord(f, axis, p.q(axis));
       const float plane_d2 = d * d;
       const size_t left = 2 * node + 1;
-      // The four grandchildren are contiguous (96 bytes): fetch them while this level is decided.
+      // The four grandchildren are contiguous (64 bytes): fetch them while this level is decided.
       if (2 * left + 4 < count) {
         __builtin_prefetch(nodes_ + 2 * left + 1);
         __builtin_prefetch(nodes_ + 2 * left + 4);

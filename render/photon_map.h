@@ -1,11 +1,13 @@
 // Photon maps: Jensen's left-balanced kd-tree over one room's photon impacts.
 //
 // The tree is stored implicitly in heap order (node i has children 2i+1 and 2i+2) in an array of
-// PhotonImpact, each node's split axis in PhotonImpact::kd_axis, so a map record is read in place
-// from the memory map (PhotonMapView) and queried without any copy or pointer fix-up. A
-// left-balanced tree is a complete binary tree: nodes 0..count-1 all exist, a node is a leaf
-// (kd_axis == kKdLeaf) exactly when 2i+1 >= count, and for an inner node on axis a every photon of
-// its left subtree has position[a] <= its own and every photon of its right subtree >= its own.
+// PhotonNode (16 bytes, positions quantized in the map's PhotonFrame, schema/photon_packing.h),
+// each node's split axis in its kd bits, so a map record is read in place from the memory map
+// (PhotonMapView) and queried without any copy or pointer fix-up. A left-balanced tree is a
+// complete binary tree: nodes 0..count-1 all exist, a node is a leaf (kd_axis() == kKdLeaf)
+// exactly when 2i+1 >= count, and for an inner node on axis a every photon of its left subtree
+// has q(a) <= its own and every photon of its right subtree >= its own; the decoded coordinate
+// (NodeCoord) is non-decreasing in q, so the same holds of the decoded positions.
 //
 // Thread safety: a PhotonMap is immutable; queries may run on any number of threads at once.
 // BuildLeftBalancedKdTree is reentrant.
@@ -15,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "schema/building_db.h"
 #include "schema/records.h"
 #include "schema/vec.h"
 
@@ -49,27 +52,25 @@ class HugePageBuffer {
   size_t bytes_ = 0;
 };
 
-// Reorders *photons into a left-balanced kd-tree (heap order) and sets every kd_axis; fills
-// *header (count, bounds). Each node splits along the axis of largest extent of its subset's exact
-// bounds (ties: the lower axis) at the photon whose rank makes the left subtree exactly as large
-// as a left-balanced tree's. The result depends only on the multiset of photons (their bytes with
-// kd_axis ignored), not on their input order, the scratch or `mode`: ranks are taken in one total
-// order per axis a (position[a], position[(a+1)%3], position[(a+2)%3] as floats with -0 < +0, then
-// memcmp of the photon's 24 bytes), so no canonical pre-sort is needed and equal photons give
-// equal bytes.
-// REQUIRES: photons->size() < 2^32. Positions should be finite: a NaN photon still lands in a valid
-// place of the array but queries may miss photons near it (the map builder refuses them).
-// Uses *scratch when given (45 bytes per photon, see HugePageBuffer), otherwise memory of its own.
-void BuildLeftBalancedKdTree(std::vector<PhotonImpact>* photons, PhotonMapHeader* header,
+// Builds the left-balanced kd-tree (heap order) of photons[0..n) into tree[0..n): each photon is
+// quantized (EncodeNode) in the frame over the photons' exact bounds, which goes into *header
+// with the count (flags 0). Each node splits along the axis of largest extent (in metres) of its
+// subset's quantized bounds (ties: the lower axis) at the photon whose rank makes the left subtree
+// exactly as large as a left-balanced tree's. The result depends only on the multiset of photons,
+// not on their input order, the scratch or `mode`: ranks are taken in one total order per axis a
+// (q(a), q((a+1)%3), q((a+2)%3), then memcmp of the node's 16 bytes with the kd bits cleared), so
+// no canonical pre-sort is needed and equal photons give equal bytes.
+// REQUIRES: n < 2^32; finite positions (the map builder refuses others). *scratch (when given,
+// see HugePageBuffer; otherwise memory of the call's own) takes kKdBuildBytesPerPhoton per photon.
+inline constexpr size_t kKdBuildBytesPerPhoton = 37;
+void BuildLeftBalancedKdTree(const PhotonImpact* photons, size_t n, PhotonNode* tree,
+                             PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch);
+
+// The same, into *tree (resized to photons.size()).
+void BuildLeftBalancedKdTree(const std::vector<PhotonImpact>& photons,
+                             std::vector<PhotonNode>* tree, PhotonMapHeader* header,
                              KdTreeBuild mode = KdTreeBuild::kSerial,
                              HugePageBuffer* scratch = nullptr);
-
-// The same tree, built from photons[0..n) into tree[0..n) (which must not overlap them), for a
-// caller that has the photons in memory of its own: no copy of them is made. The photons' kd_axis
-// bytes are set to 0; nothing else of them changes. *scratch takes 21 bytes per photon.
-// REQUIRES: n < 2^32.
-void BuildLeftBalancedKdTree(PhotonImpact* photons, size_t n, PhotonImpact* tree,
-                             PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch);
 
 // What a density estimate asks for.
 struct PhotonQuery {
@@ -94,17 +95,21 @@ class PhotonMap {
   PhotonMap() = default;
   // `nodes` must stay valid while the PhotonMap is used (for example a PhotonMapView's nodes,
   // valid while their read transaction lives).
-  PhotonMap(const PhotonImpact* nodes, size_t count) : nodes_(nodes), count_(count) {}
+  PhotonMap(const PhotonNode* nodes, size_t count, const PhotonFrame& frame)
+      : nodes_(nodes), count_(count), frame_(frame) {}
+  explicit PhotonMap(const PhotonMapView& view)
+      : PhotonMap(view.nodes.data(), view.nodes.size(), view.header.frame) {}
 
   // Finds the (at most q.k) nearest accepted photons within q.max_radius. Writes them to
   // found[0..n) in no particular order and returns n; *radius2 receives the squared distance of
   // the farthest one (q.max_radius^2 when fewer than k were found).
   //
   // A photon p is accepted when all of these hold:
-  //   p.bounce >= q.min_bounce;
-  //   d2 <= q.max_radius^2, with d2 = dx*dx + dy*dy + dz*dz in float, d = p.position - q.position;
-  //   q.min_normal_cos <= -1, or Dot(DecodeOctahedral(p.normal), q.normal) >= q.min_normal_cos,
-  //   or, for a photon stored without a normal (!HasNormal(p), the jensen20 layout), the
+  //   p.bounce() >= q.min_bounce;
+  //   d2 <= q.max_radius^2, with d2 = dx*dx + dy*dy + dz*dz in float,
+  //     d = NodePosition(frame(), p) - q.position;
+  //   q.min_normal_cos <= -1, or Dot(DecodeNodeNormal(p), q.normal) >= q.min_normal_cos,
+  //   or, for a photon stored without a normal (!NodeHasNormal(p), the jensen20 layout), the
   //   direction test: Dot(DecodeDirection(p.theta, p.phi), q.normal) < 0 (it arrived on the
   //   query's side).
   // The result is exactly the k accepted photons that come first in the order (d2, index), so it
@@ -112,12 +117,16 @@ class PhotonMap {
   // REQUIRES: found has room for q.k entries. No allocation.
   size_t FindNearest(const PhotonQuery& q, FoundPhoton* found, float* radius2) const;
 
-  const PhotonImpact* nodes() const { return nodes_; }
+  const PhotonNode* nodes() const { return nodes_; }
   size_t size() const { return count_; }
+  const PhotonFrame& frame() const { return frame_; }
+  // Node i's decoded position.
+  Vec3f Position(size_t i) const { return NodePosition(frame_, nodes_[i]); }
 
  private:
-  const PhotonImpact* nodes_ = nullptr;
+  const PhotonNode* nodes_ = nullptr;
   size_t count_ = 0;
+  PhotonFrame frame_;
 };
 
 }  // namespace cellar

@@ -74,7 +74,7 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
   }
   CELLAR_RETURN_IF_ERROR(CheckRoomMaps(txn, t, room_id, db.path(), options.preview));
 
-  std::vector<PhotonImpact> fallback, caustic_fallback;
+  std::vector<PhotonNode> fallback, caustic_fallback;
   PhotonMapView view, caustic_view;
   Status s = ReadPhotonMap(txn, t, room_id, &fallback, &view);
   if (s.IsNotFound()) {
@@ -91,13 +91,12 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
   } else {
     CELLAR_RETURN_IF_ERROR(s);
   }
-  const PhotonMap map(view.nodes.data(), view.nodes.size());
+  const PhotonMap map(view);
   // Caustic photons (light, mirrors, diffuse surface) are in the room's caustic map, when it has
   // one, and in no other: their estimate is added to the indirect part.
   s = ReadCausticMap(txn, t, room_id, &caustic_fallback, &caustic_view);
   if (!s.ok() && !s.IsNotFound()) return s;
-  const PhotonMap caustics =
-      s.ok() ? PhotonMap(caustic_view.nodes.data(), caustic_view.nodes.size()) : PhotonMap();
+  const PhotonMap caustics = s.ok() ? PhotonMap(caustic_view) : PhotonMap();
 
   IrradianceEstimator estimator(options.irradiance);
   std::optional<DirectLightTracer> rays;

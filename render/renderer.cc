@@ -338,7 +338,7 @@ class BatchTracer {
     const size_t found = map.FindNearest(q, s->found.data(), &radius2);
     if (found > 0 && radius2 > 0) {
       Vec3f flux{0, 0, 0};
-      const PhotonImpact* nodes = map.nodes();
+      const PhotonNode* nodes = map.nodes();
       for (size_t i = 0; i < found; ++i) {
         const uint8_t* rgbe = nodes[s->found[i].index].power;
         flux += Vec3f{float(rgbe[0]), float(rgbe[1]), float(rgbe[2])} * rgbe_scale_[rgbe[3]];
@@ -560,26 +560,26 @@ class RenderRun {
         std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.size() + 1));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
-      std::vector<PhotonImpact> map_fallback, caustic_fallback;
+      std::vector<PhotonNode> map_fallback, caustic_fallback;
       PhotonMapView map, caustic_map;
       Status s = ReadPhotonMap(txn, t_, id, &map_fallback, &map);
       if (s.IsNotFound()) {
         lr.photons = PhotonMap();
       } else {
         CELLAR_RETURN_IF_ERROR(s);
-        lr.photons = PhotonMap(map.nodes.data(), map.nodes.size());
+        lr.photons = PhotonMap(map);
       }
       s = ReadCausticMap(txn, t_, id, &caustic_fallback, &caustic_map);
       if (s.IsNotFound()) {
         lr.caustics = PhotonMap();
       } else {
         CELLAR_RETURN_IF_ERROR(s);
-        lr.caustics = PhotonMap(caustic_map.nodes.data(), caustic_map.nodes.size());
+        lr.caustics = PhotonMap(caustic_map);
       }
       if (first_batch) {  // the maps do not change during a render
         lr.indirect_photons = false;
         for (size_t i = 0; i < lr.photons.size() && !lr.indirect_photons; ++i) {
-          lr.indirect_photons = lr.photons.nodes()[i].bounce >= 1;
+          lr.indirect_photons = lr.photons.nodes()[i].bounce() >= 1;
         }
       }
 

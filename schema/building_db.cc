@@ -476,7 +476,7 @@ Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t ro
 namespace {
 
 Status WriteMapUnder(WriteTransaction& txn, const BuildingTables& t, const std::string& key,
-                     const PhotonMapHeader& header, const PhotonImpact* nodes) {
+                     const PhotonMapHeader& header, const PhotonNode* nodes) {
   // Framed in LMDB's page, without a copy of the whole map in between: maps are the largest
   // records `cellar maps` writes.
   const std::array<ByteView, 2> parts = PhotonMapPayload(header, nodes);
@@ -485,34 +485,34 @@ Status WriteMapUnder(WriteTransaction& txn, const BuildingTables& t, const std::
 }
 
 Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
-                    std::vector<PhotonImpact>* fallback, PhotonMapView* view);
+                    std::vector<PhotonNode>* fallback, PhotonMapView* view);
 
 }  // namespace
 
 Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                      const PhotonMapHeader& header, const PhotonImpact* nodes) {
+                      const PhotonMapHeader& header, const PhotonNode* nodes) {
   return WriteMapUnder(txn, t, RoomKey(room), header, nodes);
 }
 
 Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                     std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
+                     std::vector<PhotonNode>* fallback, PhotonMapView* view) {
   return ReadMapUnder(txn, t, RoomKey(room), fallback, view);
 }
 
 Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                       const PhotonMapHeader& header, const PhotonImpact* nodes) {
+                       const PhotonMapHeader& header, const PhotonNode* nodes) {
   return WriteMapUnder(txn, t, CausticMapKey(room), header, nodes);
 }
 
 Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                      std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
+                      std::vector<PhotonNode>* fallback, PhotonMapView* view) {
   return ReadMapUnder(txn, t, CausticMapKey(room), fallback, view);
 }
 
 namespace {
 
 Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
-                    std::vector<PhotonImpact>* fallback, PhotonMapView* view) {
+                    std::vector<PhotonNode>* fallback, PhotonMapView* view) {
   DecodeScratch unused;
   ByteView payload;
   CELLAR_RETURN_IF_ERROR(txn.GetRecord(t.maps, key, kPhotonMapFormat.expect, &unused, &payload));
@@ -521,28 +521,61 @@ Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::
     return Status::Corruption(where + ": photon map shorter than its header");
   }
   std::memcpy(&view->header, payload.data(), sizeof(PhotonMapHeader));
+  if (!FrameIsValid(view->header.frame)) {
+    return Status::Corruption(where + ": photon map's quantization frame is not finite");
+  }
+  if ((view->header.flags & ~kMapConsumedImpacts) != 0) {
+    return Status::Corruption(where + ": photon map has unknown flags " +
+                              std::to_string(view->header.flags));
+  }
   ByteView nodes = payload.substr(sizeof(PhotonMapHeader));
-  // Divides rather than multiplies: a corrupt count times 24 can wrap around to the size present.
-  if (nodes.size() % sizeof(PhotonImpact) != 0 ||
-      nodes.size() / sizeof(PhotonImpact) != view->header.count) {
+  // Divides rather than multiplies: a corrupt count times 16 can wrap around to the size present.
+  if (nodes.size() % sizeof(PhotonNode) != 0 ||
+      nodes.size() / sizeof(PhotonNode) != view->header.count) {
     return Status::Corruption(where + ": photon map header says " +
                               std::to_string(view->header.count) + " photons, record holds " +
-                              std::to_string(nodes.size() / sizeof(PhotonImpact)));
+                              std::to_string(nodes.size() / sizeof(PhotonNode)));
   }
-  if (MappedArray<PhotonImpact>::FromBytes(nodes, &view->nodes)) return Status::OK();
+  if (MappedArray<PhotonNode>::FromBytes(nodes, &view->nodes)) return Status::OK();
   fallback->resize(view->header.count);
   if (!nodes.empty()) std::memcpy(fallback->data(), nodes.data(), nodes.size());
-  MappedArray<PhotonImpact>::FromBytes(ByteView(fallback->data(), nodes.size()), &view->nodes);
+  MappedArray<PhotonNode>::FromBytes(ByteView(fallback->data(), nodes.size()), &view->nodes);
   return Status::OK();
 }
 
 }  // namespace
 
 Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t room) {
+  std::vector<PhotonNode> fallback;
+  PhotonMapView view;
+  Status read = ReadPhotonMap(txn, t, room, &fallback, &view);
+  if (read.ok() && view.consumed()) {
+    return Status::InvalidArgument(
+        "room " + std::to_string(room) +
+        "'s photons are in its photon map (`cellar maps` consumed its impacts): a trace cannot "
+        "add to them; start over with `cellar trace --restart`");
+  }
+  if (!read.ok() && !read.IsNotFound()) return read;
   for (const std::string& key : {RoomKey(room), CausticMapKey(room)}) {
     Status s = txn.Delete(t.maps, key);
     if (!s.ok() && !s.IsNotFound()) return s;
   }
+  return Status::OK();
+}
+
+Status DeleteRoomImpacts(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                         uint64_t* photons) {
+  *photons = 0;
+  std::vector<std::string> keys;
+  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
+      txn, t.impacts, room, [&](uint64_t seq, ByteView value, const std::string& where) -> Status {
+        uint64_t n;
+        CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &n));
+        *photons += n;
+        keys.push_back(RoomSeqKey(room, seq));
+        return Status::OK();
+      }));
+  for (const std::string& key : keys) CELLAR_RETURN_IF_ERROR(txn.Delete(t.impacts, key));
   return Status::OK();
 }
 
@@ -601,16 +634,23 @@ Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_
                           });
 }
 
+bool MapsMatchImpacts(bool has_map, bool consumed, uint64_t in_maps, uint64_t impacts) {
+  if (!has_map) return false;
+  return consumed ? impacts == 0 : in_maps == impacts;
+}
+
 Status CountMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                       uint64_t* photons, bool* has_map) {
+                       uint64_t* photons, bool* has_map, bool* consumed) {
   *photons = 0;
   *has_map = false;
-  std::vector<PhotonImpact> fallback;
+  if (consumed != nullptr) *consumed = false;
+  std::vector<PhotonNode> fallback;
   PhotonMapView view;
   Status s = ReadPhotonMap(txn, t, room, &fallback, &view);
   if (s.IsNotFound()) return Status::OK();
   CELLAR_RETURN_IF_ERROR(s);
   *has_map = true;
+  if (consumed != nullptr) *consumed = view.consumed();
   *photons = view.header.count;
   s = ReadCausticMap(txn, t, room, &fallback, &view);
   if (s.IsNotFound()) return Status::OK();
@@ -622,11 +662,18 @@ Status CountMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t
 Status CheckRoomMaps(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      const std::string& path, bool allow_missing) {
   uint64_t impacts = 0, in_maps = 0;
-  bool has_map = false;
+  bool has_map = false, consumed = false;
   CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, t, room, &impacts));
-  CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, t, room, &in_maps, &has_map));
-  if (in_maps == impacts && (has_map || impacts == 0)) return Status::OK();
+  CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, t, room, &in_maps, &has_map, &consumed));
+  if (MapsMatchImpacts(has_map, consumed, in_maps, impacts) || (!has_map && impacts == 0)) {
+    return Status::OK();
+  }
   if (!has_map && allow_missing) return Status::OK();
+  if (consumed) {
+    return Status::NotReady(path + ": room " + std::to_string(room) + "'s photon maps hold " +
+                            Thousands(in_maps) + " photons and the room has " + Thousands(impacts) +
+                            " impacts stored since: run `cellar maps " + path + "`");
+  }
   const std::string rebuild = ": run `cellar maps " + path + "`";
   if (!has_map) {
     return Status::NotReady(path + ": room " + std::to_string(room) + " has " + Thousands(impacts) +

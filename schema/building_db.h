@@ -249,25 +249,36 @@ Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t ro
 // the transaction that produced it lives (see engine/bytes.h).
 struct PhotonMapView {
   PhotonMapHeader header;
-  MappedArray<PhotonImpact> nodes;
+  MappedArray<PhotonNode> nodes;
+  bool consumed() const { return (header.flags & kMapConsumedImpacts) != 0; }
 };
 
 Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                      const PhotonMapHeader& header, const PhotonImpact* nodes);
-// NotFound when the room has no map. *fallback is used only if the record is misaligned.
+                      const PhotonMapHeader& header, const PhotonNode* nodes);
+// NotFound when the room has no map. *fallback is used only if the record is misaligned. A map
+// whose frame is not finite, or with unknown flags, is Corruption naming its key; a map of
+// version 1 (24-byte nodes) is VersionMismatch.
 Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                     std::vector<PhotonImpact>* fallback, PhotonMapView* view);
+                     std::vector<PhotonNode>* fallback, PhotonMapView* view);
 
 // A room's caustic photon map (its impacts flagged kImpactCausticFlag), a photon map record under
 // CausticMapKey(room) in the maps table. Only rooms with caustic photons have one: NotFound
 // otherwise.
 Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                       const PhotonMapHeader& header, const PhotonImpact* nodes);
+                       const PhotonMapHeader& header, const PhotonNode* nodes);
 Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                      std::vector<PhotonImpact>* fallback, PhotonMapView* view);
+                      std::vector<PhotonNode>* fallback, PhotonMapView* view);
 
-// Removes `room`'s photon maps (global and caustic), if it has any.
+// Removes `room`'s photon maps (global and caustic), if it has any. Maps that consumed the room's
+// impacts (kMapConsumedImpacts) hold its only copy of its photons: for them it deletes nothing
+// and returns InvalidArgument naming the room (a trace that would add photons to such a room
+// must start over, `cellar trace --restart`).
 Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t room);
+
+// Deletes every impact block of `room` (what `cellar maps` does in the transaction that writes
+// the maps built from them); *photons receives the impacts they held (their headers).
+Status DeleteRoomImpacts(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                         uint64_t* photons);
 
 // --- Stages
 // ---------------------------------------------------------------------------------------
@@ -301,14 +312,20 @@ Status RequireFinishedTrace(const TraceState& state, const std::string& path,
 Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                         uint64_t* count);
 
-// Photons in `room`'s photon maps, global and caustic (0 and *has_map false when it has none).
+// Photons in `room`'s photon maps, global and caustic (0 and *has_map false when it has none);
+// *consumed (when not null) says whether they consumed the room's impact blocks.
 Status CountMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                       uint64_t* photons, bool* has_map);
+                       uint64_t* photons, bool* has_map, bool* consumed = nullptr);
 
-// Whether `room`'s maps were built from exactly its stored impacts: OK when they were (or when
-// the room has neither), NotReady naming the room and `path` otherwise: a map built from other
-// impacts (an interrupted trace, since resumed), or impacts without a map (`cellar maps` not run,
-// or interrupted). With allow_missing, a room with impacts and no map is OK (a preview).
+// Whether `room`'s maps are current: built from exactly its stored impacts, i.e. a consumed map
+// with no impact block left, or a copy holding as many photons as the room's blocks.
+bool MapsMatchImpacts(bool has_map, bool consumed, uint64_t in_maps, uint64_t impacts);
+
+// Whether `room`'s maps were built from exactly its stored impacts (MapsMatchImpacts): OK when
+// they were (or when the room has neither), NotReady naming the room and `path` otherwise: a map
+// built from other impacts (an interrupted trace, since resumed), or impacts without a map (`cellar
+// maps` not run, or interrupted). With allow_missing, a room with impacts and no map is OK (a
+// preview).
 Status CheckRoomMaps(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      const std::string& path, bool allow_missing);
 

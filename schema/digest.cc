@@ -21,19 +21,25 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
   Status status = [&]() -> Status {
     ReadTransaction rt;
     CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
-    std::vector<PhotonImpact> room_impacts, fallback;
+    std::vector<PhotonImpact> room_impacts;
+    std::vector<PhotonNode> fallback;
+    // A map's header (count, frame, flags) and nodes as stored, after the room id.
+    auto hash_map = [&](uint64_t id, const PhotonMapView& view) {
+      maps.Update(&id, sizeof id);
+      maps.Update(&view.header, sizeof view.header);
+      maps.Update(view.nodes.data(), view.nodes.size() * sizeof(PhotonNode));
+    };
     ImpactBlockScratch block_scratch;
     for (uint32_t r = 0; r < db.meta().room_count; ++r) {
       room_impacts.clear();
-      CELLAR_RETURN_IF_ERROR(
-          ForEachRoomBlock(rt, db.tables().impacts, r,
-                           [&](uint64_t, ByteView value, const std::string& where) -> Status {
-                             MappedArray<PhotonImpact> block;
-                             CELLAR_RETURN_IF_ERROR(
-                                 DecodeImpactBlock(value, where, &block_scratch, &block));
-                             room_impacts.insert(room_impacts.end(), block.begin(), block.end());
-                             return Status::OK();
-                           }));
+      CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
+          rt, db.tables().impacts, r,
+          [&](uint64_t, ByteView value, const std::string& where) -> Status {
+            MappedArray<PhotonImpact> block;
+            CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &block_scratch, &block));
+            room_impacts.insert(room_impacts.end(), block.begin(), block.end());
+            return Status::OK();
+          }));
       // The kd byte of an impact is kKdLeaf, or that with the caustic flag, which is kept.
       for (PhotonImpact& p : room_impacts) p.kd_axis = kKdLeaf | (p.kd_axis & kImpactCausticFlag);
       std::sort(room_impacts.begin(), room_impacts.end(),
@@ -49,16 +55,14 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
       Status s = ReadPhotonMap(rt, db.tables(), r, &fallback, &view);
       if (s.IsNotFound()) continue;
       CELLAR_RETURN_IF_ERROR(s);
-      const uint64_t map_header[2] = {r, view.header.count};
-      maps.Update(map_header, sizeof map_header);
-      maps.Update(view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
+      hash_map(r, view);
       digest->map_count++;
+      digest->map_photons += view.header.count;
       s = ReadCausticMap(rt, db.tables(), r, &fallback, &view);
       if (s.IsNotFound()) continue;
       CELLAR_RETURN_IF_ERROR(s);
-      const uint64_t caustic_header[2] = {r | (uint64_t(1) << 32), view.header.count};
-      maps.Update(caustic_header, sizeof caustic_header);
-      maps.Update(view.nodes.data(), view.nodes.size() * sizeof(PhotonImpact));
+      hash_map(r | (uint64_t(1) << 32), view);
+      digest->map_photons += view.header.count;
     }
     return Status::OK();
   }();

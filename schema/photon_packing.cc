@@ -1,5 +1,6 @@
 #include "schema/photon_packing.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -151,6 +152,107 @@ Vec3f DecodeOctahedral(const int16_t in[2]) {
     n.y = ny;
   }
   return Normalize(n);
+}
+
+PhotonFrame FrameOverBounds(const float lo[3], const float hi[3]) {
+  PhotonFrame f;
+  for (int a = 0; a < 3; ++a) {
+    f.lo[a] = lo[a];
+    f.step[a] = 0.0f;
+    if (!(hi[a] > lo[a])) continue;
+    // The smallest step whose top (NodeCoord of kNodeCoordMax) reaches hi: the frame covers the
+    // bounds, and a frame over the bounds of decoded nodes (lo, and that top) is the same frame,
+    // so building a map again from its own photons gives the same bytes. The double quotient is
+    // within an ulp or two of it; the loops walk the last ulps.
+    float step = float((double(hi[a]) - double(lo[a])) / kNodeCoordMax);
+    auto top = [&](float s) {
+      PhotonFrame t = f;
+      t.step[a] = s;
+      return NodeCoord(t, a, kNodeCoordMax);
+    };
+    while (top(step) < hi[a]) step = std::nextafter(step, INFINITY);
+    while (step > 0 && top(std::nextafter(step, 0.0f)) >= hi[a]) {
+      step = std::nextafter(step, 0.0f);
+    }
+    f.step[a] = step;
+  }
+  return f;
+}
+
+bool FrameIsValid(const PhotonFrame& f) {
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(f.lo[a]) || !std::isfinite(f.step[a]) || !(f.step[a] >= 0)) return false;
+  }
+  return true;
+}
+
+namespace {
+
+int8_t NarrowOctahedral(int16_t v) {
+  const int r = int(std::lround(double(v) * (127.0 / 32767.0)));
+  return int8_t(std::clamp(r, -127, 127));
+}
+int16_t WidenOctahedral(int8_t v) { return int16_t(std::lround(double(v) * (32767.0 / 127.0))); }
+
+}  // namespace
+
+PhotonNode EncodeNode(const PhotonFrame& f, const PhotonImpact& p) {
+  PhotonNode n;
+  uint64_t word = 0;
+  for (int a = 0; a < 3; ++a) {
+    uint64_t q = 0;
+    if (f.step[a] > 0) {
+      const double t = (double(p.position[a]) - double(f.lo[a])) / double(f.step[a]);
+      q = uint64_t(std::clamp(std::nearbyint(t), 0.0, double(kNodeCoordMax)));
+    }
+    word |= q << (kNodeCoordBits * a);
+  }
+  word |= uint64_t(kKdLeaf) << 60;
+  word |= uint64_t(std::min(p.bounce, kNodeMaxBounce)) << 62;
+  n.bits[0] = uint32_t(word);
+  n.bits[1] = uint32_t(word >> 32);
+  std::memcpy(n.power, p.power, 4);
+  n.theta = p.theta;
+  n.phi = p.phi;
+  if (HasNormal(p)) {
+    n.normal[0] = NarrowOctahedral(p.normal[0]);
+    n.normal[1] = NarrowOctahedral(p.normal[1]);
+  } else {
+    n.normal[0] = n.normal[1] = kNoNormal8;
+  }
+  return n;
+}
+
+PhotonImpact DecodeNode(const PhotonFrame& f, const PhotonNode& n) {
+  PhotonImpact p;
+  const Vec3f x = NodePosition(f, n);
+  p.position[0] = x.x;
+  p.position[1] = x.y;
+  p.position[2] = x.z;
+  std::memcpy(p.power, n.power, 4);
+  p.theta = n.theta;
+  p.phi = n.phi;
+  p.kd_axis = n.kd_axis();
+  p.bounce = n.bounce();
+  if (NodeHasNormal(n)) {
+    p.normal[0] = WidenOctahedral(n.normal[0]);
+    p.normal[1] = WidenOctahedral(n.normal[1]);
+  } else {
+    p.normal[0] = p.normal[1] = kNoNormal;
+  }
+  return p;
+}
+
+Vec3f DecodeNodeNormal(const PhotonNode& n) {
+  const float u = n.normal[0] / 127.0f, v = n.normal[1] / 127.0f;
+  Vec3f d{u, v, 1.0f - std::abs(u) - std::abs(v)};
+  if (d.z < 0) {
+    const float nx = (1 - std::abs(v)) * (u >= 0 ? 1.0f : -1.0f);
+    const float ny = (1 - std::abs(u)) * (v >= 0 ? 1.0f : -1.0f);
+    d.x = nx;
+    d.y = ny;
+  }
+  return Normalize(d);
 }
 
 }  // namespace cellar

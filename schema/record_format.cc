@@ -19,7 +19,8 @@ const RecordFormat kPendingBlockFormat =
 const RecordFormat kImpactBlockFormat =
     MakeFormat(RecordType::kImpactBlock, 1, Codec::kRaw, "impact block");
 const RecordFormat kPhotonMapFormat =
-    MakeFormat(RecordType::kPhotonMap, 1, Codec::kRaw, "photon map");
+    RecordFormat{RecordType::kPhotonMap, 2, Codec::kRaw,
+                 RecordExpectation{uint16_t(RecordType::kPhotonMap), 2, 2, "photon map"}};
 const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec::kRaw, "ray block");
 const RecordFormat kLightVisibilityFormat =
     MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");

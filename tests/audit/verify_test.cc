@@ -30,8 +30,9 @@ namespace {
 
 constexpr uint32_t kPhotonsPerLight = 3000;
 
-// A generated two-rooms building, traced and mapped, reopened writable.
-std::unique_ptr<BuildingDb> MakeTracedTwoRooms(const std::string& dir) {
+// A generated two-rooms building, traced and (with `maps`) mapped, reopened writable. The maps
+// consume the impact blocks: tests of the blocks leave them out.
+std::unique_ptr<BuildingDb> MakeTracedTwoRooms(const std::string& dir, bool maps = true) {
   std::unique_ptr<BuildingDb> db;
   BuildingOpenOptions o;
   o.sync = SyncMode::kNone;
@@ -45,8 +46,10 @@ std::unique_ptr<BuildingDb> MakeTracedTwoRooms(const std::string& dir) {
   t.photons_per_light = kPhotonsPerLight;
   TraceSummary ts;
   EXPECT_OK(TraceBuilding(*db, t, &ts));
-  MapBuildSummary ms;
-  EXPECT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
+  if (maps) {
+    MapBuildSummary ms;
+    EXPECT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
+  }
   return db;
 }
 
@@ -162,7 +165,7 @@ TEST(Verify, DatabaseWithPhotonsWaitingVerifies) {
 
 TEST(Verify, FlippedByteIsAChecksumMismatchOfThatRecord) {
   TempDir tmp;
-  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false);
   const std::string key = RoomSeqKey(1, 0);
   std::string v = RawValue(*db, db->tables().impacts, key);
   v[v.size() / 2] ^= 0x10;
@@ -171,8 +174,8 @@ TEST(Verify, FlippedByteIsAChecksumMismatchOfThatRecord) {
   EXPECT_TRUE(
       HasProblem(r, "impacts", "impacts key 00000001.00000000.00000000", "checksum mismatch"))
       << Lines(r);
-  // The damaged block is left out of the counts, so room 1's statistics and map disagree with
-  // what is left; nothing of room 0 is reported.
+  // The damaged block is left out of the counts, so room 1's statistics disagree with what is
+  // left; nothing of room 0 is reported.
   for (const VerifyProblem& p : r.problems) {
     EXPECT_NE(p.where.find("00000001"), std::string::npos) << p.ToString();
   }
@@ -196,7 +199,7 @@ TEST(Verify, TruncatedValueIsReported) {
 
 TEST(Verify, NaNBehindAValidChecksumIsReported) {
   TempDir tmp;
-  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false);
   std::vector<PhotonImpact> block = FirstImpactBlock(*db, 0);
   ASSERT_GT(block.size(), 10u);
   block[5].position[1] = std::nanf("");
@@ -310,7 +313,7 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
   TempDir tmp;
   auto db = MakeTracedTwoRooms(tmp.Sub("db"));
   PhotonMapHeader h;
-  std::vector<PhotonImpact> nodes;
+  std::vector<PhotonNode> nodes;
   {
     ReadTransaction rt;
     ASSERT_OK(db->env().BeginRead(&rt));
@@ -322,9 +325,9 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
   ASSERT_GT(nodes.size(), 3u);
   // The root's two children change places: each now lies on the wrong side of the root's split
   // (unless they are equal on that axis; then pick a deeper pair).
-  const int axis = nodes[0].kd_axis;
+  const int axis = nodes[0].kd_axis();
   ASSERT_LT(axis, 3);
-  ASSERT_NE(nodes[1].position[axis], nodes[2].position[axis]);
+  ASSERT_NE(nodes[1].q(axis), nodes[2].q(axis));
   std::swap(nodes[1], nodes[2]);
   ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
     return WritePhotonMap(txn, db->tables(), 0, h, nodes.data());
@@ -336,7 +339,7 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
 
 TEST(Verify, ImpactOutsideItsRoomIsReported) {
   TempDir tmp;
-  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false);
   std::vector<PhotonImpact> block = FirstImpactBlock(*db, 1);
   block[0].position[0] = 100;  // the rooms are 4 m wide
   ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {

@@ -51,16 +51,20 @@ TEST(GrowthCli, TraceOfAMillionPhotonsPerLightFromAFreshMapFinishes) {
   EXPECT_TRUE(stats["totals"]["ledger_balanced"].get<bool>());
 }
 
-// `cellar maps` writes as many bytes as the impacts it reads: opened at one and a half times the
-// traced file, the map grows while the pipeline reads, builds and hands rooms to its writer.
+// `cellar maps` writes a room's map before the transaction that writes it frees the room's impact
+// blocks: the integrating sphere's one room, 2 M impacts (48 MB of blocks, 32 MB of map), needs
+// more than the map opened at one and a half times the traced file, and the map grows while the
+// pipeline reads, builds and hands the room to its writer. Once the blocks are freed the file
+// holds them and the map: no more than the two.
 TEST(GrowthCli, MapsFinishWhileTheirWritesGrowTheMap) {
   TempDir tmp;
-  const std::string db = tmp.Sub("lshape.db");
-  ExpectFinishes(tmp, {"generate", "--preset", "lshape", db}, 120);
-  ExpectFinishes(tmp, {"trace", db, "--photons-per-light", "100000"}, 120);
+  const std::string db = tmp.Sub("sphere.db");
+  ExpectFinishes(tmp, {"generate", "--preset", "sphere", "--albedo", "0.5", db}, 120);
+  ExpectFinishes(tmp, {"trace", db, "--photons-per-light", "1000000"}, 120);
   const uint64_t traced = DataFileBytes(db);
   ExpectFinishes(tmp, {"maps", db}, 120);
   EXPECT_GT(DataFileBytes(db), traced + traced / 2) << "the map was expected to grow";
+  EXPECT_LT(DataFileBytes(db), 2 * traced);
   ExpectFinishes(tmp, {"verify", db}, 120);
 }
 

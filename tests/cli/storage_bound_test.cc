@@ -1,8 +1,11 @@
-// The database file stays bounded: after a full trace (and after the photon maps) of a real
-// building, data.mdb is at most 1.3 times its live data as `cellar info --json` counts it, with
-// and without --writemap, and WRITEMAP changes nothing in the results.
+// The database file stays bounded: after a full trace of a real building, data.mdb is at most 1.3
+// times its live data as `cellar info --json` counts it; after the photon maps, which consume the
+// impact blocks and reuse their pages, it is no larger than after the trace plus the slack of the
+// maps written before the first blocks' pages come free (stated below), with and without
+// --writemap, and WRITEMAP changes nothing in the results.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -14,8 +17,9 @@ namespace cellar {
 namespace {
 
 // Checks `cellar info --json` on db: the space classes add up to the file, the file is the size
-// on disk, and file/live <= 1.3. Returns the storage object.
-nlohmann::json CheckBounded(const TempDir& dir, const std::string& db, const char* after) {
+// on disk, and file/live <= 1.3 (when `ratio`). Returns the storage object.
+nlohmann::json CheckBounded(const TempDir& dir, const std::string& db, const char* after,
+                            bool ratio = true) {
   CommandResult r = RunCellar(dir.path(), "info --json " + db);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   if (r.exit_code != 0) return {};
@@ -26,7 +30,9 @@ nlohmann::json CheckBounded(const TempDir& dir, const std::string& db, const cha
                       s["freelist_bytes"].get<uint64_t>() + s["tail_bytes"].get<uint64_t>())
       << after;
   EXPECT_EQ(s["tail_bytes"].get<uint64_t>(), 0u) << after;
-  EXPECT_LE(double(file), 1.3 * double(live)) << after << ": file " << file << ", live " << live;
+  if (ratio) {
+    EXPECT_LE(double(file), 1.3 * double(live)) << after << ": file " << file << ", live " << live;
+  }
   EXPECT_NEAR(s["file_to_live_ratio"].get<double>(), double(file) / double(live), 1e-9);
   return s;
 }
@@ -47,17 +53,40 @@ TEST(StorageBound, FullTraceAndMapsOfLShapeStayWithinOnePointThreeTimesLiveData)
   EXPECT_GE(traced["tables"]["impacts"]["bytes"].get<uint64_t>(), impacts * 20);
   EXPECT_EQ(traced["tables"]["pending"]["entries"].get<uint64_t>(), 0u);
 
+  // The slack: LMDB reuses a page two commits after the one that freed it, so the maps of the
+  // first commits (the writer takes up to 32 MiB of rooms per commit, render/map_builder.cc) and
+  // of the largest room (written before its own blocks are freed) may need new pages: at most
+  // the largest room's map plus 32 MiB. This run stays far below it.
+  const uint64_t slack = (uint64_t(32) << 20);
+  auto room_photons = [&](const std::string& path) {
+    CommandResult st = RunCellar(dir.path(), "stats --json " + path);
+    EXPECT_EQ(st.exit_code, 0) << st.err;
+    uint64_t largest = 0;
+    for (const auto& room : nlohmann::json::parse(st.out)["rooms"]) {
+      largest = std::max(largest, room["impacts"].get<uint64_t>());
+    }
+    return largest;
+  };
+  const uint64_t largest_map = room_photons(db) * 16;
+  auto check_maps = [&](const std::string& path, const nlohmann::json& before, const char* after) {
+    nlohmann::json mapped = CheckBounded(dir, path, after, /*ratio=*/false);
+    EXPECT_LE(mapped["file_bytes"].get<uint64_t>(),
+              before["file_bytes"].get<uint64_t>() + largest_map + slack)
+        << after;
+    EXPECT_LT(mapped["live_bytes"].get<uint64_t>(), before["live_bytes"].get<uint64_t>()) << after;
+    EXPECT_EQ(mapped["tables"]["impacts"]["entries"].get<uint64_t>(), 0u) << after;
+  };
   r = RunCellar(dir.path(), "maps --sync none " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  CheckBounded(dir, db, "after maps");
+  check_maps(db, traced, "after maps");
 
   // WRITEMAP: the file is as long as the map while the trace runs, and cut back at its end.
   r = RunCellar(dir.path(), "trace --photons-per-light 5000 --sync none --writemap " + wm);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  CheckBounded(dir, wm, "after trace --writemap");
+  nlohmann::json traced_wm = CheckBounded(dir, wm, "after trace --writemap");
   r = RunCellar(dir.path(), "maps --sync none --writemap " + wm);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  CheckBounded(dir, wm, "after maps --writemap");
+  check_maps(wm, traced_wm, "after maps --writemap");
   CommandResult d1 = RunCellar(dir.path(), "digest " + db),
                 d2 = RunCellar(dir.path(), "digest " + wm);
   ASSERT_EQ(d1.exit_code, 0) << d1.err;

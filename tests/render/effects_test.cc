@@ -44,15 +44,17 @@ MapBuildSummary Maps(BuildingDb& db, bool caustic_map = true, bool rebuild = fal
   return sum;
 }
 
-// The nodes of a room's global (caustic = false) or caustic map; NotFound when it has none.
+// The nodes of a room's global (caustic = false) or caustic map, decoded; NotFound when it has
+// none.
 Status MapNodes(BuildingDb& db, uint32_t room, bool caustic, std::vector<PhotonImpact>* out) {
   ReadTransaction rt;
   CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
-  std::vector<PhotonImpact> fallback;
+  std::vector<PhotonNode> fallback;
   PhotonMapView view;
   CELLAR_RETURN_IF_ERROR(caustic ? ReadCausticMap(rt, db.tables(), room, &fallback, &view)
                                  : ReadPhotonMap(rt, db.tables(), room, &fallback, &view));
-  out->assign(view.nodes.begin(), view.nodes.end());
+  out->clear();
+  for (const PhotonNode& n : view.nodes) out->push_back(DecodeNode(view.header.frame, n));
   return Status::OK();
 }
 
@@ -128,6 +130,7 @@ TEST(Effects, CausticMapOnlyWhereALitMirrorsLightLands) {
   auto db = WriteBuilding(tmp.Sub("five"), FiveRooms());
   constexpr uint32_t kPhotons = 200000;
   const TraceSummary trace = Trace(*db, kPhotons);
+  const size_t impacts = Impacts(*db, 0).size();  // consumed by the maps
   const MapBuildSummary maps = Maps(*db);
   EXPECT_EQ(maps.caustic_maps, 1u);
   std::vector<PhotonImpact> caustic;
@@ -152,7 +155,8 @@ TEST(Effects, CausticMapOnlyWhereALitMirrorsLightLands) {
   // The global map holds the rest: no photon is in both, none is lost.
   std::vector<PhotonImpact> global;
   ASSERT_OK(MapNodes(*db, 0, false, &global));
-  EXPECT_EQ(global.size() + caustic.size(), Impacts(*db, 0).size());
+  EXPECT_EQ(global.size() + caustic.size(), impacts);
+  EXPECT_TRUE(Impacts(*db, 0).empty());
   ExpectVerifies(*db);
 }
 
@@ -255,7 +259,7 @@ TEST(Effects, SplitKeepsPowerAndTheImage) {
   // = 0.866 m around the centre.
   ASSERT_OK(MapNodes(*db, 0, false, &all));
   uint64_t in_view = 0;
-  for (const PhotonImpact& p : Impacts(*db, 0)) {
+  for (const PhotonImpact& p : impacts) {
     in_view += (p.kd_axis & kImpactCausticFlag) && std::fabs(p.position[0] - 2) < 0.866f &&
                std::fabs(p.position[1] - 2) < 0.866f;
   }

@@ -37,15 +37,14 @@ PhotonImpact Photon(Vec3f p, Vec3f normal, float power, uint8_t bounce) {
 
 // A built map that owns its nodes.
 struct OwnedMap {
-  std::vector<PhotonImpact> nodes;
-  PhotonMap map() const { return PhotonMap(nodes.data(), nodes.size()); }
+  std::vector<PhotonNode> nodes;
+  PhotonMapHeader header;
+  PhotonMap map() const { return PhotonMap(nodes.data(), nodes.size(), header.frame); }
 };
 
-OwnedMap Build(std::vector<PhotonImpact> photons) {
+OwnedMap Build(const std::vector<PhotonImpact>& photons) {
   OwnedMap m;
-  m.nodes = std::move(photons);
-  PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&m.nodes, &header);
+  BuildLeftBalancedKdTree(photons, &m.nodes, &m.header);
   return m;
 }
 
@@ -142,11 +141,11 @@ TEST(Irradiance, EqualsBruteForce) {
           // Brute force over the built map's nodes (indices are node indices).
           std::vector<std::pair<float, uint32_t>> cand;
           for (uint32_t i = 0; i < m.nodes.size(); ++i) {
-            const PhotonImpact& p = m.nodes[i];
-            const Vec3f d = Vec3f{p.position[0], p.position[1], p.position[2]} - x;
+            const PhotonNode& p = m.nodes[i];
+            const Vec3f d = NodePosition(m.header.frame, p) - x;
             const float d2 = d.x * d.x + d.y * d.y + d.z * d.z;
             if (d2 > max_radius * max_radius) continue;
-            if (Dot(DecodeOctahedral(p.normal), n) < o.min_normal_cos) continue;
+            if (Dot(DecodeNodeNormal(p), n) < o.min_normal_cos) continue;
             cand.push_back({d2, i});
           }
           std::sort(cand.begin(), cand.end());
@@ -157,7 +156,7 @@ TEST(Irradiance, EqualsBruteForce) {
           uint32_t direct_count = 0;
           for (const auto& [d2, i] : cand) {
             const double w = double(IrradianceKernel(f, d2, r2)) * DecodeRgbe(m.nodes[i].power).x;
-            if (m.nodes[i].bounce == 0) {
+            if (m.nodes[i].bounce() == 0) {
               direct += w;
               ++direct_count;
             } else {

@@ -38,12 +38,12 @@ std::vector<PhotonImpact> RandomImpacts(size_t n, uint64_t seed) {
   return out;
 }
 
-// Photon bytes with kd_axis cleared, sorted: the multiset a map must hold.
-std::vector<std::string> Multiset(const PhotonImpact* p, size_t n) {
+// Node bytes with the kd bits cleared, sorted: the multiset a map must hold.
+std::vector<std::string> Multiset(const PhotonNode* p, size_t n) {
   std::vector<std::string> out;
   for (size_t i = 0; i < n; ++i) {
-    PhotonImpact c = p[i];
-    c.kd_axis = 0;
+    PhotonNode c = p[i];
+    c.set_kd_axis(0);
     out.emplace_back(reinterpret_cast<const char*>(&c), sizeof(c));
   }
   std::sort(out.begin(), out.end());
@@ -61,6 +61,7 @@ class MapBuilder : public ::testing::Test {
 
   void WriteBuilding(const std::vector<std::vector<std::vector<PhotonImpact>>>& rooms) {
     impacts_.assign(rooms.size(), {});
+    blocks_ = rooms;
     ASSERT_OK(db_->env().Update([&](WriteTransaction& txn) -> Status {
       BuildingMeta meta;
       meta.room_count = uint32_t(rooms.size());
@@ -84,10 +85,10 @@ class MapBuilder : public ::testing::Test {
   }
 
   // The map of `room` as stored, copied out of the read transaction.
-  Status ReadMap(uint32_t room, PhotonMapHeader* header, std::vector<PhotonImpact>* nodes) {
+  Status ReadMap(uint32_t room, PhotonMapHeader* header, std::vector<PhotonNode>* nodes) {
     ReadTransaction txn;
     CELLAR_RETURN_IF_ERROR(db_->env().BeginRead(&txn));
-    std::vector<PhotonImpact> fallback;
+    std::vector<PhotonNode> fallback;
     PhotonMapView view;
     CELLAR_RETURN_IF_ERROR(ReadPhotonMap(txn, db_->tables(), room, &fallback, &view));
     *header = view.header;
@@ -97,32 +98,68 @@ class MapBuilder : public ::testing::Test {
 
   bool HasMap(uint32_t room) {
     PhotonMapHeader header;
-    std::vector<PhotonImpact> nodes;
+    std::vector<PhotonNode> nodes;
     return ReadMap(room, &header, &nodes).ok();
   }
 
-  // Every room's map holds exactly its impacts, as the kd-tree BuildLeftBalancedKdTree makes.
+  uint64_t StoredImpacts(uint32_t room) {
+    ReadTransaction txn;
+    EXPECT_OK(db_->env().BeginRead(&txn));
+    uint64_t n = 0;
+    EXPECT_OK(CountRoomImpacts(txn, db_->tables(), room, &n));
+    return n;
+  }
+
+  // What a run killed before `room`'s commit leaves of it: its impact blocks and no map.
+  void UndoRoom(uint32_t room) {
+    ASSERT_OK(db_->env().Update([&](WriteTransaction& txn) -> Status {
+      CELLAR_RETURN_IF_ERROR(txn.Delete(db_->tables().maps, RoomKey(room)));
+      for (uint64_t seq = 0; seq < blocks_[room].size(); ++seq) {
+        const std::vector<PhotonImpact>& block = blocks_[room][seq];
+        CELLAR_RETURN_IF_ERROR(
+            WriteImpactBlock(txn, db_->tables(), room, seq, block.data(), block.size()));
+      }
+      return Status::OK();
+    }));
+  }
+
+  // Every room's map holds exactly its impacts (each encoded in the frame over their bounds), as
+  // the kd-tree BuildLeftBalancedKdTree makes, and consumed them: the room has no impact block.
   void ExpectMapsMatchImpacts() {
     for (uint32_t room = 0; room < impacts_.size(); ++room) {
       SCOPED_TRACE("room " + std::to_string(room));
       PhotonMapHeader header;
-      std::vector<PhotonImpact> nodes;
+      std::vector<PhotonNode> nodes;
       if (impacts_[room].empty()) {  // a room without impacts gets no map
         EXPECT_TRUE(ReadMap(room, &header, &nodes).IsNotFound());
         continue;
       }
       ASSERT_OK(ReadMap(room, &header, &nodes));
       ASSERT_EQ(header.count, impacts_[room].size());
-      EXPECT_EQ(Multiset(nodes.data(), nodes.size()),
-                Multiset(impacts_[room].data(), impacts_[room].size()));
-      std::vector<PhotonImpact> expect = impacts_[room];
+      EXPECT_EQ(header.flags, kMapConsumedImpacts);
+      EXPECT_EQ(StoredImpacts(room), 0u);
+      float lo[3], hi[3];
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = hi[a] = impacts_[room][0].position[a];
+        for (const PhotonImpact& p : impacts_[room]) {
+          lo[a] = std::min(lo[a], p.position[a]);
+          hi[a] = std::max(hi[a], p.position[a]);
+        }
+      }
+      const PhotonFrame frame = FrameOverBounds(lo, hi);
+      EXPECT_EQ(std::memcmp(&header.frame, &frame, sizeof frame), 0);
+      std::vector<PhotonNode> encoded;
+      for (const PhotonImpact& p : impacts_[room]) encoded.push_back(EncodeNode(frame, p));
+      EXPECT_EQ(Multiset(nodes.data(), nodes.size()), Multiset(encoded.data(), encoded.size()));
+      std::vector<PhotonNode> expect;
       PhotonMapHeader expect_header;
-      BuildLeftBalancedKdTree(&expect, &expect_header);
+      BuildLeftBalancedKdTree(impacts_[room], &expect, &expect_header);
+      expect_header.flags = kMapConsumedImpacts;
       EXPECT_EQ(std::memcmp(&header, &expect_header, sizeof(header)), 0);
       // An empty room's vectors have no data pointer, and memcmp(nullptr, ...) is undefined even
       // for 0 bytes (UBSan stops there).
       if (!nodes.empty()) {
-        EXPECT_EQ(std::memcmp(nodes.data(), expect.data(), nodes.size() * sizeof(PhotonImpact)), 0);
+        EXPECT_EQ(std::memcmp(nodes.data(), expect.data(), nodes.size() * sizeof(PhotonNode)), 0);
       }
     }
   }
@@ -146,7 +183,8 @@ class MapBuilder : public ::testing::Test {
 
   TempDir dir_;
   std::unique_ptr<BuildingDb> db_;
-  std::vector<std::vector<PhotonImpact>> impacts_;  // per room, in block order
+  std::vector<std::vector<PhotonImpact>> impacts_;
+  std::vector<std::vector<std::vector<PhotonImpact>>> blocks_;  // per room, in block order
 };
 
 TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
@@ -165,11 +203,11 @@ TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
   EXPECT_EQ(summary.rooms_without_impacts, 1u);
   EXPECT_EQ(summary.rooms_skipped, 0u);
   EXPECT_EQ(summary.photons, 7u + 5000 + 1 + 60000 + 1 + 300 + 300 + 20000 + 2);
-  EXPECT_GT(summary.bytes_written, summary.photons * sizeof(PhotonImpact));
+  EXPECT_GT(summary.bytes_written, summary.photons * sizeof(PhotonNode));
   EXPECT_GT(summary.seconds, 0.0);
   ExpectMapsMatchImpacts();
   PhotonMapHeader header;
-  std::vector<PhotonImpact> nodes;
+  std::vector<PhotonNode> nodes;
   EXPECT_TRUE(ReadMap(1, &header, &nodes).IsNotFound());
 }
 
@@ -185,19 +223,20 @@ TEST_F(MapBuilder, SecondRunSkipsRoomsThatHaveAMap) {
   EXPECT_EQ(summary.bytes_written, 0u);
 
   // A run killed after room 0: only the rooms without a map are built.
-  ASSERT_OK(db_->env().Update(
-      [&](WriteTransaction& txn) { return txn.Delete(db_->tables().maps, RoomKey(1)); }));
+  UndoRoom(1);
   ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
   EXPECT_EQ(summary.rooms_built, 1u);
   EXPECT_EQ(summary.rooms_skipped, 2u);
   EXPECT_EQ(summary.photons, 200u);
   ExpectMapsMatchImpacts();
 
+  // A rebuild starts from the maps' own photons (the blocks are gone) and gives the same maps.
   MapBuildOptions rebuild;
   rebuild.rebuild = true;
   ASSERT_OK(BuildPhotonMaps(*db_, rebuild, &summary));
   EXPECT_EQ(summary.rooms_built, 3u);
   EXPECT_EQ(summary.rooms_skipped, 0u);
+  EXPECT_EQ(summary.photons, 600u);
   ExpectMapsMatchImpacts();
 }
 
@@ -205,7 +244,7 @@ TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
   std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
   for (uint64_t r = 0; r < 6; ++r) rooms.push_back({RandomImpacts(40000 + 10000 * r, r)});
   WriteBuilding(rooms);
-  std::vector<std::vector<PhotonImpact>> first;
+  std::vector<std::vector<PhotonNode>> first;
   for (int threads : {1, 2, 0}) {
     MapBuildOptions options;
     options.threads = threads;
@@ -213,13 +252,14 @@ TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
     ASSERT_OK(BuildPhotonMaps(*db_, options, nullptr));
     for (uint32_t room = 0; room < rooms.size(); ++room) {
       PhotonMapHeader header;
-      std::vector<PhotonImpact> nodes;
+      std::vector<PhotonNode> nodes;
       ASSERT_OK(ReadMap(room, &header, &nodes));
       if (threads == 1) {
         first.push_back(nodes);
       } else {
         ASSERT_EQ(nodes.size(), first[room].size());
-        EXPECT_EQ(std::memcmp(nodes.data(), first[room].data(), nodes.size() * 24), 0)
+        EXPECT_EQ(std::memcmp(nodes.data(), first[room].data(), nodes.size() * sizeof(PhotonNode)),
+                  0)
             << "room " << room << " on " << threads << " threads";
       }
     }
@@ -228,31 +268,41 @@ TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
 }
 
 // The maps are committed by a writer thread, several rooms per commit: when the map is full, the
-// job stops with NoSpace naming the database, the rooms committed before keep their maps (whole,
-// in room order: a room without a map has none after it), and a run with room to spare builds
-// the rest, the same maps as an uninterrupted run.
+// job stops with NoSpace naming the database and the space the commit needed, the rooms committed
+// before keep their maps (whole, in room order: a room without a map has none after it, and
+// keeps its impact blocks), and a run with room to spare builds the rest, the same maps as an
+// uninterrupted run. The maps consume their rooms' impact blocks, whose pages later commits reuse:
+// small rooms fit in a little space past the file, and a room whose map alone (3.2 MB, written in
+// one transaction before its blocks are freed) needs more than the limit's 1 MiB stops the job.
 TEST_F(MapBuilder, FullMapStopsTheJobAndARunWithRoomFinishesIt) {
   std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
-  for (uint64_t r = 0; r < 24; ++r) rooms.push_back({RandomImpacts(20000, r)});  // 480 KB maps
+  constexpr uint32_t kBigRoom = 12;
+  for (uint64_t r = 0; r < 16; ++r) {
+    rooms.push_back({RandomImpacts(r == kBigRoom ? 200000 : 2000, r)});
+  }
   WriteBuilding(rooms);
   db_.reset();
   const std::string path = dir_.Sub("db");
   BuildingOpenOptions tight;
   tight.sync = SyncMode::kNone;
-  tight.max_map_bytes = std::filesystem::file_size(path + "/data.mdb") + (uint64_t(3) << 20);
+  tight.max_map_bytes = std::filesystem::file_size(path + "/data.mdb") + (uint64_t(1) << 20);
   ASSERT_OK(BuildingDb::Open(path, tight, &db_));
   MapBuildSummary summary;
   const Status full = BuildPhotonMaps(*db_, MapBuildOptions(), &summary);
   ASSERT_TRUE(full.IsNoSpace()) << full.ToString();
+  EXPECT_TRUE(full.message().find(" need ") != std::string::npos &&
+              full.message().find(" MiB") != std::string::npos)
+      << full.message();
   EXPECT_LT(summary.rooms_built, rooms.size());
   uint32_t with_map = 0;
   while (with_map < rooms.size() && HasMap(with_map)) ++with_map;
   for (uint32_t room = with_map; room < rooms.size(); ++room) {
     EXPECT_FALSE(HasMap(room)) << "room " << room << " after the first room without a map";
+    EXPECT_EQ(StoredImpacts(room), impacts_[room].size()) << "room " << room;
   }
   EXPECT_EQ(with_map, summary.rooms_built);
   EXPECT_GT(with_map, 0u) << "the limit left no room for any map: the test proves nothing";
-  EXPECT_LT(with_map, rooms.size());
+  EXPECT_LE(with_map, kBigRoom);
 
   db_.reset();
   BuildingOpenOptions roomy;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -97,29 +98,65 @@ std::vector<PhotonImpact> MakePhotons(size_t n, Shape shape, uint64_t seed) {
   return out;
 }
 
-// Photon bytes with kd_axis cleared: what the build must preserve.
-std::vector<std::string> Multiset(const PhotonImpact* p, size_t n) {
+// A built map: its nodes and header.
+struct Tree {
+  std::vector<PhotonNode> nodes;
+  PhotonMapHeader header;
+  PhotonMap map() const { return PhotonMap(nodes.data(), nodes.size(), header.frame); }
+  Vec3f Position(size_t i) const { return NodePosition(header.frame, nodes[i]); }
+  size_t size() const { return nodes.size(); }
+};
+
+Tree Built(const std::vector<PhotonImpact>& photons, KdTreeBuild mode = KdTreeBuild::kSerial,
+           HugePageBuffer* scratch = nullptr) {
+  Tree t;
+  BuildLeftBalancedKdTree(photons, &t.nodes, &t.header, mode, scratch);
+  return t;
+}
+
+// Node bytes with the kd bits cleared, sorted: what the build must preserve.
+std::vector<std::string> Multiset(const PhotonNode* p, size_t n) {
   std::vector<std::string> out;
   for (size_t i = 0; i < n; ++i) {
-    PhotonImpact c = p[i];
-    c.kd_axis = 0;
+    PhotonNode c = p[i];
+    c.set_kd_axis(0);
     out.emplace_back(reinterpret_cast<const char*>(&c), sizeof(c));
   }
   std::sort(out.begin(), out.end());
   return out;
 }
 
-// Checks heap-order kd-tree invariants of nodes[0..n); returns "" when valid.
-std::string CheckKdTree(const PhotonImpact* nodes, size_t n) {
+// The photons encoded in the frame over their own bounds, computed here independently of the
+// builder: the multiset a map of them must hold.
+std::vector<std::string> EncodedMultiset(const std::vector<PhotonImpact>& photons,
+                                         PhotonFrame* frame_out = nullptr) {
+  float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (const PhotonImpact& p : photons) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p.position[a]);
+      hi[a] = std::max(hi[a], p.position[a]);
+    }
+  }
+  const PhotonFrame frame = FrameOverBounds(lo, hi);
+  if (frame_out != nullptr) *frame_out = frame;
+  std::vector<PhotonNode> nodes;
+  for (const PhotonImpact& p : photons) nodes.push_back(EncodeNode(frame, p));
+  return Multiset(nodes.data(), nodes.size());
+}
+
+// Checks heap-order kd-tree invariants of nodes[0..n), on the decoded positions; returns "" when
+// valid.
+std::string CheckKdTree(const Tree& t) {
+  const size_t n = t.size();
   for (size_t i = 0; i < n; ++i) {
     const bool has_children = 2 * i + 1 < n;
-    const uint8_t axis = nodes[i].kd_axis;
+    const uint8_t axis = t.nodes[i].kd_axis();
     if (!has_children) {
       if (axis != kKdLeaf) return "node " + std::to_string(i) + " has no children but is no leaf";
       continue;
     }
     if (axis > 2) return "inner node " + std::to_string(i) + " has axis " + std::to_string(axis);
-    const float split = nodes[i].position[axis];
+    const float split = t.Position(i)[axis];
     // Walk both subtrees.
     for (int side = 1; side <= 2; ++side) {
       std::vector<size_t> todo = {2 * i + side};
@@ -127,7 +164,7 @@ std::string CheckKdTree(const PhotonImpact* nodes, size_t n) {
         const size_t j = todo.back();
         todo.pop_back();
         if (j >= n) continue;
-        const float c = nodes[j].position[axis];
+        const float c = t.Position(j)[axis];
         if (side == 1 ? !(c <= split) : !(c >= split)) {
           return "node " + std::to_string(j) + " is on the wrong side of node " + std::to_string(i);
         }
@@ -140,19 +177,19 @@ std::string CheckKdTree(const PhotonImpact* nodes, size_t n) {
 }
 
 // The contract of FindNearest, literally: filter everything, sort by (d2, index), keep k.
-std::vector<FoundPhoton> BruteForce(const PhotonImpact* nodes, size_t n, const PhotonQuery& q,
-                                    float* radius2) {
+std::vector<FoundPhoton> BruteForce(const Tree& t, const PhotonQuery& q, float* radius2) {
   const float max_r2 = q.max_radius * q.max_radius;
   std::vector<FoundPhoton> all;
-  for (size_t i = 0; i < n; ++i) {
-    const PhotonImpact& p = nodes[i];
-    if (p.bounce < q.min_bounce) continue;
-    const float dx = p.position[0] - q.position.x;
-    const float dy = p.position[1] - q.position.y;
-    const float dz = p.position[2] - q.position.z;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const PhotonNode& p = t.nodes[i];
+    if (p.bounce() < q.min_bounce) continue;
+    const Vec3f x = t.Position(i);
+    const float dx = x.x - q.position.x;
+    const float dy = x.y - q.position.y;
+    const float dz = x.z - q.position.z;
     const float d2 = dx * dx + dy * dy + dz * dz;
     if (!(d2 <= max_r2)) continue;
-    if (q.min_normal_cos > -1.0f && Dot(DecodeOctahedral(p.normal), q.normal) < q.min_normal_cos) {
+    if (q.min_normal_cos > -1.0f && Dot(DecodeNodeNormal(p), q.normal) < q.min_normal_cos) {
       continue;
     }
     all.push_back({uint32_t(i), d2});
@@ -166,8 +203,8 @@ std::vector<FoundPhoton> BruteForce(const PhotonImpact* nodes, size_t n, const P
 }
 
 // Runs q on the tree and by brute force; returns "" when they agree.
-std::string CompareQuery(const std::vector<PhotonImpact>& tree, const PhotonQuery& q) {
-  PhotonMap map(tree.data(), tree.size());
+std::string CompareQuery(const Tree& tree, const PhotonQuery& q) {
+  const PhotonMap map = tree.map();
   std::vector<FoundPhoton> found(q.k + 1);
   found[q.k] = {0xdeadbeef, -1.0f};  // guard: must stay untouched
   float r2 = -1;
@@ -178,7 +215,7 @@ std::string CompareQuery(const std::vector<PhotonImpact>& tree, const PhotonQuer
     return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.index < b.index);
   });
   float expect_r2;
-  const std::vector<FoundPhoton> expect = BruteForce(tree.data(), tree.size(), q, &expect_r2);
+  const std::vector<FoundPhoton> expect = BruteForce(tree, q, &expect_r2);
   if (found.size() != expect.size()) {
     return "found " + std::to_string(found.size()) + " photons, brute force " +
            std::to_string(expect.size());
@@ -196,16 +233,9 @@ std::string CompareQuery(const std::vector<PhotonImpact>& tree, const PhotonQuer
   return "";
 }
 
-std::vector<PhotonImpact> Built(std::vector<PhotonImpact> photons,
-                                KdTreeBuild mode = KdTreeBuild::kSerial) {
-  PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&photons, &header, mode);
-  return photons;
-}
-
 // Many queries of every kind against one photon set: positions at photons and at random places,
 // radii from 0 up to the whole set, k from 1 to more than the set, all filter combinations.
-void CheckQueries(const std::vector<PhotonImpact>& tree, uint64_t seed, int queries_per_setting) {
+void CheckQueries(const Tree& tree, uint64_t seed, int queries_per_setting) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> u(-2.5f, 2.5f);
   const float radii[] = {0.0f, 1e-6f, 0.05f, 0.3f, 1.0f, 100.0f};
@@ -218,9 +248,8 @@ void CheckQueries(const std::vector<PhotonImpact>& tree, uint64_t seed, int quer
         for (float min_cos : cosines) {
           for (int i = 0; i < queries_per_setting; ++i) {
             PhotonQuery q;
-            if (i % 2 == 0 && !tree.empty()) {
-              const PhotonImpact& p = tree[rng() % tree.size()];
-              q.position = {p.position[0], p.position[1], p.position[2]};
+            if (i % 2 == 0 && tree.size() > 0) {
+              q.position = tree.Position(rng() % tree.size());
             } else {
               q.position = {u(rng), u(rng), u(rng)};
             }
@@ -242,11 +271,9 @@ void CheckQueries(const std::vector<PhotonImpact>& tree, uint64_t seed, int quer
 
 TEST(PhotonMap, EmptySet) {
   std::vector<PhotonImpact> photons;
-  PhotonMapHeader header;
-  header.count = 99;
-  BuildLeftBalancedKdTree(&photons, &header);
-  EXPECT_EQ(header.count, 0u);
-  PhotonMap map(photons.data(), 0);
+  Tree t = Built(photons);
+  EXPECT_EQ(t.header.count, 0u);
+  const PhotonMap map = t.map();
   FoundPhoton found[4];
   float r2 = -1;
   PhotonQuery q;
@@ -259,13 +286,11 @@ TEST(PhotonMap, EmptySet) {
 TEST(PhotonMap, LeftBalancedAndValidForEverySize) {
   for (size_t n = 1; n <= 300; ++n) {
     const std::vector<PhotonImpact> photons = MakePhotons(n, Shape::kCube, n);
-    std::vector<PhotonImpact> tree = photons;
-    PhotonMapHeader header;
-    BuildLeftBalancedKdTree(&tree, &header);
-    ASSERT_EQ(header.count, n);
+    const Tree tree = Built(photons);
+    ASSERT_EQ(tree.header.count, n);
     ASSERT_EQ(tree.size(), n);
-    ASSERT_EQ(CheckKdTree(tree.data(), n), "") << "n=" << n;
-    ASSERT_EQ(Multiset(tree.data(), n), Multiset(photons.data(), n)) << "n=" << n;
+    ASSERT_EQ(CheckKdTree(tree), "") << "n=" << n;
+    ASSERT_EQ(Multiset(tree.nodes.data(), n), EncodedMultiset(photons)) << "n=" << n;
   }
 }
 
@@ -274,29 +299,43 @@ TEST(PhotonMap, ValidOnDegenerateSets) {
                       Shape::kDuplicates}) {
     for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(7), size_t(1000), size_t(100000)}) {
       const std::vector<PhotonImpact> photons = MakePhotons(n, shape, 7 * n + 1);
-      std::vector<PhotonImpact> tree = Built(photons);
+      const Tree tree = Built(photons);
       ASSERT_EQ(tree.size(), n);
-      ASSERT_EQ(CheckKdTree(tree.data(), n), "") << ShapeName(shape) << " n=" << n;
-      ASSERT_EQ(Multiset(tree.data(), n), Multiset(photons.data(), n))
+      ASSERT_EQ(CheckKdTree(tree), "") << ShapeName(shape) << " n=" << n;
+      ASSERT_EQ(Multiset(tree.nodes.data(), n), EncodedMultiset(photons))
           << ShapeName(shape) << " n=" << n;
     }
   }
 }
 
-TEST(PhotonMap, HeaderHoldsCountAndBounds) {
+// The header holds the count and the frame over the photons' exact bounds; every decoded
+// position is within half a step (plus the float rounding of lo + q * step, a few ulp of the
+// coordinate) of the photon's, and the normal within the 8-bit octahedral error.
+TEST(PhotonMap, HeaderHoldsCountAndFrameAndNodesTheirPhotons) {
   const std::vector<PhotonImpact> photons = MakePhotons(1000, Shape::kCube, 3);
-  std::vector<PhotonImpact> tree = photons;
-  PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&tree, &header);
-  EXPECT_EQ(header.count, 1000u);
+  const Tree tree = Built(photons);
+  EXPECT_EQ(tree.header.count, 1000u);
+  EXPECT_EQ(tree.header.flags, 0u);
+  PhotonFrame frame;
+  EncodedMultiset(photons, &frame);
+  EXPECT_EQ(std::memcmp(&tree.header.frame, &frame, sizeof frame), 0);
   for (int a = 0; a < 3; ++a) {
-    float lo = INFINITY, hi = -INFINITY;
-    for (const PhotonImpact& p : photons) {
-      lo = std::min(lo, p.position[a]);
-      hi = std::max(hi, p.position[a]);
+    float lo = INFINITY;
+    for (const PhotonImpact& p : photons) lo = std::min(lo, p.position[a]);
+    EXPECT_EQ(tree.header.frame.lo[a], lo) << "axis " << a;
+    EXPECT_GT(tree.header.frame.step[a], 0.0f);
+  }
+  for (const PhotonImpact& p : photons) {
+    const PhotonNode n = EncodeNode(frame, p);
+    const Vec3f x = NodePosition(frame, n);
+    for (int a = 0; a < 3; ++a) {
+      const float bound = 0.5f * frame.step[a] + 4 * std::numeric_limits<float>::epsilon() * 2.0f;
+      ASSERT_LE(std::fabs(x[a] - p.position[a]), bound) << "axis " << a;
     }
-    EXPECT_EQ(header.bounds_lo[a], lo) << "axis " << a;
-    EXPECT_EQ(header.bounds_hi[a], hi) << "axis " << a;
+    const Vec3f n16 = DecodeOctahedral(p.normal), n8 = DecodeNodeNormal(n);
+    ASSERT_GE(Dot(n16, n8), std::cos(0.0168f));
+    ASSERT_EQ(n.bounce(), std::min(p.bounce, kNodeMaxBounce));
+    ASSERT_EQ(std::memcmp(n.power, p.power, 4), 0);
   }
 }
 
@@ -308,12 +347,12 @@ TEST(PhotonMap, SplitsAlongTheLargestExtent) {
   for (int i = 0; i < 100; ++i) {
     photons.push_back(MakePhoton({float(i % 3) * 0.01f, float(i), float(i % 5) * 0.1f}, rng));
   }
-  EXPECT_EQ(Built(photons)[0].kd_axis, 1);
-  const std::vector<PhotonImpact> plane = Built(MakePhotons(1000, Shape::kPlaneX, 9));
+  EXPECT_EQ(Built(photons).nodes[0].kd_axis(), 1);
+  const Tree plane = Built(MakePhotons(1000, Shape::kPlaneX, 9));
   for (size_t i = 0; 2 * i + 1 < plane.size(); ++i) {
     // A subset may shrink to points equal in y and z too; only then may x be chosen.
-    if (plane[i].kd_axis == 0) {
-      ASSERT_EQ(plane[2 * i + 1].position[1], plane[i].position[1]) << "node " << i;
+    if (plane.nodes[i].kd_axis() == 0) {
+      ASSERT_EQ(plane.nodes[2 * i + 1].q(1), plane.nodes[i].q(1)) << "node " << i;
     }
   }
 }
@@ -323,22 +362,22 @@ TEST(PhotonMap, IndependentOfInputOrder) {
        {Shape::kCube, Shape::kAllEqual, Shape::kPlaneZ, Shape::kDuplicates, Shape::kIdentical}) {
     for (size_t n : {size_t(2), size_t(7), size_t(1000), size_t(100000)}) {
       std::vector<PhotonImpact> photons = MakePhotons(n, shape, n + 11);
-      PhotonMapHeader h1, h2;
-      std::vector<PhotonImpact> a = photons;
-      BuildLeftBalancedKdTree(&a, &h1);
+      const Tree a = Built(photons);
       std::mt19937_64 rng(n);
       std::shuffle(photons.begin(), photons.end(), rng);
       for (PhotonImpact& p : photons) p.kd_axis = uint8_t(rng() % 4);
-      std::vector<PhotonImpact> b = photons;
-      BuildLeftBalancedKdTree(&b, &h2);
-      ASSERT_EQ(std::memcmp(&h1, &h2, sizeof(h1)), 0) << ShapeName(shape) << " n=" << n;
-      ASSERT_EQ(std::memcmp(a.data(), b.data(), n * sizeof(PhotonImpact)), 0)
+      const Tree b = Built(photons);
+      ASSERT_EQ(std::memcmp(&a.header, &b.header, sizeof(a.header)), 0)
           << ShapeName(shape) << " n=" << n;
-      // Building an already built tree again changes nothing either.
-      std::vector<PhotonImpact> c = a;
-      PhotonMapHeader h3;
-      BuildLeftBalancedKdTree(&c, &h3);
-      ASSERT_EQ(std::memcmp(a.data(), c.data(), n * sizeof(PhotonImpact)), 0);
+      ASSERT_EQ(std::memcmp(a.nodes.data(), b.nodes.data(), n * sizeof(PhotonNode)), 0)
+          << ShapeName(shape) << " n=" << n;
+      // Building again from the decoded nodes (what a rebuild of maps that consumed their
+      // impacts does) gives the same tree.
+      std::vector<PhotonImpact> decoded;
+      for (const PhotonNode& node : a.nodes) decoded.push_back(DecodeNode(a.header.frame, node));
+      const Tree c = Built(decoded);
+      ASSERT_EQ(std::memcmp(&a.header, &c.header, sizeof(a.header)), 0);
+      ASSERT_EQ(std::memcmp(a.nodes.data(), c.nodes.data(), n * sizeof(PhotonNode)), 0);
     }
   }
 }
@@ -346,9 +385,11 @@ TEST(PhotonMap, IndependentOfInputOrder) {
 TEST(PhotonMap, ParallelBuildGivesTheSameBytes) {
   for (Shape shape : {Shape::kCube, Shape::kDuplicates}) {
     const std::vector<PhotonImpact> photons = MakePhotons(300000, shape, 77);
-    const std::vector<PhotonImpact> serial = Built(photons, KdTreeBuild::kSerial);
-    const std::vector<PhotonImpact> parallel = Built(photons, KdTreeBuild::kParallel);
-    ASSERT_EQ(std::memcmp(serial.data(), parallel.data(), serial.size() * sizeof(PhotonImpact)), 0);
+    const Tree serial = Built(photons, KdTreeBuild::kSerial);
+    const Tree parallel = Built(photons, KdTreeBuild::kParallel);
+    ASSERT_EQ(
+        std::memcmp(serial.nodes.data(), parallel.nodes.data(), serial.size() * sizeof(PhotonNode)),
+        0);
   }
 }
 
@@ -356,37 +397,31 @@ TEST(PhotonMap, ReusedScratchGivesTheSameBytes) {
   HugePageBuffer scratch;
   for (size_t n : {size_t(100000), size_t(5), size_t(20000), size_t(1)}) {
     const std::vector<PhotonImpact> photons = MakePhotons(n, Shape::kCube, n + 3);
-    std::vector<PhotonImpact> with = photons;
-    PhotonMapHeader header;
-    BuildLeftBalancedKdTree(&with, &header, KdTreeBuild::kSerial, &scratch);
-    const std::vector<PhotonImpact> without = Built(photons);
-    ASSERT_EQ(std::memcmp(with.data(), without.data(), n * sizeof(PhotonImpact)), 0) << n;
+    const Tree with = Built(photons, KdTreeBuild::kSerial, &scratch);
+    const Tree without = Built(photons);
+    ASSERT_EQ(std::memcmp(with.nodes.data(), without.nodes.data(), n * sizeof(PhotonNode)), 0) << n;
   }
-  EXPECT_GE(scratch.bytes(), 100000 * sizeof(PhotonImpact));
+  EXPECT_GE(scratch.bytes(), 100000 * kKdBuildBytesPerPhoton);
 }
 
-// The overload that builds from the caller's photons into a separate tree gives the bytes of the
-// in-place one, for any kd bytes on input, and changes nothing of the input but its kd bytes.
-TEST(PhotonMap, BuildIntoSeparateTreeGivesTheSameBytes) {
+// The pointer overload builds the bytes of the vector one, for any kd bytes on input, and leaves
+// its input as it was.
+TEST(PhotonMap, BuildIntoCallersTreeGivesTheSameBytes) {
   HugePageBuffer scratch;
   for (Shape shape : {Shape::kCube, Shape::kDuplicates, Shape::kIdentical}) {
     for (size_t n : {size_t(1), size_t(3), size_t(1000), size_t(100000)}) {
       std::vector<PhotonImpact> photons = MakePhotons(n, shape, n + 5);
       std::mt19937_64 rng(n);
       for (PhotonImpact& p : photons) p.kd_axis = uint8_t(rng() % 256);
-      const std::vector<PhotonImpact> in_place = Built(photons);
-      std::vector<PhotonImpact> input = photons;
-      std::vector<PhotonImpact> tree(n);
+      const Tree expect = Built(photons);
+      const std::vector<PhotonImpact> input = photons;
+      std::vector<PhotonNode> tree(n);
       PhotonMapHeader header;
       BuildLeftBalancedKdTree(input.data(), n, tree.data(), &header, KdTreeBuild::kParallel,
                               &scratch);
       ASSERT_EQ(header.count, n);
-      ASSERT_EQ(std::memcmp(tree.data(), in_place.data(), n * sizeof(PhotonImpact)), 0)
+      ASSERT_EQ(std::memcmp(tree.data(), expect.nodes.data(), n * sizeof(PhotonNode)), 0)
           << ShapeName(shape) << " n=" << n;
-      for (size_t i = 0; i < n; ++i) {
-        ASSERT_EQ(input[i].kd_axis, 0) << i;
-        input[i].kd_axis = photons[i].kd_axis;
-      }
       ASSERT_EQ(std::memcmp(input.data(), photons.data(), n * sizeof(PhotonImpact)), 0);
     }
   }
@@ -394,8 +429,7 @@ TEST(PhotonMap, BuildIntoSeparateTreeGivesTheSameBytes) {
 
 TEST(PhotonMap, NearestEqualsBruteForceOnSmallSets) {
   for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(7)}) {
-    const std::vector<PhotonImpact> tree = Built(MakePhotons(n, Shape::kCube, n));
-    CheckQueries(tree, n, 6);
+    CheckQueries(Built(MakePhotons(n, Shape::kCube, n)), n, 6);
   }
 }
 
@@ -417,17 +451,16 @@ TEST(PhotonMap, NearestEqualsBruteForceOnDegenerateSets) {
 // A room with a million photons on one plane (a large floor lit from above): the tree stays a
 // valid left-balanced kd-tree and its queries still equal brute force.
 TEST(PhotonMap, MillionPhotonsOnOnePlane) {
-  const std::vector<PhotonImpact> photons = MakePhotons(1000000, Shape::kPlaneZ, 99);
-  std::vector<PhotonImpact> tree = Built(photons);
-  ASSERT_EQ(CheckKdTree(tree.data(), tree.size()), "");
+  const Tree tree = Built(MakePhotons(1000000, Shape::kPlaneZ, 99));
+  ASSERT_EQ(CheckKdTree(tree), "");
   CheckQueries(tree, 17, 1);
 }
 
 TEST(PhotonMap, FindsExactMatchesAtRadiusZero) {
-  const std::vector<PhotonImpact> tree = Built(MakePhotons(1000, Shape::kDuplicates, 4));
-  PhotonMap map(tree.data(), tree.size());
+  const Tree tree = Built(MakePhotons(1000, Shape::kDuplicates, 4));
+  const PhotonMap map = tree.map();
   PhotonQuery q;
-  q.position = {tree[17].position[0], tree[17].position[1], tree[17].position[2]};
+  q.position = tree.Position(17);
   q.max_radius = 0;
   q.k = 2000;
   q.min_normal_cos = -1;
@@ -435,8 +468,10 @@ TEST(PhotonMap, FindsExactMatchesAtRadiusZero) {
   float r2;
   const size_t n = map.FindNearest(q, found.data(), &r2);
   size_t expect = 0;
-  for (const PhotonImpact& p : tree) {
-    expect += std::memcmp(p.position, tree[17].position, sizeof(p.position)) == 0;
+  for (size_t i = 0; i < tree.size(); ++i) {
+    expect += tree.nodes[i].q(0) == tree.nodes[17].q(0) &&
+              tree.nodes[i].q(1) == tree.nodes[17].q(1) &&
+              tree.nodes[i].q(2) == tree.nodes[17].q(2);
   }
   EXPECT_EQ(n, expect);
   EXPECT_GT(n, 100u);
@@ -456,8 +491,8 @@ TEST(PhotonMap, NormalFilterRejectsTheOtherSideOfAWall) {
     photons.push_back(a);
     photons.push_back(b);
   }
-  const std::vector<PhotonImpact> tree = Built(photons);
-  PhotonMap map(tree.data(), tree.size());
+  const Tree tree = Built(photons);
+  const PhotonMap map = tree.map();
   PhotonQuery q;
   q.position = {0.01f, 0.1f, 0.05f};
   q.normal = {1, 0, 0};
@@ -466,7 +501,8 @@ TEST(PhotonMap, NormalFilterRejectsTheOtherSideOfAWall) {
   FoundPhoton found[50];
   float r2;
   ASSERT_EQ(map.FindNearest(q, found, &r2), 50u);
-  for (const FoundPhoton& f : found) EXPECT_EQ(tree[f.index].position[0], 0.01f);
+  // The face at x = 0.01 is the frame's top in x.
+  for (const FoundPhoton& f : found) EXPECT_EQ(tree.nodes[f.index].q(0), kNodeCoordMax);
 }
 
 }  // namespace

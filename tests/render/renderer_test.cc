@@ -532,9 +532,10 @@ double WriteLatticeFloorMap(BuildingDb& db, uint32_t room) {
     return WriteImpactBlock(txn, db.tables(), room, 0, photons.data(), photons.size());
   }));
   PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&photons, &header);
+  std::vector<PhotonNode> nodes;
+  BuildLeftBalancedKdTree(photons, &nodes, &header);
   EXPECT_OK(db.env().Update([&](WriteTransaction& txn) {
-    return WritePhotonMap(txn, db.tables(), room, header, photons.data());
+    return WritePhotonMap(txn, db.tables(), room, header, nodes.data());
   }));
   uint8_t rgbe[4];
   EncodeRgbe({photon_power, photon_power, photon_power}, rgbe);

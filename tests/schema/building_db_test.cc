@@ -229,12 +229,11 @@ TEST(Schema, EveryRecordRoundTripsThroughADatabase) {
   const TraceConfig config = SampleTraceConfig();
   const EmissionProgress progress{{10, 20, 4000000000u}};
   const std::vector<VisibleLight> visible = SampleVisibleLights();
-  std::vector<PhotonImpact> nodes;
-  for (uint32_t i = 0; i < 500; ++i) nodes.push_back(SampleImpact(i));
+  std::vector<PhotonNode> nodes;
+  for (uint32_t i = 0; i < 750; ++i) nodes.push_back(SampleNode(i));
   PhotonMapHeader map_header;
   map_header.count = nodes.size();
-  map_header.bounds_lo[0] = -1.0f;
-  map_header.bounds_hi[1] = 7.5f;
+  map_header.frame = SampleFrame();
   std::vector<PendingPhoton> pending;
   for (uint32_t i = 0; i < 40; ++i) pending.push_back(SamplePending(i));
   std::vector<PhotonImpact> impacts;
@@ -309,12 +308,11 @@ TEST(Schema, EveryRecordRoundTripsThroughADatabase) {
   ASSERT_OK(ListViews(txn, t, &names));
   EXPECT_EQ(names, (std::vector<std::string>{"entrance", "window"}));
 
-  std::vector<PhotonImpact> map_fallback;
+  std::vector<PhotonNode> map_fallback;
   PhotonMapView map;
   ASSERT_OK(ReadPhotonMap(txn, t, 3, &map_fallback, &map));
   EXPECT_EQ(map.header.count, nodes.size());
-  EXPECT_EQ(0, std::memcmp(map.header.bounds_lo, map_header.bounds_lo, 12));
-  EXPECT_EQ(0, std::memcmp(map.header.bounds_hi, map_header.bounds_hi, 12));
+  EXPECT_EQ(0, std::memcmp(&map.header, &map_header, sizeof(map_header)));
   ASSERT_EQ(map.nodes.size(), nodes.size());
   EXPECT_TRUE(SameBytes(map.nodes.data(), nodes.data(), nodes.size()));
   EXPECT_TRUE(map_fallback.empty()) << "a 12 KB map is on overflow pages, read in place";
@@ -377,7 +375,7 @@ TEST(Schema, AbsentRecordsReadAsDocumented) {
   std::vector<std::string> names = {"stale"};
   ASSERT_OK(ListViews(txn, t, &names));
   EXPECT_TRUE(names.empty());
-  std::vector<PhotonImpact> fallback;
+  std::vector<PhotonNode> fallback;
   PhotonMapView map;
   EXPECT_TRUE(ReadPhotonMap(txn, t, 41, &fallback, &map).IsNotFound());
 }
@@ -777,7 +775,7 @@ TEST(Schema, PhotonMapReadsInPlaceOrFromTheFallback) {
   std::unique_ptr<BuildingDb> db;
   ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
   const BuildingTables& t = db->tables();
-  const PhotonImpact one = SampleImpact(9);
+  const PhotonNode one = SampleNode(9);
   PhotonMapHeader small;
   small.count = 1;
   PhotonMapHeader none;
@@ -787,7 +785,7 @@ TEST(Schema, PhotonMapReadsInPlaceOrFromTheFallback) {
   }));
   ReadTransaction txn;
   ASSERT_OK(db->env().BeginRead(&txn));
-  std::vector<PhotonImpact> fallback;
+  std::vector<PhotonNode> fallback;
   PhotonMapView map;
   ASSERT_OK(ReadPhotonMap(txn, t, 1, &fallback, &map));
   EXPECT_EQ(map.header.count, 1u);
@@ -806,12 +804,12 @@ TEST(Schema, PhotonMapRefusesACountThatDisagreesWithItsBytes) {
   std::unique_ptr<BuildingDb> db;
   ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
   const BuildingTables& t = db->tables();
-  const PhotonImpact nodes[2] = {SampleImpact(1), SampleImpact(2)};
+  const PhotonNode nodes[2] = {SampleNode(1), SampleNode(2)};
   auto put_map = [&](uint64_t count, size_t node_count, size_t extra_bytes) {
     PhotonMapHeader h;
     h.count = count;
     std::string payload(reinterpret_cast<const char*>(&h), sizeof(h));
-    payload.append(reinterpret_cast<const char*>(nodes), node_count * sizeof(PhotonImpact));
+    payload.append(reinterpret_cast<const char*>(nodes), node_count * sizeof(PhotonNode));
     payload.append(extra_bytes, '\0');
     return db->env().Update([&](WriteTransaction& txn) {
       return txn.PutRecord(t.maps, RoomKey(8), uint16_t(RecordType::kPhotonMap),
@@ -821,7 +819,7 @@ TEST(Schema, PhotonMapRefusesACountThatDisagreesWithItsBytes) {
   auto read = [&] {
     ReadTransaction txn;
     EXPECT_OK(db->env().BeginRead(&txn));
-    std::vector<PhotonImpact> fallback;
+    std::vector<PhotonNode> fallback;
     PhotonMapView map;
     return ReadPhotonMap(txn, t, 8, &fallback, &map);
   };
@@ -834,18 +832,76 @@ TEST(Schema, PhotonMapRefusesACountThatDisagreesWithItsBytes) {
       << s.message();
   ASSERT_OK(put_map(1, 1, 7));  // a partial node after the last
   EXPECT_TRUE(read().IsCorruption());
-  // A count whose byte size wraps around 64 bits to the bytes present: 24 (2^61 + 1) = 24 mod 2^64.
-  ASSERT_OK(put_map((uint64_t(1) << 61) + 1, 1, 0));
+  // A count whose byte size wraps around 64 bits to the bytes present: 16 (2^60 + 1) = 16 mod 2^64.
+  ASSERT_OK(put_map((uint64_t(1) << 60) + 1, 1, 0));
   s = read();
   EXPECT_TRUE(s.IsCorruption()) << s.ToString();
   // Shorter than the header.
   ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
-    return txn.PutRecord(t.maps, RoomKey(8), uint16_t(RecordType::kPhotonMap), 1, Codec::kRaw,
-                         std::string(31, '\0'));
+    return txn.PutRecord(t.maps, RoomKey(8), uint16_t(RecordType::kPhotonMap),
+                         kPhotonMapFormat.version, Codec::kRaw,
+                         std::string(sizeof(PhotonMapHeader) - 1, '\0'));
   }));
   s = read();
   EXPECT_TRUE(s.IsCorruption());
   EXPECT_TRUE(Contains(s.message(), "photon map shorter than its header")) << s.message();
+}
+
+// A map of the first layout (24-byte nodes, version 1) or of an unknown later one is refused by
+// name; a frame that is not finite, or unknown flags, is refused as corrupt: never read.
+TEST(Schema, PhotonMapRefusesOtherVersionsAndBadFrames) {
+  TempDir dir;
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
+  const BuildingTables& t = db->tables();
+  const PhotonNode node = SampleNode(3);
+  auto put = [&](uint16_t version, const PhotonMapHeader& h) {
+    std::string payload(reinterpret_cast<const char*>(&h), sizeof(h));
+    payload.append(reinterpret_cast<const char*>(&node), sizeof node);
+    return db->env().Update([&](WriteTransaction& txn) {
+      return txn.PutRecord(t.maps, RoomKey(8), uint16_t(RecordType::kPhotonMap), version,
+                           Codec::kRaw, payload);
+    });
+  };
+  auto read = [&] {
+    ReadTransaction txn;
+    EXPECT_OK(db->env().BeginRead(&txn));
+    std::vector<PhotonNode> fallback;
+    PhotonMapView map;
+    return ReadPhotonMap(txn, t, 8, &fallback, &map);
+  };
+  PhotonMapHeader good;
+  good.count = 1;
+  good.frame = SampleFrame();
+  ASSERT_OK(put(kPhotonMapFormat.version, good));
+  EXPECT_OK(read());
+  for (uint16_t version : {uint16_t(1), uint16_t(3)}) {
+    ASSERT_OK(put(version, good));
+    const Status s = read();
+    EXPECT_EQ(s.code(), StatusCode::kVersionMismatch) << s.ToString();
+    EXPECT_TRUE(Contains(s.message(), "photon map")) << s.message();
+  }
+  for (float bad : {NAN, INFINITY}) {
+    for (int field = 0; field < 2; ++field) {
+      PhotonMapHeader h = good;
+      (field == 0 ? h.frame.lo : h.frame.step)[1] = bad;
+      ASSERT_OK(put(kPhotonMapFormat.version, h));
+      const Status s = read();
+      EXPECT_TRUE(s.IsCorruption()) << s.ToString();
+      EXPECT_TRUE(Contains(s.message(), "maps key 00000008: photon map's quantization frame"))
+          << s.message();
+    }
+  }
+  PhotonMapHeader negative = good;
+  negative.frame.step[0] = -1e-3f;
+  ASSERT_OK(put(kPhotonMapFormat.version, negative));
+  EXPECT_TRUE(read().IsCorruption());
+  PhotonMapHeader flags = good;
+  flags.flags = 6;
+  ASSERT_OK(put(kPhotonMapFormat.version, flags));
+  const Status s = read();
+  EXPECT_TRUE(s.IsCorruption()) << s.ToString();
+  EXPECT_TRUE(Contains(s.message(), "unknown flags")) << s.message();
 }
 
 }  // namespace

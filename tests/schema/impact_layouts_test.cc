@@ -242,10 +242,11 @@ TEST(ImpactLayouts, PhotonsWithoutNormalFallBackToTheDirectionTest) {
   ImpactBlockScratch scratch;
   MappedArray<PhotonImpact> view;
   ASSERT_OK(DecodeImpactBlock(record, "k", &scratch, &view));
-  std::vector<PhotonImpact> tree(view.begin(), view.end());
+  const std::vector<PhotonImpact> decoded(view.begin(), view.end());
+  std::vector<PhotonNode> tree;
   PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&tree, &header);
-  PhotonMap map(tree.data(), tree.size());
+  BuildLeftBalancedKdTree(decoded, &tree, &header);
+  PhotonMap map(tree.data(), tree.size(), header.frame);
   PhotonQuery q;
   q.position = {1, 1, 1};
   q.normal = {0, 0, 1};
@@ -348,6 +349,9 @@ class ImpactLayoutTrace : public ::testing::Test {
     o.impact_blocks = coding;
     TraceSummary sum;
     ASSERT_OK(TraceBuilding(*db, o, &sum));
+    // The impacts as traced (the maps consume them).
+    ASSERT_OK(ComputeDigest(*db, &out->digest));
+    CollectRoomImpacts(*db, out);
     MapBuildSummary ms;
     ASSERT_OK(BuildPhotonMaps(*db, MapBuildOptions{.threads = 2}, &ms));
     VerifyReport report;
@@ -355,8 +359,6 @@ class ImpactLayoutTrace : public ::testing::Test {
     for (const VerifyProblem& p : report.problems) ADD_FAILURE() << p.ToString();
     EXPECT_EQ(report.impacts, sum.impacts);
     EXPECT_EQ(report.map_photons, sum.impacts);
-    ASSERT_OK(ComputeDigest(*db, &out->digest));
-    CollectRoomImpacts(*db, out);
     // Resuming with another layout is refused; with none given, the trace's own is kept.
     TraceOptions other = o;
     other.impact_blocks =

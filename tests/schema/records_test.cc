@@ -703,12 +703,12 @@ TEST(Schema, RoomStatsNeighbourKeepsOrderAndAddSumsEverything) {
 TEST(Schema, PhotonMapPayloadIsHeaderThenNodes) {
   PhotonMapHeader h;
   h.count = 3;
-  h.bounds_lo[0] = -1;
-  h.bounds_hi[2] = 4;
-  const PhotonImpact nodes[3] = {SampleImpact(0), SampleImpact(1), SampleImpact(2)};
+  h.frame = SampleFrame();
+  h.flags = kMapConsumedImpacts;
+  const PhotonNode nodes[3] = {SampleNode(0), SampleNode(1), SampleNode(2)};
   std::string p;
   EncodePhotonMap(h, nodes, &p);
-  ASSERT_EQ(p.size(), sizeof(PhotonMapHeader) + 3 * sizeof(PhotonImpact));
+  ASSERT_EQ(p.size(), sizeof(PhotonMapHeader) + 3 * sizeof(PhotonNode));
   EXPECT_EQ(0, std::memcmp(p.data(), &h, sizeof(h)));
   EXPECT_EQ(0, std::memcmp(p.data() + sizeof(h), nodes, sizeof(nodes)));
 }

@@ -262,6 +262,17 @@ inline PhotonImpact SampleImpact(uint32_t i) {
   return p;
 }
 
+// A photon map node of SampleImpact(i), in a frame that holds any i below 100,000.
+inline PhotonFrame SampleFrame() {
+  const float lo[3] = {0, -1e5f, 0}, hi[3] = {1e5f, 0, 4};
+  return FrameOverBounds(lo, hi);
+}
+inline PhotonNode SampleNode(uint32_t i) {
+  PhotonNode n = EncodeNode(SampleFrame(), SampleImpact(i));
+  n.set_kd_axis(uint8_t(i % 4));
+  return n;
+}
+
 inline PendingPhoton SamplePending(uint32_t i) {
   PendingPhoton p;
   std::memset(&p, 0, sizeof(p));
