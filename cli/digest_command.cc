@@ -38,11 +38,13 @@ int RunDigestCommand(const DigestCommandOptions& a) {
                         {"impacts", impacts},
                         {"maps", maps},
                         {"impact_count", d.impact_count},
-                        {"map_count", d.map_count}};
+                        {"map_count", d.map_count},
+                        {"map_photons", d.map_photons}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("%s  %s impacts, %s photon maps\n", d.ToString().c_str(),
-                Thousands(d.impact_count).c_str(), Thousands(d.map_count).c_str());
+    std::printf("%s  %s impacts, %s photon maps (%s photons)\n", d.ToString().c_str(),
+                Thousands(d.impact_count).c_str(), Thousands(d.map_count).c_str(),
+                Thousands(d.map_photons).c_str());
   }
   return kExitSuccess;
 }

@@ -447,8 +447,9 @@ void BuildInto(const PhotonImpact* photons, size_t n, PhotonNode* tree, PhotonMa
   header->frame = FrameOverBounds(lo, hi);
   const PhotonFrame& frame = header->frame;
 
+  const NodeEncoder encoder(frame);
   for (size_t i = 0; i < n; ++i) {
-    nodes[i] = EncodeNode(frame, photons[i]);
+    nodes[i] = encoder.Encode(photons[i]);
     nodes[i].set_kd_axis(0);  // not part of a photon's identity
     keys[i] = {{nodes[i].q(0), nodes[i].q(1), nodes[i].q(2)}, uint32_t(i)};
   }

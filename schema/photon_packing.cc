@@ -188,23 +188,27 @@ bool FrameIsValid(const PhotonFrame& f) {
 
 namespace {
 
+// i16 octahedral coordinate (+-32767) to i8 (+-127), rounded to nearest (halves away from zero),
+// in integers: |v| * 127 / 32767 + 1/2 = (2 * 127 |v| + 32767) / (2 * 32767).
 int8_t NarrowOctahedral(int16_t v) {
-  const int r = int(std::lround(double(v) * (127.0 / 32767.0)));
-  return int8_t(std::clamp(r, -127, 127));
+  const int m = (254 * std::abs(int(v)) + 32767) / 65534;
+  return int8_t(v < 0 ? -m : m);
 }
 int16_t WidenOctahedral(int8_t v) { return int16_t(std::lround(double(v) * (32767.0 / 127.0))); }
 
 }  // namespace
 
-PhotonNode EncodeNode(const PhotonFrame& f, const PhotonImpact& p) {
+NodeEncoder::NodeEncoder(const PhotonFrame& f) : frame_(f) {
+  for (int a = 0; a < 3; ++a) inv_step_[a] = f.step[a] > 0 ? 1.0 / double(f.step[a]) : 0.0;
+}
+
+PhotonNode NodeEncoder::Encode(const PhotonImpact& p) const {
   PhotonNode n;
   uint64_t word = 0;
   for (int a = 0; a < 3; ++a) {
-    uint64_t q = 0;
-    if (f.step[a] > 0) {
-      const double t = (double(p.position[a]) - double(f.lo[a])) / double(f.step[a]);
-      q = uint64_t(std::clamp(std::nearbyint(t), 0.0, double(kNodeCoordMax)));
-    }
+    // Rounded to nearest (a half rounds up), clamped to the frame; 0 on an axis without extent.
+    const double t = (double(p.position[a]) - double(frame_.lo[a])) * inv_step_[a] + 0.5;
+    const uint64_t q = t <= 0 ? 0 : t >= double(kNodeCoordMax) ? kNodeCoordMax : uint64_t(t);
     word |= q << (kNodeCoordBits * a);
   }
   word |= uint64_t(kKdLeaf) << 60;
@@ -221,6 +225,10 @@ PhotonNode EncodeNode(const PhotonFrame& f, const PhotonImpact& p) {
     n.normal[0] = n.normal[1] = kNoNormal8;
   }
   return n;
+}
+
+PhotonNode EncodeNode(const PhotonFrame& f, const PhotonImpact& p) {
+  return NodeEncoder(f).Encode(p);
 }
 
 PhotonImpact DecodeNode(const PhotonFrame& f, const PhotonNode& n) {

@@ -118,6 +118,16 @@ bool FrameIsValid(const PhotonFrame& f);
 // PhotonImpact -> PhotonNode in frame f (positions rounded to the nearest step, clamped to the
 // frame; the kd axis set to kKdLeaf). REQUIRES: finite position.
 PhotonNode EncodeNode(const PhotonFrame& f, const PhotonImpact& p);
+// The same encoding with the frame's reciprocal steps computed once, for encoding many photons.
+class NodeEncoder {
+ public:
+  explicit NodeEncoder(const PhotonFrame& f);
+  PhotonNode Encode(const PhotonImpact& p) const;
+
+ private:
+  PhotonFrame frame_;
+  double inv_step_[3];
+};
 // And back: the position decoded (NodePosition), the normal widened to i16 (kNoNormal when none),
 // the bounce count as stored, kd_axis as stored.
 PhotonImpact DecodeNode(const PhotonFrame& f, const PhotonNode& n);
