@@ -15,6 +15,7 @@
 #include "render/map_builder.h"
 #include "render/photon_map.h"
 #include "schema/building_db.h"
+#include "schema/keys.h"
 
 namespace cellar {
 namespace {
@@ -138,32 +139,45 @@ void BM_BuildPhotonMaps(benchmark::State& state) {
   std::vector<double> weight(kRooms);
   double weight_sum = 0;
   for (double& w : weight) weight_sum += (w = 0.2 + double(rng() % 1000) / 1000.0);
-  uint64_t written = 0;
-  for (uint32_t room = 0; room < kRooms && s.ok(); ++room) {
-    const uint64_t n = room + 1 == kRooms ? kImpacts - written
-                                          : uint64_t(double(kImpacts) * weight[room] / weight_sum);
-    written += n;
-    const std::vector<PhotonImpact> impacts = MakeRoomImpacts(n, room);
-    s = db->env().Update([&](WriteTransaction& txn) -> Status {
-      if (room == 0) {
-        BuildingMeta meta;
-        meta.room_count = kRooms;
-        CELLAR_RETURN_IF_ERROR(WriteBuildingMeta(txn, db->tables(), meta));
-      }
-      for (uint64_t first = 0, seq = 0; first < n; first += kBlock, ++seq) {
-        CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, db->tables(), room, seq,
-                                                impacts.data() + first,
-                                                size_t(std::min<uint64_t>(kBlock, n - first))));
-      }
-      return Status::OK();
-    });
-  }
+  // The maps consume the impact blocks: every iteration starts from the blocks, written again
+  // (and the maps deleted) outside the timing. A finished trace's config, with nothing left.
+  auto write_impacts = [&]() -> Status {
+    uint64_t written = 0;
+    for (uint32_t room = 0; room < kRooms; ++room) {
+      const uint64_t n = room + 1 == kRooms
+                             ? kImpacts - written
+                             : uint64_t(double(kImpacts) * weight[room] / weight_sum);
+      written += n;
+      const std::vector<PhotonImpact> impacts = MakeRoomImpacts(n, room);
+      CELLAR_RETURN_IF_ERROR(db->env().Update([&](WriteTransaction& txn) -> Status {
+        if (room == 0) {
+          BuildingMeta meta;
+          meta.room_count = kRooms;
+          CELLAR_RETURN_IF_ERROR(WriteBuildingMeta(txn, db->tables(), meta));
+          CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, db->tables(), TraceConfig()));
+        }
+        for (const std::string& key : {RoomKey(room), CausticMapKey(room)}) {
+          Status d = txn.Delete(db->tables().maps, key);
+          if (!d.ok() && !d.IsNotFound()) return d;
+        }
+        for (uint64_t first = 0, seq = 0; first < n; first += kBlock, ++seq) {
+          CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, db->tables(), room, seq,
+                                                  impacts.data() + first,
+                                                  size_t(std::min<uint64_t>(kBlock, n - first))));
+        }
+        return Status::OK();
+      }));
+    }
+    return Status::OK();
+  };
   MapBuildOptions options;
-  options.rebuild = true;
   MapBuildSummary summary;
   for (auto _ : state) {
     if (!s.ok()) break;
-    s = BuildPhotonMaps(*db, options, &summary);
+    state.PauseTiming();
+    s = write_impacts();
+    state.ResumeTiming();
+    if (s.ok()) s = BuildPhotonMaps(*db, options, &summary);
   }
   if (!s.ok()) state.SkipWithError(s.ToString().c_str());
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kImpacts));
