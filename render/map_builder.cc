@@ -38,7 +38,7 @@ constexpr size_t kWaitingRooms = 4;
 constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
 // A job's memory per photon: its impacts, its tree and the build's scratch.
 constexpr uint64_t kJobBytesPerPhoton =
-    sizeof(PhotonImpact) + sizeof(PhotonNode) + kKdBuildBytesPerPhoton;
+    sizeof(PhotonImpact) + sizeof(PhotonNode) + kKdBuildBytesPerPhotonOverInput;
 
 // The largest photon count whose map record stays within the engine's record limit.
 constexpr uint64_t kMaxMapPhotons =
@@ -253,13 +253,15 @@ class MapBuildRun {
     PhotonNode* tree = static_cast<PhotonNode*>(
         job->trees.Reserve((job->photons + job->caustic) * sizeof(PhotonNode)));
     PhotonImpact* impacts = job->impact_data();
+    // Each build encodes its photons' nodes over them (the global part's nodes end before the
+    // caustic part begins), so the room's impacts are garbage afterwards.
     if (job->photons > 0) {
-      BuildLeftBalancedKdTree(impacts, job->photons, tree, &job->header, KdTreeBuild::kParallel,
-                              &job->scratch);
+      BuildLeftBalancedKdTreeOverInput(impacts, job->photons, tree, &job->header,
+                                       KdTreeBuild::kParallel, &job->scratch);
     }
     if (job->caustic > 0) {
-      BuildLeftBalancedKdTree(impacts + job->photons, job->caustic, tree + job->photons,
-                              &job->caustic_header, KdTreeBuild::kParallel, &job->scratch);
+      BuildLeftBalancedKdTreeOverInput(impacts + job->photons, job->caustic, tree + job->photons,
+                                       &job->caustic_header, KdTreeBuild::kParallel, &job->scratch);
     }
   }
 

@@ -412,19 +412,22 @@ void* HugePageBuffer::Reserve(size_t bytes) {
 namespace {
 
 // Bytes of build memory per photon: its encoded node, its key, the source index and the axis of
-// its node.
-constexpr size_t kBuildBytesPerPhoton = sizeof(PhotonNode) + sizeof(KdKey) + sizeof(uint32_t) + 1;
+// its node; all but the node when the nodes are encoded over the photons.
+constexpr size_t kIndexBytesPerPhoton = sizeof(KdKey) + sizeof(uint32_t) + 1;
+constexpr size_t kBuildBytesPerPhoton = sizeof(PhotonNode) + kIndexBytesPerPhoton;
 static_assert(kBuildBytesPerPhoton == kKdBuildBytesPerPhoton);
+static_assert(kIndexBytesPerPhoton == kKdBuildBytesPerPhotonOverInput);
 
-// The build: from photons[0..n) into tree[0..n), with memory[0 .. n * kBuildBytesPerPhoton),
-// 16-byte aligned.
-void BuildInto(const PhotonImpact* photons, size_t n, PhotonNode* tree, PhotonMapHeader* header,
-               KdTreeBuild mode, uint8_t* memory) {
+// The build: from photons[0..n) into tree[0..n). The nodes are encoded into nodes_memory, which
+// is either separate memory or the photons' own (node i's 16 bytes are written after photon i's
+// 24 are read, and lie before photon i + 1's, so no photon is overwritten before it is read).
+// index_memory: n * kIndexBytesPerPhoton bytes, 16-byte aligned.
+void BuildInto(PhotonImpact* photons, size_t n, PhotonNode* tree, PhotonMapHeader* header,
+               KdTreeBuild mode, uint8_t* nodes_memory, uint8_t* index_memory) {
   *header = PhotonMapHeader();
   header->count = n;
   if (n == 0) return;
-  PhotonNode* nodes = reinterpret_cast<PhotonNode*>(memory);
-  KdKey* keys = reinterpret_cast<KdKey*>(nodes + n);
+  KdKey* keys = reinterpret_cast<KdKey*>(index_memory);
   uint32_t* source_of_node = reinterpret_cast<uint32_t*>(keys + n);
   uint8_t* axis_of_node = reinterpret_cast<uint8_t*>(source_of_node + n);
 
@@ -448,11 +451,16 @@ void BuildInto(const PhotonImpact* photons, size_t n, PhotonNode* tree, PhotonMa
   const PhotonFrame& frame = header->frame;
 
   const NodeEncoder encoder(frame);
+  const uint8_t* in = reinterpret_cast<const uint8_t*>(photons);
   for (size_t i = 0; i < n; ++i) {
-    nodes[i] = encoder.Encode(photons[i]);
-    nodes[i].set_kd_axis(0);  // not part of a photon's identity
-    keys[i] = {{nodes[i].q(0), nodes[i].q(1), nodes[i].q(2)}, uint32_t(i)};
+    PhotonImpact p;
+    std::memcpy(&p, in + i * sizeof(PhotonImpact), sizeof p);
+    PhotonNode node = encoder.Encode(p);
+    node.set_kd_axis(0);  // not part of a photon's identity
+    std::memcpy(nodes_memory + i * sizeof(PhotonNode), &node, sizeof node);
+    keys[i] = {{node.q(0), node.q(1), node.q(2)}, uint32_t(i)};
   }
+  const PhotonNode* nodes = reinterpret_cast<const PhotonNode*>(nodes_memory);
   const KeyBounds bounds = BoundsOf(keys, n);
   const BuildContext context{nodes, frame, source_of_node, axis_of_node,
                              mode == KdTreeBuild::kParallel};
@@ -481,8 +489,20 @@ void BuildLeftBalancedKdTree(const PhotonImpact* photons, size_t n, PhotonNode* 
   CheckBuildSize(n);
   HugePageBuffer own_scratch;
   if (scratch == nullptr) scratch = &own_scratch;
-  BuildInto(photons, n, tree, header, mode,
-            static_cast<uint8_t*>(scratch->Reserve(n * kBuildBytesPerPhoton)));
+  uint8_t* memory = static_cast<uint8_t*>(scratch->Reserve(n * kBuildBytesPerPhoton));
+  // The nodes first, then the keys (both 16-byte aligned); the photons are only read.
+  BuildInto(const_cast<PhotonImpact*>(photons), n, tree, header, mode, memory,
+            memory + n * sizeof(PhotonNode));
+}
+
+void BuildLeftBalancedKdTreeOverInput(PhotonImpact* photons, size_t n, PhotonNode* tree,
+                                      PhotonMapHeader* header, KdTreeBuild mode,
+                                      HugePageBuffer* scratch) {
+  CheckBuildSize(n);
+  HugePageBuffer own_scratch;
+  if (scratch == nullptr) scratch = &own_scratch;
+  uint8_t* index = static_cast<uint8_t*>(scratch->Reserve(n * kIndexBytesPerPhoton));
+  BuildInto(photons, n, tree, header, mode, reinterpret_cast<uint8_t*>(photons), index);
 }
 
 void BuildLeftBalancedKdTree(const std::vector<PhotonImpact>& photons,

@@ -66,6 +66,14 @@ inline constexpr size_t kKdBuildBytesPerPhoton = 37;
 void BuildLeftBalancedKdTree(const PhotonImpact* photons, size_t n, PhotonNode* tree,
                              PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch);
 
+// The same tree, with the photons' memory reused for their encoded nodes: photons[0..n) is
+// garbage afterwards, and *scratch takes kKdBuildBytesPerPhotonOverInput per photon. For a caller
+// whose photons are a copy of its own (the map builder's room buffer).
+inline constexpr size_t kKdBuildBytesPerPhotonOverInput = 21;
+void BuildLeftBalancedKdTreeOverInput(PhotonImpact* photons, size_t n, PhotonNode* tree,
+                                      PhotonMapHeader* header, KdTreeBuild mode,
+                                      HugePageBuffer* scratch);
+
 // The same, into *tree (resized to photons.size()).
 void BuildLeftBalancedKdTree(const std::vector<PhotonImpact>& photons,
                              std::vector<PhotonNode>* tree, PhotonMapHeader* header,

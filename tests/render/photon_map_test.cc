@@ -405,7 +405,7 @@ TEST(PhotonMap, ReusedScratchGivesTheSameBytes) {
 }
 
 // The pointer overload builds the bytes of the vector one, for any kd bytes on input, and leaves
-// its input as it was.
+// its input as it was; the overload that encodes over its input builds them too.
 TEST(PhotonMap, BuildIntoCallersTreeGivesTheSameBytes) {
   HugePageBuffer scratch;
   for (Shape shape : {Shape::kCube, Shape::kDuplicates, Shape::kIdentical}) {
@@ -423,6 +423,15 @@ TEST(PhotonMap, BuildIntoCallersTreeGivesTheSameBytes) {
       ASSERT_EQ(std::memcmp(tree.data(), expect.nodes.data(), n * sizeof(PhotonNode)), 0)
           << ShapeName(shape) << " n=" << n;
       ASSERT_EQ(std::memcmp(input.data(), photons.data(), n * sizeof(PhotonImpact)), 0);
+      // Over the input: the same tree, with the photons' memory used for the encoded nodes.
+      std::vector<PhotonImpact> consumed = photons;
+      std::vector<PhotonNode> over(n);
+      PhotonMapHeader over_header;
+      BuildLeftBalancedKdTreeOverInput(consumed.data(), n, over.data(), &over_header,
+                                       KdTreeBuild::kParallel, &scratch);
+      ASSERT_EQ(std::memcmp(&over_header, &expect.header, sizeof over_header), 0);
+      ASSERT_EQ(std::memcmp(over.data(), expect.nodes.data(), n * sizeof(PhotonNode)), 0)
+          << ShapeName(shape) << " n=" << n;
     }
   }
 }
