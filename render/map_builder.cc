@@ -139,6 +139,23 @@ Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t r
   return Status::OK();
 }
 
+// CountMapPhotons for the map builder: maps of a layout this build does not read (version 1,
+// 24-byte nodes, which kept their impact blocks) are refused, with the command that replaces
+// them; `--rebuild` replaces them, as maps without photons of their own.
+Status MapState(const Transaction& txn, const BuildingTables& t, uint32_t room, bool rebuild,
+                const std::string& path, uint64_t* in_maps, bool* has_map, bool* consumed) {
+  Status s = CountMapPhotons(txn, t, room, in_maps, has_map, consumed);
+  if (s.code() != StatusCode::kVersionMismatch) return s;
+  if (!rebuild) {
+    return s.WithContext("room " + std::to_string(room) + ": replace its maps with `cellar maps " +
+                         path + " --rebuild`");
+  }
+  *in_maps = 0;
+  *has_map = true;
+  *consumed = false;
+  return Status::OK();
+}
+
 // Reads the photons of `room`'s maps (global, then caustic, flagged kImpactCausticFlag) into *out
 // as impacts: what a rebuild starts from once the maps have consumed the room's impact blocks.
 Status GatherMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
@@ -196,7 +213,7 @@ class MapBuildRun {
       // older build from an interrupted trace since resumed) are built again and replaced.
       bool replace = false, consumed = false, has_map = false;
       uint64_t in_maps = 0, impacts = 0;
-      s = CountMapPhotons(txn, t, room, &in_maps, &has_map, &consumed);
+      s = MapState(txn, t, room, options_.rebuild, db_.path(), &in_maps, &has_map, &consumed);
       if (s.ok()) s = CountRoomImpacts(txn, t, room, &impacts);
       if (!s.ok()) return Fail(room, s);
       if (consumed && impacts > 0) {
@@ -560,7 +577,8 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
       uint64_t n, in_maps;
       bool has_map, consumed;
       CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, db.tables(), r, &n));
-      CELLAR_RETURN_IF_ERROR(CountMapPhotons(txn, db.tables(), r, &in_maps, &has_map, &consumed));
+      CELLAR_RETURN_IF_ERROR(
+          MapState(txn, db.tables(), r, options.rebuild, db.path(), &in_maps, &has_map, &consumed));
       // A room whose maps are kept is not built (ReadNext makes the same check).
       if (!options.rebuild && MapsMatchImpacts(has_map, consumed, in_maps, n) &&
           (consumed || preview)) {

@@ -1,8 +1,8 @@
 // A room's photon map record (version 2): a 40-byte header, then the left-balanced kd-tree of its
 // photons as PhotonNode (16 bytes each, schema/photon_packing.h) in heap order, read in place
 // (render/photon_map.h); and the writer's payload. Version 1 (24-byte PhotonImpact nodes) is
-// refused by name ("photon map ... version 1"): rebuild such maps with `cellar maps --rebuild`
-// after tracing again.
+// refused by name ("photon map ... version 1"); `cellar maps --rebuild` replaces such maps from
+// the impact blocks they kept.
 #pragma once
 
 #include <array>

@@ -354,6 +354,28 @@ TEST_F(MapBuilder, NonFinitePositionIsCorruption) {
   EXPECT_FALSE(HasMap(0));
 }
 
+// Maps of the first layout (version 1: 24-byte nodes; those maps kept their impact blocks) are
+// refused by name, with the command that replaces them, and `--rebuild` replaces them.
+TEST_F(MapBuilder, VersionOneMapsAreRefusedAndRebuilt) {
+  WriteBuilding({{RandomImpacts(500, 1)}, {RandomImpacts(300, 2)}});
+  ASSERT_OK(db_->env().Update([&](WriteTransaction& txn) {
+    const std::string payload(32 + 500 * 24, '\0');  // what version 1 stored: its size only
+    return txn.PutRecord(db_->tables().maps, RoomKey(0), uint16_t(RecordType::kPhotonMap), 1,
+                         Codec::kRaw, payload);
+  }));
+  const Status s = BuildPhotonMaps(*db_, MapBuildOptions(), nullptr);
+  EXPECT_EQ(s.code(), StatusCode::kVersionMismatch) << s.ToString();
+  EXPECT_NE(s.message().find("--rebuild"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("version 1"), std::string::npos) << s.message();
+  EXPECT_EQ(StoredImpacts(0), 500u);
+  MapBuildOptions rebuild;
+  rebuild.rebuild = true;
+  MapBuildSummary summary;
+  ASSERT_OK(BuildPhotonMaps(*db_, rebuild, &summary));
+  EXPECT_EQ(summary.rooms_built, 2u);
+  ExpectMapsMatchImpacts();
+}
+
 TEST_F(MapBuilder, MissingMetaIsNotFound) {
   const Status s = BuildPhotonMaps(*db_, MapBuildOptions(), nullptr);
   EXPECT_TRUE(s.IsNotFound()) << s.ToString();
