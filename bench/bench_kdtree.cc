@@ -15,6 +15,7 @@
 #include "render/map_builder.h"
 #include "render/photon_map.h"
 #include "schema/building_db.h"
+#include "schema/keys.h"
 
 namespace cellar {
 namespace {
@@ -59,16 +60,13 @@ std::vector<PhotonImpact> MakeRoomImpacts(size_t n, uint64_t seed) {
 void BM_BuildKdTree(benchmark::State& state) {
   const size_t n = size_t(state.range(0));
   const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
-  std::vector<PhotonImpact> work;
+  std::vector<PhotonNode> tree(n);
   PhotonMapHeader header;
   HugePageBuffer scratch;  // reused, as the map builder does: no page faults in the loop
   for (auto _ : state) {
-    state.PauseTiming();
-    work = photons;
-    state.ResumeTiming();
-    BuildLeftBalancedKdTree(&work, &header, KdTreeBuild::kSerial,
+    BuildLeftBalancedKdTree(photons.data(), n, tree.data(), &header, KdTreeBuild::kSerial,
                             state.range(1) ? &scratch : nullptr);
-    benchmark::DoNotOptimize(work.data());
+    benchmark::DoNotOptimize(tree.data());
   }
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(n));
 }
@@ -80,15 +78,13 @@ BENCHMARK(BM_BuildKdTree)
 void BM_BuildKdTreeParallel(benchmark::State& state) {
   const size_t n = size_t(state.range(0));
   const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
-  std::vector<PhotonImpact> work;
+  std::vector<PhotonNode> tree(n);
   PhotonMapHeader header;
   HugePageBuffer scratch;
   for (auto _ : state) {
-    state.PauseTiming();
-    work = photons;
-    state.ResumeTiming();
-    BuildLeftBalancedKdTree(&work, &header, KdTreeBuild::kParallel, &scratch);
-    benchmark::DoNotOptimize(work.data());
+    BuildLeftBalancedKdTree(photons.data(), n, tree.data(), &header, KdTreeBuild::kParallel,
+                            &scratch);
+    benchmark::DoNotOptimize(tree.data());
   }
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(n));
 }
@@ -97,16 +93,17 @@ BENCHMARK(BM_BuildKdTreeParallel)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->
 // k-nearest queries at photon positions of a 1M-photon room (the renderer's case: a camera ray
 // hits a surface that holds photons), default radius and normal filter; range(0) = k.
 void BM_FindNearest(benchmark::State& state) {
-  std::vector<PhotonImpact> tree = MakeRoomImpacts(1 << 20, 2);
+  const std::vector<PhotonImpact> photons = MakeRoomImpacts(1 << 20, 2);
+  std::vector<PhotonNode> tree;
   PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&tree, &header);
-  const PhotonMap map(tree.data(), tree.size());
+  BuildLeftBalancedKdTree(photons, &tree, &header);
+  const PhotonMap map(tree.data(), tree.size(), header.frame);
   std::mt19937_64 rng(3);
   std::vector<PhotonQuery> queries(4096);
   for (PhotonQuery& q : queries) {
-    const PhotonImpact& p = tree[rng() % tree.size()];
-    q.position = {p.position[0], p.position[1], p.position[2]};
-    q.normal = DecodeOctahedral(p.normal);
+    const size_t at = rng() % tree.size();
+    q.position = map.Position(at);
+    q.normal = DecodeNodeNormal(tree[at]);
     q.k = uint32_t(state.range(0));
     q.max_radius = 0.25f;
   }
@@ -142,32 +139,45 @@ void BM_BuildPhotonMaps(benchmark::State& state) {
   std::vector<double> weight(kRooms);
   double weight_sum = 0;
   for (double& w : weight) weight_sum += (w = 0.2 + double(rng() % 1000) / 1000.0);
-  uint64_t written = 0;
-  for (uint32_t room = 0; room < kRooms && s.ok(); ++room) {
-    const uint64_t n = room + 1 == kRooms ? kImpacts - written
-                                          : uint64_t(double(kImpacts) * weight[room] / weight_sum);
-    written += n;
-    const std::vector<PhotonImpact> impacts = MakeRoomImpacts(n, room);
-    s = db->env().Update([&](WriteTransaction& txn) -> Status {
-      if (room == 0) {
-        BuildingMeta meta;
-        meta.room_count = kRooms;
-        CELLAR_RETURN_IF_ERROR(WriteBuildingMeta(txn, db->tables(), meta));
-      }
-      for (uint64_t first = 0, seq = 0; first < n; first += kBlock, ++seq) {
-        CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, db->tables(), room, seq,
-                                                impacts.data() + first,
-                                                size_t(std::min<uint64_t>(kBlock, n - first))));
-      }
-      return Status::OK();
-    });
-  }
+  // The maps consume the impact blocks: every iteration starts from the blocks, written again
+  // (and the maps deleted) outside the timing. A finished trace's config, with nothing left.
+  auto write_impacts = [&]() -> Status {
+    uint64_t written = 0;
+    for (uint32_t room = 0; room < kRooms; ++room) {
+      const uint64_t n = room + 1 == kRooms
+                             ? kImpacts - written
+                             : uint64_t(double(kImpacts) * weight[room] / weight_sum);
+      written += n;
+      const std::vector<PhotonImpact> impacts = MakeRoomImpacts(n, room);
+      CELLAR_RETURN_IF_ERROR(db->env().Update([&](WriteTransaction& txn) -> Status {
+        if (room == 0) {
+          BuildingMeta meta;
+          meta.room_count = kRooms;
+          CELLAR_RETURN_IF_ERROR(WriteBuildingMeta(txn, db->tables(), meta));
+          CELLAR_RETURN_IF_ERROR(WriteTraceConfig(txn, db->tables(), TraceConfig()));
+        }
+        for (const std::string& key : {RoomKey(room), CausticMapKey(room)}) {
+          Status d = txn.Delete(db->tables().maps, key);
+          if (!d.ok() && !d.IsNotFound()) return d;
+        }
+        for (uint64_t first = 0, seq = 0; first < n; first += kBlock, ++seq) {
+          CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, db->tables(), room, seq,
+                                                  impacts.data() + first,
+                                                  size_t(std::min<uint64_t>(kBlock, n - first))));
+        }
+        return Status::OK();
+      }));
+    }
+    return Status::OK();
+  };
   MapBuildOptions options;
-  options.rebuild = true;
   MapBuildSummary summary;
   for (auto _ : state) {
     if (!s.ok()) break;
-    s = BuildPhotonMaps(*db, options, &summary);
+    state.PauseTiming();
+    s = write_impacts();
+    state.ResumeTiming();
+    if (s.ok()) s = BuildPhotonMaps(*db, options, &summary);
   }
   if (!s.ok()) state.SkipWithError(s.ToString().c_str());
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kImpacts));

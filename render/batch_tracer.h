@@ -192,9 +192,9 @@ class BatchTracer {
   // The irradiance at photon i of the room's global map, from every photon
   // (precomputed_irradiance).
   Vec3f PhotonIrradiance(size_t i, ThreadScratch* s) const {
-    const PhotonImpact& p = r_.photons.nodes()[i];
-    const Vec3f x{p.position[0], p.position[1], p.position[2]};
-    const Vec3f n = HasNormal(p) ? DecodeOctahedral(p.normal) : -DecodeDirection(p.theta, p.phi);
+    const PhotonNode& p = r_.photons.nodes()[i];
+    const Vec3f x = r_.photons.Position(i);
+    const Vec3f n = NodeHasNormal(p) ? DecodeNodeNormal(p) : -DecodeDirection(p.theta, p.phi);
     Vec3f e = Irradiance(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest,
                          opt_.max_radius, s);
     if (r_.any_caustics) e += CausticEstimate(x, n, s);

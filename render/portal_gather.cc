@@ -17,10 +17,6 @@ float BoxDistance2(const Bounds3f& b, Vec3f p) {
   return d2;
 }
 
-Vec3f PhotonPosition(const PhotonImpact& p) {
-  return {p.position[0], p.position[1], p.position[2]};
-}
-
 }  // namespace
 
 Status ReadPortalNeighbours(const Transaction& txn, const BuildingTables& t, const Room& room,
@@ -59,7 +55,7 @@ Status ReadPortalNeighbours(const Transaction& txn, const BuildingTables& t, con
 
 Status ViewNeighbourMaps(const Transaction& txn, const BuildingTables& t,
                          std::vector<PortalNeighbour>* neighbours,
-                         std::deque<std::vector<PhotonImpact>>* fallbacks) {
+                         std::deque<std::vector<PhotonNode>>* fallbacks) {
   for (PortalNeighbour& n : *neighbours) {
     PhotonMapView view;
     fallbacks->emplace_back();
@@ -68,7 +64,7 @@ Status ViewNeighbourMaps(const Transaction& txn, const BuildingTables& t,
       n.map = PhotonMap();
     } else {
       CELLAR_RETURN_IF_ERROR(s);
-      n.map = PhotonMap(view.nodes.data(), view.nodes.size());
+      n.map = PhotonMap(view);
     }
     fallbacks->emplace_back();
     s = ReadCausticMap(txn, t, n.room, &fallbacks->back(), &view);
@@ -76,7 +72,7 @@ Status ViewNeighbourMaps(const Transaction& txn, const BuildingTables& t,
       n.caustics = PhotonMap();
     } else {
       CELLAR_RETURN_IF_ERROR(s);
-      n.caustics = PhotonMap(view.nodes.data(), view.nodes.size());
+      n.caustics = PhotonMap(view);
     }
   }
   return Status::OK();
@@ -119,7 +115,7 @@ size_t PortalGather::Find(const PhotonMap& own, const std::vector<PortalNeighbou
   float bound2 = q.max_radius * q.max_radius;
   size_t n0 = 0;
   if (own.size() > 0) n0 = own.FindNearest(q, own_.data(), &bound2);
-  const PhotonImpact* own_nodes = own.nodes();
+  const PhotonNode* own_nodes = own.nodes();
   for (size_t i = 0; i < n0; ++i) {
     merged_.push_back({&own_nodes[own_[i].index], own_[i].distance2});
   }
@@ -142,11 +138,11 @@ size_t PortalGather::Find(const PhotonMap& own, const std::vector<PortalNeighbou
     nq.max_radius = std::sqrt(bound2);
     float nr2 = 0;
     const size_t n = m.FindNearest(nq, other_.data(), &nr2);
-    const PhotonImpact* nodes = m.nodes();
+    const PhotonNode* nodes = m.nodes();
     bool rejected = false;
     for (size_t i = 0; i < n; ++i) {
-      const PhotonImpact& p = nodes[other_[i].index];
-      const Vec3f b = PhotonPosition(p) - nb.offset + lift;
+      const PhotonNode& p = nodes[other_[i].index];
+      const Vec3f b = m.Position(other_[i].index) - nb.offset + lift;
       bool visible = false;
       for (size_t t = 0; t + 2 < nb.triangles.size() && !visible; t += 3) {
         visible =
@@ -210,10 +206,10 @@ Irradiance EstimateThroughPortals(PortalGather* gather, const IrradianceOptions&
   if (n == 0 || !(radius2 > 0)) return e;
   const GatheredPhoton* found = gather->found();
   for (size_t i = 0; i < n; ++i) {
-    const PhotonImpact& p = *found[i].photon;
+    const PhotonNode& p = *found[i].photon;
     const Vec3f power =
         DecodeRgbe(p.power) * IrradianceKernel(options.filter, found[i].distance2, radius2);
-    if (p.bounce == 0) {
+    if (p.bounce() == 0) {
       e.direct += power;
       ++e.direct_photons;
     } else {
@@ -226,10 +222,10 @@ Irradiance EstimateThroughPortals(PortalGather* gather, const IrradianceOptions&
 
 float CausticBandwidth(const PhotonMap& caustics, size_t i, uint32_t m, float max_h,
                        FoundPhoton* scratch) {
-  const PhotonImpact& p = caustics.nodes()[i];
+  const PhotonNode& p = caustics.nodes()[i];
   PhotonQuery q;
-  q.position = PhotonPosition(p);
-  q.normal = HasNormal(p) ? DecodeOctahedral(p.normal) : -DecodeDirection(p.theta, p.phi);
+  q.position = caustics.Position(i);
+  q.normal = NodeHasNormal(p) ? DecodeNodeNormal(p) : -DecodeDirection(p.theta, p.phi);
   q.max_radius = max_h;
   q.k = m + 1;  // itself, at distance 0, and m others
   q.min_normal_cos = 0.5f;
@@ -249,7 +245,7 @@ Vec3f CausticIrradiance(const PhotonMap& caustics, const float* h, float max_h, 
   float radius2 = 0;
   const size_t found = caustics.FindNearest(q, scratch, &radius2);
   Vec3f e{0, 0, 0};
-  const PhotonImpact* nodes = caustics.nodes();
+  const PhotonNode* nodes = caustics.nodes();
   for (size_t j = 0; j < found; ++j) {
     const float hi = h[scratch[j].index];
     const float h2 = hi * hi;

@@ -72,7 +72,7 @@ Status ReadPortalNeighbours(const Transaction& txn, const BuildingTables& t, con
 // not outlive `txn`.
 Status ViewNeighbourMaps(const Transaction& txn, const BuildingTables& t,
                          std::vector<PortalNeighbour>* neighbours,
-                         std::deque<std::vector<PhotonImpact>>* fallbacks);
+                         std::deque<std::vector<PhotonNode>>* fallbacks);
 // Clears every neighbour's map views (before their transaction closes).
 void ForgetNeighbourMaps(std::vector<PortalNeighbour>* neighbours);
 
@@ -81,7 +81,7 @@ void ForgetNeighbourMaps(std::vector<PortalNeighbour>* neighbours);
 bool SegmentCrossesTriangle(Vec3f a, Vec3f b, Vec3f v0, Vec3f v1, Vec3f v2);
 
 struct GatheredPhoton {
-  const PhotonImpact* photon;
+  const PhotonNode* photon;
   float distance2;
 };
 

@@ -29,8 +29,8 @@ struct GatherRoom {
   std::unique_ptr<RoomAccel> accel;
   PhotonMap map, caustics;
   std::vector<PortalNeighbour> neighbours;
-  std::vector<PhotonImpact> fallback, caustic_fallback;
-  std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
+  std::vector<PhotonNode> fallback, caustic_fallback;
+  std::deque<std::vector<PhotonNode>> neighbour_fallbacks;
 };
 
 // A gather ray waiting for a room: from `origin` (world), crossing into the room from `from_room`
@@ -72,13 +72,13 @@ Status LoadGatherRoom(const ReadTransaction& txn, const BuildingTables& t, uint3
   PhotonMapView view;
   Status s = ReadPhotonMap(txn, t, id, &g->fallback, &view);
   if (s.ok()) {
-    g->map = PhotonMap(view.nodes.data(), view.nodes.size());
+    g->map = PhotonMap(view);
   } else if (!s.IsNotFound()) {
     return s;
   }
   s = ReadCausticMap(txn, t, id, &g->caustic_fallback, &view);
   if (s.ok()) {
-    g->caustics = PhotonMap(view.nodes.data(), view.nodes.size());
+    g->caustics = PhotonMap(view);
   } else if (!s.IsNotFound()) {
     return s;
   }
@@ -367,7 +367,7 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     PhotonMapView view;
     Status s = ReadPhotonMap(txn, t, room_id, &home.fallback, &view);
     if (s.ok()) {
-      home.map = PhotonMap(view.nodes.data(), view.nodes.size());
+      home.map = PhotonMap(view);
     } else if (!s.IsNotFound()) {
       return s;
     }
@@ -375,7 +375,7 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     // has one, and in no other: their estimate is added to the indirect part.
     s = ReadCausticMap(txn, t, room_id, &home.caustic_fallback, &view);
     if (s.ok()) {
-      home.caustics = PhotonMap(view.nodes.data(), view.nodes.size());
+      home.caustics = PhotonMap(view);
     } else if (!s.IsNotFound()) {
       return s;
     }

@@ -222,23 +222,23 @@ class RenderRun {
                                                                  size_t(opt_.final_gather_rays)));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
-      std::vector<PhotonImpact> map_fallback, caustic_fallback;
+      std::vector<PhotonNode> map_fallback, caustic_fallback;
       PhotonMapView map, caustic_map;
       Status s = ReadPhotonMap(txn, t_, id, &map_fallback, &map);
       if (s.IsNotFound()) {
         lr.photons = PhotonMap();
       } else {
         CELLAR_RETURN_IF_ERROR(s);
-        lr.photons = PhotonMap(map.nodes.data(), map.nodes.size());
+        lr.photons = PhotonMap(map);
       }
       s = ReadCausticMap(txn, t_, id, &caustic_fallback, &caustic_map);
       if (s.IsNotFound()) {
         lr.caustics = PhotonMap();
       } else {
         CELLAR_RETURN_IF_ERROR(s);
-        lr.caustics = PhotonMap(caustic_map.nodes.data(), caustic_map.nodes.size());
+        lr.caustics = PhotonMap(caustic_map);
       }
-      std::deque<std::vector<PhotonImpact>> neighbour_fallbacks;
+      std::deque<std::vector<PhotonNode>> neighbour_fallbacks;
       CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t_, &lr.neighbours, &neighbour_fallbacks));
       lr.any_caustics = lr.caustics.size() > 0;  // the room's own (portal_gather.h)
       lr.any_photons = lr.photons.size() > 0;
@@ -266,7 +266,7 @@ class RenderRun {
       if (first_batch) {  // the maps do not change during a render
         auto reflected = [](const PhotonMap& m) {
           for (size_t i = 0; i < m.size(); ++i) {
-            if (m.nodes()[i].bounce >= 1) return true;
+            if (m.nodes()[i].bounce() >= 1) return true;
           }
           return false;
         };

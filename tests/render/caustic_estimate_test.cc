@@ -31,7 +31,7 @@ PhotonImpact Photon(float x, float y, float power) {
 // A caustic on the floor z = 0: 2000 photons uniform in a disc of radius 0.1 m at the origin, and
 // four isolated photons more than 2 max_h from everything.
 struct Caustic {
-  std::vector<PhotonImpact> tree;
+  std::vector<PhotonNode> tree;
   std::vector<float> h;
   PhotonMap map;
   double power = 0;  // of every photon, as stored
@@ -53,9 +53,8 @@ Caustic MakeCaustic() {
     for (float y : {1.0f, -1.0f}) photons.push_back(Photon(x, y, 0.01f));
   }
   PhotonMapHeader header;
-  BuildLeftBalancedKdTree(&photons, &header);
-  c.tree = std::move(photons);
-  c.map = PhotonMap(c.tree.data(), c.tree.size());
+  BuildLeftBalancedKdTree(photons, &c.tree, &header);
+  c.map = PhotonMap(c.tree.data(), c.tree.size(), header.frame);
   std::vector<FoundPhoton> scratch(kCap);
   for (size_t i = 0; i < c.tree.size(); ++i) {
     c.h.push_back(CausticBandwidth(c.map, i, kM, kMaxH, scratch.data()));
@@ -90,7 +89,8 @@ TEST(CausticEstimate, DenseCausticStaysSharp) {
   const Caustic c = MakeCaustic();
   // 2000 photons over pi 0.1^2: the 40th neighbour is about sqrt(40 / (pi 63,700)) = 1.4 cm away.
   for (size_t i = 0; i < c.tree.size(); ++i) {
-    const float r = std::hypot(c.tree[i].position[0], c.tree[i].position[1]);
+    const Vec3f x = c.map.Position(i);
+    const float r = std::hypot(x.x, x.y);
     if (r < 0.08f) {
       EXPECT_LT(c.h[i], 0.03f);
     }
