@@ -6,16 +6,15 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <deque>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "base/progress.h"
+#include "engine/mutex.h"
 #include "render/photon_map.h"
 
 namespace cellar {
@@ -298,15 +297,15 @@ class MapBuildRun {
     }
     const uint64_t bytes = JobBytes(*job);
     CheckNoTransactionHeld("room in the map writer's queue");
-    std::unique_lock<std::mutex> lock(queue_mutex_);
-    queue_space_.wait(lock, [&] {
-      return rooms_with_writer_ < kWaitingRooms || with_writer_ + bytes <= kWaitingBytes;
-    });
+    MutexLock lock(&queue_mutex_);
+    while (!(rooms_with_writer_ < kWaitingRooms || with_writer_ + bytes <= kWaitingBytes)) {
+      queue_space_.Wait(&queue_mutex_);
+    }
     job->queued_bytes = bytes;
     queue_.push_back(job);
     with_writer_ += bytes;
     ++rooms_with_writer_;
-    queue_ready_.notify_one();
+    queue_ready_.SignalAll();
   }
 
   // The writer thread: commits every room queued since its last commit in one transaction, in
@@ -316,8 +315,8 @@ class MapBuildRun {
       std::vector<RoomJob*> batch;
       for (;;) {
         {
-          std::unique_lock<std::mutex> lock(queue_mutex_);
-          queue_ready_.wait(lock, [&] { return !queue_.empty() || closed_; });
+          MutexLock lock(&queue_mutex_);
+          while (queue_.empty() && !closed_) queue_ready_.Wait(&queue_mutex_);
           if (queue_.empty()) return;  // closed and drained
           batch.assign(queue_.begin(), queue_.end());
           queue_.clear();
@@ -328,10 +327,10 @@ class MapBuildRun {
           bytes += job->queued_bytes;
           ReturnJob(job);
         }
-        std::lock_guard<std::mutex> lock(queue_mutex_);
+        MutexLock lock(&queue_mutex_);
         with_writer_ -= bytes;
         rooms_with_writer_ -= batch.size();
-        queue_space_.notify_all();
+        queue_space_.SignalAll();
       }
     });
   }
@@ -339,9 +338,9 @@ class MapBuildRun {
   // After the pipeline: lets the writer finish the queue and waits for it.
   void StopWriter() {
     {
-      std::lock_guard<std::mutex> lock(queue_mutex_);
+      MutexLock lock(&queue_mutex_);
       closed_ = true;
-      queue_ready_.notify_one();
+      queue_ready_.SignalAll();
     }
     CheckNoTransactionHeld("the map writer's last commit");
     if (writer_.joinable()) writer_.join();
@@ -458,18 +457,18 @@ class MapBuildRun {
       progress_.Show(line, true);
     }
     if (summary != nullptr) *summary = summary_;
+    MutexLock lock(&error_mutex_);
     return error_;
   }
 
  private:
-  // Rewrites the progress line in place (padded, so a shorter line hides a longer one).
   static uint64_t JobBytes(const RoomJob& job) {
     return (job.photons + job.caustic) * kJobBytesPerPhoton;
   }
 
   // Jobs are recycled rather than freed: only the first rooms pay for fresh pages.
   RoomJob* TakeJob() {
-    std::lock_guard<std::mutex> lock(pool_mutex_);
+    MutexLock lock(&pool_mutex_);
     if (free_jobs_.empty()) {
       jobs_.push_back(std::make_unique<RoomJob>());
       return jobs_.back().get();
@@ -479,13 +478,13 @@ class MapBuildRun {
     return job;
   }
   void ReturnJob(RoomJob* job) {
-    std::lock_guard<std::mutex> lock(pool_mutex_);
+    MutexLock lock(&pool_mutex_);
     free_jobs_.push_back(job);
   }
 
   // Records the error of the lowest room; returns nullptr for ReadNext's convenience.
   RoomJob* Fail(uint32_t room, const Status& s) {
-    std::lock_guard<std::mutex> lock(error_mutex_);
+    MutexLock lock(&error_mutex_);
     if (error_.ok() || room < error_room_) {
       error_ = s;
       error_room_ = room;
@@ -516,21 +515,23 @@ class MapBuildRun {
   uint64_t total_photons_ = 0;
   MapBuildSummary summary_;  // stage 3 only, until Finish
   MapBuildSummary written_;  // the writer thread's counts, until Finish
-  std::mutex queue_mutex_;
-  std::condition_variable queue_ready_;  // a room queued, or closed_
-  std::condition_variable queue_space_;  // with_writer_ went down
-  uint64_t with_writer_ = 0;             // JobBytes of the rooms queued or being committed
-  size_t rooms_with_writer_ = 0;         // and their number
-  std::deque<RoomJob*> queue_;           // rooms built, in room order, not yet taken
-  bool closed_ = false;                  // the pipeline has ended
+  Mutex queue_mutex_;
+  CondVar queue_ready_;  // a room queued, or closed_
+  CondVar queue_space_;  // with_writer_ went down
+  // JobBytes of the rooms queued or being committed, and their number.
+  uint64_t with_writer_ CELLAR_GUARDED_BY(queue_mutex_) = 0;
+  size_t rooms_with_writer_ CELLAR_GUARDED_BY(queue_mutex_) = 0;
+  // Rooms built, in room order, not yet taken by the writer.
+  std::deque<RoomJob*> queue_ CELLAR_GUARDED_BY(queue_mutex_);
+  bool closed_ CELLAR_GUARDED_BY(queue_mutex_) = false;  // the pipeline has ended
   std::thread writer_;
   std::atomic<bool> stop_{false};  // a write failed
-  std::mutex error_mutex_;
-  Status error_;
-  uint32_t error_room_ = 0;
-  std::mutex pool_mutex_;
-  std::vector<std::unique_ptr<RoomJob>> jobs_;  // owns every job
-  std::vector<RoomJob*> free_jobs_;
+  Mutex error_mutex_;
+  Status error_ CELLAR_GUARDED_BY(error_mutex_);
+  uint32_t error_room_ CELLAR_GUARDED_BY(error_mutex_) = 0;
+  Mutex pool_mutex_;
+  std::vector<std::unique_ptr<RoomJob>> jobs_ CELLAR_GUARDED_BY(pool_mutex_);  // owns every job
+  std::vector<RoomJob*> free_jobs_ CELLAR_GUARDED_BY(pool_mutex_);
 };
 
 }  // namespace
