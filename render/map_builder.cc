@@ -389,8 +389,7 @@ class MapBuildRun {
       // and reused by later commits).
       uint64_t bytes = 0;
       for (const RoomJob* job : batch) {
-        bytes += 2 * (kRecordHeaderSize + sizeof(PhotonMapHeader)) +
-                 (job->photons + job->caustic) * sizeof(PhotonNode);
+        bytes += PhotonMapRecordBytes(job->photons) + PhotonMapRecordBytes(job->caustic);
       }
       s = s.WithContext("the maps of rooms " + std::to_string(batch.front()->room) + " to " +
                         std::to_string(batch.back()->room) + " need " +
