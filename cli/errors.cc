@@ -16,8 +16,20 @@ Status RoomNotFound(uint32_t room, uint32_t room_count) {
                           std::to_string(room_count) + " rooms)");
 }
 
+namespace {
+// The subcommand being run, for Fail's prefix (set once, before its callback runs).
+std::string& RunningCommand() {
+  static std::string command;
+  return command;
+}
+}  // namespace
+
+void SetRunningCommand(std::string_view command) { RunningCommand() = std::string(command); }
+
 int Fail(const Status& s) {
-  std::fprintf(stderr, "cellar: %s\n", OneLine(s.ToString()).c_str());
+  const std::string& command = RunningCommand();
+  const std::string name = command.empty() ? "cellar" : "cellar " + command;
+  std::fprintf(stderr, "%s: %s\n", name.c_str(), OneLine(s.ToString()).c_str());
   return kExitFailure;
 }
 

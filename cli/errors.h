@@ -29,7 +29,12 @@ inline constexpr const char* kExitCodesHelp =
 // past the building's last.
 Status RoomNotFound(uint32_t room, uint32_t room_count);
 
-// Prints "cellar: CODE: MESSAGE" (Status::ToString) on one line of stderr; returns kExitFailure.
+// Every failure line starts "cellar COMMAND: " (plain "cellar: " before a command is known).
+// The command is set by RunCommandLine (cli/main.cc) once the command line is parsed.
+void SetRunningCommand(std::string_view command);
+
+// Prints "cellar COMMAND: CODE: MESSAGE" (Status::ToString) on one line of stderr; returns
+// kExitFailure.
 int Fail(const Status& s);
 
 // Prints "cellar COMMAND: MESSAGE" (the message without its code) on one line of stderr; returns

@@ -68,6 +68,7 @@ int RunCommandLine(int argc, char** argv, std::string* command) {
   // Runs before the subcommand's callback: from here on, what escapes is named by the command.
   app.parse_complete_callback([&] {
     if (!app.get_subcommands().empty()) *command = app.get_subcommands().front()->get_name();
+    SetRunningCommand(*command);
   });
   try {
     // The subcommand's callback runs the command inside parse(): it returns for success and

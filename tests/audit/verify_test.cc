@@ -386,7 +386,9 @@ void ExpectNoCrash(const std::string& db_dir, const std::string& work, const std
       ASSERT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1)
           << "cellar " << args << " after " << what << ":\n"
           << r.err;
-      ASSERT_EQ(r.err.rfind("cellar: ", 0), 0u) << r.err;
+      // Every failure line names its command: "cellar trace: ...".
+      const std::string prefix = "cellar " + args.substr(0, args.find(' ')) + ": ";
+      ASSERT_EQ(r.err.rfind(prefix, 0), 0u) << r.err;
     }
   }
 }
