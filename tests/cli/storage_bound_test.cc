@@ -62,7 +62,8 @@ TEST(StorageBound, FullTraceAndMapsOfLShapeStayWithinOnePointThreeTimesLiveData)
     CommandResult st = RunCellar(dir.path(), "stats --json " + path);
     EXPECT_EQ(st.exit_code, 0) << st.err;
     uint64_t largest = 0;
-    for (const auto& room : nlohmann::json::parse(st.out)["rooms"]) {
+    const nlohmann::json parsed = nlohmann::json::parse(st.out);  // outlives the loop over it
+    for (const auto& room : parsed["rooms"]) {
       largest = std::max(largest, room["impacts"].get<uint64_t>());
     }
     return largest;
