@@ -8,8 +8,11 @@
 // would give the primary rays. BM_RenderRoom/<preset>/<view>: RenderImage of the same view at the
 // same size and one sample per pixel: the camera rays are queued room by room, shaded (shadow
 // rays through LightSampler, photon-map estimates, caustics), rays through portals queued in
-// `rays` and traced in their rooms. Every benchmark counts camera ray segments plus shadow ray
-// segments in items_per_second (RenderSummary's counts for the renderer); the ratio of the two
+// `rays` and traced in their rooms. BM_RenderRoomFinalGather/<preset>/<view>: the same with
+// final gathering (kFinalGatherRays gather rays per diffuse hit, shaded by the precomputed
+// irradiance), the renderer's full shading. Every benchmark counts camera ray segments plus
+// shadow ray segments (plus gather ray segments for the renderer) in items_per_second
+// (RenderSummary's counts for the renderer); the ratio of the two
 // rates is what the renderer's shading, queues and transactions cost per ray. The render's rays
 // include those traced in rooms seen through portals, which the raw benchmark leaves out (its
 // counters say how many).
@@ -44,6 +47,7 @@ namespace {
 
 constexpr int kWidth = 640, kHeight = 360;
 constexpr uint32_t kPhotonsPerLight = 20000;
+constexpr uint32_t kFinalGatherRays = 16;  // BM_RenderRoomFinalGather, as docs/results.md's corridor
 
 struct Scene {
   std::unique_ptr<BuildingDb> db;
@@ -136,7 +140,7 @@ struct Camera {
 // Shadow rays of a diffuse hit, as the renderer draws them; returns the rays cast.
 uint64_t Shadows(const Scene& sc, Vec3f x, Vec3f n, uint64_t key, uint64_t* lit) {
   uint64_t rays = 0;
-  sc.lights.Sample(x, n, key, [&](Vec3f wi, float dist, Vec3f) {
+  sc.lights.Sample(x, n, key, [&](Vec3f wi, float dist, Vec3f, const ShadingLight&) {
     ++rays;
     const float t_max = dist * (1.0f - 1e-4f) - 1e-4f;
     if (t_max > kSurfaceEpsilon && !sc.accel->Occluded(x, wi, kSurfaceEpsilon, t_max)) ++*lit;
@@ -219,7 +223,8 @@ void BM_RawEmbreeCameraLanes(benchmark::State& state, const std::string& preset,
 }
 
 void BM_RenderRoom(benchmark::State& state, const std::string& preset, uint32_t floors,
-                   const std::string& view, uint32_t shadow_rays_per_hit, bool indirect) {
+                   const std::string& view, uint32_t shadow_rays_per_hit, bool indirect,
+                   uint32_t final_gather_rays) {
   Scene* sc = LoadScene(preset, floors, view);
   if (!sc->error.empty()) return state.SkipWithError(sc->error.c_str());
   RenderOptions o;
@@ -228,25 +233,28 @@ void BM_RenderRoom(benchmark::State& state, const std::string& preset, uint32_t 
   o.spp = 1;
   o.shadow_rays_per_hit = shadow_rays_per_hit;
   o.indirect = indirect;
+  o.final_gather_rays = final_gather_rays;
   o.threads = 1;  // one thread, as the raw benchmarks
   Status s = CameraFromView(*sc->db, view, &o.camera);
   if (!s.ok()) return state.SkipWithError(s.ToString().c_str());
-  uint64_t rays = 0, camera = 0, shadow = 0, rooms = 0, frames = 0;
+  uint64_t rays = 0, camera = 0, shadow = 0, gather = 0, rooms = 0, frames = 0;
   for (auto _ : state) {
     Image image;
     RenderSummary sum;
     o.seed = frames + 1;
     s = RenderImage(*sc->db, o, &image, &sum);
     if (!s.ok()) return state.SkipWithError(s.ToString().c_str());
-    rays += sum.camera_rays + sum.shadow_rays;
+    rays += sum.camera_rays + sum.shadow_rays + sum.gather_rays;
     camera += sum.camera_rays;
     shadow += sum.shadow_rays;
+    gather += sum.gather_rays;
     rooms += sum.rooms_touched;
     ++frames;
   }
   state.SetItemsProcessed(int64_t(rays));
   state.counters["camera_rays"] = double(camera) / double(frames);
   state.counters["shadow_rays"] = double(shadow) / double(frames);
+  state.counters["gather_rays"] = double(gather) / double(frames);
   state.counters["rooms"] = double(rooms) / double(frames);
 }
 
@@ -281,15 +289,18 @@ int Register() {
       const char* name;
       uint32_t shadow_rays;
       bool indirect;
-    } renders[] = {{"BM_RenderRoom/", rays, true},
-                   {"BM_RenderRoomEveryLight/", 0, true},
-                   {"BM_RenderRoomDirectOnly/", rays, false}};
+      uint32_t final_gather_rays;
+    } renders[] = {{"BM_RenderRoom/", rays, true, 0},
+                   {"BM_RenderRoomFinalGather/", rays, true, kFinalGatherRays},
+                   {"BM_RenderRoomEveryLight/", 0, true, 0},
+                   {"BM_RenderRoomDirectOnly/", rays, false, 0}};
     for (const auto& r : renders) {
-      const uint32_t shadow_rays = r.shadow_rays;
+      const uint32_t shadow_rays = r.shadow_rays, gather_rays = r.final_gather_rays;
       const bool indirect = r.indirect;
       benchmark::RegisterBenchmark((r.name + name).c_str(),
                                    [=](benchmark::State& st) {
-                                     BM_RenderRoom(st, preset, floors, view, shadow_rays, indirect);
+                                     BM_RenderRoom(st, preset, floors, view, shadow_rays, indirect,
+                                                   gather_rays);
                                    })
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();

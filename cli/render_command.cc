@@ -135,12 +135,13 @@ int RunRenderCommand(const RenderCommandOptions& a) {
   if (!s.ok()) return Fail(s);
   ProcessMemory mem = ReadProcessMemory();
   std::printf(
-      "rendered %dx%d, %d spp in %s: %s room visits (%s rooms, %s loads from disk), %s camera "
-      "rays, %s shadow rays, %s gather rays, %s through portals, %s neighbour-map queries; peak "
-      "resident %s -> %s\n",
+      "rendered %dx%d, %d spp in %s: %s room visits (%s rooms, %s loads from disk), %s rooms "
+      "seen by camera rays, %s lights sampled, %s camera rays, %s shadow rays, %s gather rays, "
+      "%s through portals, %s neighbour-map queries; peak resident %s -> %s\n",
       image.width, image.height, options.spp, Duration(sum.seconds).c_str(),
       Thousands(sum.room_visits).c_str(), Thousands(sum.rooms_touched).c_str(),
-      Thousands(sum.room_loads).c_str(), Thousands(sum.camera_rays).c_str(),
+      Thousands(sum.room_loads).c_str(), Thousands(sum.rooms_seen).c_str(),
+      Thousands(sum.lights_sampled).c_str(), Thousands(sum.camera_rays).c_str(),
       Thousands(sum.shadow_rays).c_str(), Thousands(sum.gather_rays).c_str(),
       Thousands(sum.rays_through_portals).c_str(), Thousands(sum.neighbour_queries).c_str(),
       Bytes(mem.peak_rss_bytes).c_str(), a.out.c_str());

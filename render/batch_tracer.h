@@ -139,6 +139,9 @@ struct LoadedRoom {
   // Each caustic photon's bandwidth (render/portal_gather.h, CausticBandwidth), by node index;
   // computed at the visit's first batch.
   std::vector<float> caustic_bandwidth;
+  // Per-render flags by building-wide light id, covering every id of `lights`: set (relaxed,
+  // always to 1) when a hit casts a shadow ray to the light, for RenderSummary::lights_sampled.
+  uint8_t* light_sampled = nullptr;
   // The global map holds a photon reflected at least once: without one the indirect estimate is
   // zero everywhere in the room and is not made. Set at the visit's first batch.
   bool indirect_photons = false;
@@ -345,9 +348,13 @@ class BatchTracer {
     if (!(MaxComponent(m.albedo) > 0)) return;  // a light panel: nothing is reflected
     const Vec3f brdf_w = w * m.albedo / kPiF;   // throughput times f_r
     if (opt_.direct) {
-      r_.lights.Sample(x, n, SegmentKey(opt_.seed, pixel, d), [&](Vec3f wi, float dist, Vec3f l) {
+      r_.lights.Sample(x, n, SegmentKey(opt_.seed, pixel, d), [&](Vec3f wi, float dist, Vec3f l,
+                                                                  const ShadingLight& light) {
         const Vec3f contribution = brdf_w * l;
         if (!(MaxComponent(contribution) > 0)) return;
+        // Read first: the flag's cache line is written once per light and render, not per ray.
+        std::atomic_ref<uint8_t> sampled(r_.light_sampled[light.id]);
+        if (!sampled.load(std::memory_order_relaxed)) sampled.store(1, std::memory_order_relaxed);
         // Stop short of the light so that a rect light's own panel does not occlude it.
         const float t_max = dist * (1.0f - 1e-4f) - 1e-4f;
         if (t_max <= kSurfaceEpsilon) {

@@ -67,10 +67,10 @@ class LightSampler {
   // The most shadow rays one hit casts: the lights, or rays_per_hit when they are drawn.
   size_t max_rays_per_hit() const { return every_light_ ? lights_.size() : rays_per_hit_; }
 
-  // Calls emit(wi, dist, weight) for each shadow ray of a hit at x (unit normal n): wi the unit
-  // direction to the light point, dist its distance, weight the radiance it brings if unoccluded
-  // (scale * cos_surface * cos_light / dist^2, over rays_per_hit * p_i when sampled); the
-  // caller multiplies by its BRDF and casts the ray.
+  // Calls emit(wi, dist, weight, light) for each shadow ray of a hit at x (unit normal n): wi the
+  // unit direction to the light point, dist its distance, weight the radiance it brings if
+  // unoccluded (scale * cos_surface * cos_light / dist^2, over rays_per_hit * p_i when sampled),
+  // light the ShadingLight it goes to; the caller multiplies by its BRDF and casts the ray.
   template <class Emit>
   void Sample(Vec3f x, Vec3f n, uint64_t key, Emit&& emit) const {
     if (lights_.empty()) return;
@@ -129,7 +129,7 @@ class LightSampler {
     if (!(cos_light > 0)) return;  // behind a one-sided rectangle
     const Vec3f weight = light.scale * (cos_surface * cos_light / d2 * factor);
     if (!(MaxComponent(weight) > 0)) return;
-    emit(wi, dist, weight);
+    emit(wi, dist, weight, light);
   }
 
   std::vector<ShadingLight> lights_;

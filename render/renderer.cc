@@ -146,6 +146,8 @@ class RenderRun {
     const double inv_spp = 1.0 / double(opt_.spp);
     for (size_t i = 0; i < image->rgb.size(); ++i) image->rgb[i] = float(sums_.Get(i) * inv_spp);
     summary_->rooms_touched = touched_.size();
+    summary_->rooms_seen = seen_.size();
+    summary_->lights_sampled = uint64_t(std::count(light_sampled_.begin(), light_sampled_.end(), 1));
     return Status::OK();
   }
 
@@ -199,6 +201,10 @@ class RenderRun {
     }
     Vec3f lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
     for (Vec3f v : room.vertices) lo = Min(lo, v), hi = Max(hi, v);
+    uint32_t max_id = 0;
+    for (const ShadingLight& l : placed) max_id = std::max(max_id, l.id);
+    if (!placed.empty() && light_sampled_.size() <= max_id) light_sampled_.resize(max_id + 1, 0);
+    lr->light_sampled = light_sampled_.data();  // no batch runs while it grows
     lr->lights.Reset(std::move(placed), lo, hi, opt_.shadow_rays_per_hit);
     return Status::OK();
   }
@@ -396,6 +402,7 @@ class RenderRun {
       return Status::OK();
     }));
     for (ThreadScratch& sc : scratch_) {
+      if (sc.camera_rays > 0) seen_.insert(room);
       for (NeighbourQueue& q : sc.queues) {
         queued_[q.room] += q.rays.size();
         q.rays.clear();  // keeps its capacity for the next batch
@@ -431,6 +438,8 @@ class RenderRun {
   uint64_t generated_ = 0;               // camera samples traced so far
   std::map<uint32_t, uint64_t> queued_;  // rays waiting in the rays table, per room
   std::set<uint32_t> touched_;
+  std::set<uint32_t> seen_;             // rooms a camera ray segment was cast in
+  std::vector<uint8_t> light_sampled_;  // LoadedRoom::light_sampled
   CameraFrame camera_;
   std::unique_ptr<RayDevice> device_;
   RoomCache cache_{opt_.cache_bytes};

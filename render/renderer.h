@@ -116,6 +116,12 @@ struct RenderSummary {
   uint64_t room_visits = 0;           // room visits (a visit may take several batches)
   uint64_t room_loads = 0;            // visits that read the room from disk (not the cache)
   uint64_t rooms_touched = 0;         // distinct rooms loaded
+  // Distinct rooms a camera ray segment was cast in (the camera's, and those seen through
+  // portals and mirrors): what the image shows, where rooms_touched adds the rooms only shadow
+  // and gather rays reached.
+  uint64_t rooms_seen = 0;
+  // Distinct lights (building-wide ids) that at least one hit cast a shadow ray to.
+  uint64_t lights_sampled = 0;
   uint64_t camera_rays = 0;           // camera ray segments cast (primary, mirror, after portal)
   uint64_t shadow_rays = 0;           // shadow ray segments cast (one per room crossed)
   uint64_t rays_through_portals = 0;  // rays queued for a neighbour (camera and shadow)

@@ -86,7 +86,7 @@ void ExpectUnbiased(int lights_count, uint32_t rays_per_hit, bool expect_every_l
     uint64_t rays = 0;
     for (int k = 0; k < kHits; ++k) {
       double e = 0;
-      sampler.Sample(pt.x, pt.n, SplitMix64Finalize(uint64_t(k) + 99), [&](Vec3f, float, Vec3f w) {
+      sampler.Sample(pt.x, pt.n, SplitMix64Finalize(uint64_t(k) + 99), [&](Vec3f, float, Vec3f w, const ShadingLight&) {
         e += double(w.x) + w.y + w.z;
         ++rays;
       });
@@ -141,7 +141,7 @@ TEST(LightSampler, DrawsInACorridorsCellsAreUnbiased) {
     double sum = 0, sum2 = 0;
     for (int k = 0; k < kHits; ++k) {
       double e = 0;
-      sampler.Sample(at, n, SplitMix64Finalize(uint64_t(k) + 7), [&](Vec3f, float, Vec3f w) {
+      sampler.Sample(at, n, SplitMix64Finalize(uint64_t(k) + 7), [&](Vec3f, float, Vec3f w, const ShadingLight&) {
         e += double(w.x) + w.y + w.z;
       });
       sum += e;

@@ -285,6 +285,33 @@ TEST(Renderer, QueuesRaysThroughPortalsAndEmptiesTheRaysTable) {
   for (float v : image.rgb) EXPECT_LT(v, 1e3f);  // the leftover ray was not traced
 }
 
+// rooms_seen counts the rooms camera rays reached, lights_sampled the lights shadow rays went
+// to: looking through the door, both rooms and both lights; looking at the wall away from the
+// door, one room seen, yet both lights sampled (room 1's rect light lights room 0 through the
+// door) and both rooms loaded (the shadow rays continue through the door).
+TEST(Renderer, SummaryCountsRoomsSeenAndLightsSampled) {
+  TempDir dir;
+  auto db = MakeTwoRooms(dir.Sub("two"), false);
+  RenderOptions o;
+  o.width = 32;
+  o.height = 24;
+  o.spp = 1;
+  o.indirect = false;
+  Image image;
+  RenderSummary through;
+  o.camera = DoorCamera();
+  ASSERT_OK(RenderImage(*db, o, &image, &through));
+  EXPECT_EQ(through.rooms_seen, 2u);
+  EXPECT_EQ(through.lights_sampled, 2u);
+  RenderSummary away;
+  o.camera.eye = {3.0, 2, 1.4};
+  o.camera.target = {0, 2, 1.2};
+  ASSERT_OK(RenderImage(*db, o, &image, &away));
+  EXPECT_EQ(away.rooms_seen, 1u);
+  EXPECT_EQ(away.rooms_touched, 2u);
+  EXPECT_EQ(away.lights_sampled, 2u);
+}
+
 // The same picture with 1 or 2 threads and with batches far smaller than the image: pixel sums
 // are fixed point, so the images are identical to the bit.
 TEST(Renderer, ImageDoesNotDependOnThreadsOrBatchSize) {
