@@ -168,7 +168,7 @@ class RgbeScale {
 };
 
 // Caustic photons an estimate weighs at most (CausticIrradiance's cap).
-inline uint32_t CausticCap(const RenderOptions& o) { return 4 * o.caustic_k_nearest; }
+inline uint32_t CausticCap(const RenderOptions& o) { return cellar::CausticCap(o.caustic_k_nearest); }
 
 // Traces the rays of one batch in one room. Const after construction; one instance is shared by
 // every thread of the batch, each with its own ThreadScratch.

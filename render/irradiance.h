@@ -49,6 +49,12 @@ Status ParseIrradianceFilter(const std::string& name, IrradianceFilter* filter);
 // squared radius r2 > 0 (see the table above). Zero outside the disc.
 float IrradianceKernel(IrradianceFilter filter, float d2, float r2);
 
+// The caustic map's sample-point estimate (render/portal_gather.h, CausticIrradiance): the
+// defaults of the renderer and of the probe, one place so that the two agree. m: the neighbour
+// whose distance is a caustic photon's bandwidth; the bandwidth's bound (metres).
+inline constexpr uint32_t kDefaultCausticNeighbours = 40;
+inline constexpr float kDefaultCausticMaxRadius = 0.3f;
+
 struct IrradianceOptions {
   uint32_t k = 100;         // photons per estimate, at most
   float max_radius = 0.5f;  // metres

@@ -135,6 +135,9 @@ Irradiance EstimateThroughPortals(PortalGather* gather, const IrradianceOptions&
 // per estimate; in a dense caustic a photon beyond the cap nearest that still reaches x (a wide
 // disc among narrow ones) is missed.
 
+// The caustic photons an estimate weighs at most, for bandwidths of the m-th neighbour.
+inline uint32_t CausticCap(uint32_t m) { return 4 * m; }
+
 // h_i for photon i of `caustics` (see above). REQUIRES: scratch holds m + 1 entries.
 float CausticBandwidth(const PhotonMap& caustics, size_t i, uint32_t m, float max_h,
                        FoundPhoton* scratch);

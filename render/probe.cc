@@ -1,5 +1,7 @@
 #include "render/probe.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <map>
@@ -31,7 +33,31 @@ struct GatherRoom {
   std::vector<PortalNeighbour> neighbours;
   std::vector<PhotonNode> fallback, caustic_fallback;
   std::deque<std::vector<PhotonNode>> neighbour_fallbacks;
+  std::vector<float> caustic_bandwidth;  // of each caustic photon (CausticBandwidth)
 };
+
+// The caustic bandwidths of g's caustic map, as the renderer computes them at a room visit.
+void PrepareCaustics(const ProbeOptions& o, GatherRoom* g, std::vector<FoundPhoton>* scratch) {
+  g->caustic_bandwidth.assign(g->caustics.size(), 0.0f);
+  for (size_t i = 0; i < g->caustics.size(); ++i) {
+    g->caustic_bandwidth[i] = CausticBandwidth(g->caustics, i, o.caustic_k_nearest,
+                                               o.caustic_max_radius, scratch->data());
+  }
+}
+
+// The caustic map's irradiance at x, the renderer's estimate (render/portal_gather.h).
+Vec3f CausticPart(const GatherRoom& g, const ProbeOptions& o, Vec3f x, Vec3f n,
+                  std::vector<FoundPhoton>* scratch) {
+  if (g.caustics.size() == 0) return {0, 0, 0};
+  return CausticIrradiance(g.caustics, g.caustic_bandwidth.data(), o.caustic_max_radius,
+                           CausticCap(o.caustic_k_nearest), x, n, scratch->data());
+}
+
+// Scratch for PrepareCaustics and CausticPart.
+std::vector<FoundPhoton> CausticScratch(const ProbeOptions& o) {
+  return std::vector<FoundPhoton>(
+      std::max<size_t>(CausticCap(o.caustic_k_nearest), size_t(o.caustic_k_nearest) + 1));
+}
 
 // A gather ray waiting for a room: from `origin` (world), crossing into the room from `from_room`
 // (or starting there, from == the room itself, at a probed point).
@@ -82,6 +108,8 @@ Status LoadGatherRoom(const ReadTransaction& txn, const BuildingTables& t, uint3
   } else if (!s.IsNotFound()) {
     return s;
   }
+  std::vector<FoundPhoton> scratch = CausticScratch(o);
+  PrepareCaustics(o, g, &scratch);
   if (o.through_portals) {
     CELLAR_RETURN_IF_ERROR(ReadPortalNeighbours(txn, t, g->room, origins, nullptr, &g->neighbours));
     CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t, &g->neighbours, &g->neighbour_fallbacks));
@@ -90,20 +118,15 @@ Status LoadGatherRoom(const ReadTransaction& txn, const BuildingTables& t, uint3
 }
 
 // The radiance a diffuse surface at x (normal n facing the arriving ray) reflects, from the photon
-// maps: albedo / pi times the irradiance estimate (every bounce, caustics included).
-Vec3f MapRadiance(GatherRoom& g, PortalGather* gather, const IrradianceOptions& io,
-                  const Material& m, Vec3f x, Vec3f n) {
+// maps: albedo / pi times the irradiance estimate (every bounce, through portals) plus the caustic
+// map's (the renderer's sample-point estimate, the room's own caustic photons).
+Vec3f MapRadiance(GatherRoom& g, PortalGather* gather, const ProbeOptions& o, const Material& m,
+                  Vec3f x, Vec3f n, std::vector<FoundPhoton>* caustic_scratch) {
   if (!(MaxComponent(m.albedo) > 0)) return {0, 0, 0};
-  Vec3f e =
-      EstimateThroughPortals(gather, io, g.map, g.neighbours, PortalGather::Maps::kGlobal, x, n)
-          .total;
-  bool caustics = g.caustics.size() > 0;
-  for (const PortalNeighbour& nb : g.neighbours) caustics |= nb.caustics.size() > 0;
-  if (caustics) {
-    e += EstimateThroughPortals(gather, io, g.caustics, g.neighbours, PortalGather::Maps::kCaustic,
-                                x, n)
-             .total;
-  }
+  Vec3f e = EstimateThroughPortals(gather, o.irradiance, g.map, g.neighbours,
+                                   PortalGather::Maps::kGlobal, x, n)
+                .total;
+  e += CausticPart(g, o, x, n, caustic_scratch);
   return m.albedo * e / kPiF;
 }
 
@@ -113,7 +136,12 @@ class Gatherer {
  public:
   Gatherer(const ReadTransaction& txn, const BuildingTables& t, const ProbeOptions& o,
            RayDevice& device)
-      : txn_(txn), t_(t), o_(o), device_(device), gather_(o.irradiance.k) {}
+      : txn_(txn),
+        t_(t),
+        o_(o),
+        device_(device),
+        gather_(o.irradiance.k),
+        caustic_scratch_(CausticScratch(o)) {}
 
   // Adds each ray's radiance times its weight to (*sums)[ray.point], its segments to
   // (*segments)[ray.point].
@@ -193,7 +221,7 @@ class Gatherer {
         ++r.depth;
         continue;
       }
-      const Vec3f l = r.weight * MapRadiance(g, &gather_, o_.irradiance, m, x, n);
+      const Vec3f l = r.weight * MapRadiance(g, &gather_, o_, m, x, n, &caustic_scratch_);
       Vec3d& sum = (*sums)[r.point];
       sum = sum + Vec3d(l);
       const double y = Dot(kLuminousWeights, l);
@@ -207,6 +235,7 @@ class Gatherer {
   const ProbeOptions& o_;
   RayDevice& device_;
   PortalGather gather_;
+  std::vector<FoundPhoton> caustic_scratch_;
   std::map<uint32_t, Vec3d> origins_;
   std::map<uint32_t, std::unique_ptr<GatherRoom>> rooms_;
   std::vector<double>* squares_ = nullptr;
@@ -301,6 +330,13 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
                                    std::to_string(kMaxGatherRays) + "], not " +
                                    std::to_string(options.gather_rays));
   }
+  if (options.caustic_k_nearest == 0 || options.caustic_k_nearest > kMaxIrradianceK) {
+    return Status::InvalidArgument("caustic k must be in [1, " + std::to_string(kMaxIrradianceK) +
+                                   "], not " + std::to_string(options.caustic_k_nearest));
+  }
+  if (!(options.caustic_max_radius > 0) || !std::isfinite(options.caustic_max_radius)) {
+    return Status::InvalidArgument("caustic radius must be a positive number of metres");
+  }
   const uint32_t rooms = db.meta().room_count;
   if (room_id >= rooms) {
     return Status::NotFound("room " + std::to_string(room_id) +
@@ -386,8 +422,8 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
           ViewNeighbourMaps(txn, t, &home.neighbours, &home.neighbour_fallbacks));
     }
   }
-  bool any_caustics = home.caustics.size() > 0;
-  for (const PortalNeighbour& n : home.neighbours) any_caustics |= n.caustics.size() > 0;
+  std::vector<FoundPhoton> caustic_scratch = CausticScratch(options);
+  if (!need_geometry) PrepareCaustics(options, &home, &caustic_scratch);  // else LoadGatherRoom's
 
   // Which points gather, and the points inside furniture.
   for (size_t i = 0; i < out.size(); ++i) {
@@ -418,14 +454,10 @@ Status ProbeRoom(BuildingDb& db, uint32_t room_id, const std::vector<ProbePoint>
     if (r.problem != PointProblem::kNone || r.gathered) continue;
     r.photons = EstimateThroughPortals(&gather, options.irradiance, home.map, home.neighbours,
                                        PortalGather::Maps::kGlobal, r.local, r.point.normal);
-    if (any_caustics) {
-      const Irradiance c =
-          EstimateThroughPortals(&gather, options.irradiance, home.caustics, home.neighbours,
-                                 PortalGather::Maps::kCaustic, r.local, r.point.normal);
-      r.photons.indirect += c.indirect;
-      r.photons.direct += c.direct;  // zero: every caustic photon was reflected
-      r.photons.total += c.total;
-    }
+    // Every caustic photon was reflected: indirect light.
+    r.caustic = CausticPart(home, options, r.local, r.point.normal, &caustic_scratch);
+    r.photons.indirect += r.caustic;
+    r.photons.total += r.caustic;
     r.direct = r.photons.direct;
     r.indirect = r.photons.indirect;
     if (options.direct == DirectMethod::kRays) {

@@ -74,6 +74,12 @@ struct ProbeOptions {
   // portal lets the point see (render/portal_gather.h); false: the room's own photons only.
   bool through_portals = true;
   uint32_t rect_light_samples = 16;  // n: n x n points per rectangular light (kRays only)
+  // The caustic map's estimate, the renderer's (RenderOptions::caustic_k_nearest and
+  // caustic_max_radius, render/portal_gather.h's CausticIrradiance over the room's own caustic
+  // map), for the density estimate and at the gather rays' hits alike, so that the probe and the
+  // renderer agree on caustics. caustic_k_nearest in [1, kMaxIrradianceK].
+  uint32_t caustic_k_nearest = kDefaultCausticNeighbours;
+  float caustic_max_radius = kDefaultCausticMaxRadius;  // metres, positive
   // A point outside the room's bounds, or inside a solid (furniture: a point off every surface
   // from which rays cross the room's surfaces an even number of times), is marked in its
   // result (ProbeResult::problem, zeros) instead of failing the probe: for grids of points.
@@ -92,6 +98,9 @@ struct ProbeResult {
   Irradiance photons;        // the photon-map estimate (direct, indirect, counts, radius)
   Vec3f direct;              // W/m^2: photons.direct, or the shadow rays' value with kRays
   Vec3f indirect;            // W/m^2: photons.indirect
+  // W/m^2: the caustic map's part of `indirect` (photons.indirect includes it), for a point
+  // with the density estimate; zero for a gathered point (its rays' radiance includes it).
+  Vec3f caustic;
   Vec3f total;               // direct + indirect
   uint64_t shadow_rays = 0;  // kRays: ray segments cast for this point
   PointProblem problem = PointProblem::kNone;  // with mark_bad_points (else an error)

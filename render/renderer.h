@@ -41,6 +41,7 @@
 
 #include "accel/room_accel_loader.h"
 #include "engine/status.h"
+#include "render/irradiance.h"
 #include "schema/building_db.h"
 #include "schema/vec.h"
 
@@ -66,8 +67,8 @@ struct RenderOptions {
   // (render/portal_gather.h): each caustic photon spreads its power over a disc reaching its
   // caustic_k_nearest-th nearest caustic neighbour, at most caustic_max_radius wide, so a dense
   // caustic stays sharp and an isolated photon is a faint, soft spot whose power still adds up.
-  uint32_t caustic_k_nearest = 40;
-  float caustic_max_radius = 0.3f;  // metres
+  uint32_t caustic_k_nearest = kDefaultCausticNeighbours;
+  float caustic_max_radius = kDefaultCausticMaxRadius;  // metres
   bool direct = true;               // emission seen by the camera and shadow rays to the lights
   bool indirect = true;             // photon-map estimate
   // Shadow rays per diffuse hit, to lights drawn in proportion to their estimated contribution

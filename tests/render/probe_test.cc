@@ -9,6 +9,8 @@
 #include "base/math.h"
 #include "modeler/generate.h"
 #include "render/map_builder.h"
+#include "render/portal_gather.h"
+#include "render/renderer.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
@@ -147,6 +149,60 @@ TEST(Probe, DirectRaysCrossPortals) {
   const double exact = double(light.power.x) / (4 * kPi) * (to.z / std::sqrt(d2)) / d2;
   EXPECT_NEAR(r[0].direct.x, exact, 1e-4 * exact);
   EXPECT_GT(r[0].shadow_rays, 1u) << "the ray crossed the portal";
+}
+
+// The probe's caustic part is the renderer's estimate (render/portal_gather.h's sample-point
+// estimate with RenderOptions' defaults, the room's own caustic map, bandwidths from each
+// photon's m-th neighbour, at most CausticCap photons), computed here as the renderer's visit
+// does, on FiveRooms' caustic (its floor mirror throws the light onto room 0's ceiling). The same
+// arithmetic on the same photons: equal to the float, 1e-6 relative for any reordering.
+TEST(Probe, CausticPartIsTheRenderersEstimate) {
+  TempDir tmp;
+  auto db = test_building::WriteBuilding(tmp.Sub("five"), test_building::FiveRooms());
+  TraceAndMap(*db, 20000);
+  std::vector<PhotonNode> fallback;
+  PhotonMapView view;
+  ReadTransaction txn;
+  ASSERT_OK(db->env().BeginRead(&txn));
+  ASSERT_OK(ReadCausticMap(txn, db->tables(), 0, &fallback, &view));
+  const PhotonMap caustics(view);
+  ASSERT_GT(caustics.size(), 100u);
+  const RenderOptions render;
+  const uint32_t cap = CausticCap(render.caustic_k_nearest);
+  std::vector<FoundPhoton> scratch(cap + render.caustic_k_nearest + 1);
+  std::vector<float> h(caustics.size());
+  for (size_t i = 0; i < caustics.size(); ++i) {
+    h[i] = CausticBandwidth(caustics, i, render.caustic_k_nearest, render.caustic_max_radius,
+                            scratch.data());
+  }
+  Room room;
+  ASSERT_OK(ReadRoom(txn, db->tables(), 0, &room));
+  // A grid over the ceiling (z = 3, facing down) around the caustic, and points off it.
+  std::vector<ProbePoint> points;
+  for (int i = 0; i <= 8; ++i) {
+    for (int j = 0; j <= 8; ++j) {
+      points.push_back(ProbePoint{room.origin + Vec3d{0.5 + 0.375 * i, 0.5 + 0.375 * j, 3.0},
+                                  Vec3f{0, 0, -1}});
+    }
+  }
+  ProbeOptions o;
+  o.indirect = IndirectMethod::kPhotons;
+  std::vector<ProbeResult> results;
+  ASSERT_OK(ProbeRoom(*db, 0, points, o, &results));
+  ASSERT_EQ(results.size(), points.size());
+  size_t lit = 0;
+  for (const ProbeResult& r : results) {
+    const Vec3f x = (r.point.position - room.origin).ToFloat();
+    const Vec3f want = CausticIrradiance(caustics, h.data(), render.caustic_max_radius, cap, x,
+                                         r.point.normal, scratch.data());
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(r.caustic[c], want[c], 1e-6f * want[c]) << "at " << x.x << ", " << x.y;
+    }
+    lit += want.x > 0;
+    // The caustic part is in the indirect part, not the direct one.
+    EXPECT_GE(r.indirect.x, r.caustic.x);
+  }
+  EXPECT_GT(lit, points.size() / 4);  // the grid covers the caustic
 }
 
 TEST(Probe, Errors) {
