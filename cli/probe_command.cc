@@ -81,6 +81,15 @@ void SetupProbeCommand(CLI::App& app) {
       ->expected(11);
   IrradianceOptions& io = a->options.irradiance;
   AddEstimateOptions(*p, &io.k, &io.max_radius);
+  p->add_option("--caustic-k", a->options.caustic_k_nearest,
+                "Caustic estimate (the renderer's): each caustic photon's disc reaches its k-th "
+                "nearest caustic neighbour")
+      ->capture_default_str()
+      ->check(IntegerBetween(1, kMaxIrradianceK));
+  p->add_option("--caustic-radius", a->options.caustic_max_radius,
+                "Caustic estimate: the largest disc radius, metres")
+      ->capture_default_str()
+      ->check(NumberAbove(0, false, 1e6));
   AddChoiceOption(*p, "--filter", &io.filter, FilterChoices(),
                   "Kernel: constant (the paper's), cone (Jensen's, k = 1) or epanechnikov",
                   IrradianceFilterName(io.filter));

@@ -56,11 +56,12 @@ void SetupRenderCommand(CLI::App& app) {
   AddThreadsOption(*cmd, &o->render.threads, "Threads that trace the rays");
   AddEstimateOptions(*cmd, &o->render.k_nearest, &o->render.max_radius, "--max-radius,--radius");
   cmd->add_option("--caustic-k", o->render.caustic_k_nearest,
-                  "Photons per estimate in a room's caustic map")
+                  "Caustic estimate: each caustic photon's disc reaches its k-th nearest "
+                  "caustic neighbour")
       ->capture_default_str()
       ->check(IntegerBetween(1, kMaxIrradianceK));
   cmd->add_option("--caustic-radius", o->render.caustic_max_radius,
-                  "Largest search radius of a caustic estimate, metres")
+                  "Caustic estimate: the largest disc radius, metres")
       ->capture_default_str()
       ->check(NumberAbove(0, false, 1e6));
   cmd->add_option("--exposure", o->exposure, "Exposure multiplier (0: automatic)")
