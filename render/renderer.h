@@ -41,6 +41,7 @@
 
 #include "accel/room_accel_loader.h"
 #include "engine/status.h"
+#include "render/irradiance.h"
 #include "schema/building_db.h"
 #include "schema/vec.h"
 
@@ -66,8 +67,8 @@ struct RenderOptions {
   // (render/portal_gather.h): each caustic photon spreads its power over a disc reaching its
   // caustic_k_nearest-th nearest caustic neighbour, at most caustic_max_radius wide, so a dense
   // caustic stays sharp and an isolated photon is a faint, soft spot whose power still adds up.
-  uint32_t caustic_k_nearest = 40;
-  float caustic_max_radius = 0.3f;  // metres
+  uint32_t caustic_k_nearest = kDefaultCausticNeighbours;
+  float caustic_max_radius = kDefaultCausticMaxRadius;  // metres
   bool direct = true;               // emission seen by the camera and shadow rays to the lights
   bool indirect = true;             // photon-map estimate
   // Shadow rays per diffuse hit, to lights drawn in proportion to their estimated contribution
@@ -116,6 +117,12 @@ struct RenderSummary {
   uint64_t room_visits = 0;           // room visits (a visit may take several batches)
   uint64_t room_loads = 0;            // visits that read the room from disk (not the cache)
   uint64_t rooms_touched = 0;         // distinct rooms loaded
+  // Distinct rooms a camera ray segment was cast in (the camera's, and those seen through
+  // portals and mirrors): what the image shows, where rooms_touched adds the rooms only shadow
+  // and gather rays reached.
+  uint64_t rooms_seen = 0;
+  // Distinct lights (building-wide ids) that at least one hit cast a shadow ray to.
+  uint64_t lights_sampled = 0;
   uint64_t camera_rays = 0;           // camera ray segments cast (primary, mirror, after portal)
   uint64_t shadow_rays = 0;           // shadow ray segments cast (one per room crossed)
   uint64_t rays_through_portals = 0;  // rays queued for a neighbour (camera and shadow)
