@@ -28,16 +28,11 @@ namespace {
 
 std::unique_ptr<BuildingDb> MakeBuilding(const std::string& dir, const std::string& preset,
                                          uint32_t floors) {
-  std::unique_ptr<BuildingDb> db;
-  EXPECT_OK(BuildingDb::Create(dir, BuildingOpenOptions(), &db));
   GenerateOptions g;
   g.preset = preset;
   g.floors = floors;
   g.threads = 1;
-  EXPECT_OK(Generate(g, db.get()));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, BuildingOpenOptions(), &db));
-  return db;
+  return GeneratedBuilding(dir, g);
 }
 
 // Every room of the building in memory with its BVH: the brute force loads them all.
@@ -228,18 +223,6 @@ TEST_P(LightVisibility, NoLightAboveOnePercentOfARoomsDirectFluxIsMissing) {
 
 INSTANTIATE_TEST_SUITE_P(Presets, LightVisibility, ::testing::Values("lshape", "octagon"));
 
-std::vector<std::vector<uint32_t>> LightIds(BuildingDb& db) {
-  ReadTransaction rt;
-  EXPECT_OK(db.env().BeginRead(&rt));
-  std::vector<std::vector<uint32_t>> out(db.meta().room_count);
-  for (uint32_t r = 0; r < out.size(); ++r) {
-    std::vector<VisibleLight> v;
-    EXPECT_OK(ReadLightVisibility(rt, db.tables(), r, &v));
-    for (const VisibleLight& l : v) out[r].push_back(l.light.id);
-  }
-  return out;
-}
-
 TraceState StateOf(BuildingDb& db) {
   ReadTransaction rt;
   EXPECT_OK(db.env().BeginRead(&rt));
@@ -272,7 +255,7 @@ TEST(LightVisibilityStages, ATraceWithLightRaysLeftIsUnfinishedAndResumes) {
   Trace(*resumed, 300, 16, &sum);
   EXPECT_TRUE(StateOf(*resumed).finished());
   EXPECT_EQ(sum.emitted_paths, 0u);
-  EXPECT_EQ(LightIds(*resumed), LightIds(*fresh));
+  EXPECT_EQ(LightIdsByRoom(*resumed), LightIdsByRoom(*fresh));
   ExpectVerifies(*resumed);
 
   // The rays of one thread find what those of two find.
@@ -281,7 +264,7 @@ TEST(LightVisibilityStages, ATraceWithLightRaysLeftIsUnfinishedAndResumes) {
   o.photons_per_light = 300;
   o.threads = 1;
   ASSERT_OK(TraceBuilding(*one_thread, o, &sum));
-  EXPECT_EQ(LightIds(*one_thread), LightIds(*fresh));
+  EXPECT_EQ(LightIdsByRoom(*one_thread), LightIdsByRoom(*fresh));
 }
 
 // An enfilade: kRooms rooms in a row along x, each joined to the next by a door (y in [1.5, 2.5],

@@ -14,31 +14,12 @@
 #include "render/probe.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/traced_building.h"
 #include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
-
-std::unique_ptr<BuildingDb> Traced(const std::string& dir, const std::string& preset,
-                                   uint32_t photons) {
-  std::unique_ptr<BuildingDb> db;
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(dir, o, &db));
-  GenerateOptions g;
-  g.preset = preset;
-  EXPECT_OK(Generate(g, db.get(), nullptr));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, o, &db));
-  TraceOptions t;
-  t.photons_per_light = photons;
-  TraceSummary ts;
-  EXPECT_OK(TraceBuilding(*db, t, &ts));
-  MapBuildSummary ms;
-  EXPECT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
-  return db;
-}
 
 TEST(PortalGather, SegmentCrossesTriangle) {
   const Vec3f v0{0, 0, 0}, v1{0, 1, 0}, v2{0, 0, 1};
@@ -133,8 +114,8 @@ SeamCounts CompareWithMerged(BuildingDb& split, BuildingDb& merged, bool through
 TEST(PortalGather, DoorwayMatchesTheMergedRoomPointByPoint) {
   TempDir tmp;
   constexpr uint32_t kPhotons = 200000;  // the figure
-  auto split = Traced(tmp.Sub("split"), "two-rooms", kPhotons);
-  auto merged = Traced(tmp.Sub("merged"), "two-rooms-merged", kPhotons);
+  auto split = TracedBuilding(tmp.Sub("split"), "two-rooms", kPhotons);
+  auto merged = TracedBuilding(tmp.Sub("merged"), "two-rooms-merged", kPhotons);
   const SeamCounts with = CompareWithMerged(*split, *merged, true);
   EXPECT_EQ(with.outside_noise, 0) << "worst " << with.worst_sigmas << " sigmas";
   // The test sees the seam: without the neighbours' photons the points at the threshold are off.

@@ -11,37 +11,18 @@
 #include "render/probe.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/traced_building.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
-
-std::unique_ptr<BuildingDb> TracedPreset(const std::string& dir, const std::string& preset,
-                                         uint32_t photons) {
-  std::unique_ptr<BuildingDb> db;
-  BuildingOpenOptions o;
-  o.sync = SyncMode::kNone;
-  EXPECT_OK(BuildingDb::Create(dir, o, &db));
-  GenerateOptions g;
-  g.preset = preset;
-  EXPECT_OK(Generate(g, db.get(), nullptr));
-  db.reset();
-  EXPECT_OK(BuildingDb::Open(dir, o, &db));
-  TraceOptions t;
-  t.photons_per_light = photons;
-  TraceSummary ts;
-  EXPECT_OK(TraceBuilding(*db, t, &ts));
-  MapBuildSummary ms;
-  EXPECT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
-  return db;
-}
 
 // The box: a 100 W point light at (2, 2, 1.5). At a point in mid-air with unit normal n the
 // direct irradiance is I cos(theta) / r^2, I = Phi / (4 pi), nothing in between: exact up to
 // float rounding (1e-4 allowed).
 TEST(ProbeGather, PointLightInMidAirGivesICosOverR2) {
   TempDir tmp;
-  auto db = TracedPreset(tmp.Sub("box"), "box", 20000);
+  auto db = TracedBuilding(tmp.Sub("box"), "box", 20000);
   const Vec3d light{2, 2, 1.5};
   std::vector<ProbePoint> points;
   for (double x : {0.5, 1.7, 3.2}) {
@@ -77,7 +58,7 @@ TEST(ProbeGather, PointLightInMidAirGivesICosOverR2) {
 // allowed 5 sigma of the two together (P(|z| > 5) = 6e-7 per point, 8 points).
 TEST(ProbeGather, OneMillimetreAboveASurfaceAgreesWithTheSurfaceEstimate) {
   TempDir tmp;
-  auto db = TracedPreset(tmp.Sub("box"), "box", 400000);
+  auto db = TracedBuilding(tmp.Sub("box"), "box", 400000);
   std::vector<ProbePoint> surface, above;
   const struct {
     Vec3d p;
@@ -118,7 +99,7 @@ TEST(ProbeGather, OneMillimetreAboveASurfaceAgreesWithTheSurfaceEstimate) {
 // Points that cannot be probed: one is refused naming it, a grid marks and counts them.
 TEST(ProbeGather, PointsOutsideTheRoomOrInsideFurnitureAreNamedOrMarked) {
   TempDir tmp;
-  auto db = TracedPreset(tmp.Sub("two"), "two-rooms", 5000);
+  auto db = TracedBuilding(tmp.Sub("two"), "two-rooms", 5000);
   // Room 1's table: top 0.71 to 0.75 m over [5.4, 6.6] x [1.4, 2.6]; the point is inside it.
   const ProbePoint inside_table{{6.0, 2.0, 0.73}, {0, 0, 1}};
   const ProbePoint outside{{1.0, 2.0, 0.5}, {0, 0, 1}};  // in room 0

@@ -127,4 +127,16 @@ std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir, const std:
   return GeneratedBuilding(dir, options);
 }
 
+std::vector<std::vector<uint32_t>> LightIdsByRoom(BuildingDb& db) {
+  ReadTransaction rt;
+  EXPECT_OK(db.env().BeginRead(&rt));
+  std::vector<std::vector<uint32_t>> out(db.meta().room_count);
+  for (uint32_t r = 0; r < out.size(); ++r) {
+    std::vector<VisibleLight> v;
+    EXPECT_OK(ReadLightVisibility(rt, db.tables(), r, &v));
+    for (const VisibleLight& l : v) out[r].push_back(l.light.id);
+  }
+  return out;
+}
+
 }  // namespace cellar

@@ -204,4 +204,7 @@ std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir,
 // The preset `preset` with the default seed and floors.
 std::unique_ptr<BuildingDb> GeneratedBuilding(const std::string& dir, const std::string& preset);
 
+// The ids of the lights in each room's light-visibility record (empty for a room without one).
+std::vector<std::vector<uint32_t>> LightIdsByRoom(BuildingDb& db);
+
 }  // namespace cellar

@@ -10,6 +10,7 @@
 #include "modeler/generate.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -26,18 +27,6 @@ std::unique_ptr<BuildingDb> LShape(const std::string& dir) {
   db.reset();
   EXPECT_OK(BuildingDb::Open(dir, BuildingOpenOptions(), &db));
   return db;
-}
-
-std::vector<std::vector<uint32_t>> LightIds(BuildingDb& db) {
-  ReadTransaction rt;
-  EXPECT_OK(db.env().BeginRead(&rt));
-  std::vector<std::vector<uint32_t>> out(db.meta().room_count);
-  for (uint32_t r = 0; r < out.size(); ++r) {
-    std::vector<VisibleLight> v;
-    EXPECT_OK(ReadLightVisibility(rt, db.tables(), r, &v));
-    for (const VisibleLight& l : v) out[r].push_back(l.light.id);
-  }
-  return out;
 }
 
 void SetProgress(BuildingDb& db, uint32_t next_room) {
@@ -66,7 +55,7 @@ TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
   ASSERT_OK(RunLightRayPass(*batched, lo, &ls));
   EXPECT_GT(ls.batches, 5u);
   EXPECT_GT(ls.pairs_added, 0u);
-  EXPECT_EQ(LightIds(*batched), LightIds(*whole));
+  EXPECT_EQ(LightIdsByRoom(*batched), LightIdsByRoom(*whole));
 
   // Killed after the commit of the batch that started at room 3: it is done again.
   SetProgress(*batched, 3);
@@ -74,7 +63,7 @@ TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
   ASSERT_OK(RunLightRayPass(*batched, lo, &again));
   EXPECT_GT(again.pairs_found, 0u);
   EXPECT_EQ(again.pairs_added, 0u);
-  EXPECT_EQ(LightIds(*batched), LightIds(*whole));
+  EXPECT_EQ(LightIdsByRoom(*batched), LightIdsByRoom(*whole));
 }
 
 }  // namespace
