@@ -253,12 +253,14 @@ class BatchTracer {
     ++s->queued;
   }
 
-  // Follows a camera path inside this room: mirrors in place, a portal queues it, a diffuse
-  // surface shades it and ends it.
-  void TraceCamera(Vec3f o, Vec3f d, float t_near, Vec3f w, uint32_t pixel, uint32_t depth,
-                   ThreadScratch* s) const {
+  // Follows a ray of `kind` inside this room: mirrors reflect it in place, a portal queues it for
+  // the room behind, and at a diffuse surface at(x, n, d, m, w, depth) ends it. `*count` counts
+  // its segments.
+  template <typename AtDiffuse>
+  void FollowRay(RayKind kind, uint64_t* count, Vec3f o, Vec3f d, float t_near, Vec3f w,
+                 uint32_t pixel, uint32_t depth, ThreadScratch* s, const AtDiffuse& at) const {
     for (;;) {
-      ++s->camera_rays;
+      ++*count;
       const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, t_near, INFINITY);
       if (!hit) return;  // left the geometry: black
       const Vec3f x = o + d * hit->t;
@@ -266,8 +268,8 @@ class BatchTracer {
       if (material == kPortalMaterial) {
         const int portal = r_.geometry->room.PortalOfTriangle(hit->triangle);
         if (portal < 0 || depth >= opt_.max_depth) return;
-        Queue(r_.geometry->room.portals[portal].neighbour, x, d, w, pixel, INFINITY,
-              RayKind::kCamera, depth + 1, s);
+        Queue(r_.geometry->room.portals[portal].neighbour, x, d, w, pixel, INFINITY, kind,
+              depth + 1, s);
         return;
       }
       const Material& m = r_.geometry->room.materials[material];
@@ -283,63 +285,54 @@ class BatchTracer {
         ++depth;
         continue;
       }
-      ShadeDiffuse(x, n, d, m, w, pixel, depth, s);
+      at(x, n, d, m, w, depth);
       return;
     }
   }
 
-  // A final-gather ray: mirrors in place, a portal queues it, at a diffuse surface the photon
-  // maps' reflected radiance (every bounce, caustics included) times its weight.
+  // A camera path: shaded where it meets a diffuse surface.
+  void TraceCamera(Vec3f o, Vec3f d, float t_near, Vec3f w, uint32_t pixel, uint32_t depth,
+                   ThreadScratch* s) const {
+    FollowRay(RayKind::kCamera, &s->camera_rays, o, d, t_near, w, pixel, depth, s,
+              [&](Vec3f x, Vec3f n, Vec3f dir, const Material& m, Vec3f weight, uint32_t at_depth) {
+                ShadeDiffuse(x, n, dir, m, weight, pixel, at_depth, s);
+              });
+  }
+
+  // A final-gather ray: at a diffuse surface, the photon maps' reflected radiance (every bounce,
+  // caustics included) times its weight.
   void TraceGather(Vec3f o, Vec3f d, float t_near, Vec3f w, uint32_t pixel, uint32_t depth,
                    ThreadScratch* s) const {
-    for (;;) {
-      ++s->gather_rays;
-      const std::optional<RayHit> hit = r_.geometry->accel->Intersect(o, d, t_near, INFINITY);
-      if (!hit) return;
-      const Vec3f x = o + d * hit->t;
-      const uint16_t material = r_.geometry->room.triangle_material[hit->triangle];
-      if (material == kPortalMaterial) {
-        const int portal = r_.geometry->room.PortalOfTriangle(hit->triangle);
-        if (portal < 0 || depth >= opt_.max_depth) return;
-        Queue(r_.geometry->room.portals[portal].neighbour, x, d, w, pixel, INFINITY,
-              RayKind::kGather, depth + 1, s);
+    FollowRay(RayKind::kGather, &s->gather_rays, o, d, t_near, w, pixel, depth, s,
+              [&](Vec3f x, Vec3f n, Vec3f, const Material& m, Vec3f weight, uint32_t) {
+                GatherAt(x, n, m, weight, pixel, s);
+              });
+  }
+
+  // Where a gather ray meets a diffuse surface: its radiance from the photon maps.
+  void GatherAt(Vec3f x, Vec3f n, const Material& m, Vec3f w, uint32_t pixel,
+                ThreadScratch* s) const {
+    if (!(MaxComponent(m.albedo) > 0)) return;
+    const Vec3f brdf_w = w * m.albedo / kPiF;
+    if (r_.photon_irradiance) {
+      PhotonQuery q;
+      q.position = x;
+      q.normal = n;
+      q.max_radius = opt_.max_radius;
+      q.k = 1;
+      q.min_normal_cos = 0.5f;
+      FoundPhoton nearest;
+      float radius2 = 0;
+      if (r_.photons.FindNearest(q, &nearest, &radius2) == 1) {
+        sums_->Add(pixel, brdf_w * NearestIrradiance(nearest.index, s));
         return;
       }
-      const Material& m = r_.geometry->room.materials[material];
-      const Vec3f n = Dot(hit->normal, d) > 0 ? -hit->normal : hit->normal;
-      if (m.kind == MaterialKind::kMirror) {
-        if (depth >= opt_.max_depth) return;
-        w *= m.albedo;
-        if (!(MaxComponent(w) > 0)) return;
-        d = Normalize(d - n * (2.0f * Dot(d, n)));
-        o = x;
-        t_near = kSurfaceEpsilon;
-        ++depth;
-        continue;
-      }
-      if (!(MaxComponent(m.albedo) > 0)) return;
-      const Vec3f brdf_w = w * m.albedo / kPiF;
-      if (r_.photon_irradiance) {
-        PhotonQuery q;
-        q.position = x;
-        q.normal = n;
-        q.max_radius = opt_.max_radius;
-        q.k = 1;
-        q.min_normal_cos = 0.5f;
-        FoundPhoton nearest;
-        float radius2 = 0;
-        if (r_.photons.FindNearest(q, &nearest, &radius2) == 1) {
-          sums_->Add(pixel, brdf_w * NearestIrradiance(nearest.index, s));
-          return;
-        }
-      }
-      if (r_.any_photons) {
-        Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 0,
-                 brdf_w, pixel, s);
-      }
-      if (r_.any_caustics) sums_->Add(pixel, brdf_w * CausticEstimate(x, n, s));
-      return;
     }
+    if (r_.any_photons) {
+      Estimate(r_.photons, PortalGather::Maps::kGlobal, x, n, opt_.k_nearest, opt_.max_radius, 0,
+               brdf_w, pixel, s);
+    }
+    if (r_.any_caustics) sums_->Add(pixel, brdf_w * CausticEstimate(x, n, s));
   }
 
   void ShadeDiffuse(Vec3f x, Vec3f n, Vec3f d, const Material& m, Vec3f w, uint32_t pixel,

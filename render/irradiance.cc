@@ -77,15 +77,8 @@ Irradiance IrradianceEstimator::Estimate(const PhotonMap& map, Vec3f position, V
   if (n == 0 || !(radius2 > 0)) return e;
   const PhotonNode* nodes = map.nodes();
   for (size_t i = 0; i < n; ++i) {
-    const PhotonNode& p = nodes[found_[i].index];
-    const float w = IrradianceKernel(options_.filter, found_[i].distance2, radius2);
-    const Vec3f power = DecodeRgbe(p.power) * w;
-    if (p.bounce() == 0) {
-      e.direct += power;
-      ++e.direct_photons;
-    } else {
-      e.indirect += power;
-    }
+    AddPhotonPower(nodes[found_[i].index],
+                   IrradianceKernel(options_.filter, found_[i].distance2, radius2), &e);
   }
   e.total = e.direct + e.indirect;
   return e;

@@ -82,6 +82,18 @@ struct Irradiance {
 // 0.0722 B); they sum to 1, so for white light (equal channels E) the illuminance is 683 * E lux.
 inline constexpr float kLuminousEfficacy = 683.0f;  // lm/W
 inline constexpr Vec3f kLuminousWeights{0.2126f, 0.7152f, 0.0722f};
+// Adds photon p's power times `weight` (its kernel weight) to e's direct part (bounce 0, straight
+// from a light) or indirect part. Every estimate sums its photons through this.
+inline void AddPhotonPower(const PhotonNode& p, float weight, Irradiance* e) {
+  const Vec3f power = DecodeRgbe(p.power) * weight;
+  if (p.bounce() == 0) {
+    e->direct += power;
+    ++e->direct_photons;
+  } else {
+    e->indirect += power;
+  }
+}
+
 inline float Illuminance(Vec3f irradiance) {  // lux
   return kLuminousEfficacy * Dot(kLuminousWeights, irradiance);
 }

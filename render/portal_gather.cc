@@ -206,15 +206,8 @@ Irradiance EstimateThroughPortals(PortalGather* gather, const IrradianceOptions&
   if (n == 0 || !(radius2 > 0)) return e;
   const GatheredPhoton* found = gather->found();
   for (size_t i = 0; i < n; ++i) {
-    const PhotonNode& p = *found[i].photon;
-    const Vec3f power =
-        DecodeRgbe(p.power) * IrradianceKernel(options.filter, found[i].distance2, radius2);
-    if (p.bounce() == 0) {
-      e.direct += power;
-      ++e.direct_photons;
-    } else {
-      e.indirect += power;
-    }
+    AddPhotonPower(*found[i].photon, IrradianceKernel(options.filter, found[i].distance2, radius2),
+                   &e);
   }
   e.total = e.direct + e.indirect;
   return e;
