@@ -63,7 +63,8 @@ void SetupTraceCommand(CLI::App& app) {
   AddChoiceOption(*cmd, "--impact-layout", &o->impact_layout, ImpactLayoutChoices(),
                   std::string("Impact record layout: cellar24 (24 bytes, read in place), jensen20 "
                               "(20 bytes, no normal), quantized16 (16 bytes, 16-bit positions "
-                              "over the block's bounds); default ") +
+                              "over the block's bounds), room16 (16 bytes, 20-bit positions "
+                              "over the room's bounds); default ") +
                       ImpactLayoutName(kDefaultImpactBlockCoding.layout) +
                       " for a new trace, a resumed one keeps its own");
   AddChoiceOption(*cmd, "--impact-blocks", &o->impact_codec, ImpactCodecChoices(),

@@ -443,12 +443,13 @@ Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_
   return WriteBlock(txn, t.pending, kPendingBlockFormat, room, seq, items, count);
 }
 Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
-                        const PhotonImpact* items, size_t count, const ImpactBlockCoding& coding) {
+                        const PhotonImpact* items, size_t count, const ImpactBlockCoding& coding,
+                        const PhotonFrame* room_frame) {
   if (coding == ImpactBlockCoding()) {
     return WriteBlock(txn, t.impacts, kImpactBlockFormat, room, seq, items, count);
   }
   std::string payload;
-  EncodeImpactPayload(coding.layout, items, count, &payload);
+  EncodeImpactPayload(coding.layout, items, count, room_frame, &payload);
   const RecordFormat& f = ImpactBlockFormat(coding.layout);
   return txn.PutRecord(t.impacts, RoomSeqKey(room, seq), uint16_t(f.type), f.version, coding.codec,
                        payload);

@@ -212,10 +212,12 @@ Status WriteRoomGrid(WriteTransaction& txn, const BuildingTables& t, const RoomG
 Status WritePendingBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                          uint64_t seq, const PendingPhoton* items, size_t count);
 // Impact blocks are written in `coding`'s layout and codec (schema/impact_layouts.h) and read back
-// with DecodeImpactBlock, never DecodeBlock.
+// with DecodeImpactBlock, never DecodeBlock. `room_frame`: the room's RoomImpactFrame, which
+// room16 requires and the other layouts ignore.
 Status WriteImpactBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
                         const PhotonImpact* items, size_t count,
-                        const ImpactBlockCoding& coding = ImpactBlockCoding());
+                        const ImpactBlockCoding& coding = ImpactBlockCoding(),
+                        const PhotonFrame* room_frame = nullptr);
 Status WriteRayBlock(WriteTransaction& txn, const BuildingTables& t, uint32_t room, uint64_t seq,
                      const QueuedRay* items, size_t count);
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "base/check.h"
 #include "engine/coding.h"
 #include "schema/record_format.h"
 
@@ -137,6 +138,38 @@ void DecodeQuantized16(const QuantizedBlockFrame& f, const uint8_t* in, size_t c
   }
 }
 
+// room16: a PhotonNode in the room's frame whose top four bits, the kd axis and bounce of a map
+// node, hold the caustic flag (bit 60 of the word) and the bounce saturated at 7 (bits 61-63)
+// instead. A block's impacts are never kd nodes, so nothing else is lost.
+constexpr int kRoom16CausticShift = 28;  // in bits[1]
+constexpr int kRoom16BounceShift = 29;
+constexpr uint8_t kRoom16MaxBounce = 7;
+
+void EncodeRoom16(const PhotonFrame& f, const PhotonImpact* in, size_t count, uint8_t* out) {
+  const NodeEncoder encoder(f);
+  for (size_t i = 0; i < count; ++i) {
+    const PhotonImpact& p = in[i];
+    PhotonNode n = encoder.Encode(p);
+    const uint32_t caustic = (p.kd_axis & kImpactCausticFlag) ? 1 : 0;
+    const uint32_t bounce = std::min(p.bounce, kRoom16MaxBounce);
+    n.bits[1] = (n.bits[1] & 0x0FFFFFFFu) | (caustic << kRoom16CausticShift) |
+                (bounce << kRoom16BounceShift);
+    std::memcpy(out + i * sizeof n, &n, sizeof n);
+  }
+}
+
+void DecodeRoom16(const PhotonFrame& f, const uint8_t* in, size_t count, PhotonImpact* out) {
+  for (size_t i = 0; i < count; ++i) {
+    PhotonNode n;
+    std::memcpy(&n, in + i * sizeof n, sizeof n);
+    PhotonImpact& p = out[i];
+    p = DecodeNode(f, n);
+    const bool caustic = (n.bits[1] >> kRoom16CausticShift) & 1;
+    p.kd_axis = uint8_t(kKdLeaf | (caustic ? kImpactCausticFlag : 0));
+    p.bounce = uint8_t(n.bits[1] >> kRoom16BounceShift);
+  }
+}
+
 bool FormatOfType(uint16_t type, ImpactLayout* layout) {
   switch (RecordType(type)) {
     case RecordType::kImpactBlock:
@@ -147,6 +180,9 @@ bool FormatOfType(uint16_t type, ImpactLayout* layout) {
       return true;
     case RecordType::kImpactBlockQuantized16:
       *layout = ImpactLayout::kQuantized16;
+      return true;
+    case RecordType::kImpactBlockRoom16:
+      *layout = ImpactLayout::kRoom16;
       return true;
     default:
       return false;
@@ -177,6 +213,8 @@ const RecordFormat kImpactBlockJensen20Format =
     MakeImpactFormat(RecordType::kImpactBlockJensen20, "jensen20 impact block");
 const RecordFormat kImpactBlockQuantized16Format =
     MakeImpactFormat(RecordType::kImpactBlockQuantized16, "quantized16 impact block");
+const RecordFormat kImpactBlockRoom16Format =
+    MakeImpactFormat(RecordType::kImpactBlockRoom16, "room16 impact block");
 
 const char* ImpactLayoutName(ImpactLayout layout) {
   switch (layout) {
@@ -186,6 +224,8 @@ const char* ImpactLayoutName(ImpactLayout layout) {
       return "jensen20";
     case ImpactLayout::kQuantized16:
       return "quantized16";
+    case ImpactLayout::kRoom16:
+      return "room16";
   }
   return "unknown";
 }
@@ -227,12 +267,21 @@ size_t ImpactRecordBytes(ImpactLayout layout) {
       return sizeof(Jensen20Impact);
     case ImpactLayout::kQuantized16:
       return sizeof(Quantized16Impact);
+    case ImpactLayout::kRoom16:
+      return sizeof(PhotonNode);
   }
   return sizeof(PhotonImpact);
 }
 
 size_t ImpactPayloadHeaderBytes(ImpactLayout layout) {
-  return layout == ImpactLayout::kQuantized16 ? sizeof(QuantizedBlockFrame) : 0;
+  switch (layout) {
+    case ImpactLayout::kQuantized16:
+      return sizeof(QuantizedBlockFrame);
+    case ImpactLayout::kRoom16:
+      return sizeof(PhotonFrame);
+    default:
+      return 0;
+  }
 }
 
 const RecordFormat& ImpactBlockFormat(ImpactLayout layout) {
@@ -243,12 +292,21 @@ const RecordFormat& ImpactBlockFormat(ImpactLayout layout) {
       return kImpactBlockJensen20Format;
     case ImpactLayout::kQuantized16:
       return kImpactBlockQuantized16Format;
+    case ImpactLayout::kRoom16:
+      return kImpactBlockRoom16Format;
   }
   return kImpactBlockFormat;
 }
 
+PhotonFrame RoomImpactFrame(const Bounds3f& bounds) {
+  if (bounds.Empty()) return PhotonFrame{};
+  const float lo[3] = {bounds.lo.x, bounds.lo.y, bounds.lo.z};
+  const float hi[3] = {bounds.hi.x, bounds.hi.y, bounds.hi.z};
+  return FrameOverBounds(lo, hi);
+}
+
 void EncodeImpactPayload(ImpactLayout layout, const PhotonImpact* impacts, size_t count,
-                         std::string* out) {
+                         const PhotonFrame* room_frame, std::string* out) {
   const size_t header = ImpactPayloadHeaderBytes(layout);
   const size_t start = out->size();
   out->resize(start + header + count * ImpactRecordBytes(layout));
@@ -266,11 +324,16 @@ void EncodeImpactPayload(ImpactLayout layout, const PhotonImpact* impacts, size_
       EncodeQuantized16(f, impacts, count, dst + header);
       break;
     }
+    case ImpactLayout::kRoom16:
+      CELLAR_CHECK(room_frame != nullptr && FrameIsValid(*room_frame));
+      std::memcpy(dst, room_frame, sizeof *room_frame);
+      EncodeRoom16(*room_frame, impacts, count, dst + header);
+      break;
   }
 }
 
 void EncodeImpactBlockRecord(const ImpactBlockCoding& coding, const PhotonImpact* impacts,
-                             size_t count, std::string* out) {
+                             size_t count, const PhotonFrame* room_frame, std::string* out) {
   const RecordFormat& f = ImpactBlockFormat(coding.layout);
   if (coding.layout == ImpactLayout::kCellar24 && coding.codec == Codec::kRaw) {
     EncodeRecord(uint16_t(f.type), f.version, Codec::kRaw,
@@ -278,7 +341,7 @@ void EncodeImpactBlockRecord(const ImpactBlockCoding& coding, const PhotonImpact
     return;
   }
   std::string payload;
-  EncodeImpactPayload(coding.layout, impacts, count, &payload);
+  EncodeImpactPayload(coding.layout, impacts, count, room_frame, &payload);
   EncodeRecord(uint16_t(f.type), f.version, coding.codec, payload, out);
 }
 
@@ -307,6 +370,14 @@ Status DecodeImpactBlock(ByteView value, std::string_view where, ImpactBlockScra
     scratch->impacts.resize(count);
     if (layout == ImpactLayout::kJensen20) {
       DecodeJensen20(payload.data(), count, scratch->impacts.data());
+    } else if (layout == ImpactLayout::kRoom16) {
+      PhotonFrame frame;
+      std::memcpy(&frame, payload.data(), sizeof frame);
+      if (!FrameIsValid(frame)) {
+        return Status::Corruption(std::string(where) + ": " + f.expect.type_name +
+                                  " has a non-finite or negative room frame");
+      }
+      DecodeRoom16(frame, payload.data() + header, count, scratch->impacts.data());
     } else {
       QuantizedBlockFrame frame;
       std::memcpy(&frame, payload.data(), sizeof frame);

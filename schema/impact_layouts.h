@@ -21,6 +21,17 @@
 //                                    power and theta/phi bytes as in cellar24 (lossless), the
 //                                    normal octahedral in 2 x i8 (error below 0.0168 rad, about
 //                                    1 degree), bounce and kd axis.
+//   room16       (type 17, 16 bytes) the default. Positions as 20-bit integers over the room's
+//                                    PhotonFrame (RoomImpactFrame: the bounds of the room's
+//                                    vertices, stored at the head of every block), packed like a
+//                                    map's PhotonNode: the error is at most half of extent /
+//                                    1,048,575 per axis (5 um in a 10 m room, 75 um along the
+//                                    157 m tower corridor). Power and direction lossless, the
+//                                    normal as in quantized16, the bounce saturated at 7, the
+//                                    caustic flag kept. The frame depends on the room alone, so a
+//                                    block's bytes do not depend on how visits cut the blocks
+//                                    (thread count, kills, resumes), which quantized16's per-block
+//                                    frame does.
 //
 // Each may be stored raw or LZ4-compressed (the record header's codec field). Decoding always
 // goes through DecodeImpactBlock: it hands out a view of PhotonImpact, in place for raw cellar24,
@@ -54,9 +65,9 @@ struct ImpactBlockCoding {
 };
 
 // What a new trace uses unless told otherwise (chosen from bench_storage; docs/storage-layouts.md).
-inline constexpr ImpactBlockCoding kDefaultImpactBlockCoding{ImpactLayout::kCellar24, Codec::kRaw};
+inline constexpr ImpactBlockCoding kDefaultImpactBlockCoding{ImpactLayout::kRoom16, Codec::kRaw};
 
-// "cellar24", "jensen20", "quantized16".
+// "cellar24", "jensen20", "quantized16", "room16".
 const char* ImpactLayoutName(ImpactLayout layout);
 // False for an unknown name.
 bool ParseImpactLayout(std::string_view name, ImpactLayout* layout);
@@ -66,8 +77,8 @@ bool ParseImpactCodec(std::string_view name, Codec* codec);
 // "quantized16+lz4", "cellar24" (raw is left out).
 std::string ImpactBlockCodingName(const ImpactBlockCoding& coding);
 
-// Bytes of one impact in the layout (24, 20, 16) and of the payload header that precedes the
-// impacts (0, 0, 24).
+// Bytes of one impact in the layout (24, 20, 16, 16) and of the payload header that precedes the
+// impacts (0, 0, 24, 24).
 size_t ImpactRecordBytes(ImpactLayout layout);
 size_t ImpactPayloadHeaderBytes(ImpactLayout layout);
 const RecordFormat& ImpactBlockFormat(ImpactLayout layout);
@@ -79,15 +90,21 @@ struct QuantizedBlockFrame {
 };
 static_assert(sizeof(QuantizedBlockFrame) == 24);
 
-// Appends the payload (no record header) of `count` impacts in `layout` to *out.
-// REQUIRES: finite positions (the tracer's impacts always are).
+// room16's frame for a room whose vertices span `bounds` (an empty box gives the frame at 0): the
+// one PhotonFrame every block of the room is written in.
+PhotonFrame RoomImpactFrame(const Bounds3f& bounds);
+
+// Appends the payload (no record header) of `count` impacts in `layout` to *out. `room_frame` is
+// room16's frame (RoomImpactFrame of the impacts' room; other layouts ignore it, and may be given
+// null): positions outside it are clamped to it.
+// REQUIRES: finite positions (the tracer's impacts always are); a valid frame for room16.
 void EncodeImpactPayload(ImpactLayout layout, const PhotonImpact* impacts, size_t count,
-                         std::string* out);
+                         const PhotonFrame* room_frame, std::string* out);
 
 // Appends the whole record (header, then the payload raw or LZ4) to *out. An LZ4 block that would
 // not shrink is stored raw (engine/record.h); readers follow the header.
 void EncodeImpactBlockRecord(const ImpactBlockCoding& coding, const PhotonImpact* impacts,
-                             size_t count, std::string* out);
+                             size_t count, const PhotonFrame* room_frame, std::string* out);
 
 // Reusable memory of DecodeImpactBlock. One scratch serves one block at a time.
 struct ImpactBlockScratch {
@@ -96,7 +113,7 @@ struct ImpactBlockScratch {
 };
 
 // Checks an impact block record of any layout (type, version, codec, checksum, payload size, a
-// quantized frame of finite numbers) and gives its impacts as PhotonImpact in *impacts: in place in
+// quantized or room frame of finite numbers) and gives its impacts as PhotonImpact in *impacts: in place in
 // `value` for an aligned raw cellar24 block, otherwise decoded into *scratch. The view lives as
 // long as `value` (see engine/bytes.h) and until *scratch is used again. *coding, when not null,
 // receives the block's layout and codec. Errors are Corruption or VersionMismatch naming `where`.

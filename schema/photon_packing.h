@@ -33,8 +33,9 @@ enum class ImpactLayout : uint8_t {
   kCellar24 = 0,     // PhotonImpact as is
   kJensen20 = 1,     // no normal
   kQuantized16 = 2,  // 16-bit positions over the block's bounds, 8-bit octahedral normal
+  kRoom16 = 3,       // 20-bit positions over the room's bounds, packed like a PhotonNode
 };
-inline constexpr uint8_t kImpactLayoutCount = 3;
+inline constexpr uint8_t kImpactLayoutCount = 4;
 
 // RGBE after Ward: three 8-bit mantissas sharing one exponent. Rounds to nearest, so the relative
 // error of the largest component is below 2^-8 (half a unit of a mantissa that can be as small as

@@ -31,6 +31,7 @@ enum class RecordType : uint16_t {
   kImpactBlockQuantized16 = 14,  // impact block, 16-byte quantized layout
   kRoomFacts = 15,
   kLightRayProgress = 16,
+  kImpactBlockRoom16 = 17,  // impact block, 16-byte layout over the room's frame (the default)
 };
 
 struct RecordFormat {

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <unordered_map>
 
 #include "accel/room_accel.h"
 #include "accel/room_cache.h"
@@ -82,8 +83,13 @@ class Tracer {
   // MergeVisit (visit_records.h) through the tracer's portal queue, counting caustic impacts.
   VisitWrite MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
                         const std::vector<ChunkResult>& results, bool from_disk) {
-    return cellar::MergeVisit(id, room, std::move(plan), results, from_disk, &queue_,
-                              &summary_->caustic_impacts);
+    VisitWrite w = cellar::MergeVisit(id, room, std::move(plan), results, from_disk, &queue_,
+                                      &summary_->caustic_impacts);
+    // A room's geometry does not change during a trace: its frame is computed on its first visit.
+    auto [frame, fresh] = impact_frames_.try_emplace(id);
+    if (fresh) frame->second = RoomImpactFrameOf(room);
+    w.impact_frame = frame->second;
+    return w;
   }
   // The scheduler's view after the visit `w` (its work done, its neighbours' work added).
   void ApplyToSchedule(const VisitWrite& w) {
@@ -149,6 +155,7 @@ class Tracer {
   // Which room to visit next: fed only by the scan of the durable state and the visits' outcomes.
   VisitScheduler schedule_;
   std::vector<bool> has_grid_;  // the room has a stored grid (and it has not failed)
+  std::unordered_map<uint32_t, PhotonFrame> impact_frames_;  // by room, from its first visit
   uint64_t total_paths_ = 0;    // photons_per_light * lights
   // Chunk results, two buffers: a visit fills one while the other may still be being written.
   std::vector<ChunkResult> result_buffers_[2];

@@ -56,6 +56,12 @@ Status PlanVisit(const Transaction& txn, const BuildingTables& t, uint32_t photo
       });
 }
 
+PhotonFrame RoomImpactFrameOf(const Room& room) {
+  Bounds3f bounds;
+  for (const Vec3f& v : room.vertices) bounds.Extend(v);
+  return RoomImpactFrame(bounds);
+}
+
 VisitWrite MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
                       const std::vector<ChunkResult>& results, bool from_disk, PortalQueue* queue,
                       uint64_t* caustic_impacts) {
@@ -151,14 +157,16 @@ Status WriteVisit(WriteTransaction& txn, const BuildingTables& t, const ImpactBl
       first += n;
       if (staged->size() == kImpactBlockPhotons) {
         CELLAR_RETURN_IF_ERROR(
-            WriteImpactBlock(txn, t, id, seq++, staged->data(), staged->size(), coding));
+            WriteImpactBlock(txn, t, id, seq++, staged->data(), staged->size(), coding,
+                             &w.impact_frame));
         staged->clear();
       }
     }
   }
   if (!staged->empty()) {
     CELLAR_RETURN_IF_ERROR(
-        WriteImpactBlock(txn, t, id, seq++, staged->data(), staged->size(), coding));
+        WriteImpactBlock(txn, t, id, seq++, staged->data(), staged->size(), coding,
+                         &w.impact_frame));
   }
   // Maps a preview built from the trace so far no longer hold all the room's photons.
   if (w.impacts > 0) CELLAR_RETURN_IF_ERROR(DeletePhotonMaps(txn, t, id));

@@ -60,6 +60,9 @@ struct VisitWrite {
   const std::vector<ChunkResult>* results = nullptr;
   size_t chunk_count = 0;
   uint64_t impacts = 0;
+  // The frame room16 impact blocks are written in: RoomImpactFrame of the room's vertex bounds
+  // (RoomImpactFrameOf), the same for every visit of the room.
+  PhotonFrame impact_frame;
   std::vector<PendingPhotonBlock> blocks;  // for the neighbours
   RoomStats delta;
   bool write_progress = false;  // the room has lights
@@ -91,6 +94,9 @@ Status PlanVisit(const Transaction& txn, const BuildingTables& t, uint32_t photo
 
 // Corruption unless `room`'s emission progress lists one count per light of the room.
 Status CheckEmissionProgress(uint32_t id, const EmissionProgress& progress, const Room& room);
+
+// RoomImpactFrame (schema/impact_layouts.h) of the bounds of `room`'s vertices.
+PhotonFrame RoomImpactFrameOf(const Room& room);
 
 // The visit's chunk results merged in chunk order into what it writes (w.results left unset):
 // the outgoing photons go through `queue` into blocks for the neighbours (the queue flushed, its

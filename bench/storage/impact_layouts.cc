@@ -44,6 +44,16 @@ const std::vector<std::vector<PhotonImpact>>* RealImpactBlocks(std::string* erro
   return failure.empty() ? &blocks : nullptr;
 }
 
+// room16's frame for the benchmark: over every block's impacts. The tracer frames each room over
+// its own vertices; one frame over all the impacts costs the same to apply.
+PhotonFrame FrameOfAll(const std::vector<std::vector<PhotonImpact>>& blocks) {
+  Bounds3f b;
+  for (const auto& block : blocks) {
+    for (const PhotonImpact& p : block) b.Extend({p.position[0], p.position[1], p.position[2]});
+  }
+  return RoomImpactFrame(b);
+}
+
 struct EncodedBlocks {
   std::vector<std::string> records;
   uint64_t impacts = 0;
@@ -54,8 +64,9 @@ EncodedBlocks EncodeAll(const std::vector<std::vector<PhotonImpact>>& blocks,
                         const ImpactBlockCoding& coding) {
   EncodedBlocks e;
   e.records.resize(blocks.size());
+  const PhotonFrame frame = FrameOfAll(blocks);
   for (size_t i = 0; i < blocks.size(); ++i) {
-    EncodeImpactBlockRecord(coding, blocks[i].data(), blocks[i].size(), &e.records[i]);
+    EncodeImpactBlockRecord(coding, blocks[i].data(), blocks[i].size(), &frame, &e.records[i]);
     e.impacts += blocks[i].size();
     e.stored_bytes += e.records[i].size();
   }
@@ -83,10 +94,12 @@ void BM_ImpactEncode(benchmark::State& state, ImpactBlockCoding coding) {
   const auto* blocks = RealImpactBlocks(&error);
   if (!blocks) return state.SkipWithError(error.c_str());
   EncodedBlocks e = EncodeAll(*blocks, coding);
+  const PhotonFrame frame = FrameOfAll(*blocks);
   for (auto _ : state) {
     for (size_t i = 0; i < blocks->size(); ++i) {
       e.records[i].clear();
-      EncodeImpactBlockRecord(coding, (*blocks)[i].data(), (*blocks)[i].size(), &e.records[i]);
+      EncodeImpactBlockRecord(coding, (*blocks)[i].data(), (*blocks)[i].size(), &frame,
+                              &e.records[i]);
       benchmark::DoNotOptimize(e.records[i].data());
     }
   }
@@ -129,13 +142,15 @@ void BM_ImpactWriteRead(benchmark::State& state, ImpactBlockCoding coding) {
   Status s = BuildingDb::Create(dir, BuildingOpenOptions{.sync = SyncMode::kNone}, &db);
   if (!s.ok()) return state.SkipWithError(s.ToString().c_str());
   const BuildingTables& t = db->tables();
+  const PhotonFrame frame = FrameOfAll(*blocks);
   ImpactBlockScratch scratch;
   for (auto _ : state) {
     s = db->env().Update([&](WriteTransaction& txn) -> Status {
       CELLAR_RETURN_IF_ERROR(txn.Clear(t.impacts));
       for (size_t i = 0; i < blocks->size(); ++i) {
         CELLAR_RETURN_IF_ERROR(WriteImpactBlock(txn, t, uint32_t(i >> 8), i & 255,
-                                                (*blocks)[i].data(), (*blocks)[i].size(), coding));
+                                                (*blocks)[i].data(), (*blocks)[i].size(), coding,
+                                                &frame));
       }
       return Status::OK();
     });
@@ -162,6 +177,7 @@ const ImpactBlockCoding kCodings[] = {
     {ImpactLayout::kCellar24, Codec::kRaw},    {ImpactLayout::kCellar24, Codec::kLz4},
     {ImpactLayout::kJensen20, Codec::kRaw},    {ImpactLayout::kJensen20, Codec::kLz4},
     {ImpactLayout::kQuantized16, Codec::kRaw}, {ImpactLayout::kQuantized16, Codec::kLz4},
+    {ImpactLayout::kRoom16, Codec::kRaw},      {ImpactLayout::kRoom16, Codec::kLz4},
 };
 
 // Registered at load time, like BENCHMARK(): "BM_ImpactEncode/quantized16/lz4".

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -36,11 +37,17 @@ constexpr uint32_t kPhotonsPerLight = 3000;
 
 // A generated two-rooms building, traced and (with `maps`) mapped, reopened writable. The maps
 // consume the impact blocks: tests of the blocks leave them out.
-std::unique_ptr<BuildingDb> MakeTracedTwoRooms(const std::string& dir, bool maps = true) {
+// Traced in `coding` (the default layout unless given): a test that forges impact blocks with
+// WriteImpactBlock's default cellar24 traces in cellar24, so that verify reads the forged block
+// instead of refusing its layout.
+std::unique_ptr<BuildingDb> MakeTracedTwoRooms(
+    const std::string& dir, bool maps = true,
+    std::optional<ImpactBlockCoding> coding = std::nullopt) {
   std::unique_ptr<BuildingDb> db = GeneratedBuilding(dir, "two-rooms");
   if (db == nullptr) return nullptr;
   TraceOptions t;
   t.photons_per_light = kPhotonsPerLight;
+  t.impact_blocks = coding;
   TraceSummary ts;
   EXPECT_OK(TraceBuilding(*db, t, &ts));
   if (maps) {
@@ -196,7 +203,8 @@ TEST(Verify, TruncatedValueIsReported) {
 
 TEST(Verify, NaNBehindAValidChecksumIsReported) {
   TempDir tmp;
-  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false);
+  // cellar24: the layout that stores a float position as it is given, NaN included.
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false, ImpactBlockCoding());
   std::vector<PhotonImpact> block = FirstImpactBlock(*db, 0);
   ASSERT_GT(block.size(), 10u);
   block[5].position[1] = std::nanf("");
@@ -336,11 +344,32 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
 
 TEST(Verify, ImpactOutsideItsRoomIsReported) {
   TempDir tmp;
-  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false);
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false, ImpactBlockCoding());
   std::vector<PhotonImpact> block = FirstImpactBlock(*db, 1);
   block[0].position[0] = 100;  // the rooms are 4 m wide
   ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
     return WriteImpactBlock(txn, db->tables(), 1, 0, block.data(), block.size());
+  }));
+  VerifyReport r = Verify(*db);
+  EXPECT_TRUE(
+      HasProblem(r, "impacts", "impacts key 00000001.00000000.00000000", "outside room 1's bounds"))
+      << Lines(r);
+}
+
+TEST(Verify, Room16BlockWhoseFrameLiesOutsideItsRoomIsReported) {
+  // room16 clamps every impact into its frame, so only a wrong frame can put one outside: a
+  // block written in a frame moved 100 m along x, its checksum valid.
+  TempDir tmp;
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"), /*maps=*/false);
+  std::vector<PhotonImpact> block = FirstImpactBlock(*db, 1);
+  ASSERT_FALSE(block.empty());
+  for (PhotonImpact& p : block) p.position[0] += 100;
+  Bounds3f moved;
+  for (const PhotonImpact& p : block) moved.Extend({p.position[0], p.position[1], p.position[2]});
+  const PhotonFrame frame = RoomImpactFrame(moved);
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
+    return WriteImpactBlock(txn, db->tables(), 1, 0, block.data(), block.size(),
+                            {ImpactLayout::kRoom16, Codec::kRaw}, &frame);
   }));
   VerifyReport r = Verify(*db);
   EXPECT_TRUE(

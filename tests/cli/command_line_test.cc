@@ -152,7 +152,7 @@ TEST_F(CommandLine, EnumeratedOptionsListTheirWords) {
   // The enumeration's integers are not its words.
   ExpectUsageError(Run("trace --accel 1 " + db), "trace", "--accel: '1' is not one of");
   ExpectUsageError(Run("trace --impact-layout jensen24 " + db), "trace",
-                   "--impact-layout: 'jensen24' is not one of cellar24, jensen20, quantized16");
+                   "--impact-layout: 'jensen24' is not one of cellar24, jensen20, quantized16, room16");
   ExpectUsageError(Run("trace --impact-blocks zstd " + db), "trace",
                    "--impact-blocks: 'zstd' is not one of raw, lz4");
   ExpectUsageError(Run("maps --sync always " + db), "maps",

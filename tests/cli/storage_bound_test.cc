@@ -50,7 +50,8 @@ TEST(StorageBound, FullTraceAndMapsOfLShapeStayWithinOnePointThreeTimesLiveData)
   CommandResult stats = RunCellar(dir.path(), "stats --json " + db);
   ASSERT_EQ(stats.exit_code, 0) << stats.err;
   const uint64_t impacts = nlohmann::json::parse(stats.out)["totals"]["impacts"];
-  EXPECT_GE(traced["tables"]["impacts"]["bytes"].get<uint64_t>(), impacts * 20);
+  // At least the default room16 layout's 16 bytes an impact.
+  EXPECT_GE(traced["tables"]["impacts"]["bytes"].get<uint64_t>(), impacts * 16);
   EXPECT_EQ(traced["tables"]["pending"]["entries"].get<uint64_t>(), 0u);
 
   // The slack: LMDB reuses a page two commits after the one that freed it, so the maps of the

@@ -31,6 +31,7 @@ const ImpactBlockCoding kAllCodings[] = {
     {ImpactLayout::kCellar24, Codec::kRaw},    {ImpactLayout::kCellar24, Codec::kLz4},
     {ImpactLayout::kJensen20, Codec::kRaw},    {ImpactLayout::kJensen20, Codec::kLz4},
     {ImpactLayout::kQuantized16, Codec::kRaw}, {ImpactLayout::kQuantized16, Codec::kLz4},
+    {ImpactLayout::kRoom16, Codec::kRaw},      {ImpactLayout::kRoom16, Codec::kLz4},
 };
 
 // The quantized16 normal bound. Its octahedral coordinates (u, v) in [-1, 1] are off by at most
@@ -66,17 +67,30 @@ float PositionBound(float span, float magnitude) {
   return 0.5f * span / 65535.0f * (1.0f + 1e-5f) + 4.0f * FLT_EPSILON * magnitude;
 }
 
+// room16's bound in a frame: half a step, widened by the relative error of the double-precision
+// rounding, plus the float rounding of lo + q * step.
+float Room16PositionBound(const PhotonFrame& f, int a, float magnitude) {
+  return 0.5f * f.step[a] * (1.0f + 1e-5f) + 4.0f * FLT_EPSILON * magnitude;
+}
+
 // Checks that `got` decodes `want` stored in `layout`, within the layout's bounds; `span` is the
-// extent of the block's positions along each axis.
+// extent of the block's positions along each axis, `room_frame` the frame room16 was written in.
 void ExpectWithinBounds(ImpactLayout layout, const PhotonImpact& want, const PhotonImpact& got,
-                        const float span[3], size_t i) {
+                        const float span[3], const PhotonFrame& room_frame, size_t i) {
   SCOPED_TRACE("impact " + std::to_string(i) + " in " + ImpactLayoutName(layout));
-  // Power, direction, bounce and kd axis are kept bit for bit by every layout.
+  // Power and direction are kept bit for bit by every layout; bounce and kd axis by every layout
+  // but room16, which keeps the bounce up to 7 and of the kd byte only the caustic flag (a block
+  // never holds kd nodes).
   EXPECT_EQ(0, std::memcmp(want.power, got.power, 4));
   EXPECT_EQ(want.theta, got.theta);
   EXPECT_EQ(want.phi, got.phi);
-  EXPECT_EQ(want.bounce, got.bounce);
-  EXPECT_EQ(want.kd_axis, got.kd_axis);
+  if (layout == ImpactLayout::kRoom16) {
+    EXPECT_EQ(std::min<int>(want.bounce, 7), got.bounce);
+    EXPECT_EQ(kKdLeaf | (want.kd_axis & kImpactCausticFlag), got.kd_axis);
+  } else {
+    EXPECT_EQ(want.bounce, got.bounce);
+    EXPECT_EQ(want.kd_axis, got.kd_axis);
+  }
   switch (layout) {
     case ImpactLayout::kCellar24:
       EXPECT_EQ(0, std::memcmp(&want, &got, sizeof want));
@@ -96,7 +110,26 @@ void ExpectWithinBounds(ImpactLayout layout, const PhotonImpact& want, const Pho
       EXPECT_LE(Length(a - b), kNormalChordBound);
       break;
     }
+    case ImpactLayout::kRoom16: {
+      for (int a = 0; a < 3; ++a) {
+        EXPECT_LE(std::abs(want.position[a] - got.position[a]),
+                  Room16PositionBound(room_frame, a, std::abs(want.position[a])))
+            << "axis " << a;
+      }
+      ASSERT_TRUE(HasNormal(got));
+      const Vec3f a = DecodeOctahedral(want.normal), b = DecodeOctahedral(got.normal);
+      EXPECT_LE(Length(a - b), kNormalChordBound);
+      break;
+    }
   }
+}
+
+// The frame room16 writes a room spanning lo..hi in.
+PhotonFrame FrameOf(const float lo[3], const float hi[3]) {
+  Bounds3f b;
+  b.Extend({lo[0], lo[1], lo[2]});
+  b.Extend({hi[0], hi[1], hi[2]});
+  return RoomImpactFrame(b);
 }
 
 TEST(ImpactLayouts, RoundTripWithinEachLayoutsBound) {
@@ -112,10 +145,11 @@ TEST(ImpactLayouts, RoundTripWithinEachLayoutsBound) {
     }
   }
   for (int a = 0; a < 3; ++a) span[a] = hi[a] - lo[a];
+  const PhotonFrame room_frame = FrameOf(lo, hi);
   for (const ImpactBlockCoding& coding : kAllCodings) {
     SCOPED_TRACE(ImpactBlockCodingName(coding));
     std::string record;
-    EncodeImpactBlockRecord(coding, impacts.data(), impacts.size(), &record);
+    EncodeImpactBlockRecord(coding, impacts.data(), impacts.size(), &room_frame, &record);
     const size_t stored_payload = record.size() - kRecordHeaderSize;
     if (coding.codec == Codec::kRaw) {
       EXPECT_EQ(stored_payload, ImpactPayloadHeaderBytes(coding.layout) +
@@ -131,16 +165,51 @@ TEST(ImpactLayouts, RoundTripWithinEachLayoutsBound) {
     EXPECT_EQ(read.layout, coding.layout);
     ASSERT_EQ(view.size(), impacts.size());
     for (size_t i = 0; i < impacts.size(); ++i) {
-      ExpectWithinBounds(coding.layout, impacts[i], view[i], span, i);
+      ExpectWithinBounds(coding.layout, impacts[i], view[i], span, room_frame, i);
       if (HasFailure()) return;
     }
   }
 }
 
+TEST(ImpactLayouts, Room16BytesDoNotDependOnHowImpactsAreCutIntoBlocks) {
+  // What makes room16 the default: one block of 1,000 impacts and the same impacts cut 1+499+500
+  // hold the same 16 bytes per impact, so a digest does not depend on where visits cut blocks.
+  // quantized16, framed per block, differs.
+  const std::vector<PhotonImpact> impacts = RandomImpacts(1000, 12.0f, 17);
+  const float lo[3] = {0, 0, 0}, hi[3] = {12, 6, 3};
+  const PhotonFrame frame = FrameOf(lo, hi);
+  auto elements = [&](ImpactLayout layout, std::initializer_list<size_t> cuts) {
+    std::string all;
+    size_t first = 0;
+    for (size_t n : cuts) {
+      std::string payload;
+      EncodeImpactPayload(layout, impacts.data() + first, n, &frame, &payload);
+      all += payload.substr(ImpactPayloadHeaderBytes(layout));
+      first += n;
+    }
+    return all;
+  };
+  EXPECT_EQ(elements(ImpactLayout::kRoom16, {1000}), elements(ImpactLayout::kRoom16, {1, 499, 500}));
+  EXPECT_NE(elements(ImpactLayout::kQuantized16, {1000}),
+            elements(ImpactLayout::kQuantized16, {1, 499, 500}));
+  // A position outside the room's frame (a hit rounded just past a wall) is clamped to it.
+  PhotonImpact outside = impacts[0];
+  outside.position[0] = -0.001f;
+  outside.position[1] = 6.001f;
+  std::string record;
+  EncodeImpactBlockRecord({ImpactLayout::kRoom16, Codec::kRaw}, &outside, 1, &frame, &record);
+  ImpactBlockScratch scratch;
+  MappedArray<PhotonImpact> view;
+  ASSERT_OK(DecodeImpactBlock(record, "k", &scratch, &view));
+  ASSERT_EQ(view.size(), 1u);
+  EXPECT_EQ(view[0].position[0], 0.0f);
+  EXPECT_NEAR(view[0].position[1], 6.0f, 0.5f * frame.step[1] + 4 * FLT_EPSILON * 6);
+}
+
 TEST(ImpactLayouts, RawCellar24IsReadInPlaceAndMisalignedCopiesAreEqual) {
   const std::vector<PhotonImpact> impacts = RandomImpacts(100, 5.0f, 3);
   std::string record;
-  EncodeImpactBlockRecord({}, impacts.data(), impacts.size(), &record);
+  EncodeImpactBlockRecord({}, impacts.data(), impacts.size(), nullptr, &record);
   std::vector<uint64_t> aligned((record.size() + 7) / 8 + 1);
   std::memcpy(aligned.data(), record.data(), record.size());
   ImpactBlockScratch scratch;
@@ -162,7 +231,8 @@ TEST(ImpactLayouts, QuantizedCornerCasesStayFiniteAndInsideTheBlock) {
   for (PhotonImpact& p : impacts) p.position[2] = 2.5f;
   for (size_t n : {size_t(0), size_t(1), size_t(3)}) {
     std::string record;
-    EncodeImpactBlockRecord({ImpactLayout::kQuantized16, Codec::kRaw}, impacts.data(), n, &record);
+    EncodeImpactBlockRecord({ImpactLayout::kQuantized16, Codec::kRaw}, impacts.data(), n, nullptr,
+                            &record);
     ImpactBlockScratch scratch;
     MappedArray<PhotonImpact> view;
     ASSERT_OK(DecodeImpactBlock(record, "k", &scratch, &view));
@@ -182,10 +252,12 @@ std::string Damaged(std::string record) {
 
 TEST(ImpactLayouts, DamagedOrUnknownBlocksAreRefusedNamingTheirKey) {
   const std::vector<PhotonImpact> impacts = RandomImpacts(1000, 5.0f, 11);
+  const float lo[3] = {0, 0, 0}, hi[3] = {5, 2.5f, 3};
+  const PhotonFrame room_frame = FrameOf(lo, hi);
   for (const ImpactBlockCoding& coding : kAllCodings) {
     SCOPED_TRACE(ImpactBlockCodingName(coding));
     std::string record;
-    EncodeImpactBlockRecord(coding, impacts.data(), impacts.size(), &record);
+    EncodeImpactBlockRecord(coding, impacts.data(), impacts.size(), &room_frame, &record);
     ImpactBlockScratch scratch;
     MappedArray<PhotonImpact> view;
     Status s = DecodeImpactBlock(Damaged(record), "impacts key 00000004.0000000000000002", &scratch,
@@ -217,6 +289,17 @@ TEST(ImpactLayouts, DamagedOrUnknownBlocksAreRefusedNamingTheirKey) {
   s = DecodeImpactBlock(nan_record, "impacts key z", &scratch, &view);
   EXPECT_TRUE(s.IsCorruption());
   EXPECT_NE(s.ToString().find("impacts key z"), std::string::npos) << s.ToString();
+  PhotonFrame room_nan;
+  room_nan.step[1] = NAN;
+  std::string room_nan_record;
+  EncodeRecord(uint16_t(RecordType::kImpactBlockRoom16), 1, Codec::kRaw,
+               std::string(reinterpret_cast<const char*>(&room_nan), sizeof room_nan),
+               &room_nan_record);
+  s = DecodeImpactBlock(room_nan_record, "impacts key v", &scratch, &view);
+  EXPECT_TRUE(s.IsCorruption());
+  EXPECT_NE(s.ToString().find("impacts key v: room16 impact block has a non-finite"),
+            std::string::npos)
+      << s.ToString();
   // A newer version of a layout asks for an upgrade.
   std::string newer;
   EncodeRecord(uint16_t(RecordType::kImpactBlockQuantized16), 2, Codec::kRaw, nan_payload, &newer);
@@ -242,7 +325,8 @@ TEST(ImpactLayouts, PhotonsWithoutNormalFallBackToTheDirectionTest) {
     p.bounce = 1;
   }
   std::string record;
-  EncodeImpactBlockRecord({ImpactLayout::kJensen20, Codec::kRaw}, photons.data(), 4, &record);
+  EncodeImpactBlockRecord({ImpactLayout::kJensen20, Codec::kRaw}, photons.data(), 4, nullptr,
+                          &record);
   ImpactBlockScratch scratch;
   MappedArray<PhotonImpact> view;
   ASSERT_OK(DecodeImpactBlock(record, "k", &scratch, &view));
@@ -301,6 +385,7 @@ TEST(ImpactLayouts, TraceConfigVersion1ReadsAsCellar24Raw) {
 struct TracedLayout {
   std::vector<std::vector<PhotonImpact>> impacts;  // per room, in block order
   std::vector<RoomStats> stats;
+  std::vector<PhotonFrame> frames;  // per room, room16's: RoomImpactFrame of its vertex bounds
   BuildingDigest digest;
 };
 
@@ -313,6 +398,11 @@ void CollectRoomImpacts(BuildingDb& db, TracedLayout* out) {
     RoomStats st;
     ASSERT_OK(ReadRoomStats(rt, db.tables(), r, &st));
     out->stats.push_back(st);
+    Room room;
+    ASSERT_OK(ReadRoom(rt, db.tables(), r, &room));
+    Bounds3f bounds;
+    for (const Vec3f& v : room.vertices) bounds.Extend(v);
+    out->frames.push_back(RoomImpactFrame(bounds));
     ASSERT_OK(ForEachRoomBlock(
         rt, db.tables().impacts, r, [&](uint64_t, ByteView value, const std::string& where) {
           MappedArray<PhotonImpact> block;
@@ -430,7 +520,8 @@ TEST_F(ImpactLayoutTrace, EveryLayoutStoresTheSameImpactsWithinItsBound) {
       }
       for (int a = 0; a < 3; ++a) span[a] = hi[a] - lo[a];
       for (size_t i = 0; i < native.impacts[r].size(); ++i) {
-        ExpectWithinBounds(coding.layout, native.impacts[r][i], got.impacts[r][i], span, i);
+        ExpectWithinBounds(coding.layout, native.impacts[r][i], got.impacts[r][i], span,
+                           got.frames[r], i);
         if (HasFailure()) return;
       }
     }
@@ -445,7 +536,8 @@ TEST_F(ImpactLayoutTrace, EveryLayoutStoresTheSameImpactsWithinItsBound) {
 
 TEST_F(ImpactLayoutTrace, DamagedBlockOfEachLayoutIsRefusedByEveryReader) {
   for (ImpactLayout layout :
-       {ImpactLayout::kCellar24, ImpactLayout::kJensen20, ImpactLayout::kQuantized16}) {
+       {ImpactLayout::kCellar24, ImpactLayout::kJensen20, ImpactLayout::kQuantized16,
+        ImpactLayout::kRoom16}) {
     const ImpactBlockCoding coding{layout, Codec::kLz4};
     const std::string name = std::string("damaged-") + ImpactLayoutName(layout);
     SCOPED_TRACE(name);
