@@ -194,7 +194,12 @@ int8_t NarrowOctahedral(int16_t v) {
   const int m = (254 * std::abs(int(v)) + 32767) / 65534;
   return int8_t(v < 0 ? -m : m);
 }
-int16_t WidenOctahedral(int8_t v) { return int16_t(std::lround(double(v) * (32767.0 / 127.0))); }
+// i8 -> i16: |v| * 32767 / 127 rounded to nearest, in integers. Never a tie (2 * 32767 |v| is even,
+// 127 (2k + 1) odd), so this is lround's value without its cost (it runs for every decoded photon).
+int16_t WidenOctahedral(int8_t v) {
+  const int m = (2 * 32767 * std::abs(int(v)) + 127) / 254;
+  return int16_t(v < 0 ? -m : m);
+}
 
 }  // namespace
 
