@@ -42,15 +42,15 @@ struct LightRay {
 class RayPass {
  public:
   RayPass(const Transaction& txn, const BuildingTables& t, const LightRayOptions& o,
-          LightRaySummary* summary)
-      : txn_(txn), t_(t), o_(o), summary_(summary) {}
+          LightRaySummary* summary, ValidatedRooms* validated)
+      : txn_(txn), t_(t), o_(o), summary_(summary), validated_(validated) {}
 
   Status Run(uint32_t first_room, uint32_t end_room,
              std::map<uint32_t, std::vector<VisibleLight>>* found) {
     CELLAR_RETURN_IF_ERROR(RayDevice::Create(&device_));
     for (uint32_t id = first_room; id < end_room; ++id) {
       Room room;
-      CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room));
+      CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room, validated_));
       for (const Light& l : room.lights) {
         if (!(MaxComponent(l.power) > 0)) continue;  // a dark light lights nothing
         SourceLight s;
@@ -147,7 +147,8 @@ class RayPass {
 
   Status Visit(uint32_t id) {
     Room room;
-    CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room));
+    uint64_t checksum = 0;
+    CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room, validated_, &checksum));
     // The structure a tracer visit of as many impacts as rays waiting would take: mostly the
     // stored grid (decoded, never built), since a room's rays are few against its triangles.
     const uint64_t waiting = queues_[id].size();
@@ -155,8 +156,21 @@ class RayPass {
         o_.accel, true, uint64_t(std::ceil(double(waiting) / kImpactsPerPhoton)),
         room.triangles.size());
     std::unique_ptr<RoomAccel> accel;
-    Status s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &accel, va.build);
     bool grid = va.kind == AccelKind::kGrid;
+    Status s;
+    if (grid) {
+      // Through the record, so that a grid already matched to this room record is not matched
+      // again (LoadGridFromRecord with validated_).
+      MappedBytes record;
+      std::string where;
+      s = GetRoomGridRecord(txn_, t_, id, &record, &where);
+      if (s.ok() || s.IsNotFound()) {
+        s = LoadGridFromRecord(s.ok() ? record.bytes() : ByteView(), where, room, &accel,
+                               validated_, checksum);
+      }
+    } else {
+      s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &accel, va.build);
+    }
     if (!s.ok() && grid && o_.accel == AccelKind::kEmbree) {
       // No grid, or one that cannot be read (`cellar verify` reports it): the BVH, as a tracer
       // visit does.
@@ -225,6 +239,7 @@ class RayPass {
   const BuildingTables& t_;
   const LightRayOptions& o_;
   LightRaySummary* summary_;
+  ValidatedRooms* validated_;  // may be null
   std::unique_ptr<RayDevice> device_;
   std::vector<SourceLight> lights_;
   std::map<uint32_t, std::vector<LightRay>> queues_;  // rays waiting, by the room they are in
@@ -240,15 +255,16 @@ class RayPass {
 Status TraceLightRays(const Transaction& txn, const BuildingTables& tables, uint32_t first_room,
                       uint32_t end_room, const LightRayOptions& options,
                       std::map<uint32_t, std::vector<VisibleLight>>* found,
-                      LightRaySummary* summary) {
+                      LightRaySummary* summary, ValidatedRooms* validated) {
   if (options.samples_per_portal == 0) {
     return Status::InvalidArgument("light rays need at least 1 sample per portal");
   }
-  RayPass pass(txn, tables, options, summary);
+  RayPass pass(txn, tables, options, summary, validated);
   return pass.Run(first_room, end_room, found);
 }
 
-Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary* summary) {
+Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary* summary,
+                       ValidatedRooms* validated) {
   const auto start = std::chrono::steady_clock::now();
   const BuildingTables& t = db.tables();
   const uint32_t room_count = db.meta().room_count;
@@ -280,7 +296,7 @@ Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary*
       ReadTransaction rt;
       CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
       CELLAR_RETURN_IF_ERROR(
-          TraceLightRays(rt, t, progress.next_room, end, options, &found, summary));
+          TraceLightRays(rt, t, progress.next_room, end, options, &found, summary, validated));
     }
     LightRayProgress next = progress;
     next.next_room = end;

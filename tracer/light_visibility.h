@@ -68,16 +68,20 @@ struct LightRaySummary {
 
 // The rays of the lights of rooms [first_room, end_room) through the snapshot `txn`: *found maps
 // each room reached to the lights found there (ordered by light id, the light's own room left
-// out). Errors: reading or loading a room.
+// out). Errors: reading or loading a room. `validated` (optional): the rooms and grids already
+// checked (schema/building_db.h), such as the trace's, so that a room loaded again is not
+// validated again (without it, validation was a third of the pass's time on the tower).
 Status TraceLightRays(const Transaction& txn, const BuildingTables& tables, uint32_t first_room,
                       uint32_t end_room, const LightRayOptions& options,
                       std::map<uint32_t, std::vector<VisibleLight>>* found,
-                      LightRaySummary* summary);
+                      LightRaySummary* summary, ValidatedRooms* validated = nullptr);
 
 // The pass of `cellar trace`: continues from the stored LightRayProgress (does nothing without
 // one, or when it is done), batch by batch, each merged into `lightvis` in its own write
 // transaction. The progress record's samples per portal are used (options.samples_per_portal is
-// ignored). REQUIRES: the caller holds no transaction on the database.
-Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary* summary);
+// ignored). `validated` as for TraceLightRays. REQUIRES: the caller holds no transaction on the
+// database.
+Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary* summary,
+                       ValidatedRooms* validated = nullptr);
 
 }  // namespace cellar

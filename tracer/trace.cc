@@ -826,7 +826,7 @@ Status Tracer::Run() {
     lo.accel = options_.accel;
     LightRaySummary ls;
     Status s;
-    arena_->execute([&] { s = RunLightRayPass(db_, lo, &ls); });
+    arena_->execute([&] { s = RunLightRayPass(db_, lo, &ls, &validated_); });
     CELLAR_RETURN_IF_ERROR(s);
     summary_->light_rays = ls.rays;
     summary_->light_ray_loads = ls.room_loads;
