@@ -671,7 +671,8 @@ void Verifier::CheckStats() {
           t, where,
           "bounce histogram counts " + Num(hist) + " impacts, statistics say " + Num(st.impacts));
     }
-    const uint64_t ended = st.absorbed_paths + st.escaped_paths + st.capped_paths;
+    const uint64_t ended =
+        st.absorbed_paths + st.escaped_paths + st.capped_paths + st.exited_paths;
     if (version >= 2) {
       uint64_t paths = 0;
       for (uint64_t b : st.path_hits_histogram) paths += b;
@@ -751,13 +752,14 @@ void Verifier::CheckStats() {
     }
   }
   const bool all_good = std::all_of(good.begin(), good.end(), [](bool g) { return g; });
-  const uint64_t ended = total.absorbed_paths + total.escaped_paths + total.capped_paths;
+  const uint64_t ended =
+      total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths;
   if (all_good && total.emitted_paths != ended + report_->pending_photons) {
     Problem(t, t.name(),
             "ledger: " + Num(total.emitted_paths) + " emitted != " + Num(total.absorbed_paths) +
                 " absorbed + " + Num(total.escaped_paths) + " escaped + " +
-                Num(total.capped_paths) + " capped + " + Num(report_->pending_photons) +
-                " waiting");
+                Num(total.capped_paths) + " capped + " + Num(total.exited_paths) + " exited + " +
+                Num(report_->pending_photons) + " waiting");
   }
 }
 

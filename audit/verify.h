@@ -13,7 +13,7 @@
 //     impact blocks;
 //   * the statistics agree with the records: a room's impacts with its impact blocks, its
 //     emitted paths with its emission progress, and the path ledger holds building-wide
-//     (emitted = absorbed + escaped + capped + photons waiting in pending blocks) and per portal
+//     (emitted = absorbed + escaped + capped + exited + photons waiting in pending blocks) and per portal
 //     (photons out of A to B = photons into B from A + photons from A waiting in B's blocks).
 // A damaged record is reported once (its first problem) and the check goes on with the next one.
 //

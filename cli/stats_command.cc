@@ -28,6 +28,7 @@ constexpr const char* kColumnLegend =
     "absorbed  paths ended in the room by Russian roulette\n"
     "escaped   paths that left the geometry from the room (hit nothing)\n"
     "capped    paths ended in the room by the reflection limit (trace --max-bounces)\n"
+    "exited    (in the ledger and --json) paths that left the building through a window\n"
     "waiting   photons that came through a portal and wait to be traced in the room (0 once "
     "the trace is finished)";
 
@@ -96,7 +97,8 @@ int RunStatsCommand(const StatsCommandOptions& a) {
     if (only_room && r != *only_room) continue;
     shown.emplace_back(r, st);
   }
-  const uint64_t ended = total.absorbed_paths + total.escaped_paths + total.capped_paths;
+  const uint64_t ended =
+      total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths;
   if (a.json) {
     for (const auto& [r, st] : shown) {
       json neighbours = json::array();
@@ -116,6 +118,7 @@ int RunStatsCommand(const StatsCommandOptions& a) {
            {"absorbed_paths", st.absorbed_paths},
            {"escaped_paths", st.escaped_paths},
            {"capped_paths", st.capped_paths},
+           {"exited_paths", st.exited_paths},
            {"stored_power_watts", {st.stored_power[0], st.stored_power[1], st.stored_power[2]}},
            {"bounce_histogram", st.bounce_histogram},
            {"path_hits_histogram", st.path_hits_histogram},
@@ -131,6 +134,7 @@ int RunStatsCommand(const StatsCommandOptions& a) {
                 {"absorbed_paths", total.absorbed_paths},
                 {"escaped_paths", total.escaped_paths},
                 {"capped_paths", total.capped_paths},
+                {"exited_paths", total.exited_paths},
                 {"paths_in_flight", total_waiting},
                 {"impacts", total.impacts},
                 {"photons_in", total.photons_in},
@@ -172,10 +176,13 @@ int RunStatsCommand(const StatsCommandOptions& a) {
               (unsigned long long)total.photons_out, (unsigned long long)total.impacts,
               (unsigned long long)total.absorbed_paths, (unsigned long long)total.escaped_paths,
               (unsigned long long)total.capped_paths, (unsigned long long)total_waiting);
-  std::printf("ledger: %s emitted = %s absorbed + %s escaped + %s capped + %s in flight: %s\n",
+  // Paths out through windows (imported buildings) appear only where there are some.
+  const std::string exited =
+      total.exited_paths ? " + " + Thousands(total.exited_paths) + " exited" : std::string();
+  std::printf("ledger: %s emitted = %s absorbed + %s escaped + %s capped%s + %s in flight: %s\n",
               Thousands(total.emitted_paths).c_str(), Thousands(total.absorbed_paths).c_str(),
               Thousands(total.escaped_paths).c_str(), Thousands(total.capped_paths).c_str(),
-              Thousands(total_waiting).c_str(),
+              exited.c_str(), Thousands(total_waiting).c_str(),
               total.emitted_paths == ended + total_waiting ? "balanced" : "NOT BALANCED");
   std::printf("\n%s\n", kColumnLegend);
   return kExitSuccess;

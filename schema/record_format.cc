@@ -25,7 +25,7 @@ const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec:
 const RecordFormat kLightVisibilityFormat =
     MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");
 const RecordFormat kRoomStatsFormat =
-    MakeFormat(RecordType::kRoomStats, 3, Codec::kRaw, "room statistics");
+    MakeFormat(RecordType::kRoomStats, 4, Codec::kRaw, "room statistics");
 const RecordFormat kTraceConfigFormat =
     MakeFormat(RecordType::kTraceConfig, 2, Codec::kRaw, "trace configuration");
 const RecordFormat kEmissionProgressFormat =

@@ -20,6 +20,11 @@ namespace cellar {
 enum class MaterialKind : uint8_t {
   kDiffuse = 0,  // Lambertian with albedo
   kMirror = 1,   // perfect specular with reflectance `albedo`
+  // An opening to the outside (a window, an outer door): a photon that reaches it leaves the
+  // building and is counted as exited, apart from escaped (leaked) ones; it reflects nothing, so
+  // its albedo is 0 and a camera sees it black. Room format 4 readers before it refuse it as an
+  // unknown kind.
+  kOutside = 2,
 };
 
 struct Material {

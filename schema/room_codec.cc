@@ -150,7 +150,7 @@ Status DecodeRoomFields(ByteView payload, Room* room, uint16_t version) {
   bool kinds_ok = true;
   for (Material& m : room->materials) {
     uint8_t kind = r.U8();
-    kinds_ok &= kind <= uint8_t(MaterialKind::kMirror);
+    kinds_ok &= kind <= uint8_t(MaterialKind::kOutside);
     m.kind = MaterialKind(kind);
     m.albedo = GetVec3f(r);
     m.emission = GetVec3f(r);

@@ -26,6 +26,7 @@ void RoomStats::Add(const RoomStats& o) {
   absorbed_paths += o.absorbed_paths;
   escaped_paths += o.escaped_paths;
   capped_paths += o.capped_paths;
+  exited_paths += o.exited_paths;
   for (int c = 0; c < 3; ++c) stored_power[c] += o.stored_power[c];
   for (int i = 0; i < kBounceHistogramSize; ++i) bounce_histogram[i] += o.bounce_histogram[i];
   for (int i = 0; i < kPathHitsHistogramSize; ++i) {
@@ -55,6 +56,7 @@ void EncodeRoomStats(const RoomStats& s, std::string* out) {
   for (uint64_t b : s.path_hits_histogram) w.U64(b);
   w.Array(s.neighbours);
   w.U64(s.disk_loads);
+  w.U64(s.exited_paths);
 }
 
 Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version) {
@@ -76,6 +78,7 @@ Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version) {
   }
   r.Array(&s->neighbours);
   s->disk_loads = version >= 3 ? r.U64() : s->loads;
+  s->exited_paths = version >= 4 ? r.U64() : 0;
   if (!r.Done()) return Malformed("room statistics");
   return Status::OK();
 }

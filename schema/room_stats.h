@@ -37,6 +37,9 @@ struct RoomStats {
   uint64_t absorbed_paths = 0;         // paths ended here by Russian roulette
   uint64_t escaped_paths = 0;          // paths that left the geometry (hit nothing)
   uint64_t capped_paths = 0;           // paths ended here by the reflection limit
+  // Paths that left the building through an opening to the outside (MaterialKind::kOutside).
+  // Version 4; older records read 0 (there were no such openings).
+  uint64_t exited_paths = 0;
   double stored_power[3] = {0, 0, 0};  // sum of the stored impacts' power (before RGBE), watts
   uint64_t bounce_histogram[kBounceHistogramSize] = {};  // impacts by reflection count
   // Paths that ended in this room, by the number of surfaces they hit in all (mirrors included,
@@ -50,7 +53,7 @@ struct RoomStats {
 
 void EncodeRoomStats(const RoomStats& s, std::string* out);
 // `version` is the record's format version (1 has no path_hits_histogram, 1 and 2 no
-// disk_loads).
-Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version = 3);
+// disk_loads, 1 to 3 no exited_paths).
+Status DecodeRoomStats(ByteView payload, RoomStats* s, uint16_t version = 4);
 
 }  // namespace cellar

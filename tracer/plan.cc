@@ -41,6 +41,13 @@ bool RoomHasMirrors(const Room& room) {
   return false;
 }
 
+bool RoomHasOutside(const Room& room) {
+  for (const Material& m : room.materials) {
+    if (m.kind == MaterialKind::kOutside) return true;
+  }
+  return false;
+}
+
 Status ComputeScenePlan(const Transaction& txn, const BuildingTables& t, uint32_t room_count,
                         ScenePlan* plan) {
   const auto start = std::chrono::steady_clock::now();

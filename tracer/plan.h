@@ -80,5 +80,6 @@ Status ComputeScenePlan(const Transaction& txn, const BuildingTables& tables, ui
 
 // Per-room facts that only need the room itself (the tracer computes them at each load).
 bool RoomHasMirrors(const Room& room);  // some triangle's material is a mirror
+bool RoomHasOutside(const Room& room);  // some material is an opening to the outside
 
 }  // namespace cellar

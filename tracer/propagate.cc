@@ -140,6 +140,11 @@ bool Advance(const RoomContext& ctx, Lane& l, const std::optional<RayHit>& hit, 
     return false;
   }
   const Material& m = room.materials[material];
+  if (ctx.has_outside && m.kind == MaterialKind::kOutside) {
+    // Out through a window: the path ends outside the building, stored nowhere.
+    EndPath(&c.exited, p.bounce, &c);
+    return false;
+  }
   const Vec3f position = p.origin + p.dir * hit->t;
   // Orient the normal towards the side the photon arrived from.
   const Vec3f n = Dot(hit->normal, p.dir) < 0.0f ? hit->normal : -hit->normal;

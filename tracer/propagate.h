@@ -32,6 +32,9 @@ struct RoomContext {
   // The room has a mirror triangle (tracer/plan.h RoomHasMirrors). When false the hot loop treats
   // every hit as diffuse without looking at the material's kind.
   bool has_mirrors = true;
+  // The room has an opening to the outside (RoomHasOutside); when false the hot loop does not
+  // look for one.
+  bool has_outside = true;
   // Offsets used to leave a surface and to enter through a portal: metres. Rooms are at most a
   // few hundred metres across, where a float's spacing is below 3e-5 m.
   float surface_offset = 1e-4f;
@@ -47,7 +50,7 @@ struct OutgoingPhoton {
 // Counters of one chunk (plain integers; summed into RoomStats by the caller).
 struct ChunkCounters {
   uint64_t emitted = 0, entered = 0, impacts = 0, absorbed = 0, escaped = 0, capped = 0,
-           portal_out = 0;
+           portal_out = 0, exited = 0;
   uint64_t caustic_impacts = 0;  // of `impacts`, those flagged kImpactCausticFlag
   double stored_power[3] = {0, 0, 0};
   uint64_t bounce_histogram[kBounceHistogramSize] = {};

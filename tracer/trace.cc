@@ -284,6 +284,7 @@ RoomContext Tracer::ContextOf(const Room& room, const RoomAccel& accel) const {
   ctx.seed = config_.seed;
   ctx.max_bounces = config_.max_bounces;
   ctx.has_mirrors = RoomHasMirrors(room);
+  ctx.has_outside = RoomHasOutside(room);
   return ctx;
 }
 

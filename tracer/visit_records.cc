@@ -75,6 +75,7 @@ VisitWrite MergeVisit(uint32_t id, const Room& room, VisitPlan&& plan,
     delta.absorbed_paths += c.absorbed;
     delta.escaped_paths += c.escaped;
     delta.capped_paths += c.capped;
+    delta.exited_paths += c.exited;
     for (int k = 0; k < 3; ++k) delta.stored_power[k] += c.stored_power[k];
     for (int k = 0; k < kPathHitsHistogramSize; ++k) {
       delta.path_hits_histogram[k] += c.path_hits_histogram[k];
