@@ -30,14 +30,22 @@ const std::vector<std::string>& PresetsWithFloors() {
   return presets;
 }
 
+std::string Joined(const std::vector<std::string>& words) {
+  std::string out;
+  for (const std::string& w : words) out += (out.empty() ? "" : ", ") + w;
+  return out;
+}
+
+}  // namespace
+
 // `parent/.name.generating` for DB `parent/name`: on the same filesystem, so the final rename is
 // atomic.
-std::string StagingPathOf(std::string db) {
+std::string StagingPathOf(std::string db, const char* suffix) {
   while (db.size() > 1 && db.back() == '/') db.pop_back();
   const size_t slash = db.rfind('/');
   const std::string parent = slash == std::string::npos ? "" : db.substr(0, slash + 1);
   const std::string name = slash == std::string::npos ? db : db.substr(slash + 1);
-  return parent + "." + name + ".generating";
+  return parent + "." + name + suffix;
 }
 
 // Removes a database directory's LMDB files and the directory, if empty; missing ones are fine.
@@ -67,14 +75,6 @@ bool StagingInUse(const std::string& staging) {
   ::close(fd);
   return busy;
 }
-
-std::string Joined(const std::vector<std::string>& words) {
-  std::string out;
-  for (const std::string& w : words) out += (out.empty() ? "" : ", ") + w;
-  return out;
-}
-
-}  // namespace
 
 bool PresetTakesFloors(const std::string& preset) {
   const std::vector<std::string>& p = PresetsWithFloors();

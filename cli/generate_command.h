@@ -21,6 +21,15 @@ struct GenerateCommandOptions {
 // The presets whose floor count --floors sets (modeler/generate.h: the others have one layout).
 bool PresetTakesFloors(const std::string& preset);
 
+// The staging of a new database, shared with `cellar import`: `parent/.name<suffix>` for DB
+// `parent/name` (same filesystem, so the final rename is atomic); removing a database directory's
+// LMDB files and the directory; whether `dir` is an empty directory; whether a running job holds
+// the staging database's job lock.
+std::string StagingPathOf(std::string db, const char* suffix = ".generating");
+void RemoveDatabaseFiles(const std::string& dir);
+bool IsEmptyDirectory(const std::string& dir);
+bool StagingInUse(const std::string& staging);
+
 // Registers `generate` on `app`: its options and the callback that runs it.
 void SetupGenerateCommand(CLI::App& app);
 

@@ -13,6 +13,7 @@
 #include "cli/errors.h"
 #include "cli/export_command.h"
 #include "cli/generate_command.h"
+#include "cli/import_command.h"
 #include "cli/info_command.h"
 #include "cli/maps_command.h"
 #include "cli/plan_command.h"
@@ -53,6 +54,7 @@ int RunCommandLine(int argc, char** argv, std::string* command) {
   app.footer(std::string(kExitCodesHelp) + " `cellar COMMAND --help` explains a command.");
 
   SetupGenerateCommand(app);
+  SetupImportCommand(app);
   SetupInfoCommand(app);
   SetupPlanCommand(app);
   SetupExportCommand(app);

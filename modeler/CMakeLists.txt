@@ -5,6 +5,7 @@ cellar_library(cellar_modeler
     floor_space.cc
     furniture.cc
     generate.cc
+    import_model.cc
     obj_export.cc
     palette.cc
     preset_box.cc
@@ -17,4 +18,4 @@ cellar_library(cellar_modeler
     room_builder.cc
     room_furnisher.cc
     stairwell.cc
-  DEPS cellar_schema nlohmann_json::nlohmann_json Threads::Threads)
+  DEPS cellar_schema nlohmann_json::nlohmann_json Threads::Threads PkgConfig::ASSIMP)

@@ -418,6 +418,21 @@ void RoomBuilder::AddPortal(uint32_t neighbour, Vec3d p00, Vec3d p10, Vec3d p11,
   portals_.push_back(std::move(portal));
 }
 
+void RoomBuilder::AddPortalTriangle(uint32_t neighbour, Vec3d p0, Vec3d p1, Vec3d p2) {
+  const Triangle t{{Vertex(p0), Vertex(p1), Vertex(p2)}};
+  if (t.v[0] == t.v[1] || t.v[1] == t.v[2] || t.v[0] == t.v[2]) {
+    ++dropped_;
+    return;
+  }
+  for (PendingPortal& p : portals_) {
+    if (p.neighbour == neighbour) {
+      p.triangles.push_back(t);
+      return;
+    }
+  }
+  portals_.push_back(PendingPortal{neighbour, {t}});
+}
+
 void RoomBuilder::AddRectLight(uint32_t id, Vec3d corner, Vec3d edge_u, Vec3d edge_v, Vec3f power) {
   const Vec3d origin = room_.origin;
   Light light;

@@ -132,6 +132,9 @@ class RoomBuilder {
   // `facing` (a world direction). The diagonal always joins p00 and p11, so both rooms of a
   // portal build the same two triangles.
   void AddPortal(uint32_t neighbour, Vec3d p00, Vec3d p10, Vec3d p11, Vec3d p01, Vec3d facing);
+  // One portal triangle (p0, p1, p2) leading to `neighbour`, joined to the portal already leading
+  // there if any (imported models give portals as triangles, not rectangles).
+  void AddPortalTriangle(uint32_t neighbour, Vec3d p0, Vec3d p1, Vec3d p2);
 
   // A one-sided rectangular light emitting towards Cross(edge_u, edge_v), plus its visible panel:
   // two triangles on the rectangle facing the same way, with albedo 0 and emitted radiance

@@ -1,0 +1,101 @@
+#include "cli/import_command.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "cli/common_options.h"
+#include "cli/errors.h"
+#include "cli/format.h"
+#include "accel/room_accel_loader.h"
+#include "cli/generate_command.h"
+#include "modeler/import_model.h"
+#include "schema/building_db.h"
+
+namespace cellar {
+
+void SetupImportCommand(CLI::App& app) {
+  auto o = std::make_shared<ImportCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "import",
+      "Import a building from a model file (IFC 2x3, OBJ, glTF, ... as Assimp reads them) into a "
+      "new database");
+  cmd->footer(
+      "Rooms: IFC IfcSpace solids (doors between two spaces are portals, windows openings to the "
+      "outside); otherwise OBJ/glTF nodes named room:<name>, portal:<a>:<b>, window:<room>; "
+      "otherwise the whole model as one room. See docs/tutorial.md.\n\n" +
+      cmd->get_footer());
+  cmd->add_option("FILE", o->file, "The model file")->required();
+  AddDatabaseArgument(*cmd, &o->db, "Database directory to create");
+  AddChoiceOption(*cmd, "--doors", &o->doors,
+                  Choices<std::string>{{"open", "open"}, {"closed", "closed"}},
+                  "IFC doors: open (portals, the default) or closed (walls; windows stay open)");
+  cmd->add_option("--materials", o->materials,
+                  "File of `NAME = diffuse R G B | mirror R G B | outside` lines naming the "
+                  "model's materials, objects or the shell faces floor, wall, ceiling");
+  AddChoiceOption(*cmd, "--lights", &o->lights,
+                  Choices<std::string>{{"ceiling", "ceiling"}, {"none", "none"}},
+                  "ceiling (default): one 0.6 m square light under each room's ceiling; none");
+  cmd->add_option("--light-watts", o->light_watts,
+                  "Radiant watts of each ceiling light (default 5, about 3,400 lm at 683 lm/W)")
+      ->check(FiniteNumber());
+  cmd->add_flag("--z-up", o->z_up, "The model is z-up (default: y-up, as glTF and Assimp's IFC)");
+  cmd->callback([o] { ExitWith(RunImportCommand(*o)); });
+}
+
+int RunImportCommand(const ImportCommandOptions& a) {
+  if (!(a.light_watts > 0)) return FailUsage("import", "--light-watts: must be above 0");
+  struct stat st;
+  if (::stat((a.db + "/data.mdb").c_str(), &st) == 0) {
+    return Fail(Status::InvalidArgument(a.db + ": already holds a database (remove it first)"));
+  }
+  if (::stat(a.db.c_str(), &st) == 0 && (!S_ISDIR(st.st_mode) || !IsEmptyDirectory(a.db))) {
+    return Fail(Status::InvalidArgument(a.db + ": exists and is not an empty directory"));
+  }
+  // Written beside DB and renamed once complete, as generate does.
+  const std::string staging = StagingPathOf(a.db, ".importing");
+  if (::stat((staging + "/data.mdb").c_str(), &st) == 0) {
+    if (StagingInUse(staging)) {
+      return Fail(Status::Busy(a.db + ": another `cellar import` is writing it (" + staging + ")"));
+    }
+    RemoveDatabaseFiles(staging);
+  }
+  std::unique_ptr<BuildingDb> db;
+  Status s = BuildingDb::Create(staging, BuildingOpenOptions(), &db);
+  if (s.ok()) s = db->env().LockForJob("cellar import of " + a.db);
+  if (!s.ok()) return Fail(s);
+  ImportOptions o;
+  o.doors_open = a.doors == "open";
+  o.z_up = a.z_up;
+  o.materials_file = a.materials;
+  o.lights = a.lights;
+  o.light_watts = a.light_watts;
+  ImportSummary summary;
+  s = ImportModel(a.file, o, db.get(), &summary);
+  GridBuildSummary grids;
+  if (s.ok()) s = BuildGrids(*db, {}, &grids);
+  db.reset();
+  if (s.ok() && ::rename(staging.c_str(), a.db.c_str()) != 0) {
+    s = Status::IOError(a.db + ": cannot move the imported building there from " + staging + ": " +
+                        std::strerror(errno));
+  }
+  if (!s.ok()) {
+    RemoveDatabaseFiles(staging);
+    return Fail(s);
+  }
+  // What could not be used, once the building stands (a failure says its one line only).
+  for (const std::string& p : summary.problems) std::fprintf(stderr, "import: %s\n", p.c_str());
+  std::printf(
+      "imported %s (rooms from %s): %u rooms, %u portals, %u windows, %u floors, %u lights of "
+      "%g W, %s triangles, %llu furniture pieces, %zu problems -> %s\n",
+      a.file.c_str(), summary.rooms_from.c_str(), summary.rooms, summary.portals, summary.windows,
+      summary.floors, summary.lights, a.light_watts, Thousands(summary.triangles).c_str(),
+      (unsigned long long)summary.furniture, summary.problems.size(), a.db.c_str());
+  return kExitSuccess;
+}
+
+}  // namespace cellar
