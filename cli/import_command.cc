@@ -8,10 +8,10 @@
 #include <cstring>
 #include <memory>
 
+#include "accel/room_accel_loader.h"
 #include "cli/common_options.h"
 #include "cli/errors.h"
 #include "cli/format.h"
-#include "accel/room_accel_loader.h"
 #include "cli/generate_command.h"
 #include "modeler/import_model.h"
 #include "schema/building_db.h"

@@ -49,10 +49,10 @@ struct Tri {
 
 // The triangles of one named node of the model (with its unnamed descendants).
 struct Piece {
-  std::string name;  // the node's name
-  std::string kind;  // IFC class ("IfcSpace", ...), "room", "portal", "window", or ""
+  std::string name;   // the node's name
+  std::string kind;   // IFC class ("IfcSpace", ...), "room", "portal", "window", or ""
   std::string label;  // the IFC entity's Name, or what follows "room:" etc.
-  int storey = -1;   // index of the IfcBuildingStorey above it
+  int storey = -1;    // index of the IfcBuildingStorey above it
   std::vector<Tri> tris;
   Vec3d lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   void Grow(Vec3d p) {
@@ -62,9 +62,7 @@ struct Piece {
   Vec3d Centre() const { return Scale(lo + hi, 0.5); }
 };
 
-bool StartsWith(const std::string& s, const char* prefix) {
-  return s.rfind(prefix, 0) == 0;
-}
+bool StartsWith(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 
 // "IfcSpace_A102_0BTBFw6f90Nfh9rP1dlXr2" (Assimp's IFC node name: class, Name, GlobalId) ->
 // ("IfcSpace", "A102").
@@ -155,7 +153,8 @@ Status ReadModel(const std::string& file, bool z_up, Model* model) {
   Assimp::Importer importer;
   // The spaces' own solids are the rooms.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_IFC_SKIP_SPACE_REPRESENTATIONS, false);
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const aiScene* scene = importer.ReadFile(
       file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
   if (scene == nullptr || scene->mRootNode == nullptr) {
@@ -225,7 +224,8 @@ Status ApplyMaterialsFile(const std::string& path, Model* model) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const size_t eq = line.find('=');
     if (eq == std::string::npos) {
-      return Status::InvalidArgument(at + "expected `NAME = diffuse R G B`, `NAME = mirror R G B` "
+      return Status::InvalidArgument(at +
+                                     "expected `NAME = diffuse R G B`, `NAME = mirror R G B` "
                                      "or `NAME = outside`");
     }
     auto trim = [](std::string s) {
@@ -299,29 +299,69 @@ struct RoomPlan {
   std::vector<size_t> furniture;  // pieces
 };
 
-double SignedVolume(const std::vector<Tri>& tris) {
-  double v = 0;
-  for (const Tri& t : tris) v += Dot(t.p[0], Cross(t.p[1], t.p[2]));
-  return v / 6;
-}
-
-void FaceInward(std::vector<Tri>* tris) {
-  if (SignedVolume(*tris) <= 0) return;
-  for (Tri& t : *tris) std::swap(t.p[1], t.p[2]);
-}
-
 // Vertices closer than a micrometre are one vertex (Assimp joins identical ones exactly; cut
 // walls compute theirs).
 struct Key {
   int64_t x, y, z;
-  bool operator<(const Key& o) const {
-    return x != o.x ? x < o.x : (y != o.y ? y < o.y : z < o.z);
-  }
+  bool operator<(const Key& o) const { return x != o.x ? x < o.x : (y != o.y ? y < o.y : z < o.z); }
   bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
 };
 Key KeyOf(Vec3d p) {
   return {std::llround(p.x * 1e6), std::llround(p.y * 1e6), std::llround(p.z * 1e6)};
 }
+
+// Turns the triangles to face into the volume they bound: first each connected piece made
+// consistent (a triangle turned to run each shared edge against its neighbour, as models often
+// mix windings), then each piece turned by the sign of the volume it encloses.
+void FaceInward(std::vector<Tri>* tris) {
+  std::map<std::pair<Key, Key>, std::vector<size_t>> by_edge;
+  for (size_t i = 0; i < tris->size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      Key a = KeyOf((*tris)[i].p[k]), b = KeyOf((*tris)[i].p[(k + 1) % 3]);
+      if (b < a) std::swap(a, b);
+      by_edge[{a, b}].push_back(i);
+    }
+  }
+  // Whether triangle t runs from a to b.
+  auto runs = [&](size_t t, const Key& a, const Key& b) {
+    for (int k = 0; k < 3; ++k) {
+      if (KeyOf((*tris)[t].p[k]) == a && KeyOf((*tris)[t].p[(k + 1) % 3]) == b) return true;
+    }
+    return false;
+  };
+  std::vector<int> piece(tris->size(), -1);
+  int pieces = 0;
+  for (size_t seed = 0; seed < tris->size(); ++seed) {
+    if (piece[seed] >= 0) continue;
+    std::vector<size_t> stack = {seed}, members;
+    piece[seed] = pieces;
+    while (!stack.empty()) {
+      const size_t t = stack.back();
+      stack.pop_back();
+      members.push_back(t);
+      for (int k = 0; k < 3; ++k) {
+        const Key a = KeyOf((*tris)[t].p[k]), b = KeyOf((*tris)[t].p[(k + 1) % 3]);
+        const auto& list = by_edge[a < b ? std::pair{a, b} : std::pair{b, a}];
+        if (list.size() != 2) continue;  // open or shared by more: no rule to follow
+        const size_t n = list[0] == t ? list[1] : list[0];
+        if (piece[n] >= 0) continue;
+        if (runs(n, a, b)) std::swap((*tris)[n].p[1], (*tris)[n].p[2]);
+        piece[n] = pieces;
+        stack.push_back(n);
+      }
+    }
+    double volume = 0;
+    for (size_t t : members) {
+      const Tri& x = (*tris)[t];
+      volume += Dot(x.p[0], Cross(x.p[1], x.p[2]));
+    }
+    if (volume > 0) {
+      for (size_t t : members) std::swap((*tris)[t].p[1], (*tris)[t].p[2]);
+    }
+    ++pieces;
+  }
+}
+
 using Edge = std::pair<Key, Key>;
 Edge EdgeOf(Vec3d a, Vec3d b) {
   Key ka = KeyOf(a), kb = KeyOf(b);
@@ -440,7 +480,8 @@ std::string ClosureProblem(const std::vector<Tri>& tris) {
   if (open + shared == 0) return "";
   std::string s = "not closed:";
   if (open) s += " " + std::to_string(open) + " open edges";
-  if (shared) s += std::string(open ? "," : "") + " " + std::to_string(shared) + " edges of 3+ faces";
+  if (shared)
+    s += std::string(open ? "," : "") + " " + std::to_string(shared) + " edges of 3+ faces";
   return s + " (one near " + Where(at) + ")";
 }
 
@@ -466,8 +507,10 @@ std::vector<Quad> VerticalQuads(const std::vector<Tri>& shell) {
       for (const Vec3d& q : shell[j].p) {
         bool same = false;
         for (int k = 0; k < 3; ++k) same |= KeyOf(q) == KeyOf(shell[i].p[k]);
-        if (same) ++shared;
-        else pts.push_back(q);
+        if (same)
+          ++shared;
+        else
+          pts.push_back(q);
       }
       if (shared != 2 || pts.size() != 4) continue;
       Quad q;
@@ -551,8 +594,10 @@ void CutQuad(const Quad& q, const std::vector<Hole>& holes, uint32_t window_mate
       int64_t to = kSurface;
       for (const Hole& h : holes) {
         if (uc > h.u0 && uc < h.u1 && zc > h.z0 && zc < h.z1) {
-          if (h.to == kOutside) material = window_material;
-          else to = h.to;
+          if (h.to == kOutside)
+            material = window_material;
+          else
+            to = h.to;
         }
       }
       const Vec3d a = at(us[i], zs[j]), b = at(us[i + 1], zs[j]), c = at(us[i + 1], zs[j + 1]),
@@ -564,9 +609,16 @@ void CutQuad(const Quad& q, const std::vector<Hole>& holes, uint32_t window_mate
 }
 
 bool IsFurnitureKind(const std::string& kind) {
-  static const char* kinds[] = {"IfcFurnishingElement", "IfcFurniture", "IfcSystemFurnitureElement",
-                                "IfcBuildingElementProxy", "IfcFlowTerminal", "IfcSanitaryTerminal",
-                                "IfcLightFixture", "IfcStair", "IfcStairFlight", "IfcRailing",
+  static const char* kinds[] = {"IfcFurnishingElement",
+                                "IfcFurniture",
+                                "IfcSystemFurnitureElement",
+                                "IfcBuildingElementProxy",
+                                "IfcFlowTerminal",
+                                "IfcSanitaryTerminal",
+                                "IfcLightFixture",
+                                "IfcStair",
+                                "IfcStairFlight",
+                                "IfcRailing",
                                 "IfcColumn"};
   for (const char* k : kinds) {
     if (kind == k) return true;
@@ -636,10 +688,10 @@ void PlanIfcRooms(const Model& model, const ImportOptions& options, const ShellM
       Hole hole;
     };
     std::vector<Candidate> found;
-    const Vec3d corners[8] = {
-        {e.lo.x, e.lo.y, e.lo.z}, {e.hi.x, e.lo.y, e.lo.z}, {e.lo.x, e.hi.y, e.lo.z},
-        {e.hi.x, e.hi.y, e.lo.z}, {e.lo.x, e.lo.y, e.hi.z}, {e.hi.x, e.lo.y, e.hi.z},
-        {e.lo.x, e.hi.y, e.hi.z}, {e.hi.x, e.hi.y, e.hi.z}};
+    const Vec3d corners[8] = {{e.lo.x, e.lo.y, e.lo.z}, {e.hi.x, e.lo.y, e.lo.z},
+                              {e.lo.x, e.hi.y, e.lo.z}, {e.hi.x, e.hi.y, e.lo.z},
+                              {e.lo.x, e.lo.y, e.hi.z}, {e.hi.x, e.lo.y, e.hi.z},
+                              {e.lo.x, e.hi.y, e.hi.z}, {e.hi.x, e.hi.y, e.hi.z}};
     for (size_t r = 0; r < rooms->size(); ++r) {
       Candidate best{0, 0, INFINITY, {}};
       for (size_t qi = 0; qi < quads[r].size(); ++qi) {
@@ -905,8 +957,8 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
     PlanIfcRooms(model, options, sm, &rooms, summary);
   } else {
     PlanNamedRooms(model, sm, &rooms, summary);
-    summary->rooms_from = rooms.size() == 1 && rooms[0].name == "model" ? "whole model"
-                                                                         : "room groups";
+    summary->rooms_from =
+        rooms.size() == 1 && rooms[0].name == "model" ? "whole model" : "room groups";
   }
   // The check every room passes: closed once its portals and windows are counted.
   for (RoomPlan& r : rooms) {

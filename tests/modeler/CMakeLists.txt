@@ -1,3 +1,8 @@
 cellar_test(modeler_test
   SOURCES building_test_util.cc generate_test.cc large_presets_test.cc obj_export_test.cc room_builder_test.cc room_furnisher_test.cc
   DEPS cellar_test_buildings cellar_modeler cellar_accel nlohmann_json::nlohmann_json)
+
+cellar_test(import_model_test
+  SOURCES import_model_test.cc
+  DEPS cellar_modeler cellar_tracer cellar_audit)
+add_dependencies(import_model_test cellar)

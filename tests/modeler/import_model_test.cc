@@ -1,0 +1,365 @@
+// cellar import on small models written here: OBJ rooms by the room:/portal:/window: convention,
+// an IFC file with two spaces, a door and a window, and the bad inputs.
+
+#include "modeler/import_model.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "audit/verify.h"
+#include "schema/building_db.h"
+#include "schema/room_stats.h"
+#include "tests/support/cellar_command.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+#include "tracer/trace.h"
+
+namespace cellar {
+namespace {
+
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+// An OBJ writer: vertices by position, faces as given (z up: import with z_up).
+struct Obj {
+  std::ostringstream out;
+  int vertices = 0;
+  void Group(const std::string& name) { out << "g " << name << "\n"; }
+  int V(double x, double y, double z) {
+    out << "v " << x << " " << y << " " << z << "\n";
+    return ++vertices;
+  }
+  void F(int a, int b, int c) { out << "f " << a << " " << b << " " << c << "\n"; }
+  void Quad(int a, int b, int c, int d) { F(a, b, c), F(a, c, d); }
+};
+
+// The wall x = X of a 4 x 4 x 3 room, with the hole [1.5, 2.5] x [0.01, 2.1] left open: a frame
+// of eight triangles joining the wall's corners to the hole's (no vertex on the wall's edges).
+void FramedWall(Obj& o, double x) {
+  const int c0 = o.V(x, 0, 0), c1 = o.V(x, 4, 0), c2 = o.V(x, 4, 3), c3 = o.V(x, 0, 3);
+  const int h0 = o.V(x, 1.5, 0.01), h1 = o.V(x, 2.5, 0.01), h2 = o.V(x, 2.5, 2.1),
+            h3 = o.V(x, 1.5, 2.1);
+  const int c[4] = {c0, c1, c2, c3}, h[4] = {h0, h1, h2, h3};
+  for (int k = 0; k < 4; ++k) o.Quad(c[k], c[(k + 1) % 4], h[(k + 1) % 4], h[k]);
+}
+
+// The box [x0, x0 + 4] x [0, 4] x [0, 3] without its walls at x = `open_x` and `open_x2` (drawn
+// by FramedWall).
+void BoxWithoutWall(Obj& o, double x0, double open_x, double open_x2 = -1) {
+  const double x1 = x0 + 4;
+  int p[8];
+  for (int i = 0; i < 8; ++i) p[i] = o.V(i & 1 ? x1 : x0, i & 2 ? 4 : 0, i & 4 ? 3 : 0);
+  o.Quad(p[0], p[1], p[3], p[2]);  // floor
+  o.Quad(p[4], p[6], p[7], p[5]);  // ceiling
+  o.Quad(p[0], p[4], p[5], p[1]);  // y = 0
+  o.Quad(p[2], p[3], p[7], p[6]);  // y = 4
+  if (open_x != x0 && open_x2 != x0) o.Quad(p[0], p[2], p[6], p[4]);
+  if (open_x != x1 && open_x2 != x1) o.Quad(p[1], p[5], p[7], p[3]);
+}
+
+// Two rooms a = [0,4] x [0,4] x [0,3] and b = [4,8] x ..., joined by a door at x = 4; with
+// `window`, room b's far wall (x = 8) has a window instead of being whole.
+std::string TwoRoomsObj(bool window) {
+  Obj o;
+  o.Group("room:a");
+  BoxWithoutWall(o, 0, 4);
+  FramedWall(o, 4);
+  o.Group("room:b");
+  BoxWithoutWall(o, 4, 4, window ? 8 : -1);
+  FramedWall(o, 4);
+  if (window) FramedWall(o, 8);
+  o.Group("portal:a:b");
+  o.Quad(o.V(4, 1.5, 0.01), o.V(4, 2.5, 0.01), o.V(4, 2.5, 2.1), o.V(4, 1.5, 2.1));
+  if (window) {
+    o.Group("window:b");
+    o.Quad(o.V(8, 1.5, 0.01), o.V(8, 2.5, 0.01), o.V(8, 2.5, 2.1), o.V(8, 1.5, 2.1));
+  }
+  o.Group("table");  // furniture of room b: a box
+  int p[8];
+  for (int i = 0; i < 8; ++i) {
+    p[i] = o.V(i & 1 ? 6.5 : 5.5, i & 2 ? 2.5 : 1.5, i & 4 ? 0.75 : 0.05);
+  }
+  o.Quad(p[0], p[2], p[3], p[1]);
+  o.Quad(p[4], p[5], p[7], p[6]);
+  o.Quad(p[0], p[1], p[5], p[4]);
+  o.Quad(p[2], p[6], p[7], p[3]);
+  o.Quad(p[0], p[4], p[6], p[2]);
+  o.Quad(p[1], p[3], p[7], p[5]);
+  return o.out.str();
+}
+
+struct Imported {
+  std::unique_ptr<BuildingDb> db;
+  ImportSummary summary;
+};
+
+Imported Import(const TempDir& dir, const std::string& file, ImportOptions options) {
+  Imported r;
+  EXPECT_OK(BuildingDb::Create(dir.Sub("db"), BuildingOpenOptions(), &r.db));
+  EXPECT_OK(ImportModel(file, options, r.db.get(), &r.summary));
+  return r;
+}
+
+RoomStats TotalStats(BuildingDb& db) {
+  RoomStats total;
+  ReadTransaction rt;
+  EXPECT_OK(db.env().BeginRead(&rt));
+  for (uint32_t r = 0; r < db.meta().room_count; ++r) {
+    RoomStats st;
+    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &st));
+    total.Add(st);
+  }
+  return total;
+}
+
+TEST(ImportModel, ObjTwoRoomsJoinedByADoorTraceWithoutLeaks) {
+  TempDir dir;
+  WriteFile(dir.Sub("two.obj"), TwoRoomsObj(false));
+  // Every surface 0.5 (the table included), so the stored power has a known expectation.
+  WriteFile(dir.Sub("materials.txt"),
+            "floor = diffuse 0.5 0.5 0.5\nwall = diffuse 0.5 0.5 0.5\n"
+            "ceiling = diffuse 0.5 0.5 0.5\ntable = diffuse 0.5 0.5 0.5\n"
+            "DefaultMaterial = diffuse 0.5 0.5 0.5\n");
+  ImportOptions options;
+  options.z_up = true;
+  options.materials_file = dir.Sub("materials.txt");
+  Imported im = Import(dir, dir.Sub("two.obj"), options);
+  ASSERT_NE(im.db, nullptr);
+  EXPECT_EQ(im.summary.rooms_from, "room groups");
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.portals, 1u);
+  EXPECT_EQ(im.summary.lights, 2u);
+  EXPECT_EQ(im.summary.furniture, 1u);
+  EXPECT_TRUE(im.summary.problems.empty()) << im.summary.problems.front();
+  ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
+  EXPECT_EQ(im.db->meta().room_count, 2u);
+
+  TraceOptions t;
+  t.photons_per_light = 20000;
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
+  const RoomStats total = TotalStats(*im.db);
+  EXPECT_EQ(total.emitted_paths, 40000u);
+  EXPECT_EQ(total.escaped_paths, 0u) << "a room of the import is not closed";
+  EXPECT_EQ(total.exited_paths, 0u);
+  EXPECT_GT(total.photons_out, 0u) << "no photon crossed the door";
+  EXPECT_EQ(total.emitted_paths,
+            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
+  // Energy: with albedo 0.5 everywhere Russian roulette keeps each survivor's power, so a path
+  // stores K impacts of P/N each, K geometric with mean 1 / (1 - 0.5) = 2 and variance 2: the
+  // total is 2 P (the lights' panels, albedo 0 and 0.72 m^2 of ~210 m^2 of surface, take at most
+  // 1% of the second and later impacts: bound below by 0.99), with a relative standard deviation
+  // sqrt(2 / 40000) / 2 = 0.35%: 5 sigma is 1.8%.
+  const double watts = 2 * 5.0;
+  const double stored = total.stored_power[0];
+  EXPECT_LT(stored, 2 * watts * (1 + 0.018));
+  EXPECT_GT(stored, 2 * watts * (0.99 - 0.018));
+  VerifyReport report;
+  ASSERT_OK(VerifyBuilding(*im.db, &report));
+  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
+}
+
+TEST(ImportModel, ObjWindowCountsPhotonsOutApartFromLeaks) {
+  TempDir dir;
+  WriteFile(dir.Sub("two.obj"), TwoRoomsObj(true));
+  ImportOptions options;
+  options.z_up = true;
+  Imported im = Import(dir, dir.Sub("two.obj"), options);
+  ASSERT_NE(im.db, nullptr);
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.windows, 1u);
+  EXPECT_TRUE(im.summary.problems.empty()) << im.summary.problems.front();
+  ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
+  TraceOptions t;
+  t.photons_per_light = 20000;
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
+  const RoomStats total = TotalStats(*im.db);
+  EXPECT_EQ(total.escaped_paths, 0u);
+  // The window is 2.09 m^2 of room b's ~100 m^2: a few percent of its paths end there; far
+  // more than zero whatever the albedos.
+  EXPECT_GT(total.exited_paths, 100u);
+  EXPECT_EQ(total.emitted_paths,
+            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
+  VerifyReport report;
+  ASSERT_OK(VerifyBuilding(*im.db, &report));
+  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
+}
+
+TEST(ImportModel, OpenRoomIsReportedAndLeftOut) {
+  TempDir dir;
+  // A third room, a lone triangle after the two rooms' vertices: not closed.
+  const std::string obj = TwoRoomsObj(false);
+  int vertices = 0;
+  std::istringstream lines(obj);
+  for (std::string line; std::getline(lines, line);) vertices += line.rfind("v ", 0) == 0;
+  WriteFile(dir.Sub("three.obj"),
+            obj + "g room:c\nv 20 0 0\nv 21 0 0\nv 21 1 0\nf " + std::to_string(vertices + 1) +
+                " " + std::to_string(vertices + 2) + " " + std::to_string(vertices + 3) + "\n");
+  ImportOptions options;
+  options.z_up = true;
+  Imported im = Import(dir, dir.Sub("three.obj"), options);
+  EXPECT_EQ(im.summary.rooms, 2u);
+  ASSERT_EQ(im.summary.problems.size(), 1u);
+  EXPECT_NE(im.summary.problems[0].find("room c: not closed: 3 open edges"), std::string::npos)
+      << im.summary.problems[0];
+}
+
+// A minimal IFC 2x3 file: spaces A = [0,4] x [0,4] x [0,3] and B = [4.2,8.2] x ... (a wall 0.2 m
+// thick between them), a door in that wall, a window in B's far wall (x = 8.2). Lengths in
+// metres, z up (Assimp turns it y-up; the import turns it back).
+std::string TwoSpacesIfc() {
+  std::ostringstream s;
+  s << "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('ViewDefinition [CoordinationView]'),'2;1');\n"
+       "FILE_NAME('two.ifc','2026-12-24T00:00:00',(''),(''),'','','');\n"
+       "FILE_SCHEMA(('IFC2X3'));\nENDSEC;\nDATA;\n"
+       "#1=IFCPERSON($,$,'',$,$,$,$,$);\n#2=IFCORGANIZATION($,'',$,$,$);\n"
+       "#3=IFCPERSONANDORGANIZATION(#1,#2,$);\n"
+       "#4=IFCAPPLICATION(#2,'1','cellar test','cellar');\n"
+       "#5=IFCOWNERHISTORY(#3,#4,$,.ADDED.,$,$,$,0);\n"
+       "#6=IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);\n#7=IFCUNITASSIGNMENT((#6));\n"
+       "#8=IFCCARTESIANPOINT((0.,0.,0.));\n#9=IFCDIRECTION((0.,0.,1.));\n"
+       "#10=IFCDIRECTION((1.,0.,0.));\n#11=IFCAXIS2PLACEMENT3D(#8,#9,#10);\n"
+       "#12=IFCGEOMETRICREPRESENTATIONCONTEXT($,'Model',3,1.E-05,#11,$);\n"
+       "#13=IFCPROJECT('0000000000000000000001',#5,'p',$,$,$,$,(#12),#7);\n"
+       "#14=IFCLOCALPLACEMENT($,#11);\n"
+       "#15=IFCSITE('0000000000000000000002',#5,'site',$,$,#14,$,$,.ELEMENT.,$,$,$,$,$);\n"
+       "#16=IFCBUILDING('0000000000000000000003',#5,'b',$,$,#14,$,$,.ELEMENT.,$,$,$);\n"
+       "#17=IFCBUILDINGSTOREY('0000000000000000000004',#5,'Level 1',$,$,#14,$,$,.ELEMENT.,0.);\n"
+       "#18=IFCRELAGGREGATES('0000000000000000000005',#5,$,$,#13,(#15));\n"
+       "#19=IFCRELAGGREGATES('0000000000000000000006',#5,$,$,#15,(#16));\n"
+       "#20=IFCRELAGGREGATES('0000000000000000000007',#5,$,$,#16,(#17));\n"
+       "#21=IFCDIRECTION((0.,0.,1.));\n#22=IFCCARTESIANPOINT((0.,0.));\n"
+       "#23=IFCAXIS2PLACEMENT2D(#22,$);\n";
+  int id = 100;
+  std::vector<int> spaces, elements;
+  // A box [x0,x1] x [y0,y1] x [z0,z1] as an extruded rectangle; returns its product shape.
+  auto num = [](double v) {  // STEP reals carry a decimal point
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4f", v);
+    return std::string(b);
+  };
+  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1) {
+    const int p = id++, a = id++, prof = id++, solid = id++, rep = id++, shape = id++;
+    s << "#" << p << "=IFCCARTESIANPOINT((" << num((x0 + x1) / 2) << "," << num((y0 + y1) / 2)
+      << "," << num(z0) << "));\n";
+    s << "#" << a << "=IFCAXIS2PLACEMENT3D(#" << p << ",#9,#10);\n";
+    s << "#" << prof << "=IFCRECTANGLEPROFILEDEF(.AREA.,$,#23," << num(x1 - x0) << ","
+      << num(y1 - y0) << ");\n";
+    s << "#" << solid << "=IFCEXTRUDEDAREASOLID(#" << prof << ",#" << a << ",#21," << num(z1 - z0)
+      << ");\n";
+    s << "#" << rep << "=IFCSHAPEREPRESENTATION(#12,'Body','SweptSolid',(#" << solid << "));\n";
+    s << "#" << shape << "=IFCPRODUCTDEFINITIONSHAPE($,$,(#" << rep << "));\n";
+    return shape;
+  };
+  auto guid = [&](int n) {
+    std::string g = "1000000000000000000000";
+    const std::string d = std::to_string(n);
+    g.replace(g.size() - d.size(), d.size(), d);
+    return g;
+  };
+  auto product = [&](const char* type, const char* name, int shape, const char* tail) {
+    const int e = id++;
+    s << "#" << e << "=" << type << "('" << guid(e) << "',#5,'" << name << "',$,$,#14,#" << shape
+      << ",$" << tail << ");\n";
+    return e;
+  };
+  spaces.push_back(product("IFCSPACE", "A", box(0, 0, 0, 4, 4, 3), ",.ELEMENT.,.INTERNAL.,$"));
+  spaces.push_back(product("IFCSPACE", "B", box(4.2, 0, 0, 8.2, 4, 3), ",.ELEMENT.,.INTERNAL.,$"));
+  elements.push_back(product("IFCDOOR", "D1", box(3.95, 1.5, 0, 4.25, 2.5, 2.1), ",2.1,1."));
+  elements.push_back(product("IFCWINDOW", "W1", box(8.15, 1, 1, 8.45, 3, 2.2), ",1.2,2."));
+  const int r1 = id++, r2 = id++;
+  s << "#" << r1 << "=IFCRELAGGREGATES('" << guid(r1) << "',#5,$,$,#17,(#" << spaces[0] << ",#"
+    << spaces[1] << "));\n";
+  s << "#" << r2 << "=IFCRELCONTAINEDINSPATIALSTRUCTURE('" << guid(r2) << "',#5,$,$,(#"
+    << elements[0] << ",#" << elements[1] << "),#17);\n";
+  s << "ENDSEC;\nEND-ISO-10303-21;\n";
+  return s.str();
+}
+
+TEST(ImportModel, IfcSpacesBecomeRoomsDoorAPortalWindowAnOpening) {
+  TempDir dir;
+  WriteFile(dir.Sub("two.ifc"), TwoSpacesIfc());
+  Imported im = Import(dir, dir.Sub("two.ifc"), ImportOptions());
+  ASSERT_NE(im.db, nullptr);
+  EXPECT_EQ(im.summary.rooms_from, "IfcSpace");
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.portals, 1u);
+  EXPECT_EQ(im.summary.windows, 1u);
+  EXPECT_EQ(im.summary.floors, 1u);
+  for (const std::string& p : im.summary.problems) ADD_FAILURE() << p;
+  ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
+  TraceOptions t;
+  t.photons_per_light = 20000;
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
+  const RoomStats total = TotalStats(*im.db);
+  EXPECT_EQ(total.escaped_paths, 0u);
+  EXPECT_GT(total.photons_out, 0u);
+  EXPECT_GT(total.exited_paths, 100u);
+  EXPECT_EQ(total.emitted_paths,
+            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
+  VerifyReport report;
+  ASSERT_OK(VerifyBuilding(*im.db, &report));
+  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
+}
+
+TEST(ImportModel, IfcDoorsClosedGiveNoPortal) {
+  TempDir dir;
+  WriteFile(dir.Sub("two.ifc"), TwoSpacesIfc());
+  ImportOptions options;
+  options.doors_open = false;
+  Imported im = Import(dir, dir.Sub("two.ifc"), options);
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.portals, 0u);
+  EXPECT_EQ(im.summary.windows, 1u);
+}
+
+// The command line: one line naming the problem, exit 1, nothing at DB.
+void ExpectRefused(const TempDir& dir, const std::string& args, const std::string& needle) {
+  const CommandResult r = RunCellar(dir.path(), "import " + args + " " + dir.Sub("out"));
+  ExpectOneLineError(r, needle, args);
+  EXPECT_EQ(r.exit_code, 1);
+  struct stat st;
+  EXPECT_NE(::stat(dir.Sub("out").c_str(), &st), 0) << args << ": left a database";
+  EXPECT_NE(::stat(dir.Sub(".out.importing").c_str(), &st), 0) << args << ": left its staging";
+}
+
+TEST(ImportCommand, BadInputsGiveOneLineAndNoDatabase) {
+  TempDir dir;
+  WriteFile(dir.Sub("notes.obj"), "this is not a model\n");
+  ExpectRefused(dir, dir.Sub("notes.obj"), "notes.obj");
+  WriteFile(dir.Sub("words.txt"), "hello\n");
+  ExpectRefused(dir, dir.Sub("words.txt"), "not a model Cellar can read");
+  const std::string ifc = TwoSpacesIfc();
+  WriteFile(dir.Sub("cut.ifc"), ifc.substr(0, ifc.size() / 2));
+  ExpectRefused(dir, dir.Sub("cut.ifc"), "cut.ifc");
+  WriteFile(dir.Sub("quad.obj"), "g room:q\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
+  ExpectRefused(dir, dir.Sub("quad.obj"), "no closed room");
+  WriteFile(dir.Sub("two.obj"), TwoRoomsObj(false));
+  WriteFile(dir.Sub("m.txt"), "marble = diffuse 0.5 0.5 0.5\n");
+  ExpectRefused(dir, dir.Sub("two.obj") + " --z-up --materials " + dir.Sub("m.txt"),
+                "m.txt:1: 'marble' names no material");
+  ExpectRefused(dir, dir.Sub("missing.ifc"), "missing.ifc: cannot read");
+}
+
+TEST(ImportCommand, ImportsAndReportsOnTheCommandLine) {
+  TempDir dir;
+  WriteFile(dir.Sub("two.ifc"), TwoSpacesIfc());
+  const CommandResult r =
+      RunCellar(dir.path(), "import " + dir.Sub("two.ifc") + " " + dir.Sub("db"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 rooms, 1 portals, 1 windows"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace cellar
