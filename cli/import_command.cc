@@ -90,11 +90,13 @@ int RunImportCommand(const ImportCommandOptions& a) {
   // What could not be used, once the building stands (a failure says its one line only).
   for (const std::string& p : summary.problems) std::fprintf(stderr, "import: %s\n", p.c_str());
   std::printf(
-      "imported %s (rooms from %s): %u rooms, %u portals, %u windows, %u floors, %u lights of "
+      "imported %s (rooms from %s): %u rooms, %u portals, %u windows, %u outer doors, %u floors, "
+      "%u lights of "
       "%g W, %s triangles, %llu furniture pieces, %zu problems -> %s\n",
       a.file.c_str(), summary.rooms_from.c_str(), summary.rooms, summary.portals, summary.windows,
-      summary.floors, summary.lights, a.light_watts, Thousands(summary.triangles).c_str(),
-      (unsigned long long)summary.furniture, summary.problems.size(), a.db.c_str());
+      summary.outer_doors, summary.floors, summary.lights, a.light_watts,
+      Thousands(summary.triangles).c_str(), (unsigned long long)summary.furniture,
+      summary.problems.size(), a.db.c_str());
   return kExitSuccess;
 }
 

@@ -485,9 +485,10 @@ std::string ClosureProblem(const std::vector<Tri>& tris) {
   return s + " (one near " + Where(at) + ")";
 }
 
-// A vertical rectangular face of a space: two triangles of one plane.
+// A vertical rectangular face of a space: the triangles of one plane, joined by their edges,
+// that together cover a rectangle with vertical sides (two, or a fan round extra vertices).
 struct Quad {
-  size_t tri[2];
+  std::vector<size_t> tris;
   Vec3d corner[4];  // at (u0, z0), (u1, z0), (u1, z1), (u0, z1)
   Vec3d n, u;       // unit normal (into the room) and horizontal tangent
   double u0, u1, z0, z1, plane;
@@ -495,52 +496,68 @@ struct Quad {
 };
 
 std::vector<Quad> VerticalQuads(const std::vector<Tri>& shell) {
-  std::vector<Quad> quads;
-  std::vector<bool> used(shell.size(), false);
+  // Vertical surface triangles by plane (direction and offset to a micrometre).
+  std::map<std::pair<Key, int64_t>, std::vector<size_t>> planes;
   for (size_t i = 0; i < shell.size(); ++i) {
     const Vec3d n = Normal(shell[i].p);
-    if (used[i] || std::fabs(n.z) > 1e-6 || shell[i].to != kSurface) continue;
-    for (size_t j = i + 1; j < shell.size(); ++j) {
-      if (used[j] || Dot(Normal(shell[j].p), n) < 1 - 1e-9 || shell[j].to != kSurface) continue;
-      std::vector<Vec3d> pts(shell[i].p, shell[i].p + 3);
-      int shared = 0;
-      for (const Vec3d& q : shell[j].p) {
-        bool same = false;
-        for (int k = 0; k < 3; ++k) same |= KeyOf(q) == KeyOf(shell[i].p[k]);
-        if (same)
-          ++shared;
-        else
-          pts.push_back(q);
+    if (std::fabs(n.z) > 1e-6 || shell[i].to != kSurface || Dot(n, n) == 0) continue;
+    const Key dir{std::llround(n.x * 1e6), std::llround(n.y * 1e6), 0};
+    planes[{dir, std::llround(Dot(shell[i].p[0], n) * 1e6)}].push_back(i);
+  }
+  std::vector<Quad> quads;
+  for (const auto& [plane, members] : planes) {
+    // Connected pieces of the plane.
+    std::map<Edge, std::vector<size_t>> by_edge;
+    for (size_t i : members) {
+      for (int k = 0; k < 3; ++k)
+        by_edge[EdgeOf(shell[i].p[k], shell[i].p[(k + 1) % 3])].push_back(i);
+    }
+    std::map<size_t, bool> seen;
+    for (size_t seed : members) {
+      if (seen[seed]) continue;
+      std::vector<size_t> stack = {seed}, piece;
+      seen[seed] = true;
+      while (!stack.empty()) {
+        const size_t t = stack.back();
+        stack.pop_back();
+        piece.push_back(t);
+        for (int k = 0; k < 3; ++k) {
+          for (size_t n : by_edge[EdgeOf(shell[t].p[k], shell[t].p[(k + 1) % 3])]) {
+            if (!seen[n]) seen[n] = true, stack.push_back(n);
+          }
+        }
       }
-      if (shared != 2 || pts.size() != 4) continue;
       Quad q;
-      q.n = n;
-      q.u = Vec3d(-n.y, n.x, 0);
+      q.n = Normal(shell[seed].p);
+      q.u = Vec3d(-q.n.y, q.n.x, 0);
       q.u = Scale(q.u, 1 / Length(q.u));
       q.u0 = q.z0 = INFINITY;
       q.u1 = q.z1 = -INFINITY;
-      for (const Vec3d& p : pts) {
-        q.u0 = std::min(q.u0, Dot(p, q.u)), q.u1 = std::max(q.u1, Dot(p, q.u));
-        q.z0 = std::min(q.z0, p.z), q.z1 = std::max(q.z1, p.z);
-      }
-      bool rect = true;
-      for (const Vec3d& p : pts) {
-        const double pu = Dot(p, q.u);
-        const int c = (std::fabs(pu - q.u0) < 1e-6 ? 0 : std::fabs(pu - q.u1) < 1e-6 ? 1 : -1);
-        const int r = (std::fabs(p.z - q.z0) < 1e-6 ? 0 : std::fabs(p.z - q.z1) < 1e-6 ? 1 : -1);
-        if (c < 0 || r < 0) {
-          rect = false;
-          break;
+      double area = 0;
+      for (size_t t : piece) {
+        for (const Vec3d& p : shell[t].p) {
+          q.u0 = std::min(q.u0, Dot(p, q.u)), q.u1 = std::max(q.u1, Dot(p, q.u));
+          q.z0 = std::min(q.z0, p.z), q.z1 = std::max(q.z1, p.z);
         }
-        q.corner[r == 0 ? c : 3 - c] = p;
+        area += Length(Cross(shell[t].p[1] - shell[t].p[0], shell[t].p[2] - shell[t].p[0])) / 2;
       }
-      if (!rect) continue;
-      q.plane = Dot(pts[0], q.n);
-      q.tri[0] = i, q.tri[1] = j;
-      q.material = shell[i].material;
-      used[i] = used[j] = true;
+      const double rect = (q.u1 - q.u0) * (q.z1 - q.z0);
+      if (!(rect > 0) || std::fabs(area - rect) > 1e-6 * rect + 1e-9) continue;  // not a rectangle
+      q.plane = Dot(shell[seed].p[0], q.n);
+      const Vec3d base = shell[seed].p[0];
+      auto at = [&](double u, double z) {
+        for (size_t t : piece) {
+          for (const Vec3d& p : shell[t].p) {
+            if (std::fabs(Dot(p, q.u) - u) < 1e-6 && std::fabs(p.z - z) < 1e-6) return p;
+          }
+        }
+        return base + Scale(q.u, u - Dot(base, q.u)) + Vec3d(0, 0, z - base.z);
+      };
+      q.corner[0] = at(q.u0, q.z0), q.corner[1] = at(q.u1, q.z0);
+      q.corner[2] = at(q.u1, q.z1), q.corner[3] = at(q.u0, q.z1);
+      q.tris = piece;
+      q.material = shell[seed].material;
       quads.push_back(q);
-      break;
     }
   }
   return quads;
@@ -636,6 +653,8 @@ void PlanIfcRooms(const Model& model, const ImportOptions& options, const ShellM
     r.name = p.label.empty() ? p.name : p.label;
     r.storey = p.storey;
     r.shell = p.tris;
+    WeldVertices(&r.shell);
+    DropDegenerate(&r.shell);
     FaceInward(&r.shell);
     for (Tri& t : r.shell) {
       const double nz = Normal(t.p).z;
@@ -744,7 +763,7 @@ void PlanIfcRooms(const Model& model, const ImportOptions& options, const ShellM
         continue;
       }
       list.push_back(c.hole);
-      if (c.hole.to == kOutside) summary->windows++;
+      if (c.hole.to == kOutside) (door ? summary->outer_doors : summary->windows)++;
     }
   }
   if (openings_without_geometry) {
@@ -758,7 +777,7 @@ void PlanIfcRooms(const Model& model, const ImportOptions& options, const ShellM
     std::vector<Tri> cut;
     for (const auto& [qi, list] : holes[r]) {
       const Quad& q = quads[r][qi];
-      drop[q.tri[0]] = drop[q.tri[1]] = true;
+      for (size_t t : q.tris) drop[t] = true;
       CutQuad(q, list, sm.window, &cut);
     }
     std::vector<Tri> shell;
@@ -872,30 +891,34 @@ void PlanNamedRooms(const Model& model, const ShellMaterials& sm, std::vector<Ro
   }
 }
 
+// The distance along d at which the ray from p crosses t (Moller-Trumbore), or -1.
+double RayCrossing(const Tri& t, Vec3d p, Vec3d d) {
+  const Vec3d e1 = t.p[1] - t.p[0], e2 = t.p[2] - t.p[0], h = Cross(d, e2);
+  const double det = Dot(e1, h);
+  if (std::fabs(det) < 1e-15) return -1;
+  const Vec3d s0 = p - t.p[0];
+  const double u = Dot(s0, h) / det;
+  if (u < 0 || u > 1) return -1;
+  const Vec3d q = Cross(s0, e1);
+  const double v = Dot(d, q) / det;
+  if (v < 0 || u + v > 1) return -1;
+  const double along = Dot(e2, q) / det;
+  return along > 0 ? along : -1;
+}
+
 // Whether p lies inside the closed shell: the parity of the shell's crossings by a ray from p
 // (in a direction no axis-aligned face is parallel to).
 bool Inside(const std::vector<Tri>& shell, Vec3d p) {
   const Vec3d d = Scale(Vec3d(0.1234, 0.0567, 1), 1 / Length(Vec3d(0.1234, 0.0567, 1)));
   int crossings = 0;
-  for (const Tri& t : shell) {
-    // Moller-Trumbore.
-    const Vec3d e1 = t.p[1] - t.p[0], e2 = t.p[2] - t.p[0], h = Cross(d, e2);
-    const double det = Dot(e1, h);
-    if (std::fabs(det) < 1e-15) continue;
-    const Vec3d s0 = p - t.p[0];
-    const double u = Dot(s0, h) / det;
-    if (u < 0 || u > 1) continue;
-    const Vec3d q = Cross(s0, e1);
-    const double v = Dot(d, q) / det;
-    if (v < 0 || u + v > 1) continue;
-    if (Dot(e2, q) / det > 0) ++crossings;
-  }
+  for (const Tri& t : shell) crossings += RayCrossing(t, p, d) > 0;
   return crossings % 2 == 1;
 }
 
-// Where a ceiling light of `side` metres goes: under the centre of the largest triangle facing
-// down whose light, 2 cm under it, lies inside the room at its centre and corners (a sloped or
-// stepped ceiling can put a light under its largest triangle outside). False when none does.
+// Where a ceiling light of `side` metres goes: 2 cm under the ceiling above the middle of the
+// room's box, or else under the centre of the largest triangle facing down, the first such place
+// where the light lies inside the room at its centre and corners (an L-shaped room's middle, a
+// sloped or stepped ceiling can put it outside). False when none does.
 bool CeilingLightCorner(const RoomPlan& r, double side, Vec3d* corner) {
   std::vector<std::pair<double, const Tri*>> ceilings;
   for (const Tri& t : r.shell) {
@@ -906,8 +929,20 @@ bool CeilingLightCorner(const RoomPlan& r, double side, Vec3d* corner) {
   }
   std::sort(ceilings.begin(), ceilings.end(),
             [](const auto& a, const auto& b) { return a.first > b.first; });
+  // First the middle of the room's box under the ceiling straight above it, then the centres of
+  // the ceiling's triangles, largest first.
+  std::vector<Vec3d> centres;
+  const Vec3d middle(0.5 * (r.lo.x + r.hi.x), 0.5 * (r.lo.y + r.hi.y), r.lo.z + 0.01);
+  double up = INFINITY;
   for (const auto& [area, t] : ceilings) {
-    const Vec3d centre = Scale(t->p[0] + t->p[1] + t->p[2], 1.0 / 3);
+    const double along = RayCrossing(*t, middle, Vec3d(0, 0, 1));
+    if (along > 0) up = std::min(up, along);
+  }
+  if (up < INFINITY) centres.push_back(middle + Vec3d(0, 0, up));
+  for (const auto& [area, t] : ceilings) {
+    centres.push_back(Scale(t->p[0] + t->p[1] + t->p[2], 1.0 / 3));
+  }
+  for (const Vec3d& centre : centres) {
     const Vec3d c = centre + Vec3d(-side / 2, -side / 2, -0.02);
     bool inside = Inside(r.shell, centre + Vec3d(0, 0, -0.02));
     for (double dx : {0.0, side}) {
@@ -1021,6 +1056,7 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
   BuildingWriter writer(db, uint32_t(kept.size()), {});
   uint32_t light_id = 0;
   std::vector<View> views;
+  double view_area = 0;
   for (size_t i : kept) {
     const RoomPlan& r = rooms[i];
     RoomBuilder b(r.id, r.name, r.floor, r.lo);
@@ -1066,13 +1102,22 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
         const float w = float(options.light_watts);
         // Cross((0, s, 0), (s, 0, 0)) = (0, 0, -s^2): it faces down.
         b.AddRectLight(light_id++, corner, {0, side, 0}, {side, 0, 0}, {w, w, w});
-        if (views.empty()) {
+        // The default view: from under the light of the widest room of the lowest floor, at
+        // eye height, along the room's longer side towards its far end.
+        const double area = size.x * size.y;
+        if (r.floor == 0 && area > view_area) {
+          view_area = area;
           View v;
           v.name = "default";
           v.room = r.id;
           v.eye = {centre.x, centre.y, r.lo.z + 1.5};
-          v.target = v.eye + Vec3d(1, 0.5, -0.4);
-          views.push_back(v);
+          const bool along_x = size.x >= size.y;
+          const double lo = along_x ? r.lo.x : r.lo.y, hi = along_x ? r.hi.x : r.hi.y;
+          const double at = along_x ? centre.x : centre.y;
+          const double far = hi - at > at - lo ? hi - 0.05 : lo + 0.05;
+          v.target =
+              along_x ? Vec3d(far, centre.y, r.lo.z + 1.0) : Vec3d(centre.x, far, r.lo.z + 1.0);
+          views.assign(1, v);
         }
       } else {
         summary->problems.push_back("room " + r.name +

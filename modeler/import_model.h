@@ -53,7 +53,9 @@ struct ImportOptions {
 
 struct ImportSummary {
   std::string rooms_from;  // "IfcSpace", "room groups" or "whole model"
-  uint32_t rooms = 0, portals = 0, windows = 0, floors = 0, lights = 0;
+  // Portals: pairs of rooms joined; windows and outer_doors (IFC doors meeting one space): the
+  // openings to the outside.
+  uint32_t rooms = 0, portals = 0, windows = 0, outer_doors = 0, floors = 0, lights = 0;
   uint64_t triangles = 0, furniture = 0;
   // One line each: what could not be used, naming the room or the entity.
   std::vector<std::string> problems;

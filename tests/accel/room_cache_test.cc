@@ -142,11 +142,18 @@ TEST(RoomCache, StatisticsOfVersion2ReadDiskLoadsAsLoads) {
   RoomStats s;
   s.loads = 7;
   s.disk_loads = 3;
-  std::string v3;
-  EncodeRoomStats(s, &v3);
+  s.exited_paths = 5;
+  std::string v4;
+  EncodeRoomStats(s, &v4);
   RoomStats back;
+  ASSERT_OK(DecodeRoomStats(v4, &back, 4));
+  EXPECT_EQ(back.disk_loads, 3u);
+  EXPECT_EQ(back.exited_paths, 5u);
+  // Version 3 is version 4 without the trailing exited_paths: no path left through a window.
+  const std::string v3 = v4.substr(0, v4.size() - 8);
   ASSERT_OK(DecodeRoomStats(v3, &back, 3));
   EXPECT_EQ(back.disk_loads, 3u);
+  EXPECT_EQ(back.exited_paths, 0u);
   // Version 2 is version 3 without the trailing disk_loads: every visit was a load.
   const std::string v2 = v3.substr(0, v3.size() - 8);
   ASSERT_OK(DecodeRoomStats(v2, &back, 2));

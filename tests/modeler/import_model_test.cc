@@ -358,7 +358,7 @@ TEST(ImportCommand, ImportsAndReportsOnTheCommandLine) {
   const CommandResult r =
       RunCellar(dir.path(), "import " + dir.Sub("two.ifc") + " " + dir.Sub("db"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("2 rooms, 1 portals, 1 windows"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 rooms, 1 portals, 1 windows, 0 outer doors"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -514,9 +514,9 @@ TEST(Schema, RoomPayloadRoundTripsAndRefusesDamage) {
   ASSERT_TRUE(s.IsCorruption());
   EXPECT_NE(s.message().find("uses vertex 99"), std::string::npos) << s.message();
 
-  // Unknown material and light kinds.
+  // Unknown material and light kinds (material kind 2 is an opening to the outside).
   Room odd = SampleRoom();
-  odd.materials[0].kind = MaterialKind(2);
+  odd.materials[0].kind = MaterialKind(3);
   payload.clear();
   EncodeRoom(odd, &payload);
   s = DecodeRoom(payload, &out);
