@@ -49,10 +49,11 @@ struct Tri {
 
 // The triangles of one named node of the model (with its unnamed descendants).
 struct Piece {
-  std::string name;   // the node's name
-  std::string kind;   // IFC class ("IfcSpace", ...), "room", "portal", "window", or ""
-  std::string label;  // the IFC entity's Name, or what follows "room:" etc.
-  int storey = -1;    // index of the IfcBuildingStorey above it
+  std::string name;       // the node's name
+  std::string kind;       // IFC class ("IfcSpace", ...), "room", "portal", "window", or ""
+  std::string label;      // the IFC entity's Name, or what follows "room:" etc.
+  int storey = -1;        // index of the IfcBuildingStorey above it
+  std::string export_id;  // a room group of `cellar export`: its room id there
   std::vector<Tri> tris;
   Vec3d lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   void Grow(Vec3d p) {
@@ -75,10 +76,31 @@ void SplitIfcName(const std::string& node, std::string* kind, std::string* label
   *label = rest;
 }
 
+// `cellar export --obj` names its groups room_<id>_<name> and portal_<id>_to_<id> (the portal's
+// triangles once in each of its rooms): read back as rooms and one-sided portals.
+bool ExportGroup(const std::string& name, std::string* kind, std::string* label) {
+  unsigned a = 0, b = 0;
+  int used = 0;
+  if (std::sscanf(name.c_str(), "portal_%u_to_%u%n", &a, &b, &used) == 2 &&
+      size_t(used) == name.size()) {
+    *kind = "exported portal";
+    *label = std::to_string(a) + ":" + std::to_string(b);
+    return true;
+  }
+  if (std::sscanf(name.c_str(), "room_%u_%n", &a, &used) == 1 && used > 0) {
+    *kind = "exported room";
+    *label = std::to_string(a);
+    return true;
+  }
+  return false;
+}
+
 bool Significant(const std::string& name) {
   if (StartsWith(name, "room:") || StartsWith(name, "portal:") || StartsWith(name, "window:")) {
     return true;
   }
+  std::string kind, label;
+  if (ExportGroup(name, &kind, &label)) return true;
   return StartsWith(name, "Ifc") && !StartsWith(name, "IfcMappedItem");
 }
 
@@ -116,6 +138,12 @@ struct Flattener {
       p.storey = storey;
       if (StartsWith(name, "Ifc")) {
         SplitIfcName(name, &p.kind, &p.label);
+      } else if (ExportGroup(name, &p.kind, &p.label)) {
+        if (p.kind == "exported room") {
+          p.kind = "room";
+          p.export_id = p.label;
+          p.label = name.substr(name.find('_', 5) + 1);  // the name after room_<id>_
+        }
       } else {
         const size_t colon = name.find(':');
         if (colon != std::string::npos && Significant(name)) {
@@ -815,7 +843,7 @@ void PlanIfcRooms(const Model& model, const ImportOptions& options, const ShellM
 // room:/portal:/window: groups, or the whole model as one room.
 void PlanNamedRooms(const Model& model, const ShellMaterials& sm, std::vector<RoomPlan>* rooms,
                     ImportSummary* summary) {
-  std::map<std::string, size_t> by_name;
+  std::map<std::string, size_t> by_name, by_export_id;
   for (const Piece& p : model.pieces) {
     if (p.kind != "room" || p.tris.empty()) continue;
     if (by_name.count(p.label)) {
@@ -829,6 +857,7 @@ void PlanNamedRooms(const Model& model, const ShellMaterials& sm, std::vector<Ro
     FaceInward(&r.shell);
     r.lo = p.lo, r.hi = p.hi;
     by_name[p.label] = rooms->size();
+    if (!p.export_id.empty()) by_export_id[p.export_id] = rooms->size();
     rooms->push_back(std::move(r));
   }
   const bool whole = rooms->empty();
@@ -859,6 +888,20 @@ void PlanNamedRooms(const Model& model, const ShellMaterials& sm, std::vector<Ro
           t.to = int64_t(by_name[to]);
           (*rooms)[by_name[from]].shell.push_back(t);
         }
+      }
+      continue;
+    }
+    if (p.kind == "exported portal") {
+      const size_t colon = p.label.find(':');
+      auto from = by_export_id.find(p.label.substr(0, colon));
+      auto to = by_export_id.find(p.label.substr(colon + 1));
+      if (from == by_export_id.end() || to == by_export_id.end()) {
+        summary->problems.push_back(p.name + ": does not name two rooms of the model, not used");
+        continue;
+      }
+      for (Tri t : p.tris) {
+        t.to = int64_t(to->second);
+        (*rooms)[from->second].shell.push_back(t);
       }
       continue;
     }

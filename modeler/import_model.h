@@ -14,7 +14,8 @@
 //   2. Models whose nodes or groups are named by the convention (OBJ `g`/`o`, glTF node names):
 //      `room:<name>` the closed shell of a room, `portal:<a>:<b>` portal triangles shared by rooms
 //      a and b (their shells leave the hole), `window:<a>` an opening of room a to the outside;
-//      every other node is furniture of the room holding the centre of its box.
+//      every other node is furniture of the room holding the centre of its box. The groups of
+//      `cellar export --obj` (room_<id>_<name>, portal_<id>_to_<id>) read back the same way.
 //   3. Otherwise the whole model is taken as one room (finding rooms in a raw model is not done).
 // Every room is checked closed (each edge of its shell, portals and windows included, shared by
 // exactly two triangles, after T-junctions on the edges of cut walls are split); a room that is

@@ -15,11 +15,13 @@
 #include <vector>
 
 #include "audit/verify.h"
+#include "modeler/obj_export.h"
 #include "schema/building_db.h"
 #include "schema/room_stats.h"
 #include "tests/support/cellar_command.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_buildings.h"
 #include "tracer/trace.h"
 
 namespace cellar {
@@ -212,6 +214,33 @@ TEST(ImportModel, OpenRoomIsReportedAndLeftOut) {
   ASSERT_EQ(im.summary.problems.size(), 1u);
   EXPECT_NE(im.summary.problems[0].find("room c: not closed: 3 open edges"), std::string::npos)
       << im.summary.problems[0];
+}
+
+// `cellar export --obj` of a generated building reads back as its rooms: two-rooms gives its two
+// rooms and their door, closed (no leak), each room's surface triangles those it was generated
+// with plus the ceiling light's panel.
+TEST(ImportModel, ExportedObjReadsBackAsItsRooms) {
+  TempDir dir;
+  std::unique_ptr<BuildingDb> generated = GeneratedBuilding(dir.Sub("gen"), "two-rooms");
+  ASSERT_NE(generated, nullptr);
+  ObjExportSummary es;
+  ASSERT_OK(ExportObj(*generated, dir.Sub("two.obj"), std::nullopt, &es));
+  ImportOptions options;
+  options.z_up = true;  // exported in Cellar's own axes
+  Imported im = Import(dir, dir.Sub("two.obj"), options);
+  EXPECT_EQ(im.summary.rooms_from, "room groups");
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.portals, 1u);
+  for (const std::string& p : im.summary.problems) ADD_FAILURE() << p;
+  EXPECT_EQ(im.summary.triangles, es.triangles + 2 * 2);
+  ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
+  TraceOptions t;
+  t.photons_per_light = 20000;
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
+  const RoomStats total = TotalStats(*im.db);
+  EXPECT_EQ(total.escaped_paths, 0u);
+  EXPECT_GT(total.photons_out, 0u);
 }
 
 // A minimal IFC 2x3 file: spaces A = [0,4] x [0,4] x [0,3] and B = [4.2,8.2] x ... (a wall 0.2 m
