@@ -158,9 +158,9 @@ TEST(ImportModel, ObjTwoRoomsJoinedByADoorTraceWithoutLeaks) {
             total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
   // Energy: with albedo 0.5 everywhere Russian roulette keeps each survivor's power, so a path
   // stores K impacts of P/N each, K geometric with mean 1 / (1 - 0.5) = 2 and variance 2: the
-  // total is 2 P (the lights' panels, albedo 0 and 0.72 m^2 of ~210 m^2 of surface, take at most
-  // 1% of the second and later impacts: bound below by 0.99), with a relative standard deviation
-  // sqrt(2 / 40000) / 2 = 0.35%: 5 sigma is 1.8%.
+  // total is 2 P, less what the lights' panels end (albedo 0, a fraction f = 0.36 / 80 of each
+  // room's surface: the mean becomes 1 / (1 - 0.5 (1 - f)), 0.45% below 2; bound below by 0.99),
+  // with a relative standard deviation sqrt(2 / 40000) / 2 = 0.35%: 5 sigma is 1.8%.
   const double watts = 2 * 5.0;
   const double stored = total.stored_power[0];
   EXPECT_LT(stored, 2 * watts * (1 + 0.018));
