@@ -33,6 +33,24 @@ int RunMapsCommand(const MapsCommandOptions& a) {
   std::unique_ptr<BuildingDb> db;
   Status s = OpenForJob(a.db, a.storage, "cellar maps", &db);
   if (!s.ok()) return Fail(s);
+  if (!a.storage.write_map) {
+    // A room built in place without MDB_WRITEMAP takes its map's size in allocated pages: past
+    // kWriteMapRecordBytes the database is opened again with it (render/map_builder.h).
+    uint64_t largest = 0;
+    s = LargestMapToBuild(*db, options, &largest);
+    if (!s.ok()) return Fail(s);
+    if (PhotonMapRecordBytes(largest) >= kWriteMapRecordBytes) {
+      std::fprintf(stderr,
+                   "maps: a room of %s photons: its map is built in place through the memory map "
+                   "(--writemap)\n",
+                   Thousands(largest).c_str());
+      db.reset();
+      StorageOptions storage = a.storage;
+      storage.write_map = true;
+      s = OpenForJob(a.db, storage, "cellar maps", &db);
+      if (!s.ok()) return Fail(s);
+    }
+  }
   MapBuildSummary sum;
   s = BuildPhotonMaps(*db, options, &sum);
   if (s.IsNoSpace()) {

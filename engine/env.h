@@ -206,6 +206,15 @@ class WriteTransaction : public Transaction {
   // the parts are copied once, straight into the map's page.
   Status PutRawRecord(const Table& table, ByteView key, uint16_t type, uint16_t version,
                       std::initializer_list<ByteView> parts);
+  // Reserves the value of a raw record of `payload_bytes` under key (LMDB's MDB_RESERVE) and
+  // gives its space in *record, for the caller to write the payload in place and then frame it
+  // (FinishReservedRecord, engine/record.h): the payload is never copied. The space is inside the
+  // memory map's pages: with EnvOptions::write_map the file's (page cache), otherwise the pages
+  // LMDB allocates for the transaction's writes. It is valid until this transaction's next write
+  // or its end: the caller fills and frames it before writing anything else. A record reserved
+  // and never framed must not be committed (its header is not valid).
+  Status ReserveRawRecord(const Table& table, ByteView key, uint16_t type, uint16_t version,
+                          size_t payload_bytes, ReservedRecord* record);
   // Removes key. Returns NotFound when it was absent.
   Status Delete(const Table& table, ByteView key);
   // Removes every entry of the table.

@@ -69,6 +69,17 @@ void EncodeRawRecordInto(uint16_t type, uint16_t version, std::initializer_list<
   std::memcpy(dst, header.data(), kRecordHeaderSize);
 }
 
+void FinishReservedRecord(const ReservedRecord& record) {
+  std::string header;
+  header.reserve(kRecordHeaderSize);
+  WriteHeaderPrefix(record.type, record.version, Codec::kRaw, uint32_t(record.payload_bytes),
+                    uint32_t(record.payload_bytes), &header);
+  const uint64_t sum = Checksum(reinterpret_cast<const uint8_t*>(header.data()),
+                                ByteView(record.payload(), record.payload_bytes));
+  ByteWriter(&header).U64(sum);
+  std::memcpy(record.value, header.data(), kRecordHeaderSize);
+}
+
 Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::string_view where,
                           RecordHeader* h) {
   auto corrupt = [&](const std::string& what) {
@@ -110,7 +121,7 @@ Status DecodeRecordHeader(ByteView value, const RecordExpectation& expect, std::
     return corrupt("header says " + std::to_string(h->stored_size) + " payload bytes, record has " +
                    std::to_string(value.size() - kRecordHeaderSize) + " (truncated?)");
   }
-  if (h->raw_size > kMaxRecordRawSize) {
+  if (h->codec == Codec::kLz4 && h->raw_size > kMaxRecordRawSize) {
     return corrupt("raw size " + std::to_string(h->raw_size) + " exceeds the record limit");
   }
   if (h->codec == Codec::kRaw && h->raw_size != h->stored_size) {

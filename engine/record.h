@@ -31,8 +31,11 @@ namespace cellar {
 enum class Codec : uint8_t { kRaw = 0, kLz4 = 1 };
 
 inline constexpr size_t kRecordHeaderSize = 24;
-// No record is allowed to decode to more than this; LZ4's block API is limited to ~2 GB anyway.
+// No LZ4 record is allowed to decode to more than this; LZ4's block API is limited to ~2 GB
+// anyway. A raw record's payload may take all that the header's 32-bit sizes hold
+// (kMaxRawPayloadSize): one room's photon map is one record, and a hall's can pass 1 GiB.
 inline constexpr uint32_t kMaxRecordRawSize = 1u << 30;
+inline constexpr uint32_t kMaxRawPayloadSize = UINT32_MAX;
 
 struct RecordHeader {
   uint16_t type = 0;
@@ -61,6 +64,21 @@ void EncodeRecord(uint16_t type, uint16_t version, Codec codec, ByteView payload
 // (a photon map's header and its nodes), so that they are never joined in a buffer first.
 void EncodeRawRecordInto(uint16_t type, uint16_t version, std::initializer_list<ByteView> parts,
                          uint8_t* dst);
+
+// A raw record whose value space was reserved in a write transaction
+// (WriteTransaction::ReserveRawRecord) and whose payload its writer fills in place. `value` points
+// at the whole value: the 24-byte header, then payload_bytes of payload.
+struct ReservedRecord {
+  uint8_t* value = nullptr;
+  size_t payload_bytes = 0;
+  uint16_t type = 0;
+  uint16_t version = 0;
+  uint8_t* payload() const { return value + kRecordHeaderSize; }
+};
+
+// Frames a reserved record once its payload is written: the header, with the checksum of the
+// payload as it now is. Until then the value holds no valid header (a reader finds Corruption).
+void FinishReservedRecord(const ReservedRecord& record);
 
 // Default-initializes what it constructs without arguments, so that a vector of bytes grows
 // without zeroing its new bytes: see DecodeScratch.

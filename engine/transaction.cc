@@ -163,16 +163,35 @@ Status WriteTransaction::PutRawRecord(const Table& table, ByteView key, uint16_t
                                       uint16_t version, std::initializer_list<ByteView> parts) {
   size_t size = 0;
   for (ByteView part : parts) size += part.size();
-  if (size > kMaxRecordRawSize) {
+  if (size > kMaxRawPayloadSize) {
     return Status::InvalidArgument(Where(table, key) + ": a record of " + std::to_string(size) +
-                                   " bytes exceeds the " + std::to_string(kMaxRecordRawSize) +
-                                   "-byte record limit");
+                                   " bytes exceeds the " + std::to_string(kMaxRawPayloadSize) +
+                                   "-byte raw record limit");
   }
   // One copy of the payload instead of two: it is framed in the page MDB_RESERVE hands back.
   MDB_val k = ToVal(key), v{kRecordHeaderSize + size, nullptr};
   int rc = mdb_put(txn_, table.dbi_, &k, &v, MDB_RESERVE);
   if (rc != 0) return Fail("mdb_put", rc, &table, key);
   EncodeRawRecordInto(type, version, parts, static_cast<uint8_t*>(v.mv_data));
+  return Status::OK();
+}
+
+Status WriteTransaction::ReserveRawRecord(const Table& table, ByteView key, uint16_t type,
+                                          uint16_t version, size_t payload_bytes,
+                                          ReservedRecord* record) {
+  *record = ReservedRecord();
+  if (payload_bytes > kMaxRawPayloadSize) {
+    return Status::InvalidArgument(Where(table, key) + ": a record of " +
+                                   std::to_string(payload_bytes) + " bytes exceeds the " +
+                                   std::to_string(kMaxRawPayloadSize) + "-byte raw record limit");
+  }
+  MDB_val k = ToVal(key), v{kRecordHeaderSize + payload_bytes, nullptr};
+  int rc = mdb_put(txn_, table.dbi_, &k, &v, MDB_RESERVE);
+  if (rc != 0) return Fail("mdb_put", rc, &table, key);
+  record->value = static_cast<uint8_t*>(v.mv_data);
+  record->payload_bytes = payload_bytes;
+  record->type = type;
+  record->version = version;
   return Status::OK();
 }
 

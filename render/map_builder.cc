@@ -1,8 +1,11 @@
 #include "render/map_builder.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -39,9 +42,15 @@ constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
 constexpr uint64_t kJobBytesPerPhoton =
     sizeof(PhotonImpact) + sizeof(PhotonNode) + kKdBuildBytesPerPhotonOverInput;
 
-// The largest photon count whose map record stays within the engine's record limit.
+// The largest photon count whose map record stays within the engine's record limit, for a room
+// built in allocated memory (a room this large is built in place, whose limit is the raw record's:
+// ReservePhotonMap).
 constexpr uint64_t kMaxMapPhotons =
     (kMaxRecordRawSize - sizeof(PhotonMapHeader)) / sizeof(PhotonNode);
+
+// The fewest impacts a room built in place has: a smaller map record lives inside an LMDB leaf
+// page, without the alignment the nodes need (ReservePhotonMap).
+constexpr uint64_t kMinInPlace = 256;
 
 // One room on its way through the pipeline. Jobs are recycled, so their buffers keep their memory
 // (and its page tables) from room to room. The scratch belongs to the job, not to a thread: a
@@ -61,6 +70,7 @@ struct RoomJob {
   uint64_t queued_bytes = 0;
   bool replace = false;        // the room has maps that do not match its impacts: they go
   bool from_maps = false;      // rebuilt from its own maps (they consumed its impacts)
+  bool in_place = false;       // built by the writer, in its transaction (BuildInPlace)
   uint64_t block_impacts = 0;  // impacts read from the room's blocks (deleted when consuming)
 
   PhotonImpact* impact_data() { return static_cast<PhotonImpact*>(impacts.data()); }
@@ -186,6 +196,184 @@ Status GatherMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_
   return Status::OK();
 }
 
+// --- The in-place build ------------------------------------------------------------------------
+
+// One impact block of a room being built in place, as seen in the writer's transaction.
+struct InPlaceBlock {
+  ByteView value;
+  std::string where;
+};
+
+// The blocks of `room`, their values viewed in the transaction as it now is (after the last write:
+// a write may move what an earlier view saw).
+Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        std::vector<InPlaceBlock>* blocks) {
+  blocks->clear();
+  return ForEachImpactBlock(txn, t, room,
+                            [&](uint64_t, ByteView value, const std::string& where) -> Status {
+                              blocks->push_back({value, where});
+                              return Status::OK();
+                            });
+}
+
+// What the first pass finds in one block: how many of its impacts go to each map, and their
+// bounds.
+struct BlockCounts {
+  uint64_t global = 0, caustic = 0;
+  PhotonBounds global_bounds, caustic_bounds;
+  Status status;
+};
+
+// Decodes block i's impacts (checked) and calls fn(impact) for each; Corruption names the block.
+template <typename Fn>
+Status ForEachImpact(const InPlaceBlock& block, ImpactBlockScratch* scratch, Fn&& fn) {
+  MappedArray<PhotonImpact> items;
+  CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(block.value, block.where, scratch, &items));
+  for (size_t i = 0; i < items.size(); ++i) fn(items[i]);
+  return Status::OK();
+}
+
+// The first error of statuses, in block order (the one a serial read would meet first).
+Status FirstError(const std::vector<BlockCounts>& counts) {
+  for (const BlockCounts& c : counts) {
+    if (!c.status.ok()) return c.status;
+  }
+  return Status::OK();
+}
+
+// Builds `room`'s maps in place in txn (see map_builder.h): the blocks are read once to count and
+// bound each map's photons, and once per map to encode its photons into its reserved record;
+// the parallel parts run in `arena`, isolated, so the writer thread, which holds the transaction,
+// runs nothing else meanwhile. Fills job's headers and counts; consuming, deletes the blocks.
+Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job, bool caustic_map,
+                    bool consume, tbb::task_arena& arena) {
+  const uint32_t room = job->room;
+  std::vector<InPlaceBlock> blocks;
+  CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
+  std::vector<BlockCounts> counts(blocks.size());
+  auto in_arena = [&](auto&& fn) {
+    arena.execute([&] { tbb::this_task_arena::isolate([&] { fn(); }); });
+  };
+  in_arena([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        ImpactBlockScratch scratch;
+                        for (size_t b = r.begin(); b != r.end(); ++b) {
+                          BlockCounts& c = counts[b];
+                          size_t index = 0;
+                          bool finite = true;
+                          size_t first_bad = 0;
+                          c.status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
+                            const float* x = p.position;
+                            if (!std::isfinite(x[0]) || !std::isfinite(x[1]) ||
+                                !std::isfinite(x[2])) {
+                              if (finite) first_bad = index;
+                              finite = false;
+                            } else if (caustic_map && (p.kd_axis & kImpactCausticFlag)) {
+                              c.caustic++;
+                              c.caustic_bounds.Add(p);
+                            } else {
+                              c.global++;
+                              c.global_bounds.Add(p);
+                            }
+                            ++index;
+                          });
+                          if (c.status.ok() && !finite) {
+                            c.status = Status::Corruption(blocks[b].where + ": impact " +
+                                                          std::to_string(first_bad) +
+                                                          " has a non-finite position");
+                          }
+                        }
+                      });
+  });
+  CELLAR_RETURN_IF_ERROR(FirstError(counts));
+  uint64_t global = 0, caustic = 0;
+  PhotonBounds global_bounds, caustic_bounds;
+  for (const BlockCounts& c : counts) {
+    global += c.global;
+    caustic += c.caustic;
+    global_bounds.Merge(c.global_bounds);
+    caustic_bounds.Merge(c.caustic_bounds);
+  }
+  job->block_impacts = global + caustic;
+
+  // One map: reserved, filled from the blocks (viewed again after the reservation), built,
+  // framed. Nothing else is written between the reservation and the framing.
+  auto build_map = [&](bool caustic_part, uint64_t n, const PhotonBounds& bounds,
+                       PhotonMapHeader* header) -> Status {
+    *header = PhotonMapHeader();
+    header->count = n;
+    if (consume) header->flags |= kMapConsumedImpacts;
+    if (n == 0) {  // an empty global map beside a caustic one, as the allocated build writes
+      return WritePhotonMap(txn, t, room, *header, nullptr);
+    }
+    header->frame = bounds.Frame();
+    ReservedPhotonMap map;
+    CELLAR_RETURN_IF_ERROR(ReservePhotonMap(txn, t, room, caustic_part, n, &map));
+    CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
+    if (blocks.size() != counts.size()) {
+      return Status::Corruption("room " + std::to_string(room) +
+                                ": its impact blocks changed during the transaction");
+    }
+    // Block b's photons of this map go to nodes [offset[b], offset[b + 1]).
+    std::vector<uint64_t> offset(blocks.size() + 1, 0);
+    for (size_t b = 0; b < blocks.size(); ++b) {
+      offset[b + 1] = offset[b] + (caustic_part ? counts[b].caustic : counts[b].global);
+    }
+    const NodeEncoder encoder(header->frame);
+    std::vector<BlockCounts> second(blocks.size());
+    in_arena([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t>& r) {
+            ImpactBlockScratch scratch;
+            for (size_t b = r.begin(); b != r.end(); ++b) {
+              PhotonNode* out = map.nodes + offset[b];
+              const uint64_t room_left = offset[b + 1] - offset[b];
+              uint64_t filled = 0;
+              second[b].status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
+                const bool is_caustic = caustic_map && (p.kd_axis & kImpactCausticFlag);
+                if (is_caustic != caustic_part) return;
+                if (filled < room_left) {
+                  PhotonNode node = encoder.Encode(p);
+                  node.set_kd_axis(0);
+                  out[filled] = node;
+                }
+                ++filled;
+              });
+              if (second[b].status.ok() && filled != room_left) {
+                second[b].status = Status::Corruption(
+                    blocks[b].where + ": impact block changed between two reads");
+              }
+            }
+          });
+    });
+    CELLAR_RETURN_IF_ERROR(FirstError(second));
+    in_arena([&] {
+      BuildLeftBalancedKdTreeInPlace(map.nodes, size_t(n), header->frame, KdTreeBuild::kParallel);
+    });
+    return FinishPhotonMap(map, *header);
+  };
+  CELLAR_RETURN_IF_ERROR(build_map(false, global, global_bounds, &job->header));
+  if (caustic > 0) {
+    CELLAR_RETURN_IF_ERROR(build_map(true, caustic, caustic_bounds, &job->caustic_header));
+  } else {
+    job->caustic_header = PhotonMapHeader();
+    CELLAR_RETURN_IF_ERROR(DeleteCausticMap(txn, t, room));
+  }
+  job->photons = size_t(global);
+  job->caustic = size_t(caustic);
+  if (consume) {
+    uint64_t deleted;
+    CELLAR_RETURN_IF_ERROR(DeleteRoomImpacts(txn, t, room, &deleted));
+    if (deleted != job->block_impacts) {
+      return Status::Corruption("room " + std::to_string(room) + ": " + std::to_string(deleted) +
+                                " impacts to delete, " + std::to_string(job->block_impacts) +
+                                " read for its maps");
+    }
+  }
+  return Status::OK();
+}
+
 // What the pipeline's stages share. Reading the next room and writing an earlier one overlap: a
 // commit waiting for the disk holds up neither the reads nor the builds (Update, when it must
 // grow the map, waits for the read transaction to end).
@@ -238,6 +426,14 @@ class MapBuildRun {
       job->room = room;
       job->replace = replace;
       job->from_maps = consumed;
+      job->in_place = !consumed && impacts >= std::max(options_.in_place_photons, kMinInPlace);
+      if (job->in_place) {  // the writer reads its blocks, in its transaction
+        job->photons = size_t(impacts);
+        job->caustic = 0;
+        job->block_impacts = impacts;
+        ++next_room_;
+        return job;
+      }
       size_t count;
       // A room whose maps consumed its impacts is rebuilt from its maps' photons.
       s = consumed ? GatherMapPhotons(txn, t, room, &job->impacts, &count)
@@ -263,6 +459,7 @@ class MapBuildRun {
   // A room without impacts gets no map at all; the caustic tree is built only when the room has
   // caustic photons.
   void Build(RoomJob* job) {
+    if (job->in_place) return;  // built by the writer
     job->header = PhotonMapHeader();
     job->caustic_header = PhotonMapHeader();
     if (job->empty()) return;
@@ -347,12 +544,36 @@ class MapBuildRun {
   }
 
  private:
+  // Commits the batch in room order: the rooms built in allocated memory together, each room
+  // built in place in a transaction of its own (so that one transaction holds at most one such
+  // room's pages).
   void CommitBatch(const std::vector<RoomJob*>& batch) {
+    std::vector<RoomJob*> segment;
+    for (RoomJob* job : batch) {
+      if (job->in_place && !segment.empty()) {
+        CommitRooms(segment);
+        segment.clear();
+      }
+      segment.push_back(job);
+      if (job->in_place) {
+        CommitRooms(segment);
+        segment.clear();
+      }
+    }
+    if (!segment.empty()) CommitRooms(segment);
+  }
+
+  void CommitRooms(const std::vector<RoomJob*>& batch) {
     if (stop_.load()) return;
     const BuildingTables& t = db_.tables();
     // A rebuild, or a replacement, drops the maps a room no longer has photons for.
     Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
-      for (const RoomJob* job : batch) {
+      for (RoomJob* job : batch) {
+        if (job->in_place) {
+          CELLAR_RETURN_IF_ERROR(
+              BuildInPlace(txn, t, job, options_.caustic_map, consume_, writer_arena_));
+          continue;
+        }
         const RoomJob& j = *job;
         if (j.empty()) {
           CELLAR_RETURN_IF_ERROR(DeletePhotonMaps(txn, t, j.room));
@@ -461,8 +682,9 @@ class MapBuildRun {
   }
 
  private:
+  // A room built in place holds no memory of its own while it waits.
   static uint64_t JobBytes(const RoomJob& job) {
-    return (job.photons + job.caustic) * kJobBytesPerPhoton;
+    return job.in_place ? 0 : (job.photons + job.caustic) * kJobBytesPerPhoton;
   }
 
   // Jobs are recycled rather than freed: only the first rooms pay for fresh pages.
@@ -501,6 +723,10 @@ class MapBuildRun {
   // Maps of a finished trace consume their room's impact blocks; a preview's are copies.
   const bool consume_;
   const std::chrono::steady_clock::time_point start_;
+  // Where the writer builds rooms in place: an arena of its own, so that the threads that help it
+  // run only that build while it holds its transaction.
+  tbb::task_arena writer_arena_{options_.threads > 0 ? options_.threads
+                                                     : tbb::task_arena::automatic};
   ProgressReporter progress_{"maps", options_.progress};  // the writer thread's, after Start
   uint32_t next_room_ = 0;       // stage 1 only
   uint64_t rooms_skipped_ = 0;   // stage 1 only
@@ -604,6 +830,22 @@ Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildS
   Status s = run.Finish(summary);
   if (summary != nullptr) summary->preview = preview;
   return s;
+}
+
+Status LargestMapToBuild(BuildingDb& db, const MapBuildOptions& options, uint64_t* photons) {
+  *photons = 0;
+  BuildingMeta meta;
+  ReadTransaction txn;
+  CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&txn));
+  Status s = ReadBuildingMeta(txn, db.tables(), &meta);
+  if (s.IsNotFound()) return Status::OK();  // BuildPhotonMaps says what is wrong
+  CELLAR_RETURN_IF_ERROR(s);
+  for (uint32_t room = 0; room < meta.room_count; ++room) {
+    uint64_t n;
+    CELLAR_RETURN_IF_ERROR(CountRoomImpacts(txn, db.tables(), room, &n));
+    if (n >= std::max(options.in_place_photons, kMinInPlace)) *photons = std::max(*photons, n);
+  }
+  return Status::OK();
 }
 
 }  // namespace cellar

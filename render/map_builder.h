@@ -30,7 +30,21 @@ struct MapBuildOptions {
   // (NotReady). A resumed trace deletes a room's maps when it stores more photons there, and
   // render and probe read maps of an unfinished trace only when asked for a preview.
   bool preview = false;
+  // Rooms with at least this many impacts are built in place (below); smaller ones in allocated
+  // memory, several at once. Both give the same bytes; tests lower it to compare them.
+  uint64_t in_place_photons = uint64_t(1) << 19;
 };
+
+// A room of in_place_photons or more is built in place, inside the writer's transaction: its
+// maps' records are reserved in the memory map (ReservePhotonMap), the photons decoded from their
+// blocks straight into the reserved nodes and the kd-tree built there by in-place selection
+// (BuildLeftBalancedKdTreeInPlace). What the build touches is the record itself: with a
+// write-map environment (EnvOptions::write_map) the file's pages, page cache, so a room needs no
+// memory in proportion to its photons but the bitmap of the build's last pass (1 bit per photon);
+// without it the pages LMDB allocates for the transaction, one copy of the map (16 bytes per
+// photon). `cellar maps` therefore opens the database with write_map when a room's map passes
+// kWriteMapRecordBytes (LargestMapToBuild).
+inline constexpr uint64_t kWriteMapRecordBytes = uint64_t(128) << 20;
 
 struct MapBuildSummary {
   uint64_t rooms_built = 0;            // rooms given a map (those with impacts)
@@ -64,5 +78,9 @@ struct MapBuildSummary {
 // (each one whole); no map is written for the failing room or after it. *summary (when not null)
 // is filled in either case with what was done.
 Status BuildPhotonMaps(BuildingDb& db, const MapBuildOptions& options, MapBuildSummary* summary);
+
+// The impacts of the largest room BuildPhotonMaps would build in place with these options (0 when
+// none): from the blocks' headers, one read transaction.
+Status LargestMapToBuild(BuildingDb& db, const MapBuildOptions& options, uint64_t* photons);
 
 }  // namespace cellar

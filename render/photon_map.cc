@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstring>
 #include <utility>
+#include <vector>
 
 #if defined(__SSE4_1__)
 #include <smmintrin.h>
@@ -28,11 +29,7 @@ struct KdKey {
 };
 static_assert(sizeof(KdKey) == 16);
 
-// Maps float bits to an unsigned integer with the same order as the float (-0 before +0).
-inline uint32_t OrderedBits(float f) {
-  const uint32_t u = std::bit_cast<uint32_t>(f);
-  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
-}
+// The inverse of PhotonBounds::OrderedBits.
 inline float FromOrderedBits(uint32_t o) {
   return std::bit_cast<float>((o & 0x80000000u) ? (o & 0x7fffffffu) : ~o);
 }
@@ -125,13 +122,12 @@ struct AxisOrder {
 // Branch-free on the comparison's outcome (Lomuto's scheme with unconditional stores), which is
 // what makes selection fast: a branch on it would be mispredicted half of the time. *equivalent
 // counts the keys equivalent to the pivot.
-template <int A>
-size_t PartitionBefore(KdKey* a, size_t n, const KdKey& pivot, const AxisOrder<A>& order,
-                       size_t* equivalent) {
+template <typename T, typename Order>
+size_t PartitionBefore(T* a, size_t n, const T& pivot, const Order& order, size_t* equivalent) {
   const uint64_t pp = order.Primary(pivot);
   size_t j = 0, same = 0;
   for (size_t i = 0; i < n; ++i) {
-    const KdKey t = a[i];
+    const T t = a[i];
     const uint64_t pt = order.Primary(t);
     size_t before = pt < pp;
     if (pt == pp) [[unlikely]] {
@@ -148,8 +144,8 @@ size_t PartitionBefore(KdKey* a, size_t n, const KdKey& pivot, const AxisOrder<A
 }
 
 // Moves the keys of a[0..n) equivalent to `pivot` to the front and returns their number.
-template <int A>
-size_t PartitionEquivalent(KdKey* a, size_t n, const KdKey& pivot, const AxisOrder<A>& order) {
+template <typename T, typename Order>
+size_t PartitionEquivalent(T* a, size_t n, const T& pivot, const Order& order) {
   size_t j = 0;
   for (size_t i = 0; i < n; ++i) {
     if (order.Compare(a[i], pivot) == 0) {
@@ -160,10 +156,10 @@ size_t PartitionEquivalent(KdKey* a, size_t n, const KdKey& pivot, const AxisOrd
   return j;
 }
 
-template <int A>
-void InsertionSort(KdKey* a, size_t n, const AxisOrder<A>& order) {
+template <typename T, typename Order>
+void InsertionSort(T* a, size_t n, const Order& order) {
   for (size_t i = 1; i < n; ++i) {
-    const KdKey t = a[i];
+    const T t = a[i];
     size_t j = i;
     for (; j > 0 && order(t, a[j - 1]); --j) a[j] = a[j - 1];
     a[j] = t;
@@ -177,8 +173,8 @@ void InsertionSort(KdKey* a, size_t n, const AxisOrder<A>& order) {
 // place, away from the nearer end, so that rank m most likely falls into the smaller part (about
 // 1.7 n keys touched per selection instead of 2.1 n on uniform data). The choice affects only
 // speed, never the result.
-template <int A>
-size_t ChoosePivot(const KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
+template <typename T, typename Order>
+size_t ChoosePivot(const T* a, size_t n, size_t m, const Order& order) {
   constexpr size_t kSampleFrom = 1024;
   constexpr size_t kBiasFrom = 2048;
   if (n < kSampleFrom) {
@@ -209,8 +205,8 @@ size_t ChoosePivot(const KdKey* a, size_t n, size_t m, const AxisOrder<A>& order
 
 // Rearranges a[0..n) so that a[m] is the key of rank m in `order`, with every key ordering before
 // it in a[0..m) and every other in a[m+1..n).
-template <int A>
-void Select(KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
+template <typename T, typename Order>
+void Select(T* a, size_t n, size_t m, const Order& order) {
   constexpr size_t kSortBelow = 4;
   // Cheap pivots can be fooled by an unlucky arrangement; past this many rounds the rest goes to
   // std::nth_element (introselect, O(n log n) at worst) under the same order.
@@ -222,7 +218,7 @@ void Select(KdKey* a, size_t n, size_t m, const AxisOrder<A>& order) {
     }
     const size_t p = ChoosePivot(a, n, m, order);
     std::swap(a[p], a[n - 1]);
-    const KdKey pivot = a[n - 1];
+    const T pivot = a[n - 1];
     size_t equivalent;
     const size_t j = PartitionBefore(a, n - 1, pivot, order, &equivalent);
     std::swap(a[j], a[n - 1]);  // the pivot to its place: a[0..j) before it, a[j+1..n) not
@@ -322,6 +318,213 @@ void BuildSubtree(const BuildContext& c, KdKey* keys, size_t n, size_t node, con
   } else {
     build_left();
     build_right();
+  }
+}
+
+// --- The in-place build -------------------------------------------------------------------------
+//
+// The same selections as above, on the nodes themselves: a node's quantized coordinates are
+// unpacked from its 64-bit word, and ties are broken on its own bytes (kd bits 0 while it is in a
+// range still to be split, as the separate build's source nodes).
+
+inline uint64_t NodeWord(const PhotonNode& n) {
+  uint64_t w;
+  std::memcpy(&w, n.bits, sizeof w);
+  return w;
+}
+inline uint32_t WordCoord(uint64_t w, int a) {
+  return uint32_t(w >> (kNodeCoordBits * a)) & kNodeCoordMax;
+}
+
+// AxisOrder's order, on nodes: (q(A), q(B)) as one key (20 bits each, so the same order as
+// KdKey's 64-bit pair), then q(C), then the node's bytes.
+template <int A>
+struct NodeOrder {
+  static constexpr int kB = (A + 1) % 3, kC = (A + 2) % 3;
+
+  static uint64_t Primary(const PhotonNode& n) {
+    const uint64_t w = NodeWord(n);
+    return (uint64_t(WordCoord(w, A)) << kNodeCoordBits) | WordCoord(w, kB);
+  }
+  int TieBreak(const PhotonNode& x, const PhotonNode& y) const {
+    const uint32_t cx = WordCoord(NodeWord(x), kC), cy = WordCoord(NodeWord(y), kC);
+    if (cx != cy) return cx < cy ? -1 : 1;
+    const int c = std::memcmp(&x, &y, sizeof(PhotonNode));
+    return (c > 0) - (c < 0);
+  }
+  int Compare(const PhotonNode& x, const PhotonNode& y) const {
+    const uint64_t px = Primary(x), py = Primary(y);
+    if (px != py) return px < py ? -1 : 1;
+    return TieBreak(x, y);
+  }
+  bool operator()(const PhotonNode& x, const PhotonNode& y) const { return Compare(x, y) < 0; }
+};
+
+KeyBounds NodeBoundsOf(const PhotonNode* nodes, size_t n) {
+  KeyBounds b;
+#if defined(__SSE4_1__)
+  // Two nodes per step: their words side by side, each coordinate in the low 32 bits of a lane
+  // (20 bits, so the unsigned 32-bit min and max see it whole; the high halves stay 0).
+  const __m128i mask = _mm_set1_epi64x(int64_t(kNodeCoordMax));
+  __m128i lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = _mm_set1_epi32(-1);
+    hi[a] = _mm_setzero_si128();
+  }
+  size_t i = 0;
+  for (; i + 2 <= n; i += 2) {
+    const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(nodes + i));
+    const __m128i y = _mm_loadu_si128(reinterpret_cast<const __m128i*>(nodes + i + 1));
+    const __m128i w = _mm_unpacklo_epi64(x, y);
+    const __m128i q0 = _mm_and_si128(w, mask);
+    const __m128i q1 = _mm_and_si128(_mm_srli_epi64(w, kNodeCoordBits), mask);
+    const __m128i q2 = _mm_and_si128(_mm_srli_epi64(w, 2 * kNodeCoordBits), mask);
+    lo[0] = _mm_min_epu32(lo[0], q0);
+    hi[0] = _mm_max_epu32(hi[0], q0);
+    lo[1] = _mm_min_epu32(lo[1], q1);
+    hi[1] = _mm_max_epu32(hi[1], q1);
+    lo[2] = _mm_min_epu32(lo[2], q2);
+    hi[2] = _mm_max_epu32(hi[2], q2);
+  }
+  for (int a = 0; a < 3; ++a) {
+    alignas(16) uint32_t l[4], h[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(l), lo[a]);
+    _mm_store_si128(reinterpret_cast<__m128i*>(h), hi[a]);
+    b.lo[a] = std::min(l[0], l[2]);
+    b.hi[a] = std::max(h[0], h[2]);
+  }
+#else
+  size_t i = 0;
+  for (int a = 0; a < 3; ++a) {
+    b.lo[a] = UINT32_MAX;
+    b.hi[a] = 0;
+  }
+#endif
+  for (; i < n; ++i) {
+    const uint64_t w = NodeWord(nodes[i]);
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] = std::min(b.lo[a], WordCoord(w, a));
+      b.hi[a] = std::max(b.hi[a], WordCoord(w, a));
+    }
+  }
+  return b;
+}
+
+void SortFewNodes(PhotonNode* a, size_t n, int axis) {
+  switch (axis) {
+    case 0:
+      InsertionSort(a, n, NodeOrder<0>{});
+      break;
+    case 1:
+      InsertionSort(a, n, NodeOrder<1>{});
+      break;
+    default:
+      InsertionSort(a, n, NodeOrder<2>{});
+      break;
+  }
+}
+
+// BuildSubtree in place: the subtree of a[0..n) (bounds b, computed for n >= 4 only) is left in
+// in-order, each split node with its axis in its kd bits and each leaf with kKdLeaf.
+void BuildSubtreeInPlace(const PhotonFrame& frame, bool parallel, PhotonNode* a, size_t n,
+                         const KeyBounds& b) {
+  if (n <= 3) {
+    if (n == 1) {
+      a[0].set_kd_axis(kKdLeaf);
+      return;
+    }
+    const int axis = LargestAxis(NodeBoundsOf(a, n), frame);
+    SortFewNodes(a, n, axis);
+    a[0].set_kd_axis(kKdLeaf);
+    a[1].set_kd_axis(uint8_t(axis));
+    if (n == 3) a[2].set_kd_axis(kKdLeaf);
+    return;
+  }
+  const int axis = LargestAxis(b, frame);
+  const size_t left = LeftSubtreeSize(n);
+  switch (axis) {
+    case 0:
+      Select(a, n, left, NodeOrder<0>{});
+      break;
+    case 1:
+      Select(a, n, left, NodeOrder<1>{});
+      break;
+    default:
+      Select(a, n, left, NodeOrder<2>{});
+      break;
+  }
+  a[left].set_kd_axis(uint8_t(axis));
+  PhotonNode* right_nodes = a + left + 1;
+  const size_t right = n - left - 1;
+  auto bounds = [](const PhotonNode* k, size_t count) {
+    return count >= 4 ? NodeBoundsOf(k, count) : KeyBounds{};
+  };
+  auto build_left = [&] { BuildSubtreeInPlace(frame, parallel, a, left, bounds(a, left)); };
+  auto build_right = [&] {
+    if (right > 0) {
+      BuildSubtreeInPlace(frame, parallel, right_nodes, right, bounds(right_nodes, right));
+    }
+  };
+  if (parallel && right >= kParallelGrain) {
+    tbb::parallel_invoke(build_left, build_right);
+  } else {
+    build_left();
+    build_right();
+  }
+}
+
+// The heap index of the node at in-order place p of the complete binary tree of n nodes. In the
+// perfect tree of the same depth d (2^d - 1 places, 1-based in-order place p), a node of height h
+// (h = trailing zeros of p) has heap index 2^(d-1-h) + (p >> (h+1)) (1-based). The complete tree
+// lacks the last level's places after its L-th leaf; those are the odd perfect places past 2L,
+// so its in-order place p' maps to perfect place p' up to 2L and to 2p' - 2L beyond.
+class InOrderToHeap {
+ public:
+  explicit InOrderToHeap(size_t n) : depth_(std::bit_width(n)) {
+    const size_t last_level = n - ((size_t(1) << (depth_ - 1)) - 1);
+    twice_last_ = 2 * last_level;
+  }
+  size_t operator()(size_t place) const {
+    size_t p = place + 1;
+    if (p > twice_last_) p = 2 * p - twice_last_;
+    const int h = std::countr_zero(p);
+    return (size_t(1) << (depth_ - 1 - h)) + (p >> (h + 1)) - 1;
+  }
+
+ private:
+  int depth_;
+  size_t twice_last_;
+};
+
+// Moves a[0..n) from in-order to heap order, one cycle of the permutation at a time; a bitmap
+// marks the places filled. The places of a cycle are known without reading the nodes, so the
+// nodes a few steps ahead are prefetched (the moves are random over the whole array).
+void InOrderToHeapOrder(PhotonNode* a, size_t n) {
+  const InOrderToHeap heap_of(n);
+  std::vector<uint64_t> done((n + 63) / 64, 0);
+  auto is_done = [&](size_t i) { return (done[i >> 6] >> (i & 63)) & 1; };
+  constexpr int kAhead = 16;
+  for (size_t start = 0; start < n; ++start) {
+    if (is_done(start)) continue;
+    size_t to = heap_of(start);
+    if (to == start) continue;
+    size_t ahead = to;
+    for (int i = 0; i < kAhead && ahead != start; ++i) {
+      __builtin_prefetch(a + ahead, 1);
+      ahead = heap_of(ahead);
+    }
+    PhotonNode carried = a[start];
+    size_t at = start;
+    do {
+      to = heap_of(at);
+      std::swap(carried, a[to]);
+      done[to >> 6] |= uint64_t(1) << (to & 63);
+      at = to;
+      if (ahead != start) {
+        __builtin_prefetch(a + ahead, 1);
+        ahead = heap_of(ahead);
+      }
+    } while (at != start);
   }
 }
 
@@ -431,23 +634,10 @@ void BuildInto(PhotonImpact* photons, size_t n, PhotonNode* tree, PhotonMapHeade
   uint32_t* source_of_node = reinterpret_cast<uint32_t*>(keys + n);
   uint8_t* axis_of_node = reinterpret_cast<uint8_t*>(source_of_node + n);
 
-  // The frame over the photons' exact bounds, in the order of OrderedBits (-0 before +0), so it
-  // depends on the multiset alone.
-  uint32_t lo_bits[3], hi_bits[3];
-  for (int a = 0; a < 3; ++a) lo_bits[a] = hi_bits[a] = OrderedBits(photons[0].position[a]);
-  for (size_t i = 1; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const uint32_t o = OrderedBits(photons[i].position[a]);
-      lo_bits[a] = std::min(lo_bits[a], o);
-      hi_bits[a] = std::max(hi_bits[a], o);
-    }
-  }
-  float lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = FromOrderedBits(lo_bits[a]);
-    hi[a] = FromOrderedBits(hi_bits[a]);
-  }
-  header->frame = FrameOverBounds(lo, hi);
+  // The frame over the photons' exact bounds (PhotonBounds: it depends on the multiset alone).
+  PhotonBounds bounds_of_photons;
+  for (size_t i = 0; i < n; ++i) bounds_of_photons.Add(photons[i]);
+  header->frame = bounds_of_photons.Frame();
   const PhotonFrame& frame = header->frame;
 
   const NodeEncoder encoder(frame);
@@ -483,6 +673,23 @@ void CheckBuildSize(size_t n) {
 }
 
 }  // namespace
+
+PhotonFrame PhotonBounds::Frame() const {
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = FromOrderedBits(lo_[a]);
+    hi[a] = FromOrderedBits(hi_[a]);
+  }
+  return FrameOverBounds(lo, hi);
+}
+
+void BuildLeftBalancedKdTreeInPlace(PhotonNode* nodes, size_t n, const PhotonFrame& frame,
+                                    KdTreeBuild mode) {
+  if (n == 0) return;
+  BuildSubtreeInPlace(frame, mode == KdTreeBuild::kParallel, nodes, n,
+                      n >= 4 ? NodeBoundsOf(nodes, n) : KeyBounds{});
+  InOrderToHeapOrder(nodes, n);
+}
 
 void BuildLeftBalancedKdTree(const PhotonImpact* photons, size_t n, PhotonNode* tree,
                              PhotonMapHeader* header, KdTreeBuild mode, HugePageBuffer* scratch) {

@@ -81,6 +81,53 @@ void BuildLeftBalancedKdTree(const std::vector<PhotonImpact>& photons,
                              KdTreeBuild mode = KdTreeBuild::kSerial,
                              HugePageBuffer* scratch = nullptr);
 
+// The exact bounds of photons seen one at a time, and the frame BuildLeftBalancedKdTree gives
+// them: FrameOverBounds over the smallest and largest coordinate per axis in the order of the
+// floats' bits (-0 before +0), so the frame depends on the multiset of photons alone. For a
+// caller that streams photons from their blocks (the in-place map build).
+class PhotonBounds {
+ public:
+  void Add(const PhotonImpact& p) {
+    for (int a = 0; a < 3; ++a) {
+      const uint32_t o = OrderedBits(p.position[a]);
+      lo_[a] = o < lo_[a] ? o : lo_[a];
+      hi_[a] = o > hi_[a] ? o : hi_[a];
+    }
+  }
+  void Merge(const PhotonBounds& other) {
+    for (int a = 0; a < 3; ++a) {
+      lo_[a] = other.lo_[a] < lo_[a] ? other.lo_[a] : lo_[a];
+      hi_[a] = other.hi_[a] > hi_[a] ? other.hi_[a] : hi_[a];
+    }
+  }
+  // REQUIRES: at least one photon was added.
+  PhotonFrame Frame() const;
+
+  // Maps float bits to an unsigned integer with the same order as the float (-0 before +0).
+  static uint32_t OrderedBits(float f) {
+    uint32_t u;
+    __builtin_memcpy(&u, &f, sizeof u);
+    return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+  }
+
+ private:
+  uint32_t lo_[3] = {UINT32_MAX, UINT32_MAX, UINT32_MAX};
+  uint32_t hi_[3] = {0, 0, 0};
+};
+
+// The tree of BuildLeftBalancedKdTree built in place, without memory of its own but a bitmap of
+// n bits: nodes[0..n) are the photons, encoded by NodeEncoder in `frame` (the frame PhotonBounds
+// gives over them) with their kd bits 0, in any order; afterwards they are the tree, byte for
+// byte the one BuildLeftBalancedKdTree makes of the same photons. The selections run on the
+// 16-byte nodes themselves and leave each subtree contiguous, its split node between its left
+// and right subtrees (in-order); one pass of cycles then moves every node to its heap place,
+// computed from its in-order place in constant time. For the map builder, which encodes a room's
+// photons straight into the space reserved for its map record: what the build touches is that
+// record (page cache with MDB_WRITEMAP), not allocated memory.
+// REQUIRES: 4-byte aligned nodes.
+void BuildLeftBalancedKdTreeInPlace(PhotonNode* nodes, size_t n, const PhotonFrame& frame,
+                                    KdTreeBuild mode);
+
 // What a density estimate asks for.
 struct PhotonQuery {
   Vec3f position;            // room-local

@@ -669,6 +669,43 @@ Status DeleteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t
   return s.IsNotFound() ? Status::OK() : s;
 }
 
+Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                        bool caustic, uint64_t count, ReservedPhotonMap* map) {
+  *map = ReservedPhotonMap();
+  const std::string key = caustic ? CausticMapKey(room) : RoomKey(room);
+  constexpr uint64_t kMaxNodes = (kMaxRawPayloadSize - sizeof(PhotonMapHeader)) / sizeof(PhotonNode);
+  if (count > kMaxNodes) {
+    return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
+                                   std::to_string(count) + " photons, more than the " +
+                                   std::to_string(kMaxNodes) + " one record holds");
+  }
+  CELLAR_RETURN_IF_ERROR(txn.ReserveRawRecord(
+      t.maps, key, uint16_t(kPhotonMapFormat.type), kPhotonMapFormat.version,
+      sizeof(PhotonMapHeader) + size_t(count) * sizeof(PhotonNode), &map->record));
+  uint8_t* nodes = map->record.payload() + sizeof(PhotonMapHeader);
+  // A value in overflow pages starts 16-byte aligned, so the nodes (64 bytes in) are too; a small
+  // value lives inside a leaf page, 2-byte aligned only.
+  if (reinterpret_cast<uintptr_t>(nodes) % alignof(PhotonNode) != 0) {
+    return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
+                                   std::to_string(count) +
+                                   " photons is too small to be built in place (misaligned)");
+  }
+  map->nodes = reinterpret_cast<PhotonNode*>(nodes);
+  map->count = count;
+  return Status::OK();
+}
+
+Status FinishPhotonMap(const ReservedPhotonMap& map, const PhotonMapHeader& header) {
+  if (header.count != map.count || map.record.value == nullptr) {
+    return Status::InvalidArgument("photon map header of " + std::to_string(header.count) +
+                                   " photons for a record reserved for " +
+                                   std::to_string(map.count));
+  }
+  std::memcpy(map.record.payload(), &header, sizeof header);
+  FinishReservedRecord(map.record);
+  return Status::OK();
+}
+
 uint64_t PhotonMapRecordBytes(uint64_t photons) {
   return kRecordHeaderSize + sizeof(PhotonMapHeader) + photons * sizeof(PhotonNode);
 }

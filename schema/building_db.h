@@ -289,6 +289,24 @@ Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t 
 Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
                       std::vector<PhotonNode>* fallback, PhotonMapView* view);
 
+// A photon map record reserved in a write transaction, for a writer that builds the map in place
+// (render/map_builder.cc): `nodes` is the space of its `count` nodes inside the record's value,
+// in the memory map. Fill them, then FinishPhotonMap; nothing else may be written in the
+// transaction meanwhile (WriteTransaction::ReserveRawRecord).
+struct ReservedPhotonMap {
+  PhotonNode* nodes = nullptr;
+  uint64_t count = 0;
+  ReservedRecord record;
+};
+// Reserves `room`'s global map (caustic false) or caustic map (true) of `count` nodes, replacing
+// the one it had. InvalidArgument when `count` nodes pass the raw record limit.
+Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                        bool caustic, uint64_t count, ReservedPhotonMap* map);
+// Writes `header` (header.count must be map.count, else InvalidArgument) in front of the nodes
+// and frames the record (its checksum covers the nodes as they now are): the same bytes as
+// WritePhotonMap / WriteCausticMap of that header and those nodes.
+Status FinishPhotonMap(const ReservedPhotonMap& map, const PhotonMapHeader& header);
+
 // Removes `room`'s photon maps (global and caustic), if it has any. Maps that consumed the room's
 // impacts (kMapConsumedImpacts) hold its only copy of its photons: for them it deletes nothing
 // and returns InvalidArgument naming the room (a trace that would add photons to such a room

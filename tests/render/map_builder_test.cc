@@ -125,6 +125,22 @@ class MapBuilder : public ::testing::Test {
     }));
   }
 
+  // UndoRoom, for rooms that may have a caustic map and no impacts.
+  void UndoRoomAndCaustic(uint32_t room) {
+    ASSERT_OK(db_->env().Update([&](WriteTransaction& txn) -> Status {
+      for (const std::string& key : {RoomKey(room), CausticMapKey(room)}) {
+        Status s = txn.Delete(db_->tables().maps, key);
+        if (!s.ok() && !s.IsNotFound()) return s;
+      }
+      for (uint64_t seq = 0; seq < blocks_[room].size(); ++seq) {
+        const std::vector<PhotonImpact>& block = blocks_[room][seq];
+        CELLAR_RETURN_IF_ERROR(
+            WriteImpactBlock(txn, db_->tables(), room, seq, block.data(), block.size()));
+      }
+      return Status::OK();
+    }));
+  }
+
   // Every room's map holds exactly its impacts (each encoded in the frame over their bounds), as
   // the kd-tree BuildLeftBalancedKdTree makes, and consumed them: the room has no impact block.
   void ExpectMapsMatchImpacts() {
@@ -183,6 +199,21 @@ class MapBuilder : public ::testing::Test {
         [&](WriteTransaction& txn) { return txn.Put(db_->tables().impacts, key, value); }));
   }
 
+  void FullMapStopsTheJob(const MapBuildOptions& options);
+
+  // Every record of the maps table, key and value, as stored.
+  std::vector<std::pair<std::string, std::string>> MapRecords() {
+    std::vector<std::pair<std::string, std::string>> out;
+    ReadTransaction txn;
+    EXPECT_OK(db_->env().BeginRead(&txn));
+    EXPECT_OK(txn.ForEachWithPrefix(db_->tables().maps, ByteView(),
+                                    [&](ByteView key, MappedBytes value, bool*) -> Status {
+                                      out.emplace_back(key.ToString(), value.bytes().ToString());
+                                      return Status::OK();
+                                    }));
+    return out;
+  }
+
   TempDir dir_;
   std::unique_ptr<BuildingDb> db_;
   std::vector<std::vector<PhotonImpact>> impacts_;
@@ -211,6 +242,63 @@ TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
   PhotonMapHeader header;
   std::vector<PhotonNode> nodes;
   EXPECT_TRUE(ReadMap(1, &header, &nodes).IsNotFound());
+}
+
+// Rooms built in place (their records reserved in the memory map, the photons decoded into them,
+// the tree selected there) store exactly the records of the allocated build, global and caustic
+// maps, key for key and byte for byte, whatever the thread count and with or without WRITEMAP.
+TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
+  std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
+  for (uint64_t r = 0; r < 6; ++r) {
+    std::vector<std::vector<PhotonImpact>> blocks;
+    for (uint64_t b = 0; b <= r % 3; ++b) {
+      std::vector<PhotonImpact> block = RandomImpacts(300 + 23000 * r + 977 * b, 10 * r + b);
+      if (r % 2 == 1) {  // a third of the photons are caustic in odd rooms
+        for (size_t i = 0; i < block.size(); i += 3) block[i].kd_axis |= kImpactCausticFlag;
+      }
+      if (r == 5) {  // only caustic photons: an empty global map beside the caustic one
+        for (PhotonImpact& p : block) p.kd_axis |= kImpactCausticFlag;
+      }
+      blocks.push_back(block);
+    }
+    rooms.push_back(blocks);
+  }
+  rooms.push_back({});  // no impacts
+  rooms.push_back({RandomImpacts(100, 99)});  // too few to be built in place
+  WriteBuilding(rooms);
+  MapBuildOptions allocated;
+  allocated.in_place_photons = UINT64_MAX;
+  MapBuildSummary summary;
+  ASSERT_OK(BuildPhotonMaps(*db_, allocated, &summary));
+  const auto expect = MapRecords();
+  ASSERT_EQ(expect.size(), 6u + 3u + 1u);  // 7 rooms with photons (room 5: 2), 3 caustic maps
+
+  for (bool write_map : {false, true}) {
+    for (int threads : {1, 2}) {
+      SCOPED_TRACE("write_map " + std::to_string(write_map) + ", threads " +
+                   std::to_string(threads));
+      db_.reset();
+      ASSERT_OK(BuildingDb::Open(dir_.Sub("db"), [&] {
+        BuildingOpenOptions o;
+        o.sync = SyncMode::kNone;
+        o.write_map = write_map;
+        return o;
+      }(), &db_));
+      for (uint32_t room = 0; room < rooms.size(); ++room) UndoRoomAndCaustic(room);
+      MapBuildOptions in_place;
+      in_place.in_place_photons = 0;
+      in_place.threads = threads;
+      ASSERT_OK(BuildPhotonMaps(*db_, in_place, &summary));
+      EXPECT_EQ(summary.rooms_built, 7u);
+      const auto got = MapRecords();
+      ASSERT_EQ(got.size(), expect.size());
+      for (size_t i = 0; i < got.size(); ++i) {
+        EXPECT_EQ(got[i].first, expect[i].first);
+        EXPECT_TRUE(got[i].second == expect[i].second) << "record " << i;
+      }
+      for (uint32_t room = 0; room < rooms.size(); ++room) EXPECT_EQ(StoredImpacts(room), 0u);
+    }
+  }
 }
 
 TEST_F(MapBuilder, SecondRunSkipsRoomsThatHaveAMap) {
@@ -277,6 +365,17 @@ TEST_F(MapBuilder, SameMapsOnAnyNumberOfThreads) {
 // small rooms fit in a little space past the file, and a room whose map alone (3.2 MB, written in
 // one transaction before its blocks are freed) needs more than the limit's 1 MiB stops the job.
 TEST_F(MapBuilder, FullMapStopsTheJobAndARunWithRoomFinishesIt) {
+  FullMapStopsTheJob(MapBuildOptions());
+}
+
+// The same with every room of 256 impacts or more built in place, in the writer's transaction.
+TEST_F(MapBuilder, FullMapStopsAnInPlaceBuildAndARunWithRoomFinishesIt) {
+  MapBuildOptions in_place;
+  in_place.in_place_photons = 0;
+  FullMapStopsTheJob(in_place);
+}
+
+void MapBuilder::FullMapStopsTheJob(const MapBuildOptions& options) {
   std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
   constexpr uint32_t kBigRoom = 12;
   for (uint64_t r = 0; r < 16; ++r) {
@@ -290,7 +389,7 @@ TEST_F(MapBuilder, FullMapStopsTheJobAndARunWithRoomFinishesIt) {
   tight.max_map_bytes = std::filesystem::file_size(path + "/data.mdb") + (uint64_t(1) << 20);
   ASSERT_OK(BuildingDb::Open(path, tight, &db_));
   MapBuildSummary summary;
-  const Status full = BuildPhotonMaps(*db_, MapBuildOptions(), &summary);
+  const Status full = BuildPhotonMaps(*db_, options, &summary);
   ASSERT_TRUE(full.IsNoSpace()) << full.ToString();
   EXPECT_TRUE(full.message().find(" need ") != std::string::npos &&
               full.message().find(" MiB") != std::string::npos)
@@ -310,7 +409,7 @@ TEST_F(MapBuilder, FullMapStopsTheJobAndARunWithRoomFinishesIt) {
   BuildingOpenOptions roomy;
   roomy.sync = SyncMode::kNone;
   ASSERT_OK(BuildingDb::Open(path, roomy, &db_));
-  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  ASSERT_OK(BuildPhotonMaps(*db_, options, &summary));
   EXPECT_EQ(summary.rooms_skipped, with_map);
   EXPECT_EQ(summary.rooms_built, rooms.size() - with_map);
   ExpectMapsMatchImpacts();

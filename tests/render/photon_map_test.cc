@@ -436,6 +436,37 @@ TEST(PhotonMap, BuildIntoCallersTreeGivesTheSameBytes) {
   }
 }
 
+// The in-place build (nodes encoded in the frame PhotonBounds gives, any order) leaves exactly
+// the bytes of the separate build, for every shape, for sizes that cover every shape of the last
+// level (perfect trees, one leaf past one, a level half full) and a parallel one.
+TEST(PhotonMap, InPlaceBuildGivesTheSameBytes) {
+  for (Shape shape : {Shape::kCube, Shape::kDuplicates, Shape::kIdentical, Shape::kPlaneZ,
+                      Shape::kLine}) {
+    for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(4), size_t(5), size_t(6), size_t(7),
+                     size_t(8), size_t(15), size_t(16), size_t(100), size_t(1023), size_t(1536),
+                     size_t(5000), size_t(200000)}) {
+      std::vector<PhotonImpact> photons = MakePhotons(n, shape, n + 11);
+      const Tree expect = Built(photons);
+      PhotonBounds bounds;
+      for (const PhotonImpact& p : photons) bounds.Add(p);
+      const PhotonFrame frame = bounds.Frame();
+      ASSERT_EQ(std::memcmp(&frame, &expect.header.frame, sizeof frame), 0);
+      const NodeEncoder encoder(frame);
+      std::vector<PhotonNode> nodes;
+      for (const PhotonImpact& p : photons) {
+        PhotonNode node = encoder.Encode(p);
+        node.set_kd_axis(0);
+        nodes.push_back(node);
+      }
+      std::shuffle(nodes.begin(), nodes.end(), std::mt19937_64(n));
+      BuildLeftBalancedKdTreeInPlace(nodes.data(), n, frame,
+                                     n > 100000 ? KdTreeBuild::kParallel : KdTreeBuild::kSerial);
+      ASSERT_EQ(std::memcmp(nodes.data(), expect.nodes.data(), n * sizeof(PhotonNode)), 0)
+          << ShapeName(shape) << " n=" << n;
+    }
+  }
+}
+
 TEST(PhotonMap, NearestEqualsBruteForceOnSmallSets) {
   for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(7)}) {
     CheckQueries(Built(MakePhotons(n, Shape::kCube, n)), n, 6);
