@@ -90,6 +90,33 @@ void BM_BuildKdTreeParallel(benchmark::State& state) {
 }
 BENCHMARK(BM_BuildKdTreeParallel)->Arg(1 << 20)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The in-place build of `cellar maps`'s big rooms: the photons encoded into the nodes (as the map
+// builder decodes them from their blocks into the reserved record), then the tree selected on
+// them; the same tree as BM_BuildKdTree's. range(0): photons; range(1): 1 = both cores.
+void BM_BuildKdTreeInPlace(benchmark::State& state) {
+  const size_t n = size_t(state.range(0));
+  const std::vector<PhotonImpact> photons = MakeRoomImpacts(n, 1);
+  PhotonBounds bounds;
+  for (const PhotonImpact& p : photons) bounds.Add(p);
+  const PhotonFrame frame = bounds.Frame();
+  std::vector<PhotonNode> nodes(n);
+  for (auto _ : state) {
+    const NodeEncoder encoder(frame);
+    for (size_t i = 0; i < n; ++i) {
+      nodes[i] = encoder.Encode(photons[i]);
+      nodes[i].set_kd_axis(0);
+    }
+    BuildLeftBalancedKdTreeInPlace(nodes.data(), n, frame,
+                                   state.range(1) ? KdTreeBuild::kParallel : KdTreeBuild::kSerial);
+    benchmark::DoNotOptimize(nodes.data());
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(n));
+}
+BENCHMARK(BM_BuildKdTreeInPlace)
+    ->ArgsProduct({{1 << 20}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 // k-nearest queries at photon positions of a 1M-photon room (the renderer's case: a camera ray
 // hits a surface that holds photons), default radius and normal filter; range(0) = k.
 void BM_FindNearest(benchmark::State& state) {

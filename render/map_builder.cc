@@ -52,6 +52,14 @@ constexpr uint64_t kMaxMapPhotons =
 // page, without the alignment the nodes need (ReservePhotonMap).
 constexpr uint64_t kMinInPlace = 256;
 
+// What the first pass finds in one block: how many of its impacts go to each map, and their
+// bounds.
+struct BlockCounts {
+  uint64_t global = 0, caustic = 0;
+  PhotonBounds global_bounds, caustic_bounds;
+  Status status;
+};
+
 // One room on its way through the pipeline. Jobs are recycled, so their buffers keep their memory
 // (and its page tables) from room to room. The scratch belongs to the job, not to a thread: a
 // thread that waits inside one build's parallel_invoke may run another room's build meanwhile.
@@ -71,6 +79,10 @@ struct RoomJob {
   bool replace = false;        // the room has maps that do not match its impacts: they go
   bool from_maps = false;      // rebuilt from its own maps (they consumed its impacts)
   bool in_place = false;       // built by the writer, in its transaction (BuildInPlace)
+  // BuildInPlace's first pass, kept for a second run of its transaction (after a map growth:
+  // nothing else writes meanwhile, so the blocks are the same).
+  std::vector<BlockCounts> in_place_counts;
+  bool counted = false;
   uint64_t block_impacts = 0;  // impacts read from the room's blocks (deleted when consuming)
 
   PhotonImpact* impact_data() { return static_cast<PhotonImpact*>(impacts.data()); }
@@ -216,14 +228,6 @@ Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_
                             });
 }
 
-// What the first pass finds in one block: how many of its impacts go to each map, and their
-// bounds.
-struct BlockCounts {
-  uint64_t global = 0, caustic = 0;
-  PhotonBounds global_bounds, caustic_bounds;
-  Status status;
-};
-
 // Decodes block i's impacts (checked) and calls fn(impact) for each; Corruption names the block.
 template <typename Fn>
 Status ForEachImpact(const InPlaceBlock& block, ImpactBlockScratch* scratch, Fn&& fn) {
@@ -250,11 +254,13 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
   const uint32_t room = job->room;
   std::vector<InPlaceBlock> blocks;
   CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
-  std::vector<BlockCounts> counts(blocks.size());
+  std::vector<BlockCounts>& counts = job->in_place_counts;
   auto in_arena = [&](auto&& fn) {
     arena.execute([&] { tbb::this_task_arena::isolate([&] { fn(); }); });
   };
-  in_arena([&] {
+  if (!job->counted || counts.size() != blocks.size()) {
+    counts.assign(blocks.size(), BlockCounts());
+    in_arena([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()),
                       [&](const tbb::blocked_range<size_t>& r) {
                         ImpactBlockScratch scratch;
@@ -285,8 +291,10 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
                           }
                         }
                       });
-  });
-  CELLAR_RETURN_IF_ERROR(FirstError(counts));
+    });
+    CELLAR_RETURN_IF_ERROR(FirstError(counts));
+    job->counted = true;
+  }
   uint64_t global = 0, caustic = 0;
   PhotonBounds global_bounds, caustic_bounds;
   for (const BlockCounts& c : counts) {
@@ -427,6 +435,7 @@ class MapBuildRun {
       job->replace = replace;
       job->from_maps = consumed;
       job->in_place = !consumed && impacts >= std::max(options_.in_place_photons, kMinInPlace);
+      job->counted = false;
       if (job->in_place) {  // the writer reads its blocks, in its transaction
         job->photons = size_t(impacts);
         job->caustic = 0;
