@@ -23,6 +23,11 @@ void SetupMapsCommand(CLI::App& app) {
   cmd->add_flag("--no-caustic-map", o->no_caustic_map,
                 "Keep caustic photons (light, mirrors, diffuse surface) in the global map instead "
                 "of a caustic map of their own");
+  cmd->add_option("--in-place-from", o->build.in_place_photons,
+                  "Build the maps of rooms with at least this many impacts in place, in the "
+                  "database (smaller rooms are built in memory, several at once; both give the "
+                  "same bytes)")
+      ->capture_default_str();
   AddStorageOptions(*cmd, &o->storage);
   cmd->callback([o] { ExitWith(RunMapsCommand(*o)); });
 }

@@ -316,6 +316,29 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
       return WritePhotonMap(txn, t, room, *header, nullptr);
     }
     header->frame = bounds.Frame();
+    if (n < kMinInPlace) {
+      // A small map (a big room's few caustic photons) lives inside a leaf page, without the
+      // nodes' alignment: built in memory, as the allocated build does.
+      CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
+      std::vector<PhotonImpact> few;
+      ImpactBlockScratch scratch;
+      for (const InPlaceBlock& block : blocks) {
+        CELLAR_RETURN_IF_ERROR(ForEachImpact(block, &scratch, [&](const PhotonImpact& p) {
+          const bool is_caustic = caustic_map && (p.kd_axis & kImpactCausticFlag);
+          if (is_caustic == caustic_part) few.push_back(p);
+        }));
+      }
+      if (few.size() != n) {
+        return Status::Corruption("room " + std::to_string(room) +
+                                  ": its impact blocks changed during the transaction");
+      }
+      std::vector<PhotonNode> tree;
+      const uint32_t flags = header->flags;
+      BuildLeftBalancedKdTree(few, &tree, header);
+      header->flags = flags;
+      return caustic_part ? WriteCausticMap(txn, t, room, *header, tree.data())
+                          : WritePhotonMap(txn, t, room, *header, tree.data());
+    }
     ReservedPhotonMap map;
     CELLAR_RETURN_IF_ERROR(ReservePhotonMap(txn, t, room, caustic_part, n, &map));
     CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));

@@ -263,6 +263,12 @@ TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
     }
     rooms.push_back(blocks);
   }
+  {
+    // Many photons, few of them caustic: a caustic map too small for the record's alignment.
+    std::vector<PhotonImpact> block = RandomImpacts(3000, 77);
+    for (size_t i = 0; i < 40; ++i) block[i * 7].kd_axis |= kImpactCausticFlag;
+    rooms.push_back({block});
+  }
   rooms.push_back({});  // no impacts
   rooms.push_back({RandomImpacts(100, 99)});  // too few to be built in place
   WriteBuilding(rooms);
@@ -271,7 +277,8 @@ TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
   MapBuildSummary summary;
   ASSERT_OK(BuildPhotonMaps(*db_, allocated, &summary));
   const auto expect = MapRecords();
-  ASSERT_EQ(expect.size(), 6u + 3u + 1u);  // 7 rooms with photons (room 5: 2), 3 caustic maps
+  // 8 rooms with photons (room 5: an empty global map), 4 caustic maps.
+  ASSERT_EQ(expect.size(), 8u + 4u);
 
   for (bool write_map : {false, true}) {
     for (int threads : {1, 2}) {
@@ -289,7 +296,7 @@ TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
       in_place.in_place_photons = 0;
       in_place.threads = threads;
       ASSERT_OK(BuildPhotonMaps(*db_, in_place, &summary));
-      EXPECT_EQ(summary.rooms_built, 7u);
+      EXPECT_EQ(summary.rooms_built, 8u);
       const auto got = MapRecords();
       ASSERT_EQ(got.size(), expect.size());
       for (size_t i = 0; i < got.size(); ++i) {
