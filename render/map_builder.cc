@@ -261,36 +261,35 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
   if (!job->counted || counts.size() != blocks.size()) {
     counts.assign(blocks.size(), BlockCounts());
     in_arena([&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                        ImpactBlockScratch scratch;
-                        for (size_t b = r.begin(); b != r.end(); ++b) {
-                          BlockCounts& c = counts[b];
-                          size_t index = 0;
-                          bool finite = true;
-                          size_t first_bad = 0;
-                          c.status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
-                            const float* x = p.position;
-                            if (!std::isfinite(x[0]) || !std::isfinite(x[1]) ||
-                                !std::isfinite(x[2])) {
-                              if (finite) first_bad = index;
-                              finite = false;
-                            } else if (caustic_map && (p.kd_axis & kImpactCausticFlag)) {
-                              c.caustic++;
-                              c.caustic_bounds.Add(p);
-                            } else {
-                              c.global++;
-                              c.global_bounds.Add(p);
-                            }
-                            ++index;
-                          });
-                          if (c.status.ok() && !finite) {
-                            c.status = Status::Corruption(blocks[b].where + ": impact " +
-                                                          std::to_string(first_bad) +
-                                                          " has a non-finite position");
-                          }
-                        }
-                      });
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t>& r) {
+            ImpactBlockScratch scratch;
+            for (size_t b = r.begin(); b != r.end(); ++b) {
+              BlockCounts& c = counts[b];
+              size_t index = 0;
+              bool finite = true;
+              size_t first_bad = 0;
+              c.status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
+                const float* x = p.position;
+                if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
+                  if (finite) first_bad = index;
+                  finite = false;
+                } else if (caustic_map && (p.kd_axis & kImpactCausticFlag)) {
+                  c.caustic++;
+                  c.caustic_bounds.Add(p);
+                } else {
+                  c.global++;
+                  c.global_bounds.Add(p);
+                }
+                ++index;
+              });
+              if (c.status.ok() && !finite) {
+                c.status =
+                    Status::Corruption(blocks[b].where + ": impact " + std::to_string(first_bad) +
+                                       " has a non-finite position");
+              }
+            }
+          });
     });
     CELLAR_RETURN_IF_ERROR(FirstError(counts));
     job->counted = true;
@@ -372,8 +371,8 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
                 ++filled;
               });
               if (second[b].status.ok() && filled != room_left) {
-                second[b].status = Status::Corruption(
-                    blocks[b].where + ": impact block changed between two reads");
+                second[b].status = Status::Corruption(blocks[b].where +
+                                                      ": impact block changed between two reads");
               }
             }
           });

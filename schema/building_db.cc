@@ -669,11 +669,12 @@ Status DeleteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t
   return s.IsNotFound() ? Status::OK() : s;
 }
 
-Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                        bool caustic, uint64_t count, ReservedPhotonMap* map) {
+Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room, bool caustic,
+                        uint64_t count, ReservedPhotonMap* map) {
   *map = ReservedPhotonMap();
   const std::string key = caustic ? CausticMapKey(room) : RoomKey(room);
-  constexpr uint64_t kMaxNodes = (kMaxRawPayloadSize - sizeof(PhotonMapHeader)) / sizeof(PhotonNode);
+  constexpr uint64_t kMaxNodes =
+      (kMaxRawPayloadSize - sizeof(PhotonMapHeader)) / sizeof(PhotonNode);
   if (count > kMaxNodes) {
     return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
                                    std::to_string(count) + " photons, more than the " +

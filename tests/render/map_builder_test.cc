@@ -269,7 +269,7 @@ TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
     for (size_t i = 0; i < 40; ++i) block[i * 7].kd_axis |= kImpactCausticFlag;
     rooms.push_back({block});
   }
-  rooms.push_back({});  // no impacts
+  rooms.push_back({});                        // no impacts
   rooms.push_back({RandomImpacts(100, 99)});  // too few to be built in place
   WriteBuilding(rooms);
   MapBuildOptions allocated;
@@ -285,12 +285,15 @@ TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
       SCOPED_TRACE("write_map " + std::to_string(write_map) + ", threads " +
                    std::to_string(threads));
       db_.reset();
-      ASSERT_OK(BuildingDb::Open(dir_.Sub("db"), [&] {
-        BuildingOpenOptions o;
-        o.sync = SyncMode::kNone;
-        o.write_map = write_map;
-        return o;
-      }(), &db_));
+      ASSERT_OK(BuildingDb::Open(
+          dir_.Sub("db"),
+          [&] {
+            BuildingOpenOptions o;
+            o.sync = SyncMode::kNone;
+            o.write_map = write_map;
+            return o;
+          }(),
+          &db_));
       for (uint32_t room = 0; room < rooms.size(); ++room) UndoRoomAndCaustic(room);
       MapBuildOptions in_place;
       in_place.in_place_photons = 0;

@@ -440,8 +440,8 @@ TEST(PhotonMap, BuildIntoCallersTreeGivesTheSameBytes) {
 // the bytes of the separate build, for every shape, for sizes that cover every shape of the last
 // level (perfect trees, one leaf past one, a level half full) and a parallel one.
 TEST(PhotonMap, InPlaceBuildGivesTheSameBytes) {
-  for (Shape shape : {Shape::kCube, Shape::kDuplicates, Shape::kIdentical, Shape::kPlaneZ,
-                      Shape::kLine}) {
+  for (Shape shape :
+       {Shape::kCube, Shape::kDuplicates, Shape::kIdentical, Shape::kPlaneZ, Shape::kLine}) {
     for (size_t n : {size_t(1), size_t(2), size_t(3), size_t(4), size_t(5), size_t(6), size_t(7),
                      size_t(8), size_t(15), size_t(16), size_t(100), size_t(1023), size_t(1536),
                      size_t(5000), size_t(200000)}) {
