@@ -10,6 +10,7 @@
 #include "cli/common_options.h"
 #include "cli/errors.h"
 #include "cli/probe_args.h"
+#include "cli/room_args.h"
 #include "schema/building_db.h"
 
 namespace cellar {
@@ -69,9 +70,9 @@ void SetupProbeCommand(CLI::App& app) {
       "weighted by --filter over the disc they span (constant: power / (pi r^2), the paper's). "
       "lux = 683 * (0.2126 R + 0.7152 G + 0.0722 B); for white light 683 * E.");
   AddDatabaseArgument(*p, &a->db);
-  p->add_option("--room", a->room, "The room the points are in")
+  p->add_option("--room", a->room, "The room the points are in, by number or by name")
       ->required()
-      ->check(IntegerBetween(0, UINT32_MAX));
+      ->type_name("ROOM");
   p->add_option("--point", a->point_words, "X Y Z NX NY NZ: a point and its surface normal")
       ->expected(6)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -150,11 +151,14 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
   std::unique_ptr<BuildingDb> db;
   s = BuildingDb::Open(a.db, BuildingOpenOptions{.read_only = true}, &db);
   if (!s.ok()) return Fail(s);
+  uint32_t room = 0;
+  s = ResolveRoom(*db, a.room, "--room", &room);
+  if (!s.ok()) return Fail(s);
   std::vector<ProbeResult> results;
   ProbeOptions options = a.options;
   // One point is answered or refused; in a grid a bad point is marked and counted.
   options.mark_bad_points = points.size() > 1;
-  s = ProbeRoom(*db, a.room, points, options, &results);
+  s = ProbeRoom(*db, room, points, options, &results);
   if (!s.ok()) return Fail(s);
   size_t bad = 0, gathered = 0;
   for (const ProbeResult& r : results) {
@@ -187,7 +191,7 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
       jp.push_back(j);
     }
     json j = {{"path", a.db},
-              {"room", a.room},
+              {"room", room},
               {"k", io.k},
               {"max_radius", io.max_radius},
               {"filter", IrradianceFilterName(io.filter)},
@@ -207,7 +211,7 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
   std::printf(
       "probe of room %u: %zu points, k %u, max radius %g m, %s filter, direct from %s; "
       "indirect %s (%zu points gathered, %u rays each); irradiance in W/m^2 (R G B)\n",
-      a.room, results.size(), io.k, double(io.max_radius), IrradianceFilterName(io.filter),
+      room, results.size(), io.k, double(io.max_radius), IrradianceFilterName(io.filter),
       DirectMethodName(a.options.direct), IndirectMethodName(a.options.indirect), gathered,
       a.options.gather_rays);
   std::printf("%5s %32s  %-26s %-26s %-26s %10s %7s %8s\n", "point", "x y z (m)", "direct",
@@ -238,7 +242,7 @@ int RunProbeCommand(const ProbeCommandOptions& a) {
   }
   if (bad > 0) {
     std::printf("%zu of %zu points not probed (outside room %u or inside a solid)\n", bad,
-                results.size(), a.room);
+                results.size(), room);
   }
   return kExitSuccess;
 }

@@ -22,6 +22,7 @@
 #include "accel/room_cache.h"
 #include "base/math.h"
 #include "base/mix.h"
+#include "render/camera.h"
 #include "render/light_sampler.h"
 #include "render/photon_map.h"
 #include "render/portal_gather.h"
@@ -62,12 +63,6 @@ inline uint64_t SegmentKey(uint64_t seed, uint32_t pixel, Vec3f d) {
 
 // --- Per-render state
 // ------------------------------------------------------------------------------
-
-struct CameraFrame {
-  Vec3f eye;  // room-local in the camera's room
-  Vec3f forward, right, up;
-  float tan_half_fov = 0, aspect = 1;
-};
 
 // The rays one thread queued for one neighbour during a batch.
 struct NeighbourQueue {
@@ -187,9 +182,9 @@ class BatchTracer {
     const float jx = UnitFloat(jitter), jy = UnitFloat(SplitMix64Next(jitter));
     const float sx = (2.0f * (float(px) + jx) / float(opt_.width) - 1.0f) * cam_.aspect;
     const float sy = 1.0f - 2.0f * (float(py) + jy) / float(opt_.height);
-    const Vec3f d = Normalize(cam_.forward + cam_.right * (sx * cam_.tan_half_fov) +
-                              cam_.up * (sy * cam_.tan_half_fov));
-    TraceCamera(cam_.eye, d, 0.0f, Vec3f{1, 1, 1}, pixel, 0, s);
+    Vec3f o, d;
+    CameraRay(cam_, sx, sy, &o, &d);
+    TraceCamera(o, d, 0.0f, Vec3f{1, 1, 1}, pixel, 0, s);
   }
 
   // The irradiance at photon i of the room's global map, from every photon

@@ -82,11 +82,23 @@ Status WritePng(const Image& image, float exposure, OutputFile* out) {
                                    std::to_string(image.width) + "x" +
                                    std::to_string(image.height) + " pixels");
   }
-  if (out->stream() == nullptr) return Status::IOError(path + ": not open for writing");
   std::vector<uint8_t> rgb8;
   ToneMapToSrgb8(image, exposure, &rgb8);
-  std::vector<png_bytep> rows(size_t(image.height));
-  for (int y = 0; y < image.height; ++y) rows[y] = rgb8.data() + 3 * size_t(image.width) * y;
+  return WriteSrgb8Png(rgb8, image.width, image.height, out);
+}
+
+Status WriteSrgb8Png(const std::vector<uint8_t>& rgb8, int width, int height, OutputFile* out) {
+  const std::string& path = out->path();
+  if (width <= 0 || height <= 0 || rgb8.size() != 3 * size_t(width) * size_t(height)) {
+    return Status::InvalidArgument("cannot write " + path + ": " + std::to_string(rgb8.size()) +
+                                   " bytes for a " + std::to_string(width) + "x" +
+                                   std::to_string(height) + " image");
+  }
+  if (out->stream() == nullptr) return Status::IOError(path + ": not open for writing");
+  std::vector<png_bytep> rows(static_cast<size_t>(height));
+  for (int y = 0; y < height; ++y) {
+    rows[y] = const_cast<uint8_t*>(rgb8.data()) + 3 * size_t(width) * y;
+  }
 
   PngErrorState state;
   png_structp png =
@@ -105,7 +117,7 @@ Status WritePng(const Image& image, float exposure, OutputFile* out) {
     return Status::IOError(path + ": libpng: " + state.message);
   }
   png_init_io(png, out->stream());
-  png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), 8,
+  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8,
                PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);

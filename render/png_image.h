@@ -35,6 +35,10 @@ void ToneMapToSrgb8(const Image& image, float exposure, std::vector<uint8_t>* rg
 // image or one whose rgb size does not match.
 Status WritePng(const Image& image, float exposure, OutputFile* out);
 
+// Writes `rgb8` (8-bit sRGB, 3 bytes a pixel, top row first: ToneMapToSrgb8's or a false-colour
+// image's) as a PNG into `out`, open and not committed, with WritePng's errors.
+Status WriteSrgb8Png(const std::vector<uint8_t>& rgb8, int width, int height, OutputFile* out);
+
 // The same into the file at `path`, opened as an OutputFile and committed: the file is replaced
 // only by a whole image. IOError naming `path` when it cannot be written (OutputFile::Open).
 Status WritePng(const Image& image, float exposure, const std::string& path);

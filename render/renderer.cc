@@ -24,6 +24,7 @@
 #include "base/mix.h"
 #include "base/progress.h"
 #include "render/batch_tracer.h"
+#include "render/camera.h"
 #include "render/light_sampler.h"
 #include "render/photon_map.h"
 #include "render/portal_gather.h"
@@ -67,41 +68,6 @@ Status CheckOptions(const RenderOptions& o) {
     return Status::InvalidArgument("vertical field of view " + std::to_string(fov) +
                                    " degrees is not in (0, 180)");
   }
-  return Status::OK();
-}
-
-std::string Format(Vec3d v) {
-  char buf[96];
-  std::snprintf(buf, sizeof(buf), "(%.3f, %.3f, %.3f)", v.x, v.y, v.z);
-  return buf;
-}
-
-// Places the camera in its room's frame; InvalidArgument when the eye is outside the room's
-// bounds or the view direction is degenerate.
-Status MakeCameraFrame(const RenderOptions& o, const Room& room, CameraFrame* cam) {
-  Bounds3f b;
-  for (const Vec3f& v : room.vertices) b.Extend(v);
-  const Vec3d eye_local = o.camera.eye - room.origin;
-  const Vec3d lo = room.origin + Vec3d(b.lo), hi = room.origin + Vec3d(b.hi);
-  if (b.Empty() || eye_local.x < b.lo.x || eye_local.y < b.lo.y || eye_local.z < b.lo.z ||
-      eye_local.x > b.hi.x || eye_local.y > b.hi.y || eye_local.z > b.hi.z) {
-    return Status::InvalidArgument("camera eye " + Format(o.camera.eye) + " is outside room " +
-                                   std::to_string(room.id) + " '" + room.name + "' (bounds " +
-                                   Format(lo) + " to " + Format(hi) + ")");
-  }
-  const Vec3d fd = o.camera.target - o.camera.eye;
-  const double flen = std::sqrt(fd.x * fd.x + fd.y * fd.y + fd.z * fd.z);
-  if (!(flen > 0)) return Status::InvalidArgument("camera target equals its eye");
-  cam->eye = eye_local.ToFloat();
-  cam->forward = Vec3d(fd.x / flen, fd.y / flen, fd.z / flen).ToFloat();
-  const Vec3f right = Cross(cam->forward, o.camera.up);
-  if (!(Length(right) > 1e-6f)) {
-    return Status::InvalidArgument("camera up vector is parallel to the view direction");
-  }
-  cam->right = Normalize(right);
-  cam->up = Cross(cam->right, cam->forward);
-  cam->tan_half_fov = std::tan(o.camera.vertical_fov_degrees * kPiF / 360.0f);
-  cam->aspect = float(o.width) / float(o.height);
   return Status::OK();
 }
 

@@ -51,7 +51,10 @@ struct CameraSpec {
   uint32_t room = 0;  // the room the eye is in
   Vec3d eye, target;  // world coordinates
   Vec3f up{0, 0, 1};
-  float vertical_fov_degrees = 60;
+  float vertical_fov_degrees = 60;  // perspective only
+  // > 0: an orthographic camera whose image is this many metres high (render/camera.h); every
+  // ray starts on the image plane through the eye and must start inside the camera's room.
+  float ortho_height = 0;
 };
 
 inline constexpr uint32_t kMaxFinalGatherRays = 4096;
