@@ -1,7 +1,7 @@
 add_executable(cellar main.cc errors.cc common_options.cc generate_command.cc info_command.cc
                plan_command.cc export_command.cc trace_command.cc maps_command.cc
                render_command.cc probe_command.cc stats_command.cc digest_command.cc
-               verify_command.cc reindex_command.cc)
+               verify_command.cc reindex_command.cc report_command.cc)
 target_link_libraries(cellar PRIVATE cellar_modeler cellar_tracer cellar_render cellar_audit CLI11::CLI11
                       nlohmann_json::nlohmann_json cellar_warnings cellar_opt)
 cellar_module_includes(cli)

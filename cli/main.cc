@@ -19,6 +19,7 @@
 #include "cli/probe_command.h"
 #include "cli/reindex_command.h"
 #include "cli/render_command.h"
+#include "cli/report_command.h"
 #include "cli/stats_command.h"
 #include "cli/trace_command.h"
 #include "cli/verify_command.h"
@@ -61,6 +62,7 @@ int RunCommandLine(int argc, char** argv, std::string* command) {
   SetupDigestCommand(app);
   SetupRenderCommand(app);
   SetupProbeCommand(app);
+  SetupReportCommand(app);
   SetupReindexCommand(app);
   SetupStatsCommand(app);
   SetupVerifyCommand(app);

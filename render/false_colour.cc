@@ -197,6 +197,7 @@ void DrawFalseColour(const std::vector<float>& values, int w, int h,
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const float v = values[size_t(y) * size_t(w) + size_t(x)];
+      if (v == -std::numeric_limits<float>::infinity()) continue;  // outside: the background
       Put(out, x, y, std::isnan(v) ? kNoDataColour : RampColour(ScalePosition(scale, v)));
     }
   }

@@ -39,7 +39,7 @@ struct FalseColourScale {
 // words that are not finite numbers, MIN >= MAX, or MIN <= 0 on a log scale.
 Status ParseFalseColourScale(const std::string& text, FalseColourScale* scale);
 
-// A scale covering `values` (NaN and, when log, values <= 0 left out): linear from 0 to the
+// A scale covering `values` (NaN, infinities and, when log, values <= 0 left out): linear from 0 to the
 // largest value rounded up to 1, 2 or 5 times a power of ten; log from the smallest to the
 // largest rounded out to whole decades (at least one decade). A scale with no value to cover
 // is [0, 1] or [1, 10].
@@ -70,8 +70,8 @@ LegendLayout FalseColourLegendLayout(int picture_width, int picture_height);
 // The value the legend's bar shows at row y of its image (the centre of the row).
 double LegendValueAtRow(const LegendLayout& layout, const FalseColourScale& scale, int y);
 
-// Draws `values` (picture_width x picture_height, row-major, top row first, NaN for no data) in
-// false colour with the legend at its right (the file comment). REQUIRES: values.size() ==
+// Draws `values` (picture_width x picture_height, row-major, top row first, NaN for no data,
+// -infinity for outside what is drawn: the white background) in false colour with the legend at its right (the file comment). REQUIRES: values.size() ==
 // picture_width * picture_height, both at least 1.
 void DrawFalseColour(const std::vector<float>& values, int picture_width, int picture_height,
                      const FalseColourScale& scale, PhotometricQuantity quantity,
