@@ -11,3 +11,7 @@ add_dependencies(growth_cli_test cellar)
 # Results never come from, or outlive, an unfinished stage.
 cellar_test(stages_cli_test SOURCES stages_test.cc DEPS cellar_engine)
 add_dependencies(stages_cli_test cellar)
+# `cellar report`, render's EXR, false-colour and plan outputs, rooms by name.
+cellar_test(report_cli_test SOURCES report_test.cc DEPS nlohmann_json::nlohmann_json)
+cellar_test(room_args_test SOURCES room_args_test.cc DEPS cellar_schema)
+add_dependencies(report_cli_test cellar)

@@ -134,7 +134,7 @@ TEST_F(CommandLine, KAndMaxRadiusHaveOneRangeAndOneDefault) {
 TEST_F(CommandLine, ProbeOptionsAreTypedInItsHelp) {
   const CommandResult help = Run("probe --help");
   for (const char* option :
-       {"--room UINT", "--k UINT", "--max-radius FLOAT", "--min-normal-cos FLOAT:[-1, 1]",
+       {"--room ROOM", "--k UINT", "--max-radius FLOAT", "--min-normal-cos FLOAT:[-1, 1]",
         "--light-samples UINT", "--filter constant|cone|epanechnikov=constant",
         "--direct photons|rays=photons", "--accel embree|grid=embree"}) {
     EXPECT_NE(help.out.find(option), std::string::npos) << option << " in\n" << help.out;

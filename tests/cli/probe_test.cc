@@ -194,8 +194,8 @@ TEST_F(ProbeCliTest, BadInputsGiveOneLine) {
   const std::string before = ReadFileBytes(Db() + "/data.mdb");
   const std::string p = "probe " + Db() + " ";
   ExpectOneLineError(p + "--room 7 --point 2 2 0 0 0 1", "room 7 does not exist");
-  ExpectUsageError(p + "--room -1 --point 2 2 0 0 0 1",
-                   "--room: -1 is not between 0 and 4294967295");
+  // A word that is not a room number is a room name (cli/room_args.h).
+  ExpectOneLineError(p + "--room -1 --point 2 2 0 0 0 1", "'-1': no room has that name");
   ExpectOneLineError(p + "--room 0 --point 10 2 0 0 0 1",
                      "point 1 (10.000, 2.000, 0.000) is outside room 0");
   ExpectUsageError(p + "--room 0 --point 2 2 0 0 0 0", "the normal (NX NY NZ) is zero");

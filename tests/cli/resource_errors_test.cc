@@ -117,19 +117,22 @@ TEST_F(ResourceErrorsTest, RenderToAnUnwritableOutputIsRefusedBeforeItStarts) {
   EXPECT_EQ(Entries().count("x.png"), 0u);
 }
 
-TEST_F(ResourceErrorsTest, RenderWritesOnlyPngFiles) {
+TEST_F(ResourceErrorsTest, RenderWritesOnlyPngAndExrFiles) {
   const std::string db = TracedDatabase();
   const std::string before = ReadFileBytes(db + "/data.mdb");
-  const CommandResult r = Run("render " + db + " --width 32 --height 24 --out " + Path("x.exr"));
-  ExpectOneLineError(
-      r, "cellar render: --out " + Path("x.exr") + ": only PNG images are written (.png)");
-  EXPECT_FALSE(fs::exists(Path("x.exr")));
+  const CommandResult r = Run("render " + db + " --width 32 --height 24 --out " + Path("x.tif"));
+  ExpectOneLineError(r, "cellar render: --out " + Path("x.tif") + ": unknown image type");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(Path("x.tif")));
   EXPECT_TRUE(ReadFileBytes(db + "/data.mdb") == before) << "the database changed";
   // The extension in any case.
   const CommandResult upper =
       Run("render " + db + " --width 32 --height 24 --out " + Path("x.PNG"));
   ASSERT_EQ(upper.exit_code, 0) << upper.err;
   EXPECT_EQ(ReadFileBytes(Path("x.PNG")).substr(1, 3), "PNG");
+  const CommandResult exr = Run("render " + db + " --width 32 --height 24 --out " + Path("x.EXR"));
+  ASSERT_EQ(exr.exit_code, 0) << exr.err;
+  EXPECT_EQ(ReadFileBytes(Path("x.EXR")).substr(0, 4), std::string("\x76\x2f\x31\x01", 4));
 }
 
 TEST_F(ResourceErrorsTest, ExportChecksBothFilesBeforeWritingEither) {
