@@ -9,6 +9,7 @@
 #include "cli/common_options.h"
 #include "cli/errors.h"
 #include "cli/format.h"
+#include "cli/room_args.h"
 #include "schema/building_db.h"
 #include "schema/room_work.h"
 
@@ -51,8 +52,8 @@ void SetupStatsCommand(CLI::App& app) {
       "waiting (works while a trace runs)");
   cmd->footer("The columns:\n" + Indented("  ") + "\n\n" + cmd->get_footer());
   AddDatabaseArgument(*cmd, &o->db);
-  cmd->add_option("--room", o->room, "Only this room, with its neighbours")
-      ->check(IntegerBetween(0, UINT32_MAX));
+  cmd->add_option("--room", o->room_word, "Only this room (number or name), with its neighbours")
+      ->type_name("ROOM");
   cmd->add_flag("--json", o->json, "Print JSON");
   cmd->callback([o] { ExitWith(RunStatsCommand(*o)); });
 }
@@ -60,11 +61,17 @@ void SetupStatsCommand(CLI::App& app) {
 int RunStatsCommand(const StatsCommandOptions& a) {
   using nlohmann::json;
   const std::string& path = a.db;
-  const std::optional<uint32_t>& only_room = a.room;
+  std::optional<uint32_t> only_room = a.room;
   // Read-only: works beside a running trace, on its last commit.
   std::unique_ptr<BuildingDb> db;
   Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
   if (!s.ok()) return Fail(s);
+  if (!a.room_word.empty()) {
+    uint32_t room = 0;
+    s = ResolveRoom(*db, a.room_word, "--room", &room);
+    if (!s.ok()) return Fail(s);
+    only_room = room;
+  }
   const uint32_t rooms = db->meta().room_count;
   if (only_room && *only_room >= rooms) return Fail(RoomNotFound(*only_room, rooms));
   ReadTransaction rt;
