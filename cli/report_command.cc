@@ -45,14 +45,19 @@ std::string CsvField(const std::string& s) {
 
 // What the figures are, printed above the text table.
 std::string Method(const ReportCommandOptions& a) {
-  char buf[512];
+  char band[96] = "";
+  if (a.plane.wall_band > 0) {
+    std::snprintf(band, sizeof band, " and at least %.2f m from its outline", a.plane.wall_band);
+  }
+  const std::string band_text = band;
+  char buf[640];
   std::snprintf(buf, sizeof buf,
                 "work plane %.2f m above each room's floor, facing up; grid: each room's floor "
                 "box divided evenly into cells of at most %.2f m, a point at each cell centre "
-                "over the floor; illuminance by the work-plane probe (direct by shadow rays, "
+                "over the floor%s; illuminance by the work-plane probe (direct by shadow rays, "
                 "indirect gathered, %u rays a point, k %u); lux = 683 * (0.2126 R + 0.7152 G + "
                 "0.0722 B) of the irradiance",
-                a.plane.height, a.plane.max_spacing, a.probe.gather_rays, a.probe.irradiance.k);
+                a.plane.height, a.plane.max_spacing, band_text.c_str(), a.probe.gather_rays, a.probe.irradiance.k);
   return buf;
 }
 
@@ -94,6 +99,11 @@ void SetupReportCommand(CLI::App& app) {
   p->add_option("--spacing", a->plane.max_spacing, "Largest grid cell side, metres")
       ->capture_default_str()
       ->check(NumberAbove(0, false, 1e6));
+  p->add_option("--wall-band", a->plane.wall_band,
+                "Leave out points nearer than this to the floor's outline, metres (EN 12464-1: "
+                "0.5 where the task area is not known; 0 keeps the whole floor)")
+      ->capture_default_str()
+      ->check(NumberAbove(0, true, 1e6));
   AddEstimateOptions(*p, &a->probe.irradiance.k, &a->probe.irradiance.max_radius);
   p->add_option("--gather-rays", a->probe.gather_rays, "Hemisphere gathering: rays per point")
       ->capture_default_str()
@@ -227,6 +237,7 @@ int RunReportCommand(const ReportCommandOptions& a) {
     json j = {{"path", a.db},
               {"work_plane_height_m", a.plane.height},
               {"max_spacing_m", a.plane.max_spacing},
+              {"wall_band_m", a.plane.wall_band},
               {"gather_rays", a.probe.gather_rays},
               {"k", a.probe.irradiance.k},
               {"max_radius", a.probe.irradiance.max_radius},

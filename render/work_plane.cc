@@ -21,6 +21,9 @@ bool Covers(const FloorTriangle& t, double x, double y) {
   return !(neg && pos);
 }
 
+// Directions of the circle a wall band is checked on.
+constexpr int kBandDirections = 32;
+
 }  // namespace
 
 Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneGrid* grid) {
@@ -30,6 +33,9 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
   }
   if (!(o.max_spacing > 0) || !std::isfinite(o.max_spacing)) {
     return Status::InvalidArgument("grid spacing must be a positive number of metres");
+  }
+  if (!(o.wall_band >= 0) || !std::isfinite(o.wall_band)) {
+    return Status::InvalidArgument("the wall band must be a number of metres >= 0");
   }
   *grid = WorkPlaneGrid();
   float lowest = std::numeric_limits<float>::infinity();
@@ -87,6 +93,17 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
                        [&](const FloorTriangle& t) { return Covers(t, x, y); })) {
         continue;
       }
+      // The band: every point at wall_band from the centre, on kBandDirections directions, must
+      // lie over the floor too (whatever the triangulation, T-junctions included). Between two
+      // directions a wall corner can come nearer, by wall_band (1 - cos(pi / 32)) = 0.5% of it.
+      bool in_band = false;
+      for (int k = 0; k < kBandDirections && o.wall_band > 0 && !in_band; ++k) {
+        const double phi = 2 * 3.14159265358979323846 * double(k) / kBandDirections;
+        const double px = x + o.wall_band * std::cos(phi), py = y + o.wall_band * std::sin(phi);
+        in_band = !std::any_of(floor.begin(), floor.end(),
+                               [&](const FloorTriangle& t) { return Covers(t, px, py); });
+      }
+      if (in_band) continue;
       grid->points.push_back({{x, y, grid->z}, {0, 0, 1}});
       grid->cells.push_back(j * grid->nx + i);
     }

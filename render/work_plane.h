@@ -31,6 +31,10 @@ inline constexpr double kFloorTolerance = 0.01;  // metres
 struct WorkPlaneOptions {
   double height = 0.8;       // metres above the floor
   double max_spacing = 0.5;  // metres, the largest side of a grid cell
+  // Points nearer than this to the floor's outline are left out of the grid: EN 12464-1's band
+  // along the walls, 0.5 m where the task area is not known. 0 keeps the whole floor. A point is
+  // kept when the circle of this radius around it, checked in 32 directions, lies over the floor.
+  double wall_band = 0;
 };
 
 struct WorkPlaneGrid {
@@ -46,7 +50,8 @@ struct WorkPlaneGrid {
 
 // The grid of `room` (see the file comment). InvalidArgument "room N 'NAME': a grid of NX x NY
 // cells is more than M points; give a larger spacing" when nx * ny exceeds kMaxWorkPlanePoints,
-// or for a height or spacing that is not a positive finite number. A room without a floor gets
+// or for a height or spacing that is not a positive finite number, or a wall band that is
+// negative. A room without a floor gets
 // has_floor false and no points.
 inline constexpr uint64_t kMaxWorkPlanePoints = 1'000'000;
 Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& options, WorkPlaneGrid* grid);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -70,6 +71,27 @@ TEST(WorkPlane, GridCoversOnlyTheFloorAtTheGivenHeight) {
   ASSERT_OK(MakeWorkPlaneGrid(LShapedRoom(), WorkPlaneOptions{0.75, 0.6}, &g));
   EXPECT_EQ(g.nx, 7u);
   EXPECT_NEAR(g.spacing_x, 4.0 / 7, 1e-12);
+}
+
+// EN 12464-1's band along the walls: a 0.5 m band leaves out every cell centre nearer than 0.5 m
+// to the L's six walls (the shared diagonal edges inside the floor are not walls): 20 of the 48,
+// counted by hand from the outline (0,0) (4,0) (4,2) (2,2) (2,4) (0,4).
+TEST(WorkPlane, WallBandLeavesOutPointsNearTheOutline) {
+  WorkPlaneGrid g;
+  ASSERT_OK(MakeWorkPlaneGrid(LShapedRoom(), WorkPlaneOptions{0.8, 0.5, 0.5}, &g));
+  EXPECT_EQ(g.points.size(), 20u);
+  // Brute force: each kept point's distance to the six walls.
+  const double walls[6][4] = {{0, 0, 4, 0}, {4, 0, 4, 2}, {4, 2, 2, 2},
+                              {2, 2, 2, 4}, {2, 4, 0, 4}, {0, 4, 0, 0}};
+  for (const ProbePoint& p : g.points) {
+    const double x = p.position.x - 10, y = p.position.y - 20;
+    for (const auto& w : walls) {
+      const double dx = w[2] - w[0], dy = w[3] - w[1];
+      const double t = std::clamp(((x - w[0]) * dx + (y - w[1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
+      EXPECT_GE(std::hypot(w[0] + t * dx - x, w[1] + t * dy - y), 0.5) << x << " " << y;
+    }
+  }
+  EXPECT_FALSE(MakeWorkPlaneGrid(LShapedRoom(), WorkPlaneOptions{0.8, 0.5, -1}, &g).ok());
 }
 
 TEST(WorkPlane, RefusesImpossibleGrids) {
