@@ -15,6 +15,7 @@
 #include "render/exr_image.h"
 #include "render/false_colour.h"
 #include "render/png_image.h"
+#include "render/storey_plan.h"
 #include "schema/building_db.h"
 
 namespace cellar {
@@ -87,8 +88,10 @@ Status ListBuildingViews(BuildingDb& db) {
   }
   const uint32_t rooms = db.meta().room_count;
   std::printf("plan views (--plan ROOM): straight down over any of the %u rooms, by number (0 to "
-              "%u) or name; `cellar plan DB` lists them\n",
+              "%u) or name; `cellar plan DB --json` names them\n",
               rooms, rooms == 0 ? 0 : rooms - 1);
+  const uint32_t storeys = db.meta().floor_count;
+  std::printf("storey plans (--plan-storey N): storeys 0 to %u\n", storeys == 0 ? 0 : storeys - 1);
   return Status::OK();
 }
 
@@ -128,6 +131,13 @@ void SetupRenderCommand(CLI::App& app) {
       ->type_name("ROOM")
       ->excludes("--view")
       ->excludes("--camera");
+  cmd->add_option("--plan-storey", o->plan_storey,
+                  "N: a plan view of storey N, every room of it rendered straight down from "
+                  "under its own ceiling (render/storey_plan.h), north up")
+      ->check(IntegerBetween(0, UINT32_MAX))
+      ->excludes("--view")
+      ->excludes("--camera")
+      ->excludes("--plan");
   cmd->add_option("--fov", o->fov,
                   "Vertical field of view, degrees (default: the view's; --camera: 60)")
       ->check(NumberAbove(0, false, 179.9));
@@ -283,7 +293,10 @@ int RunRenderCommand(const RenderCommandOptions& a) {
           : PngWriteMemoryBytes(options.width, options.height);
   s = CheckRenderMemory(options, db->meta().largest_room_triangles, encoding_bytes);
   if (!s.ok()) return FailIn("render", s);
-  if (!a.plan_room.empty()) {
+  const bool plan = !a.plan_room.empty() || a.plan_storey.has_value();
+  if (a.plan_storey) {
+    // The rooms' own plan cameras, set by RenderStoreyPlan.
+  } else if (!a.plan_room.empty()) {
     uint32_t room = 0;
     s = ResolveRoom(*db, a.plan_room, "--plan", &room);
     if (!s.ok()) return Fail(s);
@@ -298,7 +311,7 @@ int RunRenderCommand(const RenderCommandOptions& a) {
     s = CameraFromNamedView(*db, a.view, &options.camera);
     if (!s.ok()) return FailIn("render", s);
   }
-  if (a.plan_room.empty()) {
+  if (!plan) {
     if (!a.up.empty()) options.camera.up = up;
     if (a.fov > 0) options.camera.vertical_fov_degrees = a.fov;
     if (a.ortho_height > 0) options.camera.ortho_height = a.ortho_height;
@@ -310,7 +323,8 @@ int RunRenderCommand(const RenderCommandOptions& a) {
   }
   Image image;
   RenderSummary sum;
-  s = RenderImage(*db, options, &image, &sum);
+  s = a.plan_storey ? RenderStoreyPlan(*db, *a.plan_storey, options, &image, &sum)
+                    : RenderImage(*db, options, &image, &sum);
   if (!s.ok()) return Fail(s);
   std::string written;
   if (format == ImageFormat::kExr) {

@@ -1,4 +1,5 @@
-// `cellar render DB [--view NAME | --camera ROOM X Y Z TX TY TZ | --plan ROOM] [...] --out FILE`:
+// `cellar render DB [--view NAME | --camera ROOM X Y Z TX TY TZ | --plan ROOM | --plan-storey N]
+// [...] --out FILE`:
 // an image rendered room by room through the portals (render/renderer.h), written as a tone
 // mapped PNG, a linear OpenEXR (render/exr_image.h) or a false-colour luminance PNG with its
 // legend (render/false_colour.h). `--list-views` prints the views the building offers.
@@ -20,6 +21,7 @@ struct RenderCommandOptions {
   std::string db, view = "default", out;
   std::vector<std::string> camera;  // ROOM X Y Z TX TY TZ, checked by ParseCameraArgs
   std::string plan_room;            // --plan: a room by number or name (cli/room_args.h)
+  std::optional<uint32_t> plan_storey;  // --plan-storey: a storey (Room::floor)
   std::vector<std::string> up;      // --up X Y Z
   float fov = 0;                    // --fov: vertical, degrees; 0: the view's
   float ortho_height = 0;           // --ortho: image height in metres; 0: perspective

@@ -8,12 +8,10 @@
 namespace cellar {
 namespace {
 
-struct FloorTriangle {
-  double ax, ay, bx, by, cx, cy;  // world x, y
-};
+using FloorTriangle = RoomFloor::Triangle2;
 
 // Whether (x, y) lies in the triangle (either winding, edges included).
-bool Covers(const FloorTriangle& t, double x, double y) {
+bool TriangleCovers(const FloorTriangle& t, double x, double y) {
   const double d1 = (t.bx - t.ax) * (y - t.ay) - (t.by - t.ay) * (x - t.ax);
   const double d2 = (t.cx - t.bx) * (y - t.by) - (t.cy - t.by) * (x - t.bx);
   const double d3 = (t.ax - t.cx) * (y - t.cy) - (t.ay - t.cy) * (x - t.cx);
@@ -25,6 +23,37 @@ bool Covers(const FloorTriangle& t, double x, double y) {
 constexpr int kBandDirections = 32;
 
 }  // namespace
+
+bool RoomFloor::Covers(double x, double y) const {
+  return std::any_of(triangles.begin(), triangles.end(),
+                     [&](const Triangle2& t) { return TriangleCovers(t, x, y); });
+}
+
+RoomFloor FloorOf(const Room& room) {
+  RoomFloor f;
+  float lowest = std::numeric_limits<float>::infinity();
+  for (const Vec3f& v : room.vertices) lowest = std::min(lowest, v.z);
+  f.z = room.origin.z + double(lowest);
+  // The floor faces up into the room; a room whose floor triangles are wound the other way is
+  // read with either orientation.
+  for (int pass = 0; pass < 2 && f.triangles.empty(); ++pass) {
+    for (size_t i = 0; i < room.triangles.size(); ++i) {
+      if (room.triangle_material[i] == kPortalMaterial) continue;
+      const Triangle& t = room.triangles[i];
+      const Vec3f a = room.vertices[t.v[0]], b = room.vertices[t.v[1]], c = room.vertices[t.v[2]];
+      const Vec3f n = Cross(b - a, c - a);
+      const float len = Length(n);
+      if (!(len > 0)) continue;
+      const float nz = n.z / len;
+      if (!(pass == 0 ? nz > 0.999f : std::fabs(nz) > 0.999f)) continue;
+      if (std::max({a.z, b.z, c.z}) > lowest + float(kFloorTolerance)) continue;
+      f.triangles.push_back({room.origin.x + a.x, room.origin.y + a.y, room.origin.x + b.x,
+                             room.origin.y + b.y, room.origin.x + c.x, room.origin.y + c.y});
+      f.area += 0.5 * double(len);
+    }
+  }
+  return f;
+}
 
 Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneGrid* grid) {
   const std::string what = "room " + std::to_string(room.id) + " '" + room.name + "'";
@@ -38,27 +67,9 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
     return Status::InvalidArgument("the wall band must be a number of metres >= 0");
   }
   *grid = WorkPlaneGrid();
-  float lowest = std::numeric_limits<float>::infinity();
-  for (const Vec3f& v : room.vertices) lowest = std::min(lowest, v.z);
-  // The floor faces up into the room; a room whose floor triangles are wound the other way is
-  // read with either orientation.
-  std::vector<FloorTriangle> floor;
-  for (int pass = 0; pass < 2 && floor.empty(); ++pass) {
-    for (size_t i = 0; i < room.triangles.size(); ++i) {
-      if (room.triangle_material[i] == kPortalMaterial) continue;
-      const Triangle& t = room.triangles[i];
-      const Vec3f a = room.vertices[t.v[0]], b = room.vertices[t.v[1]], c = room.vertices[t.v[2]];
-      const Vec3f n = Cross(b - a, c - a);
-      const float len = Length(n);
-      if (!(len > 0)) continue;
-      const float nz = n.z / len;
-      if (!(pass == 0 ? nz > 0.999f : std::fabs(nz) > 0.999f)) continue;
-      if (std::max({a.z, b.z, c.z}) > lowest + float(kFloorTolerance)) continue;
-      floor.push_back({room.origin.x + a.x, room.origin.y + a.y, room.origin.x + b.x,
-                       room.origin.y + b.y, room.origin.x + c.x, room.origin.y + c.y});
-      grid->floor_area += 0.5 * double(len);
-    }
-  }
+  const RoomFloor room_floor = FloorOf(room);
+  const std::vector<FloorTriangle>& floor = room_floor.triangles;
+  grid->floor_area = room_floor.area;
   if (floor.empty()) return Status::OK();
   grid->has_floor = true;
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
@@ -68,7 +79,7 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
     x1 = std::max({x1, t.ax, t.bx, t.cx});
     y1 = std::max({y1, t.ay, t.by, t.cy});
   }
-  const double floor_z = room.origin.z + double(lowest);
+  const double floor_z = room_floor.z;
   grid->lo = {x0, y0, floor_z};
   grid->hi = {x1, y1, floor_z};
   grid->z = floor_z + o.height;
@@ -90,7 +101,7 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
     for (uint32_t i = 0; i < grid->nx; ++i) {
       const double x = x0 + (double(i) + 0.5) * grid->spacing_x;
       if (!std::any_of(floor.begin(), floor.end(),
-                       [&](const FloorTriangle& t) { return Covers(t, x, y); })) {
+                       [&](const FloorTriangle& t) { return TriangleCovers(t, x, y); })) {
         continue;
       }
       // The band: every point at wall_band from the centre, on kBandDirections directions, must
@@ -101,7 +112,7 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
         const double phi = 2 * 3.14159265358979323846 * double(k) / kBandDirections;
         const double px = x + o.wall_band * std::cos(phi), py = y + o.wall_band * std::sin(phi);
         in_band = !std::any_of(floor.begin(), floor.end(),
-                               [&](const FloorTriangle& t) { return Covers(t, px, py); });
+                               [&](const FloorTriangle& t) { return TriangleCovers(t, px, py); });
       }
       if (in_band) continue;
       grid->points.push_back({{x, y, grid->z}, {0, 0, 1}});

@@ -28,6 +28,19 @@ namespace cellar {
 
 inline constexpr double kFloorTolerance = 0.01;  // metres
 
+// A room's floor (see the file comment) in world coordinates.
+struct RoomFloor {
+  struct Triangle2 {
+    double ax, ay, bx, by, cx, cy;  // world x, y
+  };
+  std::vector<Triangle2> triangles;  // empty: the room has no floor
+  double z = 0;                      // world height of the floor level
+  double area = 0;                   // m^2
+  // Whether (x, y) lies over a floor triangle (edges included).
+  bool Covers(double x, double y) const;
+};
+RoomFloor FloorOf(const Room& room);
+
 struct WorkPlaneOptions {
   double height = 0.8;       // metres above the floor
   double max_spacing = 0.5;  // metres, the largest side of a grid cell

@@ -9,4 +9,5 @@ cellar_test(probe_test SOURCES probe_test.cc direct_light_test.cc light_visibili
 cellar_test(sphere_test SOURCES sphere_test.cc DEPS cellar_test_buildings cellar_render cellar_tracer
             cellar_modeler)
 cellar_test(render_output_test SOURCES exr_image_test.cc false_colour_test.cc camera_test.cc
-            work_plane_test.cc DEPS cellar_test_buildings cellar_render cellar_modeler)
+            work_plane_test.cc storey_plan_test.cc DEPS cellar_test_buildings cellar_render
+            cellar_modeler)
