@@ -12,7 +12,7 @@ namespace cellar {
 struct ExportCommandOptions {
   std::string db, obj;
   std::optional<uint32_t> room;  // unset: every room
-  std::string room_word;          // --room, a number or a name (cli/room_args.h); sets `room`
+  std::string room_word;         // --room, a number or a name (cli/room_args.h); sets `room`
 };
 
 // Registers `export` on `app`: its options and the callback that runs it.

@@ -13,7 +13,7 @@ namespace cellar {
 
 struct ProbeCommandOptions {
   std::string db;
-  std::string room;  // a number or a name (cli/room_args.h)
+  std::string room;                      // a number or a name (cli/room_args.h)
   std::vector<std::string> point_words;  // 6 per --point, checked by ParseProbePointArgs
   std::string points_file;
   std::vector<std::string> plane_words;  // 11, checked by ParseProbePlaneArgs

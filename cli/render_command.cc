@@ -81,15 +81,17 @@ Status ListBuildingViews(BuildingDb& db) {
   for (const std::string& n : names) {
     CameraSpec c;
     CELLAR_RETURN_IF_ERROR(CameraFromView(db, n, &c));
-    std::printf("  %-16s room %u, eye (%.3f, %.3f, %.3f), target (%.3f, %.3f, %.3f), vertical "
-                "field of view %g degrees\n",
-                n.c_str(), c.room, c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z,
-                double(c.vertical_fov_degrees));
+    std::printf(
+        "  %-16s room %u, eye (%.3f, %.3f, %.3f), target (%.3f, %.3f, %.3f), vertical "
+        "field of view %g degrees\n",
+        n.c_str(), c.room, c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z,
+        double(c.vertical_fov_degrees));
   }
   const uint32_t rooms = db.meta().room_count;
-  std::printf("plan views (--plan ROOM): straight down over any of the %u rooms, by number (0 to "
-              "%u) or name; `cellar plan DB --json` names them\n",
-              rooms, rooms == 0 ? 0 : rooms - 1);
+  std::printf(
+      "plan views (--plan ROOM): straight down over any of the %u rooms, by number (0 to "
+      "%u) or name; `cellar plan DB --json` names them\n",
+      rooms, rooms == 0 ? 0 : rooms - 1);
   const uint32_t storeys = db.meta().floor_count;
   std::printf("storey plans (--plan-storey N): storeys 0 to %u\n", storeys == 0 ? 0 : storeys - 1);
   return Status::OK();
@@ -178,8 +180,7 @@ void SetupRenderCommand(CLI::App& app) {
       ->check(NumberBetween(-64, 64))
       ->excludes("--exposure")
       ->each([o](const std::string&) { o->ev_given = true; });
-  AddChoiceOption(*cmd, "--exr-type", &o->exr_type,
-                  ExrTypeChoices(),
+  AddChoiceOption(*cmd, "--exr-type", &o->exr_type, ExrTypeChoices(),
                   "EXR: channel type, 32-bit float (exact) or 16-bit half", "float");
   AddChoiceOption(*cmd, "--false-colour", &o->false_colour, QuantityChoices(),
                   "luminance: a PNG in false colour of the luminance seen (cd/m^2 = 683 lm/W * "
@@ -288,9 +289,8 @@ int RunRenderCommand(const RenderCommandOptions& a) {
   s = db->env().LockForJob("cellar render");
   if (!s.ok()) return Fail(s);
   const uint64_t encoding_bytes =
-      format == ImageFormat::kExr
-          ? ExrWriteMemoryBytes(options.width, options.height, a.exr_type)
-          : PngWriteMemoryBytes(options.width, options.height);
+      format == ImageFormat::kExr ? ExrWriteMemoryBytes(options.width, options.height, a.exr_type)
+                                  : PngWriteMemoryBytes(options.width, options.height);
   s = CheckRenderMemory(options, db->meta().largest_room_triangles, encoding_bytes);
   if (!s.ok()) return FailIn("render", s);
   const bool plan = !a.plan_room.empty() || a.plan_storey.has_value();

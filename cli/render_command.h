@@ -22,16 +22,16 @@ struct RenderCommandOptions {
   std::vector<std::string> camera;  // ROOM X Y Z TX TY TZ, checked by ParseCameraArgs
   std::string plan_room;            // --plan: a room by number or name (cli/room_args.h)
   std::optional<uint32_t> plan_storey;  // --plan-storey: a storey (Room::floor)
-  std::vector<std::string> up;      // --up X Y Z
-  float fov = 0;                    // --fov: vertical, degrees; 0: the view's
-  float ortho_height = 0;           // --ortho: image height in metres; 0: perspective
+  std::vector<std::string> up;          // --up X Y Z
+  float fov = 0;                        // --fov: vertical, degrees; 0: the view's
+  float ortho_height = 0;               // --ortho: image height in metres; 0: perspective
   float exposure = 0;               // 0: automatic
   float ev = 0;                     // --ev: exposure = 2^EV (when given)
   bool ev_given = false;
   ExrPixelType exr_type = ExrPixelType::kFloat;
   std::optional<PhotometricQuantity> false_colour;
-  std::string scale;                 // --scale MIN:MAX
-  std::optional<bool> log_scale;     // --scale-mapping log (true) or linear; default log
+  std::string scale;              // --scale MIN:MAX
+  std::optional<bool> log_scale;  // --scale-mapping log (true) or linear; default log
   bool list_views = false;
   bool no_direct = false, no_indirect = false;
   AccelOptions accel;

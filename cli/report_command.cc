@@ -1,5 +1,7 @@
 #include "cli/report_command.h"
 
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -7,7 +9,6 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sys/stat.h>
 
 #include "base/progress.h"
 #include "cli/common_options.h"
@@ -57,7 +58,8 @@ std::string Method(const ReportCommandOptions& a) {
                 "over the floor%s; illuminance by the work-plane probe (direct by shadow rays, "
                 "indirect gathered, %u rays a point, k %u); lux = 683 * (0.2126 R + 0.7152 G + "
                 "0.0722 B) of the irradiance",
-                a.plane.height, a.plane.max_spacing, band_text.c_str(), a.probe.gather_rays, a.probe.irradiance.k);
+                a.plane.height, a.plane.max_spacing, band_text.c_str(), a.probe.gather_rays,
+                a.probe.irradiance.k);
   return buf;
 }
 
@@ -117,8 +119,9 @@ void SetupReportCommand(CLI::App& app) {
   p->add_option("--plan-dir", a->plan_dir,
                 "Also write a false-colour illuminance map per storey, DIR/storey-N.png (made "
                 "when missing), with its lux scale");
-  p->add_option("--scale", a->scale, "MIN:MAX: the plans' lux scale (default: 0 to the largest "
-                                     "value, rounded up; every storey on one scale)");
+  p->add_option("--scale", a->scale,
+                "MIN:MAX: the plans' lux scale (default: 0 to the largest "
+                "value, rounded up; every storey on one scale)");
   AddChoiceOption(*p, "--scale-mapping", &a->log_scale, MappingChoices(),
                   "How lux map onto the plans' colours", "linear");
   p->add_flag("--preview", a->probe.preview,
@@ -162,8 +165,8 @@ int RunReportCommand(const ReportCommandOptions& a) {
   uint64_t points = 0;
   for (size_t i = 0; i < rooms.size(); ++i) {
     if (progress.Due(false)) {
-      progress.Show("room " + std::to_string(i + 1) + " of " + std::to_string(rooms.size()) +
-                        ", " + std::to_string(points) + " points probed",
+      progress.Show("room " + std::to_string(i + 1) + " of " + std::to_string(rooms.size()) + ", " +
+                        std::to_string(points) + " points probed",
                     false);
     }
     s = ComputeRoomIlluminance(*db, rooms[i], a.plane, a.probe, &results[i]);
@@ -171,9 +174,9 @@ int RunReportCommand(const ReportCommandOptions& a) {
     points += results[i].grid.points.size();
   }
   if (progress.Due(true)) {
-    progress.Show(std::to_string(rooms.size()) + " rooms, " + std::to_string(points) +
-                      " points probed",
-                  true);
+    progress.Show(
+        std::to_string(rooms.size()) + " rooms, " + std::to_string(points) + " points probed",
+        true);
   }
 
   // The plans, all computed before any is committed.

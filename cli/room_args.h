@@ -84,8 +84,7 @@ inline Status ResolveRoomName(const std::string& word, const std::vector<std::st
         list += (k ? ", " : "") + std::to_string(found[k]);
       }
       if (found.size() > 8) list += ", ...";
-      return Status::InvalidArgument(option + " '" + word + "': " +
-                                     std::to_string(found.size()) +
+      return Status::InvalidArgument(option + " '" + word + "': " + std::to_string(found.size()) +
                                      " rooms have that name (numbers " + list +
                                      "); give the number");
     }
@@ -108,10 +107,10 @@ inline Status ResolveRoomName(const std::string& word, const std::vector<std::st
     hint += std::string(k ? ", " : "") + "'" + names[near[k].second] + "' (" +
             std::to_string(near[k].second) + ")";
   }
-  return Status::NotFound(option + " '" + word + "': no room has that name; " +
-                          (hint.empty() ? "the rooms are numbered 0 to " +
-                                              std::to_string(count == 0 ? 0 : count - 1)
-                                        : "near names: " + hint));
+  return Status::NotFound(
+      option + " '" + word + "': no room has that name; " +
+      (hint.empty() ? "the rooms are numbered 0 to " + std::to_string(count == 0 ? 0 : count - 1)
+                    : "near names: " + hint));
 }
 
 // Every room's name, in room order (names[i] is room i's), from the rooms' facts records (the

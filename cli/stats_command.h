@@ -12,7 +12,7 @@ namespace cellar {
 struct StatsCommandOptions {
   std::string db;
   std::optional<uint32_t> room;  // unset: every room
-  std::string room_word;          // --room, a number or a name (cli/room_args.h); sets `room`
+  std::string room_word;         // --room, a number or a name (cli/room_args.h); sets `room`
   bool json = false;
 };
 

@@ -33,8 +33,8 @@ Status MakeCameraFrame(const RenderOptions& options, const Room& room, CameraFra
 // unit direction.
 inline void CameraRay(const CameraFrame& cam, float sx, float sy, Vec3f* origin, Vec3f* direction) {
   if (cam.ortho_half_height > 0) {
-    *origin = cam.eye + cam.right * (sx * cam.ortho_half_height) +
-              cam.up * (sy * cam.ortho_half_height);
+    *origin =
+        cam.eye + cam.right * (sx * cam.ortho_half_height) + cam.up * (sy * cam.ortho_half_height);
     *direction = cam.forward;
     return;
   }

@@ -3,8 +3,8 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
-#include <ImfInputFile.h>
 #include <ImfIO.h>
+#include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <ImfStandardAttributes.h>
 #include <half.h>
@@ -108,13 +108,12 @@ Status ReadExr(const std::string& path, Image* image) {
     Imf::FrameBuffer frame;
     // Slices are addressed by absolute pixel coordinates: the base is shifted by the window's
     // origin.
-    char* base = reinterpret_cast<char*>(rgb.data()) -
-                 (ptrdiff_t(window.min.x) + ptrdiff_t(window.min.y) * width) * 3 *
-                     ptrdiff_t(sizeof(float));
+    char* base =
+        reinterpret_cast<char*>(rgb.data()) -
+        (ptrdiff_t(window.min.x) + ptrdiff_t(window.min.y) * width) * 3 * ptrdiff_t(sizeof(float));
     for (int k = 0; k < 3; ++k) {
-      frame.insert(kChannels[k], Imf::Slice(Imf::FLOAT, base + k * sizeof(float),
-                                            3 * sizeof(float), 3 * sizeof(float) * width, 1, 1,
-                                            0.0));
+      frame.insert(kChannels[k], Imf::Slice(Imf::FLOAT, base + k * sizeof(float), 3 * sizeof(float),
+                                            3 * sizeof(float) * width, 1, 1, 0.0));
     }
     file.setFrameBuffer(frame);
     file.readPixels(window.min.y, window.max.y);

@@ -23,8 +23,8 @@ constexpr std::array<std::array<uint8_t, 3>, 6> kRamp = {{{{0, 0, 110}},
 // The legend's size in pixels: its strip, the bar within it, and the label font's scale.
 constexpr int kLegendWidth = 110;
 constexpr int kMinHeight = 180;
-constexpr int kMargin = 24;   // above and below the bar
-constexpr int kBarLeft = 8;   // from the strip's left edge
+constexpr int kMargin = 24;  // above and below the bar
+constexpr int kBarLeft = 8;  // from the strip's left edge
 constexpr int kBarWidth = 18;
 constexpr int kFontScale = 2;
 constexpr int kLabels = 6;
@@ -35,14 +35,12 @@ struct Glyph {
   uint8_t rows[5];
 };
 constexpr Glyph kFont[] = {
-    {'0', {7, 5, 5, 5, 7}}, {'1', {2, 6, 2, 2, 7}}, {'2', {7, 1, 7, 4, 7}},
-    {'3', {7, 1, 7, 1, 7}}, {'4', {5, 5, 7, 1, 1}}, {'5', {7, 4, 7, 1, 7}},
-    {'6', {7, 4, 7, 5, 7}}, {'7', {7, 1, 1, 1, 1}}, {'8', {7, 5, 7, 5, 7}},
-    {'9', {7, 5, 7, 1, 7}}, {'.', {0, 0, 0, 0, 2}}, {'-', {0, 0, 7, 0, 0}},
-    {'+', {0, 2, 7, 2, 0}}, {'e', {0, 7, 7, 4, 7}}, {'c', {0, 7, 4, 4, 7}},
-    {'d', {1, 7, 5, 5, 7}}, {'/', {1, 1, 2, 4, 4}}, {'m', {0, 7, 7, 5, 5}},
-    {'l', {6, 2, 2, 2, 7}}, {'u', {0, 5, 5, 5, 7}}, {'x', {0, 5, 2, 5, 5}},
-    {'g', {0, 7, 5, 7, 3}}, {' ', {0, 0, 0, 0, 0}},
+    {'0', {7, 5, 5, 5, 7}}, {'1', {2, 6, 2, 2, 7}}, {'2', {7, 1, 7, 4, 7}}, {'3', {7, 1, 7, 1, 7}},
+    {'4', {5, 5, 7, 1, 1}}, {'5', {7, 4, 7, 1, 7}}, {'6', {7, 4, 7, 5, 7}}, {'7', {7, 1, 1, 1, 1}},
+    {'8', {7, 5, 7, 5, 7}}, {'9', {7, 5, 7, 1, 7}}, {'.', {0, 0, 0, 0, 2}}, {'-', {0, 0, 7, 0, 0}},
+    {'+', {0, 2, 7, 2, 0}}, {'e', {0, 7, 7, 4, 7}}, {'c', {0, 7, 4, 4, 7}}, {'d', {1, 7, 5, 5, 7}},
+    {'/', {1, 1, 2, 4, 4}}, {'m', {0, 7, 7, 5, 5}}, {'l', {6, 2, 2, 2, 7}}, {'u', {0, 5, 5, 5, 7}},
+    {'x', {0, 5, 2, 5, 5}}, {'g', {0, 7, 5, 7, 3}}, {' ', {0, 0, 0, 0, 0}},
 };
 
 void Put(Rgb8Image* img, int x, int y, std::array<uint8_t, 3> c) {
@@ -187,9 +185,8 @@ double LegendValueAtRow(const LegendLayout& l, const FalseColourScale& s, int y)
   return ScaleValue(s, t);
 }
 
-void DrawFalseColour(const std::vector<float>& values, int w, int h,
-                     const FalseColourScale& scale, PhotometricQuantity quantity,
-                     Rgb8Image* out) {
+void DrawFalseColour(const std::vector<float>& values, int w, int h, const FalseColourScale& scale,
+                     PhotometricQuantity quantity, Rgb8Image* out) {
   const LegendLayout l = FalseColourLegendLayout(w, h);
   out->width = l.width;
   out->height = l.height;
@@ -202,7 +199,8 @@ void DrawFalseColour(const std::vector<float>& values, int w, int h,
     }
   }
   for (int y = l.y0; y < l.y1; ++y) {
-    const std::array<uint8_t, 3> c = RampColour(ScalePosition(scale, LegendValueAtRow(l, scale, y)));
+    const std::array<uint8_t, 3> c =
+        RampColour(ScalePosition(scale, LegendValueAtRow(l, scale, y)));
     for (int x = l.x0; x < l.x1; ++x) Put(out, x, y, c);
   }
   DrawText(out, l.x0, l.y0 - 7 * kFontScale, PhotometricUnit(quantity));

@@ -39,8 +39,8 @@ struct FalseColourScale {
 // words that are not finite numbers, MIN >= MAX, or MIN <= 0 on a log scale.
 Status ParseFalseColourScale(const std::string& text, FalseColourScale* scale);
 
-// A scale covering `values` (NaN, infinities and, when log, values <= 0 left out): linear from 0 to the
-// largest value rounded up to 1, 2 or 5 times a power of ten; log from the smallest to the
+// A scale covering `values` (NaN, infinities and, when log, values <= 0 left out): linear from 0 to
+// the largest value rounded up to 1, 2 or 5 times a power of ten; log from the smallest to the
 // largest rounded out to whole decades (at least one decade). A scale with no value to cover
 // is [0, 1] or [1, 10].
 FalseColourScale AutoFalseColourScale(const std::vector<float>& values, bool log);
@@ -71,11 +71,11 @@ LegendLayout FalseColourLegendLayout(int picture_width, int picture_height);
 double LegendValueAtRow(const LegendLayout& layout, const FalseColourScale& scale, int y);
 
 // Draws `values` (picture_width x picture_height, row-major, top row first, NaN for no data,
-// -infinity for outside what is drawn: the white background) in false colour with the legend at its right (the file comment). REQUIRES: values.size() ==
-// picture_width * picture_height, both at least 1.
+// -infinity for outside what is drawn: the white background) in false colour with the legend at its
+// right (the file comment). REQUIRES: values.size() == picture_width * picture_height, both at
+// least 1.
 void DrawFalseColour(const std::vector<float>& values, int picture_width, int picture_height,
-                     const FalseColourScale& scale, PhotometricQuantity quantity,
-                     Rgb8Image* out);
+                     const FalseColourScale& scale, PhotometricQuantity quantity, Rgb8Image* out);
 
 // Per-pixel luminance in cd/m^2 of a rendered image (683 * Rec. 709 Y of its radiance); NaN where
 // the pixel is black (no light reached: nothing was seen, or a ray left the building) only when

@@ -20,8 +20,8 @@ struct StoreyRoom {
 
 }  // namespace
 
-Status RenderStoreyPlan(BuildingDb& db, uint32_t storey, const RenderOptions& options,
-                        Image* image, RenderSummary* summary) {
+Status RenderStoreyPlan(BuildingDb& db, uint32_t storey, const RenderOptions& options, Image* image,
+                        RenderSummary* summary) {
   std::vector<StoreyRoom> rooms;
   uint32_t top_storey = 0;
   {

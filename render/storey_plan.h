@@ -23,7 +23,7 @@ namespace cellar {
 // renders (rooms_seen and lights_sampled count per room, a room or light seen from two rooms
 // twice). Errors: NotFound "storey N has no room (the building's storeys are 0 to M)"; the
 // rooms' RenderImage errors.
-Status RenderStoreyPlan(BuildingDb& db, uint32_t storey, const RenderOptions& options,
-                        Image* image, RenderSummary* summary);
+Status RenderStoreyPlan(BuildingDb& db, uint32_t storey, const RenderOptions& options, Image* image,
+                        RenderSummary* summary);
 
 }  // namespace cellar

@@ -15,7 +15,7 @@ bool TriangleCovers(const FloorTriangle& t, double x, double y) {
   const double d1 = (t.bx - t.ax) * (y - t.ay) - (t.by - t.ay) * (x - t.ax);
   const double d2 = (t.cx - t.bx) * (y - t.by) - (t.cy - t.by) * (x - t.bx);
   const double d3 = (t.ax - t.cx) * (y - t.cy) - (t.ay - t.cy) * (x - t.cx);
-  const bool neg = d1 < 0 || d2 < 0 || d3 < 0, pos = d1 > 0 || d2 > 0 || d3 > 0;
+  const bool neg = d1 < 0 || d2 < 0 || d3<0, pos = d1> 0 || d2 > 0 || d3 > 0;
   return !(neg && pos);
 }
 
@@ -87,10 +87,10 @@ Status MakeWorkPlaneGrid(const Room& room, const WorkPlaneOptions& o, WorkPlaneG
   const double nx = std::max(1.0, std::ceil((x1 - x0) / o.max_spacing - 1e-9));
   const double ny = std::max(1.0, std::ceil((y1 - y0) / o.max_spacing - 1e-9));
   if (!(nx * ny <= double(kMaxWorkPlanePoints))) {
-    return Status::InvalidArgument(what + ": a grid of " + std::to_string(uint64_t(std::min(nx, 1e18))) +
-                                   " x " + std::to_string(uint64_t(std::min(ny, 1e18))) +
-                                   " cells is more than " + std::to_string(kMaxWorkPlanePoints) +
-                                   " points; give a larger spacing");
+    return Status::InvalidArgument(
+        what + ": a grid of " + std::to_string(uint64_t(std::min(nx, 1e18))) + " x " +
+        std::to_string(uint64_t(std::min(ny, 1e18))) + " cells is more than " +
+        std::to_string(kMaxWorkPlanePoints) + " points; give a larger spacing");
   }
   grid->nx = uint32_t(nx);
   grid->ny = uint32_t(ny);
@@ -195,7 +195,8 @@ void DrawIlluminancePlan(const std::vector<const RoomIlluminance*>& rooms,
       const double cx0 = g.lo.x + double(ix) * g.spacing_x, cy0 = g.lo.y + double(iy) * g.spacing_y;
       // Pixel (px, py) covers x in [x0 + px / ppm, ...), y from y1 downwards; a pixel belongs to
       // the cell that holds its centre.
-      const int px0 = int(std::lround((cx0 - x0) * ppm)), px1 = int(std::lround((cx0 + g.spacing_x - x0) * ppm));
+      const int px0 = int(std::lround((cx0 - x0) * ppm)),
+                px1 = int(std::lround((cx0 + g.spacing_x - x0) * ppm));
       const int py0 = int(std::lround((y1 - (cy0 + g.spacing_y)) * ppm)),
                 py1 = int(std::lround((y1 - cy0) * ppm));
       for (int py = std::max(0, py0); py < std::min(h, py1); ++py) {

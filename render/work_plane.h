@@ -51,11 +51,11 @@ struct WorkPlaneOptions {
 };
 
 struct WorkPlaneGrid {
-  double floor_area = 0;          // m^2, the floor triangles' area
-  bool has_floor = false;         // false: no horizontal triangle at the room's lowest level
-  Vec3d lo, hi;                   // world: the floor triangles' box (lo.z = hi.z = floor level)
-  double z = 0;                   // world height of the work plane
-  uint32_t nx = 0, ny = 0;        // cells
+  double floor_area = 0;    // m^2, the floor triangles' area
+  bool has_floor = false;   // false: no horizontal triangle at the room's lowest level
+  Vec3d lo, hi;             // world: the floor triangles' box (lo.z = hi.z = floor level)
+  double z = 0;             // world height of the work plane
+  uint32_t nx = 0, ny = 0;  // cells
   double spacing_x = 0, spacing_y = 0;
   std::vector<ProbePoint> points;  // world, normal +z
   std::vector<uint32_t> cells;     // points[i]'s cell, iy * nx + ix

@@ -120,26 +120,29 @@ TEST_F(ReportCliTest, TextCsvAndPlans) {
 TEST_F(ReportCliTest, RoomsByNameOrNumber) {
   Trace();
   // The same room by name, by a name in another case, and by number: the same figures.
-  CommandResult by_name = Run("report " + LShape() + " --room 'F0 library' --format csv "
+  CommandResult by_name = Run("report " + LShape() +
+                              " --room 'F0 library' --format csv "
                               "--gather-rays 4 --spacing 2");
   ASSERT_EQ(by_name.exit_code, 0) << by_name.err;
-  CommandResult by_case = Run("report " + LShape() + " --room 'f0 LIBRARY' --format csv "
+  CommandResult by_case = Run("report " + LShape() +
+                              " --room 'f0 LIBRARY' --format csv "
                               "--gather-rays 4 --spacing 2");
   ASSERT_EQ(by_case.exit_code, 0) << by_case.err;
   EXPECT_EQ(by_name.out, by_case.out);
   const std::string row = by_name.out.substr(by_name.out.find('\n') + 1);
   const std::string number = row.substr(0, row.find(','));
   EXPECT_NE(row.find(",F0 library,"), std::string::npos) << row;
-  CommandResult by_number = Run("report " + LShape() + " --room " + number +
-                                " --format csv --gather-rays 4 --spacing 2");
+  CommandResult by_number =
+      Run("report " + LShape() + " --room " + number + " --format csv --gather-rays 4 --spacing 2");
   EXPECT_EQ(by_number.out, by_name.out);
   // probe takes names too.
-  CommandResult probe = Run("probe " + LShape() + " --room 'F0 library' --json --point 0 0 0 0 0 1");
+  CommandResult probe =
+      Run("probe " + LShape() + " --room 'F0 library' --json --point 0 0 0 0 0 1");
   EXPECT_NE(probe.err.find("outside room " + number), std::string::npos) << probe.err;
   // An unknown name: one line that suggests the near names with their numbers.
-  ExpectOneLineError(Run("report " + LShape() + " --room 'F0 libary'"),
-                     "'F0 libary': no room has that name; near names: 'F0 library' (" + number +
-                         ")");
+  ExpectOneLineError(
+      Run("report " + LShape() + " --room 'F0 libary'"),
+      "'F0 libary': no room has that name; near names: 'F0 library' (" + number + ")");
   ExpectOneLineError(Run("probe " + LShape() + " --room 'F9 nowhere' --point 0 0 0 0 0 1"),
                      "no room has that name");
   ExpectOneLineError(Run("report " + LShape() + " --room 99"), "room 99 does not exist");
@@ -154,7 +157,8 @@ TEST_F(ReportCliTest, BadInputGivesOneLine) {
                    "--scale goes with --plan-dir");
   ExpectUsageError(Run("report " + Box() + " --plan-dir " + Path("p2") + " --scale 100:1"),
                    "report", "MIN must be below MAX");
-  ExpectUsageError(Run("report " + Box() + " --format xml"), "report", "not one of text, csv, json");
+  ExpectUsageError(Run("report " + Box() + " --format xml"), "report",
+                   "not one of text, csv, json");
   // Nothing written for a report that failed.
   EXPECT_FALSE(fs::exists(Path("p2") + "/storey-0.png"));
 }

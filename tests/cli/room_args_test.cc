@@ -8,9 +8,9 @@
 namespace cellar {
 namespace {
 
-const std::vector<std::string> kNames = {"F0 stairs", "F0 corridor A", "F0 library",
-                                         "F0 office S1", "F1 office S1", "Office", "office",
-                                         "F1 annex", "F1 annex"};
+const std::vector<std::string> kNames = {"F0 stairs",    "F0 corridor A", "F0 library",
+                                         "F0 office S1", "F1 office S1",  "Office",
+                                         "office",       "F1 annex",      "F1 annex"};
 
 uint32_t Resolve(const std::string& word) {
   uint32_t room = 12345;

@@ -115,8 +115,7 @@ TEST(PlanCamera, BoxPlanViewCentrePixelShowsTheFloorUnderTheLight) {
   o.spp = 16;
   o.indirect = false;
   o.preview = true;
-  o.camera = PlanCamera(0, room.origin + Vec3d(b.lo), room.origin + Vec3d(b.hi), o.width,
-                        o.height);
+  o.camera = PlanCamera(0, room.origin + Vec3d(b.lo), room.origin + Vec3d(b.hi), o.width, o.height);
   Image image;
   RenderSummary summary;
   ASSERT_OK(RenderImage(*db, o, &image, &summary));

@@ -20,7 +20,8 @@ Image Ramp(int w, int h) {
   Image im;
   im.width = w;
   im.height = h;
-  for (int i = 0; i < 3 * w * h; ++i) im.rgb.push_back(std::ldexp(float(i % 97) + 0.3f, i % 19 - 9));
+  for (int i = 0; i < 3 * w * h; ++i)
+    im.rgb.push_back(std::ldexp(float(i % 97) + 0.3f, i % 19 - 9));
   return im;
 }
 

@@ -35,13 +35,13 @@ Room LShapedRoom() {
   r.id = 4;
   r.name = "L-shaped";
   r.origin = {10, 20, 5};
-  r.vertices = {{0, 0, 0}, {4, 0, 0}, {4, 2, 0}, {2, 2, 0}, {2, 4, 0}, {0, 4, 0},
-                {0, 0, 3}, {4, 0, 3}, {4, 2, 3}};
+  r.vertices = {{0, 0, 0}, {4, 0, 0}, {4, 2, 0}, {2, 2, 0}, {2, 4, 0},
+                {0, 4, 0}, {0, 0, 3}, {4, 0, 3}, {4, 2, 3}};
   // Floor: (0,0)-(4,0)-(4,2)-(0,2) and (0,2)-(2,2)-(2,4)-(0,4), counter-clockwise from above.
   r.vertices.push_back({0, 2, 0});  // 9
-  r.triangles = {{{0, 1, 2}}, {{0, 2, 9}}, {{9, 3, 4}}, {{9, 4, 5}},
-                 {{0, 6, 1}},   // a wall (vertical)
-                 {{6, 8, 7}}};  // the ceiling, at 3 m
+  r.triangles = {{{0, 1, 2}}, {{0, 2, 9}}, {{9, 3, 4}},
+                 {{9, 4, 5}}, {{0, 6, 1}},  // a wall (vertical)
+                 {{6, 8, 7}}};              // the ceiling, at 3 m
   r.triangle_material.assign(r.triangles.size(), 0);
   r.materials.resize(1);
   return r;
@@ -87,7 +87,8 @@ TEST(WorkPlane, WallBandLeavesOutPointsNearTheOutline) {
     const double x = p.position.x - 10, y = p.position.y - 20;
     for (const auto& w : walls) {
       const double dx = w[2] - w[0], dy = w[3] - w[1];
-      const double t = std::clamp(((x - w[0]) * dx + (y - w[1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
+      const double t =
+          std::clamp(((x - w[0]) * dx + (y - w[1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
       EXPECT_GE(std::hypot(w[0] + t * dx - x, w[1] + t * dy - y), 0.5) << x << " " << y;
     }
   }
