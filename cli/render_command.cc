@@ -253,6 +253,11 @@ int RunRenderCommand(const RenderCommandOptions& a) {
     if (format != ImageFormat::kPng) {
       return FailUsage("render", "--false-colour draws a PNG: give --out FILE.png");
     }
+    if (a.exposure > 0 || a.ev_given) {
+      return FailUsage("render",
+                       "--false-colour shows luminance on its scale; --exposure and --ev do not "
+                       "apply (give --scale MIN:MAX)");
+    }
     if (!a.scale.empty()) {
       s = ParseFalseColourScale(a.scale, &scale);
       if (!s.ok()) return FailUsage("render", s.message());

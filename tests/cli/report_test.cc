@@ -183,6 +183,8 @@ TEST_F(ReportCliTest, RenderWritesExrAndFalseColourAndListsViews) {
   ExpectUsageError(Run(r + "--false-colour illuminance --out " + Path("y.png")), "render",
                    "cellar report");
   ExpectUsageError(Run(r + "--ev 1 --out " + Path("y.exr")), "render", "linear radiance");
+  ExpectUsageError(Run(r + "--false-colour luminance --ev 1 --out " + Path("y.png")), "render",
+                   "do not apply");
   CommandResult plan = Run(r + "--plan box --out " + Path("plan.png"));
   EXPECT_EQ(plan.exit_code, 0) << plan.err;
   CommandResult views = Run("render " + Box() + " --list-views");
