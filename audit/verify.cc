@@ -218,12 +218,15 @@ void Verifier::CheckRoomFacts(ByteView key, ByteView value, const std::string& w
                             Num(room_count_) + " rooms)");
   }
   ByteView payload;
-  if (!Decode(t, where, value, kRoomFactsFormat, &payload)) return;
+  uint16_t version = 0;
+  if (!Decode(t, where, value, kRoomFactsFormat, &payload, &version)) return;
   RoomFacts facts;
-  Status s = DecodeRoomFacts(payload, &facts);
+  Status s = DecodeRoomFacts(payload, &facts, version);
   if (!s.ok()) return Problem(t, where, s);
   if (!rooms_[id].present) return;  // missing or damaged: reported with the room
-  if (facts != rooms_[id].facts) {
+  RoomFacts expected = rooms_[id].facts;
+  if (version < 2) expected.light_powers.clear();  // format 1 has none
+  if (facts != expected) {
     Problem(t, where, "the facts do not match room " + Num(id) + "'s record");
   }
 }
@@ -628,9 +631,10 @@ void Verifier::CheckLightVisibility() {
     uint32_t room;
     if (!RoomOfKey(t, key, false, &room)) return;
     ByteView payload;
-    if (!Decode(t, where, value, kLightVisibilityFormat, &payload)) return;
+    uint16_t version = 0;
+    if (!Decode(t, where, value, kLightVisibilityFormat, &payload, &version)) return;
     std::vector<VisibleLight> lights;
-    Status s = DecodeLightVisibility(payload, &lights);
+    Status s = DecodeLightVisibility(payload, &lights, version);
     if (!s.ok()) return Problem(t, where, s);
     for (const VisibleLight& v : lights) {
       if (v.room >= room_count_) {

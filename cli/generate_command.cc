@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -18,6 +19,7 @@
 #include "cli/errors.h"
 #include "cli/format.h"
 #include "modeler/generate.h"
+#include "modeler/luminaires.h"
 #include "schema/building_db.h"
 
 namespace cellar {
@@ -105,6 +107,12 @@ void SetupGenerateCommand(CLI::App& app) {
                   "sphere: the light's distance from the centre along +x, metres, in [0, 0.9] "
                   "(default 0)")
       ->check(FiniteNumber());
+  cmd->add_option("--luminaires", o->luminaires,
+                  "A luminaire schedule (JSON: position, aim, lumens or an IES LM-63 file, "
+                  "colour temperature; docs/luminaires.md) that replaces the preset's lights, "
+                  "each luminaire placed in the room containing it");
+  cmd->add_flag("--keep-preset-lights", o->keep_preset_lights,
+                "With --luminaires: keep the preset's own lights beside the luminaires");
   cmd->callback([o] { ExitWith(RunGenerateCommand(*o)); });
 }
 
@@ -113,6 +121,15 @@ int RunGenerateCommand(const GenerateCommandOptions& a) {
     return FailUsage("generate", "--floors: " + a.preset +
                                      " has one layout; the presets with floors are " +
                                      Joined(PresetsWithFloors()));
+  }
+  if (a.keep_preset_lights && a.luminaires.empty()) {
+    return FailUsage("generate", "--keep-preset-lights needs --luminaires");
+  }
+  // The schedule (and its IES files) is read before anything is written.
+  LuminaireSchedule schedule;
+  if (!a.luminaires.empty()) {
+    Status s = ReadLuminaireSchedule(a.luminaires, &schedule);
+    if (!s.ok()) return Fail(s);
   }
   // The building is written into a staging directory beside DB and renamed to DB once its rooms,
   // grids and meta are all committed: a generate killed at any moment leaves no database at DB
@@ -154,6 +171,10 @@ int RunGenerateCommand(const GenerateCommandOptions& a) {
     if (tty) std::fprintf(stderr, "\rgenerate: %u/%u rooms", done, total);
   });
   if (tty) std::fputc('\n', stderr);
+  LuminairePlacement placement;
+  if (s.ok() && !schedule.luminaires.empty()) {
+    s = PlaceLuminaires(db.get(), schedule, a.keep_preset_lights, &placement);
+  }
   // The paper's uniform grids are built once, here, for `--accel grid`.
   GridBuildSummary grids;
   if (s.ok()) {
@@ -184,6 +205,11 @@ int RunGenerateCommand(const GenerateCommandOptions& a) {
               m.generator.c_str(), m.room_count, m.light_count, m.floor_count,
               Thousands(m.triangle_count).c_str(), Bytes(grids.stored_bytes).c_str(),
               Duration(secs).c_str(), a.db.c_str());
+  if (placement.luminaires > 0) {
+    std::printf("luminaires %u from %s: %s lm in all, %u rooms rewritten\n", placement.luminaires,
+                schedule.path.c_str(), Thousands(uint64_t(std::llround(placement.lumens))).c_str(),
+                placement.rooms_rewritten);
+  }
   return kExitSuccess;
 }
 

@@ -1,4 +1,5 @@
-// `cellar generate --preset NAME [--floors N] [--seed S] [--albedo A] [--light-offset D] DB`:
+// `cellar generate --preset NAME [--floors N] [--seed S] [--albedo A] [--light-offset D]
+// [--luminaires FILE [--keep-preset-lights]] DB`:
 // a built-in building (modeler/generate.h) into a new database, with the uniform grids of its
 // rooms.
 #pragma once
@@ -16,6 +17,8 @@ struct GenerateCommandOptions {
   std::optional<uint32_t> floors;  // unset: the preset's default
   std::optional<float> albedo;
   std::optional<double> light_offset;
+  std::string luminaires;          // a luminaire schedule (modeler/luminaires.h), or ""
+  bool keep_preset_lights = false;  // with --luminaires: keep the preset's lights too
 };
 
 // The presets whose floor count --floors sets (modeler/generate.h: the others have one layout).

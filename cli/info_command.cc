@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -9,6 +10,7 @@
 #include "cli/errors.h"
 #include "cli/format.h"
 #include "schema/building_db.h"
+#include "schema/intensity_table.h"
 
 namespace cellar {
 
@@ -39,6 +41,21 @@ int RunInfoCommand(const InfoCommandOptions& a) {
   // first to the second), from the records' headers, and what the tables take per photon and per
   // triangle (their pages, as counted above).
   uint64_t block_photons = 0, map_photons = 0;
+  // The lights' luminous flux (schema/intensity_table.h: 683 lm/W of luminance-weighted RGB
+  // watts) and their colour temperatures, from the rooms' facts (their geometry is not decoded;
+  // a room whose facts predate the light powers is read whole).
+  double lumens = 0;
+  Vec3f watts{0, 0, 0};
+  std::map<long, std::pair<uint32_t, double>> by_cct;  // CCT to 10 K: lights, lumens
+  auto add_light = [&](Vec3f power) {
+    const double lm = LuminousFlux(power);
+    lumens += lm;
+    watts += power;
+    if (!(lm > 0)) return;
+    const long cct = std::lround(CorrelatedColourTemperature(power) / 10) * 10;
+    by_cct[cct].first++;
+    by_cct[cct].second += lm;
+  };
   {
     ReadTransaction txn;
     s = db->env().BeginRead(&txn);
@@ -50,6 +67,16 @@ int RunInfoCommand(const InfoCommandOptions& a) {
       if (s.ok()) s = CountMapPhotons(txn, db->tables(), r, &in_maps, &has_map);
       block_photons += n;
       map_photons += in_maps;
+      if (!s.ok()) break;
+      RoomFacts facts;
+      s = ReadRoomFacts(txn, db->tables(), r, &facts);
+      if (s.ok() && facts.light_powers.size() == facts.lights) {
+        for (Vec3f p : facts.light_powers) add_light(p);
+      } else if (s.ok() || s.IsNotFound()) {
+        Room room;
+        s = ReadRoom(txn, db->tables(), r, &room);
+        if (s.ok()) for (const Light& l : room.lights) add_light(l.power);
+      }
     }
     if (!s.ok()) return Fail(s);
   }
@@ -73,6 +100,10 @@ int RunInfoCommand(const InfoCommandOptions& a) {
                         {"leaf_pages", t.leaf_pages},
                         {"overflow_pages", t.overflow_pages},
                         {"bytes", t.pages() * space.page_bytes}};
+    }
+    json ccts = json::array();
+    for (const auto& [cct, v] : by_cct) {
+      ccts.push_back({{"cct_k", cct}, {"lights", v.first}, {"lumens", v.second}});
     }
     json j = {{"path", path},
               {"generator", m.generator},
@@ -107,6 +138,9 @@ int RunInfoCommand(const InfoCommandOptions& a) {
                 {"impact_bytes_per_photon", impact_bytes_per_photon},
                 {"map_bytes_per_photon", map_bytes_per_photon},
                 {"bytes_per_photon", impact_bytes_per_photon + map_bytes_per_photon}}},
+              {"luminous_flux_lm", lumens},
+              {"light_watts", {watts.x, watts.y, watts.z}},
+              {"light_colour_temperatures", ccts},
               {"room_bytes_per_triangle", room_bytes_per_triangle},
               {"grid_bytes_per_triangle", grid_bytes_per_triangle},
               {"bytes_per_triangle", room_bytes_per_triangle + grid_bytes_per_triangle}};
@@ -117,6 +151,15 @@ int RunInfoCommand(const InfoCommandOptions& a) {
   std::printf("triangles       %s\n", Thousands(m.triangle_count).c_str());
   std::printf("rooms           %u\n", m.room_count);
   std::printf("lights          %u\n", m.light_count);
+  std::string cct_text;
+  for (const auto& [cct, v] : by_cct) {
+    cct_text += (cct_text.empty() ? "" : ", ") + std::to_string(cct) + " K: " +
+                std::to_string(v.first) + (v.first == 1 ? " light " : " lights ") +
+                Thousands(uint64_t(std::llround(v.second))) + " lm";
+  }
+  std::printf("luminous flux   %s lm (RGB %.4g %.4g %.4g W at 683 lm/W)%s%s\n",
+              Thousands(uint64_t(std::llround(lumens))).c_str(), double(watts.x), double(watts.y),
+              double(watts.z), cct_text.empty() ? "" : "; ", cct_text.c_str());
   std::printf("floors          %u\n", m.floor_count);
   std::printf("avg per room    %s triangles\n", Thousands(uint64_t(std::llround(avg))).c_str());
   std::printf("largest room    %s triangles (room %u)\n",

@@ -62,7 +62,7 @@ void DecodePayload(int which, ByteView payload, uint16_t version) {
     }
     case 6: {
       std::vector<VisibleLight> v;
-      (void)DecodeLightVisibility(payload, &v);
+      (void)DecodeLightVisibility(payload, &v, version);
       break;
     }
     case 7: {

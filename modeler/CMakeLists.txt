@@ -4,6 +4,8 @@ cellar_library(cellar_modeler
     floor_plan.cc
     floor_space.cc
     furniture.cc
+    ies.cc
+    luminaires.cc
     generate.cc
     obj_export.cc
     palette.cc

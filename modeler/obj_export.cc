@@ -76,7 +76,9 @@ class MaterialTable {
   std::set<std::string> used_;
 };
 
-const char* LightKindName(LightKind k) { return k == LightKind::kRect ? "rect" : "point"; }
+const char* LightKindName(LightKind k) {
+  return k == LightKind::kRect ? "rect" : k == LightKind::kGoniometric ? "goniometric" : "point";
+}
 
 Status WriteRoomObj(const Room& r, TextFile& obj, TextFile& mtl, MaterialTable& materials,
                     uint64_t* next_vertex, ObjExportSummary* sum) {
@@ -90,6 +92,10 @@ Status WriteRoomObj(const Room& r, TextFile& obj, TextFile& mtl, MaterialTable& 
     if (l.kind == LightKind::kRect) {
       obj.Printf(" edge_u %.6g %.6g %.6g edge_v %.6g %.6g %.6g", l.edge_u.x, l.edge_u.y, l.edge_u.z,
                  l.edge_v.x, l.edge_v.y, l.edge_v.z);
+    }
+    if (l.kind == LightKind::kGoniometric) {
+      obj.Printf(" aim %.6g %.6g %.6g c0 %.6g %.6g %.6g", l.edge_v.x, l.edge_v.y, l.edge_v.z,
+                 l.edge_u.x, l.edge_u.y, l.edge_u.z);
     }
     obj.Printf("\n");
     ++sum->lights;

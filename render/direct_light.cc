@@ -117,6 +117,25 @@ Status DirectLightTracer::Irradiance(uint32_t room, Vec3d point, Vec3f normal, V
       for (int c = 0; c < 3; ++c) sum[c] += double(l.power[c]) * g;
       continue;
     }
+    if (l.kind == LightKind::kGoniometric) {
+      // I(theta, phi) cos(theta_surface) / d^2, I = power * table / table total.
+      if (!l.intensity) continue;
+      const Vec3d to = corner - point;
+      const double d2 = to.x * to.x + to.y * to.y + to.z * to.z;
+      if (!(d2 > 1e-12)) continue;
+      const double dist = std::sqrt(d2);
+      const double cos_surface = (to.x * n.x + to.y * n.y + to.z * n.z) / dist;
+      if (!(cos_surface > 0)) continue;
+      const Vec3f out{float(-to.x / dist), float(-to.y / dist), float(-to.z / dist)};
+      const double i = l.intensity->Intensity(WorldToLuminaire(out, l.edge_u, l.edge_v));
+      if (!(i > 0)) continue;
+      bool visible;
+      CELLAR_RETURN_IF_ERROR(Visible(room, point, corner, &visible, shadow_rays));
+      if (!visible) continue;
+      const double g = i * cos_surface / (l.intensity->total() * d2);
+      for (int c = 0; c < 3; ++c) sum[c] += double(l.power[c]) * g;
+      continue;
+    }
     const Vec3f ln = Cross(l.edge_u, l.edge_v);
     const double len = Length(ln);
     if (!(len > 0)) continue;  // a degenerate rectangle emits nothing

@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "base/math.h"
+
 namespace cellar {
 namespace {
 
@@ -15,7 +17,13 @@ float LightSampler::Estimate(const ShadingLight& l, Vec3f x, Vec3f n) {
     const float d2 = Dot(to, to);
     if (!(d2 > 1e-12f)) return 0;
     const float c = Dot(n, to);
-    return c > 0 ? Sum(l.scale) * c / (d2 * std::sqrt(d2)) : 0;
+    if (!(c > 0)) return 0;
+    const float d = std::sqrt(d2);
+    // Goniometric: its exact intensity toward x (0 outside its beam, where it cannot light x).
+    const float i =
+        l.intensity ? l.intensity->Intensity(WorldToLuminaire(to * (-1.0f / d), l.edge_u, l.edge_v))
+                    : 1.0f;
+    return Sum(l.scale) * i * c / (d2 * d);
   }
   // Behind the panel's plane: no point of it emits toward x.
   if (!(Dot(l.normal, x - l.position) > 0)) return 0;
@@ -97,7 +105,10 @@ void LightSampler::Reset(std::vector<ShadingLight> lights, Vec3f lo, Vec3f hi,
         d2 += e * e;
       }
       d2 = std::max(d2, kNearDistance * kNearDistance);
-      const float w = any_in_front ? Sum(l.scale) / d2 : 0.0f;
+      // A goniometric light weighs as its mean intensity (its total / 4 pi), > 0 everywhere: its
+      // beam is not checked against the cell, so that w > 0 wherever it can light.
+      const float mean = l.intensity ? float(l.intensity->total()) / (4 * kPiF) : 1.0f;
+      const float w = any_in_front ? Sum(l.scale) * mean / d2 : 0.0f;
       sum += double(std::max(w, 0.0f));
       cdf_[c * lights_.size() + li] = sum;
     }

@@ -125,8 +125,13 @@ class LightSampler {
     const Vec3f wi = to / dist;
     const float cos_surface = Dot(n, wi);
     if (!(cos_surface > 0)) return;
-    const float cos_light = light.rect ? -Dot(light.normal, wi) : 1.0f;
-    if (!(cos_light > 0)) return;  // behind a one-sided rectangle
+    // A goniometric light's "cosine" is its intensity toward x (scale folds in 1 / its total).
+    const float cos_light =
+        light.rect ? -Dot(light.normal, wi)
+        : light.intensity
+            ? light.intensity->Intensity(WorldToLuminaire(-wi, light.edge_u, light.edge_v))
+            : 1.0f;
+    if (!(cos_light > 0)) return;  // behind a one-sided rectangle, or outside the luminaire's beam
     const Vec3f weight = light.scale * (cos_surface * cos_light / d2 * factor);
     if (!(MaxComponent(weight) > 0)) return;
     emit(wi, dist, weight, light);

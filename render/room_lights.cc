@@ -19,6 +19,9 @@ ShadingLight PlaceLight(const Light& l, Vec3f offset) {
     s.normal = len > 0 ? n / len : Vec3f{0, 0, 1};
     s.scale = l.power / kPiF;
     if (!(len > 0)) s.scale = {0, 0, 0};  // a degenerate rectangle emits nothing
+  } else if (l.kind == LightKind::kGoniometric && l.intensity) {
+    s.intensity = l.intensity;
+    s.scale = l.power / float(l.intensity->total());
   } else {
     s.scale = l.power / (4 * kPiF);
   }

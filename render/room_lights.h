@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "engine/status.h"
@@ -32,12 +33,14 @@ struct ShadingLight {
   uint32_t id = 0;  // building-wide: the random stream of its samples
   bool rect = false;
   Vec3f position;  // point: the point; rect: the corner
-  Vec3f edge_u, edge_v;
+  Vec3f edge_u, edge_v;  // goniometric: its C0 axis and its aim (schema/room.h)
   Vec3f normal;  // rect: unit Cross(edge_u, edge_v), the side it emits to
   // Radiance at distance d from the light = scale * cos_surface * cos_light / d^2 (cos_light = 1
   // for a point): power / (4 pi) for a point (its intensity), power / pi for a rect (radiance
-  // times area, with the area-sampling pdf 1 / area folded in).
+  // times area, with the area-sampling pdf 1 / area folded in); for a goniometric light cos_light
+  // is its table's intensity toward the point and scale power / the table's total.
   Vec3f scale;
+  std::shared_ptr<const IntensityTable> intensity;  // goniometric only (shared with its Light)
 };
 
 // `l` placed `offset` from its own room's origin (the frame of the room shaded).

@@ -318,7 +318,9 @@ Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& roo
 Status ReadRoomFacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      RoomFacts* out) {
   Status s = ReadFormatted(txn, t.rooms, RoomFactsKey(room), kRoomFactsFormat,
-                           [&](ByteView p) { return DecodeRoomFacts(p, out); });
+                           [&](ByteView p, uint16_t version) {
+                             return DecodeRoomFacts(p, out, version);
+                           });
   if (s.ok() && out->id != room) {
     return Status::Corruption(Transaction::Where(t.rooms, RoomFactsKey(room)) +
                               ": the facts of room " + std::to_string(out->id));
@@ -365,7 +367,9 @@ Status ReadLightVisibility(const Transaction& txn, const BuildingTables& t, uint
                            std::vector<VisibleLight>* out) {
   out->clear();
   Status s = ReadFormatted(txn, t.lightvis, RoomKey(room), kLightVisibilityFormat,
-                           [&](ByteView p) { return DecodeLightVisibility(p, out); });
+                           [&](ByteView p, uint16_t version) {
+                             return DecodeLightVisibility(p, out, version);
+                           });
   return s.IsNotFound() ? Status::OK() : s;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstring>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -50,8 +51,23 @@ inline void PutLight(ByteWriter& w, const Light& l) {
   PutVec3f(w, l.edge_u);
   PutVec3f(w, l.edge_v);
   PutVec3f(w, l.power);
+  if (l.kind == LightKind::kGoniometric) {
+    // The intensity table: u32 counts, then the angles and the values (IntensityTable::Make's).
+    const IntensityTable* t = l.intensity.get();
+    const uint32_t nt = t ? uint32_t(t->theta_deg().size()) : 0;
+    const uint32_t np = t ? uint32_t(t->phi_deg().size()) : 0;
+    w.U32(nt);
+    w.U32(np);
+    if (t) {
+      w.Raw(t->theta_deg().data(), nt * sizeof(float));
+      w.Raw(t->phi_deg().data(), np * sizeof(float));
+      w.Raw(t->candela().data(), size_t(nt) * np * sizeof(float));
+    }
+  }
 }
-inline bool GetLight(ByteReader& r, Light* l) {
+// `goniometric`: whether the record's version may hold kGoniometric lights (room format 5,
+// light visibility 2); a reader of an older version refuses the kind.
+inline bool GetLight(ByteReader& r, Light* l, bool goniometric = true) {
   l->id = r.U32();
   uint8_t kind = r.U8();
   l->kind = LightKind(kind);
@@ -59,6 +75,25 @@ inline bool GetLight(ByteReader& r, Light* l) {
   l->edge_u = GetVec3f(r);
   l->edge_v = GetVec3f(r);
   l->power = GetVec3f(r);
+  l->intensity.reset();
+  if (kind == uint8_t(LightKind::kGoniometric) && goniometric) {
+    const uint32_t nt = r.U32(), np = r.U32();
+    if (!r.ok() || nt > IntensityTable::kMaxAngles || np > IntensityTable::kMaxAngles ||
+        (uint64_t(nt) + np + uint64_t(nt) * np) * sizeof(float) > r.remaining()) {
+      return false;  // also what keeps a corrupt count from allocating
+    }
+    auto floats = [&](size_t n) {
+      std::vector<float> v(n);
+      const ByteView b = r.View(n * sizeof(float));
+      if (r.ok() && n > 0) std::memcpy(v.data(), b.data(), n * sizeof(float));
+      return v;
+    };
+    std::vector<float> theta = floats(nt), phi = floats(np), candela = floats(size_t(nt) * np);
+    if (!r.ok()) return false;
+    return IntensityTable::Make(std::move(theta), std::move(phi), std::move(candela),
+                                &l->intensity)
+        .ok();
+  }
   return kind <= uint8_t(LightKind::kRect);
 }
 

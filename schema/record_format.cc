@@ -13,7 +13,7 @@ constexpr RecordFormat MakeFormat(RecordType type, uint16_t version, Codec codec
 
 const RecordFormat kBuildingMetaFormat =
     MakeFormat(RecordType::kBuildingMeta, 1, Codec::kRaw, "building meta");
-const RecordFormat kRoomFormat = MakeFormat(RecordType::kRoom, 4, Codec::kLz4, "room");
+const RecordFormat kRoomFormat = MakeFormat(RecordType::kRoom, 5, Codec::kLz4, "room");
 const RecordFormat kPendingBlockFormat =
     MakeFormat(RecordType::kPendingBlock, 1, Codec::kRaw, "pending photon block");
 const RecordFormat kImpactBlockFormat =
@@ -23,7 +23,7 @@ const RecordFormat kPhotonMapFormat =
                  RecordExpectation{uint16_t(RecordType::kPhotonMap), 2, 2, "photon map"}};
 const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec::kRaw, "ray block");
 const RecordFormat kLightVisibilityFormat =
-    MakeFormat(RecordType::kLightVisibility, 1, Codec::kRaw, "light visibility");
+    MakeFormat(RecordType::kLightVisibility, 2, Codec::kRaw, "light visibility");
 const RecordFormat kRoomStatsFormat =
     MakeFormat(RecordType::kRoomStats, 3, Codec::kRaw, "room statistics");
 const RecordFormat kTraceConfigFormat =
@@ -33,7 +33,7 @@ const RecordFormat kEmissionProgressFormat =
 const RecordFormat kViewFormat = MakeFormat(RecordType::kView, 1, Codec::kRaw, "view");
 const RecordFormat kGridFormat = MakeFormat(RecordType::kGrid, 3, Codec::kLz4, "grid");
 const RecordFormat kRoomFactsFormat =
-    MakeFormat(RecordType::kRoomFacts, 1, Codec::kRaw, "room facts");
+    MakeFormat(RecordType::kRoomFacts, 2, Codec::kRaw, "room facts");
 const RecordFormat kLightRayProgressFormat =
     MakeFormat(RecordType::kLightRayProgress, 1, Codec::kRaw, "light ray progress");
 

@@ -156,6 +156,14 @@ Status Room::Validate() const {
         !HasArea(l.position, l.position + l.edge_u, l.position + l.edge_v)) {
       return Status::Corruption(light + " is a rectangle of zero area");
     }
+    if (l.kind == LightKind::kGoniometric) {
+      if (!l.intensity) return Status::Corruption(light + " is goniometric without a table");
+      const float aim = Length(l.edge_v), c0 = Length(l.edge_u);
+      if (!(std::abs(aim - 1) < 1e-4f && std::abs(c0 - 1) < 1e-4f &&
+            std::abs(Dot(l.edge_u, l.edge_v)) < 1e-4f)) {
+        return Status::Corruption(light + " has an aim and C0 axis that are not unit and perpendicular");
+      }
+    }
   }
   return Status::OK();
 }
@@ -178,6 +186,7 @@ RoomFacts FactsOfRoom(const Room& room) {
   f.lights = uint32_t(room.lights.size());
   for (const Light& l : room.lights) {
     f.emitting_lights += l.power.x > 0 || l.power.y > 0 || l.power.z > 0 ? 1 : 0;
+    f.light_powers.push_back(l.power);
   }
   for (const Portal& p : room.portals) f.portal_neighbours.push_back(p.neighbour);
   for (uint16_t m : room.triangle_material) {

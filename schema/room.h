@@ -6,10 +6,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "engine/status.h"
+#include "schema/intensity_table.h"
 #include "schema/vec.h"
 
 namespace cellar {
@@ -33,6 +35,9 @@ enum class LightKind : uint8_t {
   kPoint = 0,  // isotropic point at `position`
   kRect = 1,   // one-sided rectangle: corner `position`, edges `edge_u`, `edge_v`; it emits
                // towards Cross(edge_u, edge_v) with a cosine (Lambertian) distribution
+  kGoniometric = 2,  // a luminaire at `position` emitting by its intensity table (type C
+                     // photometry, schema/intensity_table.h): `edge_v` its aim (theta 0, unit),
+                     // `edge_u` its C0 axis (unit, perpendicular to the aim)
 };
 
 struct Light {
@@ -41,6 +46,9 @@ struct Light {
   Vec3f position;  // room-local
   Vec3f edge_u, edge_v;
   Vec3f power;  // RGB watts emitted in all
+  // kGoniometric: the distribution, shared by the light's copies; the radiant intensity toward
+  // local direction w is power * intensity->Intensity(w) / intensity->total(). Null otherwise.
+  std::shared_ptr<const IntensityTable> intensity;
 };
 
 struct Triangle {
@@ -103,6 +111,9 @@ struct RoomFacts {
   bool reflects = false;           // some surface triangle's material has a non-zero albedo
   bool reflecting_mirror = false;  // some mirror triangle has a non-zero albedo
   std::vector<uint32_t> portal_neighbours;  // Room::portals[i].neighbour, in portal order
+  // Room::lights[i].power, in light order (facts format 2; empty when read from format 1), so
+  // that the building's luminous flux is summed without decoding any geometry (`cellar info`).
+  std::vector<Vec3f> light_powers;
 
   bool operator==(const RoomFacts&) const = default;
 };

@@ -160,7 +160,7 @@ Status DecodeRoomFields(ByteView payload, Room* room, uint16_t version) {
   uint32_t lights = r.U32();
   if (!r.ok() || lights > r.remaining()) return Malformed("room");
   room->lights.resize(lights);
-  for (Light& l : room->lights) kinds_ok &= GetLight(r, &l);
+  for (Light& l : room->lights) kinds_ok &= GetLight(r, &l, version >= 5);
   if (!r.Done() || !kinds_ok) return Malformed("room");
   return Status::OK();
 }
@@ -174,9 +174,10 @@ void EncodeRoomFacts(const RoomFacts& f, std::string* out) {
   w.U64(f.mirror_triangles);
   w.U8(uint8_t((f.reflects ? 1 : 0) | (f.reflecting_mirror ? 2 : 0)));
   w.Array(f.portal_neighbours);
+  w.Array(f.light_powers);
 }
 
-Status DecodeRoomFacts(ByteView payload, RoomFacts* f) {
+Status DecodeRoomFacts(ByteView payload, RoomFacts* f, uint16_t version) {
   ByteReader r(payload);
   f->id = r.U32();
   f->name = r.String();
@@ -187,7 +188,10 @@ Status DecodeRoomFacts(ByteView payload, RoomFacts* f) {
   f->reflects = (flags & 1) != 0;
   f->reflecting_mirror = (flags & 2) != 0;
   r.Array(&f->portal_neighbours);
+  f->light_powers.clear();
+  if (version >= 2) r.Array(&f->light_powers);
   if (!r.Done() || flags > 3 || f->emitting_lights > f->lights ||
+      (version >= 2 && f->light_powers.size() != f->lights) ||
       (f->reflecting_mirror && (f->mirror_triangles == 0 || !f->reflects))) {
     return Malformed("room facts");
   }

@@ -15,7 +15,7 @@ void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out)
   }
 }
 
-Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v) {
+Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v, uint16_t version) {
   ByteReader r(payload);
   uint32_t n = r.U32();
   if (!r.ok() || n > r.remaining()) return Malformed("light visibility");
@@ -24,7 +24,7 @@ Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v) {
   for (VisibleLight& l : *v) {
     l.room = r.U32();
     l.room_origin = GetVec3d(r);
-    ok &= GetLight(r, &l.light);
+    ok &= GetLight(r, &l.light, version >= 2);
   }
   if (!r.Done() || !ok) return Malformed("light visibility");
   return Status::OK();

@@ -54,7 +54,9 @@ struct EmissionProgress {
 };
 
 void EncodeLightVisibility(const std::vector<VisibleLight>& v, std::string* out);
-Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v);
+// `version` 1 holds no kGoniometric light (refused as malformed); 2 may (its intensity table
+// after the light's power).
+Status DecodeLightVisibility(ByteView payload, std::vector<VisibleLight>* v, uint16_t version = 2);
 void EncodeLightRayProgress(const LightRayProgress& p, std::string* out);
 Status DecodeLightRayProgress(ByteView payload, LightRayProgress* p);
 void EncodeTraceConfig(const TraceConfig& c, std::string* out);

@@ -242,6 +242,12 @@ void EmitAndPropagate(const RoomContext& ctx, uint32_t light_index, uint32_t fir
         if (light.kind == LightKind::kPoint) {
           p->origin = light.position;
           p->dir = UniformSphere(u1, u2);
+        } else if (light.kind == LightKind::kGoniometric) {
+          // Directions with density I / total (schema/intensity_table.h), each photon power / N:
+          // the emitted power is the light's, its distribution the table's.
+          p->origin = light.position;
+          const Vec3f local = light.intensity->Sample(u1, u2, rng.Uniform());
+          p->dir = Normalize(LuminaireToWorld(local, light.edge_u, light.edge_v));
         } else {
           const float u3 = rng.Uniform(), u4 = rng.Uniform();
           p->origin =
