@@ -397,7 +397,8 @@ TEST(Schema, EveryPayloadCodecRoundTripsAndRefusesTruncation) {
         EXPECT_EQ(a.emitted, b.emitted);
       });
   CheckPayloadCodec<std::vector<VisibleLight>>(
-      "light visibility", SampleVisibleLights(), EncodeLightVisibility, DecodeLightVisibility,
+      "light visibility", SampleVisibleLights(), EncodeLightVisibility,
+      [](ByteView p, std::vector<VisibleLight>* v) { return DecodeLightVisibility(p, v); },
       [](const std::vector<VisibleLight>& a, const std::vector<VisibleLight>& b) {
         ASSERT_EQ(a.size(), b.size());
         for (size_t i = 0; i < a.size(); ++i) {
@@ -408,7 +409,7 @@ TEST(Schema, EveryPayloadCodecRoundTripsAndRefusesTruncation) {
       });
   CheckPayloadCodec<View>("view", SampleView(), EncodeView, DecodeView, ExpectViewEq);
   CheckPayloadCodec<RoomFacts>("room facts", FactsOfRoom(SampleRoom()), EncodeRoomFacts,
-                               DecodeRoomFacts,
+                               [](ByteView p, RoomFacts* f) { return DecodeRoomFacts(p, f); },
                                [](const RoomFacts& a, const RoomFacts& b) { EXPECT_TRUE(a == b); });
 }
 
