@@ -4,7 +4,7 @@ cellar_test(renderer_test SOURCES renderer_test.cc effects_test.cc light_samplin
 cellar_test(irradiance_test SOURCES irradiance_test.cc light_sampler_test.cc caustic_estimate_test.cc
             DEPS cellar_render)
 cellar_test(probe_test SOURCES probe_test.cc direct_light_test.cc light_visibility_test.cc
-            portal_seam_test.cc probe_gather_test.cc
+            portal_seam_test.cc probe_gather_test.cc luminaire_test.cc
             DEPS cellar_test_buildings cellar_render cellar_tracer cellar_modeler cellar_audit)
 cellar_test(sphere_test SOURCES sphere_test.cc DEPS cellar_test_buildings cellar_render cellar_tracer
             cellar_modeler)

@@ -20,13 +20,14 @@ namespace {
 
 constexpr double kDeg = kPi / 180;
 
-// A bilateral (0-180, expanded) table of strong theta and phi dependence, zero beyond 90.
+// A table of strong theta and phi dependence, symmetric about no plane (so that a mirrored or
+// rotated frame or draw shows), zero beyond 90.
 std::shared_ptr<const IntensityTable> Table() {
   const std::vector<float> theta = {0, 20, 40, 65, 90};
   const std::vector<float> phi = {0, 60, 90, 180, 270, 300, 360};
   const float planes[7][5] = {{900, 850, 600, 200, 0}, {900, 700, 450, 120, 0},
                               {900, 650, 300, 60, 0},  {900, 800, 700, 400, 0},
-                              {900, 650, 300, 60, 0},  {900, 700, 450, 120, 0},
+                              {900, 500, 200, 30, 0},  {900, 600, 350, 90, 0},
                               {900, 850, 600, 200, 0}};
   std::vector<float> candela;
   for (const auto& p : planes) candela.insert(candela.end(), p, p + 5);
@@ -76,6 +77,7 @@ TEST(IntensityTable, IntensityIsTheTableAtItsAnglesAndFollowsTheFrame) {
   EXPECT_TRUE(Cross(c0, aim) == Vec3f(0, 1, 0));
   const float s = float(std::sin(40 * kDeg)), c = float(std::cos(40 * kDeg));
   EXPECT_NEAR(t->Intensity(WorldToLuminaire({0, s, -c}, c0, aim)), 300, 0.05);
+  EXPECT_NEAR(t->Intensity(WorldToLuminaire({0, -s, -c}, c0, aim)), 200, 0.05);  // C270
   EXPECT_NEAR(t->Intensity(WorldToLuminaire({-s, 0, -c}, c0, aim)), 700, 0.05);
   const Vec3f w = LuminaireToWorld({0.3f, -0.4f, 0.866f}, c0, aim);
   const Vec3f back = WorldToLuminaire(w, c0, aim);
