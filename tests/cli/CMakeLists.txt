@@ -1,5 +1,5 @@
 cellar_test(cli_test SOURCES cli_test.cc resume_test.cc storage_bound_test.cc plan_command_test.cc
-            resource_errors_test.cc command_line_test.cc DEPS cellar_schema)
+            resource_errors_test.cc command_line_test.cc luminaires_cli_test.cc DEPS cellar_schema)
 # The tests run the real command; `cellar --version` prints the project's version.
 add_dependencies(cli_test cellar)
 target_compile_definitions(cli_test PRIVATE CELLAR_VERSION="${PROJECT_VERSION}")
