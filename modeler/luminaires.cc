@@ -257,6 +257,7 @@ Status PlaceLuminaires(BuildingDb* db, const LuminaireSchedule& schedule, bool k
   }
   uint32_t next_light = 0;
   uint64_t raw_delta = 0, stored_delta = 0;  // modulo 2^64: old bytes out, new bytes in
+  bool numbers_moved = false;  // some room before has a different light count than it had
   const uint32_t kRoomsPerTransaction = 64;
   for (uint32_t first = 0; first < meta.room_count; first += kRoomsPerTransaction) {
     const uint32_t end = std::min(meta.room_count, first + kRoomsPerTransaction);
@@ -264,9 +265,23 @@ Status PlaceLuminaires(BuildingDb* db, const LuminaireSchedule& schedule, bool k
     // move on only once it committed.
     uint32_t light = 0, rewritten = 0;
     uint64_t raw = 0, stored = 0;
+    bool moved = false;
     CELLAR_RETURN_IF_ERROR(db->env().Update([&](WriteTransaction& txn) {
       light = next_light, rewritten = 0, raw = raw_delta, stored = stored_delta;
+      moved = numbers_moved;
       for (uint32_t id = first; id < end; ++id) {
+        // A room without luminaires whose lights keep their numbers (none removed or added
+        // before it, or none to renumber) is left as it is, its geometry not even decoded.
+        if (in_room[id].empty()) {
+          RoomFacts facts;
+          Status fs = ReadRoomFacts(txn, db->tables(), id, &facts);
+          if (!fs.ok() && !fs.IsNotFound()) return fs;
+          if (fs.ok() && facts.lights == 0) continue;
+          if (fs.ok() && keep_existing && !moved) {
+            light += facts.lights;
+            continue;
+          }
+        }
         Room room;
         CELLAR_RETURN_IF_ERROR(ReadRoom(txn, db->tables(), id, &room));
         std::vector<Light> lights;
@@ -282,6 +297,7 @@ Status PlaceLuminaires(BuildingDb* db, const LuminaireSchedule& schedule, bool k
         }
         light += uint32_t(lights.size());
         if (same) continue;
+        moved |= lights.size() != room.lights.size();  // the later rooms' numbers move
         FramedRoom before;
         FrameRoom(room, &before);
         room.lights = std::move(lights);
@@ -305,7 +321,7 @@ Status PlaceLuminaires(BuildingDb* db, const LuminaireSchedule& schedule, bool k
       m.generator_params = params.dump();
       return WriteBuildingMeta(txn, db->tables(), m);
     }));
-    next_light = light, raw_delta = raw, stored_delta = stored;
+    next_light = light, raw_delta = raw, stored_delta = stored, numbers_moved = moved;
     out->rooms_rewritten += rewritten;
   }
   out->luminaires = uint32_t(schedule.luminaires.size());
