@@ -30,3 +30,8 @@ add_executable(light_visibility_counts light_visibility_counts.cc)
 target_link_libraries(light_visibility_counts PRIVATE cellar_tracer cellar_warnings cellar_opt)
 
 add_subdirectory(storage)
+
+# A luminaire's direction draw and intensity (schema/intensity_table.h).
+add_executable(bench_intensity_table bench_intensity_table.cc)
+target_link_libraries(bench_intensity_table PRIVATE cellar_schema benchmark::benchmark
+                      cellar_warnings cellar_opt)

@@ -18,19 +18,13 @@ std::string Num(double v) {
   return buf;
 }
 
-// The ideal cosine emitter about the aim, as a table: I = cos(theta) for theta in [0, 90] at 1
-// degree (the bilinear table is within 4e-5 of the cosine), rotationally symmetric.
+// The ideal cosine emitter about the aim, as a table: I = cos(theta) from 0 to 90 degrees, which
+// the table's interpolation (linear in cos theta) gives exactly from its two ends; rotationally
+// symmetric; its total is pi.
 std::shared_ptr<const IntensityTable> CosineTable() {
   static const std::shared_ptr<const IntensityTable> table = [] {
-    std::vector<float> theta, candela;
-    for (int t = 0; t <= 90; ++t) {
-      theta.push_back(float(t));
-      candela.push_back(t == 90 ? 0.0f : float(std::cos(t * 3.14159265358979323846 / 180)));
-    }
-    std::vector<float> both = candela;
-    both.insert(both.end(), candela.begin(), candela.end());
     std::shared_ptr<const IntensityTable> out;
-    Status s = IntensityTable::Make(theta, {0.0f, 360.0f}, both, &out);
+    Status s = IntensityTable::Make({0, 90}, {0, 360}, {1, 0, 1, 0}, &out);
     (void)s;  // a fixed table that is valid
     return out;
   }();

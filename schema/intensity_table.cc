@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "base/math.h"
 
@@ -9,16 +10,6 @@ namespace cellar {
 namespace {
 
 constexpr double kDeg = kPi / 180.0;
-
-// The integrals over [a, b] (radians) of the two linear weights of theta times sin(theta):
-// w0 = (b - t) / (b - a) and w1 = (t - a) / (b - a), up to the point t: F0(t) and F1(t), before
-// the division by b - a.
-double F0(double a, double b, double t) {
-  return (b - a) * std::cos(a) - (b - t) * std::cos(t) - (std::sin(t) - std::sin(a));
-}
-double F1(double a, double t) {
-  return -(t - a) * std::cos(t) + std::sin(t) - std::sin(a);
-}
 
 }  // namespace
 
@@ -104,20 +95,24 @@ Status IntensityTable::Make(std::vector<float> theta_deg, std::vector<float> phi
   table->phi_ = std::move(phi_deg);
   table->candela_ = std::move(candela);
   const IntensityTable& T = *table;
+  table->mu_.resize(nt);
+  for (size_t t = 0; t < nt; ++t) {
+    const float th = T.theta_[t];
+    table->mu_[t] = th == 90 ? 0.0 : th == 180 ? -1.0 : std::cos(th * kDeg);
+  }
   table->cdf_.resize((nt - 1) * (np - 1) * 4);
   double sum = 0;
   for (size_t p = 0; p + 1 < np; ++p) {
-    const double half_dphi = 0.5 * (T.phi_[p + 1] - T.phi_[p]) * kDeg;
+    const double dphi = (T.phi_[p + 1] - T.phi_[p]) * kDeg;
     for (size_t t = 0; t + 1 < nt; ++t) {
-      const double a = T.theta_[t] * kDeg, b = T.theta_[t + 1] * kDeg;
-      const double a0 = F0(a, b, b) / (b - a), a1 = F1(a, b) / (b - a);
+      const double quarter = 0.25 * dphi * (T.mu_[t] - T.mu_[t + 1]);
       const float* c0 = &T.candela_[p * nt];
       const float* c1 = &T.candela_[(p + 1) * nt];
       // Terms: bit 0 the phi corner (p, p + 1), bit 1 the theta corner (t, t + 1).
-      const double terms[4] = {c0[t] * a0 * half_dphi, c1[t] * a0 * half_dphi,
-                               c0[t + 1] * a1 * half_dphi, c1[t + 1] * a1 * half_dphi};
+      const double terms[4] = {c0[t] * quarter, c1[t] * quarter, c0[t + 1] * quarter,
+                               c1[t + 1] * quarter};
       double* cdf = &table->cdf_[(p * (nt - 1) + t) * 4];
-      for (int k = 0; k < 4; ++k) cdf[k] = sum += std::max(terms[k], 0.0);
+      for (int k = 0; k < 4; ++k) cdf[k] = sum += terms[k];
     }
   }
   table->total_ = sum;
@@ -127,29 +122,47 @@ Status IntensityTable::Make(std::vector<float> theta_deg, std::vector<float> phi
   return Status::OK();
 }
 
+namespace {
+
+// The bilinear value in cell (t, p) of a table of nt vertical angles, at fractions ft (towards
+// t + 1) and fp (towards p + 1).
+double Bilinear(const float* candela, size_t nt, size_t t, size_t p, double ft, double fp) {
+  const float* c0 = &candela[p * nt];
+  const float* c1 = &candela[(p + 1) * nt];
+  return (1 - fp) * ((1 - ft) * c0[t] + ft * c0[t + 1]) + fp * ((1 - ft) * c1[t] + ft * c1[t + 1]);
+}
+
+}  // namespace
+
 float IntensityTable::IntensityAt(double theta, double phi) const {
-  const size_t nt = theta_.size(), np = phi_.size();
   if (!(theta >= theta_.front() && theta <= theta_.back())) return 0;
-  phi = std::clamp(phi, 0.0, 360.0);
+  const size_t nt = theta_.size();
   size_t t = size_t(std::upper_bound(theta_.begin(), theta_.end(), float(theta)) - theta_.begin());
   t = std::clamp<size_t>(t, 1, nt - 1) - 1;
-  size_t p = size_t(std::upper_bound(phi_.begin(), phi_.end(), float(phi)) - phi_.begin());
-  p = std::clamp<size_t>(p, 1, np - 1) - 1;
-  const double ft = (theta - theta_[t]) / double(theta_[t + 1] - theta_[t]);
-  const double fp = (phi - phi_[p]) / double(phi_[p + 1] - phi_[p]);
-  const float* c0 = &candela_[p * nt];
-  const float* c1 = &candela_[(p + 1) * nt];
-  const double v = (1 - fp) * ((1 - ft) * c0[t] + ft * c0[t + 1]) +
-                   fp * ((1 - ft) * c1[t] + ft * c1[t + 1]);
-  return float(std::max(v, 0.0));
+  const double mu = theta == 90 ? 0.0 : theta == 180 ? -1.0 : std::cos(theta * kDeg);
+  return Lookup(t, (mu_[t] - mu) / (mu_[t] - mu_[t + 1]), phi);
 }
 
 float IntensityTable::Intensity(Vec3f local) const {
-  const double z = std::clamp(double(local.z), -1.0, 1.0);
-  const double theta = std::acos(z) / kDeg;
+  const double mu = std::clamp(double(local.z), -1.0, 1.0);
+  if (!(mu <= mu_.front() && mu >= mu_.back())) return 0;
+  // The cell: mu_ descends.
+  size_t t = size_t(std::upper_bound(mu_.begin(), mu_.end(), mu, std::greater<double>()) -
+                    mu_.begin());
+  t = std::clamp<size_t>(t, 1, mu_.size() - 1) - 1;
   double phi = std::atan2(double(local.y), double(local.x)) / kDeg;
   if (phi < 0) phi += 360;
-  return IntensityAt(theta, phi);
+  return Lookup(t, (mu_[t] - mu) / (mu_[t] - mu_[t + 1]), phi);
+}
+
+float IntensityTable::Lookup(size_t t, double ft, double phi) const {
+  const size_t np = phi_.size();
+  phi = std::clamp(phi, 0.0, 360.0);
+  size_t p = size_t(std::upper_bound(phi_.begin(), phi_.end(), float(phi)) - phi_.begin());
+  p = std::clamp<size_t>(p, 1, np - 1) - 1;
+  const double fp = (phi - phi_[p]) / double(phi_[p + 1] - phi_[p]);
+  ft = std::clamp(ft, 0.0, 1.0);
+  return float(std::max(Bilinear(candela_.data(), theta_.size(), t, p, ft, fp), 0.0));
 }
 
 Vec3f IntensityTable::Sample(float u1, float u2, float u3) const {
@@ -164,28 +177,11 @@ Vec3f IntensityTable::Sample(float u1, float u2, float u3) const {
   const double pa = phi_[p], pb = phi_[p + 1];
   const double s = std::sqrt(double(u2));
   const double phi = (corner & 1) ? pa + (pb - pa) * s : pb - (pb - pa) * s;
-  // theta: density proportional to its linear weight times sin(theta), by Newton's method on the
-  // closed-form integral, kept inside a shrinking bracket.
-  const double a = theta_[t] * kDeg, b = theta_[t + 1] * kDeg;
-  const bool upper = (corner & 2) != 0;
-  auto F = [&](double x) { return upper ? F1(a, x) : F0(a, b, x); };
-  auto dF = [&](double x) { return (upper ? x - a : b - x) * std::sin(x); };
-  const double target = double(u3) * F(b);
-  double lo = a, hi = b, x = 0.5 * (a + b);
-  for (int k = 0; k < kThetaSteps; ++k) {
-    const double f = F(x) - target;
-    if (f < 0) lo = x; else hi = x;
-    const double d = dF(x);
-    double next = d > 0 ? x - f / d : 0.5 * (lo + hi);
-    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    if (std::abs(next - x) < 1e-13) {
-      x = next;
-      break;
-    }
-    x = next;
-  }
-  const double st = std::sin(x), ph = phi * kDeg;
-  return {float(st * std::cos(ph)), float(st * std::sin(ph)), float(std::cos(x))};
+  // cos theta: density proportional to its linear weight over the cell (1 at its corner).
+  const double ma = mu_[t], mb = mu_[t + 1], r = std::sqrt(double(u3));
+  const double mu = (corner & 2) ? ma - (ma - mb) * r : mb + (ma - mb) * r;
+  const double st = std::sqrt(std::max(0.0, 1 - mu * mu)), ph = phi * kDeg;
+  return {float(st * std::cos(ph)), float(st * std::sin(ph)), float(mu)};
 }
 
 }  // namespace cellar

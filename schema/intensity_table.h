@@ -8,16 +8,18 @@
 //
 // The table is the full circle of C planes, phi from 0 to 360 inclusive (a parser expands the
 // symmetric variants of a file); theta covers [theta_first, theta_last] within [0, 180] and the
-// intensity is 0 outside it. Between the tabulated angles the intensity is bilinear in (theta,
-// phi) in degrees; the total flux, the sampling and the evaluation all use that one function, so
-// the photons a tracer emits by Sample and the direct light computed by Intensity agree exactly.
+// intensity is 0 outside it. Between the tabulated angles the intensity is bilinear in
+// (cos theta, phi): exact at the table's angles like any interpolation of it, exact for a cosine
+// (Lambertian) distribution, and with it a cell's flux and a draw are closed-form. The total
+// flux, the sampling and the evaluation all use that one function, so the photons a tracer emits
+// by Sample and the direct light computed by Intensity agree exactly.
 //
-// Sampling: a direction is drawn with density I(theta, phi) / total per steradian, exactly: each
-// cell's bilinear intensity times sin(theta) is a sum of four separable terms (a corner's value
-// times a linear weight in phi times a linear weight in theta times sin theta) whose integrals are
-// closed-form; a draw picks one (cell, corner) term from a table of running sums (binary search),
-// phi by inverting its linear weight, theta by Newton's method on its closed-form integral
-// (bracketed, at most kThetaSteps steps). Three uniforms, no allocation.
+// Sampling: a direction is drawn with density I / total per steradian, exactly: over a cell
+// (d omega = d cos theta d phi) the bilinear intensity is a sum of four terms, a corner's value
+// times a linear weight in cos theta times one in phi, each of integral value * d(cos) d(phi) / 4;
+// a draw picks one (cell, corner) term from a table of running sums (binary search), then
+// cos theta and phi each by inverting its linear weight (a square root). Three uniforms, no
+// allocation, no iteration.
 //
 // Thread safety: immutable once made; shared by every copy of the Light that holds it.
 #pragma once
@@ -59,8 +61,6 @@ double CorrelatedColourTemperature(Vec3f rgb);
 
 class IntensityTable {
  public:
-  // Newton steps of a theta draw (each halves the bracket at worst).
-  static constexpr int kThetaSteps = 40;
   // Limits a stored table is checked against (a real file has a few hundred values).
   static constexpr uint32_t kMaxAngles = 4096;
   static constexpr uint64_t kMaxValues = uint64_t(1) << 22;
@@ -95,7 +95,10 @@ class IntensityTable {
 
  private:
   IntensityTable() = default;
+  // The value in vertical cell t at fraction ft of its cos theta span (towards t + 1), phi degrees.
+  float Lookup(size_t t, double ft, double phi) const;
   std::vector<float> theta_, phi_, candela_;
+  std::vector<double> mu_;  // cos(theta_), descending (exactly 0 at 90 and -1 at 180 degrees)
   // Running sums of the (cell, corner) terms: 4 per cell, cell c = p * (theta count - 1) + t.
   std::vector<double> cdf_;
   double total_ = 0;

@@ -26,9 +26,8 @@ class LuminairesCli : public ::testing::Test {
   TempDir tmp_;
 };
 
-// Rotationally symmetric, 1,000 cd straight down falling to 0 at 90 degrees: its flux is
-// 2 pi * 1000 * (the closed form of the linear cell) = 2 pi 1000 (1 - sin(pi/2) / (pi/2)) =
-// 2,283.2 lm.
+// Rotationally symmetric, 1,000 cd straight down falling to 0 at 90 degrees, linearly in
+// cos theta: I = 1000 cos theta, whose flux is 1000 pi = 3,141.6 lm.
 constexpr const char* kIes =
     "IESNA:LM-63-2002\n[TEST] cli\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 20\n0 90\n0\n1000 0\n";
 
@@ -45,14 +44,14 @@ TEST_F(LuminairesCli, GenerateWithAScheduleAndInfoListsTheFlux) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto info = nlohmann::json::parse(r.out);
   EXPECT_EQ(info["lights"], 2);
-  const double flux = 2 * 3.14159265358979 * 1000 * (1 - 2 / 3.14159265358979);
+  const double flux = 1000 * 3.14159265358979;
   EXPECT_NEAR(info["luminous_flux_lm"].get<double>(), flux + 3600, 1e-3 * (flux + 3600));
   ASSERT_EQ(info["light_colour_temperatures"].size(), 2u);
   EXPECT_NEAR(info["light_colour_temperatures"][0]["cct_k"].get<double>(), 3000, 30);
   EXPECT_NEAR(info["light_colour_temperatures"][1]["cct_k"].get<double>(), 4000, 40);
   r = Run("info " + db);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("luminous flux   5,883 lm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("luminous flux   6,742 lm"), std::string::npos) << r.out;
   // The preset's own light (box: 100 W white) is listed in lumens: 683 lm/W.
   r = Run("generate --preset box " + Path("plain"));
   ASSERT_EQ(r.exit_code, 0) << r.err;

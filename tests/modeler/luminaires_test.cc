@@ -52,16 +52,13 @@ TEST(Ies, RotationalSymmetryIsEveryPlane) {
     EXPECT_FLOAT_EQ(p.table->IntensityAt(90, phi), float(10 * f));
   }
   EXPECT_EQ(p.table->IntensityAt(91, 0), 0);
-  // Linear in theta between the angles: the closed-form total, by cell.
+  // Linear in cos theta between the angles: each cell's flux is 2 pi d(cos) (Ia + Ib) / 2.
   auto cell = [](double a, double b, double ia, double ib) {
-    a *= kDeg, b *= kDeg;
-    const double h = b - a;
-    const double w0 = std::cos(a) - (std::sin(b) - std::sin(a)) / h;
-    const double w1 = -std::cos(b) + (std::sin(b) - std::sin(a)) / h;
-    return 2 * kPi * (ia * w0 + ib * w1);
+    return 2 * kPi * (std::cos(a * kDeg) - std::cos(b * kDeg)) * (ia + ib) / 2;
   };
   // The table holds floats: each value rounded to 6e-8 relative.
-  EXPECT_NEAR(p.table->total(), f * (cell(0, 45, 100, 80) + cell(45, 90, 80, 10)), 1e-7 * p.table->total());
+  EXPECT_NEAR(p.table->total(), f * (cell(0, 45, 100, 80) + cell(45, 90, 80, 10)),
+              1e-7 * p.table->total());
 }
 
 TEST(Ies, QuadrantBilateralAndFullTablesCoverTheCircle) {
@@ -93,7 +90,8 @@ TEST(Ies, QuadrantBilateralAndFullTablesCoverTheCircle) {
   IesPhotometry g = Parse(
       "TILT=NONE\n1 -1 1 2 3 1 2 0 0 0\n1 1 10\n90 180\n0 180 360\n5 1 6 2 5 1\n");
   EXPECT_FLOAT_EQ(g.table->IntensityAt(45, 0), 0);  // an uplight: nothing below 90
-  EXPECT_FLOAT_EQ(g.table->IntensityAt(135, 180), 4);
+  // Linear in cos theta: at 135 degrees, cos = -0.707 of the way from 90 (6) to 180 (2).
+  EXPECT_NEAR(g.table->IntensityAt(135, 180), 6 - 4 * std::sqrt(0.5), 1e-5);
 }
 
 TEST(Ies, MalformedFilesAreOneLineErrorsNamingFileAndLine) {
@@ -142,12 +140,13 @@ TEST(Luminaires, ScheduleGivesPhotometricLightsInRgbWatts) {
        "aim": [1, 0, 0]}]})",
                      &s, tmp.path()));
   ASSERT_EQ(s.luminaires.size(), 3u);
-  // Lumens alone: a cosine emitter (the table integrates to pi to the bilinear table's accuracy).
+  // Lumens alone: a cosine emitter (its table, I = cos theta exactly, integrates to pi).
   const Light a = LuminaireLight(s.luminaires[0], {0, 0, 0}, 7);
   EXPECT_EQ(a.id, 7u);
   EXPECT_EQ(a.kind, LightKind::kGoniometric);
   EXPECT_NEAR(LuminousFlux(a.power), 3600, 3600 * 1e-6);
-  EXPECT_NEAR(a.intensity->total(), kPi, 1e-3);
+  EXPECT_NEAR(a.intensity->total(), kPi, 1e-12);
+  EXPECT_NEAR(a.intensity->IntensityAt(60, 10), 0.5, 1e-6);
   const Vec3f c = BlackBodyRgb(4000);
   EXPECT_NEAR(a.power.x / a.power.z, c.x / c.z, 1e-5);
   // The file's own flux, its aim made unit and its C0 axis (+x) perpendicular.

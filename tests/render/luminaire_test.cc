@@ -122,8 +122,8 @@ std::vector<Tabulated> TabulatedPoints() {
 }
 
 // Shadow rays (DirectLightTracer) and the renderer's every-light sample (LightSampler): both the
-// table's value, to float rounding: the direction's angles come from float vectors (acos near
-// theta 0 loses about 0.02 degrees, 0.05 cd on a slope of 2.5 cd a degree), 2e-4 relative.
+// table's value, to float rounding: the direction's cos theta and phi come from float vectors
+// (about 1e-7 relative), well within 2e-4.
 TEST(Luminaire, DirectIlluminanceIsTheCandelaTableTimesCosOverR2) {
   auto s = LitRoom();
   ASSERT_TRUE(s->db);
@@ -147,10 +147,12 @@ TEST(Luminaire, DirectIlluminanceIsTheCandelaTableTimesCosOverR2) {
     });
     EXPECT_NEAR(Illuminance(w) / t.lux, 1, 2e-4);
   }
-  // Between the tabulated angles: the bilinear interpolation of the file's values.
+  // Between the tabulated angles: the file's values interpolated linearly in cos theta and phi.
   const Vec3d p = FloorPoint(30, 75);
-  const double i = 0.5 * (0.5 * (FileCandela(1, 60) + FileCandela(2, 60)) +
-                          0.5 * (FileCandela(1, 90) + FileCandela(2, 90)));
+  const double f = (std::cos(20 * kDeg) - std::cos(30 * kDeg)) /
+                   (std::cos(20 * kDeg) - std::cos(40 * kDeg));
+  const double i = 0.5 * ((1 - f) * FileCandela(1, 60) + f * FileCandela(2, 60)) +
+                   0.5 * ((1 - f) * FileCandela(1, 90) + f * FileCandela(2, 90));
   const double c = std::cos(30 * kDeg);
   Vec3f e;
   ASSERT_OK(tracer.Irradiance(0, p, {0, 0, 1}, &e, nullptr));
@@ -245,10 +247,10 @@ TEST(Luminaire, PhotonMapIlluminanceMatchesTheTableWithinPoissonNoise) {
     const double expected = LuminousFlux(lum * float(sum / area)) * q;  // lux
     const double got = Illuminance(r[i].total);
     const double n = r[i].photons.photons;
-    ASSERT_GT(n, 30) << "too few photons to test";
     // The expected count: the expected illuminance over one photon's (its stored luminous flux
-    // over the disc's area).
+    // over the disc's area); enough for the normal approximation of the z-score.
     const double per_photon = LuminousFlux(DecodeRgbe(rgbe)) / (kPi * kR * kR);
+    ASSERT_GT(expected / per_photon, 30) << "too few photons expected to test";
     const double sigma = std::sqrt(expected / per_photon) * per_photon;
     const double z = (got - expected) / sigma;
     EXPECT_LT(std::abs(z), 5) << got << " lux against " << expected << " (" << n << " photons)";

@@ -37,8 +37,9 @@ std::shared_ptr<const IntensityTable> Table() {
 }
 
 // The integral of IntensityAt sin(theta) over [t0, t1] x [p0, p1] (degrees), by the midpoint
-// rule on a grid of m x m: the integrand is smooth inside a cell (bilinear times sin), so the
-// error is O(h^2) relative, about 1e-7 at the grids below.
+// rule on a grid of m x m: the integrand is smooth inside a cell (bilinear in cos theta and phi,
+// times sin theta), so the error is O(h^2) relative: 1e-5 at 64 points a cell of 25 degrees,
+// 16 times less at 256.
 double Integral(const IntensityTable& t, double t0, double t1, double p0, double p1, int m) {
   double sum = 0;
   const double ht = (t1 - t0) / m, hp = (p1 - p0) / m;
@@ -57,7 +58,7 @@ TEST(IntensityTable, TotalIsTheIntegralOverTheSphere) {
   const auto& th = t->theta_deg();
   const auto& ph = t->phi_deg();
   for (size_t a = 0; a + 1 < th.size(); ++a) {
-    for (size_t b = 0; b + 1 < ph.size(); ++b) q += Integral(*t, th[a], th[a + 1], ph[b], ph[b + 1], 64);
+    for (size_t b = 0; b + 1 < ph.size(); ++b) q += Integral(*t, th[a], th[a + 1], ph[b], ph[b + 1], 256);
   }
   EXPECT_NEAR(t->total() / q, 1, 1e-5);
   // An isotropic table of 1 cd integrates to 4 pi exactly (up to rounding).
@@ -70,7 +71,10 @@ TEST(IntensityTable, IntensityIsTheTableAtItsAnglesAndFollowsTheFrame) {
   auto t = Table();
   EXPECT_FLOAT_EQ(t->IntensityAt(40, 90), 300);
   EXPECT_FLOAT_EQ(t->IntensityAt(65, 180), 400);
-  EXPECT_FLOAT_EQ(t->IntensityAt(30, 60), 0.5f * (700 + 450));
+  // Between the angles: linear in cos theta.
+  const double f = (std::cos(20 * kDeg) - std::cos(30 * kDeg)) / (std::cos(20 * kDeg) - std::cos(40 * kDeg));
+  EXPECT_NEAR(t->IntensityAt(30, 60), (1 - f) * 700 + f * 450, 1e-3);
+  EXPECT_NEAR(t->IntensityAt(30, 75), 0.5 * ((1 - f) * 700 + f * 450) + 0.5 * ((1 - f) * 650 + f * 300), 1e-3);
   EXPECT_EQ(t->IntensityAt(120, 0), 0);  // beyond the last vertical angle
   // Aim straight down, C0 along +x: C90 is +y (Cross(C0, aim)), seen from above counter-clockwise.
   const Vec3f c0{1, 0, 0}, aim{0, 0, -1};
