@@ -14,6 +14,7 @@
 #include "cli/format.h"
 #include "cli/generate_command.h"
 #include "modeler/import_model.h"
+#include "modeler/luminaires.h"
 #include "schema/building_db.h"
 
 namespace cellar {
@@ -43,12 +44,22 @@ void SetupImportCommand(CLI::App& app) {
   cmd->add_option("--light-watts", o->light_watts,
                   "Radiant watts of each ceiling light (default 5, about 3,400 lm at 683 lm/W)")
       ->check(FiniteNumber());
+  cmd->add_option("--luminaires", o->luminaires,
+                  "A luminaire schedule (JSON: position, aim, lumens or an IES LM-63 file, colour "
+                  "temperature; docs/luminaires.md), each luminaire placed in the room containing "
+                  "it; it replaces the ceiling lights");
   cmd->add_flag("--z-up", o->z_up, "The model is z-up (default: y-up, as glTF and Assimp's IFC)");
   cmd->callback([o] { ExitWith(RunImportCommand(*o)); });
 }
 
 int RunImportCommand(const ImportCommandOptions& a) {
   if (!(a.light_watts > 0)) return FailUsage("import", "--light-watts: must be above 0");
+  // The schedule (and its IES files) is read before anything is written.
+  LuminaireSchedule schedule;
+  if (!a.luminaires.empty()) {
+    Status s = ReadLuminaireSchedule(a.luminaires, &schedule);
+    if (!s.ok()) return Fail(s);
+  }
   struct stat st;
   if (::stat((a.db + "/data.mdb").c_str(), &st) == 0) {
     return Fail(Status::InvalidArgument(a.db + ": already holds a database (remove it first)"));
@@ -76,6 +87,11 @@ int RunImportCommand(const ImportCommandOptions& a) {
   o.light_watts = a.light_watts;
   ImportSummary summary;
   s = ImportModel(a.file, o, db.get(), &summary);
+  // Placed once the rooms stand (their bounds say which room holds a luminaire), before the grids.
+  LuminairePlacement placement;
+  if (s.ok() && !schedule.luminaires.empty()) {
+    s = PlaceLuminaires(db.get(), schedule, /*keep_existing=*/false, &placement);
+  }
   GridBuildSummary grids;
   if (s.ok()) s = BuildGrids(*db, {}, &grids);
   db.reset();
@@ -89,14 +105,24 @@ int RunImportCommand(const ImportCommandOptions& a) {
   }
   // What could not be used, once the building stands (a failure says its one line only).
   for (const std::string& p : summary.problems) std::fprintf(stderr, "import: %s\n", p.c_str());
+  if (!schedule.luminaires.empty()) {
+    std::printf("luminaires: %u placed from %s (%s lm in all), replacing the ceiling lights\n",
+                placement.luminaires, a.luminaires.c_str(),
+                Thousands(uint64_t(placement.lumens + 0.5)).c_str());
+    summary.lights = placement.lights;
+  }
+  char lights[96];
+  if (schedule.luminaires.empty()) {
+    std::snprintf(lights, sizeof lights, "%u lights of %g W", summary.lights, a.light_watts);
+  } else {
+    std::snprintf(lights, sizeof lights, "%u lights from the schedule", summary.lights);
+  }
   std::printf(
       "imported %s (rooms from %s): %u rooms, %u portals, %u windows, %u outer doors, %u floors, "
-      "%u lights of "
-      "%g W, %s triangles, %llu furniture pieces, %zu problems -> %s\n",
+      "%s, %s triangles, %llu furniture pieces, %zu problems -> %s\n",
       a.file.c_str(), summary.rooms_from.c_str(), summary.rooms, summary.portals, summary.windows,
-      summary.outer_doors, summary.floors, summary.lights, a.light_watts,
-      Thousands(summary.triangles).c_str(), (unsigned long long)summary.furniture,
-      summary.problems.size(), a.db.c_str());
+      summary.outer_doors, summary.floors, lights, Thousands(summary.triangles).c_str(),
+      (unsigned long long)summary.furniture, summary.problems.size(), a.db.c_str());
   return kExitSuccess;
 }
 

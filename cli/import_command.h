@@ -10,7 +10,7 @@
 namespace cellar {
 
 struct ImportCommandOptions {
-  std::string file, db, doors = "open", materials, lights = "ceiling";
+  std::string file, db, doors = "open", materials, lights = "ceiling", luminaires;
   double light_watts = 5;
   bool z_up = false;
 };

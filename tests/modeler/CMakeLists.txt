@@ -4,5 +4,5 @@ cellar_test(modeler_test
 
 cellar_test(import_model_test
   SOURCES import_model_test.cc
-  DEPS cellar_test_buildings cellar_modeler cellar_tracer cellar_audit)
+  DEPS cellar_test_buildings cellar_modeler cellar_tracer cellar_audit nlohmann_json::nlohmann_json)
 add_dependencies(import_model_test cellar)

@@ -4,6 +4,7 @@
 #include "modeler/import_model.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 
 #include <cmath>
@@ -388,6 +389,30 @@ TEST(ImportCommand, ImportsAndReportsOnTheCommandLine) {
       RunCellar(dir.path(), "import " + dir.Sub("two.ifc") + " " + dir.Sub("db"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("2 rooms, 1 portals, 1 windows, 0 outer doors"), std::string::npos) << r.out;
+}
+
+TEST(ImportCommand, LuminairesReplaceTheCeilingLights) {
+  // One 3,600 lm luminaire under each room's ceiling: both placed, the ceiling lights gone, the
+  // building's flux the schedule's; a luminaire outside both rooms refuses the whole import.
+  TempDir dir;
+  WriteFile(dir.Sub("two.obj"), TwoRoomsObj(false));
+  WriteFile(dir.Sub("s.json"),
+            R"({"luminaires": [{"name": "a", "position": [2, 2, 2.9], "lumens": 3600, "cct": 4000},
+                {"name": "b", "position": [6, 2, 2.9], "lumens": 3600, "cct": 4000}]})");
+  CommandResult r = RunCellar(dir.path(), "import " + dir.Sub("two.obj") + " --z-up --luminaires " +
+                                              dir.Sub("s.json") + " " + dir.Sub("db"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("luminaires: 2 placed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 lights from the schedule"), std::string::npos) << r.out;
+  r = RunCellar(dir.path(), "info --json " + dir.Sub("db"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json info = nlohmann::json::parse(r.out);
+  EXPECT_EQ(info["lights"], 2);
+  EXPECT_NEAR(info["luminous_flux_lm"].get<double>(), 7200, 7200 * 1e-5);
+  WriteFile(dir.Sub("out.json"),
+            R"({"luminaires": [{"name": "roof", "position": [2, 2, 9], "lumens": 100}]})");
+  ExpectRefused(dir, dir.Sub("two.obj") + " --z-up --luminaires " + dir.Sub("out.json"),
+                "luminaire 'roof' at");
 }
 
 }  // namespace
