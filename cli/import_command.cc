@@ -47,7 +47,7 @@ void SetupImportCommand(CLI::App& app) {
   cmd->add_option("--luminaires", o->luminaires,
                   "A luminaire schedule (JSON: position, aim, lumens or an IES LM-63 file, colour "
                   "temperature; docs/luminaires.md), each luminaire placed in the room containing "
-                  "it; it replaces the ceiling lights");
+                  "it; it replaces the ceiling lights (as --lights none)");
   cmd->add_flag("--z-up", o->z_up, "The model is z-up (default: y-up, as glTF and Assimp's IFC)");
   cmd->callback([o] { ExitWith(RunImportCommand(*o)); });
 }
@@ -83,7 +83,9 @@ int RunImportCommand(const ImportCommandOptions& a) {
   o.doors_open = a.doors == "open";
   o.z_up = a.z_up;
   o.materials_file = a.materials;
-  o.lights = a.lights;
+  // A schedule replaces the ceiling lights, panels and all: a panel left under a ceiling would
+  // also stand between a luminaire and the ceiling in the test of which room holds it.
+  o.lights = a.luminaires.empty() ? a.lights : "none";
   o.light_watts = a.light_watts;
   ImportSummary summary;
   s = ImportModel(a.file, o, db.get(), &summary);
