@@ -31,27 +31,62 @@ bool RoomFloor::Covers(double x, double y) const {
 
 RoomFloor FloorOf(const Room& room) {
   RoomFloor f;
-  float lowest = std::numeric_limits<float>::infinity();
-  for (const Vec3f& v : room.vertices) lowest = std::min(lowest, v.z);
-  f.z = room.origin.z + double(lowest);
+  // The floor level: of the horizontal surface levels (kFloorTolerance wide) in the lower half of
+  // the room's height, the one whose triangles cover the most area. Not simply the lowest vertex:
+  // in an imported room a furniture piece or the space's own solid can reach a few centimetres
+  // below the floor (the Duplex's spaces overlap by 2 to 3 cm), and the lowest level is then a
+  // sliver.
+  float lowest = std::numeric_limits<float>::infinity(), highest = -lowest;
+  for (const Vec3f& v : room.vertices) {
+    lowest = std::min(lowest, v.z);
+    highest = std::max(highest, v.z);
+  }
+  auto horizontal = [&](size_t i, int pass, float* z, float* len) {
+    if (room.triangle_material[i] == kPortalMaterial) return false;
+    const Triangle& t = room.triangles[i];
+    const Vec3f a = room.vertices[t.v[0]], b = room.vertices[t.v[1]], c = room.vertices[t.v[2]];
+    const Vec3f n = Cross(b - a, c - a);
+    *len = Length(n);
+    if (!(*len > 0)) return false;
+    const float nz = n.z / *len;
+    if (!(pass == 0 ? nz > 0.999f : std::fabs(nz) > 0.999f)) return false;
+    *z = std::max({a.z, b.z, c.z});
+    return *z <= lowest + 0.5f * (highest - lowest) + float(kFloorTolerance);
+  };
   // The floor faces up into the room; a room whose floor triangles are wound the other way is
   // read with either orientation.
   for (int pass = 0; pass < 2 && f.triangles.empty(); ++pass) {
+    std::vector<std::pair<float, double>> levels;  // (level's lowest z, area), few per room
     for (size_t i = 0; i < room.triangles.size(); ++i) {
-      if (room.triangle_material[i] == kPortalMaterial) continue;
+      float z, len;
+      if (!horizontal(i, pass, &z, &len)) continue;
+      auto it = std::find_if(levels.begin(), levels.end(), [&](const auto& l) {
+        return std::fabs(l.first - z) <= float(kFloorTolerance);
+      });
+      if (it == levels.end()) {
+        levels.emplace_back(z, 0.5 * double(len));
+      } else {
+        it->first = std::min(it->first, z);
+        it->second += 0.5 * double(len);
+      }
+    }
+    if (levels.empty()) continue;
+    const float level = std::max_element(levels.begin(), levels.end(), [](const auto& a,
+                                                                           const auto& b) {
+                          return a.second < b.second;
+                        })->first;
+    for (size_t i = 0; i < room.triangles.size(); ++i) {
+      float z, len;
+      if (!horizontal(i, pass, &z, &len) || std::fabs(z - level) > float(kFloorTolerance)) continue;
       const Triangle& t = room.triangles[i];
       const Vec3f a = room.vertices[t.v[0]], b = room.vertices[t.v[1]], c = room.vertices[t.v[2]];
-      const Vec3f n = Cross(b - a, c - a);
-      const float len = Length(n);
-      if (!(len > 0)) continue;
-      const float nz = n.z / len;
-      if (!(pass == 0 ? nz > 0.999f : std::fabs(nz) > 0.999f)) continue;
-      if (std::max({a.z, b.z, c.z}) > lowest + float(kFloorTolerance)) continue;
       f.triangles.push_back({room.origin.x + a.x, room.origin.y + a.y, room.origin.x + b.x,
                              room.origin.y + b.y, room.origin.x + c.x, room.origin.y + c.y});
       f.area += 0.5 * double(len);
     }
+    f.z = room.origin.z + double(level);
   }
+  if (f.triangles.empty()) f.z = room.origin.z + double(lowest);
   return f;
 }
 

@@ -1,8 +1,10 @@
 // A room's work plane, the grid of points on it, and the illuminance figures EN 12464-1 asks of
 // it (mean, minimum, maximum, uniformity Emin / Emean): the library side of `cellar report`.
 //
-// The floor: a room's surface triangles that are horizontal (|normal z| > 0.999) and lie within
-// kFloorTolerance of the lowest vertex of the room; its area is theirs. The work plane lies
+// The floor: a room's surface triangles that are horizontal (|normal z| > 0.999) at its floor
+// level: of the horizontal levels (kFloorTolerance wide) in the lower half of the room's height,
+// the one of largest area (not the lowest vertex's: a piece reaching below the floor would make
+// the floor a sliver). Its area is theirs. The work plane lies
 // `height` above the floor, facing up. Its grid divides the floor triangles' bounding box
 // (x, y) evenly into nx x ny cells, each side at most `max_spacing` (nx = ceil(width /
 // max_spacing)); a point at a cell's centre belongs to the grid when it lies over a floor

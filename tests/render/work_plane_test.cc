@@ -73,6 +73,26 @@ TEST(WorkPlane, GridCoversOnlyTheFloorAtTheGivenHeight) {
   EXPECT_NEAR(g.spacing_x, 4.0 / 7, 1e-12);
 }
 
+// The floor is the largest horizontal level, not the lowest vertex's: a 0.2 x 0.2 m piece whose
+// top faces up 3 cm below the floor (as an imported space solid or a furniture foot can be) must
+// not become the floor.
+TEST(WorkPlane, FloorIsTheLargestLevelNotTheLowestVertex) {
+  Room r = LShapedRoom();
+  const uint32_t base = uint32_t(r.vertices.size());
+  for (Vec3f v : {Vec3f{1, 1, -0.03f}, Vec3f{1.2f, 1, -0.03f}, Vec3f{1.2f, 1.2f, -0.03f}}) {
+    r.vertices.push_back(v);
+  }
+  r.triangles.push_back({{base, base + 1, base + 2}});
+  r.triangle_material.push_back(0);
+  const RoomFloor f = FloorOf(r);
+  EXPECT_NEAR(f.area, 12.0, 1e-9);
+  EXPECT_DOUBLE_EQ(f.z, 5.0);
+  WorkPlaneGrid g;
+  ASSERT_OK(MakeWorkPlaneGrid(r, WorkPlaneOptions{0.8, 0.5}, &g));
+  EXPECT_EQ(g.points.size(), 48u);
+  EXPECT_DOUBLE_EQ(g.z, 5.8);
+}
+
 // EN 12464-1's band along the walls: a 0.5 m band leaves out every cell centre nearer than 0.5 m
 // to the L's six walls (the shared diagonal edges inside the floor are not walls): 20 of the 48,
 // counted by hand from the outline (0,0) (4,0) (4,2) (2,2) (2,4) (0,4).
