@@ -116,6 +116,29 @@ void SetupGenerateCommand(CLI::App& app) {
   cmd->callback([o] { ExitWith(RunGenerateCommand(*o)); });
 }
 
+Status CreateStagedDatabase(const std::string& db, const char* suffix, const std::string& command,
+                            std::string* staging, std::unique_ptr<BuildingDb>* out) {
+  struct stat st;
+  if (::stat((db + "/data.mdb").c_str(), &st) == 0) {
+    return Status::InvalidArgument(db + ": already holds a database (remove it first)");
+  }
+  if (::stat(db.c_str(), &st) == 0 && (!S_ISDIR(st.st_mode) || !IsEmptyDirectory(db))) {
+    return Status::InvalidArgument(db + ": exists and is not an empty directory");
+  }
+  *staging = StagingPathOf(db, suffix);
+  // What an interrupted run left, unless a run is writing it now (its job lock).
+  if (::stat((*staging + "/data.mdb").c_str(), &st) == 0) {
+    if (StagingInUse(*staging)) {
+      return Status::Busy(db + ": another `cellar " + command + "` is writing it (" + *staging +
+                          ")");
+    }
+    RemoveDatabaseFiles(*staging);
+  }
+  Status s = BuildingDb::Create(*staging, BuildingOpenOptions(), out);
+  if (s.ok()) s = (*out)->env().LockForJob("cellar " + command + " of " + db);
+  return s;
+}
+
 int RunGenerateCommand(const GenerateCommandOptions& a) {
   if (a.floors && !PresetTakesFloors(a.preset)) {
     return FailUsage("generate", "--floors: " + a.preset +
@@ -135,25 +158,9 @@ int RunGenerateCommand(const GenerateCommandOptions& a) {
   // grids and meta are all committed: a generate killed at any moment leaves no database at DB
   // (only the staging directory, which the next generate of DB removes), never one that opens
   // with rooms or grids missing.
-  struct stat st;
-  if (::stat((a.db + "/data.mdb").c_str(), &st) == 0) {
-    return Fail(Status::InvalidArgument(a.db + ": already holds a database (remove it first)"));
-  }
-  if (::stat(a.db.c_str(), &st) == 0 && (!S_ISDIR(st.st_mode) || !IsEmptyDirectory(a.db))) {
-    return Fail(Status::InvalidArgument(a.db + ": exists and is not an empty directory"));
-  }
-  const std::string staging = StagingPathOf(a.db);
-  // What an interrupted generate of DB left, unless a generate of DB is running (its job lock).
-  if (::stat((staging + "/data.mdb").c_str(), &st) == 0) {
-    if (StagingInUse(staging)) {
-      return Fail(
-          Status::Busy(a.db + ": another `cellar generate` is writing it (" + staging + ")"));
-    }
-    RemoveDatabaseFiles(staging);
-  }
+  std::string staging;
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Create(staging, BuildingOpenOptions(), &db);
-  if (s.ok()) s = db->env().LockForJob("cellar generate of " + a.db);
+  Status s = CreateStagedDatabase(a.db, ".generating", "generate", &staging, &db);
   if (!s.ok()) return Fail(s);
   GenerateOptions o;
   o.preset = a.preset;

@@ -6,8 +6,12 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
+
+#include "engine/status.h"
+#include "schema/building_db.h"
 
 namespace cellar {
 
@@ -32,6 +36,12 @@ std::string StagingPathOf(std::string db, const char* suffix = ".generating");
 void RemoveDatabaseFiles(const std::string& dir);
 bool IsEmptyDirectory(const std::string& dir);
 bool StagingInUse(const std::string& staging);
+// The new database of `cellar COMMAND ... DB`, created in its staging directory (`suffix`) and
+// locked for the job: InvalidArgument when DB already holds a database or is a non-empty
+// directory, Busy when another run of COMMAND is writing the staging directory (one left by an
+// interrupted run is removed first). *staging receives its path, to rename to DB once complete.
+Status CreateStagedDatabase(const std::string& db, const char* suffix, const std::string& command,
+                            std::string* staging, std::unique_ptr<BuildingDb>* out);
 
 // Registers `generate` on `app`: its options and the callback that runs it.
 void SetupGenerateCommand(CLI::App& app);

@@ -60,24 +60,10 @@ int RunImportCommand(const ImportCommandOptions& a) {
     Status s = ReadLuminaireSchedule(a.luminaires, &schedule);
     if (!s.ok()) return Fail(s);
   }
-  struct stat st;
-  if (::stat((a.db + "/data.mdb").c_str(), &st) == 0) {
-    return Fail(Status::InvalidArgument(a.db + ": already holds a database (remove it first)"));
-  }
-  if (::stat(a.db.c_str(), &st) == 0 && (!S_ISDIR(st.st_mode) || !IsEmptyDirectory(a.db))) {
-    return Fail(Status::InvalidArgument(a.db + ": exists and is not an empty directory"));
-  }
   // Written beside DB and renamed once complete, as generate does.
-  const std::string staging = StagingPathOf(a.db, ".importing");
-  if (::stat((staging + "/data.mdb").c_str(), &st) == 0) {
-    if (StagingInUse(staging)) {
-      return Fail(Status::Busy(a.db + ": another `cellar import` is writing it (" + staging + ")"));
-    }
-    RemoveDatabaseFiles(staging);
-  }
+  std::string staging;
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Create(staging, BuildingOpenOptions(), &db);
-  if (s.ok()) s = db->env().LockForJob("cellar import of " + a.db);
+  Status s = CreateStagedDatabase(a.db, ".importing", "import", &staging, &db);
   if (!s.ok()) return Fail(s);
   ImportOptions o;
   o.doors_open = a.doors == "open";
