@@ -40,7 +40,7 @@ namespace cellar {
 // 1.5) decodes about a third of the bytes for rays about 15% slower, which makes whole traces a
 // few percent faster and smaller in memory; below 0.75, `--accel grid` (every ray through the
 // grid) slows down markedly. Measured by bench_accel BM_GridDensity and whole traces
-// (docs/results.md, "Design figures").
+// (docs/design-measurements.md, "Design figures").
 inline constexpr double kGridDensity = 0.75;
 inline constexpr uint32_t kGridMaxResolution = 256;  // cells per axis (<= kMaxGridResolution)
 inline constexpr uint64_t kGridMaxCells = uint64_t(1) << 22;

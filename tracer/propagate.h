@@ -7,7 +7,7 @@
 // only is flagged as a caustic photon (kImpactCausticFlag); the flag travels across portals in
 // PendingPhoton::flags (kPendingCaustic). A chunk keeps kRayLanes photons in flight and casts
 // their rays together (RoomAccel::IntersectLanes, one Embree packet): faster than rays cast one at
-// a time, with the same digest on every preset compared (docs/results.md, "Design figures"). Everything a chunk produces goes into its ChunkResult, so chunks can run on
+// a time, with the same digest on every preset compared (docs/design-measurements.md, "Design figures"). Everything a chunk produces goes into its ChunkResult, so chunks can run on
 // any thread and their results are merged in chunk order: the output does not depend on the
 // number of threads.
 #pragma once

@@ -2,7 +2,7 @@
 // for area lights and diffuse bounces. Shared by the tracer and bench_tracer's bare-Embree
 // baseline, so that both sample alike. The azimuth comes from polynomials instead of libm's
 // sincosf, which showed in profiles of whole traces: a little faster per direction and closer to
-// the exact circle (CirclePoint below; docs/results.md, "Design figures").
+// the exact circle (CirclePoint below; docs/design-measurements.md, "Design figures").
 #pragma once
 
 #include <algorithm>

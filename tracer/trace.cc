@@ -749,7 +749,7 @@ void Tracer::TrimHeapIfGrown() {
   // faults, so only when the process has grown by kTrimGrowthBytes since the last time. Without a
   // cache the heap's blocks are reused visit after visit, and a trim would only split its huge
   // pages (engine/process_memory.h). The trace's summary counts the trims and its peak RssAnon
-  // (docs/results.md, "What was tried and did not pay").
+  // (docs/design-measurements.md, "What was tried and did not pay").
   if (options_.cache_bytes == 0) return;
   const uint64_t anon = ReadProcessMemory().anon_bytes;
   if (anon < anon_after_trim_ + kTrimGrowthBytes) return;

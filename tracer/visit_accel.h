@@ -30,7 +30,7 @@ inline constexpr double kFastBuildImpactsPerTriangle = 0.5;
 // Under this many expected impacts per triangle (with `--accel embree`) a visit reads the room's
 // stored grid rather than build a BVH: a grid is decoded, never built, and its slower rays do not
 // matter for so few photons (most of a trace's tail). Measured as whole traces by bench/ab-trace
-// (docs/results.md, "What was tried and did not pay").
+// (docs/design-measurements.md, "What was tried and did not pay").
 inline constexpr double kGridImpactsPerTriangle = 0.1;
 
 struct VisitAccel {

@@ -9,7 +9,7 @@ namespace {
 // The cost model of a visit, in seconds on the 2-core development machine, from the trace
 // summary's split of a trace's time (load, structure, propagation, commit). Only the ratios
 // matter: the picks stayed as good with a load cost 4 times or a quarter of this one (measured
-// by bench/ab-trace; docs/results.md, "What was tried and did not pay").
+// by bench/ab-trace; docs/design-measurements.md, "What was tried and did not pay").
 constexpr double kVisitSeconds = 3e-3;        // the commit
 constexpr double kLoadSecondsPerByte = 6e-9;  // decoding the room and building its BVH
 constexpr double kPhotonSeconds = 0.4e-6;     // tracing one photon
