@@ -351,9 +351,9 @@ void Verifier::CheckRun() {
       Status s = DecodeLightRayProgress(payload, &p);
       if (!s.ok()) return Problem(t, where, s);
       if (p.next_room > room_count_) {
-        return Problem(t, where,
-                       "light rays traced up to room " + Num(p.next_room) + " of " +
-                           Num(room_count_));
+        return Problem(
+            t, where,
+            "light rays traced up to room " + Num(p.next_room) + " of " + Num(room_count_));
       }
       return;
     }
@@ -537,9 +537,24 @@ bool CheckKdTree(const PhotonNode* nodes, uint64_t count, std::string* what) {
 
 void Verifier::CheckMaps() {
   const Table& t = t_.maps;
+  // Chunk records seen, per (room, caustic), and the chunks each map says it has.
+  std::map<std::pair<uint32_t, bool>, std::vector<uint32_t>> chunks_seen;
+  std::map<std::pair<uint32_t, bool>, uint32_t> chunks_expected;
+  PhotonMapMemory memory;
   ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
-    // A room's global map is under its room key, its caustic map under CausticMapKey.
-    uint32_t room;
+    // A room's global map is under its room key, its caustic map under CausticMapKey, the
+    // chunks of either under MapChunkKey (read, and checked, with their map).
+    uint32_t room, chunk;
+    bool chunk_of_caustic;
+    if (ParseMapChunkKey(key, &room, &chunk_of_caustic, &chunk)) {
+      if (room >= room_count_) {
+        return ProblemAtKey(t, key,
+                            "room " + Num(room) + " is not a room of this building (" +
+                                Num(room_count_) + " rooms)");
+      }
+      chunks_seen[{room, chunk_of_caustic}].push_back(chunk);
+      return;
+    }
     const bool caustic = ParseCausticMapKey(key, &room);
     if (caustic && room >= room_count_) {
       return ProblemAtKey(
@@ -549,22 +564,12 @@ void Verifier::CheckMaps() {
     if (!caustic && !RoomOfKey(t, key, false, &room)) return;
     ByteView payload;
     if (!Decode(t, where, value, kPhotonMapFormat, &payload)) return;
-    if (payload.size() < sizeof(PhotonMapHeader)) {
-      return Problem(t, where, "photon map shorter than its header");
-    }
-    PhotonMapHeader h;
-    std::memcpy(&h, payload.data(), sizeof h);
-    if (!FrameIsValid(h.frame)) return Problem(t, where, "quantization frame is not finite");
-    if ((h.flags & ~kMapConsumedImpacts) != 0) {
-      return Problem(t, where, "unknown flags " + Num(h.flags));
-    }
-    ByteView nodes_bytes = payload.substr(sizeof h);
-    if (nodes_bytes.size() % sizeof(PhotonNode) != 0 ||
-        nodes_bytes.size() / sizeof(PhotonNode) != h.count) {
-      return Problem(t, where,
-                     "header says " + Num(h.count) + " photons, record holds " +
-                         Num(nodes_bytes.size() / sizeof(PhotonNode)));
-    }
+    PhotonMapView view;
+    Status s = caustic ? ReadCausticMap(rt_, t_, room, &memory, &view)
+                       : ReadPhotonMap(rt_, t_, room, &memory, &view);
+    if (!s.ok()) return Problem(t, where, s);
+    const PhotonMapHeader& h = view.header;
+    chunks_expected[{room, caustic}] = h.chunks;
     const bool consumed = (h.flags & kMapConsumedImpacts) != 0;
     if (consumed) {
       // The map holds the room's photons (its blocks were deleted when it was written): they
@@ -572,12 +577,10 @@ void Verifier::CheckMaps() {
       in_maps_[room] += h.count;
       report_->impacts += h.count;
     }
-    std::vector<PhotonNode> nodes(h.count);
-    if (h.count) std::memcpy(nodes.data(), nodes_bytes.data(), nodes_bytes.size());
     std::string what;
-    if (!CheckKdTree(nodes.data(), h.count, &what)) return Problem(t, where, what);
+    if (!CheckKdTree(view.nodes.data(), h.count, &what)) return Problem(t, where, what);
     for (uint64_t i = 0; i < h.count; ++i) {
-      if (!Finite(DecodeRgbe(nodes[i].power))) {
+      if (!Finite(DecodeRgbe(view.nodes[i].power))) {
         return Problem(t, where, "node " + Num(i) + " has a non-finite power");
       }
     }
@@ -600,6 +603,16 @@ void Verifier::CheckMaps() {
     report_->maps++;
     report_->map_photons += h.count;
   });
+  for (const auto& [map, indices] : chunks_seen) {
+    const auto expected = chunks_expected.find(map);
+    const uint32_t has = expected == chunks_expected.end() ? 0 : expected->second;
+    for (uint32_t index : indices) {
+      if (index < has) continue;
+      Problem(t, Transaction::Where(t, MapChunkKey(map.first, map.second, index)),
+              std::string("a chunk of no map: room ") + Num(map.first) + "'s " +
+                  (map.second ? "caustic map" : "photon map") + " has " + Num(has) + " chunks");
+    }
+  }
 }
 
 void Verifier::CheckRays() {
@@ -675,8 +688,7 @@ void Verifier::CheckStats() {
           t, where,
           "bounce histogram counts " + Num(hist) + " impacts, statistics say " + Num(st.impacts));
     }
-    const uint64_t ended =
-        st.absorbed_paths + st.escaped_paths + st.capped_paths + st.exited_paths;
+    const uint64_t ended = st.absorbed_paths + st.escaped_paths + st.capped_paths + st.exited_paths;
     if (version >= 2) {
       uint64_t paths = 0;
       for (uint64_t b : st.path_hits_histogram) paths += b;

@@ -31,6 +31,7 @@
 
 #include "engine/bytes.h"
 #include "engine/mutex.h"
+#include "engine/page_alias.h"
 #include "engine/record.h"
 #include "engine/status.h"
 
@@ -148,6 +149,18 @@ class Transaction {
       const Table& table, ByteView prefix,
       const std::function<Status(ByteView key, MappedBytes value, bool* stop)>& fn) const;
 
+  // Maps the tails values[i][skip..) of values this transaction gave (Get, ReserveRawRecord) one
+  // after another into fresh address space (*alias, engine/page_alias.h): the same file pages, no
+  // copy. A value LMDB keeps in an overflow run starts 16 bytes (its page header) into the run's
+  // first page, so `skip` must make 16 + skip a whole number of pages, and each tail but the last
+  // must be a whole number of pages. Writable only in a write transaction of a write_map
+  // environment. Returns false and leaves *alias empty when the values cannot be aliased: a write
+  // transaction without write_map (its values may be in pages of its own, not yet the file's), a
+  // value not in an overflow run, tails that do not fit the pages, or a mapping the system
+  // refused. The caller then copies instead.
+  bool AliasPages(const ByteView* values, size_t n, size_t skip, bool writable,
+                  PageAlias* alias) const;
+
   // "impacts key 00000003.00000000.00000001": how messages name a record.
   static std::string Where(const Table& table, ByteView key);
 
@@ -165,6 +178,7 @@ class Transaction {
   Environment* env_ = nullptr;
   MDB_txn* txn_ = nullptr;
   mutable int live_cursors_ = 0;
+  bool writes_ = false;  // a WriteTransaction
 };
 
 class ReadTransaction : public Transaction {
@@ -186,9 +200,11 @@ class ReadTransaction : public Transaction {
 
 class WriteTransaction : public Transaction {
  public:
-  WriteTransaction() = default;
+  WriteTransaction() { writes_ = true; }
   WriteTransaction(WriteTransaction&& other) noexcept
-      : Transaction(std::move(other)), map_full_(other.map_full_) {}
+      : Transaction(std::move(other)), map_full_(other.map_full_) {
+    writes_ = true;
+  }
   WriteTransaction& operator=(WriteTransaction&& other) noexcept {
     MoveFrom(std::move(other));
     map_full_ = other.map_full_;
@@ -215,6 +231,10 @@ class WriteTransaction : public Transaction {
   // and never framed must not be committed (its header is not valid).
   Status ReserveRawRecord(const Table& table, ByteView key, uint16_t type, uint16_t version,
                           size_t payload_bytes, ReservedRecord* record);
+  // True when this transaction writes straight into the file's pages (EnvOptions::write_map):
+  // then the space ReserveRawRecord gives is the memory map's own, stays where it is until the
+  // commit, and may be aliased writable (AliasPages).
+  bool WritesFilePages() const;
   // Removes key. Returns NotFound when it was absent.
   Status Delete(const Table& table, ByteView key);
   // Removes every entry of the table.
@@ -230,7 +250,7 @@ class WriteTransaction : public Transaction {
 
  private:
   friend class Environment;
-  WriteTransaction(Environment* env, MDB_txn* txn) : Transaction(env, txn) {}
+  WriteTransaction(Environment* env, MDB_txn* txn) : Transaction(env, txn) { writes_ = true; }
   Status Fail(const char* call, int rc, const Table* table, ByteView key);
   bool map_full_ = false;
 };
@@ -355,7 +375,7 @@ class Environment {
   bool growing_ CELLAR_GUARDED_BY(txn_mu_) = false;
   int job_lock_fd_ = -1;
   bool unusable_ CELLAR_GUARDED_BY(txn_mu_) = false;  // a failed growth left no map (see Grow)
-  double last_sync_seconds_ = 0;  // steady clock, for kPeriodic
+  double last_sync_seconds_ = 0;                      // steady clock, for kPeriodic
 };
 
 // "mdb_put: MDB_MAP_FULL: Environment mapsize limit reached": names the LMDB call and its error.

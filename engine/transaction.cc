@@ -1,13 +1,15 @@
 // Transaction, WriteTransaction and Cursor (engine/env.h): reads, writes and commits of one LMDB
 // transaction; the environment that begins them and grows their map is env.cc.
-#include "engine/env.h"  // declares them
-
 #include <lmdb.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "base/check.h"
+#include "engine/env.h"  // declares them
 #include "engine/lmdb_status.h"
 
 namespace cellar {
@@ -27,7 +29,10 @@ std::string HexString(ByteView bytes, size_t group) {
 // Transaction
 
 Transaction::Transaction(Transaction&& other) noexcept
-    : env_(other.env_), txn_(other.txn_), live_cursors_(other.live_cursors_) {
+    : env_(other.env_),
+      txn_(other.txn_),
+      live_cursors_(other.live_cursors_),
+      writes_(other.writes_) {
   // Open cursors point at `other`; moving would leave them dangling.
   other.CheckNoCursors("transaction moved");
   other.txn_ = nullptr;
@@ -44,6 +49,7 @@ void Transaction::MoveFrom(Transaction&& other) noexcept {
   env_ = other.env_;
   txn_ = other.txn_;
   live_cursors_ = other.live_cursors_;
+  writes_ = other.writes_;
   other.txn_ = nullptr;
   other.env_ = nullptr;
   other.live_cursors_ = 0;
@@ -283,5 +289,72 @@ Status Cursor::SeekToFirst() { return Step(MDB_FIRST, ByteView()); }
 Status Cursor::SeekToLast() { return Step(MDB_LAST, ByteView()); }
 Status Cursor::Next() { return Step(MDB_NEXT, ByteView()); }
 Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
+
+bool WriteTransaction::WritesFilePages() const { return env_ != nullptr && env_->write_map(); }
+
+bool Transaction::AliasPages(const ByteView* values, size_t n, size_t skip, bool writable,
+                             PageAlias* alias) const {
+  alias->Reset();
+  if (txn_ == nullptr || n == 0) return false;
+  if (writes_ && !env_->write_map()) return false;
+  if (writable && !writes_) return false;
+  MDB_env* env = mdb_txn_env(txn_);
+  MDB_stat stat;
+  int fd = -1;
+  if (mdb_env_stat(env, &stat) != 0 || mdb_env_get_fd(env, &fd) != 0) return false;
+  const size_t page = stat.ms_psize;
+  if (page != size_t(::sysconf(_SC_PAGESIZE)) || (kLmdbPageHeader + skip) % page != 0) {
+    return false;
+  }
+  // The file offset of each tail, from its run's page header (LMDB's on-disk page: the page
+  // number in its first 8 bytes, the flags at byte 10, an overflow run's page count at byte 12).
+  constexpr uint16_t kOverflowPage = 0x04;  // LMDB's P_OVERFLOW
+  std::vector<uint64_t> offsets(n);
+  size_t total = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* head = values[i].data() - kLmdbPageHeader;
+    if (reinterpret_cast<uintptr_t>(head) % page != 0 || values[i].size() <= skip) return false;
+    uint64_t pgno;
+    uint16_t flags;
+    uint32_t run_pages;
+    std::memcpy(&pgno, head, 8);
+    std::memcpy(&flags, head + 10, 2);
+    std::memcpy(&run_pages, head + 12, 4);
+    const size_t tail = values[i].size() - skip;
+    if ((flags & kOverflowPage) == 0 ||
+        uint64_t(run_pages) * page < kLmdbPageHeader + values[i].size() ||
+        (i + 1 < n && tail % page != 0)) {
+      return false;
+    }
+    offsets[i] = pgno * page + kLmdbPageHeader + skip;
+    total += (tail + page - 1) / page * page;
+  }
+  // Address space first, then each tail over it: tails that follow each other in the file are
+  // one mapping (one VMA), however many records they span.
+  void* space =
+      ::mmap(nullptr, total, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  if (space == MAP_FAILED) return false;
+  uint8_t* out = static_cast<uint8_t*>(space);
+  const int prot = writable ? PROT_READ | PROT_WRITE : PROT_READ;
+  size_t at = 0;
+  for (size_t i = 0; i < n;) {
+    size_t bytes = (values[i].size() - skip + page - 1) / page * page;
+    size_t j = i + 1;
+    while (j < n && offsets[j] == offsets[i] + bytes) {
+      bytes += (values[j].size() - skip + page - 1) / page * page;
+      ++j;
+    }
+    if (::mmap(out + at, bytes, prot, MAP_SHARED | MAP_FIXED, fd, off_t(offsets[i])) ==
+        MAP_FAILED) {
+      ::munmap(space, total);
+      return false;
+    }
+    at += bytes;
+    i = j;
+  }
+  alias->data_ = out;
+  alias->bytes_ = total;
+  return true;
+}
 
 }  // namespace cellar

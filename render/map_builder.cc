@@ -76,9 +76,9 @@ struct RoomJob {
   // What Write counted against the writer's bound when it queued the job; the writer gives back
   // the same amount.
   uint64_t queued_bytes = 0;
-  bool replace = false;        // the room has maps that do not match its impacts: they go
-  bool from_maps = false;      // rebuilt from its own maps (they consumed its impacts)
-  bool in_place = false;       // built by the writer, in its transaction (BuildInPlace)
+  bool replace = false;    // the room has maps that do not match its impacts: they go
+  bool from_maps = false;  // rebuilt from its own maps (they consumed its impacts)
+  bool in_place = false;   // built by the writer, in its transaction (BuildInPlace)
   // BuildInPlace's first pass, kept for a second run of its transaction (after a map growth:
   // nothing else writes meanwhile, so the blocks are the same).
   std::vector<BlockCounts> in_place_counts;
@@ -182,7 +182,7 @@ Status MapState(const Transaction& txn, const BuildingTables& t, uint32_t room, 
 Status GatherMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t room,
                         HugePageBuffer* out, size_t* count) {
   *count = 0;
-  std::vector<PhotonNode> fallback, caustic_fallback;
+  PhotonMapMemory fallback, caustic_fallback;
   PhotonMapView global, caustic;
   Status s = ReadPhotonMap(txn, t, room, &fallback, &global);
   if (s.IsNotFound()) return Status::OK();
@@ -381,7 +381,7 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
     in_arena([&] {
       BuildLeftBalancedKdTreeInPlace(map.nodes, size_t(n), header->frame, KdTreeBuild::kParallel);
     });
-    return FinishPhotonMap(map, *header);
+    return FinishPhotonMap(txn, t, &map, *header);
   };
   CELLAR_RETURN_IF_ERROR(build_map(false, global, global_bounds, &job->header));
   if (caustic > 0) {
@@ -678,9 +678,9 @@ class MapBuildRun {
                              ? secs * double(total_photons_ - done) / double(done)
                              : 0.0;
       char line[160];
-      std::snprintf(line, sizeof(line),
-                    "room %u of %u, %.1f%% of %llu photons, %.1f s, %s", j.room + 1, room_count_,
-                    percent, static_cast<unsigned long long>(total_photons_), secs,
+      std::snprintf(line, sizeof(line), "room %u of %u, %.1f%% of %llu photons, %.1f s, %s",
+                    j.room + 1, room_count_, percent,
+                    static_cast<unsigned long long>(total_photons_), secs,
                     FormatTimeLeft(eta).c_str());
       progress_.Show(line, false);
     }
@@ -700,8 +700,7 @@ class MapBuildRun {
     summary_.rooms_replaced = rooms_replaced_;
     if (progress_.Due(true)) {
       char line[128];
-      std::snprintf(line, sizeof(line),
-                    "%llu rooms built, %llu skipped, %llu photons, %.2f s",
+      std::snprintf(line, sizeof(line), "%llu rooms built, %llu skipped, %llu photons, %.2f s",
                     static_cast<unsigned long long>(summary_.rooms_built),
                     static_cast<unsigned long long>(summary_.rooms_skipped),
                     static_cast<unsigned long long>(summary_.photons), summary_.seconds);
@@ -759,9 +758,9 @@ class MapBuildRun {
   tbb::task_arena writer_arena_{options_.threads > 0 ? options_.threads
                                                      : tbb::task_arena::automatic};
   ProgressReporter progress_{"maps", options_.progress};  // the writer thread's, after Start
-  uint32_t next_room_ = 0;       // stage 1 only
-  uint64_t rooms_skipped_ = 0;   // stage 1 only
-  uint64_t rooms_replaced_ = 0;  // stage 1 only
+  uint32_t next_room_ = 0;                                // stage 1 only
+  uint64_t rooms_skipped_ = 0;                            // stage 1 only
+  uint64_t rooms_replaced_ = 0;                           // stage 1 only
 
  public:
   // Photons of every room's impacts, for the progress line's share and ETA (set before the run).

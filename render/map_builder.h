@@ -36,13 +36,15 @@ struct MapBuildOptions {
 };
 
 // A room of in_place_photons or more is built in place, inside the writer's transaction: its
-// maps' records are reserved in the memory map (ReservePhotonMap), the photons decoded from their
-// blocks straight into the reserved nodes and the kd-tree built there by in-place selection
-// (BuildLeftBalancedKdTreeInPlace). What the build touches is the record itself: with a
+// maps' records are reserved in the memory map (ReservePhotonMap, the chunk records of a map of
+// more than kMapChunkNodes aliased end to end), the photons decoded from their blocks straight
+// into the reserved nodes and the kd-tree built there by in-place selection
+// (BuildLeftBalancedKdTreeInPlace). What the build touches is the records themselves: with a
 // write-map environment (EnvOptions::write_map) the file's pages, page cache, so a room needs no
-// memory in proportion to its photons but the bitmap of the build's last pass (1 bit per photon);
-// without it the pages LMDB allocates for the transaction, one copy of the map (16 bytes per
-// photon). `cellar maps` therefore opens the database with write_map when a room's map passes
+// memory in proportion to its photons but the bitmap of the build's last pass (1 bit per photon).
+// Without it a chunked map is built in memory of its own and copied into its chunk records, whose
+// pages LMDB allocates for the transaction: two copies of the map (32 bytes per photon) until the
+// commit. `cellar maps` therefore opens the database with write_map when a room's map passes
 // kWriteMapRecordBytes (LargestMapToBuild).
 inline constexpr uint64_t kWriteMapRecordBytes = uint64_t(128) << 20;
 

@@ -55,7 +55,7 @@ Status ReadPortalNeighbours(const Transaction& txn, const BuildingTables& t, con
 
 Status ViewNeighbourMaps(const Transaction& txn, const BuildingTables& t,
                          std::vector<PortalNeighbour>* neighbours,
-                         std::deque<std::vector<PhotonNode>>* fallbacks) {
+                         std::deque<PhotonMapMemory>* fallbacks) {
   for (PortalNeighbour& n : *neighbours) {
     PhotonMapView view;
     fallbacks->emplace_back();

@@ -67,12 +67,12 @@ Status ReadPortalNeighbours(const Transaction& txn, const BuildingTables& t, con
                             std::map<uint32_t, Vec3d>* origins, ValidatedRooms* validated,
                             std::vector<PortalNeighbour>* neighbours);
 
-// Views every neighbour's global and caustic maps in `txn` (NotFound: an empty map). Misaligned
-// records are copied into *fallbacks, which must outlive the use of the maps, as the views must
-// not outlive `txn`.
+// Views every neighbour's global and caustic maps in `txn` (NotFound: an empty map). What the
+// views rest on (PhotonMapMemory: a chunked map's alias, a misaligned record's copy) goes into
+// *fallbacks, which must outlive the use of the maps, as the views must not outlive `txn`.
 Status ViewNeighbourMaps(const Transaction& txn, const BuildingTables& t,
                          std::vector<PortalNeighbour>* neighbours,
-                         std::deque<std::vector<PhotonNode>>* fallbacks);
+                         std::deque<PhotonMapMemory>* fallbacks);
 // Clears every neighbour's map views (before their transaction closes).
 void ForgetNeighbourMaps(std::vector<PortalNeighbour>* neighbours);
 

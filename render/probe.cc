@@ -31,8 +31,8 @@ struct GatherRoom {
   std::unique_ptr<RoomAccel> accel;
   PhotonMap map, caustics;
   std::vector<PortalNeighbour> neighbours;
-  std::vector<PhotonNode> fallback, caustic_fallback;
-  std::deque<std::vector<PhotonNode>> neighbour_fallbacks;
+  PhotonMapMemory fallback, caustic_fallback;
+  std::deque<PhotonMapMemory> neighbour_fallbacks;
   std::vector<float> caustic_bandwidth;  // of each caustic photon (CausticBandwidth)
 };
 

@@ -113,7 +113,8 @@ class RenderRun {
     for (size_t i = 0; i < image->rgb.size(); ++i) image->rgb[i] = float(sums_.Get(i) * inv_spp);
     summary_->rooms_touched = touched_.size();
     summary_->rooms_seen = seen_.size();
-    summary_->lights_sampled = uint64_t(std::count(light_sampled_.begin(), light_sampled_.end(), 1));
+    summary_->lights_sampled =
+        uint64_t(std::count(light_sampled_.begin(), light_sampled_.end(), 1));
     return Status::OK();
   }
 
@@ -191,10 +192,10 @@ class RenderRun {
     CELLAR_RETURN_IF_ERROR(LoadRoom(txn, id, &lr));
     const size_t budget =
         std::max(kRayBlockRays, size_t(opt_.rays_per_batch) / (lr.lights.max_rays_per_hit() + 1 +
-                                                                 size_t(opt_.final_gather_rays)));
+                                                               size_t(opt_.final_gather_rays)));
     for (bool first_batch = true;; first_batch = false) {
       if (!txn.active()) CELLAR_RETURN_IF_ERROR(db_.env().BeginRead(&txn));
-      std::vector<PhotonNode> map_fallback, caustic_fallback;
+      PhotonMapMemory map_fallback, caustic_fallback;
       PhotonMapView map, caustic_map;
       Status s = ReadPhotonMap(txn, t_, id, &map_fallback, &map);
       if (s.IsNotFound()) {
@@ -210,7 +211,7 @@ class RenderRun {
         CELLAR_RETURN_IF_ERROR(s);
         lr.caustics = PhotonMap(caustic_map);
       }
-      std::deque<std::vector<PhotonNode>> neighbour_fallbacks;
+      std::deque<PhotonMapMemory> neighbour_fallbacks;
       CELLAR_RETURN_IF_ERROR(ViewNeighbourMaps(txn, t_, &lr.neighbours, &neighbour_fallbacks));
       lr.any_caustics = lr.caustics.size() > 0;  // the room's own (portal_gather.h)
       lr.any_photons = lr.photons.size() > 0;
@@ -254,16 +255,16 @@ class RenderRun {
       std::vector<size_t> block_start;
       MisalignedBlocks<QueuedRay> fallbacks;
       size_t from_blocks = 0;
-      CELLAR_RETURN_IF_ERROR(ForEachRayBlock(
-          txn, t_, id, &fallbacks,
-          [&](uint64_t seq, MappedArray<QueuedRay> items, bool* stop) -> Status {
-            seqs.push_back(seq);
-            block_start.push_back(from_blocks);
-            blocks.push_back(items);
-            from_blocks += items.size();
-            *stop = from_blocks >= budget;
-            return Status::OK();
-          }));
+      CELLAR_RETURN_IF_ERROR(
+          ForEachRayBlock(txn, t_, id, &fallbacks,
+                          [&](uint64_t seq, MappedArray<QueuedRay> items, bool* stop) -> Status {
+                            seqs.push_back(seq);
+                            block_start.push_back(from_blocks);
+                            blocks.push_back(items);
+                            from_blocks += items.size();
+                            *stop = from_blocks >= budget;
+                            return Status::OK();
+                          }));
       uint64_t from_camera = 0;
       if (id == opt_.camera.room && from_blocks < budget) {
         from_camera = std::min<uint64_t>(total_samples_ - generated_, budget - from_blocks);
@@ -400,7 +401,7 @@ class RenderRun {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start_ = Clock::now();
   ProgressReporter progress_{"render", opt_.progress};
-  uint64_t traced_items_ = 0;  // rays traced so far, stored and camera (progress)
+  uint64_t traced_items_ = 0;            // rays traced so far, stored and camera (progress)
   uint64_t generated_ = 0;               // camera samples traced so far
   std::map<uint32_t, uint64_t> queued_;  // rays waiting in the rays table, per room
   std::set<uint32_t> touched_;
@@ -462,7 +463,8 @@ uint64_t RenderMemoryBytes(const RenderOptions& options, uint64_t largest_room_t
   // And its caustic scratch. Not counted: a visit's per-photon arrays (a caustic photon's
   // bandwidth, 4 bytes; with final gathering a photon's irradiance, 12 bytes), which scale with
   // the room's map, not with the options.
-  bytes += threads * uint64_t(std::max(render_detail::CausticCap(options), options.caustic_k_nearest + 1)) *
+  bytes += threads *
+           uint64_t(std::max(render_detail::CausticCap(options), options.caustic_k_nearest + 1)) *
            sizeof(FoundPhoton);
   // A room decoded with its Embree BVH takes about 85 bytes a triangle (docs/architecture.md,
   // "Acceleration structures and the room cache"); the cache keeps others up to its budget.

@@ -317,10 +317,9 @@ Status WriteRoom(WriteTransaction& txn, const BuildingTables& t, const Room& roo
 
 Status ReadRoomFacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      RoomFacts* out) {
-  Status s = ReadFormatted(txn, t.rooms, RoomFactsKey(room), kRoomFactsFormat,
-                           [&](ByteView p, uint16_t version) {
-                             return DecodeRoomFacts(p, out, version);
-                           });
+  Status s =
+      ReadFormatted(txn, t.rooms, RoomFactsKey(room), kRoomFactsFormat,
+                    [&](ByteView p, uint16_t version) { return DecodeRoomFacts(p, out, version); });
   if (s.ok() && out->id != room) {
     return Status::Corruption(Transaction::Where(t.rooms, RoomFactsKey(room)) +
                               ": the facts of room " + std::to_string(out->id));
@@ -366,10 +365,9 @@ Status WriteRoomStats(WriteTransaction& txn, const BuildingTables& t, uint32_t r
 Status ReadLightVisibility(const Transaction& txn, const BuildingTables& t, uint32_t room,
                            std::vector<VisibleLight>* out) {
   out->clear();
-  Status s = ReadFormatted(txn, t.lightvis, RoomKey(room), kLightVisibilityFormat,
-                           [&](ByteView p, uint16_t version) {
-                             return DecodeLightVisibility(p, out, version);
-                           });
+  Status s = ReadFormatted(
+      txn, t.lightvis, RoomKey(room), kLightVisibilityFormat,
+      [&](ByteView p, uint16_t version) { return DecodeLightVisibility(p, out, version); });
   return s.IsNotFound() ? Status::OK() : s;
 }
 
@@ -581,135 +579,289 @@ Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t ro
 
 namespace {
 
-Status WriteMapUnder(WriteTransaction& txn, const BuildingTables& t, const std::string& key,
+std::string MapKey(uint32_t room, bool caustic) {
+  return caustic ? CausticMapKey(room) : RoomKey(room);
+}
+
+// A map may hold what a chunk index and the kd-tree build's 32-bit ranks address.
+constexpr uint64_t kMaxMapNodes = UINT32_MAX;
+
+// Removes the chunk records of `room`'s global or caustic map (a map being replaced or deleted).
+Status DeleteMapChunks(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                       bool caustic) {
+  std::vector<std::string> keys;
+  CELLAR_RETURN_IF_ERROR(txn.ForEachWithPrefix(
+      t.maps, MapChunkPrefix(room, caustic), [&](ByteView key, MappedBytes, bool*) {
+        keys.emplace_back(reinterpret_cast<const char*>(key.data()), key.size());
+        return Status::OK();
+      }));
+  for (const std::string& key : keys) CELLAR_RETURN_IF_ERROR(txn.Delete(t.maps, key));
+  return Status::OK();
+}
+
+Status PutMapChunk(WriteTransaction& txn, const BuildingTables& t, uint32_t room, bool caustic,
+                   uint32_t index, const PhotonNode* nodes, uint32_t count) {
+  uint8_t head[kMapChunkNodeOffset];
+  EncodePhotonMapChunkHead(index, count, head);
+  return txn.PutRawRecord(
+      t.maps, MapChunkKey(room, caustic, index), uint16_t(kPhotonMapChunkFormat.type),
+      kPhotonMapChunkFormat.version,
+      {ByteView(head, sizeof head), ByteView(nodes, size_t(count) * sizeof(PhotonNode))});
+}
+
+Status WriteMapUnder(WriteTransaction& txn, const BuildingTables& t, uint32_t room, bool caustic,
                      const PhotonMapHeader& header, const PhotonNode* nodes) {
+  const std::string key = MapKey(room, caustic);
+  if (header.count > kMaxMapNodes) {
+    return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
+                                   std::to_string(header.count) + " photons, more than " +
+                                   std::to_string(kMaxMapNodes));
+  }
+  CELLAR_RETURN_IF_ERROR(DeleteMapChunks(txn, t, room, caustic));
+  PhotonMapHeader h = header;
+  h.chunks = PhotonMapChunks(header.count);
+  for (uint32_t c = 0; c < h.chunks; ++c) {
+    CELLAR_RETURN_IF_ERROR(PutMapChunk(txn, t, room, caustic, c,
+                                       nodes + uint64_t(c) * kMapChunkNodes,
+                                       PhotonMapChunkNodes(h.count, c)));
+  }
   // Framed in LMDB's page, without a copy of the whole map in between: maps are the largest
   // records `cellar maps` writes.
-  const std::array<ByteView, 2> parts = PhotonMapPayload(header, nodes);
+  const std::array<ByteView, 2> parts = PhotonMapPayload(h, nodes);
+  if (h.chunks != 0) {
+    return txn.PutRawRecord(t.maps, key, uint16_t(kPhotonMapFormat.type), kPhotonMapFormat.version,
+                            {parts[0]});
+  }
   return txn.PutRawRecord(t.maps, key, uint16_t(kPhotonMapFormat.type), kPhotonMapFormat.version,
                           {parts[0], parts[1]});
 }
 
-Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
-                    std::vector<PhotonNode>* fallback, PhotonMapView* view);
-
-}  // namespace
-
-Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                      const PhotonMapHeader& header, const PhotonNode* nodes) {
-  return WriteMapUnder(txn, t, RoomKey(room), header, nodes);
-}
-
-Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                     std::vector<PhotonNode>* fallback, PhotonMapView* view) {
-  return ReadMapUnder(txn, t, RoomKey(room), fallback, view);
-}
-
-Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                       const PhotonMapHeader& header, const PhotonNode* nodes) {
-  return WriteMapUnder(txn, t, CausticMapKey(room), header, nodes);
-}
-
-Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                      std::vector<PhotonNode>* fallback, PhotonMapView* view) {
-  return ReadMapUnder(txn, t, CausticMapKey(room), fallback, view);
-}
-
-namespace {
-
-Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, const std::string& key,
-                    std::vector<PhotonNode>* fallback, PhotonMapView* view) {
+// Reads and checks the header of `room`'s global or caustic map; *payload is the record's.
+Status ReadMapHeaderUnder(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                          bool caustic, PhotonMapHeader* header, ByteView* payload) {
+  const std::string key = MapKey(room, caustic);
   DecodeScratch unused;
-  ByteView payload;
-  CELLAR_RETURN_IF_ERROR(txn.GetRecord(t.maps, key, kPhotonMapFormat.expect, &unused, &payload));
+  uint16_t version = 0;
+  CELLAR_RETURN_IF_ERROR(
+      txn.GetRecord(t.maps, key, kPhotonMapFormat.expect, &unused, payload, &version));
   const std::string where = Transaction::Where(t.maps, key);
-  if (payload.size() < sizeof(PhotonMapHeader)) {
+  if (payload->size() < sizeof(PhotonMapHeader)) {
     return Status::Corruption(where + ": photon map shorter than its header");
   }
-  std::memcpy(&view->header, payload.data(), sizeof(PhotonMapHeader));
-  if (!FrameIsValid(view->header.frame)) {
+  std::memcpy(header, payload->data(), sizeof(PhotonMapHeader));
+  if (!FrameIsValid(header->frame)) {
     return Status::Corruption(where + ": photon map's quantization frame is not finite");
   }
-  if ((view->header.flags & ~kMapConsumedImpacts) != 0) {
+  if ((header->flags & ~kMapConsumedImpacts) != 0) {
     return Status::Corruption(where + ": photon map has unknown flags " +
-                              std::to_string(view->header.flags));
+                              std::to_string(header->flags));
   }
-  ByteView nodes = payload.substr(sizeof(PhotonMapHeader));
+  if ((version < 3 && header->chunks != 0) ||
+      (version >= 3 && header->chunks != PhotonMapChunks(header->count))) {
+    return Status::Corruption(where + ": photon map of " + std::to_string(header->count) +
+                              " photons says it has " + std::to_string(header->chunks) + " chunks");
+  }
+  const size_t node_bytes = payload->size() - sizeof(PhotonMapHeader);
   // Divides rather than multiplies: a corrupt count times 16 can wrap around to the size present.
-  if (nodes.size() % sizeof(PhotonNode) != 0 ||
-      nodes.size() / sizeof(PhotonNode) != view->header.count) {
-    return Status::Corruption(where + ": photon map header says " +
-                              std::to_string(view->header.count) + " photons, record holds " +
-                              std::to_string(nodes.size() / sizeof(PhotonNode)));
+  const uint64_t held = node_bytes / sizeof(PhotonNode);
+  if (node_bytes % sizeof(PhotonNode) != 0 || (header->chunks == 0 && held != header->count) ||
+      (header->chunks != 0 && held != 0)) {
+    return Status::Corruption(where + ": photon map header says " + std::to_string(header->count) +
+                              " photons, record holds " + std::to_string(held));
   }
-  if (MappedArray<PhotonNode>::FromBytes(nodes, &view->nodes)) return Status::OK();
-  fallback->resize(view->header.count);
-  if (!nodes.empty()) std::memcpy(fallback->data(), nodes.data(), nodes.size());
-  MappedArray<PhotonNode>::FromBytes(ByteView(fallback->data(), nodes.size()), &view->nodes);
+  return Status::OK();
+}
+
+Status ReadMapUnder(const Transaction& txn, const BuildingTables& t, uint32_t room, bool caustic,
+                    PhotonMapMemory* memory, PhotonMapView* view) {
+  memory->alias.Reset();
+  *view = PhotonMapView();
+  ByteView payload;
+  CELLAR_RETURN_IF_ERROR(ReadMapHeaderUnder(txn, t, room, caustic, &view->header, &payload));
+  const uint64_t count = view->header.count;
+  if (view->header.chunks == 0) {
+    ByteView nodes = payload.substr(sizeof(PhotonMapHeader));
+    if (MappedArray<PhotonNode>::FromBytes(nodes, &view->nodes)) return Status::OK();
+    memory->copy.resize(count);
+    if (!nodes.empty()) std::memcpy(memory->copy.data(), nodes.data(), nodes.size());
+    MappedArray<PhotonNode>::FromBytes(ByteView(memory->copy.data(), nodes.size()), &view->nodes);
+    return Status::OK();
+  }
+  std::vector<ByteView> values(view->header.chunks), parts(view->header.chunks);
+  for (uint32_t c = 0; c < view->header.chunks; ++c) {
+    const std::string key = MapChunkKey(room, caustic, c);
+    MappedBytes value;
+    Status got = txn.Get(t.maps, key, &value);
+    if (got.IsNotFound()) {
+      // Not "no map": the map is there and a part of it is not.
+      return Status::Corruption(Transaction::Where(t.maps, MapKey(room, caustic)) +
+                                ": photon map chunk " + std::to_string(c) + " of " +
+                                std::to_string(view->header.chunks) + " is missing");
+    }
+    CELLAR_RETURN_IF_ERROR(got);
+    DecodeScratch unused;
+    ByteView chunk;
+    CELLAR_RETURN_IF_ERROR(DecodeRecord(value.bytes(), kPhotonMapChunkFormat.expect,
+                                        Transaction::Where(t.maps, key), &unused, &chunk));
+    values[c] = value.bytes();
+    const uint32_t expected = PhotonMapChunkNodes(count, c);
+    PhotonMapChunkHeader h;
+    if (chunk.size() >= sizeof h) std::memcpy(&h, chunk.data(), sizeof h);
+    if (chunk.size() != kMapChunkNodeOffset + size_t(expected) * sizeof(PhotonNode) ||
+        h.index != c || h.count != expected || h.zero != 0) {
+      return Status::Corruption(
+          Transaction::Where(t.maps, key) + ": photon map chunk " + std::to_string(c) +
+          " does not hold nodes " + std::to_string(uint64_t(c) * kMapChunkNodes) + " to " +
+          std::to_string(uint64_t(c) * kMapChunkNodes + expected) + " of its map");
+    }
+    parts[c] = chunk.substr(kMapChunkNodeOffset);
+  }
+  const size_t bytes = size_t(count) * sizeof(PhotonNode);
+  if (txn.AliasPages(values.data(), values.size(), kRecordHeaderSize + kMapChunkNodeOffset, false,
+                     &memory->alias)) {
+    MappedArray<PhotonNode>::FromBytes(ByteView(memory->alias.data(), bytes), &view->nodes);
+    return Status::OK();
+  }
+  memory->copy.resize(count);
+  uint8_t* out = reinterpret_cast<uint8_t*>(memory->copy.data());
+  for (ByteView part : parts) {
+    std::memcpy(out, part.data(), part.size());
+    out += part.size();
+  }
+  MappedArray<PhotonNode>::FromBytes(ByteView(memory->copy.data(), bytes), &view->nodes);
   return Status::OK();
 }
 
 }  // namespace
 
+Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                      const PhotonMapHeader& header, const PhotonNode* nodes) {
+  return WriteMapUnder(txn, t, room, false, header, nodes);
+}
+
+Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                     PhotonMapMemory* memory, PhotonMapView* view) {
+  return ReadMapUnder(txn, t, room, false, memory, view);
+}
+
+Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
+                       const PhotonMapHeader& header, const PhotonNode* nodes) {
+  return WriteMapUnder(txn, t, room, true, header, nodes);
+}
+
+Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                      PhotonMapMemory* memory, PhotonMapView* view) {
+  return ReadMapUnder(txn, t, room, true, memory, view);
+}
+
 Status DeletePhotonMaps(WriteTransaction& txn, const BuildingTables& t, uint32_t room) {
-  std::vector<PhotonNode> fallback;
-  PhotonMapView view;
-  Status read = ReadPhotonMap(txn, t, room, &fallback, &view);
-  if (read.ok() && view.consumed()) {
+  PhotonMapHeader header;
+  ByteView payload;
+  Status read = ReadMapHeaderUnder(txn, t, room, false, &header, &payload);
+  if (read.ok() && (header.flags & kMapConsumedImpacts) != 0) {
     return Status::InvalidArgument(
         "room " + std::to_string(room) +
         "'s photons are in its photon map (`cellar maps` consumed its impacts): a trace cannot "
         "add to them; start over with `cellar trace --restart`");
   }
   if (!read.ok() && !read.IsNotFound()) return read;
-  for (const std::string& key : {RoomKey(room), CausticMapKey(room)}) {
-    Status s = txn.Delete(t.maps, key);
+  for (bool caustic : {false, true}) {
+    Status s = txn.Delete(t.maps, MapKey(room, caustic));
     if (!s.ok() && !s.IsNotFound()) return s;
+    CELLAR_RETURN_IF_ERROR(DeleteMapChunks(txn, t, room, caustic));
   }
   return Status::OK();
 }
 
 Status DeleteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room) {
   Status s = txn.Delete(t.maps, CausticMapKey(room));
-  return s.IsNotFound() ? Status::OK() : s;
+  if (!s.ok() && !s.IsNotFound()) return s;
+  return DeleteMapChunks(txn, t, room, true);
 }
 
 Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room, bool caustic,
                         uint64_t count, ReservedPhotonMap* map) {
   *map = ReservedPhotonMap();
-  const std::string key = caustic ? CausticMapKey(room) : RoomKey(room);
-  constexpr uint64_t kMaxNodes =
-      (kMaxRawPayloadSize - sizeof(PhotonMapHeader)) / sizeof(PhotonNode);
-  if (count > kMaxNodes) {
+  const std::string key = MapKey(room, caustic);
+  if (count > kMaxMapNodes) {
     return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
-                                   std::to_string(count) + " photons, more than the " +
-                                   std::to_string(kMaxNodes) + " one record holds");
+                                   std::to_string(count) + " photons, more than " +
+                                   std::to_string(kMaxMapNodes));
   }
-  CELLAR_RETURN_IF_ERROR(txn.ReserveRawRecord(
-      t.maps, key, uint16_t(kPhotonMapFormat.type), kPhotonMapFormat.version,
-      sizeof(PhotonMapHeader) + size_t(count) * sizeof(PhotonNode), &map->record));
-  uint8_t* nodes = map->record.payload() + sizeof(PhotonMapHeader);
-  // A value in overflow pages starts 16-byte aligned, so the nodes (64 bytes in) are too; a small
-  // value lives inside a leaf page, 2-byte aligned only.
-  if (reinterpret_cast<uintptr_t>(nodes) % alignof(PhotonNode) != 0) {
-    return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
-                                   std::to_string(count) +
-                                   " photons is too small to be built in place (misaligned)");
-  }
-  map->nodes = reinterpret_cast<PhotonNode*>(nodes);
+  map->room = room;
+  map->caustic = caustic;
   map->count = count;
+  CELLAR_RETURN_IF_ERROR(DeleteMapChunks(txn, t, room, caustic));
+  const uint32_t chunks = PhotonMapChunks(count);
+  if (chunks == 0) {
+    CELLAR_RETURN_IF_ERROR(txn.ReserveRawRecord(
+        t.maps, key, uint16_t(kPhotonMapFormat.type), kPhotonMapFormat.version,
+        sizeof(PhotonMapHeader) + size_t(count) * sizeof(PhotonNode), &map->record));
+    uint8_t* nodes = map->record.payload() + sizeof(PhotonMapHeader);
+    // A value in overflow pages starts 16-byte aligned, so the nodes (64 bytes in) are too; a
+    // small value lives inside a leaf page, 2-byte aligned only.
+    if (reinterpret_cast<uintptr_t>(nodes) % alignof(PhotonNode) != 0) {
+      return Status::InvalidArgument(Transaction::Where(t.maps, key) + ": a photon map of " +
+                                     std::to_string(count) +
+                                     " photons is too small to be built in place (misaligned)");
+    }
+    map->nodes = reinterpret_cast<PhotonNode*>(nodes);
+    return Status::OK();
+  }
+  if (txn.WritesFilePages()) {
+    std::vector<ByteView> values(chunks);
+    map->chunks.resize(chunks);
+    for (uint32_t c = 0; c < chunks; ++c) {
+      const uint32_t n = PhotonMapChunkNodes(count, c);
+      ReservedRecord& r = map->chunks[c];
+      CELLAR_RETURN_IF_ERROR(txn.ReserveRawRecord(
+          t.maps, MapChunkKey(room, caustic, c), uint16_t(kPhotonMapChunkFormat.type),
+          kPhotonMapChunkFormat.version, kMapChunkNodeOffset + size_t(n) * sizeof(PhotonNode), &r));
+      EncodePhotonMapChunkHead(c, n, r.payload());
+      values[c] = ByteView(r.value, kRecordHeaderSize + r.payload_bytes);
+    }
+    if (txn.AliasPages(values.data(), values.size(), kRecordHeaderSize + kMapChunkNodeOffset, true,
+                       &map->alias)) {
+      map->nodes = reinterpret_cast<PhotonNode*>(map->alias.data());
+      return Status::OK();
+    }
+    map->chunks.clear();  // FinishPhotonMap writes them again from the staging copy
+  }
+  map->staging.resize(count);
+  map->nodes = map->staging.data();
   return Status::OK();
 }
 
-Status FinishPhotonMap(const ReservedPhotonMap& map, const PhotonMapHeader& header) {
-  if (header.count != map.count || map.record.value == nullptr) {
+Status FinishPhotonMap(WriteTransaction& txn, const BuildingTables& t, ReservedPhotonMap* map,
+                       const PhotonMapHeader& header) {
+  if (header.count != map->count || map->nodes == nullptr) {
     return Status::InvalidArgument("photon map header of " + std::to_string(header.count) +
-                                   " photons for a record reserved for " +
-                                   std::to_string(map.count));
+                                   " photons for a map reserved for " + std::to_string(map->count));
   }
-  std::memcpy(map.record.payload(), &header, sizeof header);
-  FinishReservedRecord(map.record);
-  return Status::OK();
+  PhotonMapHeader h = header;
+  h.chunks = PhotonMapChunks(h.count);
+  if (h.chunks == 0) {
+    std::memcpy(map->record.payload(), &h, sizeof h);
+    FinishReservedRecord(map->record);
+    *map = ReservedPhotonMap();
+    return Status::OK();
+  }
+  if (!map->chunks.empty()) {
+    // The nodes were written through the alias into the chunks' own pages.
+    map->alias.Reset();
+    for (const ReservedRecord& r : map->chunks) FinishReservedRecord(r);
+  } else {
+    for (uint32_t c = 0; c < h.chunks; ++c) {
+      CELLAR_RETURN_IF_ERROR(PutMapChunk(txn, t, map->room, map->caustic, c,
+                                         map->nodes + uint64_t(c) * kMapChunkNodes,
+                                         PhotonMapChunkNodes(h.count, c)));
+    }
+  }
+  const uint32_t room = map->room;
+  const bool caustic = map->caustic;
+  *map = ReservedPhotonMap();
+  return txn.PutRawRecord(t.maps, MapKey(room, caustic), uint16_t(kPhotonMapFormat.type),
+                          kPhotonMapFormat.version, {ByteView(&h, sizeof h)});
 }
 
 uint64_t PhotonMapRecordBytes(uint64_t photons) {
@@ -810,18 +962,19 @@ Status CountMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_t
   *photons = 0;
   *has_map = false;
   if (consumed != nullptr) *consumed = false;
-  std::vector<PhotonNode> fallback;
-  PhotonMapView view;
-  Status s = ReadPhotonMap(txn, t, room, &fallback, &view);
+  // The headers only: a chunked map's nodes are not read to count them.
+  PhotonMapHeader header;
+  ByteView payload;
+  Status s = ReadMapHeaderUnder(txn, t, room, false, &header, &payload);
   if (s.IsNotFound()) return Status::OK();
   CELLAR_RETURN_IF_ERROR(s);
   *has_map = true;
-  if (consumed != nullptr) *consumed = view.consumed();
-  *photons = view.header.count;
-  s = ReadCausticMap(txn, t, room, &fallback, &view);
+  if (consumed != nullptr) *consumed = (header.flags & kMapConsumedImpacts) != 0;
+  *photons = header.count;
+  s = ReadMapHeaderUnder(txn, t, room, true, &header, &payload);
   if (s.IsNotFound()) return Status::OK();
   CELLAR_RETURN_IF_ERROR(s);
-  *photons += view.header.count;
+  *photons += header.count;
   return Status::OK();
 }
 

@@ -179,8 +179,7 @@ Status WriteLightVisibility(WriteTransaction& txn, const BuildingTables& t, uint
                             const std::vector<VisibleLight>& lights);
 
 // NotFound when the trace traces no light rays (LightRayProgress).
-Status ReadLightRayProgress(const Transaction& txn, const BuildingTables& t,
-                            LightRayProgress* out);
+Status ReadLightRayProgress(const Transaction& txn, const BuildingTables& t, LightRayProgress* out);
 Status WriteLightRayProgress(WriteTransaction& txn, const BuildingTables& t,
                              const LightRayProgress& p);
 
@@ -254,9 +253,9 @@ Status NextBlockSequence(const Transaction& txn, const Table& table, uint32_t ro
 
 // --- Records read in place ----------------------------------------------------------------------
 
-// `room`'s room record (`rooms`) or grid record (`grids`) as stored, a view into the map valid while
-// `txn` lives, for DecodeRoomRecord / DecodeRoomGridRecord on another thread or later; *where names
-// the record. NotFound (plain) when the room has no such record.
+// `room`'s room record (`rooms`) or grid record (`grids`) as stored, a view into the map valid
+// while `txn` lives, for DecodeRoomRecord / DecodeRoomGridRecord on another thread or later; *where
+// names the record. NotFound (plain) when the room has no such record.
 Status GetRoomRecord(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      MappedBytes* record, std::string* where);
 Status GetRoomGridRecord(const Transaction& txn, const BuildingTables& t, uint32_t room,
@@ -268,20 +267,31 @@ Status ListRooms(const Transaction& txn, const BuildingTables& t, std::vector<ui
 // --- Photon maps ---------------------------------------------------------------------------------
 
 // A room's photon map in place in the memory map: its nodes are read without copying. Valid while
-// the transaction that produced it lives (see engine/bytes.h).
+// the transaction that produced it lives (see engine/bytes.h) and its PhotonMapMemory.
 struct PhotonMapView {
   PhotonMapHeader header;
   MappedArray<PhotonNode> nodes;
   bool consumed() const { return (header.flags & kMapConsumedImpacts) != 0; }
 };
 
+// What a PhotonMapView's nodes may rest on besides the map record: the address space through
+// which a chunked map's chunk records are seen as one array (PageAlias, no copy), or a copy of
+// nodes that cannot be read in place (a misaligned record; chunks the system would not alias).
+// It must outlive every use of the view's nodes. Each read replaces what it held. Move-only.
+struct PhotonMapMemory {
+  std::vector<PhotonNode> copy;
+  PageAlias alias;
+};
+
+// Writes `room`'s map (header.chunks is set by the writer: nodes in the record, or in chunk
+// records past kMapChunkNodes), replacing the one it had and its chunks.
 Status WritePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                       const PhotonMapHeader& header, const PhotonNode* nodes);
-// NotFound when the room has no map. *fallback is used only if the record is misaligned. A map
-// whose frame is not finite, or with unknown flags, is Corruption naming its key; a map of
-// version 1 (24-byte nodes) is VersionMismatch.
+// NotFound when the room has no map. A map whose frame is not finite, with unknown flags, or whose
+// chunks are missing or do not fit its header is Corruption naming its key; a map of version 1
+// (24-byte nodes) is VersionMismatch.
 Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                     std::vector<PhotonNode>* fallback, PhotonMapView* view);
+                     PhotonMapMemory* memory, PhotonMapView* view);
 
 // A room's caustic photon map (its impacts flagged kImpactCausticFlag), a photon map record under
 // CausticMapKey(room) in the maps table. Only rooms with caustic photons have one: NotFound
@@ -289,25 +299,37 @@ Status ReadPhotonMap(const Transaction& txn, const BuildingTables& t, uint32_t r
 Status WriteCausticMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
                        const PhotonMapHeader& header, const PhotonNode* nodes);
 Status ReadCausticMap(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                      std::vector<PhotonNode>* fallback, PhotonMapView* view);
+                      PhotonMapMemory* memory, PhotonMapView* view);
 
-// A photon map record reserved in a write transaction, for a writer that builds the map in place
-// (render/map_builder.cc): `nodes` is the space of its `count` nodes inside the record's value,
-// in the memory map. Fill them, then FinishPhotonMap; nothing else may be written in the
-// transaction meanwhile (WriteTransaction::ReserveRawRecord).
+// A photon map reserved in a write transaction, for a writer that builds the map in place
+// (render/map_builder.cc): `nodes` is the contiguous space of its `count` nodes. Fill them, then
+// FinishPhotonMap; nothing else may be written in the transaction meanwhile. Where the space is:
+// - an unchunked map: inside the record's value (WriteTransaction::ReserveRawRecord);
+// - a chunked map in a transaction that writes the file's pages (WritesFilePages): the chunk
+//   records' values, reserved together and aliased end to end (LMDB never moves such pages
+//   before the commit);
+// - otherwise (or if aliasing fails): `staging`, memory of its own, which FinishPhotonMap copies
+//   into the chunk records; the caller bounds it (`cellar maps` switches to write_map past
+//   kWriteMapRecordBytes, render/map_builder.h).
 struct ReservedPhotonMap {
   PhotonNode* nodes = nullptr;
   uint64_t count = 0;
-  ReservedRecord record;
+  uint32_t room = 0;
+  bool caustic = false;
+  ReservedRecord record;               // unchunked
+  std::vector<ReservedRecord> chunks;  // chunked, aliased
+  PageAlias alias;
+  std::vector<PhotonNode, UninitializedAllocator<PhotonNode>> staging;
 };
 // Reserves `room`'s global map (caustic false) or caustic map (true) of `count` nodes, replacing
-// the one it had. InvalidArgument when `count` nodes pass the raw record limit.
-Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room,
-                        bool caustic, uint64_t count, ReservedPhotonMap* map);
-// Writes `header` (header.count must be map.count, else InvalidArgument) in front of the nodes
-// and frames the record (its checksum covers the nodes as they now are): the same bytes as
-// WritePhotonMap / WriteCausticMap of that header and those nodes.
-Status FinishPhotonMap(const ReservedPhotonMap& map, const PhotonMapHeader& header);
+// the one it had. InvalidArgument when `count` passes what a map may hold (2^32 - 1 nodes).
+Status ReservePhotonMap(WriteTransaction& txn, const BuildingTables& t, uint32_t room, bool caustic,
+                        uint64_t count, ReservedPhotonMap* map);
+// Writes `header` (header.count must be map.count, else InvalidArgument) and frames the records
+// (their checksums cover the nodes as they now are): the same bytes as WritePhotonMap /
+// WriteCausticMap of that header and those nodes. Releases the reservation's memory.
+Status FinishPhotonMap(WriteTransaction& txn, const BuildingTables& t, ReservedPhotonMap* map,
+                       const PhotonMapHeader& header);
 
 // Removes `room`'s photon maps (global and caustic), if it has any. Maps that consumed the room's
 // impacts (kMapConsumedImpacts) hold its only copy of its photons: for them it deletes nothing

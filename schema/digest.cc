@@ -23,11 +23,14 @@ Status ComputeDigest(BuildingDb& db, BuildingDigest* digest) {
     ReadTransaction rt;
     CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
     std::vector<PhotonImpact> room_impacts;
-    std::vector<PhotonNode> fallback;
-    // A map's header (count, frame, flags) and nodes as stored, after the room id.
+    PhotonMapMemory fallback;
+    // A map's header (count, frame, flags) and nodes as stored, after the room id. How the nodes
+    // are stored (in the record or in chunks) is left out: the same map gives the same digest.
     auto hash_map = [&](uint64_t id, const PhotonMapView& view) {
       maps.Update(&id, sizeof id);
-      maps.Update(&view.header, sizeof view.header);
+      PhotonMapHeader header = view.header;
+      header.chunks = 0;
+      maps.Update(&header, sizeof header);
       maps.Update(view.nodes.data(), view.nodes.size() * sizeof(PhotonNode));
     };
     ImpactBlockScratch block_scratch;

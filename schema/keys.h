@@ -41,6 +41,28 @@ inline bool ParseCausticMapKey(ByteView key, uint32_t* room) {
   return ParseRoomKeyWithSuffix(key, kCausticMapKeySuffix, room);
 }
 
+// maps: the chunks of a map too large for one record (schema/photon_map_record.h): the room key,
+// a suffix byte (kMapChunkKeySuffix for the global map's chunks, one more for the caustic map's)
+// and the chunk's index, big-endian: a room's chunks sort after its maps, in index order.
+inline constexpr uint8_t kMapChunkKeySuffix = 2;
+inline std::string MapChunkPrefix(uint32_t room, bool caustic) {
+  return RoomKeyWithSuffix(room, uint8_t(kMapChunkKeySuffix + (caustic ? 1 : 0)));
+}
+inline std::string MapChunkKey(uint32_t room, bool caustic, uint32_t chunk) {
+  std::string k = MapChunkPrefix(room, caustic);
+  PutBigEndian32(&k, chunk);
+  return k;
+}
+inline bool ParseMapChunkKey(ByteView key, uint32_t* room, bool* caustic, uint32_t* chunk) {
+  if (key.size() != kRoomKeySize + 5) return false;
+  const uint8_t suffix = key[kRoomKeySize];
+  if (suffix != kMapChunkKeySuffix && suffix != kMapChunkKeySuffix + 1) return false;
+  *room = GetBigEndian32(key.data());
+  *caustic = suffix != kMapChunkKeySuffix;
+  *chunk = GetBigEndian32(key.data() + kRoomKeySize + 1);
+  return true;
+}
+
 // rooms: a room's facts (RoomFacts), beside its record.
 inline constexpr uint8_t kRoomFactsKeySuffix = 1;
 inline std::string RoomFactsKey(uint32_t room) {

@@ -1,5 +1,7 @@
 #include "schema/photon_map_record.h"
 
+#include <cstring>
+
 #include "engine/coding.h"
 
 namespace cellar {
@@ -11,6 +13,14 @@ std::array<ByteView, 2> PhotonMapPayload(const PhotonMapHeader& h, const PhotonN
 void EncodePhotonMap(const PhotonMapHeader& h, const PhotonNode* nodes, std::string* out) {
   ByteWriter w(out);
   for (ByteView part : PhotonMapPayload(h, nodes)) w.Raw(part.data(), part.size());
+}
+
+void EncodePhotonMapChunkHead(uint32_t index, uint32_t count, uint8_t* out) {
+  PhotonMapChunkHeader h;
+  h.index = index;
+  h.count = count;
+  std::memset(out, 0, kMapChunkNodeOffset);
+  std::memcpy(out, &h, sizeof h);
 }
 
 }  // namespace cellar

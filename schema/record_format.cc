@@ -18,9 +18,13 @@ const RecordFormat kPendingBlockFormat =
     MakeFormat(RecordType::kPendingBlock, 1, Codec::kRaw, "pending photon block");
 const RecordFormat kImpactBlockFormat =
     MakeFormat(RecordType::kImpactBlock, 1, Codec::kRaw, "impact block");
+// Version 3 gives the header's last word a meaning (the map's chunk count); a version 2 record
+// has 0 there and reads as an unchunked map.
 const RecordFormat kPhotonMapFormat =
-    RecordFormat{RecordType::kPhotonMap, 2, Codec::kRaw,
-                 RecordExpectation{uint16_t(RecordType::kPhotonMap), 2, 2, "photon map"}};
+    RecordFormat{RecordType::kPhotonMap, 3, Codec::kRaw,
+                 RecordExpectation{uint16_t(RecordType::kPhotonMap), 2, 3, "photon map"}};
+const RecordFormat kPhotonMapChunkFormat =
+    MakeFormat(RecordType::kPhotonMapChunk, 1, Codec::kRaw, "photon map chunk");
 const RecordFormat kRayBlockFormat = MakeFormat(RecordType::kRayBlock, 1, Codec::kRaw, "ray block");
 const RecordFormat kLightVisibilityFormat =
     MakeFormat(RecordType::kLightVisibility, 2, Codec::kRaw, "light visibility");

@@ -32,6 +32,7 @@ enum class RecordType : uint16_t {
   kRoomFacts = 15,
   kLightRayProgress = 16,
   kImpactBlockRoom16 = 17,  // impact block, 16-byte layout over the room's frame (the default)
+  kPhotonMapChunk = 18,     // a part of a photon map too large for one record
 };
 
 struct RecordFormat {
@@ -45,6 +46,7 @@ extern const RecordFormat kRoomFormat;
 extern const RecordFormat kPendingBlockFormat;
 extern const RecordFormat kImpactBlockFormat;
 extern const RecordFormat kPhotonMapFormat;
+extern const RecordFormat kPhotonMapChunkFormat;
 extern const RecordFormat kRayBlockFormat;
 extern const RecordFormat kLightVisibilityFormat;
 extern const RecordFormat kRoomStatsFormat;

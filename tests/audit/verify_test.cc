@@ -323,7 +323,8 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
     ReadTransaction rt;
     ASSERT_OK(db->env().BeginRead(&rt));
     PhotonMapView view;
-    ASSERT_OK(ReadPhotonMap(rt, db->tables(), 0, &nodes, &view));
+    PhotonMapMemory memory;
+    ASSERT_OK(ReadPhotonMap(rt, db->tables(), 0, &memory, &view));
     h = view.header;
     nodes.assign(view.nodes.begin(), view.nodes.end());
   }
@@ -340,6 +341,43 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
   VerifyReport r = Verify(*db);
   EXPECT_TRUE(HasProblem(r, "maps", "maps key 00000000", "not a kd-tree")) << Lines(r);
   EXPECT_EQ(r.problems.size(), 1u) << Lines(r);
+}
+
+TEST(Verify, ChunkedMapsVerifyAndAMissingOrStrayChunkIsReported) {
+  TempDir tmp;
+  std::unique_ptr<BuildingDb> db = GeneratedBuilding(tmp.Sub("db"), "two-rooms");
+  ASSERT_NE(db, nullptr);
+  TraceOptions t;
+  t.photons_per_light = 60000;  // rooms of more than kMapChunkNodes impacts
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(*db, t, &ts));
+  MapBuildSummary ms;
+  ASSERT_OK(BuildPhotonMaps(*db, MapBuildOptions(), &ms));
+  uint32_t chunks = 0;
+  {
+    ReadTransaction rt;
+    ASSERT_OK(db->env().BeginRead(&rt));
+    PhotonMapView view;
+    PhotonMapMemory memory;
+    ASSERT_OK(ReadPhotonMap(rt, db->tables(), 0, &memory, &view));
+    chunks = view.header.chunks;
+  }
+  ASSERT_GE(chunks, 2u) << "room 0's map is not chunked";
+  VerifyReport r = Verify(*db);
+  EXPECT_TRUE(r.problems.empty()) << Lines(r);
+
+  const Table& maps = db->tables().maps;
+  const std::string first = RawValue(*db, maps, MapChunkKey(0, false, 0));
+  PutRaw(*db, maps, MapChunkKey(1, true, 5), first);  // a chunk of no map
+  ASSERT_OK(db->env().Update(
+      [&](WriteTransaction& txn) { return txn.Delete(maps, MapChunkKey(0, false, 1)); }));
+  r = Verify(*db);
+  EXPECT_TRUE(HasProblem(r, "maps", "maps key 00000000",
+                         "chunk 1 of " + std::to_string(chunks) + " is missing"))
+      << Lines(r);
+  EXPECT_TRUE(
+      HasProblem(r, "maps", Transaction::Where(maps, MapChunkKey(1, true, 5)), "a chunk of no map"))
+      << Lines(r);
 }
 
 TEST(Verify, ImpactOutsideItsRoomIsReported) {

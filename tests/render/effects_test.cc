@@ -50,7 +50,7 @@ MapBuildSummary Maps(BuildingDb& db, bool caustic_map = true, bool rebuild = fal
 Status MapNodes(BuildingDb& db, uint32_t room, bool caustic, std::vector<PhotonImpact>* out) {
   ReadTransaction rt;
   CELLAR_RETURN_IF_ERROR(db.env().BeginRead(&rt));
-  std::vector<PhotonNode> fallback;
+  PhotonMapMemory fallback;
   PhotonMapView view;
   CELLAR_RETURN_IF_ERROR(caustic ? ReadCausticMap(rt, db.tables(), room, &fallback, &view)
                                  : ReadPhotonMap(rt, db.tables(), room, &fallback, &view));

@@ -90,7 +90,7 @@ class MapBuilder : public ::testing::Test {
   Status ReadMap(uint32_t room, PhotonMapHeader* header, std::vector<PhotonNode>* nodes) {
     ReadTransaction txn;
     CELLAR_RETURN_IF_ERROR(db_->env().BeginRead(&txn));
-    std::vector<PhotonNode> fallback;
+    PhotonMapMemory fallback;
     PhotonMapView view;
     CELLAR_RETURN_IF_ERROR(ReadPhotonMap(txn, db_->tables(), room, &fallback, &view));
     *header = view.header;
@@ -173,6 +173,7 @@ class MapBuilder : public ::testing::Test {
       PhotonMapHeader expect_header;
       BuildLeftBalancedKdTree(impacts_[room], &expect, &expect_header);
       expect_header.flags = kMapConsumedImpacts;
+      expect_header.chunks = PhotonMapChunks(expect_header.count);
       EXPECT_EQ(std::memcmp(&header, &expect_header, sizeof(header)), 0);
       // An empty room's vectors have no data pointer, and memcmp(nullptr, ...) is undefined even
       // for 0 bytes (UBSan stops there).
@@ -277,8 +278,25 @@ TEST_F(MapBuilder, InPlaceBuildStoresTheRecordsOfTheAllocatedBuild) {
   MapBuildSummary summary;
   ASSERT_OK(BuildPhotonMaps(*db_, allocated, &summary));
   const auto expect = MapRecords();
-  // 8 rooms with photons (room 5: an empty global map), 4 caustic maps.
-  ASSERT_EQ(expect.size(), 8u + 4u);
+  // 8 rooms with photons (room 5: an empty global map), 4 caustic maps, and the chunk records of
+  // the maps of more than kMapChunkNodes photons (each map's header counts its own).
+  size_t maps = 0, chunks = 0, chunks_in_headers = 0;
+  for (const auto& [key, value] : expect) {
+    uint32_t room, index;
+    bool caustic;
+    if (ParseMapChunkKey(key, &room, &caustic, &index)) {
+      ++chunks;
+      continue;
+    }
+    ++maps;
+    PhotonMapHeader h;
+    ASSERT_GE(value.size(), kRecordHeaderSize + sizeof h);
+    std::memcpy(&h, value.data() + kRecordHeaderSize, sizeof h);
+    chunks_in_headers += h.chunks;
+  }
+  ASSERT_EQ(maps, 8u + 4u);
+  EXPECT_GT(chunks, 0u) << "no map large enough to be stored in chunks";
+  EXPECT_EQ(chunks, chunks_in_headers);
 
   for (bool write_map : {false, true}) {
     for (int threads : {1, 2}) {

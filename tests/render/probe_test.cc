@@ -160,7 +160,7 @@ TEST(Probe, CausticPartIsTheRenderersEstimate) {
   TempDir tmp;
   auto db = test_building::WriteBuilding(tmp.Sub("five"), test_building::FiveRooms());
   TraceAndMap(*db, 20000);
-  std::vector<PhotonNode> fallback;
+  PhotonMapMemory fallback;
   PhotonMapView view;
   ReadTransaction txn;
   ASSERT_OK(db->env().BeginRead(&txn));

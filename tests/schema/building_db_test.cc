@@ -311,14 +311,14 @@ TEST(Schema, EveryRecordRoundTripsThroughADatabase) {
   ASSERT_OK(ListViews(txn, t, &names));
   EXPECT_EQ(names, (std::vector<std::string>{"entrance", "window"}));
 
-  std::vector<PhotonNode> map_fallback;
+  PhotonMapMemory map_fallback;
   PhotonMapView map;
   ASSERT_OK(ReadPhotonMap(txn, t, 3, &map_fallback, &map));
   EXPECT_EQ(map.header.count, nodes.size());
   EXPECT_EQ(0, std::memcmp(&map.header, &map_header, sizeof(map_header)));
   ASSERT_EQ(map.nodes.size(), nodes.size());
   EXPECT_TRUE(SameBytes(map.nodes.data(), nodes.data(), nodes.size()));
-  EXPECT_TRUE(map_fallback.empty()) << "a 12 KB map is on overflow pages, read in place";
+  EXPECT_TRUE(map_fallback.copy.empty()) << "a 12 KB map is on overflow pages, read in place";
 
   auto read_block = [&](const Table& table, auto* fallback, auto* items) {
     MappedBytes raw;
@@ -378,7 +378,7 @@ TEST(Schema, AbsentRecordsReadAsDocumented) {
   std::vector<std::string> names = {"stale"};
   ASSERT_OK(ListViews(txn, t, &names));
   EXPECT_TRUE(names.empty());
-  std::vector<PhotonNode> fallback;
+  PhotonMapMemory fallback;
   PhotonMapView map;
   EXPECT_TRUE(ReadPhotonMap(txn, t, 41, &fallback, &map).IsNotFound());
 }
@@ -773,6 +773,167 @@ TEST(Schema, DecodeBlockRefusesPartialItemsAndOtherTypes) {
 // ---------------------------------------------------------------------------------------------
 // Photon maps
 
+// Distinct nodes: node i's bytes hold i, so an array out of order or shifted by a chunk differs.
+std::vector<PhotonNode> CountingNodes(size_t n) {
+  std::vector<PhotonNode> nodes(n);
+  for (size_t i = 0; i < n; ++i) {
+    nodes[i] = SampleNode(uint32_t(i % 1000));
+    std::memcpy(reinterpret_cast<uint8_t*>(&nodes[i]) + 8, &i, 4);
+  }
+  return nodes;
+}
+
+// The keys of `room`'s chunk records (global and caustic).
+std::vector<std::string> ChunkKeys(BuildingDb& db, uint32_t room, size_t* full_chunk_value) {
+  std::vector<std::string> keys;
+  ReadTransaction txn;
+  EXPECT_OK(db.env().BeginRead(&txn));
+  EXPECT_OK(txn.ForEachWithPrefix(db.tables().maps, RoomKey(room),
+                                  [&](ByteView key, MappedBytes value, bool*) -> Status {
+                                    uint32_t r, index;
+                                    bool caustic;
+                                    if (ParseMapChunkKey(key, &r, &caustic, &index)) {
+                                      keys.push_back(key.ToString());
+                                      if (full_chunk_value && index == 0) {
+                                        *full_chunk_value = value.bytes().size();
+                                      }
+                                    }
+                                    return Status::OK();
+                                  }));
+  return keys;
+}
+
+TEST(Schema, LargeMapIsStoredInChunksAndReadAsOneArrayWithoutACopy) {
+  TempDir dir;
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
+  const BuildingTables& t = db->tables();
+  const std::vector<PhotonNode> nodes = CountingNodes(3 * kMapChunkNodes + 1234);
+  PhotonMapHeader h;
+  h.count = nodes.size();
+  h.frame = SampleFrame();
+  ASSERT_OK(db->env().Update(
+      [&](WriteTransaction& txn) { return WritePhotonMap(txn, t, 3, h, nodes.data()); }));
+  size_t full_value = 0;
+  EXPECT_EQ(ChunkKeys(*db, 3, &full_value).size(), 4u);
+  // A full chunk takes an impact block's pages: 16 bytes of page header, then the value.
+  EXPECT_EQ(16 + full_value, size_t(257) * 4096);
+  {
+    ReadTransaction txn;
+    ASSERT_OK(db->env().BeginRead(&txn));
+    PhotonMapMemory memory;
+    PhotonMapView view;
+    ASSERT_OK(ReadPhotonMap(txn, t, 3, &memory, &view));
+    EXPECT_EQ(view.header.count, nodes.size());
+    EXPECT_EQ(view.header.chunks, 4u);
+    ASSERT_EQ(view.nodes.size(), nodes.size());
+    EXPECT_TRUE(memory.copy.empty()) << "a chunked map is aliased, not copied";
+    ASSERT_FALSE(memory.alias.empty());
+    EXPECT_EQ(static_cast<const void*>(view.nodes.data()),
+              static_cast<const void*>(memory.alias.data()));
+    EXPECT_EQ(std::memcmp(view.nodes.data(), nodes.data(), nodes.size() * sizeof(PhotonNode)), 0);
+    uint64_t photons = 0;
+    bool has_map = false;
+    ASSERT_OK(CountMapPhotons(txn, t, 3, &photons, &has_map, nullptr));
+    EXPECT_EQ(photons, nodes.size());
+  }
+  // Replaced by a smaller map: the chunks past its own are gone; then by an unchunked one.
+  for (size_t n : {size_t(kMapChunkNodes) + 5, size_t(900)}) {
+    PhotonMapHeader smaller = h;
+    smaller.count = n;
+    ASSERT_OK(db->env().Update(
+        [&](WriteTransaction& txn) { return WritePhotonMap(txn, t, 3, smaller, nodes.data()); }));
+    EXPECT_EQ(ChunkKeys(*db, 3, nullptr).size(), PhotonMapChunks(n)) << n;
+    ReadTransaction txn;
+    ASSERT_OK(db->env().BeginRead(&txn));
+    PhotonMapMemory memory;
+    PhotonMapView view;
+    ASSERT_OK(ReadPhotonMap(txn, t, 3, &memory, &view));
+    ASSERT_EQ(view.nodes.size(), n);
+    EXPECT_EQ(std::memcmp(view.nodes.data(), nodes.data(), n * sizeof(PhotonNode)), 0) << n;
+  }
+  ASSERT_OK(db->env().Update(
+      [&](WriteTransaction& txn) { return WriteCausticMap(txn, t, 3, h, nodes.data()); }));
+  EXPECT_EQ(ChunkKeys(*db, 3, nullptr).size(), 4u);
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) { return DeletePhotonMaps(txn, t, 3); }));
+  EXPECT_TRUE(ChunkKeys(*db, 3, nullptr).empty());
+}
+
+TEST(Schema, ChunkedMapReservedInPlaceIsAliasedWithWriteMapAndStagedWithout) {
+  const std::vector<PhotonNode> nodes = CountingNodes(2 * kMapChunkNodes + 77);
+  PhotonMapHeader h;
+  h.count = nodes.size();
+  h.frame = SampleFrame();
+  h.flags = kMapConsumedImpacts;
+  for (bool write_map : {false, true}) {
+    SCOPED_TRACE(write_map ? "write_map" : "no write_map");
+    TempDir dir;
+    std::unique_ptr<BuildingDb> db;
+    ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
+    db.reset();
+    BuildingOpenOptions o = TestOptions();
+    o.write_map = write_map;
+    ASSERT_OK(BuildingDb::Open(dir.path(), o, &db));
+    const BuildingTables& t = db->tables();
+    ASSERT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
+      CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, 1, h, nodes.data()));
+      ReservedPhotonMap map;
+      CELLAR_RETURN_IF_ERROR(ReservePhotonMap(txn, t, 2, false, nodes.size(), &map));
+      EXPECT_EQ(map.alias.empty(), !write_map);
+      EXPECT_EQ(map.staging.empty(), write_map);
+      std::memcpy(map.nodes, nodes.data(), nodes.size() * sizeof(PhotonNode));
+      return FinishPhotonMap(txn, t, &map, h);
+    }));
+    EXPECT_EQ(ChunkKeys(*db, 2, nullptr).size(), 3u);
+    ReadTransaction txn;
+    ASSERT_OK(db->env().BeginRead(&txn));
+    PhotonMapMemory written, reserved;
+    PhotonMapView a, b;
+    ASSERT_OK(ReadPhotonMap(txn, t, 1, &written, &a));
+    ASSERT_OK(ReadPhotonMap(txn, t, 2, &reserved, &b));
+    EXPECT_EQ(std::memcmp(&a.header, &b.header, sizeof a.header), 0);
+    ASSERT_EQ(b.nodes.size(), nodes.size());
+    EXPECT_EQ(std::memcmp(b.nodes.data(), nodes.data(), nodes.size() * sizeof(PhotonNode)), 0);
+  }
+}
+
+TEST(Schema, ChunkedMapWithAMissingOrWrongChunkIsCorruption) {
+  TempDir dir;
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_OK(CreateWithMeta(dir.path(), SampleMeta(), &db));
+  const BuildingTables& t = db->tables();
+  const std::vector<PhotonNode> nodes = CountingNodes(kMapChunkNodes + 10);
+  PhotonMapHeader h;
+  h.count = nodes.size();
+  h.frame = SampleFrame();
+  ASSERT_OK(db->env().Update(
+      [&](WriteTransaction& txn) { return WritePhotonMap(txn, t, 4, h, nodes.data()); }));
+  auto read = [&] {
+    ReadTransaction txn;
+    EXPECT_OK(db->env().BeginRead(&txn));
+    PhotonMapMemory memory;
+    PhotonMapView view;
+    return ReadPhotonMap(txn, t, 4, &memory, &view);
+  };
+  ASSERT_OK(read());
+  // Chunk 1 holds chunk 0's nodes (its header says index 0): refused, naming the chunk.
+  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) -> Status {
+    MappedBytes first;
+    CELLAR_RETURN_IF_ERROR(txn.Get(t.maps, MapChunkKey(4, false, 0), &first));
+    const std::string copy = first.bytes().ToString();
+    return txn.Put(t.maps, MapChunkKey(4, false, 1), ByteView(copy));
+  }));
+  Status s = read();
+  EXPECT_EQ(s.code(), StatusCode::kCorruption) << s.ToString();
+  EXPECT_TRUE(Contains(s.message(), "chunk 1")) << s.message();
+  ASSERT_OK(db->env().Update(
+      [&](WriteTransaction& txn) { return txn.Delete(t.maps, MapChunkKey(4, false, 1)); }));
+  s = read();
+  EXPECT_EQ(s.code(), StatusCode::kCorruption)
+      << s.ToString() << ": a missing chunk is no missing map";
+  EXPECT_TRUE(Contains(s.message(), "chunk 1 of 2 is missing")) << s.message();
+}
+
 TEST(Schema, PhotonMapReadsInPlaceOrFromTheFallback) {
   TempDir dir;
   std::unique_ptr<BuildingDb> db;
@@ -788,14 +949,14 @@ TEST(Schema, PhotonMapReadsInPlaceOrFromTheFallback) {
   }));
   ReadTransaction txn;
   ASSERT_OK(db->env().BeginRead(&txn));
-  std::vector<PhotonNode> fallback;
+  PhotonMapMemory fallback;
   PhotonMapView map;
   ASSERT_OK(ReadPhotonMap(txn, t, 1, &fallback, &map));
   EXPECT_EQ(map.header.count, 1u);
   ASSERT_EQ(map.nodes.size(), 1u);
   EXPECT_TRUE(SameBytes(map.nodes.data(), &one, 1));
-  if (!fallback.empty()) {
-    EXPECT_EQ(map.nodes.data(), fallback.data());
+  if (!fallback.copy.empty()) {
+    EXPECT_EQ(map.nodes.data(), fallback.copy.data());
   }
   ASSERT_OK(ReadPhotonMap(txn, t, 2, &fallback, &map));
   EXPECT_EQ(map.header.count, 0u);
@@ -822,7 +983,7 @@ TEST(Schema, PhotonMapRefusesACountThatDisagreesWithItsBytes) {
   auto read = [&] {
     ReadTransaction txn;
     EXPECT_OK(db->env().BeginRead(&txn));
-    std::vector<PhotonNode> fallback;
+    PhotonMapMemory fallback;
     PhotonMapView map;
     return ReadPhotonMap(txn, t, 8, &fallback, &map);
   };
@@ -869,7 +1030,7 @@ TEST(Schema, PhotonMapRefusesOtherVersionsAndBadFrames) {
   auto read = [&] {
     ReadTransaction txn;
     EXPECT_OK(db->env().BeginRead(&txn));
-    std::vector<PhotonNode> fallback;
+    PhotonMapMemory fallback;
     PhotonMapView map;
     return ReadPhotonMap(txn, t, 8, &fallback, &map);
   };
@@ -878,7 +1039,7 @@ TEST(Schema, PhotonMapRefusesOtherVersionsAndBadFrames) {
   good.frame = SampleFrame();
   ASSERT_OK(put(kPhotonMapFormat.version, good));
   EXPECT_OK(read());
-  for (uint16_t version : {uint16_t(1), uint16_t(3)}) {
+  for (uint16_t version : {uint16_t(1), uint16_t(kPhotonMapFormat.version + 1)}) {
     ASSERT_OK(put(version, good));
     const Status s = read();
     EXPECT_EQ(s.code(), StatusCode::kVersionMismatch) << s.ToString();
