@@ -28,7 +28,7 @@ void SetupImportCommand(CLI::App& app) {
   cmd->footer(
       "Rooms: IFC IfcSpace solids (doors between two spaces are portals, windows openings to the "
       "outside); otherwise OBJ/glTF nodes named room:<name>, portal:<a>:<b>, window:<room>; "
-      "otherwise the whole model as one room. See docs/tutorial.md.\n\n" +
+      "otherwise rooms found in the geometry (--rooms find). See docs/tutorial.md.\n\n" +
       cmd->get_footer());
   cmd->add_option("FILE", o->file, "The model file")->required();
   AddDatabaseArgument(*cmd, &o->db, "Database directory to create");
@@ -48,6 +48,16 @@ void SetupImportCommand(CLI::App& app) {
                   "A luminaire schedule (JSON: position, aim, lumens or an IES LM-63 file, colour "
                   "temperature; docs/luminaires.md), each luminaire placed in the room containing "
                   "it; it replaces the ceiling lights (as --lights none)");
+  AddChoiceOption(*cmd, "--rooms", &o->rooms,
+                  Choices<std::string>{{"auto", "auto"}, {"find", "find"}},
+                  "auto (default): IfcSpace, else room:<name> groups, else found in the geometry; "
+                  "find: found in the geometry whatever the model names (storeys from its "
+                  "floors, rooms from cuts above door heads, doors and windows from a cut at "
+                  "1.1 m)");
+  cmd->add_option("--cell", o->cell,
+                  "Grid cell of --rooms find, metres (default 0.05): found walls lie within one "
+                  "cell of the model's")
+      ->check(CLI::Range(0.005, 1.0));
   cmd->add_flag("--z-up", o->z_up, "The model is z-up (default: y-up, as glTF and Assimp's IFC)");
   cmd->callback([o] { ExitWith(RunImportCommand(*o)); });
 }
@@ -68,6 +78,8 @@ int RunImportCommand(const ImportCommandOptions& a) {
   ImportOptions o;
   o.doors_open = a.doors == "open";
   o.z_up = a.z_up;
+  o.rooms = a.rooms;
+  o.cell = a.cell;
   o.materials_file = a.materials;
   // A schedule replaces the ceiling lights, panels and all: a panel left under a ceiling would
   // also stand between a luminaire and the ceiling in the test of which room holds it.
@@ -93,6 +105,7 @@ int RunImportCommand(const ImportCommandOptions& a) {
   }
   // What could not be used, once the building stands (a failure says its one line only).
   for (const std::string& p : summary.problems) std::fprintf(stderr, "import: %s\n", p.c_str());
+  for (const std::string& line : summary.found) std::printf("found: %s\n", line.c_str());
   if (!schedule.luminaires.empty()) {
     std::printf("luminaires: %u placed from %s (%s lm in all), replacing the ceiling lights\n",
                 placement.luminaires, a.luminaires.c_str(),

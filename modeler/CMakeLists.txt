@@ -7,6 +7,7 @@ cellar_library(cellar_modeler
     ies.cc
     luminaires.cc
     generate.cc
+    find_rooms.cc
     import_model.cc
     obj_export.cc
     palette.cc

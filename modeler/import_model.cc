@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "modeler/building_writer.h"
+#include "modeler/find_rooms.h"
 #include "modeler/room_builder.h"
 #include "nlohmann/json.hpp"
 
@@ -325,6 +326,11 @@ struct RoomPlan {
   bool kept = true;
   uint32_t id = 0;
   std::vector<size_t> furniture;  // pieces
+  // Found rooms: their furniture triangles (from any piece) and how many pieces they come from;
+  // their shells have no T-junction to split.
+  std::vector<Tri> loose_furniture;
+  uint64_t loose_pieces = 0;
+  bool found = false;
 };
 
 // Vertices closer than a micrometre are one vertex (Assimp joins identical ones exactly; cut
@@ -934,6 +940,64 @@ void PlanNamedRooms(const Model& model, const ShellMaterials& sm, std::vector<Ro
   }
 }
 
+// Rooms found in the model's geometry (find_rooms.h): the structure is what is not a space,
+// an opening, a door or window, or furniture (by IFC class); every piece but spaces and openings
+// may give furniture.
+void PlanFoundRooms(const Model& model, const ImportOptions& options, const ShellMaterials& sm,
+                    std::vector<RoomPlan>* rooms, ImportSummary* summary) {
+  std::vector<Vec3d> corners;
+  std::vector<bool> sliced;
+  std::vector<std::pair<uint32_t, uint32_t>> origin;  // (piece, triangle)
+  for (size_t i = 0; i < model.pieces.size(); ++i) {
+    const Piece& p = model.pieces[i];
+    const std::string& k = p.kind;
+    if (k == "IfcSpace" || k == "IfcOpeningElement" || k == "portal" || k == "window" ||
+        k == "exported portal") {
+      continue;
+    }
+    const bool structure = k != "IfcDoor" && k != "IfcWindow" && !IsFurnitureKind(k);
+    for (size_t t = 0; t < p.tris.size(); ++t) {
+      for (const Vec3d& v : p.tris[t].p) corners.push_back(v);
+      sliced.push_back(structure);
+      origin.emplace_back(uint32_t(i), uint32_t(t));
+    }
+  }
+  FoundBuilding found;
+  FindRooms(corners, sliced, options.cell, &found);
+  for (const FoundRoom& f : found.rooms) {
+    RoomPlan r;
+    r.name = f.name;
+    r.storey = int(f.storey);
+    r.lo = f.lo, r.hi = f.hi;
+    r.found = true;
+    for (const FoundTri& ft : f.shell) {
+      Tri t;
+      for (int k = 0; k < 3; ++k) t.p[k] = ft.p[k];
+      switch (ft.kind) {
+        case FoundTri::Kind::kFloor: t.material = sm.floor; break;
+        case FoundTri::Kind::kCeiling: t.material = sm.ceiling; break;
+        case FoundTri::Kind::kWindow: t.material = sm.window; break;
+        case FoundTri::Kind::kPortal: t.to = ft.to; break;
+        case FoundTri::Kind::kWall: t.material = sm.wall; break;
+      }
+      r.shell.push_back(t);
+    }
+    std::vector<uint32_t> pieces;
+    for (uint32_t i : f.furniture) {
+      r.loose_furniture.push_back(model.pieces[origin[i].first].tris[origin[i].second]);
+      pieces.push_back(origin[i].first);
+    }
+    std::sort(pieces.begin(), pieces.end());
+    r.loose_pieces = uint64_t(std::unique(pieces.begin(), pieces.end()) - pieces.begin());
+    rooms->push_back(std::move(r));
+  }
+  summary->windows += found.windows;
+  summary->outer_doors += found.outer_doors;
+  summary->found = found.lines;
+  summary->problems.insert(summary->problems.end(), found.problems.begin(),
+                           found.problems.end());
+}
+
 // The distance along d at which the ray from p crosses t (Moller-Trumbore), or -1.
 double RayCrossing(const Tri& t, Vec3d p, Vec3d d) {
   const Vec3d e1 = t.p[1] - t.p[0], e2 = t.p[2] - t.p[0], h = Cross(d, e2);
@@ -1015,6 +1079,13 @@ bool HasFloatArea(Vec3d origin, const Tri& t) {
 Status ImportModel(const std::string& file, const ImportOptions& options, BuildingDb* db,
                    ImportSummary* summary) {
   *summary = ImportSummary();
+  if (options.rooms != "auto" && options.rooms != "find") {
+    return Status::InvalidArgument("rooms: '" + options.rooms + "' (auto or find)");
+  }
+  if (!(options.cell >= 0.005 && options.cell <= 1)) {
+    return Status::InvalidArgument("cell: " + std::to_string(options.cell) +
+                                   " m (from 0.005 to 1)");
+  }
   if (options.lights != "ceiling" && options.lights != "none") {
     return Status::InvalidArgument("lights: '" + options.lights + "' (ceiling or none)");
   }
@@ -1030,13 +1101,30 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
     return Status::InvalidArgument(file + ": not a model Cellar can read (no triangles in it)");
   }
   std::vector<RoomPlan> rooms;
-  if (model.ifc) {
+  const bool find = options.rooms == "find";
+  bool named = false;
+  for (const Piece& p : model.pieces) named |= p.kind == "room" && !p.tris.empty();
+  if (model.ifc && !find) {
     summary->rooms_from = "IfcSpace";
     PlanIfcRooms(model, options, sm, &rooms, summary);
-  } else {
+  } else if (named && !find) {
     PlanNamedRooms(model, sm, &rooms, summary);
-    summary->rooms_from =
-        rooms.size() == 1 && rooms[0].name == "model" ? "whole model" : "room groups";
+    summary->rooms_from = "room groups";
+  } else {
+    summary->rooms_from = "found";
+    PlanFoundRooms(model, options, sm, &rooms, summary);
+    if (rooms.empty() && !find) {
+      // Nothing found (no floor with room above it): the whole model, closed, is the room.
+      summary->problems.clear();
+      summary->found.clear();
+      PlanNamedRooms(model, sm, &rooms, summary);
+      summary->rooms_from = "whole model";
+    } else if (rooms.empty()) {
+      std::string first = summary->problems.empty() ? "" : ": " + summary->problems.front();
+      return Status::InvalidArgument(file + ": no room found (" +
+                                     std::to_string(summary->found.size()) + " storeys" + first +
+                                     ")");
+    }
   }
   // The check every room passes: closed once its portals and windows are counted.
   for (RoomPlan& r : rooms) {
@@ -1046,7 +1134,7 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
     // middle vertex, which the splitting closes.
     WeldVertices(&r.shell);
     DropDegenerate(&r.shell);
-    if (r.shell.size() <= 20000) SplitTJunctions(&r.shell);
+    if (r.shell.size() <= 20000 && !r.found) SplitTJunctions(&r.shell);
     DropDegenerate(&r.shell);
     const std::string problem = ClosureProblem(r.shell);
     if (!problem.empty()) {
@@ -1136,6 +1224,14 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
       }
       summary->furniture++;
     }
+    for (const Tri& t : r.loose_furniture) {
+      if (!HasFloatArea(r.lo, t)) {
+        ++no_area;
+        continue;
+      }
+      b.AddTriangle(t.p[0], t.p[1], t.p[2], material(t.material));
+    }
+    summary->furniture += r.loose_pieces;
     if (options.lights == "ceiling") {
       const Vec3d size = r.hi - r.lo;
       const double side = std::min(0.6, 0.3 * std::min(size.x, size.y));
@@ -1192,6 +1288,8 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
   std::string base = file.substr(file.rfind('/') == std::string::npos ? 0 : file.rfind('/') + 1);
   nlohmann::json params = {{"file", base},
                            {"rooms_from", summary->rooms_from},
+                           {"rooms", options.rooms},
+                           {"cell", options.cell},
                            {"doors", options.doors_open ? "open" : "closed"},
                            {"lights", options.lights},
                            {"light_watts", options.light_watts}};

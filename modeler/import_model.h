@@ -50,10 +50,16 @@ struct ImportOptions {
   // triangle, facing down, at most 0.6 x 0.6 m, `light_watts` radiant watts (white); "none".
   std::string lights = "ceiling";
   double light_watts = 5;
+  // "auto": rooms from IfcSpace, else room groups, else found (case 3); "find": found, whatever
+  // the model names. `cell`: the finder's grid, metres.
+  std::string rooms = "auto";
+  double cell = 0.05;
 };
 
 struct ImportSummary {
-  std::string rooms_from;  // "IfcSpace", "room groups" or "whole model"
+  std::string rooms_from;  // "IfcSpace", "room groups", "found" or "whole model"
+  // Found rooms: one line per storey (its height, rooms with their areas, doors, windows).
+  std::vector<std::string> found;
   // Portals: pairs of rooms joined; windows and outer_doors (IFC doors meeting one space): the
   // openings to the outside.
   uint32_t rooms = 0, portals = 0, windows = 0, outer_doors = 0, floors = 0, lights = 0;
