@@ -27,11 +27,11 @@ double Median(std::vector<double> v) {
 // Vertical rays against the structure's triangles, bucketed by 0.5 m squares of the plan.
 class VerticalRays {
  public:
-  VerticalRays(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced) : tris_(tris) {
+  VerticalRays(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts) : tris_(tris) {
     lo_x_ = lo_y_ = INFINITY;
     double hi_x = -INFINITY, hi_y = -INFINITY;
-    for (size_t t = 0; t < sliced.size(); ++t) {
-      if (!sliced[t]) continue;
+    for (size_t t = 0; t < parts.size(); ++t) {
+      if (parts[t] != FindPart::kStructure) continue;
       for (int k = 0; k < 3; ++k) {
         lo_x_ = std::min(lo_x_, tris[3 * t + k].x), hi_x = std::max(hi_x, tris[3 * t + k].x);
         lo_y_ = std::min(lo_y_, tris[3 * t + k].y), hi_y = std::max(hi_y, tris[3 * t + k].y);
@@ -41,8 +41,8 @@ class VerticalRays {
     nx_ = int(std::floor((hi_x - lo_x_) / kBucket)) + 1;
     ny_ = int(std::floor((hi_y - lo_y_) / kBucket)) + 1;
     buckets_.resize(size_t(nx_) * size_t(ny_));
-    for (size_t t = 0; t < sliced.size(); ++t) {
-      if (!sliced[t]) continue;
+    for (size_t t = 0; t < parts.size(); ++t) {
+      if (parts[t] != FindPart::kStructure) continue;
       const Vec3d* p = &tris[3 * t];
       const double nz =
           (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[1].y - p[0].y) * (p[2].x - p[0].x);
@@ -91,14 +91,14 @@ struct Level {
 
 // Floor levels: horizontal structure with 1.8 m or more free above it (a slab's top under a
 // room, not its underside, nor a roof with nothing above), clustered within 5 cm.
-std::vector<Level> FindLevels(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced,
+std::vector<Level> FindLevels(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts,
                               const VerticalRays& rays) {
   struct Candidate {
     double z, area, free;
   };
   std::vector<Candidate> c;
-  for (size_t t = 0; t < sliced.size(); ++t) {
-    if (!sliced[t]) continue;
+  for (size_t t = 0; t < parts.size(); ++t) {
+    if (parts[t] != FindPart::kStructure) continue;
     const Vec3d* p = &tris[3 * t];
     const Vec3d n = CrossD(p[1] - p[0], p[2] - p[0]);
     const double a = Len(n) / 2;
@@ -157,11 +157,11 @@ struct Grid {
 
 // The cells the structure's cut at height h passes through: a barrier no 4-connected path of free
 // cells crosses (a diagonal step of the segment's walk marks a cell beside it).
-std::vector<uint8_t> Cut(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced,
-                         const Grid& g, double h) {
+std::vector<uint8_t> Cut(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts,
+                         bool openings, const Grid& g, double h) {
   std::vector<uint8_t> blocked(size_t(g.nx) * g.ny, 0);
-  for (size_t t = 0; t < sliced.size(); ++t) {
-    if (!sliced[t]) continue;
+  for (size_t t = 0; t < parts.size(); ++t) {
+    if (parts[t] != FindPart::kStructure && !(openings && parts[t] == FindPart::kOpening)) continue;
     const Vec3d* p = &tris[3 * t];
     const double d[3] = {p[0].z - h, p[1].z - h, p[2].z - h};
     if ((d[0] > 0 && d[1] > 0 && d[2] > 0) || (d[0] < 0 && d[1] < 0 && d[2] < 0)) continue;
@@ -234,12 +234,12 @@ std::string Fmt(const char* f, double a, double b = 0, double c = 0) {
 
 }  // namespace
 
-void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, double cell,
+void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts, double cell,
                FoundBuilding* out) {
   *out = FoundBuilding();
-  const VerticalRays rays(tris, sliced);
-  const std::vector<Level> levels = FindLevels(tris, sliced, rays);
-  std::vector<bool> assigned(sliced.size(), false);
+  const VerticalRays rays(tris, parts);
+  const std::vector<Level> levels = FindLevels(tris, parts, rays);
+  std::vector<bool> assigned(parts.size(), false);
   for (size_t li = 0; li < levels.size(); ++li) {
     const Level& lv = levels[li];
     const uint32_t storey = uint32_t(li);
@@ -249,8 +249,8 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, 
     Grid g;
     g.cell = cell;
     double lx = INFINITY, ly = INFINITY, hx = -INFINITY, hy = -INFINITY;
-    for (size_t t = 0; t < sliced.size(); ++t) {
-      if (!sliced[t]) continue;
+    for (size_t t = 0; t < parts.size(); ++t) {
+      if (parts[t] != FindPart::kStructure) continue;
       const Vec3d* p = &tris[3 * t];
       const double zl = std::min({p[0].z, p[1].z, p[2].z}), zh = std::max({p[0].z, p[1].z, p[2].z});
       if (zh < low || zl > high) continue;
@@ -262,8 +262,8 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, 
     if (!(lx <= hx)) continue;
     g.x0 = lx - 2 * cell, g.y0 = ly - 2 * cell;
     g.nx = int(std::ceil((hx - lx) / cell)) + 4, g.ny = int(std::ceil((hy - ly) / cell)) + 4;
-    const std::vector<uint8_t> high_blocked = Cut(tris, sliced, g, high);
-    const std::vector<uint8_t> low_blocked = Cut(tris, sliced, g, low);
+    const std::vector<uint8_t> high_blocked = Cut(tris, parts, true, g, high);
+    const std::vector<uint8_t> low_blocked = Cut(tris, parts, false, g, low);
     std::vector<uint8_t> free(high_blocked.size());
     for (size_t i = 0; i < free.size(); ++i) free[i] = !high_blocked[i];
     std::vector<int> comp;
@@ -304,14 +304,15 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, 
     }
     // Regions: room k (storey-local), -1 the outside, -2 neither.
     std::vector<int> room_of_comp(size_t(ncomp), -2);
-    int rooms_here = 0;
+    int rooms_here = 0, narrow = 0;
+    double narrow_area = 0;
     for (int c = 0; c < ncomp; ++c) {
       const CompStats& s = cs[size_t(c)];
       const double area = double(s.cells) * cell * cell;
       if (s.border) {
         room_of_comp[size_t(c)] = -1;
-      } else if (s.widest * cell < 0.25) {
-        continue;  // a wall's core, or a gap between two faces
+      } else if (s.widest * cell < 0.3 - 1e-9) {
+        ++narrow, narrow_area += area;  // a wall's core, a cavity between two walls
       } else if (area < 1.0) {
         out->problems.push_back(
             "S" + std::to_string(storey) +
@@ -578,7 +579,7 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, 
       out->rooms.push_back(std::move(room));
     }
     // Furniture: triangles between a room's floor and ceiling, centred in the room off its walls.
-    for (size_t t = 0; t < sliced.size(); ++t) {
+    for (size_t t = 0; t < parts.size(); ++t) {
       if (assigned[t]) continue;
       const Vec3d* p = &tris[3 * t];
       const double cx = (p[0].x + p[1].x + p[2].x) / 3, cy = (p[0].y + p[1].y + p[2].y) / 3,
@@ -601,11 +602,16 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, 
       out->rooms[base + size_t(r)].furniture.push_back(uint32_t(t));
     }
     out->doors += doors, out->windows += windows, out->outer_doors += outer;
-    out->lines.push_back("S" + std::to_string(storey) +
-                         Fmt(" at %.2f m, clear %.2f m: ", lv.z, lv.clear) +
-                         std::to_string(rooms_here) + " rooms (" + areas + " m^2), " +
-                         std::to_string(doors) + " doors, " + std::to_string(windows) +
-                         " windows, " + std::to_string(outer) + " outer doors");
+    out->lines.push_back(
+        "S" + std::to_string(storey) + Fmt(" at %.2f m, clear %.2f m: ", lv.z, lv.clear) +
+        std::to_string(rooms_here) + " rooms (" + areas + " m^2), " + std::to_string(doors) +
+        " doors, " + std::to_string(windows) + " windows, " + std::to_string(outer) +
+        " outer doors" +
+        (narrow ? "; " + std::to_string(narrow) +
+                      Fmt(" enclosed spaces narrower than 0.6 m (wall cores, cavities: %.1f "
+                          "m^2), not rooms",
+                          narrow_area)
+                : std::string()));
     out->storeys++;
   }
 }

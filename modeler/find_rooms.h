@@ -9,8 +9,9 @@
 //     the LOW cut, 1.1 m above it (through doors and windows), each marks the grid cells that a
 //     sliced triangle's segment passes through (a 4-connected barrier);
 //   - the free cells of the HIGH cut, 4-connected: the component touching the grid's border is
-//     the outside; one not touching it is a room when it is wider than 0.5 m (a solid wall's
-//     core, between its two faces, is not) and at least 1 m^2 (smaller ones are reported);
+//     the outside; one not touching it is a room when it is 0.6 m wide or more (a solid wall's
+//     core between its two faces, a cavity between two walls are not: counted in the storey's
+//     line) and at least 1 m^2 (smaller ones are reported);
 //   - cells free in the LOW cut and in no room or outside, 4-connected, touching two regions
 //     along 0.3 m or more each: a door (two rooms: a portal) or a window (a room and the outside:
 //     a kOutside opening; an outer door when its sill is the floor), its sill and head the median
@@ -45,7 +46,7 @@ struct FoundTri {
 };
 
 struct FoundRoom {
-  std::string name;  // "S<storey> room <k>", k from 1 in the order of the grid's rows
+  std::string name;  // "S<storey> room <k>", k from 1 in the order of the grid's rows (y, x)
   uint32_t storey = 0;
   double area = 0;  // of its cells, m^2
   Vec3d lo, hi;
@@ -60,9 +61,15 @@ struct FoundBuilding {
   std::vector<std::string> problems;  // what was found and not used
 };
 
-// `tris` holds three corners per triangle (z up, metres); `sliced[t]` says whether triangle t
-// is structure (walls, slabs) the cuts see; every triangle may be furniture. `cell` > 0 metres.
-void FindRooms(const std::vector<Vec3d>& tris, const std::vector<bool>& sliced, double cell,
+// What a triangle of the model is to the finder: structure (walls, slabs: both cuts and the
+// vertical rays see it), an opening element (a door or window of the model: the high cut sees it,
+// so that a window reaching above the cut still closes the envelope there; the low cut and the
+// rays do not, so the opening is open), or other (furniture only).
+enum class FindPart : uint8_t { kOther, kStructure, kOpening };
+
+// `tris` holds three corners per triangle (z up, metres), `parts` one entry per triangle; every
+// triangle may become furniture. `cell` > 0 metres.
+void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts, double cell,
                FoundBuilding* out);
 
 }  // namespace cellar

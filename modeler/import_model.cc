@@ -946,7 +946,7 @@ void PlanNamedRooms(const Model& model, const ShellMaterials& sm, std::vector<Ro
 void PlanFoundRooms(const Model& model, const ImportOptions& options, const ShellMaterials& sm,
                     std::vector<RoomPlan>* rooms, ImportSummary* summary) {
   std::vector<Vec3d> corners;
-  std::vector<bool> sliced;
+  std::vector<FindPart> parts;
   std::vector<std::pair<uint32_t, uint32_t>> origin;  // (piece, triangle)
   for (size_t i = 0; i < model.pieces.size(); ++i) {
     const Piece& p = model.pieces[i];
@@ -955,15 +955,17 @@ void PlanFoundRooms(const Model& model, const ImportOptions& options, const Shel
         k == "exported portal") {
       continue;
     }
-    const bool structure = k != "IfcDoor" && k != "IfcWindow" && !IsFurnitureKind(k);
+    const FindPart part = k == "IfcDoor" || k == "IfcWindow"
+                              ? FindPart::kOpening
+                              : (IsFurnitureKind(k) ? FindPart::kOther : FindPart::kStructure);
     for (size_t t = 0; t < p.tris.size(); ++t) {
       for (const Vec3d& v : p.tris[t].p) corners.push_back(v);
-      sliced.push_back(structure);
+      parts.push_back(part);
       origin.emplace_back(uint32_t(i), uint32_t(t));
     }
   }
   FoundBuilding found;
-  FindRooms(corners, sliced, options.cell, &found);
+  FindRooms(corners, parts, options.cell, &found);
   for (const FoundRoom& f : found.rooms) {
     RoomPlan r;
     r.name = f.name;
@@ -974,11 +976,21 @@ void PlanFoundRooms(const Model& model, const ImportOptions& options, const Shel
       Tri t;
       for (int k = 0; k < 3; ++k) t.p[k] = ft.p[k];
       switch (ft.kind) {
-        case FoundTri::Kind::kFloor: t.material = sm.floor; break;
-        case FoundTri::Kind::kCeiling: t.material = sm.ceiling; break;
-        case FoundTri::Kind::kWindow: t.material = sm.window; break;
-        case FoundTri::Kind::kPortal: t.to = ft.to; break;
-        case FoundTri::Kind::kWall: t.material = sm.wall; break;
+        case FoundTri::Kind::kFloor:
+          t.material = sm.floor;
+          break;
+        case FoundTri::Kind::kCeiling:
+          t.material = sm.ceiling;
+          break;
+        case FoundTri::Kind::kWindow:
+          t.material = sm.window;
+          break;
+        case FoundTri::Kind::kPortal:
+          t.to = ft.to;
+          break;
+        case FoundTri::Kind::kWall:
+          t.material = sm.wall;
+          break;
       }
       r.shell.push_back(t);
     }
@@ -994,8 +1006,7 @@ void PlanFoundRooms(const Model& model, const ImportOptions& options, const Shel
   summary->windows += found.windows;
   summary->outer_doors += found.outer_doors;
   summary->found = found.lines;
-  summary->problems.insert(summary->problems.end(), found.problems.begin(),
-                           found.problems.end());
+  summary->problems.insert(summary->problems.end(), found.problems.begin(), found.problems.end());
 }
 
 // The distance along d at which the ray from p crosses t (Moller-Trumbore), or -1.
@@ -1165,8 +1176,11 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
     return Status::InvalidArgument(file + ": no closed room (" + std::to_string(rooms.size()) +
                                    " found" + first + ")");
   }
+  // Found rooms keep the finder's order ("S0 room 10" after "S0 room 9"), the others by name.
   std::sort(kept.begin(), kept.end(), [&](size_t a, size_t b) {
-    return std::tie(rooms[a].floor, rooms[a].name) < std::tie(rooms[b].floor, rooms[b].name);
+    const size_t fa = rooms[a].found ? a : 0, fb = rooms[b].found ? b : 0;
+    return std::tie(rooms[a].floor, fa, rooms[a].name) <
+           std::tie(rooms[b].floor, fb, rooms[b].name);
   });
   for (size_t i = 0; i < kept.size(); ++i) rooms[kept[i]].id = uint32_t(i);
   // Portals to rooms left out become wall.

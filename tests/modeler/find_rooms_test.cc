@@ -136,7 +136,8 @@ TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {
         corners.push_back(v[a - 1]), corners.push_back(v[b - 1]), corners.push_back(v[c - 1]);
       }
     }
-    FindRooms(corners, std::vector<bool>(corners.size() / 3, true), kCell, &found);
+    FindRooms(corners, std::vector<FindPart>(corners.size() / 3, FindPart::kStructure), kCell,
+              &found);
   }
   ASSERT_EQ(found.rooms.size(), 2u);
   for (const FoundRoom& r : found.rooms) {
