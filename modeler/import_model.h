@@ -16,7 +16,15 @@
 //      a and b (their shells leave the hole), `window:<a>` an opening of room a to the outside;
 //      every other node is furniture of the room holding the centre of its box. The groups of
 //      `cellar export --obj` (room_<id>_<name>, portal_<id>_to_<id>) read back the same way.
-//   3. Otherwise the whole model is taken as one room (finding rooms in a raw model is not done).
+//   3. Otherwise (or with ImportOptions::rooms "find", whatever the model names) the rooms are
+//      found in the geometry (modeler/find_rooms.h): storeys from the floor slabs, rooms from a
+//      grid cut of the structure above door heads, doors (portals) and windows or outer doors
+//      (kOutside openings) where a cut at 1.1 m is open and the high one is not; each found room
+//      a prism on its grid cells (walls within a cell of the model's, default albedos), named
+//      "S<storey> room <k>", the model's triangles inside it its furniture; an IFC's doors and
+//      windows close the envelope in the high cut only, its spaces and openings are not used.
+//      ImportSummary::found says per storey what was found. When nothing is found the whole
+//      model is taken as one room (refused unless closed); with "find", "FILE: no room found".
 // Every room is checked closed (each edge of its shell, portals and windows included, shared by
 // exactly two triangles, after T-junctions on the edges of cut walls are split); a room that is
 // not, or a door that cannot be placed, is reported on a line of its own in ImportSummary and left
@@ -70,8 +78,8 @@ struct ImportSummary {
 
 // Reads `file` and writes its rooms, meta and a default view into `db` (created empty). Errors
 // (InvalidArgument unless said): "FILE: cannot read ...", "FILE: not a model Cellar can read
-// (...)", "FILE: no closed room (...)", "MATERIALS:LINE: ..." for the materials file. On failure
-// what was written stays without meta; the caller removes the database.
+// (...)", "FILE: no closed room (...)", "FILE: no room found (...)", "MATERIALS:LINE: ..." for the
+// materials file. On failure what was written stays without meta; the caller removes the database.
 Status ImportModel(const std::string& file, const ImportOptions& options, BuildingDb* db,
                    ImportSummary* summary);
 
