@@ -1302,11 +1302,11 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
   std::string base = file.substr(file.rfind('/') == std::string::npos ? 0 : file.rfind('/') + 1);
   nlohmann::json params = {{"file", base},
                            {"rooms_from", summary->rooms_from},
-                           {"rooms", options.rooms},
-                           {"cell", options.cell},
                            {"doors", options.doors_open ? "open" : "closed"},
                            {"lights", options.lights},
                            {"light_watts", options.light_watts}};
+  // Only found rooms record the finder's grid: the other imports' meta stays as it was.
+  if (summary->rooms_from == "found") params["cell"] = options.cell;
   return writer.Finish("import", params.dump(), 0, summary->floors, views);
 }
 

@@ -59,7 +59,7 @@ struct Boxes {
 
 // Rooms a = [0, 4] x [0, 4] and b = [4.2, 8.2] x [0, 4], 2.8 m clear: 20 cm walls, slabs under
 // and over, a door 1 x 2.1 m in the wall between them at y in [1.5, 2.5], a window 1 x 1.2 m (sill
-// 0.9) in b's east wall. No names: walls and slabs only.
+// 0.9) in b's east wall, and a table (a box 0.1 to 0.75 m high) in b. No names.
 std::string TwoRoomsOfWalls() {
   Boxes m;
   m.Box(-0.2, 8.4, -0.2, 4.2, -0.2, 0);   // floor slab
@@ -72,8 +72,9 @@ std::string TwoRoomsOfWalls() {
   m.Box(4, 4.2, 1.5, 2.5, 2.1, 2.8);  // the door's lintel
   m.Box(8.2, 8.4, 0, 1.5, 0, 2.8);    // east wall, the window at y in [1.5, 2.5]
   m.Box(8.2, 8.4, 2.5, 4, 0, 2.8);
-  m.Box(8.2, 8.4, 1.5, 2.5, 0, 0.9);    // under the window
-  m.Box(8.2, 8.4, 1.5, 2.5, 2.1, 2.8);  // over it
+  m.Box(8.2, 8.4, 1.5, 2.5, 0, 0.9);     // under the window
+  m.Box(8.2, 8.4, 1.5, 2.5, 2.1, 2.8);   // over it
+  m.Box(5.5, 6.5, 1.5, 2.5, 0.1, 0.75);  // the table
   return m.out.str();
 }
 
@@ -109,7 +110,7 @@ TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {
   EXPECT_EQ(summary.windows, 1u);
   EXPECT_EQ(summary.outer_doors, 0u);
   EXPECT_EQ(summary.floors, 1u);
-  EXPECT_EQ(summary.furniture, 0u) << "walls and slabs are no furniture";
+  EXPECT_EQ(summary.furniture, 1u) << "the table, and no wall or slab";
   EXPECT_TRUE(summary.problems.empty()) << summary.problems.front();
   ASSERT_EQ(summary.found.size(), 1u);
   EXPECT_NE(summary.found[0].find("2 rooms"), std::string::npos) << summary.found[0];
@@ -147,6 +148,9 @@ TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {
     EXPECT_DOUBLE_EQ(r.lo.z, 0.0) << r.name;
     EXPECT_DOUBLE_EQ(r.hi.z, 2.8) << r.name;
   }
+  // Room b (the second, east of a) holds the table's 12 triangles, a none.
+  EXPECT_EQ(found.rooms[0].furniture.size(), 0u);
+  EXPECT_EQ(found.rooms[1].furniture.size(), 12u);
   EXPECT_EQ(found.doors, 1u);
   EXPECT_EQ(found.windows, 1u);
 
