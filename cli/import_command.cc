@@ -34,7 +34,8 @@ void SetupImportCommand(CLI::App& app) {
   AddDatabaseArgument(*cmd, &o->db, "Database directory to create");
   AddChoiceOption(*cmd, "--doors", &o->doors,
                   Choices<std::string>{{"open", "open"}, {"closed", "closed"}},
-                  "IFC doors: open (portals, the default) or closed (walls; windows stay open)");
+                  "Doors between rooms (IFC, found): open (portals, the default) or closed (walls; "
+                  "windows stay open)");
   cmd->add_option("--materials", o->materials,
                   "File of `NAME = diffuse R G B | mirror R G B | outside` lines naming the "
                   "model's materials, objects or the shell faces floor, wall, ceiling");

@@ -985,8 +985,12 @@ void PlanFoundRooms(const Model& model, const ImportOptions& options, const Shel
         case FoundTri::Kind::kWindow:
           t.material = sm.window;
           break;
-        case FoundTri::Kind::kPortal:
-          t.to = ft.to;
+        case FoundTri::Kind::kPortal:  // --doors closed: the door is wall
+          if (options.doors_open) {
+            t.to = ft.to;
+          } else {
+            t.material = sm.wall;
+          }
           break;
         case FoundTri::Kind::kWall:
           t.material = sm.wall;

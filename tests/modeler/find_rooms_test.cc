@@ -174,6 +174,22 @@ TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {
   EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
+TEST(FindRooms, DoorsClosedGiveNoPortal) {
+  TempDir dir;
+  WriteFile(dir.Sub("walls.obj"), TwoRoomsOfWalls());
+  ImportOptions options;
+  options.z_up = true;
+  options.doors_open = false;
+  std::unique_ptr<BuildingDb> db;
+  ASSERT_OK(BuildingDb::Create(dir.Sub("db"), BuildingOpenOptions(), &db));
+  ImportSummary summary;
+  ASSERT_OK(ImportModel(dir.Sub("walls.obj"), options, db.get(), &summary));
+  EXPECT_EQ(summary.rooms, 2u);
+  EXPECT_EQ(summary.portals, 0u);
+  EXPECT_EQ(summary.windows, 1u);
+  EXPECT_TRUE(summary.problems.empty()) << summary.problems.front();
+}
+
 TEST(FindRooms, ALoneClosedBoxIsOneRoom) {
   TempDir dir;
   Boxes m;
