@@ -232,11 +232,59 @@ std::string Fmt(const char* f, double a, double b = 0, double c = 0) {
   return s;
 }
 
+// The direction of the structure's walls, modulo a quarter turn: the peak of the area-weighted
+// histogram of the vertical faces' normals (half-degree bins), refined by the mean of the
+// angles within a degree of it. 0 for a plan whose walls run along the axes.
+double WallDirection(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts) {
+  constexpr int kBins = 180;
+  constexpr double kQuarter = M_PI / 2;
+  std::vector<double> weight(kBins, 0);
+  std::vector<std::pair<double, double>> faces;  // (angle in [0, quarter), area)
+  for (size_t t = 0; t < parts.size(); ++t) {
+    if (parts[t] != FindPart::kStructure) continue;
+    const Vec3d* p = &tris[3 * t];
+    const Vec3d n = CrossD(p[1] - p[0], p[2] - p[0]);
+    const double a = Len(n) / 2;
+    if (!(a > 1e-6) || std::fabs(n.z) > 0.1 * 2 * a) continue;
+    double angle = std::fmod(std::atan2(n.y, n.x) + 4 * kQuarter, kQuarter);
+    if (angle >= kQuarter) angle = 0;
+    faces.emplace_back(angle, a);
+    weight[std::min(kBins - 1, int(angle / kQuarter * kBins))] += a;
+  }
+  if (faces.empty()) return 0;
+  const int peak = int(std::max_element(weight.begin(), weight.end()) - weight.begin());
+  const double centre = (peak + 0.5) * kQuarter / kBins;
+  double sum = 0, total = 0;
+  for (const auto& [angle, a] : faces) {
+    // The angle's offset from the peak, taken modulo a quarter turn into (-1/8, 1/8] turn.
+    double d = angle - centre;
+    if (d > kQuarter / 2) d -= kQuarter;
+    if (d <= -kQuarter / 2) d += kQuarter;
+    if (std::fabs(d) <= M_PI / 180) sum += d * a, total += a;
+  }
+  double direction = centre + sum / total;
+  if (direction > kQuarter / 2) direction -= kQuarter;  // the smaller turn
+  // Within a hundredth of a degree the plan is taken as it is (axis-aligned walls stay exact).
+  return std::fabs(direction) < 0.01 * M_PI / 180 ? 0 : direction;
+}
+
 }  // namespace
 
-void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& parts, double cell,
-               FoundBuilding* out) {
+void FindRooms(const std::vector<Vec3d>& model_tris, const std::vector<FindPart>& parts,
+               double cell, FoundBuilding* out) {
   *out = FoundBuilding();
+  // The grid runs along the walls: the model is turned by -direction, the rooms found turned
+  // back (a wall off the grid's axes would become a staircase of cells, and a portal on one a
+  // staircase of small faces through which a photon can cross back at once).
+  const double direction = WallDirection(model_tris, parts);
+  const double turn_cos = std::cos(direction), turn_sin = std::sin(direction);
+  std::vector<Vec3d> turned;
+  if (direction != 0) {
+    turned.reserve(model_tris.size());
+    for (const Vec3d& p : model_tris)
+      turned.emplace_back(turn_cos * p.x + turn_sin * p.y, -turn_sin * p.x + turn_cos * p.y, p.z);
+  }
+  const std::vector<Vec3d>& tris = direction != 0 ? turned : model_tris;
   const VerticalRays rays(tris, parts);
   const std::vector<Level> levels = FindLevels(tris, parts, rays);
   std::vector<bool> assigned(parts.size(), false);
@@ -260,8 +308,10 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& part
       }
     }
     if (!(lx <= hx)) continue;
-    g.x0 = lx - 2 * cell, g.y0 = ly - 2 * cell;
-    g.nx = int(std::ceil((hx - lx) / cell)) + 4, g.ny = int(std::ceil((hy - ly) / cell)) + 4;
+    // Cell boundaries half a cell off the model's extremes: the faces of a model drawn to round
+    // measures lie mid-cell, not on a boundary where rounding would put them on either side.
+    g.x0 = lx - 2.5 * cell, g.y0 = ly - 2.5 * cell;
+    g.nx = int(std::ceil((hx - lx) / cell)) + 5, g.ny = int(std::ceil((hy - ly) / cell)) + 5;
     const std::vector<uint8_t> high_blocked = Cut(tris, parts, true, g, high);
     const std::vector<uint8_t> low_blocked = Cut(tris, parts, false, g, low);
     std::vector<uint8_t> free(high_blocked.size());
@@ -554,12 +604,30 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& part
                {p0.x, p0.y, zs[k + 1]}, facing, kind, to);
         }
       };
+      // An opening is covered on the room's outline along its main direction only: where the
+      // outline steps (a wall off the grid's axes), the risers across it stay wall, so that no
+      // portal face lies across the passage (a photon crossing one would enter the other room
+      // heading along, not through, its portal).
+      std::map<int, std::pair<double, double>> run;  // opening -> (length along x, along y)
+      for (int x : xs) {
+        for (size_t b = 0; b + 1 < ys.size(); ++b) {
+          const int t = type_v(x, ys[b]);
+          if (t != 0 && t / 2 - 3 >= 0) run[t / 2 - 3].second += g.Y(ys[b + 1]) - g.Y(ys[b]);
+        }
+      }
+      for (int y : ys) {
+        for (size_t a = 0; a + 1 < xs.size(); ++a) {
+          const int t = type_h(xs[a], y);
+          if (t != 0 && t / 2 - 3 >= 0) run[t / 2 - 3].first += g.X(xs[a + 1]) - g.X(xs[a]);
+        }
+      }
       for (int x : xs) {
         for (size_t b = 0; b + 1 < ys.size(); ++b) {
           const int t = type_v(x, ys[b]);
           if (t == 0) continue;
           const bool room_west = t % 2 == 0;  // the room is the cell at x - 1
-          const int partner = t / 2 - 3;
+          int partner = t / 2 - 3;
+          if (partner >= 0 && run[partner].second < run[partner].first) partner = -2;
           wall({g.X(x), g.Y(ys[b]), 0}, {g.X(x), g.Y(ys[b + 1]), 0}, {room_west ? -1.0 : 1.0, 0, 0},
                partner);
         }
@@ -569,7 +637,8 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& part
           const int t = type_h(xs[a], y);
           if (t == 0) continue;
           const bool room_south = t % 2 == 0;
-          const int partner = t / 2 - 3;
+          int partner = t / 2 - 3;
+          if (partner >= 0 && run[partner].first <= run[partner].second) partner = -2;
           wall({g.X(xs[a]), g.Y(y), 0}, {g.X(xs[a + 1]), g.Y(y), 0},
                {0, room_south ? -1.0 : 1.0, 0}, partner);
         }
@@ -613,6 +682,17 @@ void FindRooms(const std::vector<Vec3d>& tris, const std::vector<FindPart>& part
                           narrow_area)
                 : std::string()));
     out->storeys++;
+  }
+  if (direction == 0) return;
+  for (FoundRoom& r : out->rooms) {
+    r.lo = {INFINITY, INFINITY, r.lo.z};
+    r.hi = {-INFINITY, -INFINITY, r.hi.z};
+    for (FoundTri& t : r.shell) {
+      for (Vec3d& p : t.p) {
+        p = Vec3d(turn_cos * p.x - turn_sin * p.y, turn_sin * p.x + turn_cos * p.y, p.z);
+        r.lo = Min(r.lo, p), r.hi = Max(r.hi, p);
+      }
+    }
   }
 }
 

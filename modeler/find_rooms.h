@@ -16,13 +16,18 @@
 //     along 0.3 m or more each: a door (two rooms: a portal) or a window (a room and the outside:
 //     a kOutside opening; an outer door when its sill is the floor), its sill and head the median
 //     first hits of vertical rays from the LOW cut over its cells.
+// The grid runs along the walls: the direction of the structure's vertical faces (modulo a
+// quarter turn, the peak of their area-weighted histogram) turns the model before the cuts and
+// the rooms back after; walls of other directions become staircases of cells, on which a door
+// is covered along its main direction only (the risers stay wall). Cell boundaries lie half a
+// cell off the model's extremes, so faces drawn to round measures lie mid-cell.
 // A room's shell is the outline of its cells: floor and ceiling at the median first hits of
 // vertical rays from its cells (down from the LOW cut, up from the HIGH cut), the floor and
 // ceiling cut into the rectangles of the grid made by the outline's corners and the ends of its
 // openings, the walls split at every sill and head of the room, so that every edge is shared by
 // exactly two triangles without T-junction splitting (diagonal contacts of cells are removed
 // first). Walls lie within one cell of the model's faces (the cells the faces pass through are
-// not the room's); a diagonal wall becomes a staircase of cells.
+// not the room's).
 // Furniture: model triangles between a room's floor and ceiling whose centre lies in a cell of
 // the room with its eight neighbours (not on a wall), horizontal ones within 5 cm of the floor or
 // ceiling excepted (the model's own floor and ceiling).

@@ -31,11 +31,14 @@ constexpr double kCell = 0.05;
 struct Boxes {
   std::ostringstream out;
   int vertices = 0, groups = 0;
+  double turn = 0;  // radians about the z axis, applied to every box
   void Box(double x0, double x1, double y0, double y1, double z0, double z1) {
     out << "g solid" << groups++ << "\n";
+    out.precision(17);
     for (int i = 0; i < 8; ++i) {
-      out << "v " << (i & 1 ? x1 : x0) << " " << (i & 2 ? y1 : y0) << " " << (i & 4 ? z1 : z0)
-          << "\n";
+      const double x = i & 1 ? x1 : x0, y = i & 2 ? y1 : y0;
+      out << "v " << std::cos(turn) * x - std::sin(turn) * y << " "
+          << std::sin(turn) * x + std::cos(turn) * y << " " << (i & 4 ? z1 : z0) << "\n";
     }
     const int b = vertices + 1;
     vertices += 8;
@@ -60,8 +63,9 @@ struct Boxes {
 // Rooms a = [0, 4] x [0, 4] and b = [4.2, 8.2] x [0, 4], 2.8 m clear: 20 cm walls, slabs under
 // and over, a door 1 x 2.1 m in the wall between them at y in [1.5, 2.5], a window 1 x 1.2 m (sill
 // 0.9) in b's east wall, and a table (a box 0.1 to 0.75 m high) in b. No names.
-std::string TwoRoomsOfWalls() {
+std::string TwoRoomsOfWalls(double turn = 0) {
   Boxes m;
+  m.turn = turn;
   m.Box(-0.2, 8.4, -0.2, 4.2, -0.2, 0);   // floor slab
   m.Box(-0.2, 8.4, -0.2, 4.2, 2.8, 3.0);  // roof slab
   m.Box(-0.2, 8.4, -0.2, 0, 0, 2.8);      // south wall
@@ -172,6 +176,35 @@ TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {
   VerifyReport report;
   ASSERT_OK(VerifyBuilding(*db, &report));
   EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
+}
+
+TEST(FindRooms, APlanTurnedOffTheAxesGivesTheSameRoomsWithoutLeaks) {
+  // The grid turns with the walls: at 30 and 7 degrees the same two rooms, door and window as
+  // on the axes, closed (no path escapes) and crossed by photons both ways.
+  for (double degrees : {30.0, 7.0}) {
+    TempDir dir;
+    WriteFile(dir.Sub("walls.obj"), TwoRoomsOfWalls(degrees * M_PI / 180));
+    ImportOptions options;
+    options.z_up = true;
+    std::unique_ptr<BuildingDb> db;
+    ASSERT_OK(BuildingDb::Create(dir.Sub("db"), BuildingOpenOptions(), &db));
+    ImportSummary summary;
+    ASSERT_OK(ImportModel(dir.Sub("walls.obj"), options, db.get(), &summary));
+    EXPECT_EQ(summary.rooms, 2u) << degrees;
+    EXPECT_EQ(summary.portals, 1u) << degrees;
+    EXPECT_EQ(summary.windows, 1u) << degrees;
+    EXPECT_EQ(summary.furniture, 1u) << degrees;
+    db.reset();
+    ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &db));
+    TraceOptions t;
+    t.photons_per_light = 10000;
+    TraceSummary ts;
+    ASSERT_OK(TraceBuilding(*db, t, &ts));
+    const RoomStats total = TotalStats(*db);
+    EXPECT_EQ(total.escaped_paths, 0u) << degrees;
+    EXPECT_GT(total.photons_out, 0u) << degrees;
+    EXPECT_GT(total.exited_paths, 50u) << degrees;  // about 2% of 20,000 paths, as above
+  }
 }
 
 TEST(FindRooms, DoorsClosedGiveNoPortal) {
