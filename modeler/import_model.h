@@ -16,7 +16,15 @@
 //      a and b (their shells leave the hole), `window:<a>` an opening of room a to the outside;
 //      every other node is furniture of the room holding the centre of its box. The groups of
 //      `cellar export --obj` (room_<id>_<name>, portal_<id>_to_<id>) read back the same way.
-//   3. Otherwise the whole model is taken as one room (finding rooms in a raw model is not done).
+//   3. Otherwise (or with ImportOptions::rooms "find", whatever the model names) the rooms are
+//      found in the geometry (modeler/find_rooms.h): storeys from the floor slabs, rooms from a
+//      grid cut of the structure above door heads, doors (portals) and windows or outer doors
+//      (kOutside openings) where a cut at 1.1 m is open and the high one is not; each found room
+//      a prism on its grid cells (walls within a cell of the model's, default albedos), named
+//      "S<storey> room <k>", the model's triangles inside it its furniture; an IFC's doors and
+//      windows close the envelope in the high cut only, its spaces and openings are not used.
+//      ImportSummary::found says per storey what was found. When nothing is found the whole
+//      model is taken as one room (refused unless closed); with "find", "FILE: no room found".
 // Every room is checked closed (each edge of its shell, portals and windows included, shared by
 // exactly two triangles, after T-junctions on the edges of cut walls are split); a room that is
 // not, or a door that cannot be placed, is reported on a line of its own in ImportSummary and left
@@ -50,10 +58,16 @@ struct ImportOptions {
   // triangle, facing down, at most 0.6 x 0.6 m, `light_watts` radiant watts (white); "none".
   std::string lights = "ceiling";
   double light_watts = 5;
+  // "auto": rooms from IfcSpace, else room groups, else found (case 3); "find": found, whatever
+  // the model names. `cell`: the finder's grid, metres.
+  std::string rooms = "auto";
+  double cell = 0.05;
 };
 
 struct ImportSummary {
-  std::string rooms_from;  // "IfcSpace", "room groups" or "whole model"
+  std::string rooms_from;  // "IfcSpace", "room groups", "found" or "whole model"
+  // Found rooms: one line per storey (its height, rooms with their areas, doors, windows).
+  std::vector<std::string> found;
   // Portals: pairs of rooms joined; windows and outer_doors (IFC doors meeting one space): the
   // openings to the outside.
   uint32_t rooms = 0, portals = 0, windows = 0, outer_doors = 0, floors = 0, lights = 0;
@@ -64,8 +78,8 @@ struct ImportSummary {
 
 // Reads `file` and writes its rooms, meta and a default view into `db` (created empty). Errors
 // (InvalidArgument unless said): "FILE: cannot read ...", "FILE: not a model Cellar can read
-// (...)", "FILE: no closed room (...)", "MATERIALS:LINE: ..." for the materials file. On failure
-// what was written stays without meta; the caller removes the database.
+// (...)", "FILE: no closed room (...)", "FILE: no room found (...)", "MATERIALS:LINE: ..." for the
+// materials file. On failure what was written stays without meta; the caller removes the database.
 Status ImportModel(const std::string& file, const ImportOptions& options, BuildingDb* db,
                    ImportSummary* summary);
 
