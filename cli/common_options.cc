@@ -141,9 +141,10 @@ void AddStorageOptions(CLI::App& cmd, StorageOptions* options) {
       ->capture_default_str()
       ->check(NumberAbove(0, /*inclusive=*/true));
   cmd.add_flag("--writemap", options->write_map,
-               "LMDB's MDB_WRITEMAP: write pages straight into the memory map. The whole map is "
-               "reserved on disk first (posix_fallocate), so a full disk is an error, not a "
-               "crash; the file is cut back to its pages at the end");
+               "LMDB's MDB_WRITEMAP: write pages straight into the memory map. The disk blocks of "
+               "each write are reserved first (posix_fallocate: the pages in use and 256 MiB "
+               "past them), so a full disk is an error, not a crash; the file is cut back to its "
+               "pages at the end");
 }
 
 void AddAccelOptions(CLI::App& cmd, AccelOptions* options) {

@@ -314,9 +314,9 @@ Status Environment::GrowLocked() {
   }
   uint64_t next = std::min(options_.max_map_bytes, std::max(map_bytes_ * 2, uint64_t(1) << 26));
   if (write_map()) {
-    // Reserve the grown map before LMDB maps it. LMDB's mdb_env_set_mapsize unmaps the old map
+    // Lengthen the file before LMDB maps it. LMDB's mdb_env_set_mapsize unmaps the old map
     // first and, with WRITEMAP, ftruncates: if that failed (EFBIG past RLIMIT_FSIZE), the
-    // environment would be left without a map, beyond repair. With the blocks already there,
+    // environment would be left without a map, beyond repair. With the file already that long,
     // its ftruncate has nothing left to fail on.
     Status reserved = ReserveMap(next);
     if (!reserved.ok()) {
@@ -345,14 +345,44 @@ Status Environment::ReserveMap(uint64_t map_bytes) {
   int fd = -1;
   int rc = mdb_env_get_fd(env_, &fd);
   if (rc != 0) return FromLmdb("mdb_env_get_fd", rc, path_);
+  if (FileBytes() < map_bytes && ::ftruncate(fd, off_t(map_bytes)) != 0) {
+    const int err = errno;
+    const std::string what = path_ + "/data.mdb: ftruncate to the " +
+                             std::to_string(map_bytes >> 20) +
+                             " MiB WRITEMAP map: " + std::strerror(err);
+    if (err == EFBIG) {
+      return Status::NoSpace(path_ + ": the file-size limit (ulimit -f) is reached: " + what);
+    }
+    return Status::IOError(what);
+  }
+  return ReserveBlocks(BytesInUse() + kWriteMapHeadroom);
+}
+
+uint64_t Environment::BytesInUse() const {
+  MDB_envinfo info;
+  MDB_stat st;
+  mdb_env_info(env_, &info);
+  mdb_env_stat(env_, &st);
+  return (uint64_t(info.me_last_pgno) + 1) * st.ms_psize;
+}
+
+Status Environment::ReserveBlocks(uint64_t bytes) {
+  bytes = std::min(bytes, map_bytes_);
+  if (bytes <= reserved_bytes_) return Status::OK();
+  int fd = -1;
+  int rc = mdb_env_get_fd(env_, &fd);
+  if (rc != 0) return FromLmdb("mdb_env_get_fd", rc, path_);
   // posix_fallocate allocates every block of the range (or writes zeros where the filesystem
   // cannot), so later page faults on the map find blocks, not holes. On copy-on-write filesystems
   // (btrfs, ZFS) a reservation does not guarantee the later write: WRITEMAP is unsafe there.
-  rc = ::posix_fallocate(fd, 0, off_t(map_bytes));
-  if (rc == 0) return Status::OK();
-  const std::string what = path_ + "/data.mdb: posix_fallocate of the " +
-                           std::to_string(map_bytes >> 20) +
-                           " MiB WRITEMAP map: " + std::strerror(rc);
+  rc = ::posix_fallocate(fd, off_t(reserved_bytes_), off_t(bytes - reserved_bytes_));
+  if (rc == 0) {
+    reserved_bytes_ = bytes;
+    return Status::OK();
+  }
+  const std::string what =
+      path_ + "/data.mdb: posix_fallocate of " + std::to_string((bytes - reserved_bytes_) >> 20) +
+      " MiB past the first " + std::to_string(reserved_bytes_ >> 20) + " MiB: " + std::strerror(rc);
   if (rc == ENOSPC || rc == EDQUOT || rc == EFBIG) {
     const uint64_t available = AvailableDiskBytes();
     const std::string free_space =
@@ -360,7 +390,7 @@ Status Environment::ReserveMap(uint64_t map_bytes) {
     const std::string full = rc == EFBIG ? "the file-size limit (ulimit -f) is reached"
                                          : "the disk is full (" + free_space + " free)";
     return Status::NoSpace(path_ + ": " + full +
-                           "; WRITEMAP reserves the whole map before writing into it: " + what);
+                           "; WRITEMAP reserves the blocks of a write before it begins: " + what);
   }
   return Status::IOError(what);
 }
@@ -451,6 +481,11 @@ Status Environment::Update(const std::function<Status(WriteTransaction&)>& body)
   for (;;) {
     WriteTransaction txn;
     CELLAR_RETURN_IF_ERROR(BeginWrite(&txn));
+    if (write_map()) {
+      // Under LMDB's writer lock: no other writer adds pages meanwhile.
+      CELLAR_RETURN_IF_ERROR(
+          ReserveBlocks(BytesInUse() + kWriteMapHeadroom + next_write_bytes_.exchange(0)));
+    }
     Status s = body(txn);
     if (s.ok()) {
       if (!txn.active()) return Status::InvalidArgument("Update body ended its transaction");

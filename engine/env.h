@@ -56,6 +56,10 @@ enum class SyncMode : uint8_t {
   kNone,      // the operating system decides when commits reach the disk
 };
 
+// What a write_map environment reserves on disk past the pages in use before a write transaction
+// (EnvOptions::write_map).
+inline constexpr uint64_t kWriteMapHeadroom = uint64_t(256) << 20;
+
 struct EnvOptions {
   bool create_if_missing = false;
   bool read_only = false;
@@ -69,9 +73,12 @@ struct EnvOptions {
   // MDB_WRITEMAP: transactions write their pages straight into a writable memory map instead of
   // through pwrite. LMDB then ftruncates the file to the map size, which leaves a sparse file: a
   // page fault on a hole with the disk full would be SIGBUS. The environment therefore reserves
-  // every block of the map (posix_fallocate) whenever it maps or grows it, so a full disk is a
-  // kNoSpace status at Open or at a growth, never a signal; and a writable close trims the file
-  // back to the pages in use (also one left long by a killed WRITEMAP job). Ignored when
+  // the disk blocks (posix_fallocate) of the pages in use and kWriteMapHeadroom beyond them
+  // before every write transaction (more when told, Environment::ReserveForNextWrite), so a full
+  // disk is a kNoSpace status before the transaction, never a signal, and the disk holds what is
+  // written plus the headroom, not the whole map (a map is 1.5 times the file). The contract: a
+  // write transaction adds at most that many bytes past the pages in use. A writable close trims
+  // the file back to the pages in use (also one left long by a killed WRITEMAP job). Ignored when
   // read_only (LMDB maps read-only then).
   bool write_map = false;
 };
@@ -324,6 +331,11 @@ class Environment {
   // the process ends, however it ends.
   Status LockForJob(const std::string& job);
 
+  // write_map: the next write transaction (Update) may add up to `bytes` past the pages in use,
+  // beyond kWriteMapHeadroom: their disk blocks are reserved before it begins. For a writer that
+  // knows it is about to write a large record (a hall's photon map built in place).
+  void ReserveForNextWrite(uint64_t bytes) { next_write_bytes_.store(bytes); }
+
   // Counts the pages of every table and of the freelist in one read snapshot (see SpaceUsage).
   Status MeasureSpace(SpaceUsage* usage);
 
@@ -347,8 +359,15 @@ class Environment {
   // REQUIRES: no transaction open in this process.
   Status GrowLocked() CELLAR_REQUIRES(txn_mu_);
   Status BeginCounted(unsigned flags, MDB_txn** txn);
-  // WRITEMAP: reserves the disk blocks of a map of map_bytes, so no page fault can hit a hole.
+  // WRITEMAP: makes the file as long as a map of map_bytes (a sparse tail, so that LMDB's own
+  // ftruncate has nothing left to fail on) and reserves the blocks of the pages in use and the
+  // headroom past them (ReserveBlocks).
   Status ReserveMap(uint64_t map_bytes);
+  // WRITEMAP: reserves the disk blocks of the file's first min(bytes, map) bytes, so that no page
+  // fault there can hit a hole. Called with LMDB's writer lock held (or before any writer runs).
+  Status ReserveBlocks(uint64_t bytes);
+  // (me_last_pgno + 1) * page: the bytes of the file's pages in use.
+  uint64_t BytesInUse() const;
   // Cuts the data file back to the pages in use (only a WRITEMAP file has more), under LMDB's
   // writer lock so that no writer extends it meanwhile. Readers are safe (a snapshot never reaches
   // past the last page in use); a WRITEMAP writer of another process is not, which is why the
@@ -367,6 +386,8 @@ class Environment {
   std::vector<std::unique_ptr<std::string>> table_names_;
   std::vector<Table> tables_;
   uint64_t map_bytes_ = 0;
+  uint64_t reserved_bytes_ = 0;  // WRITEMAP: the file's first bytes whose blocks are reserved
+  std::atomic<uint64_t> next_write_bytes_{0};  // ReserveForNextWrite
   int growths_ = 0;
   std::atomic<int> open_txns_{0};
   // Grow waits on txn_cv_ for open_txns_ to reach zero; while growing_, Begin waits.

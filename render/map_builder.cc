@@ -597,6 +597,13 @@ class MapBuildRun {
   void CommitRooms(const std::vector<RoomJob*>& batch) {
     if (stop_.load()) return;
     const BuildingTables& t = db_.tables();
+    // With write_map a room built in place writes its map through the file's pages: their blocks
+    // are reserved before the transaction (the chunks of 65,536 nodes and their 4 KiB heads).
+    uint64_t in_place_bytes = 0;
+    for (const RoomJob* job : batch) {
+      if (job->in_place) in_place_bytes += PhotonMapRecordBytes(job->block_impacts) * 257 / 256;
+    }
+    if (in_place_bytes > 0) db_.env().ReserveForNextWrite(in_place_bytes);
     // A rebuild, or a replacement, drops the maps a room no longer has photons for.
     Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
       for (RoomJob* job : batch) {

@@ -177,7 +177,8 @@ TEST(EngineWriteMap, TheMapIsReservedOnDiskAndTheFileTrimmedByTheJobHolder) {
     ASSERT_OK(env->LockForJob("test"));
     Table alpha;
     ASSERT_OK(env->GetTable("alpha", &alpha));
-    // Every block of the map is allocated, so no page fault can find a hole.
+    // The blocks of the pages in use and of kWriteMapHeadroom past them are allocated (here more
+    // than this small map: all of it), so no page fault can find a hole.
     EXPECT_EQ(env->FileBytes(), env->map_bytes());
     EXPECT_GE(AllocatedBytes(file), env->map_bytes());
     // 24 MiB: the map grows (to 64 MiB, then 128 MiB), and each growth is reserved too.
@@ -222,6 +223,34 @@ TEST(EngineWriteMap, TheMapIsReservedOnDiskAndTheFileTrimmedByTheJobHolder) {
     ASSERT_OK(r.Get(alpha, Key(i), &v));
     ASSERT_EQ(v.bytes(), ByteView(Value(i, 256 << 10))) << Key(i);
   }
+}
+
+// A map much larger than what is written: the disk holds the pages in use and the headroom past
+// them, not the map (a map is 1.5 times the file, 90 GiB for a 60 GiB building), and a writer
+// that announces a large write gets its blocks before the transaction.
+TEST(EngineWriteMap, OnlyThePagesInUseAndTheHeadroomAreReserved) {
+  TempDir dir;
+  EnvOptions o = SpaceOptions();
+  o.write_map = true;
+  o.initial_map_bytes = uint64_t(1) << 30;
+  const std::string file = dir.Sub("data.mdb");
+  std::unique_ptr<Environment> env;
+  ASSERT_OK(Environment::Open(dir.path(), o, &env));
+  Table alpha;
+  ASSERT_OK(env->GetTable("alpha", &alpha));
+  ASSERT_OK(PutRange(*env, alpha, 0, 4, 256 << 10));
+  EXPECT_EQ(env->FileBytes(), env->map_bytes()) << "LMDB's sparse file, as long as its map";
+  SpaceUsage u;
+  ASSERT_OK(env->MeasureSpace(&u));
+  const uint64_t in_use = u.file_bytes - u.tail_bytes;
+  // Reserved before the last transaction began, which then added its 1 MiB of values (and a few
+  // pages of B-tree) to the pages in use.
+  EXPECT_GE(AllocatedBytes(file), in_use + kWriteMapHeadroom - (uint64_t(1) << 20) - (64 << 10));
+  EXPECT_LE(AllocatedBytes(file), in_use + kWriteMapHeadroom + (uint64_t(4) << 20));
+  env->ReserveForNextWrite(uint64_t(512) << 20);
+  ASSERT_OK(PutRange(*env, alpha, 4, 1, 4096));
+  EXPECT_GE(AllocatedBytes(file), in_use + kWriteMapHeadroom + (uint64_t(512) << 20));
+  EXPECT_LE(AllocatedBytes(file), env->map_bytes());
 }
 
 // Child-process outcomes of the full-disk runs below.
