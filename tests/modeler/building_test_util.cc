@@ -155,4 +155,16 @@ void RoomBounds(const Room& r, Vec3d* lo, Vec3d* hi) {
   }
 }
 
+RoomStats TotalStats(BuildingDb& db) {
+  RoomStats total;
+  ReadTransaction rt;
+  EXPECT_OK(db.env().BeginRead(&rt));
+  for (uint32_t r = 0; r < db.meta().room_count; ++r) {
+    RoomStats st;
+    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &st));
+    total.Add(st);
+  }
+  return total;
+}
+
 }  // namespace cellar::testing

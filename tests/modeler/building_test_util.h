@@ -26,6 +26,8 @@ void ForEachRoom(BuildingDb& db, const std::function<void(const Room&)>& fn);
 // XXH3-64 of a file's bytes (0 when it cannot be read).
 uint64_t FileDigest(const std::string& path);
 BuildingMeta ReadMeta(BuildingDb& db);
+// The statistics of every room added up (a trace's ledger over the building).
+RoomStats TotalStats(BuildingDb& db);
 
 // Vertex i of triangle t of r in world coordinates.
 Vec3d WorldVertex(const Room& r, uint32_t t, int i);

@@ -18,12 +18,15 @@
 #include "schema/building_db.h"
 #include "schema/room_stats.h"
 #include "tests/support/cellar_command.h"
+#include "tests/modeler/building_test_util.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tracer/trace.h"
 
 namespace cellar {
 namespace {
+
+using testing::TotalStats;
 
 constexpr double kCell = 0.05;
 
@@ -84,18 +87,6 @@ std::string TwoRoomsOfWalls(double turn = 0) {
 
 void WriteFile(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
-}
-
-RoomStats TotalStats(BuildingDb& db) {
-  RoomStats total;
-  ReadTransaction rt;
-  EXPECT_OK(db.env().BeginRead(&rt));
-  for (uint32_t r = 0; r < db.meta().room_count; ++r) {
-    RoomStats st;
-    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &st));
-    total.Add(st);
-  }
-  return total;
 }
 
 TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {

@@ -20,6 +20,7 @@
 #include "schema/building_db.h"
 #include "schema/room_stats.h"
 #include "tests/support/cellar_command.h"
+#include "tests/modeler/building_test_util.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
@@ -27,6 +28,8 @@
 
 namespace cellar {
 namespace {
+
+using testing::TotalStats;
 
 void WriteFile(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
@@ -110,18 +113,6 @@ Imported Import(const TempDir& dir, const std::string& file, ImportOptions optio
   EXPECT_OK(BuildingDb::Create(dir.Sub("db"), BuildingOpenOptions(), &r.db));
   EXPECT_OK(ImportModel(file, options, r.db.get(), &r.summary));
   return r;
-}
-
-RoomStats TotalStats(BuildingDb& db) {
-  RoomStats total;
-  ReadTransaction rt;
-  EXPECT_OK(db.env().BeginRead(&rt));
-  for (uint32_t r = 0; r < db.meta().room_count; ++r) {
-    RoomStats st;
-    EXPECT_OK(ReadRoomStats(rt, db.tables(), r, &st));
-    total.Add(st);
-  }
-  return total;
 }
 
 TEST(ImportModel, ObjTwoRoomsJoinedByADoorTraceWithoutLeaks) {
