@@ -111,6 +111,7 @@ CLI::Option* AddThreadsOption(CLI::App& cmd, int* threads, const std::string& wh
 
 void StorageOptions::ApplyTo(BuildingOpenOptions* o) const {
   o->write_map = write_map;
+  o->no_readahead = no_readahead;
   o->sync = sync;
   if (max_db_gb > 0) {
     o->max_map_bytes = uint64_t(max_db_gb * double(uint64_t(1) << 30));

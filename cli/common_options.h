@@ -104,7 +104,8 @@ struct StorageOptions {
   SyncMode sync = SyncMode::kOrdered;
   double max_db_gb = 0;  // 0: no limit but the disk
   bool write_map = false;
-  // Sets o's sync, write_map and map bounds from these options.
+  bool no_readahead = false;  // set by a job that asks for its reads ahead (cellar maps), no flag
+  // Sets o's sync, write_map, no_readahead and map bounds from these options.
   void ApplyTo(BuildingOpenOptions* o) const;
 };
 void AddStorageOptions(CLI::App& cmd, StorageOptions* options);

@@ -35,10 +35,15 @@ void SetupMapsCommand(CLI::App& app) {
 int RunMapsCommand(const MapsCommandOptions& a) {
   MapBuildOptions options = a.build;
   options.caustic_map = !a.no_caustic_map;
+  // The map builder asks for the impact blocks it reads ahead of reading them
+  // (render/map_builder.cc, kReadAheadBytes): without readahead, the page faults of cursors and
+  // commits read one page each.
+  StorageOptions storage = a.storage;
+  storage.no_readahead = true;
   std::unique_ptr<BuildingDb> db;
-  Status s = OpenForJob(a.db, a.storage, "cellar maps", &db);
+  Status s = OpenForJob(a.db, storage, "cellar maps", &db);
   if (!s.ok()) return Fail(s);
-  if (!a.storage.write_map) {
+  if (!storage.write_map) {
     // A room built in place without MDB_WRITEMAP takes its map's size in allocated pages: past
     // kWriteMapRecordBytes the database is opened again with it (render/map_builder.h).
     uint64_t largest = 0;
@@ -50,7 +55,6 @@ int RunMapsCommand(const MapsCommandOptions& a) {
                    "(--writemap)\n",
                    Thousands(largest).c_str());
       db.reset();
-      StorageOptions storage = a.storage;
       storage.write_map = true;
       s = OpenForJob(a.db, storage, "cellar maps", &db);
       if (!s.ok()) return Fail(s);

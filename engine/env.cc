@@ -119,6 +119,7 @@ Status Environment::Open(const std::string& dir, const EnvOptions& options,
   // LMDB ftruncates a WRITEMAP file to the map size. The map chosen above is never smaller than
   // the file, so opening never shortens a file that another WRITEMAP writer has mapped.
   if (env->write_map()) flags |= MDB_WRITEMAP;
+  if (options.no_readahead) flags |= MDB_NORDAHEAD;
   rc = mdb_env_open(env->env_, dir.c_str(), flags, 0664);
   if (rc != 0) {
     if (rc == MDB_INVALID || rc == MDB_VERSION_MISMATCH) {

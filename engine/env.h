@@ -81,6 +81,12 @@ struct EnvOptions {
   // the file back to the pages in use (also one left long by a killed WRITEMAP job). Ignored when
   // read_only (LMDB maps read-only then).
   bool write_map = false;
+  // MDB_NORDAHEAD: the memory map is advised MADV_RANDOM, so a page fault reads the page it needs
+  // and not the disk's readahead window around it (8 MiB on this machine). For a job that asks
+  // for its bulk reads ahead (Transaction::WillNeed) on a database larger than the page cache:
+  // there the windows read around the B-tree pages that cursors and commits touch evict what
+  // was asked for before its use. A job that reads records by faults alone should leave it off.
+  bool no_readahead = false;
 };
 
 // Pages of one named table, from mdb_stat.
@@ -167,6 +173,16 @@ class Transaction {
   // refused. The caller then copies instead.
   bool AliasPages(const ByteView* values, size_t n, size_t skip, bool writable,
                   PageAlias* alias) const;
+
+  // Asks the system to read the file pages under `bytes`, a view this transaction gave, ahead of
+  // their use (madvise MADV_WILLNEED): the reads are queued at once and the call does not wait
+  // for them. A page of the map that is touched while absent is read by a fault, together with
+  // the device's whole readahead window around it (8 MiB on this machine's disk); where the
+  // database is larger than the page cache most of that window is evicted unused. Pages asked
+  // for here are present (or being read) when touched, so their faults read nothing more. A
+  // hint: for a view outside the memory map (a write transaction's own pages, allocated memory)
+  // the system has nothing to read, and a refusal by the system changes nothing but speed.
+  void WillNeed(ByteView bytes) const;
 
   // "impacts key 00000003.00000000.00000001": how messages name a record.
   static std::string Where(const Table& table, ByteView key);

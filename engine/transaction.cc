@@ -4,6 +4,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -291,6 +292,20 @@ Status Cursor::Next() { return Step(MDB_NEXT, ByteView()); }
 Status Cursor::Prev() { return Step(MDB_PREV, ByteView()); }
 
 bool WriteTransaction::WritesFilePages() const { return env_ != nullptr && env_->write_map(); }
+
+void Transaction::WillNeed(ByteView bytes) const {
+  if (txn_ == nullptr || bytes.empty()) return;
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(bytes.data());
+  const uintptr_t end = begin + bytes.size();
+  const uintptr_t page = uintptr_t(::sysconf(_SC_PAGESIZE));
+  // Linux reads at most one readahead window (or the device's largest request) per call and drops
+  // the rest of a longer range, so the range is asked for in pieces of the smallest window it
+  // sets by default.
+  constexpr uintptr_t kPiece = uintptr_t(128) << 10;
+  for (uintptr_t at = begin / page * page; at < end; at += kPiece) {
+    ::madvise(reinterpret_cast<void*>(at), std::min(kPiece, end - at), MADV_WILLNEED);  // a hint
+  }
+}
 
 bool Transaction::AliasPages(const ByteView* values, size_t n, size_t skip, bool writable,
                              PageAlias* alias) const {

@@ -112,6 +112,83 @@ void SplitCaustics(RoomJob* job, size_t count) {
   job->caustic = caustic.size();
 }
 
+// One impact block of a room, as seen in a transaction.
+struct RoomBlock {
+  ByteView value;
+  std::string where;
+};
+
+// The blocks of `room`, their values viewed in the transaction as it now is (after the last write:
+// a write may move what an earlier view saw). Their pages are not read.
+Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        std::vector<RoomBlock>* blocks) {
+  blocks->clear();
+  return ForEachImpactBlock(txn, t, room,
+                            [&](uint64_t, ByteView value, const std::string& where) -> Status {
+                              blocks->push_back({value, where});
+                              return Status::OK();
+                            });
+}
+
+// Decodes block's impacts (checked) and calls fn(impact) for each; Corruption names the block.
+template <typename Fn>
+Status ForEachImpact(const RoomBlock& block, ImpactBlockScratch* scratch, Fn&& fn) {
+  MappedArray<PhotonImpact> items;
+  CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(block.value, block.where, scratch, &items));
+  for (size_t i = 0; i < items.size(); ++i) fn(items[i]);
+  return Status::OK();
+}
+
+// Asks for the pages of the blocks' headers together (Transaction::WillNeed), before the first is
+// read: what a pass that reads the headers alone needs.
+void AskForHeaders(const Transaction& txn, const std::vector<RoomBlock>& blocks) {
+  for (const RoomBlock& block : blocks) {
+    txn.WillNeed(block.value.substr(0, std::min(block.value.size(), kRecordHeaderSize)));
+  }
+}
+
+// How far ahead of a pass over a room's blocks their pages are asked for (Transaction::WillNeed).
+// A room's blocks lie scattered in the file, written visit after visit; read by faults, each block
+// brought in the disk's readahead window around it, which on a database larger than the page
+// cache was mostly evicted before use (a 6.3 GiB tower mapped with 2.7 GiB of memory read 42.8 GB
+// from disk). Asked for ahead, a block's pages are read alone and while the block before it is
+// decoded. Enough to keep the disk busy; little enough that what was read is still there when the
+// pass reaches it.
+constexpr uint64_t kReadAheadBytes = uint64_t(64) << 20;
+
+// Calls fn(range) over ranges of blocks covering them all in order, slice after slice of about
+// kReadAheadBytes, the next slice's pages asked for before fn runs over this one. With `parallel`,
+// a slice is split into ranges run in parallel (in the caller's task arena), and fn must be safe to
+// call concurrently.
+template <typename Fn>
+void ForEachBlockReadAhead(const Transaction& txn, const std::vector<RoomBlock>& blocks,
+                           bool parallel, Fn&& fn) {
+  auto slice_end = [&](size_t begin) {
+    uint64_t bytes = 0;
+    size_t end = begin;
+    while (end < blocks.size() && (end == begin || bytes < kReadAheadBytes)) {
+      bytes += blocks[end++].value.size();
+    }
+    return end;
+  };
+  auto ask = [&](size_t begin, size_t end) {
+    for (size_t b = begin; b < end; ++b) txn.WillNeed(blocks[b].value);
+  };
+  size_t begin = 0, end = slice_end(0);
+  ask(begin, end);
+  while (begin < blocks.size()) {
+    const size_t next_end = slice_end(end);
+    ask(end, next_end);
+    if (parallel) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(begin, end), fn);
+    } else {
+      fn(tbb::blocked_range<size_t>(begin, end));
+    }
+    begin = end;
+    end = next_end;
+  }
+}
+
 // Reads every impact of `room` into *out (reserved to their number, which is set in *count),
 // checking each block and each position. The blocks' headers are read first so that the buffer
 // is reserved once; each block is then decoded (in place for raw cellar24) and copied in.
@@ -119,43 +196,49 @@ void SplitCaustics(RoomJob* job, size_t count) {
 Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                      HugePageBuffer* out, size_t* count) {
   *count = 0;
+  std::vector<RoomBlock> blocks;
+  CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
+  AskForHeaders(txn, blocks);
   uint64_t total = 0;
-  CELLAR_RETURN_IF_ERROR(ForEachImpactBlock(
-      txn, t, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
-        uint64_t block_count;
-        CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &block_count));
-        total += block_count;
-        if (total > kMaxMapPhotons) {
-          return Status::InvalidArgument(
-              "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
-              " impacts, the most one photon map record holds (at " + where + ")");
-        }
-        return Status::OK();
-      }));
+  for (const RoomBlock& block : blocks) {
+    uint64_t block_count;
+    CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(block.value, block.where, &block_count));
+    total += block_count;
+    if (total > kMaxMapPhotons) {
+      return Status::InvalidArgument(
+          "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
+          " impacts, the most one photon map record holds (at " + block.where + ")");
+    }
+  }
   PhotonImpact* dest = static_cast<PhotonImpact*>(out->Reserve(total * sizeof(PhotonImpact)));
   size_t filled = 0;
   ImpactBlockScratch scratch;
-  CELLAR_RETURN_IF_ERROR(ForEachImpactBlock(
-      txn, t, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
-        MappedArray<PhotonImpact> items;
-        CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(value, where, &scratch, &items));
-        for (size_t i = 0; i < items.size(); ++i) {
-          const float* p = items[i].position;
-          if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
-            return Status::Corruption(where + ": impact " + std::to_string(i) +
+  Status status;
+  ForEachBlockReadAhead(txn, blocks, false, [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t b = r.begin(); b != r.end() && status.ok(); ++b) {
+      MappedArray<PhotonImpact> items;
+      status = DecodeImpactBlock(blocks[b].value, blocks[b].where, &scratch, &items);
+      if (!status.ok()) return;
+      for (size_t i = 0; i < items.size(); ++i) {
+        const float* p = items[i].position;
+        if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+          status = Status::Corruption(blocks[b].where + ": impact " + std::to_string(i) +
                                       " has a non-finite position");
-          }
+          return;
         }
-        if (filled + items.size() > total) {  // a header that lied about its size
-          return Status::Corruption(where +
+      }
+      if (filled + items.size() > total) {  // a header that lied about its size
+        status = Status::Corruption(blocks[b].where +
                                     ": impact block holds more impacts than its header says");
-        }
-        if (!items.empty()) {
-          std::memcpy(dest + filled, items.data(), items.size() * sizeof(PhotonImpact));
-        }
-        filled += items.size();
-        return Status::OK();
-      }));
+        return;
+      }
+      if (!items.empty()) {
+        std::memcpy(dest + filled, items.data(), items.size() * sizeof(PhotonImpact));
+      }
+      filled += items.size();
+    }
+  });
+  CELLAR_RETURN_IF_ERROR(status);
   *count = filled;
   return Status::OK();
 }
@@ -210,33 +293,6 @@ Status GatherMapPhotons(const Transaction& txn, const BuildingTables& t, uint32_
 
 // --- The in-place build ------------------------------------------------------------------------
 
-// One impact block of a room being built in place, as seen in the writer's transaction.
-struct InPlaceBlock {
-  ByteView value;
-  std::string where;
-};
-
-// The blocks of `room`, their values viewed in the transaction as it now is (after the last write:
-// a write may move what an earlier view saw).
-Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                        std::vector<InPlaceBlock>* blocks) {
-  blocks->clear();
-  return ForEachImpactBlock(txn, t, room,
-                            [&](uint64_t, ByteView value, const std::string& where) -> Status {
-                              blocks->push_back({value, where});
-                              return Status::OK();
-                            });
-}
-
-// Decodes block i's impacts (checked) and calls fn(impact) for each; Corruption names the block.
-template <typename Fn>
-Status ForEachImpact(const InPlaceBlock& block, ImpactBlockScratch* scratch, Fn&& fn) {
-  MappedArray<PhotonImpact> items;
-  CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(block.value, block.where, scratch, &items));
-  for (size_t i = 0; i < items.size(); ++i) fn(items[i]);
-  return Status::OK();
-}
-
 // The first error of statuses, in block order (the one a serial read would meet first).
 Status FirstError(const std::vector<BlockCounts>& counts) {
   for (const BlockCounts& c : counts) {
@@ -252,7 +308,7 @@ Status FirstError(const std::vector<BlockCounts>& counts) {
 Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job, bool caustic_map,
                     bool consume, tbb::task_arena& arena) {
   const uint32_t room = job->room;
-  std::vector<InPlaceBlock> blocks;
+  std::vector<RoomBlock> blocks;
   CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
   std::vector<BlockCounts>& counts = job->in_place_counts;
   auto in_arena = [&](auto&& fn) {
@@ -261,35 +317,33 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
   if (!job->counted || counts.size() != blocks.size()) {
     counts.assign(blocks.size(), BlockCounts());
     in_arena([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t>& r) {
-            ImpactBlockScratch scratch;
-            for (size_t b = r.begin(); b != r.end(); ++b) {
-              BlockCounts& c = counts[b];
-              size_t index = 0;
-              bool finite = true;
-              size_t first_bad = 0;
-              c.status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
-                const float* x = p.position;
-                if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
-                  if (finite) first_bad = index;
-                  finite = false;
-                } else if (caustic_map && (p.kd_axis & kImpactCausticFlag)) {
-                  c.caustic++;
-                  c.caustic_bounds.Add(p);
-                } else {
-                  c.global++;
-                  c.global_bounds.Add(p);
-                }
-                ++index;
-              });
-              if (c.status.ok() && !finite) {
-                c.status =
-                    Status::Corruption(blocks[b].where + ": impact " + std::to_string(first_bad) +
-                                       " has a non-finite position");
-              }
+      ForEachBlockReadAhead(txn, blocks, true, [&](const tbb::blocked_range<size_t>& r) {
+        ImpactBlockScratch scratch;
+        for (size_t b = r.begin(); b != r.end(); ++b) {
+          BlockCounts& c = counts[b];
+          size_t index = 0;
+          bool finite = true;
+          size_t first_bad = 0;
+          c.status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
+            const float* x = p.position;
+            if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
+              if (finite) first_bad = index;
+              finite = false;
+            } else if (caustic_map && (p.kd_axis & kImpactCausticFlag)) {
+              c.caustic++;
+              c.caustic_bounds.Add(p);
+            } else {
+              c.global++;
+              c.global_bounds.Add(p);
             }
+            ++index;
           });
+          if (c.status.ok() && !finite) {
+            c.status = Status::Corruption(blocks[b].where + ": impact " +
+                                          std::to_string(first_bad) + " has a non-finite position");
+          }
+        }
+      });
     });
     CELLAR_RETURN_IF_ERROR(FirstError(counts));
     job->counted = true;
@@ -321,7 +375,7 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
       CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
       std::vector<PhotonImpact> few;
       ImpactBlockScratch scratch;
-      for (const InPlaceBlock& block : blocks) {
+      for (const RoomBlock& block : blocks) {
         CELLAR_RETURN_IF_ERROR(ForEachImpact(block, &scratch, [&](const PhotonImpact& p) {
           const bool is_caustic = caustic_map && (p.kd_axis & kImpactCausticFlag);
           if (is_caustic == caustic_part) few.push_back(p);
@@ -353,29 +407,28 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
     const NodeEncoder encoder(header->frame);
     std::vector<BlockCounts> second(blocks.size());
     in_arena([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t>& r) {
-            ImpactBlockScratch scratch;
-            for (size_t b = r.begin(); b != r.end(); ++b) {
-              PhotonNode* out = map.nodes + offset[b];
-              const uint64_t room_left = offset[b + 1] - offset[b];
-              uint64_t filled = 0;
-              second[b].status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
-                const bool is_caustic = caustic_map && (p.kd_axis & kImpactCausticFlag);
-                if (is_caustic != caustic_part) return;
-                if (filled < room_left) {
-                  PhotonNode node = encoder.Encode(p);
-                  node.set_kd_axis(0);
-                  out[filled] = node;
-                }
-                ++filled;
-              });
-              if (second[b].status.ok() && filled != room_left) {
-                second[b].status = Status::Corruption(blocks[b].where +
-                                                      ": impact block changed between two reads");
-              }
+      ForEachBlockReadAhead(txn, blocks, true, [&](const tbb::blocked_range<size_t>& r) {
+        ImpactBlockScratch scratch;
+        for (size_t b = r.begin(); b != r.end(); ++b) {
+          PhotonNode* out = map.nodes + offset[b];
+          const uint64_t room_left = offset[b + 1] - offset[b];
+          uint64_t filled = 0;
+          second[b].status = ForEachImpact(blocks[b], &scratch, [&](const PhotonImpact& p) {
+            const bool is_caustic = caustic_map && (p.kd_axis & kImpactCausticFlag);
+            if (is_caustic != caustic_part) return;
+            if (filled < room_left) {
+              PhotonNode node = encoder.Encode(p);
+              node.set_kd_axis(0);
+              out[filled] = node;
             }
+            ++filled;
           });
+          if (second[b].status.ok() && filled != room_left) {
+            second[b].status =
+                Status::Corruption(blocks[b].where + ": impact block changed between two reads");
+          }
+        }
+      });
     });
     CELLAR_RETURN_IF_ERROR(FirstError(second));
     in_arena([&] {

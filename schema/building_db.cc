@@ -74,6 +74,7 @@ Status BuildingDb::OpenEnv(const std::string& dir, const BuildingOpenOptions& op
   eo.max_map_bytes = options.max_map_bytes;
   eo.initial_map_bytes = options.initial_map_bytes;
   eo.write_map = options.write_map;
+  eo.no_readahead = options.no_readahead;
   std::unique_ptr<BuildingDb> db(new BuildingDb());
   CELLAR_RETURN_IF_ERROR(Environment::Open(dir, eo, &db->env_));
   BuildingTables& t = db->tables_;
@@ -943,13 +944,25 @@ Status RequireFinishedTrace(const TraceState& state, const std::string& path,
 Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                         uint64_t* count) {
   *count = 0;
-  return ForEachRoomBlock(txn, t.impacts, room,
-                          [&](uint64_t, ByteView value, const std::string& where) -> Status {
-                            uint64_t n;
-                            CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(value, where, &n));
-                            *count += n;
-                            return Status::OK();
-                          });
+  // The headers' pages are asked for together before the first is read: their reads are queued
+  // at once, and no fault reads a readahead window around a header (Transaction::WillNeed).
+  struct Block {
+    ByteView value;
+    std::string where;
+  };
+  std::vector<Block> blocks;
+  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
+      txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
+        txn.WillNeed(value.substr(0, std::min(value.size(), kRecordHeaderSize)));
+        blocks.push_back({value, where});
+        return Status::OK();
+      }));
+  for (const Block& b : blocks) {
+    uint64_t n;
+    CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(b.value, b.where, &n));
+    *count += n;
+  }
+  return Status::OK();
 }
 
 bool MapsMatchImpacts(bool has_map, bool consumed, uint64_t in_maps, uint64_t impacts) {

@@ -38,7 +38,8 @@ struct BuildingOpenOptions {
   SyncMode sync = SyncMode::kFull;
   uint64_t max_map_bytes = uint64_t(1) << 40;
   uint64_t initial_map_bytes = uint64_t(64) << 20;
-  bool write_map = false;  // EnvOptions::write_map
+  bool write_map = false;     // EnvOptions::write_map
+  bool no_readahead = false;  // EnvOptions::no_readahead
 };
 
 class BuildingDb {
