@@ -40,6 +40,20 @@ find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# IFC++ (libifcplusplus-dev) reads IFC4, which Assimp refuses (modeler/ifc_reader.h). Debian ships
+# it without pkg-config or CMake files: its header, its library and Carve's, found by name.
+find_path(IFCPP_INCLUDE_DIR ifcpp/reader/ReaderSTEP.h)
+find_library(IFCPP_LIBRARY IfcPlusPlus PATH_SUFFIXES ifcplusplus)
+find_library(CARVE_LIBRARY carve PATH_SUFFIXES ifcplusplus)
+if(NOT IFCPP_INCLUDE_DIR OR NOT IFCPP_LIBRARY OR NOT CARVE_LIBRARY)
+  message(FATAL_ERROR "IFC++ not found (ifcpp/reader/ReaderSTEP.h: ${IFCPP_INCLUDE_DIR}, "
+          "libIfcPlusPlus: ${IFCPP_LIBRARY}, libcarve: ${CARVE_LIBRARY}); install the Debian "
+          "package libifcplusplus-dev (scripts/setup does)")
+endif()
+add_library(IfcPlusPlus::IfcPlusPlus INTERFACE IMPORTED)
+set_target_properties(IfcPlusPlus::IfcPlusPlus PROPERTIES
+  INTERFACE_INCLUDE_DIRECTORIES "${IFCPP_INCLUDE_DIR}"
+  INTERFACE_LINK_LIBRARIES "${IFCPP_LIBRARY};${CARVE_LIBRARY}")
 
 # Warnings are errors for our own code only (targets below use cellar_warnings).
 add_library(cellar_warnings INTERFACE)

@@ -23,8 +23,8 @@ void SetupImportCommand(CLI::App& app) {
   auto o = std::make_shared<ImportCommandOptions>();
   CLI::App* cmd = app.add_subcommand(
       "import",
-      "Import a building from a model file (IFC 2x3, OBJ, glTF, ... as Assimp reads them) into a "
-      "new database");
+      "Import a building from a model file (IFC 2x3 and IFC4; OBJ, glTF, ... as Assimp reads "
+      "them) into a new database");
   cmd->footer(
       "Rooms: IFC IfcSpace solids (doors between two spaces are portals, windows openings to the "
       "outside); otherwise OBJ/glTF nodes named room:<name>, portal:<a>:<b>, window:<room>; "
@@ -59,7 +59,13 @@ void SetupImportCommand(CLI::App& app) {
                   "Grid cell of --rooms find, metres (default 0.05): found walls lie within one "
                   "cell of the model's")
       ->check(CLI::Range(0.005, 1.0));
-  cmd->add_flag("--z-up", o->z_up, "The model is z-up (default: y-up, as glTF and Assimp's IFC)");
+  AddChoiceOption(*cmd, "--ifc-reader", &o->ifc_reader,
+                  Choices<std::string>{{"auto", "auto"}, {"ifcplusplus", "ifcplusplus"}},
+                  "Reader of IFC files: auto (default: IFC 2x3 through Assimp, IFC4 and later "
+                  "through IFC++) or ifcplusplus (every IFC file through IFC++)");
+  cmd->add_flag("--z-up", o->z_up,
+                "The model is z-up (default: y-up, as glTF and Assimp's IFC; IFC read by IFC++ is "
+                "z-up whatever this says)");
   cmd->callback([o] { ExitWith(RunImportCommand(*o)); });
 }
 
@@ -82,6 +88,7 @@ int RunImportCommand(const ImportCommandOptions& a) {
   o.rooms = a.rooms;
   o.cell = a.cell;
   o.materials_file = a.materials;
+  o.ifc_reader = a.ifc_reader;
   // A schedule replaces the ceiling lights, panels and all: a panel left under a ceiling would
   // also stand between a luminaire and the ceiling in the test of which room holds it.
   o.lights = a.luminaires.empty() ? a.lights : "none";

@@ -1,7 +1,8 @@
 // `cellar import FILE DB [--doors open|closed] [--materials FILE] [--lights ceiling|none]
-// [--light-watts W] [--rooms auto|find] [--cell M] [--z-up]`: a building from a model file
-// (modeler/import_model.h: IFC spaces, `room:` groups of OBJ/glTF, or rooms found in the
-// geometry) into a new database, with the uniform grids of its rooms.
+// [--light-watts W] [--rooms auto|find] [--cell M] [--ifc-reader auto|ifcplusplus]
+// [--z-up]`: a building from a model file (modeler/import_model.h: IFC spaces, `room:` groups of
+// OBJ/glTF, or rooms found in the geometry) into a new database, with the uniform grids of its
+// rooms.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -10,7 +11,8 @@
 namespace cellar {
 
 struct ImportCommandOptions {
-  std::string file, db, doors = "open", materials, lights = "ceiling", luminaires, rooms = "auto";
+  std::string file, db, doors = "open", materials, lights = "ceiling", luminaires, rooms = "auto",
+                        ifc_reader = "auto";
   double light_watts = 5, cell = 0.05;
   bool z_up = false;
 };

@@ -8,6 +8,7 @@ cellar_library(cellar_modeler
     luminaires.cc
     generate.cc
     find_rooms.cc
+    ifc_reader.cc
     import_model.cc
     obj_export.cc
     palette.cc
@@ -21,4 +22,5 @@ cellar_library(cellar_modeler
     room_builder.cc
     room_furnisher.cc
     stairwell.cc
-  DEPS cellar_schema nlohmann_json::nlohmann_json Threads::Threads PkgConfig::ASSIMP)
+  DEPS cellar_schema nlohmann_json::nlohmann_json Threads::Threads PkgConfig::ASSIMP
+       IfcPlusPlus::IfcPlusPlus)

@@ -5,6 +5,7 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <array>
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 
 #include "modeler/building_writer.h"
 #include "modeler/find_rooms.h"
+#include "modeler/ifc_reader.h"
 #include "modeler/room_builder.h"
 #include "nlohmann/json.hpp"
 
@@ -111,6 +113,10 @@ struct Model {
   std::vector<Piece> pieces;
   std::vector<std::string> storeys;
   bool ifc = false;
+  std::string reader = "Assimp";  // or "IFC++"
+  // IfcOpeningElements that IFC++ subtracted from their walls (Assimp's come as empty pieces).
+  uint64_t subtracted_openings = 0;
+  std::vector<std::string> problems;  // what the reader could not read or build
 };
 
 struct Flattener {
@@ -176,9 +182,58 @@ struct Flattener {
   }
 };
 
-Status ReadModel(const std::string& file, bool z_up, Model* model) {
+// The products IFC++ read, as the pieces Assimp's nodes give (class, Name, storey, triangles).
+Status ReadModelWithIfcPlusPlus(const std::string& file, Model* model) {
+  IfcModelTriangles ifc;
+  CELLAR_RETURN_IF_ERROR(ReadIfcProducts(file, &ifc));
+  model->reader = "IFC++";
+  for (const IfcSurfaceColour& c : ifc.colours) {
+    Material m;
+    m.name = c.name;
+    // Albedos must stay below 1 for the tracer's Russian roulette to end paths.
+    m.albedo = {std::clamp(c.diffuse.x, 0.0f, 0.95f), std::clamp(c.diffuse.y, 0.0f, 0.95f),
+                std::clamp(c.diffuse.z, 0.0f, 0.95f)};
+    model->material_of_name.emplace(m.name, uint32_t(model->materials.size()));
+    model->materials.push_back(m);
+  }
+  model->storeys = ifc.storeys;
+  for (IfcProductTriangles& product : ifc.products) {
+    Piece p;
+    p.name = product.ifc_class + "_" + product.name;
+    p.kind = product.ifc_class;
+    p.label = product.name;
+    p.storey = product.storey;
+    p.tris.resize(product.triangles.size());
+    for (size_t i = 0; i < product.triangles.size(); ++i) {
+      Tri& t = p.tris[i];
+      for (int k = 0; k < 3; ++k) {
+        t.p[k] = product.triangles[i][size_t(k)];
+        p.Grow(t.p[k]);
+      }
+      t.material = product.colour[i];
+    }
+    std::vector<std::array<Vec3d, 3>>().swap(product.triangles);
+    model->ifc |= p.kind == "IfcSpace";
+    model->pieces.push_back(std::move(p));
+  }
+  model->subtracted_openings = ifc.opening_elements;
+  model->problems = std::move(ifc.problems);
+  return Status::OK();
+}
+
+// Whether `file` goes through IFC++: an IFC (STEP) file of a schema other than IFC 2x3, or of
+// any schema when `choice` is "ifcplusplus".
+bool ReadsWithIfcPlusPlus(const std::string& file, const std::string& choice) {
+  const std::string schema = StepFileSchema(file);
+  if (schema.rfind("IFC", 0) != 0) return false;  // not IFC: Assimp reads the rest
+  return choice == "ifcplusplus" || schema != "IFC2X3";
+}
+
+Status ReadModel(const std::string& file, const ImportOptions& options, Model* model) {
   std::ifstream probe(file, std::ios::binary);
   if (!probe) return Status::InvalidArgument(file + ": cannot read: " + std::strerror(errno));
+  if (ReadsWithIfcPlusPlus(file, options.ifc_reader)) return ReadModelWithIfcPlusPlus(file, model);
+  const bool z_up = options.z_up;
   Assimp::Importer importer;
   // The spaces' own solids are the rooms.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_IFC_SKIP_SPACE_REPRESENTATIONS, false);
@@ -805,6 +860,11 @@ void PlanIfcRooms(const Model& model, const ImportOptions& options, const ShellM
                                 " IfcOpeningElement: no geometry in Assimp's output (their "
                                 "doors and windows are used instead)");
   }
+  if (model.subtracted_openings) {
+    summary->problems.push_back(std::to_string(model.subtracted_openings) +
+                                " IfcOpeningElement: subtracted from their walls by IFC++, no "
+                                "geometry of their own (their doors and windows are used instead)");
+  }
   for (size_t r = 0; r < rooms->size(); ++r) {
     if (holes[r].empty()) continue;
     std::vector<bool> drop((*rooms)[r].shell.size(), false);
@@ -1104,8 +1164,13 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
   if (options.lights != "ceiling" && options.lights != "none") {
     return Status::InvalidArgument("lights: '" + options.lights + "' (ceiling or none)");
   }
+  if (options.ifc_reader != "auto" && options.ifc_reader != "ifcplusplus") {
+    return Status::InvalidArgument("ifc_reader: '" + options.ifc_reader +
+                                   "' (auto or ifcplusplus)");
+  }
   Model model;
-  CELLAR_RETURN_IF_ERROR(ReadModel(file, options.z_up, &model));
+  CELLAR_RETURN_IF_ERROR(ReadModel(file, options, &model));
+  summary->problems = model.problems;
   const ShellMaterials sm = AddShellMaterials(&model);
   if (!options.materials_file.empty()) {
     CELLAR_RETURN_IF_ERROR(ApplyMaterialsFile(options.materials_file, &model));
@@ -1130,7 +1195,7 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
     PlanFoundRooms(model, options, sm, &rooms, summary);
     if (rooms.empty() && !find) {
       // Nothing found (no floor with room above it): the whole model, closed, is the room.
-      summary->problems.clear();
+      summary->problems = model.problems;
       summary->found.clear();
       PlanNamedRooms(model, sm, &rooms, summary);
       summary->rooms_from = "whole model";
@@ -1309,8 +1374,10 @@ Status ImportModel(const std::string& file, const ImportOptions& options, Buildi
                            {"doors", options.doors_open ? "open" : "closed"},
                            {"lights", options.lights},
                            {"light_watts", options.light_watts}};
-  // Only found rooms record the finder's grid: the other imports' meta stays as it was.
+  // Only found rooms record the finder's grid, only IFC++ imports their reader: the other
+  // imports' meta stays as it was.
   if (summary->rooms_from == "found") params["cell"] = options.cell;
+  if (model.reader != "Assimp") params["reader"] = model.reader;
   return writer.Finish("import", params.dump(), 0, summary->floors, views);
 }
 

@@ -1,5 +1,12 @@
-// Importing a building from a model file (IFC 2x3, OBJ, glTF 2.0 and the other formats Assimp
-// reads) into a new database, room by room like Generate.
+// Importing a building from a model file (IFC 2x3 and IFC4, OBJ, glTF 2.0 and the other formats
+// Assimp reads) into a new database, room by room like Generate.
+//
+// Readers: IFC files whose FILE_SCHEMA is not IFC2X3 (IFC4, IFC4X...) are read through IFC++
+// (modeler/ifc_reader.h); IFC 2x3 and every other format through Assimp, unless
+// ImportOptions::ifc_reader says "ifcplusplus". Assimp 5.2.5 reads an IFC4 file only as far as its
+// entities are 2x3's and crashes on IFC4's own (an IfcTriangulatedFaceSet); IFC++ gives the Duplex
+// in 2x3 the same rooms, portals and windows as Assimp (docs/tutorial.md). Both readers give the
+// same pieces (a product's triangles, its class, Name and storey), used alike below.
 //
 // Where the rooms come from, in this order:
 //   1. IFC: each IfcSpace is a room, its space solid the room's shell (faces named "floor", "wall"
@@ -31,8 +38,9 @@
 // out (its doors become wall), never silently dropped.
 //
 // Axes: models are read y-up (glTF's convention, Assimp's IFC output, the OBJ exporters'
-// default) and turned z-up; ImportOptions::z_up reads a model that is z-up already. Units are
-// metres (Assimp converts IFC's units).
+// default) and turned z-up; ImportOptions::z_up reads a model that is z-up already. IFC read by
+// IFC++ is z-up as the file has it (z_up does not apply). Units are metres (both readers convert
+// IFC's units).
 //
 // Memory: the parser's own copy of the model plus the shells of all rooms (small); furniture is
 // gathered one room at a time while the rooms are written.
@@ -62,6 +70,8 @@ struct ImportOptions {
   // the model names. `cell`: the finder's grid, metres.
   std::string rooms = "auto";
   double cell = 0.05;
+  // IFC files: "auto" (Assimp for IFC 2x3, IFC++ for the other schemas) or "ifcplusplus" (all).
+  std::string ifc_reader = "auto";
 };
 
 struct ImportSummary {

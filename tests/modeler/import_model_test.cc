@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -235,14 +236,20 @@ TEST(ImportModel, ExportedObjReadsBackAsItsRooms) {
   EXPECT_GT(total.photons_out, 0u);
 }
 
-// A minimal IFC 2x3 file: spaces A = [0,4] x [0,4] x [0,3] and B = [4.2,8.2] x ... (a wall 0.2 m
+// A minimal IFC file: spaces A = [0,4] x [0,4] x [0,3] and B = [4.2,8.2] x ... (a wall 0.2 m
 // thick between them), a door in that wall, a window in B's far wall (x = 8.2). Lengths in
-// metres, z up (Assimp turns it y-up; the import turns it back).
-std::string TwoSpacesIfc() {
+// metres, z up (Assimp turns it y-up; the import turns it back). `schema` "IFC2X3" or "IFC4" (the
+// door and window then carry IFC4's PredefinedType and operation or partitioning type); with
+// `wall_and_table` (IFC4 only) also the wall between the spaces, voided by an IfcOpeningElement
+// the door fills, and a table in B drawn as an IfcTriangulatedFaceSet (an IFC4 entity).
+std::string TwoSpacesIfc(const std::string& schema = "IFC2X3", bool wall_and_table = false) {
+  const bool ifc4 = schema == "IFC4";
   std::ostringstream s;
   s << "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('ViewDefinition [CoordinationView]'),'2;1');\n"
        "FILE_NAME('two.ifc','2026-12-24T00:00:00',(''),(''),'','','');\n"
-       "FILE_SCHEMA(('IFC2X3'));\nENDSEC;\nDATA;\n"
+       "FILE_SCHEMA(('"
+    << schema
+    << "'));\nENDSEC;\nDATA;\n"
        "#1=IFCPERSON($,$,'',$,$,$,$,$);\n#2=IFCORGANIZATION($,'',$,$,$);\n"
        "#3=IFCPERSONANDORGANIZATION(#1,#2,$);\n"
        "#4=IFCAPPLICATION(#2,'1','cellar test','cellar');\n"
@@ -296,13 +303,40 @@ std::string TwoSpacesIfc() {
   };
   spaces.push_back(product("IFCSPACE", "A", box(0, 0, 0, 4, 4, 3), ",.ELEMENT.,.INTERNAL.,$"));
   spaces.push_back(product("IFCSPACE", "B", box(4.2, 0, 0, 8.2, 4, 3), ",.ELEMENT.,.INTERNAL.,$"));
-  elements.push_back(product("IFCDOOR", "D1", box(3.95, 1.5, 0, 4.25, 2.5, 2.1), ",2.1,1."));
-  elements.push_back(product("IFCWINDOW", "W1", box(8.15, 1, 1, 8.45, 3, 2.2), ",1.2,2."));
+  elements.push_back(product("IFCDOOR", "D1", box(3.95, 1.5, 0, 4.25, 2.5, 2.1),
+                             ifc4 ? ",2.1,1.,.DOOR.,.SINGLE_SWING_LEFT.,$" : ",2.1,1."));
+  elements.push_back(product("IFCWINDOW", "W1", box(8.15, 1, 1, 8.45, 3, 2.2),
+                             ifc4 ? ",1.2,2.,.WINDOW.,.SINGLE_PANEL.,$" : ",1.2,2."));
+  if (wall_and_table) {
+    const int wall = product("IFCWALL", "AB", box(4, 0, 0, 4.2, 4, 3), ",.STANDARD.");
+    const int opening =
+        product("IFCOPENINGELEMENT", "O1", box(3.95, 1.5, 0, 4.25, 2.5, 2.1), ",.OPENING.");
+    const int voids = id++, fills = id++;
+    s << "#" << voids << "=IFCRELVOIDSELEMENT('" << guid(voids) << "',#5,$,$,#" << wall << ",#"
+      << opening << ");\n";
+    s << "#" << fills << "=IFCRELFILLSELEMENT('" << guid(fills) << "',#5,$,$,#" << opening << ",#"
+      << elements[0] << ");\n";
+    // The table [5.5,6.5] x [1.5,2.5] x [0.05,0.75]: corner i at x = bit 0, y = bit 1, z = bit 2.
+    const int points = id++, faces = id++, rep = id++, shape = id++;
+    s << "#" << points << "=IFCCARTESIANPOINTLIST3D((";
+    for (int i = 0; i < 8; ++i) {
+      s << (i ? "," : "") << "(" << num(i & 1 ? 6.5 : 5.5) << "," << num(i & 2 ? 2.5 : 1.5) << ","
+        << num(i & 4 ? 0.75 : 0.05) << ")";
+    }
+    s << "));\n#" << faces << "=IFCTRIANGULATEDFACESET(#" << points
+      << ",$,.T.,((1,3,4),(1,4,2),(5,6,8),(5,8,7),(1,2,6),(1,6,5),(3,7,8),(3,8,4),(1,5,7),"
+         "(1,7,3),(2,4,8),(2,8,6)),$);\n";
+    s << "#" << rep << "=IFCSHAPEREPRESENTATION(#12,'Body','Tessellation',(#" << faces << "));\n";
+    s << "#" << shape << "=IFCPRODUCTDEFINITIONSHAPE($,$,(#" << rep << "));\n";
+    elements.push_back(wall);
+    elements.push_back(product("IFCFURNITURE", "Table", shape, ",.TABLE."));
+  }
   const int r1 = id++, r2 = id++;
   s << "#" << r1 << "=IFCRELAGGREGATES('" << guid(r1) << "',#5,$,$,#17,(#" << spaces[0] << ",#"
     << spaces[1] << "));\n";
-  s << "#" << r2 << "=IFCRELCONTAINEDINSPATIALSTRUCTURE('" << guid(r2) << "',#5,$,$,(#"
-    << elements[0] << ",#" << elements[1] << "),#17);\n";
+  s << "#" << r2 << "=IFCRELCONTAINEDINSPATIALSTRUCTURE('" << guid(r2) << "',#5,$,$,(";
+  for (size_t i = 0; i < elements.size(); ++i) s << (i ? ",#" : "#") << elements[i];
+  s << "),#17);\n";
   s << "ENDSEC;\nEND-ISO-10303-21;\n";
   return s.str();
 }
@@ -345,6 +379,137 @@ TEST(ImportModel, IfcDoorsClosedGiveNoPortal) {
   EXPECT_EQ(im.summary.windows, 1u);
 }
 
+// IFC4 goes through IFC++: the same two spaces, door and window as the 2x3 file, with the wall
+// the door's IfcOpeningElement voids and an IfcTriangulatedFaceSet table.
+TEST(ImportModel, Ifc4SpacesBecomeRoomsThroughIfcPlusPlus) {
+  TempDir dir;
+  WriteFile(dir.Sub("two4.ifc"), TwoSpacesIfc("IFC4", /*wall_and_table=*/true));
+  Imported im = Import(dir, dir.Sub("two4.ifc"), ImportOptions());
+  ASSERT_NE(im.db, nullptr);
+  EXPECT_EQ(im.summary.rooms_from, "IfcSpace");
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.portals, 1u);
+  EXPECT_EQ(im.summary.windows, 1u);
+  EXPECT_EQ(im.summary.outer_doors, 0u);
+  EXPECT_EQ(im.summary.floors, 1u);
+  EXPECT_EQ(im.summary.furniture, 1u) << "the IfcTriangulatedFaceSet table";
+  // The one line: the opening, subtracted from the wall, is not used (its door is).
+  for (const std::string& p : im.summary.problems) std::printf("problem: %s\n", p.c_str());
+  ASSERT_EQ(im.summary.problems.size(), 1u);
+  EXPECT_NE(
+      im.summary.problems[0].find("1 IfcOpeningElement: subtracted from their walls by IFC++"),
+      std::string::npos)
+      << im.summary.problems[0];
+  ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
+  EXPECT_NE(testing::ReadMeta(*im.db).generator_params.find("\"reader\":\"IFC++\""),
+            std::string::npos);
+  TraceOptions t;
+  t.photons_per_light = 20000;
+  TraceSummary ts;
+  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
+  const RoomStats total = TotalStats(*im.db);
+  EXPECT_EQ(total.emitted_paths, 40000u);
+  EXPECT_EQ(total.escaped_paths, 0u) << "a room of the import is not closed";
+  EXPECT_GT(total.photons_out, 0u) << "no photon crossed the door";
+  // The window is 2.4 m^2 of room B's ~100 m^2 (about 2.4% of each bounce there ends in it): far
+  // more than 100 of B's 20,000 paths leave by it whatever the albedos.
+  EXPECT_GT(total.exited_paths, 100u);
+  EXPECT_EQ(total.emitted_paths,
+            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
+  VerifyReport report;
+  ASSERT_OK(VerifyBuilding(*im.db, &report));
+  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
+}
+
+// What a room is, reader aside: its name, floor, the area of its surface by material kind and of
+// its portals by the room they lead to.
+struct RoomShape {
+  std::string name;
+  uint32_t floor = 0;
+  double surface = 0, outside = 0;
+  std::map<std::string, double> portal_area;
+};
+
+std::vector<RoomShape> RoomShapes(BuildingDb& db) {
+  const std::vector<Room> rooms = testing::ReadRooms(db);
+  std::vector<RoomShape> shapes;
+  for (const Room& r : rooms) {
+    RoomShape s;
+    s.name = r.name;
+    s.floor = r.floor;
+    for (uint32_t t = 0; t < r.triangles.size(); ++t) {
+      const Vec3d a = testing::WorldVertex(r, t, 0), b = testing::WorldVertex(r, t, 1),
+                  c = testing::WorldVertex(r, t, 2);
+      const Vec3d ab = b - a, ac = c - a;
+      const Vec3d n(ab.y * ac.z - ab.z * ac.y, ab.z * ac.x - ab.x * ac.z,
+                    ab.x * ac.y - ab.y * ac.x);
+      const double area = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z) / 2;
+      const int portal = r.PortalOfTriangle(t);
+      if (portal >= 0) {
+        s.portal_area[rooms[r.portals[size_t(portal)].neighbour].name] += area;
+      } else if (r.materials[r.triangle_material[t]].kind == MaterialKind::kOutside) {
+        s.outside += area;
+      } else {
+        s.surface += area;
+      }
+    }
+    shapes.push_back(s);
+  }
+  return shapes;
+}
+
+// The building in IFC 2x3 through Assimp, and in IFC4 and in IFC 2x3 through IFC++, gives the
+// same rooms, portals and windows. Vertices are stored as floats about each room's origin: at
+// most 8.2 m from it, each is off by half an ulp of 8 m (4.8e-7 m) per coordinate in either
+// import, which moves a triangle's area by at most its perimeter (under 25 m here) times that,
+// 1.2e-5 m^2; a room has under 80 triangles: 1e-3 m^2 bounds the difference of any sum of them.
+TEST(ImportModel, IfcTwoByThreeAndIfc4GiveTheSameRooms) {
+  constexpr double kArea = 1e-3;
+  TempDir dir;
+  WriteFile(dir.Sub("two.ifc"), TwoSpacesIfc("IFC2X3"));
+  WriteFile(dir.Sub("two4.ifc"), TwoSpacesIfc("IFC4"));
+  std::vector<std::vector<RoomShape>> imports;
+  for (const auto& [file, reader] :
+       {std::pair{"two.ifc", "auto"}, {"two4.ifc", "auto"}, {"two.ifc", "ifcplusplus"}}) {
+    TempDir sub;
+    ImportOptions options;
+    options.ifc_reader = reader;
+    std::unique_ptr<BuildingDb> db;
+    ImportSummary summary;
+    ASSERT_OK(BuildingDb::Create(sub.Sub("db"), BuildingOpenOptions(), &db));
+    ASSERT_OK(ImportModel(dir.Sub(file), options, db.get(), &summary));
+    EXPECT_EQ(summary.rooms, 2u) << file << " " << reader;
+    EXPECT_EQ(summary.portals, 1u) << file << " " << reader;
+    EXPECT_EQ(summary.windows, 1u) << file << " " << reader;
+    for (const std::string& p : summary.problems) {
+      ADD_FAILURE() << file << " " << reader << ": " << p;
+    }
+    db.reset();
+    ASSERT_OK(BuildingDb::Open(sub.Sub("db"), BuildingOpenOptions(), &db));
+    imports.push_back(RoomShapes(*db));
+  }
+  const std::vector<RoomShape>& assimp = imports[0];
+  ASSERT_EQ(assimp.size(), 2u);
+  // The wall between A and B takes the door's 1.0 x 2.1 m; B's far wall the window's 2.0 x 1.2 m.
+  EXPECT_NEAR(assimp[0].portal_area.at("B"), 2.1, kArea);
+  EXPECT_NEAR(assimp[1].outside, 2.4, kArea);
+  for (size_t i = 1; i < imports.size(); ++i) {
+    ASSERT_EQ(imports[i].size(), assimp.size()) << i;
+    for (size_t r = 0; r < assimp.size(); ++r) {
+      const RoomShape &a = assimp[r], &b = imports[i][r];
+      EXPECT_EQ(b.name, a.name) << i;
+      EXPECT_EQ(b.floor, a.floor) << i;
+      EXPECT_NEAR(b.surface, a.surface, kArea) << i << " room " << a.name;
+      EXPECT_NEAR(b.outside, a.outside, kArea) << i << " room " << a.name;
+      ASSERT_EQ(b.portal_area.size(), a.portal_area.size()) << i << " room " << a.name;
+      for (const auto& [to, area] : a.portal_area) {
+        ASSERT_TRUE(b.portal_area.count(to)) << i << " room " << a.name << " to " << to;
+        EXPECT_NEAR(b.portal_area.at(to), area, kArea) << i << " room " << a.name << " to " << to;
+      }
+    }
+  }
+}
+
 // The command line: one line naming the problem, exit 1, nothing at DB.
 void ExpectRefused(const TempDir& dir, const std::string& args, const std::string& needle) {
   const CommandResult r = RunCellar(dir.path(), "import " + args + " " + dir.Sub("out"));
@@ -364,6 +529,15 @@ TEST(ImportCommand, BadInputsGiveOneLineAndNoDatabase) {
   const std::string ifc = TwoSpacesIfc();
   WriteFile(dir.Sub("cut.ifc"), ifc.substr(0, ifc.size() / 2));
   ExpectRefused(dir, dir.Sub("cut.ifc"), "cut.ifc");
+  const std::string ifc4 = TwoSpacesIfc("IFC4", /*wall_and_table=*/true);
+  WriteFile(dir.Sub("cut4.ifc"), ifc4.substr(0, ifc4.size() / 2));
+  ExpectRefused(dir, dir.Sub("cut4.ifc"),
+                "cut4.ifc: not a model Cellar can read (cut short: it does not end with "
+                "END-ISO-10303-21;)");
+  WriteFile(dir.Sub("words4.ifc"),
+            "ISO-10303-21;\nHEADER;\nFILE_SCHEMA(('IFC4'));\nENDSEC;\n"
+            "DATA;\nhello\nENDSEC;\nEND-ISO-10303-21;\n");
+  ExpectRefused(dir, dir.Sub("words4.ifc"), "words4.ifc: not a model Cellar can read");
   WriteFile(dir.Sub("quad.obj"), "g room:q\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
   ExpectRefused(dir, dir.Sub("quad.obj"), "no closed room");
   WriteFile(dir.Sub("two.obj"), TwoRoomsObj(false));
