@@ -35,3 +35,7 @@ add_subdirectory(storage)
 add_executable(bench_intensity_table bench_intensity_table.cc)
 target_link_libraries(bench_intensity_table PRIVATE cellar_schema benchmark::benchmark
                       cellar_warnings cellar_opt)
+
+# The Duplex rewritten in IFC4 for bench/ifc/run (IFC++'s writer).
+add_executable(rewrite_ifc4 ifc/rewrite_ifc4.cc)
+target_link_libraries(rewrite_ifc4 PRIVATE IfcPlusPlus::IfcPlusPlus cellar_warnings cellar_opt)

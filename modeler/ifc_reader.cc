@@ -17,7 +17,9 @@
 #include <fstream>
 #include <iterator>
 #include <map>
-#include <mutex>
+#include <set>
+
+#include "engine/mutex.h"
 
 namespace cellar {
 namespace {
@@ -76,6 +78,7 @@ struct Collector {
   shared_ptr<BuildingModel> ifc;
   IfcModelTriangles* out;
   std::map<int, uint32_t> colour_of_style;  // IFC++'s style id -> index into out->colours
+  std::set<int> added;  // entity ids: a product both aggregated and contained is added once
 
   uint32_t Colour(const std::vector<shared_ptr<AppearanceData>>& appearances) {
     for (const shared_ptr<AppearanceData>& a : appearances) {
@@ -140,7 +143,7 @@ struct Collector {
   }
 
   void AddProduct(ProductShapeData& shape, int storey) {
-    if (shape.m_ifc_object_definition.expired()) return;
+    if (shape.m_ifc_object_definition.expired() || !added.insert(shape.m_entity_id).second) return;
     shared_ptr<IfcObjectDefinition> def(shape.m_ifc_object_definition);
     if (dynamic_pointer_cast<IfcBuildingStorey>(def)) {
       storey = int(out->storeys.size());
@@ -168,7 +171,9 @@ struct Collector {
   }
 };
 
-std::mutex carve_settings;  // Carve's epsilon is one per process
+// Held while IFC++ converts a model: Carve's epsilon, which the conversion sets from the model's
+// units, is one per process (state outside Cellar, so nothing here is CELLAR_GUARDED_BY it).
+Mutex carve_settings;
 
 }  // namespace
 
@@ -206,7 +211,7 @@ Status ReadIfcProducts(const std::string& file, IfcModelTriangles* model) {
       text.compare(end + 1 - kEnd.size(), kEnd.size(), kEnd) != 0) {
     return refuse("cut short: it does not end with " + kEnd);
   }
-  std::lock_guard<std::mutex> lock(carve_settings);
+  MutexLock lock(&carve_settings);
   Messages messages;
   try {
     shared_ptr<BuildingModel> ifc(new BuildingModel());
