@@ -241,8 +241,10 @@ TEST(ImportModel, ExportedObjReadsBackAsItsRooms) {
 // metres, z up (Assimp turns it y-up; the import turns it back). `schema` "IFC2X3" or "IFC4" (the
 // door and window then carry IFC4's PredefinedType and operation or partitioning type); with
 // `wall_and_table` (IFC4 only) also the wall between the spaces, voided by an IfcOpeningElement
-// the door fills, and a table in B drawn as an IfcTriangulatedFaceSet (an IFC4 entity).
-std::string TwoSpacesIfc(const std::string& schema = "IFC2X3", bool wall_and_table = false) {
+// the door fills, and a table in B drawn as an IfcTriangulatedFaceSet (an IFC4 entity); with
+// `millimetres` its lengths are in millimetres.
+std::string TwoSpacesIfc(const std::string& schema = "IFC2X3", bool wall_and_table = false,
+                         bool millimetres = false) {
   const bool ifc4 = schema == "IFC4";
   std::ostringstream s;
   s << "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('ViewDefinition [CoordinationView]'),'2;1');\n"
@@ -254,7 +256,9 @@ std::string TwoSpacesIfc(const std::string& schema = "IFC2X3", bool wall_and_tab
        "#3=IFCPERSONANDORGANIZATION(#1,#2,$);\n"
        "#4=IFCAPPLICATION(#2,'1','cellar test','cellar');\n"
        "#5=IFCOWNERHISTORY(#3,#4,$,.ADDED.,$,$,$,0);\n"
-       "#6=IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);\n#7=IFCUNITASSIGNMENT((#6));\n"
+    << (millimetres ? "#6=IFCSIUNIT(*,.LENGTHUNIT.,.MILLI.,.METRE.);\n"
+                    : "#6=IFCSIUNIT(*,.LENGTHUNIT.,$,.METRE.);\n")
+    << "#7=IFCUNITASSIGNMENT((#6));\n"
        "#8=IFCCARTESIANPOINT((0.,0.,0.));\n#9=IFCDIRECTION((0.,0.,1.));\n"
        "#10=IFCDIRECTION((1.,0.,0.));\n#11=IFCAXIS2PLACEMENT3D(#8,#9,#10);\n"
        "#12=IFCGEOMETRICREPRESENTATIONCONTEXT($,'Model',3,1.E-05,#11,$);\n"
@@ -271,9 +275,9 @@ std::string TwoSpacesIfc(const std::string& schema = "IFC2X3", bool wall_and_tab
   int id = 100;
   std::vector<int> spaces, elements;
   // A box [x0,x1] x [y0,y1] x [z0,z1] as an extruded rectangle; returns its product shape.
-  auto num = [](double v) {  // STEP reals carry a decimal point
+  auto num = [&](double v) {  // STEP reals carry a decimal point
     char b[32];
-    std::snprintf(b, sizeof b, "%.4f", v);
+    std::snprintf(b, sizeof b, "%.4f", millimetres ? 1000 * v : v);
     return std::string(b);
   };
   auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1) {
@@ -421,6 +425,24 @@ TEST(ImportModel, Ifc4SpacesBecomeRoomsThroughIfcPlusPlus) {
   EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
+// An entity IFC++ cannot read (an IfcFurniture with a parameter too many) is one problem line
+// naming it; the rest of the file is imported.
+TEST(ImportModel, Ifc4EntityIfcPlusPlusCannotReadIsReportedTheRestImported) {
+  TempDir dir;
+  std::string ifc = TwoSpacesIfc("IFC4");
+  ifc.insert(ifc.rfind("ENDSEC;"),
+             "#999=IFCFURNITURE('1000000000000000000999',#5,'Bad',$,$,#14,$,$,$,.TABLE.);\n");
+  WriteFile(dir.Sub("bad4.ifc"), ifc);
+  Imported im = Import(dir, dir.Sub("bad4.ifc"), ImportOptions());
+  EXPECT_EQ(im.summary.rooms, 2u);
+  EXPECT_EQ(im.summary.portals, 1u);
+  EXPECT_EQ(im.summary.windows, 1u);
+  ASSERT_EQ(im.summary.problems.size(), 1u);
+  EXPECT_NE(im.summary.problems[0].find("IFC++: "), std::string::npos) << im.summary.problems[0];
+  EXPECT_NE(im.summary.problems[0].find("#999=IfcFurniture"), std::string::npos)
+      << im.summary.problems[0];
+}
+
 // What a room is, reader aside: its name, floor, the area of its surface by material kind and of
 // its portals by the room they lead to.
 struct RoomShape {
@@ -458,19 +480,23 @@ std::vector<RoomShape> RoomShapes(BuildingDb& db) {
   return shapes;
 }
 
-// The building in IFC 2x3 through Assimp, and in IFC4 and in IFC 2x3 through IFC++, gives the
-// same rooms, portals and windows. Vertices are stored as floats about each room's origin: at
-// most 8.2 m from it, each is off by half an ulp of 8 m (4.8e-7 m) per coordinate in either
-// import, which moves a triangle's area by at most its perimeter (under 25 m here) times that,
-// 1.2e-5 m^2; a room has under 80 triangles: 1e-3 m^2 bounds the difference of any sum of them.
+// The building in IFC 2x3 through Assimp, and in IFC4 (in metres and in millimetres) and in IFC
+// 2x3 through IFC++, gives the same rooms, portals and windows. Vertices are stored as floats about
+// each room's origin: at most 8.2 m from it, each is off by half an ulp of 8 m (4.8e-7 m) per
+// coordinate in either import, which moves a triangle's area by at most its perimeter (under 25 m
+// here) times that, 1.2e-5 m^2; a room has under 80 triangles: 1e-3 m^2 bounds the difference of
+// any sum of them.
 TEST(ImportModel, IfcTwoByThreeAndIfc4GiveTheSameRooms) {
   constexpr double kArea = 1e-3;
   TempDir dir;
   WriteFile(dir.Sub("two.ifc"), TwoSpacesIfc("IFC2X3"));
   WriteFile(dir.Sub("two4.ifc"), TwoSpacesIfc("IFC4"));
+  WriteFile(dir.Sub("two4mm.ifc"), TwoSpacesIfc("IFC4", false, /*millimetres=*/true));
   std::vector<std::vector<RoomShape>> imports;
-  for (const auto& [file, reader] :
-       {std::pair{"two.ifc", "auto"}, {"two4.ifc", "auto"}, {"two.ifc", "ifcplusplus"}}) {
+  for (const auto& [file, reader] : {std::pair{"two.ifc", "auto"},
+                                     {"two4.ifc", "auto"},
+                                     {"two4mm.ifc", "auto"},
+                                     {"two.ifc", "ifcplusplus"}}) {
     TempDir sub;
     ImportOptions options;
     options.ifc_reader = reader;
@@ -486,6 +512,9 @@ TEST(ImportModel, IfcTwoByThreeAndIfc4GiveTheSameRooms) {
     }
     db.reset();
     ASSERT_OK(BuildingDb::Open(sub.Sub("db"), BuildingOpenOptions(), &db));
+    const BuildingMeta meta = testing::ReadMeta(*db);
+    // In metres whatever the file's unit (stored as floats: within 1e-6 of 8.2 m).
+    EXPECT_NEAR(meta.bounds_hi.x, 8.2, 1e-5) << file << " " << reader;
     imports.push_back(RoomShapes(*db));
   }
   const std::vector<RoomShape>& assimp = imports[0];
