@@ -39,3 +39,6 @@ target_link_libraries(bench_intensity_table PRIVATE cellar_schema benchmark::ben
 # The Duplex rewritten in IFC4 for bench/ifc/run (IFC++'s writer).
 add_executable(rewrite_ifc4 ifc/rewrite_ifc4.cc)
 target_link_libraries(rewrite_ifc4 PRIVATE IfcPlusPlus::IfcPlusPlus cellar_warnings cellar_opt)
+# What Assimp makes of a file, as the import reads it (bench/ifc/run: an IFC4 table).
+add_executable(assimp_read ifc/assimp_read.cc)
+target_link_libraries(assimp_read PRIVATE PkgConfig::ASSIMP cellar_warnings cellar_opt)

@@ -132,7 +132,8 @@ struct Collector {
         if (corners.size() == 3) {
           emit(0, 1, 2);
         } else if (corners.size() > 3) {
-          // Faces the retriangulation left whole (it leaves none on the models measured).
+          // A face retriangulateMeshSet left whole (it keeps the faces when its result fails
+          // Carve's closure check): triangulated in its plane.
           face->getProjectedVertices(projected);
           tris.clear();
           carve::triangulate::triangulate(projected, tris);
