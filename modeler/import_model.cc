@@ -226,7 +226,7 @@ Status ReadModelWithIfcPlusPlus(const std::string& file, Model* model) {
 bool ReadsWithIfcPlusPlus(const std::string& file, const std::string& choice) {
   const std::string schema = StepFileSchema(file);
   if (schema.rfind("IFC", 0) != 0) return false;  // not IFC: Assimp reads the rest
-  return choice == "ifcplusplus" || schema != "IFC2X3";
+  return choice == "ifcplusplus" || schema.rfind("IFC2X3", 0) != 0;  // IFC2X3, IFC2X3_TC1
 }
 
 Status ReadModel(const std::string& file, const ImportOptions& options, Model* model) {
