@@ -583,6 +583,20 @@ TEST(ImportCommand, ImportsAndReportsOnTheCommandLine) {
       RunCellar(dir.path(), "import " + dir.Sub("two.ifc") + " " + dir.Sub("db"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("2 rooms, 1 portals, 1 windows, 0 outer doors"), std::string::npos) << r.out;
+  // IFC4, through IFC++: the same building, the one line on the opening IFC++ subtracted.
+  WriteFile(dir.Sub("two4.ifc"), TwoSpacesIfc("IFC4", /*wall_and_table=*/true));
+  const CommandResult r4 =
+      RunCellar(dir.path(), "import " + dir.Sub("two4.ifc") + " " + dir.Sub("db4"));
+  EXPECT_EQ(r4.exit_code, 0) << r4.err;
+  EXPECT_NE(r4.out.find("2 rooms, 1 portals, 1 windows, 0 outer doors"), std::string::npos)
+      << r4.out;
+  EXPECT_NE(r4.err.find("import: 1 IfcOpeningElement: subtracted from their walls by IFC++"),
+            std::string::npos)
+      << r4.err;
+  // A reader the command does not know is a usage error.
+  const CommandResult bad = RunCellar(
+      dir.path(), "import " + dir.Sub("two4.ifc") + " --ifc-reader ifcopenshell " + dir.Sub("db5"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
 }
 
 TEST(ImportCommand, LuminairesReplaceTheCeilingLights) {
