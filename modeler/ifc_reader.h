@@ -4,7 +4,9 @@
 //
 // IFC++'s headers put `using std::shared_ptr` and friends in the global namespace and throw
 // (std::exception, carve::exception and its own): they are included by ifc_reader.cc only, and
-// nothing they throw leaves ReadIfcProducts.
+// nothing they throw leaves ReadIfcProducts. Their classes change layout with ENABLE_OPENMP (a
+// lock member in StatusCallback): Debian's libIfcPlusPlus is built without it (it links no
+// libgomp), and so is this file, which must not define it.
 //
 // Thread safety: ReadIfcProducts may run in one thread at a time only (Carve's epsilon is a
 // process-wide setting that the geometry conversion sets from the model's units).
