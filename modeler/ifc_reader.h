@@ -1,6 +1,7 @@
 // Reading IFC files (STEP, IFC 2x3 and IFC4) through IFC++ (libifcplusplus-dev) and the Carve
 // geometry it builds: each product's triangles in world coordinates, its class, Name and storey.
-// It is how `cellar import` reads IFC4, which Assimp refuses (modeler/import_model.h).
+// It is how `cellar import` reads IFC4, which Assimp 5.2.5 reads only as far as its entities are
+// 2x3's (modeler/import_model.h).
 //
 // IFC++'s headers put `using std::shared_ptr` and friends in the global namespace and throw
 // (std::exception, carve::exception and its own): they are included by ifc_reader.cc only, and
@@ -8,8 +9,9 @@
 // lock member in StatusCallback): Debian's libIfcPlusPlus is built without it (it links no
 // libgomp), and so is this file, which must not define it.
 //
-// Thread safety: ReadIfcProducts may run in one thread at a time only (Carve's epsilon is a
-// process-wide setting that the geometry conversion sets from the model's units).
+// Thread safety: ReadIfcProducts may be called from any thread; calls convert geometry one at a
+// time, under a lock of their own (Carve's epsilon is a process-wide setting that the conversion
+// sets from each model's units).
 #pragma once
 
 #include <array>
