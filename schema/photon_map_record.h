@@ -15,6 +15,8 @@
 #include <string>
 
 #include "engine/bytes.h"
+#include "engine/page_alias.h"
+#include "engine/record.h"
 #include "schema/photon_packing.h"
 
 namespace cellar {
@@ -40,11 +42,13 @@ static_assert(sizeof(PhotonMapHeader) == 40);
 // both take the same 257 pages (a 16-byte page header, the 24-byte record header, a payload of
 // kMapChunkNodeOffset + 1 MiB).
 inline constexpr uint32_t kMapChunkNodes = 65536;
-// Where a chunk's nodes start in its payload: LMDB puts a value 16 bytes into its run's first
-// page and the record header takes 24, so nodes at this offset start the run's second page and
-// the chunks of a map can be mapped end to end (PageAlias). The bytes before them are the
-// PhotonMapChunkHeader and zeros.
-inline constexpr size_t kMapChunkNodeOffset = 4096 - 16 - 24;
+// Where a chunk's nodes start in its payload: LMDB puts a value kLmdbPageHeader bytes into its
+// run's first page and the record header follows, so nodes at this offset start the run's second
+// page (of 4 KiB, the page size of the machines Cellar runs on; another page size copies instead
+// of aliasing) and the chunks of a map can be mapped end to end (PageAlias). The bytes before them
+// are the PhotonMapChunkHeader and zeros.
+inline constexpr size_t kMapChunkNodeOffset = 4096 - kLmdbPageHeader - kRecordHeaderSize;
+static_assert(kMapChunkNodeOffset == 4056, "the chunk layout docs/record-format.md draws");
 
 // The head of a chunk record's payload (type 18, version 1): chunk `index` of its map holds
 // nodes [index * kMapChunkNodes, index * kMapChunkNodes + count).

@@ -62,6 +62,23 @@ bool WriteAndDrop(const std::string& dir, const EnvOptions& options) {
   return dropped;
 }
 
+// The value WriteAndDrop wrote, viewed in a read transaction of a fresh handle on `dir`.
+struct BigValue {
+  std::unique_ptr<Environment> env;
+  ReadTransaction txn;
+  ByteView bytes;
+};
+void ViewBigValue(const std::string& dir, const EnvOptions& options, BigValue* big) {
+  ASSERT_OK(Environment::Open(dir, options, &big->env));
+  Table t;
+  ASSERT_OK(big->env->GetTable("alpha", &t));
+  ASSERT_OK(big->env->BeginRead(&big->txn));
+  MappedBytes value;
+  ASSERT_OK(big->txn.Get(t, std::string("big"), &value));
+  big->bytes = value.bytes();
+  ASSERT_EQ(big->bytes.size(), kValueBytes);
+}
+
 EnvOptions Options() {
   EnvOptions o;
   o.create_if_missing = true;
@@ -75,20 +92,13 @@ TEST(ReadAhead, WillNeedReadsAViewsPagesWithoutTouchingThem) {
   EnvOptions o = Options();
   o.no_readahead = true;  // so that nothing but WillNeed reads ahead
   ASSERT_TRUE(WriteAndDrop(dir.path(), o));
-  std::unique_ptr<Environment> env;
-  ASSERT_OK(Environment::Open(dir.path(), o, &env));
-  Table t;
-  ASSERT_OK(env->GetTable("alpha", &t));
-  ReadTransaction r;
-  ASSERT_OK(env->BeginRead(&r));
-  MappedBytes value;
-  ASSERT_OK(r.Get(t, std::string("big"), &value));
-  const ByteView bytes = value.bytes();
-  ASSERT_EQ(bytes.size(), kValueBytes);
+  BigValue big;
+  ASSERT_NO_FATAL_FAILURE(ViewBigValue(dir.path(), o, &big));
+  const ByteView bytes = big.bytes;
   const size_t pages = WholePages(bytes);
   if (ResidentPages(bytes) > pages / 8) GTEST_SKIP() << "the file system keeps dropped pages";
 
-  r.WillNeed(bytes);
+  big.txn.WillNeed(bytes);
   // The reads were queued, not waited for: they land within seconds on any disk.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   size_t resident = ResidentPages(bytes);
@@ -104,15 +114,9 @@ TEST(ReadAhead, WithoutReadaheadAFaultReadsNoWindowAroundItsPage) {
   EnvOptions o = Options();
   o.no_readahead = true;
   ASSERT_TRUE(WriteAndDrop(dir.path(), o));
-  std::unique_ptr<Environment> env;
-  ASSERT_OK(Environment::Open(dir.path(), o, &env));
-  Table t;
-  ASSERT_OK(env->GetTable("alpha", &t));
-  ReadTransaction r;
-  ASSERT_OK(env->BeginRead(&r));
-  MappedBytes value;
-  ASSERT_OK(r.Get(t, std::string("big"), &value));
-  const ByteView bytes = value.bytes();
+  BigValue big;
+  ASSERT_NO_FATAL_FAILURE(ViewBigValue(dir.path(), o, &big));
+  const ByteView bytes = big.bytes;
   if (ResidentPages(bytes) > WholePages(bytes) / 8) {
     GTEST_SKIP() << "the file system keeps dropped pages";
   }

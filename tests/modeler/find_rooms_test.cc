@@ -13,20 +13,19 @@
 #include <string>
 #include <vector>
 
-#include "audit/verify.h"
 #include "modeler/import_model.h"
 #include "schema/building_db.h"
 #include "schema/room_stats.h"
-#include "tests/support/cellar_command.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/modeler/traced_building_util.h"
+#include "tests/support/cellar_command.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
-#include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
-using testing::TotalStats;
+using testing::TraceAndCheck;
 
 constexpr double kCell = 0.05;
 
@@ -151,22 +150,13 @@ TEST(FindRooms, TwoRoomsADoorAndAWindowFoundAndTracedWithoutLeaks) {
 
   ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &db));
   EXPECT_EQ(db->meta().room_count, 2u);
-  TraceOptions t;
-  t.photons_per_light = 20000;
-  TraceSummary ts;
-  ASSERT_OK(TraceBuilding(*db, t, &ts));
-  const RoomStats total = TotalStats(*db);
+  const RoomStats total = TraceAndCheck(*db, 20000);
   EXPECT_EQ(total.emitted_paths, 40000u);
   EXPECT_EQ(total.escaped_paths, 0u) << "a found room is not closed";
   EXPECT_GT(total.photons_out, 0u) << "no photon crossed the door";
   // The window is 1.2 m^2 of room b's ~75 m^2 of surface: about 1.6% of a bounce's photons end
   // there, hundreds of the 40,000 paths; far more than 100 whatever the albedos.
   EXPECT_GT(total.exited_paths, 100u);
-  EXPECT_EQ(total.emitted_paths,
-            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
-  VerifyReport report;
-  ASSERT_OK(VerifyBuilding(*db, &report));
-  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
 TEST(FindRooms, APlanTurnedOffTheAxesGivesTheSameRoomsWithoutLeaks) {
@@ -187,11 +177,7 @@ TEST(FindRooms, APlanTurnedOffTheAxesGivesTheSameRoomsWithoutLeaks) {
     EXPECT_EQ(summary.furniture, 1u) << degrees;
     db.reset();
     ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &db));
-    TraceOptions t;
-    t.photons_per_light = 10000;
-    TraceSummary ts;
-    ASSERT_OK(TraceBuilding(*db, t, &ts));
-    const RoomStats total = TotalStats(*db);
+    const RoomStats total = TraceAndCheck(*db, 10000);
     EXPECT_EQ(total.escaped_paths, 0u) << degrees;
     EXPECT_GT(total.photons_out, 0u) << degrees;
     EXPECT_GT(total.exited_paths, 50u) << degrees;  // about 2% of 20,000 paths, as above

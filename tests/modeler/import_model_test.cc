@@ -4,7 +4,6 @@
 #include "modeler/import_model.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 
 #include <cmath>
@@ -12,25 +11,25 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "audit/verify.h"
 #include "modeler/obj_export.h"
 #include "schema/building_db.h"
 #include "schema/room_stats.h"
-#include "tests/support/cellar_command.h"
 #include "tests/modeler/building_test_util.h"
+#include "tests/modeler/traced_building_util.h"
+#include "tests/support/cellar_command.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
-#include "tracer/trace.h"
 
 namespace cellar {
 namespace {
 
-using testing::TotalStats;
+using testing::TraceAndCheck;
 
 void WriteFile(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
@@ -138,17 +137,11 @@ TEST(ImportModel, ObjTwoRoomsJoinedByADoorTraceWithoutLeaks) {
   ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
   EXPECT_EQ(im.db->meta().room_count, 2u);
 
-  TraceOptions t;
-  t.photons_per_light = 20000;
-  TraceSummary ts;
-  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
-  const RoomStats total = TotalStats(*im.db);
+  const RoomStats total = TraceAndCheck(*im.db, 20000);
   EXPECT_EQ(total.emitted_paths, 40000u);
   EXPECT_EQ(total.escaped_paths, 0u) << "a room of the import is not closed";
   EXPECT_EQ(total.exited_paths, 0u);
   EXPECT_GT(total.photons_out, 0u) << "no photon crossed the door";
-  EXPECT_EQ(total.emitted_paths,
-            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
   // Energy: with albedo 0.5 everywhere Russian roulette keeps each survivor's power, so a path
   // stores K impacts of P/N each, K geometric with mean 1 / (1 - 0.5) = 2 and variance 2: the
   // total is 2 P, less what the lights' panels end (albedo 0, a fraction f = 0.36 / 80 of each
@@ -158,9 +151,6 @@ TEST(ImportModel, ObjTwoRoomsJoinedByADoorTraceWithoutLeaks) {
   const double stored = total.stored_power[0];
   EXPECT_LT(stored, 2 * watts * (1 + 0.018));
   EXPECT_GT(stored, 2 * watts * (0.99 - 0.018));
-  VerifyReport report;
-  ASSERT_OK(VerifyBuilding(*im.db, &report));
-  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
 TEST(ImportModel, ObjWindowCountsPhotonsOutApartFromLeaks) {
@@ -174,20 +164,11 @@ TEST(ImportModel, ObjWindowCountsPhotonsOutApartFromLeaks) {
   EXPECT_EQ(im.summary.windows, 1u);
   EXPECT_TRUE(im.summary.problems.empty()) << im.summary.problems.front();
   ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
-  TraceOptions t;
-  t.photons_per_light = 20000;
-  TraceSummary ts;
-  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
-  const RoomStats total = TotalStats(*im.db);
+  const RoomStats total = TraceAndCheck(*im.db, 20000);
   EXPECT_EQ(total.escaped_paths, 0u);
   // The window is 2.09 m^2 of room b's ~100 m^2: a few percent of its paths end there; far
   // more than zero whatever the albedos.
   EXPECT_GT(total.exited_paths, 100u);
-  EXPECT_EQ(total.emitted_paths,
-            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
-  VerifyReport report;
-  ASSERT_OK(VerifyBuilding(*im.db, &report));
-  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
 TEST(ImportModel, OpenRoomIsReportedAndLeftOut) {
@@ -227,11 +208,7 @@ TEST(ImportModel, ExportedObjReadsBackAsItsRooms) {
   for (const std::string& p : im.summary.problems) ADD_FAILURE() << p;
   EXPECT_EQ(im.summary.triangles, es.triangles + 2 * 2);
   ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
-  TraceOptions t;
-  t.photons_per_light = 20000;
-  TraceSummary ts;
-  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
-  const RoomStats total = TotalStats(*im.db);
+  const RoomStats total = TraceAndCheck(*im.db, 20000);
   EXPECT_EQ(total.escaped_paths, 0u);
   EXPECT_GT(total.photons_out, 0u);
 }
@@ -357,19 +334,10 @@ TEST(ImportModel, IfcSpacesBecomeRoomsDoorAPortalWindowAnOpening) {
   EXPECT_EQ(im.summary.floors, 1u);
   for (const std::string& p : im.summary.problems) ADD_FAILURE() << p;
   ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
-  TraceOptions t;
-  t.photons_per_light = 20000;
-  TraceSummary ts;
-  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
-  const RoomStats total = TotalStats(*im.db);
+  const RoomStats total = TraceAndCheck(*im.db, 20000);
   EXPECT_EQ(total.escaped_paths, 0u);
   EXPECT_GT(total.photons_out, 0u);
   EXPECT_GT(total.exited_paths, 100u);
-  EXPECT_EQ(total.emitted_paths,
-            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
-  VerifyReport report;
-  ASSERT_OK(VerifyBuilding(*im.db, &report));
-  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
 TEST(ImportModel, IfcDoorsClosedGiveNoPortal) {
@@ -407,22 +375,13 @@ TEST(ImportModel, Ifc4SpacesBecomeRoomsThroughIfcPlusPlus) {
   ASSERT_OK(BuildingDb::Open(dir.Sub("db"), BuildingOpenOptions(), &im.db));
   EXPECT_NE(testing::ReadMeta(*im.db).generator_params.find("\"reader\":\"IFC++\""),
             std::string::npos);
-  TraceOptions t;
-  t.photons_per_light = 20000;
-  TraceSummary ts;
-  ASSERT_OK(TraceBuilding(*im.db, t, &ts));
-  const RoomStats total = TotalStats(*im.db);
+  const RoomStats total = TraceAndCheck(*im.db, 20000);
   EXPECT_EQ(total.emitted_paths, 40000u);
   EXPECT_EQ(total.escaped_paths, 0u) << "a room of the import is not closed";
   EXPECT_GT(total.photons_out, 0u) << "no photon crossed the door";
   // The window is 2.4 m^2 of room B's ~100 m^2 (about 2.4% of each bounce there ends in it): far
   // more than 100 of B's 20,000 paths leave by it whatever the albedos.
   EXPECT_GT(total.exited_paths, 100u);
-  EXPECT_EQ(total.emitted_paths,
-            total.absorbed_paths + total.escaped_paths + total.capped_paths + total.exited_paths);
-  VerifyReport report;
-  ASSERT_OK(VerifyBuilding(*im.db, &report));
-  EXPECT_TRUE(report.problems.empty()) << report.problems.front().ToString();
 }
 
 // An entity IFC++ cannot read (an IfcFurniture with a parameter too many) is one problem line
