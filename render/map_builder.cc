@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/format.h"
 #include "base/progress.h"
 #include "engine/mutex.h"
 #include "render/photon_map.h"
@@ -112,39 +113,13 @@ void SplitCaustics(RoomJob* job, size_t count) {
   job->caustic = caustic.size();
 }
 
-// One impact block of a room, as seen in a transaction.
-struct RoomBlock {
-  ByteView value;
-  std::string where;
-};
-
-// The blocks of `room`, their values viewed in the transaction as it now is (after the last write:
-// a write may move what an earlier view saw). Their pages are not read.
-Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                        std::vector<RoomBlock>* blocks) {
-  blocks->clear();
-  return ForEachImpactBlock(txn, t, room,
-                            [&](uint64_t, ByteView value, const std::string& where) -> Status {
-                              blocks->push_back({value, where});
-                              return Status::OK();
-                            });
-}
-
 // Decodes block's impacts (checked) and calls fn(impact) for each; Corruption names the block.
 template <typename Fn>
-Status ForEachImpact(const RoomBlock& block, ImpactBlockScratch* scratch, Fn&& fn) {
+Status ForEachImpact(const ImpactBlockRef& block, ImpactBlockScratch* scratch, Fn&& fn) {
   MappedArray<PhotonImpact> items;
   CELLAR_RETURN_IF_ERROR(DecodeImpactBlock(block.value, block.where, scratch, &items));
   for (size_t i = 0; i < items.size(); ++i) fn(items[i]);
   return Status::OK();
-}
-
-// Asks for the pages of the blocks' headers together (Transaction::WillNeed), before the first is
-// read: what a pass that reads the headers alone needs.
-void AskForHeaders(const Transaction& txn, const std::vector<RoomBlock>& blocks) {
-  for (const RoomBlock& block : blocks) {
-    txn.WillNeed(block.value.substr(0, std::min(block.value.size(), kRecordHeaderSize)));
-  }
 }
 
 // How far ahead of a pass over a room's blocks their pages are asked for (Transaction::WillNeed).
@@ -161,7 +136,7 @@ constexpr uint64_t kReadAheadBytes = uint64_t(64) << 20;
 // a slice is split into ranges run in parallel (in the caller's task arena), and fn must be safe to
 // call concurrently.
 template <typename Fn>
-void ForEachBlockReadAhead(const Transaction& txn, const std::vector<RoomBlock>& blocks,
+void ForEachBlockReadAhead(const Transaction& txn, const std::vector<ImpactBlockRef>& blocks,
                            bool parallel, Fn&& fn) {
   auto slice_end = [&](size_t begin) {
     uint64_t bytes = 0;
@@ -189,26 +164,18 @@ void ForEachBlockReadAhead(const Transaction& txn, const std::vector<RoomBlock>&
   }
 }
 
-// Reads every impact of `room` into *out (reserved to their number, which is set in *count),
-// checking each block and each position. The blocks' headers are read first so that the buffer
-// is reserved once; each block is then decoded (in place for raw cellar24) and copied in.
+// Reads the impacts of `room`'s `blocks` (ListImpactBlocks; `total` of them, CountImpactsInBlocks)
+// into *out, reserved once to their number, which is set in *count, checking each block and each
+// position. Each block is decoded (in place for raw cellar24) and copied in.
 // REQUIRES: txn is a read transaction.
-Status GatherImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                     HugePageBuffer* out, size_t* count) {
+Status GatherImpacts(const Transaction& txn, uint32_t room,
+                     const std::vector<ImpactBlockRef>& blocks, uint64_t total, HugePageBuffer* out,
+                     size_t* count) {
   *count = 0;
-  std::vector<RoomBlock> blocks;
-  CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
-  AskForHeaders(txn, blocks);
-  uint64_t total = 0;
-  for (const RoomBlock& block : blocks) {
-    uint64_t block_count;
-    CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(block.value, block.where, &block_count));
-    total += block_count;
-    if (total > kMaxMapPhotons) {
-      return Status::InvalidArgument(
-          "room " + std::to_string(room) + " has more than " + std::to_string(kMaxMapPhotons) +
-          " impacts, the most one photon map record holds (at " + block.where + ")");
-    }
+  if (total > kMaxMapPhotons) {
+    return Status::InvalidArgument("room " + std::to_string(room) + " has " + Thousands(total) +
+                                   " impacts, more than the " + Thousands(kMaxMapPhotons) +
+                                   " one photon map record holds");
   }
   PhotonImpact* dest = static_cast<PhotonImpact*>(out->Reserve(total * sizeof(PhotonImpact)));
   size_t filled = 0;
@@ -308,7 +275,7 @@ Status FirstError(const std::vector<BlockCounts>& counts) {
 Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job, bool caustic_map,
                     bool consume, tbb::task_arena& arena) {
   const uint32_t room = job->room;
-  std::vector<RoomBlock> blocks;
+  std::vector<ImpactBlockRef> blocks;
   CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
   std::vector<BlockCounts>& counts = job->in_place_counts;
   auto in_arena = [&](auto&& fn) {
@@ -375,7 +342,7 @@ Status BuildInPlace(WriteTransaction& txn, const BuildingTables& t, RoomJob* job
       CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
       std::vector<PhotonImpact> few;
       ImpactBlockScratch scratch;
-      for (const RoomBlock& block : blocks) {
+      for (const ImpactBlockRef& block : blocks) {
         CELLAR_RETURN_IF_ERROR(ForEachImpact(block, &scratch, [&](const PhotonImpact& p) {
           const bool is_caustic = caustic_map && (p.kd_axis & kImpactCausticFlag);
           if (is_caustic == caustic_part) few.push_back(p);
@@ -483,8 +450,10 @@ class MapBuildRun {
       // older build from an interrupted trace since resumed) are built again and replaced.
       bool replace = false, consumed = false, has_map = false;
       uint64_t in_maps = 0, impacts = 0;
+      std::vector<ImpactBlockRef> blocks;
       s = MapState(txn, t, room, options_.rebuild, db_.path(), &in_maps, &has_map, &consumed);
-      if (s.ok()) s = CountRoomImpacts(txn, t, room, &impacts);
+      if (s.ok()) s = ListImpactBlocks(txn, t, room, &blocks);
+      if (s.ok()) s = CountImpactsInBlocks(txn, blocks, &impacts);
       if (!s.ok()) return Fail(room, s);
       if (consumed && impacts > 0) {
         // Only a trace could have stored them, and it refuses rooms whose maps consumed theirs.
@@ -521,7 +490,7 @@ class MapBuildRun {
       size_t count;
       // A room whose maps consumed its impacts is rebuilt from its maps' photons.
       s = consumed ? GatherMapPhotons(txn, t, room, &job->impacts, &count)
-                   : GatherImpacts(txn, t, room, &job->impacts, &count);
+                   : GatherImpacts(txn, room, blocks, impacts, &job->impacts, &count);
       job->block_impacts = consumed ? 0 : count;
       if (!s.ok()) {
         ReturnJob(job);

@@ -941,28 +941,36 @@ Status RequireFinishedTrace(const TraceState& state, const std::string& path,
   return Status::OK();
 }
 
-Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
-                        uint64_t* count) {
+Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        std::vector<ImpactBlockRef>* blocks) {
+  blocks->clear();
+  return ForEachRoomBlock(txn, t.impacts, room,
+                          [&](uint64_t, ByteView value, const std::string& where) -> Status {
+                            blocks->push_back({value, where});
+                            return Status::OK();
+                          });
+}
+
+Status CountImpactsInBlocks(const Transaction& txn, const std::vector<ImpactBlockRef>& blocks,
+                            uint64_t* count) {
   *count = 0;
-  // The headers' pages are asked for together before the first is read: their reads are queued
-  // at once, and no fault reads a readahead window around a header (Transaction::WillNeed).
-  struct Block {
-    ByteView value;
-    std::string where;
-  };
-  std::vector<Block> blocks;
-  CELLAR_RETURN_IF_ERROR(ForEachRoomBlock(
-      txn, t.impacts, room, [&](uint64_t, ByteView value, const std::string& where) -> Status {
-        txn.WillNeed(value.substr(0, std::min(value.size(), kRecordHeaderSize)));
-        blocks.push_back({value, where});
-        return Status::OK();
-      }));
-  for (const Block& b : blocks) {
+  for (const ImpactBlockRef& b : blocks) {
+    txn.WillNeed(b.value.substr(0, std::min(b.value.size(), kRecordHeaderSize)));
+  }
+  for (const ImpactBlockRef& b : blocks) {
     uint64_t n;
     CELLAR_RETURN_IF_ERROR(PeekImpactBlockCount(b.value, b.where, &n));
     *count += n;
   }
   return Status::OK();
+}
+
+Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        uint64_t* count) {
+  *count = 0;
+  std::vector<ImpactBlockRef> blocks;
+  CELLAR_RETURN_IF_ERROR(ListImpactBlocks(txn, t, room, &blocks));
+  return CountImpactsInBlocks(txn, blocks, count);
 }
 
 bool MapsMatchImpacts(bool has_map, bool consumed, uint64_t in_maps, uint64_t impacts) {

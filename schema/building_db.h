@@ -380,7 +380,24 @@ Status ReadTraceState(const Transaction& txn, const BuildingTables& t, uint32_t 
 Status RequireFinishedTrace(const TraceState& state, const std::string& path,
                             const std::string& stage);
 
-// Photons in `room`'s impact blocks (their headers only).
+// One impact block of a room as a transaction sees it: its stored value, a view valid while the
+// transaction lives and until its next write (which may move the value), and its record's name.
+struct ImpactBlockRef {
+  ByteView value;
+  std::string where;
+};
+
+// `room`'s impact blocks in sequence order. Their pages are not read.
+Status ListImpactBlocks(const Transaction& txn, const BuildingTables& t, uint32_t room,
+                        std::vector<ImpactBlockRef>* blocks);
+
+// The impacts in `blocks`, from their headers alone. The headers' pages are asked for together
+// before the first is read (Transaction::WillNeed): their reads are queued at once, and no fault
+// reads a readahead window around a header.
+Status CountImpactsInBlocks(const Transaction& txn, const std::vector<ImpactBlockRef>& blocks,
+                            uint64_t* count);
+
+// Photons in `room`'s impact blocks: ListImpactBlocks, then CountImpactsInBlocks.
 Status CountRoomImpacts(const Transaction& txn, const BuildingTables& t, uint32_t room,
                         uint64_t* count);
 
