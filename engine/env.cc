@@ -491,27 +491,65 @@ Status Environment::Update(const std::function<Status(WriteTransaction&)>& body)
     if (s.ok()) {
       if (!txn.active()) return Status::InvalidArgument("Update body ended its transaction");
       s = txn.Commit();
-      if (s.ok() && options_.sync == SyncMode::kPeriodic &&
-          SteadySeconds() - last_sync_seconds_ >= options_.sync_interval_seconds) {
-        s = Sync();
-      }
+      if (s.ok()) s = SyncIfDue();
       if (s.ok()) return s;
     }
     if (!txn.map_full()) {
-      if (s.IsNoSpace()) {
-        // The disk itself is full. Nothing of this transaction is in the database.
-        const uint64_t available = AvailableDiskBytes();
-        const std::string free_space =
-            available == UINT64_MAX ? "unknown" : std::to_string(available >> 20) + " MiB";
-        return Status::NoSpace(path_ + ": the disk is full (" + free_space +
-                               " free, the database file is " + std::to_string(FileBytes() >> 20) +
-                               " MiB; the last transaction " + "needed more): " + s.message());
-      }
+      // A full disk: nothing of this transaction is in the database.
+      if (s.IsNoSpace()) return NameFullDisk(s);
       return s;  // txn's destructor aborts
     }
     txn.Abort();
     CELLAR_RETURN_IF_ERROR(Grow());
   }
+}
+
+Status Environment::BeginWriteWithRoom(uint64_t added_bytes, WriteTransaction* txn,
+                                       uint64_t* room_bytes) {
+  const uint64_t room = added_bytes + kWriteMapHeadroom;
+  for (;;) {
+    CELLAR_RETURN_IF_ERROR(BeginWrite(txn));
+    // Under LMDB's writer lock: the pages in use stay as they are until this transaction adds.
+    const uint64_t in_use = BytesInUse();
+    const bool at_limit = map_bytes_ >= options_.max_map_bytes;
+    if (map_bytes_ >= in_use + room || at_limit) {
+      *room_bytes = added_bytes;
+      if (map_bytes_ < in_use + room) *room_bytes = map_bytes_ > in_use ? (map_bytes_ - in_use) / 2 : 0;
+      if (write_map()) {
+        Status s = ReserveBlocks(in_use + room);
+        if (!s.ok()) {
+          txn->Abort();
+          return s.IsNoSpace() ? NameFullDisk(s) : s;
+        }
+      }
+      return Status::OK();
+    }
+    txn->Abort();
+    CELLAR_RETURN_IF_ERROR(Grow());
+  }
+}
+
+Status Environment::CommitWrite(WriteTransaction* txn) {
+  Status s = txn->Commit();
+  if (s.ok()) s = SyncIfDue();
+  return s.IsNoSpace() ? NameFullDisk(s) : s;
+}
+
+Status Environment::SyncIfDue() {
+  if (options_.sync != SyncMode::kPeriodic ||
+      SteadySeconds() - last_sync_seconds_ < options_.sync_interval_seconds) {
+    return Status::OK();
+  }
+  return Sync();
+}
+
+Status Environment::NameFullDisk(const Status& s) const {
+  const uint64_t available = AvailableDiskBytes();
+  const std::string free_space =
+      available == UINT64_MAX ? "unknown" : std::to_string(available >> 20) + " MiB";
+  return Status::NoSpace(path_ + ": the disk is full (" + free_space +
+                         " free, the database file is " + std::to_string(FileBytes() >> 20) +
+                         " MiB; the last transaction " + "needed more): " + s.message());
 }
 
 uint64_t Environment::AvailableDiskBytes() const {

@@ -338,6 +338,18 @@ class Environment {
   // the map then fails with InvalidArgument). Transactions of other threads are waited for.
   Status Update(const std::function<Status(WriteTransaction&)>& body);
 
+  // A write transaction for a writer that streams records into it as they come, and so cannot
+  // run it again the way Update does: it may add up to *room_bytes past the pages in use (beyond
+  // kWriteMapHeadroom) without filling the map. That is `added_bytes`, the map grown first when it
+  // has less room, and with write_map their disk blocks reserved; or, when the map has reached
+  // max_map_bytes, half the room it has left. The writer commits (CommitWrite) before it has added
+  // *room_bytes; a write past the map still fails, with kNoSpace.
+  // REQUIRES: the calling thread holds no transaction on this environment.
+  Status BeginWriteWithRoom(uint64_t added_bytes, WriteTransaction* txn, uint64_t* room_bytes);
+  // Commits txn as Update commits its own: then syncs when the SyncMode says it is time; a full
+  // disk is named with the space left.
+  Status CommitWrite(WriteTransaction* txn);
+
   // Flushes every commit to disk now (whatever the SyncMode).
   Status Sync();
 
@@ -391,6 +403,10 @@ class Environment {
   // afterwards.
   Status ShrinkToPagesInUse();
   Status Begin(unsigned flags, MDB_txn** txn);
+  // After a commit: Sync() when SyncMode::kPeriodic's interval has passed.
+  Status SyncIfDue();
+  // s (kNoSpace from a write or commit) as the one line that names the full disk.
+  Status NameFullDisk(const Status& s) const;
   // Counts a transaction that ended (committed, aborted or closed) and wakes a waiting Grow.
   void TransactionEnded();
   // Transactions of this environment open in the calling thread.

@@ -39,6 +39,18 @@ constexpr size_t kRoomsInFlight = 2;
 // again.
 constexpr size_t kWaitingRooms = 4;
 constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
+
+// Rooms built in allocated memory are streamed into one write transaction until their maps take
+// about this many bytes, then it commits. LMDB's cost per commit grows with its list of free
+// pages: the first allocation of a run of pages loads the list's oldest records, where the runs too
+// short for a map's chunk (what is left of impact blocks shorter than a chunk) pile up, and the
+// commit writes them back whole. With one commit per room that cost grows with the square of the
+// rooms: on Tower_100 (17,918 rooms) LMDB took most of the maps' time and wrote tens of GB of free
+// lists. Without write_map a transaction's pages are allocated memory until it commits, which
+// bounds the budget; with it they are the file's pages. A killed run loses at most one budget of
+// maps, which the next run builds again.
+constexpr uint64_t kStreamBytes = uint64_t(64) << 20;
+constexpr uint64_t kStreamBytesWriteMap = uint64_t(256) << 20;
 // A job's memory per photon: its impacts, its tree and the build's scratch.
 constexpr uint64_t kJobBytesPerPhoton =
     sizeof(PhotonImpact) + sizeof(PhotonNode) + kKdBuildBytesPerPhotonOverInput;
@@ -558,8 +570,10 @@ class MapBuildRun {
     queue_ready_.SignalAll();
   }
 
-  // The writer thread: commits every room queued since its last commit in one transaction, in
-  // room order, until the pipeline has ended and the queue is empty.
+  // The writer thread: writes the queued rooms in room order, until the pipeline has ended and the
+  // queue is empty. A room built in allocated memory goes into the open stream transaction and its
+  // job back to the pool at once; a room built in place gets a transaction of its own (so that one
+  // transaction holds at most one such room's pages), after the stream's commit.
   void StartWriter() {
     writer_ = std::thread([this] {
       std::vector<RoomJob*> batch;
@@ -567,21 +581,26 @@ class MapBuildRun {
         {
           MutexLock lock(&queue_mutex_);
           while (queue_.empty() && !closed_) queue_ready_.Wait(&queue_mutex_);
-          if (queue_.empty()) return;  // closed and drained
+          if (queue_.empty()) break;  // closed and drained
           batch.assign(queue_.begin(), queue_.end());
           queue_.clear();
         }
-        CommitBatch(batch);
-        uint64_t bytes = 0;
         for (RoomJob* job : batch) {
-          bytes += job->queued_bytes;
+          if (job->in_place) {
+            CommitStream();
+            CommitInPlace(job);
+          } else {
+            StreamRoom(*job);
+          }
+          const uint64_t bytes = job->queued_bytes;
           ReturnJob(job);
+          MutexLock lock(&queue_mutex_);
+          with_writer_ -= bytes;
+          --rooms_with_writer_;
+          queue_space_.SignalAll();
         }
-        MutexLock lock(&queue_mutex_);
-        with_writer_ -= bytes;
-        rooms_with_writer_ -= batch.size();
-        queue_space_.SignalAll();
       }
+      CommitStream();
     });
   }
 
@@ -597,104 +616,138 @@ class MapBuildRun {
   }
 
  private:
-  // Commits the batch in room order: the rooms built in allocated memory together, each room
-  // built in place in a transaction of its own (so that one transaction holds at most one such
-  // room's pages).
-  void CommitBatch(const std::vector<RoomJob*>& batch) {
-    std::vector<RoomJob*> segment;
-    for (RoomJob* job : batch) {
-      if (job->in_place && !segment.empty()) {
-        CommitRooms(segment);
-        segment.clear();
-      }
-      segment.push_back(job);
-      if (job->in_place) {
-        CommitRooms(segment);
-        segment.clear();
-      }
-    }
-    if (!segment.empty()) CommitRooms(segment);
+  // What the progress line and the summary count of a room once its maps are committed.
+  struct WrittenRoom {
+    uint32_t room = 0;
+    uint64_t photons = 0, caustic = 0;  // in the global and in the caustic map
+  };
+  static WrittenRoom Written(const RoomJob& j) {
+    return {j.room, j.header.count, j.caustic > 0 ? j.caustic_header.count : 0};
   }
 
-  void CommitRooms(const std::vector<RoomJob*>& batch) {
+  // The maps' bytes of a room (what a transaction adds for it when no freed page is reused).
+  static uint64_t MapBytes(const RoomJob& j) {
+    return PhotonMapRecordBytes(j.photons) + PhotonMapRecordBytes(j.caustic);
+  }
+
+  // A room built in place, in a transaction of its own (Update: a map growth runs it again, the
+  // first pass's counts kept). With write_map its map is written through the file's pages: their
+  // blocks are reserved before the transaction (the chunks of 65,536 nodes and their 4 KiB heads).
+  void CommitInPlace(RoomJob* job) {
     if (stop_.load()) return;
-    const BuildingTables& t = db_.tables();
-    // With write_map a room built in place writes its map through the file's pages: their blocks
-    // are reserved before the transaction (the chunks of 65,536 nodes and their 4 KiB heads).
-    uint64_t in_place_bytes = 0;
-    for (const RoomJob* job : batch) {
-      if (job->in_place) in_place_bytes += PhotonMapRecordBytes(job->block_impacts) * 257 / 256;
-    }
-    if (in_place_bytes > 0) db_.env().ReserveForNextWrite(in_place_bytes);
-    // A rebuild, or a replacement, drops the maps a room no longer has photons for.
+    db_.env().ReserveForNextWrite(PhotonMapRecordBytes(job->block_impacts) * 257 / 256);
     Status s = db_.env().Update([&](WriteTransaction& txn) -> Status {
-      for (RoomJob* job : batch) {
-        if (job->in_place) {
-          CELLAR_RETURN_IF_ERROR(
-              BuildInPlace(txn, t, job, options_.caustic_map, consume_, writer_arena_));
-          continue;
-        }
-        const RoomJob& j = *job;
-        if (j.empty()) {
-          CELLAR_RETURN_IF_ERROR(DeletePhotonMaps(txn, t, j.room));
-          continue;
-        }
-        const PhotonNode* tree = j.tree_data();
-        PhotonMapHeader header = j.header, caustic_header = j.caustic_header;
-        if (consume_) {
-          header.flags |= kMapConsumedImpacts;
-          caustic_header.flags |= kMapConsumedImpacts;
-        }
-        CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, header, tree));
-        if (j.caustic > 0) {
-          CELLAR_RETURN_IF_ERROR(WriteCausticMap(txn, t, j.room, caustic_header, tree + j.photons));
-        } else {
-          CELLAR_RETURN_IF_ERROR(DeleteCausticMap(txn, t, j.room));
-        }
-        if (consume_) {
-          // The blocks the maps were built from go in the same transaction: a crash leaves
-          // either the blocks or the maps, never both and never neither.
-          uint64_t deleted;
-          CELLAR_RETURN_IF_ERROR(DeleteRoomImpacts(txn, t, j.room, &deleted));
-          if (deleted != j.block_impacts) {
-            return Status::Corruption("room " + std::to_string(j.room) + ": " +
-                                      std::to_string(deleted) + " impacts to delete, " +
-                                      std::to_string(j.block_impacts) + " read for its maps");
-          }
-        }
-      }
-      return Status::OK();
+      return BuildInPlace(txn, db_.tables(), job, options_.caustic_map, consume_, writer_arena_);
     });
-    if (s.IsNoSpace()) {
-      // What the commit needed: the maps of its rooms (the blocks they consume are freed by it,
-      // and reused by later commits).
-      uint64_t bytes = 0;
-      for (const RoomJob* job : batch) {
-        bytes += PhotonMapRecordBytes(job->photons) + PhotonMapRecordBytes(job->caustic);
-      }
-      s = s.WithContext("the maps of rooms " + std::to_string(batch.front()->room) + " to " +
-                        std::to_string(batch.back()->room) + " need " +
-                        std::to_string((bytes >> 20) + 1) + " MiB");
-    }
     if (!s.ok()) {
+      if (s.IsNoSpace()) {
+        s = s.WithContext("the maps of room " + std::to_string(job->room) + " need " +
+                          std::to_string((MapBytes(*job) >> 20) + 1) + " MiB");
+      }
       stop_.store(true);
-      Fail(batch.front()->room, s);
+      Fail(job->room, s);
       return;
     }
     written_.commits++;
-    for (const RoomJob* job : batch) Count(*job);
+    Count(Written(*job));
   }
 
-  // The summary and the progress line after `j`'s maps were committed (writer thread).
-  void Count(const RoomJob& j) {
-    if (j.empty()) return;
-    written_.rooms_built++;
-    written_.photons += j.header.count + j.caustic_header.count;
-    written_.bytes_written += PhotonMapRecordBytes(j.header.count);
+  // Writes a room built in allocated memory into the stream transaction, begun when none is open
+  // and committed first when the room would take it past its budget.
+  void StreamRoom(const RoomJob& j) {
+    if (stop_.load()) return;
+    const uint64_t bytes = MapBytes(j);
+    if (stream_.active() && stream_bytes_ + bytes > stream_room_) CommitStream();
+    if (stop_.load()) return;
+    if (!stream_.active()) {
+      // Room for the budget, or for a room larger than it alone. A room that does not fit in an
+      // empty transaction is written all the same: its write fails, naming what it needs.
+      const uint64_t budget = db_.env().write_map() ? kStreamBytesWriteMap : kStreamBytes;
+      Status s = db_.env().BeginWriteWithRoom(std::max(budget, bytes), &stream_, &stream_room_);
+      if (!s.ok()) {
+        stop_.store(true);
+        Fail(j.room, s);
+        return;
+      }
+      stream_bytes_ = 0;
+      stream_rooms_.clear();
+    }
+    Status s = WriteAllocatedRoom(stream_, j);
+    stream_bytes_ += bytes;
+    stream_rooms_.push_back(Written(j));
+    if (!s.ok()) FailStream(s);
+  }
+
+  // Commits the stream transaction (when one is open) and counts its rooms.
+  void CommitStream() {
+    if (!stream_.active()) return;
+    if (stop_.load()) {
+      stream_.Abort();
+      return;
+    }
+    Status s = db_.env().CommitWrite(&stream_);
+    if (!s.ok()) {
+      FailStream(s);
+      return;
+    }
+    written_.commits++;
+    for (const WrittenRoom& w : stream_rooms_) Count(w);
+  }
+
+  // Ends the run on a failed write or commit of the stream transaction: nothing of it is kept.
+  void FailStream(Status s) {
+    if (stream_.active()) stream_.Abort();
+    if (s.IsNoSpace()) {
+      // What the transaction needed: the maps of its rooms (the blocks they consume are freed by
+      // it, and reused by later commits).
+      s = s.WithContext("the maps of rooms " + std::to_string(stream_rooms_.front().room) +
+                        " to " + std::to_string(stream_rooms_.back().room) + " need " +
+                        std::to_string((stream_bytes_ >> 20) + 1) + " MiB");
+    }
+    stop_.store(true);
+    Fail(stream_rooms_.front().room, s);
+  }
+
+  // A room built in allocated memory, into txn: its maps (a rebuild or a replacement drops the
+  // maps a room no longer has photons for) and, consuming, the deletion of its blocks.
+  Status WriteAllocatedRoom(WriteTransaction& txn, const RoomJob& j) {
+    const BuildingTables& t = db_.tables();
+    if (j.empty()) return DeletePhotonMaps(txn, t, j.room);
+    const PhotonNode* tree = j.tree_data();
+    PhotonMapHeader header = j.header, caustic_header = j.caustic_header;
+    if (consume_) {
+      header.flags |= kMapConsumedImpacts;
+      caustic_header.flags |= kMapConsumedImpacts;
+    }
+    CELLAR_RETURN_IF_ERROR(WritePhotonMap(txn, t, j.room, header, tree));
     if (j.caustic > 0) {
+      CELLAR_RETURN_IF_ERROR(WriteCausticMap(txn, t, j.room, caustic_header, tree + j.photons));
+    } else {
+      CELLAR_RETURN_IF_ERROR(DeleteCausticMap(txn, t, j.room));
+    }
+    if (!consume_) return Status::OK();
+    // The blocks the maps were built from go in the same transaction: a crash leaves either the
+    // blocks or the maps, never both and never neither.
+    uint64_t deleted;
+    CELLAR_RETURN_IF_ERROR(DeleteRoomImpacts(txn, t, j.room, &deleted));
+    if (deleted != j.block_impacts) {
+      return Status::Corruption("room " + std::to_string(j.room) + ": " + std::to_string(deleted) +
+                                " impacts to delete, " + std::to_string(j.block_impacts) +
+                                " read for its maps");
+    }
+    return Status::OK();
+  }
+
+  // The summary and the progress line after w's maps were committed (writer thread).
+  void Count(const WrittenRoom& w) {
+    if (w.photons + w.caustic == 0) return;
+    written_.rooms_built++;
+    written_.photons += w.photons + w.caustic;
+    written_.bytes_written += PhotonMapRecordBytes(w.photons);
+    if (w.caustic > 0) {
       written_.caustic_maps++;
-      written_.caustic_photons += j.caustic_header.count;
-      written_.bytes_written += PhotonMapRecordBytes(j.caustic_header.count);
+      written_.caustic_photons += w.caustic;
+      written_.bytes_written += PhotonMapRecordBytes(w.caustic);
     }
     if (progress_.Due(false)) {
       // The ETA from the photons left at the rate of those built so far: a room's build costs
@@ -708,7 +761,7 @@ class MapBuildRun {
                              : 0.0;
       char line[160];
       std::snprintf(line, sizeof(line), "room %u of %u, %.1f%% of %llu photons, %.1f s, %s",
-                    j.room + 1, room_count_, percent,
+                    w.room + 1, room_count_, percent,
                     static_cast<unsigned long long>(total_photons_), secs,
                     FormatTimeLeft(eta).c_str());
       progress_.Show(line, false);
@@ -787,6 +840,12 @@ class MapBuildRun {
   tbb::task_arena writer_arena_{options_.threads > 0 ? options_.threads
                                                      : tbb::task_arena::automatic};
   ProgressReporter progress_{"maps", options_.progress};  // the writer thread's, after Start
+  // The writer thread's stream transaction (StreamRoom), the bytes of maps written into it and
+  // its rooms, in room order.
+  WriteTransaction stream_;
+  uint64_t stream_bytes_ = 0;
+  uint64_t stream_room_ = 0;  // what it may add (Environment::BeginWriteWithRoom)
+  std::vector<WrittenRoom> stream_rooms_;
   uint32_t next_room_ = 0;                                // stage 1 only
   uint64_t rooms_skipped_ = 0;                            // stage 1 only
   uint64_t rooms_replaced_ = 0;                           // stage 1 only
