@@ -514,7 +514,8 @@ Status Environment::BeginWriteWithRoom(uint64_t added_bytes, WriteTransaction* t
     const bool at_limit = map_bytes_ >= options_.max_map_bytes;
     if (map_bytes_ >= in_use + room || at_limit) {
       *room_bytes = added_bytes;
-      if (map_bytes_ < in_use + room) *room_bytes = map_bytes_ > in_use ? (map_bytes_ - in_use) / 2 : 0;
+      if (map_bytes_ < in_use + room)
+        *room_bytes = map_bytes_ > in_use ? (map_bytes_ - in_use) / 2 : 0;
       if (write_map()) {
         Status s = ReserveBlocks(in_use + room);
         if (!s.ok()) {

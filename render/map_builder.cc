@@ -47,10 +47,11 @@ constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
 // commit writes them back whole. With one commit per room that cost grows with the square of the
 // rooms: on Tower_100 (17,918 rooms) LMDB took most of the maps' time and wrote tens of GB of free
 // lists. Without write_map a transaction's pages are allocated memory until it commits, which
-// bounds the budget; with it they are the file's pages. A killed run loses at most one budget of
-// maps, which the next run builds again.
+// bounds the budget. The file grows by up to one budget more (pages freed by a transaction are
+// reused only by later ones), and a killed run loses at most one budget of maps, which the next
+// run builds again.
 constexpr uint64_t kStreamBytes = uint64_t(64) << 20;
-constexpr uint64_t kStreamBytesWriteMap = uint64_t(256) << 20;
+
 // A job's memory per photon: its impacts, its tree and the build's scratch.
 constexpr uint64_t kJobBytesPerPhoton =
     sizeof(PhotonImpact) + sizeof(PhotonNode) + kKdBuildBytesPerPhotonOverInput;
@@ -662,8 +663,8 @@ class MapBuildRun {
     if (!stream_.active()) {
       // Room for the budget, or for a room larger than it alone. A room that does not fit in an
       // empty transaction is written all the same: its write fails, naming what it needs.
-      const uint64_t budget = db_.env().write_map() ? kStreamBytesWriteMap : kStreamBytes;
-      Status s = db_.env().BeginWriteWithRoom(std::max(budget, bytes), &stream_, &stream_room_);
+      Status s =
+          db_.env().BeginWriteWithRoom(std::max(kStreamBytes, bytes), &stream_, &stream_room_);
       if (!s.ok()) {
         stop_.store(true);
         Fail(j.room, s);
@@ -700,8 +701,8 @@ class MapBuildRun {
     if (s.IsNoSpace()) {
       // What the transaction needed: the maps of its rooms (the blocks they consume are freed by
       // it, and reused by later commits).
-      s = s.WithContext("the maps of rooms " + std::to_string(stream_rooms_.front().room) +
-                        " to " + std::to_string(stream_rooms_.back().room) + " need " +
+      s = s.WithContext("the maps of rooms " + std::to_string(stream_rooms_.front().room) + " to " +
+                        std::to_string(stream_rooms_.back().room) + " need " +
                         std::to_string((stream_bytes_ >> 20) + 1) + " MiB");
     }
     stop_.store(true);
@@ -846,9 +847,9 @@ class MapBuildRun {
   uint64_t stream_bytes_ = 0;
   uint64_t stream_room_ = 0;  // what it may add (Environment::BeginWriteWithRoom)
   std::vector<WrittenRoom> stream_rooms_;
-  uint32_t next_room_ = 0;                                // stage 1 only
-  uint64_t rooms_skipped_ = 0;                            // stage 1 only
-  uint64_t rooms_replaced_ = 0;                           // stage 1 only
+  uint32_t next_room_ = 0;       // stage 1 only
+  uint64_t rooms_skipped_ = 0;   // stage 1 only
+  uint64_t rooms_replaced_ = 0;  // stage 1 only
 
  public:
   // Photons of every room's impacts, for the progress line's share and ETA (set before the run).

@@ -59,7 +59,7 @@ struct MapBuildSummary {
   uint64_t caustic_photons = 0;        // of `photons`, in caustic maps
   double seconds = 0;                  // wall time of the run
   uint64_t bytes_written = 0;          // framed map records stored by this run
-  uint64_t commits = 0;  // write transactions (several rooms each when the writer lags)
+  uint64_t commits = 0;  // write transactions (many rooms each: render/map_builder.cc)
 };
 
 // Builds the photon map of every room 0..room_count-1 (room_count from the building meta stored in

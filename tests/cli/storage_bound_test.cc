@@ -54,11 +54,11 @@ TEST(StorageBound, FullTraceAndMapsOfLShapeStayWithinOnePointThreeTimesLiveData)
   EXPECT_GE(traced["tables"]["impacts"]["bytes"].get<uint64_t>(), impacts * 16);
   EXPECT_EQ(traced["tables"]["pending"]["entries"].get<uint64_t>(), 0u);
 
-  // The slack: LMDB reuses a page two commits after the one that freed it, so the maps of the
-  // first commits (the writer takes up to 32 MiB of rooms per commit, render/map_builder.cc) and
-  // of the largest room (written before its own blocks are freed) may need new pages: at most
-  // the largest room's map plus 32 MiB. This run stays far below it.
-  const uint64_t slack = (uint64_t(32) << 20);
+  // The slack: LMDB reuses a page only in a commit after the one that freed it, so the maps of
+  // the first commit (the writer streams up to 64 MiB of maps into one transaction,
+  // render/map_builder.cc) and of the largest room (written before its own blocks are freed) may
+  // need new pages: at most the largest room's map plus 64 MiB. This run stays far below it.
+  const uint64_t slack = (uint64_t(64) << 20);
   auto room_photons = [&](const std::string& path) {
     CommandResult st = RunCellar(dir.path(), "stats --json " + path);
     EXPECT_EQ(st.exit_code, 0) << st.err;

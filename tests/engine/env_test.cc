@@ -772,6 +772,57 @@ TEST(Engine, BeginWriteDoesNotGrowAndReportsMapFull) {
   EXPECT_EQ(GetOne(*env, alpha, "big"), ValueFor(1, 1 << 20));
 }
 
+// A transaction begun with room for 32 MiB takes 32 MiB of writes without running out of map:
+// the map was grown before it began, not during it.
+TEST(Engine, BeginWriteWithRoomGrowsTheMapFirst) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  Table alpha, beta;
+  ASSERT_OK(OpenTinyMapEnv(dir.path(), &env, &alpha, &beta));
+  const uint64_t initial_map = env->map_bytes();
+  constexpr uint64_t kAdded = uint64_t(32) << 20;
+  ASSERT_LT(initial_map, kAdded);
+  WriteTransaction w;
+  uint64_t room = 0;
+  ASSERT_OK(env->BeginWriteWithRoom(kAdded, &w, &room));
+  EXPECT_EQ(room, kAdded);
+  EXPECT_GT(env->growths(), 0);
+  EXPECT_GE(env->map_bytes(), kAdded + kWriteMapHeadroom);
+  constexpr int kValues = 32;  // 1 MiB each, less their overflow pages' headers
+  for (int i = 0; i < kValues; ++i) {
+    ASSERT_OK(w.Put(alpha, KeyFor(i), ValueFor(i, (1 << 20) - 4096)));
+  }
+  EXPECT_FALSE(w.map_full());
+  ASSERT_OK(env->CommitWrite(&w));
+  EXPECT_FALSE(w.active());
+  for (int i = 0; i < kValues; i += 7) {
+    EXPECT_EQ(GetOne(*env, alpha, KeyFor(i)), ValueFor(i, (1 << 20) - 4096));
+  }
+}
+
+// At max_map_bytes the map cannot grow: the room is half of what the map has left, and a writer
+// that keeps within it commits.
+TEST(Engine, BeginWriteWithRoomAtTheSizeLimitGivesHalfWhatIsLeft) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  Table alpha, beta;
+  EnvOptions o = TestOptions();
+  o.initial_map_bytes = 4 << 20;
+  o.max_map_bytes = 4 << 20;
+  ASSERT_OK(OpenTestEnv(dir.path(), o, &env, &alpha, &beta));
+  ASSERT_OK(WriteHalfAMegabyte(*env, alpha));
+  WriteTransaction w;
+  uint64_t room = 0;
+  ASSERT_OK(env->BeginWriteWithRoom(uint64_t(64) << 20, &w, &room));
+  EXPECT_EQ(env->growths(), 0);
+  EXPECT_GT(room, uint64_t(1) << 20);
+  EXPECT_LT(room, uint64_t(2) << 20);
+  const int values = int(room / 8192) - 1;  // each value takes two overflow pages
+  for (int i = 0; i < values; ++i) ASSERT_OK(w.Put(beta, KeyFor(i), ValueFor(i, 8000)));
+  ASSERT_OK(env->CommitWrite(&w));
+  EXPECT_EQ(GetOne(*env, beta, KeyFor(values - 1)), ValueFor(values - 1, 8000));
+}
+
 TEST(Engine, UpdatePastMaxMapBytesFailsAndKeepsTheLastCommit) {
   TempDir dir;
   std::unique_ptr<Environment> env;

@@ -245,6 +245,20 @@ TEST_F(MapBuilder, EveryRoomGetsAMapOfItsImpacts) {
   EXPECT_TRUE(ReadMap(1, &header, &nodes).IsNotFound());
 }
 
+// Rooms built in allocated memory share one transaction until their maps reach the writer's
+// budget (64 MiB): forty rooms of 3,000 photons take one commit, however the pipeline's stages
+// interleave.
+TEST_F(MapBuilder, SmallRoomsShareOneCommit) {
+  std::vector<std::vector<std::vector<PhotonImpact>>> rooms;
+  for (uint64_t r = 0; r < 40; ++r) rooms.push_back({RandomImpacts(3000, 100 + r)});
+  WriteBuilding(rooms);
+  MapBuildSummary summary;
+  ASSERT_OK(BuildPhotonMaps(*db_, MapBuildOptions(), &summary));
+  EXPECT_EQ(summary.rooms_built, 40u);
+  EXPECT_EQ(summary.commits, 1u);
+  ExpectMapsMatchImpacts();
+}
+
 // Rooms built in place (their records reserved in the memory map, the photons decoded into them,
 // the tree selected there) store exactly the records of the allocated build, global and caustic
 // maps, key for key and byte for byte, whatever the thread count and with or without WRITEMAP.
