@@ -30,13 +30,9 @@ namespace {
 constexpr size_t kRoomsInFlight = 2;
 
 // Maps built and waiting for the writer thread: the pipeline goes on while a commit waits for the
-// disk, and the rooms that arrived meanwhile share the next commit. Every commit of the default
-// sync mode waits for its pages (fdatasync): with at most 4 rooms waiting, Tower_024's 4,272 rooms
-// (22,000 photons each) took over a thousand commits, and `cellar maps` ran 9.6 s where
-// `--sync none` ran 6.8 s (2.3 GiB of maps). Up to kWaitingRooms rooms whatever their size, and
-// more while they hold at most kWaitingBytes (their photons and build scratch), are with the
-// writer, queued or being committed; a killed run loses at most these, which the next run builds
-// again.
+// disk (every commit of the default sync mode waits for its pages, fdatasync). Up to kWaitingRooms
+// rooms whatever their size, and more while they hold at most kWaitingBytes (their photons and
+// build scratch), are with the writer, queued or being written.
 constexpr size_t kWaitingRooms = 4;
 constexpr uint64_t kWaitingBytes = uint64_t(32) << 20;
 
