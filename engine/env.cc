@@ -285,6 +285,11 @@ Status Environment::BeginRead(ReadTransaction* txn) {
 
 Status Environment::BeginWrite(WriteTransaction* txn) {
   if (options_.read_only) return Status::InvalidArgument(path_ + ": opened read-only");
+  // A process that ended inside a read transaction after this one opened the environment left
+  // its reader slot, whose snapshot LMDB would keep (every page freed since stays unused, and a
+  // long job's file grows by all it writes). A check of the slots' processes costs microseconds.
+  int dead = 0;
+  mdb_reader_check(env_, &dead);
   MDB_txn* t = nullptr;
   CELLAR_RETURN_IF_ERROR(Begin(0, &t));
   *txn = WriteTransaction(this, t);

@@ -108,6 +108,22 @@ TEST(EngineSpace, EveryPageOfTheFileIsLiveFreeFreelistOrTail) {
   EXPECT_EQ(uint64_t(st.st_size), half.live_bytes);
 }
 
+// Cycle c of write-then-delete cycles: one transaction writes `per_cycle` values of `value` bytes
+// and deletes the ones cycle c - 1 wrote.
+Status WriteDeleteCycle(Environment& env, const Table& t, uint64_t c, uint64_t per_cycle,
+                        size_t value) {
+  return env.Update([&](WriteTransaction& txn) {
+    for (uint64_t i = c * per_cycle; i < (c + 1) * per_cycle; ++i) {
+      CELLAR_RETURN_IF_ERROR(txn.Put(t, Key(i), Value(i, value)));
+    }
+    if (c == 0) return Status::OK();
+    for (uint64_t i = (c - 1) * per_cycle; i < c * per_cycle; ++i) {
+      CELLAR_RETURN_IF_ERROR(txn.Delete(t, Key(i)));
+    }
+    return Status::OK();
+  });
+}
+
 // Write-then-delete cycles as the tracer's pending blocks go: each transaction writes kPerCycle
 // values of kValue bytes (overflow runs) and deletes the ones the previous transaction wrote.
 // Pages freed by transaction T are reusable from T + 2 on (T + 1 may still be read from the
@@ -122,18 +138,7 @@ TEST(EngineSpace, FreedOverflowRunsAreReusedSoCyclesDoNotGrowTheFile) {
   ASSERT_OK(env->GetTable("alpha", &alpha));
   constexpr uint64_t kPerCycle = 4, kCycles = 120;
   constexpr size_t kValue = 256 << 10;
-  auto cycle = [&](uint64_t c) {
-    return env->Update([&](WriteTransaction& txn) {
-      for (uint64_t i = c * kPerCycle; i < (c + 1) * kPerCycle; ++i) {
-        CELLAR_RETURN_IF_ERROR(txn.Put(alpha, Key(i), Value(i, kValue)));
-      }
-      if (c == 0) return Status::OK();
-      for (uint64_t i = (c - 1) * kPerCycle; i < c * kPerCycle; ++i) {
-        CELLAR_RETURN_IF_ERROR(txn.Delete(alpha, Key(i)));
-      }
-      return Status::OK();
-    });
-  };
+  auto cycle = [&](uint64_t c) { return WriteDeleteCycle(*env, alpha, c, kPerCycle, kValue); };
   uint64_t c = 0;
   for (; c < 10; ++c) ASSERT_OK(cycle(c));
   const uint64_t warm = env->FileBytes();
@@ -158,6 +163,45 @@ TEST(EngineSpace, FreedOverflowRunsAreReusedSoCyclesDoNotGrowTheFile) {
   reader.Close();
   for (uint64_t end = c + 40; c < end; ++c) ASSERT_OK(cycle(c));
   EXPECT_EQ(env->FileBytes(), pinned) << "pages freed under the reader were not reused";
+}
+
+// A process that ends inside a read transaction (killed, or a tool that exits without closing
+// its environment) leaves its reader slot behind, and LMDB takes the slot's snapshot as still
+// read. The writer clears such slots before each write transaction: the pages freed after that
+// snapshot are reused, and the file does not grow by every cycle's writes until the next open.
+TEST(EngineSpace, AReaderWhoseProcessEndedPinsNoPages) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  ASSERT_OK(Environment::Open(dir.path(), SpaceOptions(), &env));
+  Table alpha;
+  ASSERT_OK(env->GetTable("alpha", &alpha));
+  constexpr uint64_t kPerCycle = 4;
+  constexpr size_t kValue = 256 << 10;
+  uint64_t c = 0;
+  for (; c < 10; ++c) ASSERT_OK(WriteDeleteCycle(*env, alpha, c, kPerCycle, kValue));
+
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // opens its own handle, begins a read and ends without closing anything
+    std::unique_ptr<Environment> mine;
+    ReadTransaction txn;
+    const bool began =
+        Environment::Open(dir.path(), SpaceOptions(), &mine).ok() && mine->BeginRead(&txn).ok();
+    ::_exit(began ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the child's read did not begin";
+
+  const uint64_t before = env->FileBytes();
+  constexpr uint64_t kCycles = 40;
+  for (uint64_t end = c + kCycles; c < end; ++c) {
+    ASSERT_OK(WriteDeleteCycle(*env, alpha, c, kPerCycle, kValue));
+  }
+  // A live reader would have pinned them: the file would have grown by about
+  // (kCycles - 3) * kPerCycle * kValue (FreedOverflowRunsAreReusedSoCyclesDoNotGrowTheFile).
+  EXPECT_LE(env->FileBytes(), before + kPerCycle * kValue + 4096)
+      << "pages freed after the dead reader's snapshot were not reused";
 }
 
 // ---------------------------------------------------------------------------------------------
