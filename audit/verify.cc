@@ -7,8 +7,10 @@
 #include <functional>
 #include <map>
 #include <utility>
+#include <vector>
 
 #include "engine/coding.h"
+#include "engine/read_ahead.h"
 #include "schema/room_codec.h"
 // schema/ lets verify read its private key and record layouts (scripts/check-includes, FRIENDS).
 #include "schema/block_scan.h"
@@ -83,14 +85,24 @@ class Verifier {
     Problem(table, where, std::move(m));
   }
 
-  // Visits every value of `table`; a failure of LMDB itself (a damaged page) is a problem of the
-  // table, and the check goes on with the next table.
+  // Visits every value of `table` in key order; a failure of LMDB itself (a damaged page) is a
+  // problem of the table, reported after the values read before it were checked. The values are
+  // listed first (a cursor reads their B-tree pages, not their own) and their pages asked for a
+  // slice ahead of the checks (engine/read_ahead.h; the database is opened without readahead).
   void ForEach(const Table& table, const Visit& visit) {
+    std::vector<std::pair<ByteView, ByteView>> records;
     Status s =
         rt_.ForEachWithPrefix(table, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
-          report_->records++;
-          visit(key, value.bytes(), Transaction::Where(table, key));
+          records.emplace_back(key, value.bytes());
           return Status::OK();
+        });
+    ForEachSliceReadAhead(
+        rt_, records.size(), [&](size_t i) { return records[i].second; },
+        [&](size_t begin, size_t end) {
+          for (size_t i = begin; i < end; ++i) {
+            report_->records++;
+            visit(records[i].first, records[i].second, Transaction::Where(table, records[i].first));
+          }
         });
     if (!s.ok()) Problem(table, table.name(), "cannot be read to the end: " + s.ToString());
   }

@@ -26,9 +26,11 @@ void SetupVerifyCommand(CLI::App& app) {
 int RunVerifyCommand(const VerifyCommandOptions& a) {
   using nlohmann::json;
   const std::string& path = a.db;
-  // Read-only: one snapshot, so it works beside a running trace.
+  // Read-only: one snapshot, so it works beside a running trace. Without readahead: the verifier
+  // asks for the values it checks ahead of its checks (audit/verify.cc, ForEach).
   std::unique_ptr<BuildingDb> db;
-  Status s = BuildingDb::Open(path, BuildingOpenOptions{.read_only = true}, &db);
+  Status s =
+      BuildingDb::Open(path, BuildingOpenOptions{.read_only = true, .no_readahead = true}, &db);
   if (!s.ok()) return Fail(s);
   VerifyReport report;
   s = VerifyBuilding(*db, &report);

@@ -19,6 +19,7 @@
 #include "base/format.h"
 #include "base/progress.h"
 #include "engine/mutex.h"
+#include "engine/read_ahead.h"
 #include "render/photon_map.h"
 
 namespace cellar {
@@ -131,46 +132,22 @@ Status ForEachImpact(const ImpactBlockRef& block, ImpactBlockScratch* scratch, F
   return Status::OK();
 }
 
-// How far ahead of a pass over a room's blocks their pages are asked for (Transaction::WillNeed).
-// A room's blocks lie scattered in the file, written visit after visit; read by faults, each block
-// brought in the disk's readahead window around it, which on a database larger than the page
-// cache was mostly evicted before use (a 6.3 GiB tower mapped with 2.7 GiB of memory read 42.8 GB
-// from disk). Asked for ahead, a block's pages are read alone and while the block before it is
-// decoded. Enough to keep the disk busy; little enough that what was read is still there when the
-// pass reaches it.
-constexpr uint64_t kReadAheadBytes = uint64_t(64) << 20;
-
-// Calls fn(range) over ranges of blocks covering them all in order, slice after slice of about
-// kReadAheadBytes, the next slice's pages asked for before fn runs over this one. With `parallel`,
-// a slice is split into ranges run in parallel (in the caller's task arena), and fn must be safe to
-// call concurrently.
+// Calls fn(range) over ranges of blocks covering them all in order, the pages of the slice after
+// the current one asked for ahead (engine/read_ahead.h: a 6.3 GiB tower mapped with 2.7 GiB of
+// memory read 42.8 GB from disk by faults). With `parallel`, a slice is split into ranges run in
+// parallel (in the caller's task arena), and fn must be safe to call concurrently.
 template <typename Fn>
 void ForEachBlockReadAhead(const Transaction& txn, const std::vector<ImpactBlockRef>& blocks,
                            bool parallel, Fn&& fn) {
-  auto slice_end = [&](size_t begin) {
-    uint64_t bytes = 0;
-    size_t end = begin;
-    while (end < blocks.size() && (end == begin || bytes < kReadAheadBytes)) {
-      bytes += blocks[end++].value.size();
-    }
-    return end;
-  };
-  auto ask = [&](size_t begin, size_t end) {
-    for (size_t b = begin; b < end; ++b) txn.WillNeed(blocks[b].value);
-  };
-  size_t begin = 0, end = slice_end(0);
-  ask(begin, end);
-  while (begin < blocks.size()) {
-    const size_t next_end = slice_end(end);
-    ask(end, next_end);
-    if (parallel) {
-      tbb::parallel_for(tbb::blocked_range<size_t>(begin, end), fn);
-    } else {
-      fn(tbb::blocked_range<size_t>(begin, end));
-    }
-    begin = end;
-    end = next_end;
-  }
+  ForEachSliceReadAhead(
+      txn, blocks.size(), [&](size_t b) { return blocks[b].value; },
+      [&](size_t begin, size_t end) {
+        if (parallel) {
+          tbb::parallel_for(tbb::blocked_range<size_t>(begin, end), fn);
+        } else {
+          fn(tbb::blocked_range<size_t>(begin, end));
+        }
+      });
 }
 
 // Reads the impacts of `room`'s `blocks` (ListImpactBlocks; `total` of them, CountImpactsInBlocks)

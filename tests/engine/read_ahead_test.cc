@@ -1,17 +1,23 @@
 // Tests of the read-ahead contract of engine/env.h: Transaction::WillNeed reads a view's pages
 // without touching them, and an environment opened with EnvOptions::no_readahead reads only the
-// page a fault needs. Residency is what mincore(2) reports of the map's pages, after the file's
-// pages were dropped from the page cache (posix_fadvise DONTNEED, once they are on disk).
+// page a fault needs; and of engine/read_ahead.h: a pass covers its values in order, in slices,
+// each slice asked for before the pass works on the one before it. Residency is what mincore(2)
+// reports of the map's pages, after the file's pages were dropped from the page cache
+// (posix_fadvise DONTNEED, once they are on disk).
+#include "engine/read_ahead.h"
+
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "engine/env.h"
@@ -147,6 +153,66 @@ TEST(ReadAhead, WillNeedOnAWriteTransactionsOwnPagesChangesNothing) {
     EXPECT_EQ(value.bytes()[99999], 'x');
     return Status::OK();
   }));
+}
+
+// Values of 3, 7, 1, 20, 5, 5, 5, 9 KiB in slices of 10 KiB: [3 7] [1 20] [5 5] [5 9], each
+// slice holding at least 10 KiB but the last, and at most one value past it. When the pass is
+// given a slice, the values of the next one have been looked up (asked for).
+TEST(ReadAhead, APassCoversItsValuesInOrderInSlicesAskedForOneAhead) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  ASSERT_OK(Environment::Open(dir.path(), Options(), &env));
+  Table t;
+  ASSERT_OK(env->GetTable("alpha", &t));
+  const std::vector<size_t> kib = {3, 7, 1, 20, 5, 5, 5, 9};
+  ASSERT_OK(env->Update([&](WriteTransaction& w) -> Status {
+    for (size_t i = 0; i < kib.size(); ++i) {
+      CELLAR_RETURN_IF_ERROR(
+          w.Put(t, std::string(1, char('a' + i)), std::string(kib[i] << 10, 'v')));
+    }
+    return Status::OK();
+  }));
+  ReadTransaction txn;
+  ASSERT_OK(env->BeginRead(&txn));
+  std::vector<ByteView> values;
+  ASSERT_OK(txn.ForEachWithPrefix(t, ByteView(), [&](ByteView, MappedBytes v, bool*) {
+    values.push_back(v.bytes());
+    return Status::OK();
+  }));
+  ASSERT_EQ(values.size(), kib.size());
+  size_t looked_up = 0;  // one past the highest index value_at was given
+  std::vector<std::pair<size_t, size_t>> slices;
+  std::vector<size_t> looked_up_at_slice;
+  ForEachSliceReadAhead(
+      txn, values.size(),
+      [&](size_t i) {
+        looked_up = std::max(looked_up, i + 1);
+        return values[i];
+      },
+      [&](size_t begin, size_t end) {
+        slices.emplace_back(begin, end);
+        looked_up_at_slice.push_back(looked_up);
+      },
+      uint64_t(10) << 10);
+  const std::vector<std::pair<size_t, size_t>> expected = {{0, 2}, {2, 4}, {4, 6}, {6, 8}};
+  EXPECT_EQ(slices, expected);
+  ASSERT_EQ(looked_up_at_slice.size(), expected.size());
+  for (size_t k = 0; k < expected.size(); ++k) {
+    const size_t next_end = k + 1 < expected.size() ? expected[k + 1].second : values.size();
+    EXPECT_EQ(looked_up_at_slice[k], next_end) << "slice " << k;
+  }
+}
+
+TEST(ReadAhead, APassOverNoValuesCallsNothing) {
+  TempDir dir;
+  std::unique_ptr<Environment> env;
+  ASSERT_OK(Environment::Open(dir.path(), Options(), &env));
+  ReadTransaction txn;
+  ASSERT_OK(env->BeginRead(&txn));
+  int calls = 0;
+  ForEachSliceReadAhead(
+      txn, 0, [&](size_t) { return ByteView(); }, [&](size_t, size_t) { calls++; });
+  EXPECT_EQ(calls, 0);
 }
 
 }  // namespace
