@@ -1,4 +1,4 @@
 cellar_library(cellar_audit
   SOURCES verify.cc
-  DEPS cellar_schema
+  DEPS cellar_schema TBB::tbb
   FRIEND_OF schema)  # verify reads stored keys and record headers

@@ -1,11 +1,16 @@
 #include "audit/verify.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <functional>
 #include <map>
+#include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -79,17 +84,21 @@ class Verifier {
     Problem(table, Transaction::Where(table, key), std::move(what));
   }
   // A Status of a decoder: its message without the leading "where: " when it has one.
-  void Problem(const Table& table, const std::string& where, const Status& s) {
+  static std::string MessageAt(const std::string& where, const Status& s) {
     std::string m = s.message();
     if (m.compare(0, where.size() + 2, where + ": ") == 0) m = m.substr(where.size() + 2);
-    Problem(table, where, std::move(m));
+    return m;
+  }
+  void Problem(const Table& table, const std::string& where, const Status& s) {
+    Problem(table, where, MessageAt(where, s));
   }
 
   // Visits every value of `table` in key order; a failure of LMDB itself (a damaged page) is a
   // problem of the table, reported after the values read before it were checked. The values are
   // listed first (a cursor reads their B-tree pages, not their own) and their pages asked for a
   // slice ahead of the checks (engine/read_ahead.h; the database is opened without readahead).
-  void ForEach(const Table& table, const Visit& visit) {
+  void ForEach(const Table& table, const Visit& visit,
+               const std::function<void()>& slice_done = nullptr) {
     std::vector<std::pair<ByteView, ByteView>> records;
     Status s =
         rt_.ForEachWithPrefix(table, ByteView(), [&](ByteView key, MappedBytes value, bool*) {
@@ -103,6 +112,7 @@ class Verifier {
             report_->records++;
             visit(records[i].first, records[i].second, Transaction::Where(table, records[i].first));
           }
+          if (slice_done) slice_done();
         });
     if (!s.ok()) Problem(table, table.name(), "cannot be read to the end: " + s.ToString());
   }
@@ -419,28 +429,28 @@ void Verifier::CheckPending() {
     report_->pending_photons += block.size();
     for (size_t i = 0; i < block.size(); ++i) {
       const PendingPhoton& p = block[i];
-      const std::string who = "photon " + Num(i);
-      if (!Finite3(p.position)) return Problem(t, where, who + ": position is not finite");
-      if (!Finite3(p.direction)) return Problem(t, where, who + ": direction is not finite");
+      auto who = [i] { return "photon " + Num(i); };  // named only when there is a problem
+      if (!Finite3(p.position)) return Problem(t, where, who() + ": position is not finite");
+      if (!Finite3(p.direction)) return Problem(t, where, who() + ": direction is not finite");
       const double len = std::sqrt(double(p.direction[0]) * p.direction[0] +
                                    double(p.direction[1]) * p.direction[1] +
                                    double(p.direction[2]) * p.direction[2]);
       if (std::abs(len - 1.0) > 1e-3) {
         return Problem(
             t, where,
-            who + ": direction is not a unit vector (length " + std::to_string(len) + ")");
+            who() + ": direction is not a unit vector (length " + std::to_string(len) + ")");
       }
       if (!Finite3(p.power) || !NonNegative3(p.power)) {
-        return Problem(t, where, who + ": power " + Vec(p.power) + " is not finite and >= 0");
+        return Problem(t, where, who() + ": power " + Vec(p.power) + " is not finite and >= 0");
       }
       if (p.from_room >= room_count_ || p.from_room == room) {
         return Problem(
             t, where,
-            who + ": comes from room " + Num(p.from_room) + ", which is not another room");
+            who() + ": comes from room " + Num(p.from_room) + ", which is not another room");
       }
       if (rooms_[p.from_room].present && !rooms_[p.from_room].LeadsTo(room)) {
         return Problem(t, where,
-                       who + ": comes from room " + Num(p.from_room) +
+                       who() + ": comes from room " + Num(p.from_room) +
                            ", which has no portal to room " + Num(room));
       }
     }
@@ -477,23 +487,25 @@ void Verifier::CheckImpacts() {
     }
     for (size_t i = 0; i < block.size(); ++i) {
       const PhotonImpact& p = block[i];
-      const std::string who = "impact " + Num(i);
+      // Named only when there is a problem: a string per impact was a quarter of the check.
+      auto who = [i] { return "impact " + Num(i); };
       if (!Finite3(p.position)) {
-        return Problem(t, where, who + ": position " + Vec(p.position) + " is not finite");
+        return Problem(t, where, who() + ": position " + Vec(p.position) + " is not finite");
       }
       const Vec3f power = DecodeRgbe(p.power);
-      if (!Finite(power)) return Problem(t, where, who + ": power is not finite");
+      if (!Finite(power)) return Problem(t, where, who() + ": power is not finite");
       // The caustic flag aside, the kd byte of an unsorted impact is 0..3.
       if ((p.kd_axis & uint8_t(~kImpactCausticFlag)) > kKdLeaf) {
-        return Problem(t, where, who + ": kd axis " + Num(p.kd_axis) + " is not 0..3");
+        return Problem(t, where, who() + ": kd axis " + Num(p.kd_axis) + " is not 0..3");
       }
       caustic_impacts_[room] += (p.kd_axis & kImpactCausticFlag) ? 1 : 0;
       if (r.present && !b.Empty()) {
         for (int a = 0; a < 3; ++a) {
           if (!(p.position[a] >= b.lo[a] && p.position[a] <= b.hi[a])) {
             return Problem(t, where,
-                           who + ": position " + Vec(p.position) + " is outside room " + Num(room) +
-                               "'s bounds " + Vec(&r.bounds.lo.x) + " - " + Vec(&r.bounds.hi.x));
+                           who() + ": position " + Vec(p.position) + " is outside room " +
+                               Num(room) + "'s bounds " + Vec(&r.bounds.lo.x) + " - " +
+                               Vec(&r.bounds.hi.x));
           }
         }
       }
@@ -552,35 +564,87 @@ void Verifier::CheckMaps() {
   // Chunk records seen, per (room, caustic), and the chunks each map says it has.
   std::map<std::pair<uint32_t, bool>, std::vector<uint32_t>> chunks_seen;
   std::map<std::pair<uint32_t, bool>, uint32_t> chunks_expected;
-  PhotonMapMemory memory;
-  ForEach(t, [&](ByteView key, ByteView value, const std::string& where) {
+  // The records of one read-ahead slice, read in key order (LMDB's transaction is this thread's),
+  // their kd-trees and powers then checked in parallel (most of verify's time on a mapped
+  // building), and their outcome counted and reported in key order again.
+  struct MapRecord {
+    std::string where;
+    std::optional<std::string> problem;  // found while reading: reported, nothing counted
+    bool chunk = false;                  // a chunk record: counted in chunks_seen
+    uint32_t room = 0, index = 0;
+    bool caustic = false;
+    PhotonMapView view;
+    std::unique_ptr<PhotonMapMemory> memory;
+    std::optional<std::string> tree_problem;  // set by the parallel check
+  };
+  std::vector<MapRecord> slice;
+  auto read = [&](ByteView key, ByteView value, const std::string& where) {
     // A room's global map is under its room key, its caustic map under CausticMapKey, the
     // chunks of either under MapChunkKey (read, and checked, with their map).
-    uint32_t room, chunk;
-    bool chunk_of_caustic;
-    if (ParseMapChunkKey(key, &room, &chunk_of_caustic, &chunk)) {
+    MapRecord& r = slice.emplace_back();
+    r.where = where;
+    uint32_t room;
+    if (ParseMapChunkKey(key, &room, &r.caustic, &r.index)) {
+      r.chunk = true;
+      r.room = room;
       if (room >= room_count_) {
-        return ProblemAtKey(t, key,
-                            "room " + Num(room) + " is not a room of this building (" +
-                                Num(room_count_) + " rooms)");
+        r.problem = "room " + Num(room) + " is not a room of this building (" + Num(room_count_) +
+                    " rooms)";
       }
-      chunks_seen[{room, chunk_of_caustic}].push_back(chunk);
       return;
     }
-    const bool caustic = ParseCausticMapKey(key, &room);
-    if (caustic && room >= room_count_) {
-      return ProblemAtKey(
-          t, key,
-          "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)");
+    r.caustic = ParseCausticMapKey(key, &room);
+    if (r.caustic && room >= room_count_) {
+      r.problem =
+          "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)";
+      return;
     }
-    if (!caustic && !RoomOfKey(t, key, false, &room)) return;
+    if (!r.caustic && !ParseRoomKey(key, &room)) {
+      r.problem = "not a room key";
+      return;
+    }
+    if (!r.caustic && room >= room_count_) {
+      r.problem =
+          "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)";
+      return;
+    }
+    r.room = room;
     ByteView payload;
-    if (!Decode(t, where, value, kPhotonMapFormat, &payload)) return;
-    PhotonMapView view;
-    Status s = caustic ? ReadCausticMap(rt_, t_, room, &memory, &view)
-                       : ReadPhotonMap(rt_, t_, room, &memory, &view);
-    if (!s.ok()) return Problem(t, where, s);
-    const PhotonMapHeader& h = view.header;
+    Status s = DecodeRecord(value, kPhotonMapFormat.expect, where, &scratch_, &payload, nullptr);
+    if (s.ok()) {
+      r.memory = std::make_unique<PhotonMapMemory>();
+      s = r.caustic ? ReadCausticMap(rt_, t_, room, r.memory.get(), &r.view)
+                    : ReadPhotonMap(rt_, t_, room, r.memory.get(), &r.view);
+    }
+    if (!s.ok()) {
+      r.problem = MessageAt(where, s);
+      r.memory.reset();
+    }
+  };
+  auto check_trees = [&](MapRecord& r) {
+    if (r.memory == nullptr) return;
+    const PhotonMapHeader& h = r.view.header;
+    std::string what;
+    if (!CheckKdTree(r.view.nodes.data(), h.count, &what)) {
+      r.tree_problem = std::move(what);
+      return;
+    }
+    for (uint64_t i = 0; i < h.count; ++i) {
+      if (!Finite(DecodeRgbe(r.view.nodes[i].power))) {
+        r.tree_problem = "node " + Num(i) + " has a non-finite power";
+        return;
+      }
+    }
+  };
+  auto count = [&](MapRecord& r) {
+    if (r.problem) return Problem(t, r.where, *r.problem);
+    if (r.chunk) {
+      chunks_seen[{r.room, r.caustic}].push_back(r.index);
+      return;
+    }
+    const uint32_t room = r.room;
+    const bool caustic = r.caustic;
+    const PhotonMapHeader& h = r.view.header;
     chunks_expected[{room, caustic}] = h.chunks;
     const bool consumed = (h.flags & kMapConsumedImpacts) != 0;
     if (consumed) {
@@ -589,16 +653,10 @@ void Verifier::CheckMaps() {
       in_maps_[room] += h.count;
       report_->impacts += h.count;
     }
-    std::string what;
-    if (!CheckKdTree(view.nodes.data(), h.count, &what)) return Problem(t, where, what);
-    for (uint64_t i = 0; i < h.count; ++i) {
-      if (!Finite(DecodeRgbe(view.nodes[i].power))) {
-        return Problem(t, where, "node " + Num(i) + " has a non-finite power");
-      }
-    }
+    if (r.tree_problem) return Problem(t, r.where, *r.tree_problem);
     if (consumed) {
       if (impacts_[room] != 0) {
-        return Problem(t, where,
+        return Problem(t, r.where,
                        "map consumed its room's impacts, but room " + Num(room) + " has " +
                            Num(impacts_[room]) + " in impact blocks");
       }
@@ -606,7 +664,7 @@ void Verifier::CheckMaps() {
       const uint64_t expected =
           caustic ? caustic_impacts_[room] : impacts_[room] - caustic_impacts_[room];
       if (h.count != expected) {
-        return Problem(t, where,
+        return Problem(t, r.where,
                        std::string(caustic ? "caustic" : "photon") + " map of " + Num(h.count) +
                            " photons, room " + Num(room) + " has " + Num(expected) +
                            (caustic ? " caustic impacts" : " impacts (caustic ones aside)"));
@@ -614,6 +672,14 @@ void Verifier::CheckMaps() {
     }
     report_->maps++;
     report_->map_photons += h.count;
+  };
+  ForEach(t, read, [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, slice.size(), 1),
+                      [&](const tbb::blocked_range<size_t>& range) {
+                        for (size_t i = range.begin(); i != range.end(); ++i) check_trees(slice[i]);
+                      });
+    for (MapRecord& r : slice) count(r);
+    slice.clear();
   });
   for (const auto& [map, indices] : chunks_seen) {
     const auto expected = chunks_expected.find(map);

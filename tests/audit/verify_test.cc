@@ -343,6 +343,43 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
   EXPECT_EQ(r.problems.size(), 1u) << Lines(r);
 }
 
+// The maps of one read-ahead slice are checked in parallel and reported in key order: both rooms'
+// maps broken, two problems, room 0's first, and neither map counted.
+TEST(Verify, BrokenMapsOfOneSliceAreReportedInKeyOrder) {
+  TempDir tmp;
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+  for (uint32_t room : {0u, 1u}) {
+    PhotonMapHeader h;
+    std::vector<PhotonNode> nodes;
+    {
+      ReadTransaction rt;
+      ASSERT_OK(db->env().BeginRead(&rt));
+      PhotonMapView view;
+      PhotonMapMemory memory;
+      ASSERT_OK(ReadPhotonMap(rt, db->tables(), room, &memory, &view));
+      h = view.header;
+      nodes.assign(view.nodes.begin(), view.nodes.end());
+    }
+    ASSERT_GT(nodes.size(), 3u);
+    const int axis = nodes[0].kd_axis();
+    ASSERT_LT(axis, 3);
+    ASSERT_NE(nodes[1].q(axis), nodes[2].q(axis)) << "room " << room;
+    std::swap(nodes[1], nodes[2]);  // both children on the wrong side of the root's split
+    ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
+      return WritePhotonMap(txn, db->tables(), room, h, nodes.data());
+    }));
+  }
+  VerifyReport r = Verify(*db);
+  std::vector<std::string> maps_problems;
+  for (const VerifyProblem& p : r.problems) {
+    if (p.table == "maps") maps_problems.push_back(p.where);
+  }
+  const std::vector<std::string> expected = {"maps key 00000000", "maps key 00000001"};
+  EXPECT_EQ(maps_problems, expected) << Lines(r);
+  EXPECT_TRUE(HasProblem(r, "maps", "maps key 00000001", "not a kd-tree")) << Lines(r);
+  EXPECT_EQ(r.maps, 0u) << Lines(r);
+}
+
 TEST(Verify, ChunkedMapsVerifyAndAMissingOrStrayChunkIsReported) {
   TempDir tmp;
   std::unique_ptr<BuildingDb> db = GeneratedBuilding(tmp.Sub("db"), "two-rooms");
