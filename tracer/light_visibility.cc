@@ -11,6 +11,7 @@
 #include <unordered_set>
 
 #include "accel/portal_entry.h"
+#include "accel/room_cache.h"
 #include "base/math.h"
 #include "tracer/plan.h"
 #include "tracer/random.h"
@@ -32,9 +33,9 @@ struct SourceLight {
 };
 
 struct LightRay {
-  Vec3d origin;  // world: the light's point, then each portal's crossing point
-  Vec3f dir;     // unit
-  uint32_t light = 0;  // index into the batch's lights
+  Vec3d origin;             // world: the light's point, then each portal's crossing point
+  Vec3f dir;                // unit
+  uint32_t light = 0;       // index into the batch's lights
   uint32_t from = kNoRoom;  // the room it came from through a portal (kNoRoom: at the light)
   uint32_t crossings = 0;
 };
@@ -43,7 +44,7 @@ class RayPass {
  public:
   RayPass(const Transaction& txn, const BuildingTables& t, const LightRayOptions& o,
           LightRaySummary* summary, ValidatedRooms* validated)
-      : txn_(txn), t_(t), o_(o), summary_(summary), validated_(validated) {}
+      : txn_(txn), t_(t), o_(o), summary_(summary), validated_(validated), cache_(o.cache_bytes) {}
 
   Status Run(uint32_t first_room, uint32_t end_room,
              std::map<uint32_t, std::vector<VisibleLight>>* found) {
@@ -145,17 +146,15 @@ class RayPass {
     }
   }
 
-  Status Visit(uint32_t id) {
-    Room room;
-    uint64_t checksum = 0;
-    CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room, validated_, &checksum));
-    // The structure a tracer visit of as many impacts as rays waiting would take: mostly the
-    // stored grid (decoded, never built), since a room's rays are few against its triangles.
-    const uint64_t waiting = queues_[id].size();
-    const VisitAccel va = ChooseVisitAccel(
-        o_.accel, true, uint64_t(std::ceil(double(waiting) / kImpactsPerPhoton)),
-        room.triangles.size());
-    std::unique_ptr<RoomAccel> accel;
+  // Decodes room `id` and gives it the structure structure_for(room) picks: the stored grid (a
+  // BVH when the room has none or it cannot be read, as a tracer visit does) or an Embree BVH.
+  template <typename StructureFor>
+  Status Load(uint32_t id, const StructureFor& structure_for,
+              std::shared_ptr<LoadedRoomGeometry>* out) {
+    auto fresh = std::make_shared<LoadedRoomGeometry>();
+    Room& room = fresh->room;
+    CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room, validated_, &fresh->record_checksum));
+    const VisitAccel va = structure_for(room);
     bool grid = va.kind == AccelKind::kGrid;
     Status s;
     if (grid) {
@@ -165,21 +164,57 @@ class RayPass {
       std::string where;
       s = GetRoomGridRecord(txn_, t_, id, &record, &where);
       if (s.ok() || s.IsNotFound()) {
-        s = LoadGridFromRecord(s.ok() ? record.bytes() : ByteView(), where, room, &accel,
-                               validated_, checksum);
+        s = LoadGridFromRecord(s.ok() ? record.bytes() : ByteView(), where, room, &fresh->accel,
+                               validated_, fresh->record_checksum);
       }
     } else {
-      s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &accel, va.build);
+      s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &fresh->accel, va.build);
     }
     if (!s.ok() && grid && o_.accel == AccelKind::kEmbree) {
       // No grid, or one that cannot be read (`cellar verify` reports it): the BVH, as a tracer
       // visit does.
       grid = false;
-      s = LoadRoomAccelSharing(AccelKind::kEmbree, *device_, txn_, t_, &room, &accel, va.build);
+      without_grid_.insert(id);
+      s = LoadRoomAccelSharing(AccelKind::kEmbree, *device_, txn_, t_, &room, &fresh->accel,
+                               va.build);
     }
     CELLAR_RETURN_IF_ERROR(s);
+    fresh->kind = grid ? AccelKind::kGrid : AccelKind::kEmbree;
+    fresh->build = va.build;
     ++summary_->room_loads;
     summary_->grid_loads += grid ? 1 : 0;
+    *out = std::move(fresh);
+    return Status::OK();
+  }
+
+  Status Visit(uint32_t id) {
+    // The structure a tracer visit of as many impacts as rays waiting would take: mostly the
+    // stored grid (decoded, never built), since a room's rays are few against its triangles. A
+    // cached room is used when it carries that structure, so that the hits, hence the pairs, are
+    // those of a fresh load.
+    const uint64_t waiting = queues_[id].size();
+    auto structure_for = [&](const Room& room) {
+      return ChooseVisitAccel(o_.accel, true,
+                              uint64_t(std::ceil(double(waiting) / kImpactsPerPhoton)),
+                              room.triangles.size());
+    };
+    std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
+    if (loaded) {
+      VisitAccel want = structure_for(loaded->room);
+      // A room whose grid could not be read gets the BVH a fresh load falls back to.
+      if (want.kind == AccelKind::kGrid && without_grid_.count(id) != 0) {
+        want.kind = AccelKind::kEmbree;
+      }
+      if (AccelOf(*loaded) != want) loaded.reset();
+    }
+    if (loaded == nullptr) {
+      std::shared_ptr<LoadedRoomGeometry> fresh;
+      CELLAR_RETURN_IF_ERROR(Load(id, structure_for, &fresh));
+      loaded = std::move(fresh);
+      cache_.Put(id, loaded);
+    }
+    const Room& room = loaded->room;
+    RoomAccel* accel = loaded->accel.get();
     // Rays aimed from a light of this room while its queue is worked join the queue: loop.
     while (true) {
       auto it = queues_.find(id);
@@ -205,9 +240,9 @@ class RayPass {
       tbb::parallel_for(tbb::blocked_range<size_t>(0, rays_.size(), 256),
                         [&](const tbb::blocked_range<size_t>& range) {
                           for (size_t i = range.begin(); i != range.end(); ++i) {
-                            hits_[i] = accel->Intersect(starts_[i].origin, rays_[i].dir,
-                                                        starts_[i].t_near,
-                                                        std::numeric_limits<float>::infinity());
+                            hits_[i] =
+                                accel->Intersect(starts_[i].origin, rays_[i].dir, starts_[i].t_near,
+                                                 std::numeric_limits<float>::infinity());
                           }
                         });
       summary_->rays += rays_.size();
@@ -240,7 +275,10 @@ class RayPass {
   const LightRayOptions& o_;
   LightRaySummary* summary_;
   ValidatedRooms* validated_;  // may be null
+  // Declared after device_, so destroyed first: a cached BVH belongs to the device.
   std::unique_ptr<RayDevice> device_;
+  RoomCache cache_;
+  std::unordered_set<uint32_t> without_grid_;  // rooms whose grid was missing or unreadable
   std::vector<SourceLight> lights_;
   std::map<uint32_t, std::vector<LightRay>> queues_;  // rays waiting, by the room they are in
   std::unordered_set<uint64_t> pairs_;                // (room << 32) | light index
@@ -287,8 +325,8 @@ Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary*
   while (progress.next_room < room_count) {
     // Whole rooms, up to batch_lights emitting lights (at least one room).
     uint32_t end = progress.next_room, lights = 0;
-    while (end < room_count && (end == progress.next_room || lights + emitting[end] <=
-                                                                  options.batch_lights)) {
+    while (end < room_count &&
+           (end == progress.next_room || lights + emitting[end] <= options.batch_lights)) {
       lights += emitting[end++];
     }
     std::map<uint32_t, std::vector<VisibleLight>> found;
@@ -326,7 +364,8 @@ Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary*
     summary->batches++;
     progress = next;
   }
-  summary->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary->seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return Status::OK();
 }
 

@@ -25,7 +25,8 @@
 // pass redoes the batch it was in. A trace is finished only when the pass is (TraceState).
 //
 // Cost: rays ~ sum over lights of (rooms reached x portals of those rooms x samples), each
-// crossing a few rooms; a room is loaded about once per batch and per wave of rays that reach it.
+// crossing a few rooms; a room is loaded about once per batch and per wave of rays that reach it
+// when it has left the pass's room cache (cache_bytes) in between.
 // A light seen only through an opening narrower than what `samples_per_portal` rays resolve can
 // still be missed (the paper says as much); the tests bound what is missed against brute force.
 //
@@ -54,6 +55,12 @@ struct LightRayOptions {
   AccelKind accel = AccelKind::kEmbree;
   // Emitting lights per batch (whole source rooms, at least one): bounds the rays in memory.
   uint32_t batch_lights = 2048;
+  // Rooms kept loaded between their waves of rays (accel/room_cache.h), least recently used out
+  // first. Rays reach a room in waves from several portals, and a pass without a cache decoded
+  // each room about four times per batch (tower --floors 10: 7,695 loads of 2,000 rooms reached
+  // batch by batch). What is kept changes no ray: a room is reused only with the structure a
+  // fresh load would take.
+  uint64_t cache_bytes = uint64_t(128) << 20;
 };
 
 struct LightRaySummary {

@@ -76,13 +76,15 @@ TEST_F(ResumeTest, KilledTraceAndMapsResumeToTheSameResult) {
   CommandResult r = Run(with_db(trace, clean));
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
-  // Kill the trace at increasing delays until a run completes by itself.
+  // Kill the trace at increasing delays until a run completes by itself; on a machine slow
+  // enough that none did (a sanitized build beside other jobs), the last run goes to its end.
   int kills = 0;
   for (int attempt = 0; attempt < 40; ++attempt) {
     r = Run(with_db(trace, crashed), 60 + 45 * attempt);
     if (!r.killed) break;
     ++kills;
   }
+  if (r.killed) r = Run(with_db(trace, crashed));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GE(kills, 3) << "the trace finished before it could be interrupted";
   ExpectExactLedger(crashed);
@@ -101,6 +103,7 @@ TEST_F(ResumeTest, KilledTraceAndMapsResumeToTheSameResult) {
     if (!r.killed) break;
     ++map_kills;
   }
+  if (r.killed) r = Run({"maps", crashed});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GE(map_kills, 1);
   EXPECT_EQ(Digest(clean), Digest(crashed));

@@ -1,6 +1,6 @@
 // RunLightRayPass (tracer/light_visibility.h), batch by batch: what a trace's light rays store
 // does not depend on the batches here, and a batch done again after an interruption (progress
-// set back) stores nothing new.
+// set back) stores nothing new; nor on the pass's room cache, which only saves loads.
 #include "tracer/light_visibility.h"
 
 #include <gtest/gtest.h>
@@ -16,11 +16,11 @@
 namespace cellar {
 namespace {
 
-std::unique_ptr<BuildingDb> LShape(const std::string& dir) {
+std::unique_ptr<BuildingDb> OneFloor(const std::string& dir, const std::string& preset) {
   std::unique_ptr<BuildingDb> db;
   EXPECT_OK(BuildingDb::Create(dir, BuildingOpenOptions(), &db));
   GenerateOptions g;
-  g.preset = "lshape";
+  g.preset = preset;
   g.floors = 1;
   g.threads = 1;
   EXPECT_OK(Generate(g, db.get()));
@@ -28,6 +28,7 @@ std::unique_ptr<BuildingDb> LShape(const std::string& dir) {
   EXPECT_OK(BuildingDb::Open(dir, BuildingOpenOptions(), &db));
   return db;
 }
+std::unique_ptr<BuildingDb> LShape(const std::string& dir) { return OneFloor(dir, "lshape"); }
 
 void SetProgress(BuildingDb& db, uint32_t next_room) {
   ASSERT_OK(db.env().Update([&](WriteTransaction& txn) {
@@ -64,6 +65,34 @@ TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
   EXPECT_GT(again.pairs_found, 0u);
   EXPECT_EQ(again.pairs_added, 0u);
   EXPECT_EQ(LightIdsByRoom(*batched), LightIdsByRoom(*whole));
+}
+
+// The same pass without a cache and with one: the same rays cast and the same pairs stored, with
+// fewer rooms decoded (one floor of zbuilding: 22 rooms, 69 loads without a cache).
+TEST(LightRayPass, TheRoomCacheSavesLoadsAndChangesNoRay) {
+  TempDir dir;
+  TraceOptions o;
+  o.photons_per_light = 300;
+  o.threads = 2;
+  o.light_samples_per_portal = 0;  // the pass runs below, twice
+  LightRaySummary runs[2];
+  std::vector<std::vector<uint32_t>> stored[2];
+  for (int cached = 0; cached < 2; ++cached) {
+    auto db = OneFloor(dir.Sub(cached ? "cached" : "uncached"), "zbuilding");
+    TraceSummary sum;
+    ASSERT_OK(TraceBuilding(*db, o, &sum));
+    SetProgress(*db, 0);
+    LightRayOptions lo;
+    lo.seed = o.seed;
+    lo.cache_bytes = cached ? uint64_t(256) << 20 : 0;
+    ASSERT_OK(RunLightRayPass(*db, lo, &runs[cached]));
+    stored[cached] = LightIdsByRoom(*db);
+  }
+  EXPECT_GT(runs[0].pairs_added, 0u);
+  EXPECT_EQ(runs[1].rays, runs[0].rays);
+  EXPECT_EQ(runs[1].pairs_found, runs[0].pairs_found);
+  EXPECT_EQ(stored[1], stored[0]);
+  EXPECT_LT(runs[1].room_loads, runs[0].room_loads);
 }
 
 }  // namespace
