@@ -314,30 +314,34 @@ TEST(Verify, FactsThatDisagreeWithTheirRoomAreReported) {
   EXPECT_EQ(r.problems.size(), 2u) << Lines(r);
 }
 
-TEST(Verify, MapThatIsNotAKdTreeIsReported) {
-  TempDir tmp;
-  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+// Rewrites `room`'s photon map with the root's two children swapped: each then lies on the wrong
+// side of the root's split (the test needs them to differ on that axis).
+void SwapTheRootsChildren(BuildingDb& db, uint32_t room) {
   PhotonMapHeader h;
   std::vector<PhotonNode> nodes;
   {
     ReadTransaction rt;
-    ASSERT_OK(db->env().BeginRead(&rt));
+    ASSERT_OK(db.env().BeginRead(&rt));
     PhotonMapView view;
     PhotonMapMemory memory;
-    ASSERT_OK(ReadPhotonMap(rt, db->tables(), 0, &memory, &view));
+    ASSERT_OK(ReadPhotonMap(rt, db.tables(), room, &memory, &view));
     h = view.header;
     nodes.assign(view.nodes.begin(), view.nodes.end());
   }
   ASSERT_GT(nodes.size(), 3u);
-  // The root's two children change places: each now lies on the wrong side of the root's split
-  // (unless they are equal on that axis; then pick a deeper pair).
   const int axis = nodes[0].kd_axis();
   ASSERT_LT(axis, 3);
-  ASSERT_NE(nodes[1].q(axis), nodes[2].q(axis));
+  ASSERT_NE(nodes[1].q(axis), nodes[2].q(axis)) << "room " << room;
   std::swap(nodes[1], nodes[2]);
-  ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
-    return WritePhotonMap(txn, db->tables(), 0, h, nodes.data());
+  ASSERT_OK(db.env().Update([&](WriteTransaction& txn) {
+    return WritePhotonMap(txn, db.tables(), room, h, nodes.data());
   }));
+}
+
+TEST(Verify, MapThatIsNotAKdTreeIsReported) {
+  TempDir tmp;
+  auto db = MakeTracedTwoRooms(tmp.Sub("db"));
+  ASSERT_NO_FATAL_FAILURE(SwapTheRootsChildren(*db, 0));
   VerifyReport r = Verify(*db);
   EXPECT_TRUE(HasProblem(r, "maps", "maps key 00000000", "not a kd-tree")) << Lines(r);
   EXPECT_EQ(r.problems.size(), 1u) << Lines(r);
@@ -348,27 +352,7 @@ TEST(Verify, MapThatIsNotAKdTreeIsReported) {
 TEST(Verify, BrokenMapsOfOneSliceAreReportedInKeyOrder) {
   TempDir tmp;
   auto db = MakeTracedTwoRooms(tmp.Sub("db"));
-  for (uint32_t room : {0u, 1u}) {
-    PhotonMapHeader h;
-    std::vector<PhotonNode> nodes;
-    {
-      ReadTransaction rt;
-      ASSERT_OK(db->env().BeginRead(&rt));
-      PhotonMapView view;
-      PhotonMapMemory memory;
-      ASSERT_OK(ReadPhotonMap(rt, db->tables(), room, &memory, &view));
-      h = view.header;
-      nodes.assign(view.nodes.begin(), view.nodes.end());
-    }
-    ASSERT_GT(nodes.size(), 3u);
-    const int axis = nodes[0].kd_axis();
-    ASSERT_LT(axis, 3);
-    ASSERT_NE(nodes[1].q(axis), nodes[2].q(axis)) << "room " << room;
-    std::swap(nodes[1], nodes[2]);  // both children on the wrong side of the root's split
-    ASSERT_OK(db->env().Update([&](WriteTransaction& txn) {
-      return WritePhotonMap(txn, db->tables(), room, h, nodes.data());
-    }));
-  }
+  for (uint32_t room : {0u, 1u}) ASSERT_NO_FATAL_FAILURE(SwapTheRootsChildren(*db, room));
   VerifyReport r = Verify(*db);
   std::vector<std::string> maps_problems;
   for (const VerifyProblem& p : r.problems) {
