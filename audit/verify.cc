@@ -133,12 +133,13 @@ class Verifier {
       return false;
     }
     if (*room >= room_count_) {
-      ProblemAtKey(table, key,
-                   "room " + Num(*room) + " is not a room of this building (" + Num(room_count_) +
-                       " rooms)");
+      ProblemAtKey(table, key, NotARoom(*room));
       return false;
     }
     return true;
+  }
+  std::string NotARoom(uint32_t room) const {
+    return "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)";
   }
 
   void CheckMeta();
@@ -587,25 +588,16 @@ void Verifier::CheckMaps() {
     if (ParseMapChunkKey(key, &room, &r.caustic, &r.index)) {
       r.chunk = true;
       r.room = room;
-      if (room >= room_count_) {
-        r.problem = "room " + Num(room) + " is not a room of this building (" + Num(room_count_) +
-                    " rooms)";
-      }
+      if (room >= room_count_) r.problem = NotARoom(room);
       return;
     }
     r.caustic = ParseCausticMapKey(key, &room);
-    if (r.caustic && room >= room_count_) {
-      r.problem =
-          "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)";
-      return;
-    }
     if (!r.caustic && !ParseRoomKey(key, &room)) {
       r.problem = "not a room key";
       return;
     }
-    if (!r.caustic && room >= room_count_) {
-      r.problem =
-          "room " + Num(room) + " is not a room of this building (" + Num(room_count_) + " rooms)";
+    if (room >= room_count_) {
+      r.problem = NotARoom(room);
       return;
     }
     r.room = room;
