@@ -25,6 +25,10 @@ constexpr uint32_t kNoRoom = std::numeric_limits<uint32_t>::max();
 constexpr uint64_t kLightRaySeedMix = 0x6c69676874726179ull;  // "lightray"
 // A ray crossing more portals than this stops (a building handing it back and forth).
 constexpr uint32_t kMaxCrossings = 1024;
+// Rooms loaded at once, a wave: their records are read in turn through the pass's snapshot (a
+// transaction is one thread's), then decoded and given their structures in parallel. Loaded one
+// at a time, a room's decoding ran on one core while the other waited.
+constexpr size_t kRoomsPerWave = 4;
 
 struct SourceLight {
   VisibleLight light;  // its room, that room's origin, the light
@@ -68,14 +72,9 @@ class RayPass {
       }
     }
     for (;;) {
-      // The room with the most rays waiting (the lowest id among equals) is loaded next.
-      uint32_t next = kNoRoom;
-      size_t most = 0;
-      for (const auto& [room, rays] : queues_) {
-        if (rays.size() > most) most = rays.size(), next = room;
-      }
-      if (next == kNoRoom) break;
-      CELLAR_RETURN_IF_ERROR(Visit(next));
+      PickRooms();
+      if (picked_.empty()) break;
+      CELLAR_RETURN_IF_ERROR(Visit());
     }
     found->clear();
     for (uint64_t pair : pairs_) {
@@ -146,75 +145,126 @@ class RayPass {
     }
   }
 
-  // Decodes room `id` and gives it the structure structure_for(room) picks: the stored grid (a
-  // BVH when the room has none or it cannot be read, as a tracer visit does) or an Embree BVH.
-  template <typename StructureFor>
-  Status Load(uint32_t id, const StructureFor& structure_for,
-              std::shared_ptr<LoadedRoomGeometry>* out) {
+  // One room of a wave: what its load needs, read in turn through the snapshot, and what the
+  // load gives.
+  struct RoomLoad {
+    uint32_t id = 0;
+    uint64_t waiting = 0;  // rays waiting when the wave was picked: they choose the structure
+    MappedBytes room_record, grid_record;  // views through txn_
+    std::string room_where, grid_where;
+    Status grid_status;  // of reading grid_record: OK, NotFound (no grid) or the error
+    std::shared_ptr<const LoadedRoomGeometry> loaded;
+    bool from_cache = false, read_grid = false, fell_back = false;
+    Status status;
+  };
+
+  // The structure a tracer visit of as many impacts as `waiting` rays would take: mostly the
+  // stored grid (decoded, never built), since a room's rays are few against its triangles.
+  VisitAccel StructureFor(const Room& room, uint64_t waiting) const {
+    const uint64_t photons = uint64_t(std::ceil(double(waiting) / kImpactsPerPhoton));
+    return ChooseVisitAccel(o_.accel, true, photons, room.triangles.size());
+  }
+
+  // The next wave: up to kRoomsPerWave rooms, those with the most rays waiting (the lowest ids
+  // among equals), most first.
+  void PickRooms() {
+    picked_.clear();
+    for (const auto& [room, rays] : queues_) picked_.emplace_back(rays.size(), room);
+    const size_t n = std::min(picked_.size(), kRoomsPerWave);
+    auto more_first = [](const std::pair<size_t, uint32_t>& a,
+                         const std::pair<size_t, uint32_t>& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    };
+    std::partial_sort(picked_.begin(), picked_.begin() + ptrdiff_t(n), picked_.end(), more_first);
+    picked_.resize(n);
+  }
+
+  // Decodes load->room_record and gives the room its structure: the stored grid (a BVH when the
+  // room has none or it cannot be read, as a tracer visit does) or an Embree BVH. Thread-safe for
+  // distinct rooms: it reads only the views taken before, and validated_ and the device are.
+  Status Decode(RoomLoad* load) const {
     auto fresh = std::make_shared<LoadedRoomGeometry>();
     Room& room = fresh->room;
-    CELLAR_RETURN_IF_ERROR(ReadRoom(txn_, t_, id, &room, validated_, &fresh->record_checksum));
-    const VisitAccel va = structure_for(room);
+    CELLAR_RETURN_IF_ERROR(DecodeRoomRecord(load->room_record.bytes(), load->room_where, &room,
+                                            validated_, &fresh->record_checksum));
+    const VisitAccel va = StructureFor(room, load->waiting);
     bool grid = va.kind == AccelKind::kGrid;
     Status s;
     if (grid) {
       // Through the record, so that a grid already matched to this room record is not matched
       // again (LoadGridFromRecord with validated_).
-      MappedBytes record;
-      std::string where;
-      s = GetRoomGridRecord(txn_, t_, id, &record, &where);
+      s = load->grid_status;
       if (s.ok() || s.IsNotFound()) {
-        s = LoadGridFromRecord(s.ok() ? record.bytes() : ByteView(), where, room, &fresh->accel,
-                               validated_, fresh->record_checksum);
+        s = LoadGridFromRecord(s.ok() ? load->grid_record.bytes() : ByteView(), load->grid_where,
+                               room, &fresh->accel, validated_, fresh->record_checksum);
       }
     } else {
-      s = LoadRoomAccelSharing(va.kind, *device_, txn_, t_, &room, &fresh->accel, va.build);
+      s = EmbreeRoomAccel::BuildSharing(*device_, &room, &fresh->accel, va.build);
     }
     if (!s.ok() && grid && o_.accel == AccelKind::kEmbree) {
       // No grid, or one that cannot be read (`cellar verify` reports it): the BVH, as a tracer
       // visit does.
       grid = false;
-      without_grid_.insert(id);
-      s = LoadRoomAccelSharing(AccelKind::kEmbree, *device_, txn_, t_, &room, &fresh->accel,
-                               va.build);
+      load->fell_back = true;
+      s = EmbreeRoomAccel::BuildSharing(*device_, &room, &fresh->accel, va.build);
     }
     CELLAR_RETURN_IF_ERROR(s);
     fresh->kind = grid ? AccelKind::kGrid : AccelKind::kEmbree;
     fresh->build = va.build;
-    ++summary_->room_loads;
-    summary_->grid_loads += grid ? 1 : 0;
-    *out = std::move(fresh);
+    load->read_grid = grid;
+    load->loaded = std::move(fresh);
     return Status::OK();
   }
 
-  Status Visit(uint32_t id) {
-    // The structure a tracer visit of as many impacts as rays waiting would take: mostly the
-    // stored grid (decoded, never built), since a room's rays are few against its triangles. A
-    // cached room is used when it carries that structure, so that the hits, hence the pairs, are
-    // those of a fresh load.
-    const uint64_t waiting = queues_[id].size();
-    auto structure_for = [&](const Room& room) {
-      return ChooseVisitAccel(o_.accel, true,
-                              uint64_t(std::ceil(double(waiting) / kImpactsPerPhoton)),
-                              room.triangles.size());
-    };
-    std::shared_ptr<const LoadedRoomGeometry> loaded = cache_.Get(id);
-    if (loaded) {
-      VisitAccel want = structure_for(loaded->room);
-      // A room whose grid could not be read gets the BVH a fresh load falls back to.
-      if (want.kind == AccelKind::kGrid && without_grid_.count(id) != 0) {
-        want.kind = AccelKind::kEmbree;
+  // Loads the picked rooms (a cached room is used when it carries the structure a fresh load
+  // would take, so that the hits, hence the pairs, are those of a fresh load), then casts their
+  // rays, room after room in the order picked.
+  Status Visit() {
+    loads_.clear();
+    loads_.resize(picked_.size());
+    for (size_t i = 0; i < picked_.size(); ++i) {
+      RoomLoad& load = loads_[i];
+      load.id = picked_[i].second;
+      load.waiting = picked_[i].first;
+      std::shared_ptr<const LoadedRoomGeometry> cached = cache_.Get(load.id);
+      if (cached) {
+        VisitAccel want = StructureFor(cached->room, load.waiting);
+        // A room whose grid could not be read gets the BVH a fresh load falls back to.
+        if (want.kind == AccelKind::kGrid && without_grid_.count(load.id) != 0) {
+          want.kind = AccelKind::kEmbree;
+        }
+        if (AccelOf(*cached) == want) {
+          load.loaded = std::move(cached);
+          load.from_cache = true;
+          continue;
+        }
       }
-      if (AccelOf(*loaded) != want) loaded.reset();
+      Status s = GetRoomRecord(txn_, t_, load.id, &load.room_record, &load.room_where);
+      if (s.IsNotFound()) {
+        return Status::NotFound("room " + std::to_string(load.id) + " does not exist");
+      }
+      CELLAR_RETURN_IF_ERROR(s);
+      load.grid_status = GetRoomGridRecord(txn_, t_, load.id, &load.grid_record, &load.grid_where);
     }
-    if (loaded == nullptr) {
-      std::shared_ptr<LoadedRoomGeometry> fresh;
-      CELLAR_RETURN_IF_ERROR(Load(id, structure_for, &fresh));
-      loaded = std::move(fresh);
-      cache_.Put(id, loaded);
+    tbb::parallel_for(size_t(0), loads_.size(), [&](size_t i) {
+      if (!loads_[i].from_cache) loads_[i].status = Decode(&loads_[i]);
+    });
+    for (RoomLoad& load : loads_) {
+      CELLAR_RETURN_IF_ERROR(load.status);
+      if (load.from_cache) continue;
+      if (load.fell_back) without_grid_.insert(load.id);
+      ++summary_->room_loads;
+      summary_->grid_loads += load.read_grid ? 1 : 0;
+      cache_.Put(load.id, load.loaded);
     }
-    const Room& room = loaded->room;
-    RoomAccel* accel = loaded->accel.get();
+    for (const RoomLoad& load : loads_) Cast(load.id, *load.loaded);
+    return Status::OK();
+  }
+
+  // Casts the rays waiting in room `id` (loaded), and those that join its queue meanwhile.
+  void Cast(uint32_t id, const LoadedRoomGeometry& loaded) {
+    const Room& room = loaded.room;
+    RoomAccel* accel = loaded.accel.get();
     // Rays aimed from a light of this room while its queue is worked join the queue: loop.
     while (true) {
       auto it = queues_.find(id);
@@ -262,7 +312,6 @@ class RayPass {
       }
       rays_.clear();
     }
-    return Status::OK();
   }
 
   struct Start {
@@ -282,6 +331,8 @@ class RayPass {
   std::vector<SourceLight> lights_;
   std::map<uint32_t, std::vector<LightRay>> queues_;  // rays waiting, by the room they are in
   std::unordered_set<uint64_t> pairs_;                // (room << 32) | light index
+  std::vector<std::pair<size_t, uint32_t>> picked_;   // the wave: (rays waiting, room)
+  std::vector<RoomLoad> loads_;                       // the wave's rooms, in the order picked
   std::vector<LightRay> rays_;                        // the rays being cast in the loaded room
   std::vector<Start> starts_;
   std::vector<std::optional<RayHit>> hits_;

@@ -12,10 +12,11 @@
 // closure of that rule, whatever the order rays are traced in.
 //
 // Out of core like the photons: rays wait in one queue per room (in memory: a batch of source
-// rooms' lights at a time), and one room is loaded at a time, the one with the most rays
-// waiting, with the structure a tracer visit of as many impacts would take (ChooseVisitAccel:
-// mostly the stored grid, as a room's rays are few against its triangles); its rays are cast (in
-// parallel, TBB) and those that cross a portal join the neighbour's queue. Random numbers are a
+// rooms' lights at a time), and rooms are loaded in waves of a few, those with the most rays
+// waiting, each with the structure a tracer visit of as many impacts would take
+// (ChooseVisitAccel: mostly the stored grid, as a room's rays are few against its triangles). A
+// wave's rooms are decoded in parallel, then each room's rays are cast (in parallel, TBB) and
+// those that cross a portal join the neighbour's queue. Random numbers are a
 // pure function of (seed, light, room aimed at, portal, sample) and the order of visits a function
 // of the batch, so the pairs found do not depend on threads or interruptions (the structures
 // may disagree on a hit in the last bits, so a different batch size may change a rare pair).
