@@ -414,6 +414,7 @@ Status RunLightRayPass(BuildingDb& db, LightRayOptions options, LightRaySummary*
     summary->pairs_added += added;
     summary->batches++;
     progress = next;
+    if (options.progress) options.progress(progress.next_room, room_count);
   }
   summary->seconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -35,6 +35,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -62,6 +63,9 @@ struct LightRayOptions {
   // batch by batch). What is kept changes no ray: a room is reused only with the structure a
   // fresh load would take.
   uint64_t cache_bytes = uint64_t(128) << 20;
+  // Called after each batch's commit with the source rooms done and the building's room count
+  // (RunLightRayPass; may be empty).
+  std::function<void(uint32_t done, uint32_t rooms)> progress;
 };
 
 struct LightRaySummary {

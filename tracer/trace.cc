@@ -825,6 +825,25 @@ Status Tracer::Run() {
     LightRayOptions lo;
     lo.seed = config_.seed;
     lo.accel = options_.accel;
+    // The pass takes minutes on the largest towers (Tower_100: 1'04"): a line of its own, the
+    // time left from the rate since its first batch (a resumed pass starts past room 0).
+    Clock::time_point first_time;
+    uint32_t first_done = 0;
+    bool first_batch = true;
+    lo.progress = [&](uint32_t done, uint32_t rooms) {
+      if (first_batch) {
+        first_time = Clock::now(), first_done = done, first_batch = false;
+        return;
+      }
+      if (done >= rooms || !progress_.Due(false)) return;  // the summary follows the last
+      const double secs = std::chrono::duration<double>(Clock::now() - first_time).count();
+      const double eta =
+          done > first_done ? secs * double(rooms - done) / double(done - first_done) : -1;
+      char line[120];
+      std::snprintf(line, sizeof(line), "light rays: source room %u of %u, %s", done, rooms,
+                    FormatTimeLeft(eta).c_str());
+      progress_.Show(line, false);
+    };
     LightRaySummary ls;
     Status s;
     arena_->execute([&] { s = RunLightRayPass(db_, lo, &ls, &validated_); });

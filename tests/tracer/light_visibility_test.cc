@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
 #include <vector>
 
 #include "modeler/generate.h"
@@ -65,6 +66,33 @@ TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
   EXPECT_GT(again.pairs_found, 0u);
   EXPECT_EQ(again.pairs_added, 0u);
   EXPECT_EQ(LightIdsByRoom(*batched), LightIdsByRoom(*whole));
+}
+
+// The pass reports each batch's commit: the source rooms done rise to the building's room count.
+TEST(LightRayPass, ReportsProgressAfterEveryBatch) {
+  TempDir dir;
+  TraceOptions o;
+  o.photons_per_light = 100;
+  o.light_samples_per_portal = 0;
+  auto db = LShape(dir.Sub("db"));
+  TraceSummary sum;
+  ASSERT_OK(TraceBuilding(*db, o, &sum));
+  SetProgress(*db, 0);
+  LightRayOptions lo;
+  lo.batch_lights = 1;
+  std::vector<std::pair<uint32_t, uint32_t>> reports;
+  lo.progress = [&](uint32_t done, uint32_t rooms) { reports.emplace_back(done, rooms); };
+  LightRaySummary ls;
+  ASSERT_OK(RunLightRayPass(*db, lo, &ls));
+  ASSERT_EQ(reports.size(), size_t(ls.batches));
+  const uint32_t rooms = db->meta().room_count;
+  for (size_t i = 0; i < reports.size(); ++i) {
+    EXPECT_EQ(reports[i].second, rooms);
+    if (i > 0) {
+      EXPECT_GT(reports[i].first, reports[i - 1].first);
+    }
+  }
+  EXPECT_EQ(reports.back().first, rooms);
 }
 
 // The same pass without a cache and with one: the same rays cast and the same pairs stored, with
