@@ -1,6 +1,7 @@
 // RunLightRayPass (tracer/light_visibility.h), batch by batch: what a trace's light rays store
 // does not depend on the batches here, and a batch done again after an interruption (progress
-// set back) stores nothing new; nor on the pass's room cache, which only saves loads.
+// set back) stores nothing new; nor on the pass's room cache, which only saves loads. The pass
+// reports its progress after each batch.
 #include "tracer/light_visibility.h"
 
 #include <gtest/gtest.h>
@@ -53,11 +54,22 @@ TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
   LightRayOptions lo;
   lo.seed = o.seed;
   lo.batch_lights = 1;
+  std::vector<std::pair<uint32_t, uint32_t>> reports;  // (source rooms done, rooms)
+  lo.progress = [&](uint32_t done, uint32_t rooms) { reports.emplace_back(done, rooms); };
   LightRaySummary ls;
   ASSERT_OK(RunLightRayPass(*batched, lo, &ls));
   EXPECT_GT(ls.batches, 5u);
   EXPECT_GT(ls.pairs_added, 0u);
   EXPECT_EQ(LightIdsByRoom(*batched), LightIdsByRoom(*whole));
+  // A report after each batch's commit, the rooms done rising to the building's.
+  ASSERT_EQ(reports.size(), size_t(ls.batches));
+  for (size_t i = 0; i < reports.size(); ++i) {
+    EXPECT_EQ(reports[i].second, batched->meta().room_count);
+    if (i > 0) {
+      EXPECT_GT(reports[i].first, reports[i - 1].first);
+    }
+  }
+  EXPECT_EQ(reports.back().first, batched->meta().room_count);
 
   // Killed after the commit of the batch that started at room 3: it is done again.
   SetProgress(*batched, 3);
@@ -66,33 +78,6 @@ TEST(LightRayPass, BatchesOfOneLightAndARedoneBatchStoreWhatOneBatchStores) {
   EXPECT_GT(again.pairs_found, 0u);
   EXPECT_EQ(again.pairs_added, 0u);
   EXPECT_EQ(LightIdsByRoom(*batched), LightIdsByRoom(*whole));
-}
-
-// The pass reports each batch's commit: the source rooms done rise to the building's room count.
-TEST(LightRayPass, ReportsProgressAfterEveryBatch) {
-  TempDir dir;
-  TraceOptions o;
-  o.photons_per_light = 100;
-  o.light_samples_per_portal = 0;
-  auto db = LShape(dir.Sub("db"));
-  TraceSummary sum;
-  ASSERT_OK(TraceBuilding(*db, o, &sum));
-  SetProgress(*db, 0);
-  LightRayOptions lo;
-  lo.batch_lights = 1;
-  std::vector<std::pair<uint32_t, uint32_t>> reports;
-  lo.progress = [&](uint32_t done, uint32_t rooms) { reports.emplace_back(done, rooms); };
-  LightRaySummary ls;
-  ASSERT_OK(RunLightRayPass(*db, lo, &ls));
-  ASSERT_EQ(reports.size(), size_t(ls.batches));
-  const uint32_t rooms = db->meta().room_count;
-  for (size_t i = 0; i < reports.size(); ++i) {
-    EXPECT_EQ(reports[i].second, rooms);
-    if (i > 0) {
-      EXPECT_GT(reports[i].first, reports[i - 1].first);
-    }
-  }
-  EXPECT_EQ(reports.back().first, rooms);
 }
 
 // The same pass without a cache and with one: the same rays cast and the same pairs stored, with
